@@ -1,0 +1,287 @@
+//! Body-part motion graphs: one graph per part of a [`Segmentation`], nodes `(clip, frame)`,
+//! successor edges `f → f + 1` (implicit) and transition edges `(a, i) → (b, j + 1)`, pruned to
+//! the largest strongly connected component.
+//!
+//! A transition is a jump followed by a blend: the cursor jumps from frame `i` of clip `a` to
+//! frame `j + 1` of clip `b`, and the next [`Transition::blend_frames`] frames are blended from
+//! the continuing source `a[i + 1..]` into `b[j + 1..]` while the part already counts as playing
+//! `b`. Both edges cost one frame.
+
+use serde::{Deserialize, Serialize};
+
+use crate::parts::Segmentation;
+
+/// Where a transition candidate came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CandidateSource {
+    /// A local minimum of this part's own window distance.
+    Part,
+    /// A local minimum of the whole-body distance (the SMG graph), given to every part so that
+    /// BPMG can always do at least what SMG does.
+    WholeBody,
+}
+
+/// A transition edge `(from_clip, from_frame) → (to_clip, to_frame)`, where `to_frame = j + 1`
+/// for the matched frame pair `(i, j)`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Transition {
+    /// Source clip index (into [`GraphSet::clips`]).
+    pub from_clip: u32,
+    /// Source frame `i`: the last frame played in the source before the jump.
+    pub from_frame: u32,
+    /// Target clip index.
+    pub to_clip: u32,
+    /// Entry frame `j + 1` in the target clip.
+    pub to_frame: u32,
+    /// The window distance `D_p(a, i; b, j)` in fractions of rest height.
+    pub distance: f32,
+    /// Frames over which the source is blended into the target after the jump (the window W).
+    pub blend_frames: u16,
+    /// Whether the candidate came from this part or from the whole body.
+    pub source: CandidateSource,
+}
+
+/// What the build kept and cut for one part.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PartStats {
+    /// Part name.
+    pub part: String,
+    /// Frames over all clips (nodes before pruning).
+    pub frames_total: usize,
+    /// Nodes in the largest strongly connected component.
+    pub frames_kept: usize,
+    /// Candidates found from this part's own distance.
+    pub candidates_part: usize,
+    /// Candidates taken from the whole-body distance (0 when the union is off).
+    pub candidates_whole_body: usize,
+    /// Transition edges kept after pruning (both ends in the component).
+    pub transitions_kept: usize,
+    /// Kept transition edges by behaviour pair: `[from][to]`, indices into
+    /// [`GraphSet::behaviours`].
+    pub transitions_by_behaviour: Vec<Vec<usize>>,
+    /// Fraction of each behaviour's frames inside the component (parallel to
+    /// [`GraphSet::behaviours`]); a behaviour is in the component when its fraction is > 0.
+    pub behaviour_fraction_kept: Vec<f32>,
+}
+
+/// Metadata of a clip the graph set was built from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClipInfo {
+    /// Clip name.
+    pub name: String,
+    /// Behaviour label.
+    pub behaviour: String,
+    /// Index of the behaviour in [`GraphSet::behaviours`].
+    pub behaviour_index: u32,
+    /// Frames (at the build frame rate).
+    pub frames: u32,
+}
+
+/// One part's graph.
+///
+/// Node `(clip, frame)` has index `clip_offsets[clip] + frame`. Transitions are stored sorted by
+/// source node, with `out_start[node]..out_start[node + 1]` indexing a node's outgoing ones
+/// (compressed sparse rows). Only edges with both ends in the component are stored.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PartGraph {
+    /// Part name.
+    pub part: String,
+    clip_offsets: Vec<u32>,
+    in_component: Vec<bool>,
+    transitions: Vec<Transition>,
+    out_start: Vec<u32>,
+    /// Build statistics.
+    pub stats: PartStats,
+}
+
+impl PartGraph {
+    /// Assembles a graph from its parts. `clip_frames[c]` is the frame count of clip `c`;
+    /// `in_component[node]` marks the kept nodes; `transitions` may be in any order and may hold
+    /// edges outside the component, which are dropped.
+    ///
+    /// # Panics
+    /// If `in_component` does not have one entry per frame of every clip, or an edge points
+    /// outside the clips.
+    #[must_use]
+    pub fn new(
+        part: String,
+        clip_frames: &[u32],
+        in_component: Vec<bool>,
+        mut transitions: Vec<Transition>,
+        stats: PartStats,
+    ) -> Self {
+        let mut clip_offsets = Vec::with_capacity(clip_frames.len() + 1);
+        let mut total = 0u32;
+        clip_offsets.push(0);
+        for &f in clip_frames {
+            total += f;
+            clip_offsets.push(total);
+        }
+        assert_eq!(in_component.len(), total as usize, "one component flag per node");
+        let node = |c: u32, f: u32| (clip_offsets[c as usize] + f) as usize;
+        transitions.retain(|t| {
+            in_component[node(t.from_clip, t.from_frame)] && in_component[node(t.to_clip, t.to_frame)]
+        });
+        transitions.sort_by_key(|t| (node(t.from_clip, t.from_frame), node(t.to_clip, t.to_frame)));
+        let mut out_start = vec![0u32; total as usize + 1];
+        for t in &transitions {
+            out_start[node(t.from_clip, t.from_frame) + 1] += 1;
+        }
+        for n in 0..total as usize {
+            out_start[n + 1] += out_start[n];
+        }
+        Self { part, clip_offsets, in_component, transitions, out_start, stats }
+    }
+
+    /// Number of clips.
+    #[inline]
+    #[must_use]
+    pub fn clip_count(&self) -> usize {
+        self.clip_offsets.len() - 1
+    }
+
+    /// Total nodes (frames over all clips, kept or not).
+    #[inline]
+    #[must_use]
+    pub fn node_count(&self) -> usize {
+        self.in_component.len()
+    }
+
+    /// Frames of clip `clip`.
+    #[inline]
+    #[must_use]
+    pub fn clip_frames(&self, clip: usize) -> u32 {
+        self.clip_offsets[clip + 1] - self.clip_offsets[clip]
+    }
+
+    /// Node index of `(clip, frame)`.
+    #[inline]
+    #[must_use]
+    pub fn node(&self, clip: usize, frame: u32) -> usize {
+        (self.clip_offsets[clip] + frame) as usize
+    }
+
+    /// `(clip, frame)` of a node index.
+    #[must_use]
+    pub fn node_clip_frame(&self, node: usize) -> (usize, u32) {
+        let clip = self.clip_offsets.partition_point(|&o| o as usize <= node) - 1;
+        (clip, node as u32 - self.clip_offsets[clip])
+    }
+
+    /// Whether `(clip, frame)` is in the largest strongly connected component. Out-of-range
+    /// frames are not.
+    #[inline]
+    #[must_use]
+    pub fn contains(&self, clip: usize, frame: u32) -> bool {
+        clip < self.clip_count()
+            && frame < self.clip_frames(clip)
+            && self.in_component[self.node(clip, frame)]
+    }
+
+    /// Whether the successor edge `(clip, frame) → (clip, frame + 1)` is in the graph.
+    #[inline]
+    #[must_use]
+    pub fn has_successor(&self, clip: usize, frame: u32) -> bool {
+        self.contains(clip, frame) && self.contains(clip, frame + 1)
+    }
+
+    /// Transition edges leaving `(clip, frame)`.
+    #[inline]
+    #[must_use]
+    pub fn transitions_from(&self, clip: usize, frame: u32) -> &[Transition] {
+        if clip >= self.clip_count() || frame >= self.clip_frames(clip) {
+            return &[];
+        }
+        let n = self.node(clip, frame);
+        &self.transitions[self.out_start[n] as usize..self.out_start[n + 1] as usize]
+    }
+
+    /// Every kept transition edge, sorted by source node.
+    #[inline]
+    #[must_use]
+    pub fn transitions(&self) -> &[Transition] {
+        &self.transitions
+    }
+
+    /// Component flags per node.
+    #[inline]
+    #[must_use]
+    pub fn in_component(&self) -> &[bool] {
+        &self.in_component
+    }
+}
+
+/// Build parameters. See `DESIGN.md` for their meaning.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BuildConfig {
+    /// Candidate threshold on the window distance, in fractions of rest height (> 0).
+    pub threshold: f32,
+    /// Blend window W in frames (≥ 1): the window distance sums W frames, and each transition
+    /// blends over W frames.
+    pub window: usize,
+    /// Frame rate the clips are resampled to before building (the paper uses 60).
+    pub fps: f32,
+    /// Weight of the root-velocity pseudo-joint in the lower-body and whole-body features, as
+    /// seconds of travel (default 0.1 s).
+    pub velocity_weight_s: f32,
+    /// Weight of the yaw-rate pseudo-joint, as seconds (default 0.1 s; multiplied by half the
+    /// rest height).
+    pub yaw_rate_weight_s: f32,
+    /// Give every part graph the whole-body candidates too (default true; false is the paper's
+    /// pure per-part graphs).
+    pub include_whole_body: bool,
+}
+
+impl Default for BuildConfig {
+    fn default() -> Self {
+        Self {
+            threshold: 0.1,
+            window: 10,
+            fps: 60.0,
+            velocity_weight_s: 0.1,
+            yaw_rate_weight_s: 0.1,
+            include_whole_body: true,
+        }
+    }
+}
+
+/// The graphs of every part of one segmentation, built from one motion set.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GraphSet {
+    /// The parameters it was built with.
+    pub config: BuildConfig,
+    /// The segmentation (one part per graph, in the same order).
+    pub segmentation: Segmentation,
+    /// [`crate::Skeleton::structure_hash`] of the skeleton it was built for.
+    pub skeleton_hash: u64,
+    /// The clips (at [`BuildConfig::fps`]), in motion-set order.
+    pub clips: Vec<ClipInfo>,
+    /// Behaviour labels in display order.
+    pub behaviours: Vec<String>,
+    /// One graph per part.
+    pub graphs: Vec<PartGraph>,
+}
+
+impl GraphSet {
+    /// Behaviours whose frames lie in the component of every part graph (the connectivity of
+    /// `DESIGN.md`), as indices into [`behaviours`](Self::behaviours).
+    #[must_use]
+    pub fn connected_behaviours(&self) -> Vec<usize> {
+        (0..self.behaviours.len())
+            .filter(|&b| {
+                self.graphs.iter().all(|g| {
+                    self.clips.iter().enumerate().any(|(c, info)| {
+                        info.behaviour_index as usize == b && (0..info.frames).any(|f| g.contains(c, f))
+                    })
+                })
+            })
+            .collect()
+    }
+
+    /// Index of `behaviour`.
+    #[must_use]
+    pub fn behaviour_index(&self, behaviour: &str) -> Option<usize> {
+        self.behaviours.iter().position(|b| b == behaviour)
+    }
+}

@@ -1,0 +1,19 @@
+//! Reading and writing motion files: BVH ([`bvh`]) and glTF 2.0 ([`gltf`]).
+
+pub mod bvh;
+pub mod gltf;
+
+use std::path::Path;
+
+use crate::error::LoadError;
+use crate::limits::MAX_FILE_BYTES;
+
+/// Reads a whole file, refusing files larger than [`MAX_FILE_BYTES`].
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, LoadError> {
+    let io = |source| LoadError::Io { path: path.to_owned(), source };
+    let size = std::fs::metadata(path).map_err(io)?.len();
+    if size > MAX_FILE_BYTES {
+        return Err(LoadError::TooLarge { path: path.to_owned(), size, limit: MAX_FILE_BYTES });
+    }
+    std::fs::read(path).map_err(io)
+}

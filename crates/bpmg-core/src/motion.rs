@@ -1,0 +1,298 @@
+//! A motion set: one reference skeleton and many behaviour-labelled clips, loaded from a folder
+//! of BVH/glTF files with an optional `behaviours.toml` manifest.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::clip::Clip;
+use crate::error::LoadError;
+use crate::io;
+use crate::skeleton::Skeleton;
+
+/// The manifest file name looked for in a data folder.
+pub const MANIFEST_FILE: &str = "behaviours.toml";
+
+/// One skeleton and the clips that play on it.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MotionSet {
+    skeleton: Skeleton,
+    clips: Vec<Clip>,
+    sources: Vec<PathBuf>,
+    behaviours: Vec<String>,
+}
+
+/// Something worth telling the user about a load that still succeeded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadWarning {
+    /// The file concerned.
+    pub path: PathBuf,
+    /// What happened, as a sentence.
+    pub message: String,
+}
+
+/// A loaded set with the warnings produced on the way.
+#[derive(Clone, Debug)]
+pub struct Loaded {
+    /// The motion set.
+    pub set: MotionSet,
+    /// Retargeted clips and similar notices (also logged with `tracing::warn!`).
+    pub warnings: Vec<LoadWarning>,
+}
+
+/// The contents of `behaviours.toml`.
+///
+/// ```toml
+/// reference = "walk.bvh"            # optional: whose skeleton the set uses
+/// order = ["walk", "run"]            # optional: behaviour order (keys 1–9 in the viewer)
+/// exclude = ["warmup.bvh"]           # optional: files to skip
+/// [clips]                            # optional: file (or "file.glb#Animation") -> behaviour
+/// "16_15_walk.bvh" = "walk"
+/// ```
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    /// File whose skeleton becomes the set's reference skeleton.
+    pub reference: Option<String>,
+    /// Behaviour order; behaviours not listed follow in order of appearance.
+    #[serde(default)]
+    pub order: Vec<String>,
+    /// Files in the folder to leave out.
+    #[serde(default)]
+    pub exclude: Vec<String>,
+    /// Behaviour of each file (or `file#animation` for glTF files with several animations).
+    #[serde(default)]
+    pub clips: BTreeMap<String, String>,
+}
+
+impl Manifest {
+    /// Parses a manifest, with errors naming `path` and the line.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, LoadError> {
+        toml::from_str(text).map_err(|e| {
+            let line = e.span().map_or(0, |s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+            LoadError::Manifest { path: path.to_owned(), line, message: e.message().to_owned() }
+        })
+    }
+
+    fn line_of(text: &str, needle: &str) -> usize {
+        text.lines().position(|l| l.contains(needle)).map_or(0, |i| i + 1)
+    }
+}
+
+/// Motion file kinds recognised by extension.
+fn is_motion_file(path: &Path) -> bool {
+    matches!(
+        path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
+        Some("bvh" | "gltf" | "glb")
+    )
+}
+
+/// Reads one motion file into its skeleton and clips (one for BVH, one per animation for glTF).
+/// Behaviours are the file stem (BVH) or the animation name (glTF).
+pub fn read_motion_file(path: &Path) -> Result<(Skeleton, Vec<Clip>), LoadError> {
+    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("bvh") => io::bvh::read_file(path).map(|(s, c)| (s, vec![c])),
+        Some("gltf" | "glb") => io::gltf::read_file(path),
+        _ => Err(LoadError::Io {
+            path: path.to_owned(),
+            source: std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a .bvh, .gltf or .glb file"),
+        }),
+    }
+}
+
+impl MotionSet {
+    /// A set from parts already in memory. Every clip must have `skeleton.len()` joints.
+    pub fn new(skeleton: Skeleton, clips: Vec<Clip>) -> Result<Self, crate::error::ClipError> {
+        for c in &clips {
+            if c.joint_count() != skeleton.len() {
+                return Err(crate::error::ClipError::Shape {
+                    clip: c.name.clone(),
+                    what: format!("{} joints, the skeleton has {}", c.joint_count(), skeleton.len()),
+                });
+            }
+        }
+        let sources = clips.iter().map(|c| PathBuf::from(&c.name)).collect();
+        let behaviours = behaviour_order(&clips, &[]);
+        Ok(Self { skeleton, clips, sources, behaviours })
+    }
+
+    /// Loads every `.bvh`, `.gltf` and `.glb` file directly inside `dir` (not recursively), in
+    /// file-name order, labelled by `behaviours.toml` if present, else by file stem.
+    pub fn load_dir(dir: &Path) -> Result<Loaded, LoadError> {
+        let io_err = |source| LoadError::Io { path: dir.to_owned(), source };
+        let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map_err(io_err)?
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .filter(|p| p.is_file() && is_motion_file(p))
+            .collect();
+        files.sort();
+        let manifest_path = dir.join(MANIFEST_FILE);
+        let (manifest, manifest_text) = if manifest_path.is_file() {
+            let bytes = io::read_bytes(&manifest_path)?;
+            let text = String::from_utf8(bytes).map_err(|e| LoadError::Manifest {
+                path: manifest_path.clone(),
+                line: 0,
+                message: format!("not UTF-8: {e}"),
+            })?;
+            (Manifest::parse(&text, &manifest_path)?, text)
+        } else {
+            (Manifest::default(), String::new())
+        };
+        let file_name = |p: &Path| p.file_name().and_then(|n| n.to_str()).unwrap_or_default().to_owned();
+        let mentioned = manifest
+            .reference
+            .iter()
+            .chain(&manifest.exclude)
+            .chain(manifest.clips.keys())
+            .map(|k| k.split('#').next().unwrap_or(k));
+        for name in mentioned {
+            if !dir.join(name).is_file() {
+                return Err(LoadError::Manifest {
+                    path: manifest_path.clone(),
+                    line: Manifest::line_of(&manifest_text, name),
+                    message: format!("`{name}` is not a file in {}", dir.display()),
+                });
+            }
+        }
+        files.retain(|p| !manifest.exclude.contains(&file_name(p)));
+        if let Some(reference) = &manifest.reference {
+            // The reference file goes first: its skeleton is the set's.
+            if let Some(pos) = files.iter().position(|p| &file_name(p) == reference) {
+                let r = files.remove(pos);
+                files.insert(0, r);
+            }
+        }
+        if files.is_empty() {
+            return Err(LoadError::NoClips { path: dir.to_owned() });
+        }
+        let mut loaded = Self::load_files(&files)?;
+        for (clip, source) in loaded.set.clips.iter_mut().zip(&loaded.set.sources) {
+            let file = file_name(source);
+            let anim_key = clip.name.split_once('#').map(|(_, a)| format!("{file}#{a}"));
+            if let Some(b) =
+                anim_key.and_then(|k| manifest.clips.get(&k)).or_else(|| manifest.clips.get(&file))
+            {
+                clip.behaviour = b.clone();
+            }
+        }
+        loaded.set.behaviours = behaviour_order(&loaded.set.clips, &manifest.order);
+        Ok(loaded)
+    }
+
+    /// Loads the given files into one set. The first file's skeleton is the reference; a file
+    /// with the same topology but other bone lengths is put on it (root motion scaled by the
+    /// ratio of leg lengths) with a warning; another topology is an error naming both files.
+    pub fn load_files(files: &[PathBuf]) -> Result<Loaded, LoadError> {
+        let mut reference: Option<(Skeleton, PathBuf)> = None;
+        let mut clips = Vec::new();
+        let mut sources = Vec::new();
+        let mut warnings = Vec::new();
+        for path in files {
+            let (skeleton, file_clips) = read_motion_file(path)?;
+            let Some((ref_skel, ref_path)) = &reference else {
+                reference = Some((skeleton, path.clone()));
+                sources.extend(std::iter::repeat_n(path.clone(), file_clips.len()));
+                clips.extend(file_clips);
+                continue;
+            };
+            if let Some(detail) = ref_skel.topology_difference(&skeleton) {
+                return Err(LoadError::Topology { reference: ref_path.clone(), other: path.clone(), detail });
+            }
+            let same_offsets = ref_skel
+                .joints()
+                .iter()
+                .zip(skeleton.joints())
+                .all(|(a, b)| (a.offset - b.offset).length() <= 1e-4 * ref_skel.rest_height());
+            let same_root = ref_skel.root() == skeleton.root();
+            for mut clip in file_clips {
+                if !same_offsets || !same_root {
+                    let scale = ref_skel.leg_length() / skeleton.leg_length();
+                    clip.scale_translations(scale);
+                    let message = format!(
+                        "same joints as {} but other bone lengths: rotations kept, root motion scaled by {scale:.3} (ratio of leg lengths)",
+                        ref_path.display()
+                    );
+                    tracing::warn!(path = %path.display(), "{message}");
+                    warnings.push(LoadWarning { path: path.clone(), message });
+                }
+                sources.push(path.clone());
+                clips.push(clip);
+            }
+        }
+        let Some((skeleton, _)) = reference else {
+            return Err(LoadError::NoClips { path: PathBuf::from(".") });
+        };
+        let behaviours = behaviour_order(&clips, &[]);
+        Ok(Loaded { set: Self { skeleton, clips, sources, behaviours }, warnings })
+    }
+
+    /// The reference skeleton.
+    #[inline]
+    #[must_use]
+    pub fn skeleton(&self) -> &Skeleton {
+        &self.skeleton
+    }
+
+    /// The clips, in load order.
+    #[inline]
+    #[must_use]
+    pub fn clips(&self) -> &[Clip] {
+        &self.clips
+    }
+
+    /// The file each clip came from (parallel to [`clips`](Self::clips)).
+    #[inline]
+    #[must_use]
+    pub fn sources(&self) -> &[PathBuf] {
+        &self.sources
+    }
+
+    /// Behaviour labels in their display order (manifest `order` first, then first appearance).
+    #[inline]
+    #[must_use]
+    pub fn behaviours(&self) -> &[String] {
+        &self.behaviours
+    }
+
+    /// Index of `behaviour` in [`behaviours`](Self::behaviours).
+    #[must_use]
+    pub fn behaviour_index(&self, behaviour: &str) -> Option<usize> {
+        self.behaviours.iter().position(|b| b == behaviour)
+    }
+
+    /// Total frames over all clips.
+    #[must_use]
+    pub fn total_frames(&self) -> usize {
+        self.clips.iter().map(Clip::frames).sum()
+    }
+
+    /// The same set with every clip resampled to `fps` (the paper works at 60).
+    #[must_use]
+    pub fn resampled(&self, fps: f32) -> Self {
+        let clips = self.clips.iter().map(|c| c.resampled(&self.skeleton, fps)).collect();
+        Self {
+            skeleton: self.skeleton.clone(),
+            clips,
+            sources: self.sources.clone(),
+            behaviours: self.behaviours.clone(),
+        }
+    }
+
+    /// Replaces the behaviour order (names not present are ignored; missing ones are appended).
+    pub fn set_behaviour_order(&mut self, order: &[String]) {
+        self.behaviours = behaviour_order(&self.clips, order);
+    }
+}
+
+fn behaviour_order(clips: &[Clip], order: &[String]) -> Vec<String> {
+    let mut out: Vec<String> =
+        order.iter().filter(|b| clips.iter().any(|c| &c.behaviour == *b)).cloned().collect();
+    for c in clips {
+        if !out.contains(&c.behaviour) {
+            out.push(c.behaviour.clone());
+        }
+    }
+    out
+}

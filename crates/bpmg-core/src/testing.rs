@@ -1,0 +1,56 @@
+//! Support for tests, benches and examples that read the shared CMU clips.
+//!
+//! The clips live outside the repository (`../shared/mocap`). [`mocap_dir`] finds them through
+//! the environment variable `BPMG_MOCAP_DIR` (default `../shared/mocap` relative to the
+//! workspace root). When they are absent a test prints a notice and skips — except under
+//! `CI=true`, where their absence is a failure, so CI always runs them.
+
+use std::path::PathBuf;
+
+/// The environment variable that points at the mocap folder.
+pub const MOCAP_ENV: &str = "BPMG_MOCAP_DIR";
+
+/// The workspace root (two levels above this crate's manifest).
+#[must_use]
+pub fn workspace_root() -> PathBuf {
+    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    here.parent().and_then(|p| p.parent()).map_or(here.clone(), PathBuf::from)
+}
+
+/// The mocap folder, or `None` (with a notice on stderr) when it is absent outside CI.
+///
+/// # Panics
+/// When the folder is absent and `CI=true`.
+#[must_use]
+pub fn mocap_dir() -> Option<PathBuf> {
+    let dir = std::env::var_os(MOCAP_ENV)
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace_root().join("..").join("shared").join("mocap"));
+    if dir.is_dir() {
+        return Some(dir);
+    }
+    let ci = std::env::var("CI").is_ok_and(|v| v == "true" || v == "1");
+    assert!(!ci, "mocap data not found at {} (set {MOCAP_ENV}); CI must run the data tests", dir.display());
+    eprintln!("notice: mocap data not found at {} (set {MOCAP_ENV}); skipping", dir.display());
+    None
+}
+
+/// The CMU clips folder (`<mocap>/cmu`), or `None` as for [`mocap_dir`].
+#[must_use]
+pub fn cmu_dir() -> Option<PathBuf> {
+    let dir = mocap_dir()?.join("cmu");
+    let ci = std::env::var("CI").is_ok_and(|v| v == "true" || v == "1");
+    if dir.is_dir() {
+        return Some(dir);
+    }
+    assert!(!ci, "CMU clips not found at {}", dir.display());
+    eprintln!("notice: CMU clips not found at {}; skipping", dir.display());
+    None
+}
+
+/// `../shared/assets-src` (glTF samples), or `None` as for [`mocap_dir`].
+#[must_use]
+pub fn assets_src_dir() -> Option<PathBuf> {
+    let dir = mocap_dir()?.parent()?.join("assets-src");
+    dir.is_dir().then_some(dir)
+}
