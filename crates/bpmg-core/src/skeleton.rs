@@ -16,6 +16,11 @@ pub struct Joint {
     pub parent: Option<usize>,
     /// Rest translation relative to the parent, in file units (BVH `OFFSET`).
     pub offset: Vec3,
+    /// Rest (bind) rotation relative to the parent: identity for BVH (whose rest pose has no
+    /// rotation), the node rotation for glTF. Used for rest-pose measurements only; clips store
+    /// full local rotations, not rotations relative to this.
+    #[serde(default = "identity")]
+    pub rest_rotation: Quat,
     /// BVH `End Site` offsets hanging from this joint. They are not joints (they carry no
     /// rotation) but are kept so that bones can be drawn to the tips of the hands, feet and head.
     pub end_sites: Vec<Vec3>,
@@ -25,8 +30,12 @@ impl Joint {
     /// A joint without end sites.
     #[must_use]
     pub fn new(name: impl Into<String>, parent: Option<usize>, offset: Vec3) -> Self {
-        Self { name: name.into(), parent, offset, end_sites: Vec::new() }
+        Self { name: name.into(), parent, offset, rest_rotation: Quat::IDENTITY, end_sites: Vec::new() }
     }
+}
+
+fn identity() -> Quat {
+    Quat::IDENTITY
 }
 
 /// A joint hierarchy in topological order (every parent before its children).
@@ -73,7 +82,10 @@ impl Skeleton {
                 }
                 _ => {}
             }
-            if !joint.offset.is_finite() || joint.end_sites.iter().any(|e| !e.is_finite()) {
+            if !joint.offset.is_finite()
+                || !joint.rest_rotation.is_finite()
+                || joint.end_sites.iter().any(|e| !e.is_finite())
+            {
                 return Err(SkeletonError::NonFinite { joint: joint.name.clone() });
             }
         }
@@ -195,21 +207,31 @@ impl Skeleton {
         self.joints.iter().map(|j| j.offset).collect()
     }
 
-    /// Model-space joint positions of the rest pose (identity rotations).
+    /// Rest rotations of every joint.
     #[must_use]
-    pub fn rest_model_positions(&self) -> Vec<Vec3> {
-        let mut out = vec![Vec3::ZERO; self.len()];
-        for (i, joint) in self.joints.iter().enumerate() {
-            out[i] = joint.parent.map_or(Vec3::ZERO, |p| out[p]) + joint.offset;
-        }
+    pub fn rest_rotations(&self) -> Vec<Quat> {
+        self.joints.iter().map(|j| j.rest_rotation.normalize()).collect()
+    }
+
+    /// Model-space transforms of the rest pose (rest offsets and rest rotations).
+    #[must_use]
+    pub fn rest_model_transforms(&self) -> Vec<Affine3A> {
+        let mut out = vec![Affine3A::IDENTITY; self.len()];
+        self.local_to_model(&self.rest_rotations(), &self.rest_translations(), &mut out);
         out
     }
 
+    /// Model-space joint positions of the rest pose.
+    #[must_use]
+    pub fn rest_model_positions(&self) -> Vec<Vec3> {
+        self.rest_model_transforms().iter().map(|m| Vec3::from(m.translation)).collect()
+    }
+
     fn rest_positions_with_end_sites(&self) -> Vec<Vec3> {
-        let joints = self.rest_model_positions();
-        let mut all = joints.clone();
-        for (i, joint) in self.joints.iter().enumerate() {
-            all.extend(joint.end_sites.iter().map(|e| joints[i] + *e));
+        let transforms = self.rest_model_transforms();
+        let mut all: Vec<Vec3> = transforms.iter().map(|m| Vec3::from(m.translation)).collect();
+        for (m, joint) in transforms.iter().zip(&self.joints) {
+            all.extend(joint.end_sites.iter().map(|e| m.transform_point3(*e)));
         }
         all
     }
