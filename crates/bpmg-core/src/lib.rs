@@ -15,7 +15,9 @@
 #![warn(missing_docs)]
 
 pub mod clip;
+pub mod distance;
 pub mod error;
+pub mod features;
 pub mod graph;
 pub mod io;
 pub mod limits;

@@ -11,6 +11,17 @@ use serde::{Deserialize, Serialize};
 
 use crate::parts::Segmentation;
 
+pub mod build;
+pub mod candidates;
+pub mod file;
+pub mod scc;
+pub mod stats;
+
+pub use build::{
+    Backend, BuildError, BuildProgress, BuildStage, build, build_pair, build_pair_with, build_with,
+};
+pub use file::GraphFileError;
+
 /// Where a transition candidate came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -210,6 +221,42 @@ impl PartGraph {
     pub fn in_component(&self) -> &[bool] {
         &self.in_component
     }
+
+    /// Checks the internal invariants against the clips (after deserialising untrusted bytes):
+    /// offsets match the clip lengths, one flag per node, rows cover the transitions in order,
+    /// and every transition lies inside the clips. Returns what is wrong.
+    pub(crate) fn check_shape(&self, clips: &[ClipInfo]) -> Result<(), String> {
+        if self.clip_offsets.len() != clips.len() + 1 || self.clip_offsets.first() != Some(&0) {
+            return Err("clip offsets do not match the clips".into());
+        }
+        for (c, info) in clips.iter().enumerate() {
+            if self.clip_offsets[c].checked_add(info.frames) != Some(self.clip_offsets[c + 1]) {
+                return Err(format!("clip {c} has a length other than its offsets say"));
+            }
+        }
+        let nodes = self.clip_offsets[clips.len()] as usize;
+        if self.in_component.len() != nodes || self.out_start.len() != nodes + 1 {
+            return Err("component flags or rows do not have one entry per node".into());
+        }
+        if self.out_start[0] != 0
+            || self.out_start.windows(2).any(|w| w[0] > w[1])
+            || self.out_start[nodes] as usize != self.transitions.len()
+        {
+            return Err("transition rows are not monotone or do not cover the transitions".into());
+        }
+        for n in 0..nodes {
+            for t in &self.transitions[self.out_start[n] as usize..self.out_start[n + 1] as usize] {
+                let inside = |c: u32, f: u32| (c as usize) < clips.len() && f < clips[c as usize].frames;
+                if !inside(t.from_clip, t.from_frame) || !inside(t.to_clip, t.to_frame) {
+                    return Err("a transition points outside the clips".into());
+                }
+                if self.node(t.from_clip as usize, t.from_frame) != n {
+                    return Err("a transition is stored in another node's row".into());
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Build parameters. See `DESIGN.md` for their meaning.
@@ -231,6 +278,11 @@ pub struct BuildConfig {
     /// Give every part graph the whole-body candidates too (default true; false is the paper's
     /// pure per-part graphs).
     pub include_whole_body: bool,
+    /// Radius `r` of the local-minimum test on the window distance: a candidate is the smallest
+    /// cell of its `(2r + 1) × (2r + 1)` neighbourhood of `(i, j)`. `None` (the default) means
+    /// `W / 2` (at least 1); see [`candidates`].
+    #[serde(default)]
+    pub minimum_radius: Option<usize>,
 }
 
 impl Default for BuildConfig {
@@ -242,6 +294,7 @@ impl Default for BuildConfig {
             velocity_weight_s: 0.1,
             yaw_rate_weight_s: 0.1,
             include_whole_body: true,
+            minimum_radius: None,
         }
     }
 }

@@ -1,0 +1,369 @@
+//! The window distance `D_p(a, i; b, j)` (see `DESIGN.md`, "Window distance"): the root of the
+//! mean, over `k < W`, of the summed squared feature difference between frame `i + k` of clip
+//! `a` and frame `j + k` of clip `b`.
+//!
+//! Two implementations compute the same numbers:
+//!
+//! - [`window_sums_tile`], the fast path: per-frame squared distances of a tile of frames as one
+//!   matrix product (`|x|² + |y|² − 2 x·y`, clamped at 0, with `matrixmultiply::sgemm`), then
+//!   window sums along the diagonals with running sums. A tile holds `(rows + W − 1) × (cols +
+//!   W − 1)` values, so memory is bounded by the tile size, never by the data.
+//! - [`reference`], plain `O(N² · W · dim)` loops in f64, kept for tests and benches.
+//!
+//! Only window starts `i` with `i + W < frames` are used (the transition's blend needs the W
+//! frames after `i` in the source and after `j` in the target), so clip `c` has
+//! [`window_count`] `= frames − W` window starts (or none).
+
+use std::ops::Range;
+
+use crate::features::PartFeatures;
+
+/// Number of usable window starts in a clip of `frames` frames: `i` with `i + window < frames`.
+#[inline]
+#[must_use]
+pub fn window_count(frames: usize, window: usize) -> usize {
+    frames.saturating_sub(window)
+}
+
+/// A part's features prepared for the fast path: each column centred on its mean (so that
+/// `|x|² + |y|² − 2 x·y` loses as little as possible to cancellation in f32), with the squared
+/// norm of every row.
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    dim: usize,
+    clip_offsets: Vec<usize>,
+    values: Vec<f32>,
+    norms: Vec<f32>,
+}
+
+impl Prepared {
+    /// Centres `features` and computes the row norms.
+    #[must_use]
+    pub fn new(features: &PartFeatures) -> Self {
+        let dim = features.dim();
+        let total = features.total_frames();
+        let mut mean = vec![0.0f64; dim];
+        for row in features.values().chunks_exact(dim.max(1)) {
+            for (m, v) in mean.iter_mut().zip(row) {
+                *m += f64::from(*v);
+            }
+        }
+        for m in &mut mean {
+            *m /= total.max(1) as f64;
+        }
+        let mut values = Vec::with_capacity(total * dim);
+        let mut norms = Vec::with_capacity(total);
+        for row in features.values().chunks_exact(dim.max(1)) {
+            let mut n = 0.0f64;
+            for (v, m) in row.iter().zip(&mean) {
+                let c = f64::from(*v) - m;
+                n += c * c;
+                values.push(c as f32);
+            }
+            norms.push(n as f32);
+        }
+        if dim == 0 {
+            norms = vec![0.0; total];
+        }
+        let clip_offsets = (0..=features.clip_count())
+            .map(|c| if c == features.clip_count() { total } else { features.clip_offset(c) })
+            .collect();
+        Self { dim, clip_offsets, values, norms }
+    }
+
+    /// Values per frame.
+    #[inline]
+    #[must_use]
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Frames of clip `clip`.
+    #[inline]
+    #[must_use]
+    pub fn clip_frames(&self, clip: usize) -> usize {
+        self.clip_offsets[clip + 1] - self.clip_offsets[clip]
+    }
+
+    /// Number of clips.
+    #[inline]
+    #[must_use]
+    pub fn clip_count(&self) -> usize {
+        self.clip_offsets.len() - 1
+    }
+}
+
+/// Reusable buffers of [`window_sums_tile`]; one per worker thread.
+#[derive(Clone, Debug, Default)]
+pub struct Scratch {
+    products: Vec<f32>,
+    sums: Vec<f32>,
+}
+
+/// Rows between direct recomputations of a window sum: bounds the drift of the f32 running
+/// sums (each step adds one term and removes another) to a few dozen roundings.
+const REANCHOR_ROWS: usize = 32;
+
+/// Window sums `S[u][v] = Σ_{k<W} |x_{i+k} − y_{j+k}|²` for the window starts `i ∈ rows` of clip
+/// `a` and `j ∈ cols` of clip `b`, row-major (`rows.len() × cols.len()`). `D = sqrt(S / W)`.
+///
+/// # Panics
+/// If a window runs past its clip (`rows.end + window > frames(a)`, likewise for `cols`), or
+/// `window == 0`.
+pub fn window_sums_tile<'s>(
+    f: &Prepared,
+    a: usize,
+    rows: Range<usize>,
+    b: usize,
+    cols: Range<usize>,
+    window: usize,
+    scratch: &'s mut Scratch,
+) -> &'s [f32] {
+    assert!(window > 0, "window must be at least one frame");
+    assert!(rows.end + window - 1 <= f.clip_frames(a) && cols.end + window - 1 <= f.clip_frames(b));
+    let (nr, nc) = (rows.len(), cols.len());
+    let (ra, rb) = (nr + window - 1, nc + window - 1);
+    let d = f.dim;
+    let fa = f.clip_offsets[a] + rows.start;
+    let fb = f.clip_offsets[b] + cols.start;
+    let products = &mut scratch.products;
+    products.clear();
+    products.resize(ra * rb, 0.0);
+    if nr == 0 || nc == 0 {
+        scratch.sums.clear();
+        return &scratch.sums;
+    }
+    if d > 0 {
+        gemm_abt(
+            &f.values[fa * d..(fa + ra) * d],
+            ra,
+            d,
+            &f.values[fb * d..(fb + rb) * d],
+            rb,
+            -2.0,
+            products,
+        );
+    }
+    let (na, nb) = (&f.norms[fa..fa + ra], &f.norms[fb..fb + rb]);
+    for (row, &x) in products.chunks_exact_mut(rb).zip(na) {
+        for (p, &y) in row.iter_mut().zip(nb) {
+            *p = (*p + x + y).max(0.0);
+        }
+    }
+    let sums = &mut scratch.sums;
+    sums.clear();
+    sums.resize(nr * nc, 0.0);
+    let direct = |u: usize, v: usize| -> f32 { (0..window).map(|k| products[(u + k) * rb + v + k]).sum() };
+    for u in 0..nr {
+        if u % REANCHOR_ROWS == 0 {
+            for v in 0..nc {
+                sums[u * nc + v] = direct(u, v);
+            }
+            continue;
+        }
+        sums[u * nc] = direct(u, 0);
+        // S[u][v] = S[u−1][v−1] + P[u−1+W][v−1+W] − P[u−1][v−1]: a running sum along each
+        // diagonal, written row by row so that the inner loop is a vectorisable slice zip.
+        let (done, rest) = sums.split_at_mut(u * nc);
+        let prev = &done[(u - 1) * nc..u * nc - 1];
+        let cur = &mut rest[1..nc];
+        let enter = &products[(u - 1 + window) * rb + window..(u - 1 + window) * rb + window + nc - 1];
+        let leave = &products[(u - 1) * rb..(u - 1) * rb + nc - 1];
+        for (((c, p), e), l) in cur.iter_mut().zip(prev).zip(enter).zip(leave) {
+            *c = (p + e - l).max(0.0);
+        }
+    }
+    // Near-identical windows lose their distance to f32 cancellation in `|x|² + |y|² − 2x·y`
+    // (an absolute error of a few ulps of |x|², i.e. ~1e-4 in D near 0). Such cells are rare
+    // (the diagonal of a clip with itself, duplicated frames), so recompute them exactly.
+    let tiny = NEAR_ZERO_D * NEAR_ZERO_D * window as f32;
+    for u in 0..nr {
+        for v in 0..nc {
+            if sums[u * nc + v] < tiny {
+                let mut s = 0.0f64;
+                for k in 0..window {
+                    let (x, y) = ((fa + u + k) * d, (fb + v + k) * d);
+                    for (p, q) in f.values[x..x + d].iter().zip(&f.values[y..y + d]) {
+                        let e = f64::from(*p) - f64::from(*q);
+                        s += e * e;
+                    }
+                }
+                sums[u * nc + v] = s as f32;
+            }
+        }
+    }
+    sums
+}
+
+/// Window distances below this (fractions of rest height) are recomputed directly by
+/// [`window_sums_tile`]; above it the f32 product's error in `D` is below 1e-5.
+const NEAR_ZERO_D: f32 = 2e-3;
+
+/// `c = alpha · A · Bᵀ` for row-major `A` (`m × k`) and `B` (`n × k`), `c` row-major `m × n`.
+///
+/// # Panics
+/// If a slice is shorter than its shape.
+#[allow(unsafe_code)]
+fn gemm_abt(a: &[f32], m: usize, k: usize, b: &[f32], n: usize, alpha: f32, c: &mut [f32]) {
+    assert!(a.len() >= m * k && b.len() >= n * k && c.len() >= m * n, "gemm shapes");
+    let (k_i, n_i) = (k as isize, n as isize);
+    // SAFETY: the asserts above guarantee that every element the strides address lies inside
+    // its slice: A is read at u·k + l (u < m, l < k), B at v·k + l (v < n), C written at
+    // u·n + v. The slices do not overlap (`c` is borrowed mutably).
+    unsafe {
+        matrixmultiply::sgemm(
+            m,
+            k,
+            n,
+            alpha,
+            a.as_ptr(),
+            k_i,
+            1,
+            b.as_ptr(),
+            1,
+            k_i,
+            0.0,
+            c.as_mut_ptr(),
+            n_i,
+            1,
+        );
+    }
+}
+
+/// The window distances `D(a, i; b, j)` of every pair of window starts of clips `a` and `b`
+/// through the fast path, row-major `window_count(a) × window_count(b)`. Memory is O(N²) in
+/// the output: for tests and tools, not for the build (which never holds a whole grid).
+#[must_use]
+pub fn window_distance_grid(f: &Prepared, a: usize, b: usize, window: usize, tile: usize) -> Vec<f32> {
+    let (ma, mb) = (window_count(f.clip_frames(a), window), window_count(f.clip_frames(b), window));
+    let mut out = vec![0.0f32; ma * mb];
+    let mut scratch = Scratch::default();
+    let tile = tile.max(1);
+    for i0 in (0..ma).step_by(tile) {
+        let i1 = (i0 + tile).min(ma);
+        for j0 in (0..mb).step_by(tile) {
+            let j1 = (j0 + tile).min(mb);
+            let sums = window_sums_tile(f, a, i0..i1, b, j0..j1, window, &mut scratch);
+            for (u, row) in sums.chunks_exact(j1 - j0).enumerate() {
+                for (v, s) in row.iter().enumerate() {
+                    out[(i0 + u) * mb + j0 + v] = (s / window as f32).sqrt();
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Plain loops, O(N² · W · dim), in f64: the reference the fast path is tested against.
+pub mod reference {
+    use super::window_count;
+    use crate::features::PartFeatures;
+
+    /// Window sums `S(i, j)` (f64) of every pair of window starts of clips `a` and `b`,
+    /// row-major `window_count(a) × window_count(b)`, by direct summation.
+    #[must_use]
+    pub fn window_sums_grid(f: &PartFeatures, a: usize, b: usize, window: usize) -> Vec<f64> {
+        let (ma, mb) = (window_count(f.clip_frames(a), window), window_count(f.clip_frames(b), window));
+        let mut out = Vec::with_capacity(ma * mb);
+        for i in 0..ma {
+            for j in 0..mb {
+                let mut s = 0.0f64;
+                for k in 0..window {
+                    s += f.frame_distance_sq(a, i + k, b, j + k);
+                }
+                out.push(s);
+            }
+        }
+        out
+    }
+
+    /// The window distances of every pair of window starts, `sqrt(S / W)`.
+    #[must_use]
+    pub fn window_distance_grid(f: &PartFeatures, a: usize, b: usize, window: usize) -> Vec<f64> {
+        window_sums_grid(f, a, b, window).into_iter().map(|s| (s / window as f64).sqrt()).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::{Quat, Vec3};
+
+    use super::*;
+    use crate::clip::Clip;
+    use crate::graph::BuildConfig;
+    use crate::motion::MotionSet;
+    use crate::parts::{Anchor, Part, Segmentation};
+    use crate::skeleton::{Joint, Skeleton};
+
+    fn set() -> (MotionSet, Segmentation) {
+        let s = Skeleton::new(
+            vec![
+                Joint::new("Hips", None, Vec3::new(0.0, 1.0, 0.0)),
+                Joint::new("Knee", Some(0), Vec3::new(0.1, -0.5, 0.0)),
+                Joint::new("Foot", Some(1), Vec3::new(0.0, -0.5, 0.0)),
+            ],
+            0,
+        )
+        .unwrap();
+        let clip = |name: &str, frames: usize, speed: f32| {
+            let root = (0..frames).map(|f| Vec3::new(0.0, 1.0, f as f32 * 0.01 * speed)).collect();
+            let rot = (0..frames)
+                .flat_map(|f| {
+                    let t = f as f32 * 0.07 * speed;
+                    [
+                        Quat::from_rotation_y(0.1 * t.sin()),
+                        Quat::from_rotation_x(t.sin()),
+                        Quat::from_rotation_x(0.5 * t.cos()),
+                    ]
+                })
+                .collect();
+            Clip::new(name, name, 60.0, 3, root, rot, vec![]).unwrap()
+        };
+        let set = MotionSet::new(s.clone(), vec![clip("a", 70, 1.0), clip("b", 45, 1.6), clip("c", 11, 1.0)])
+            .unwrap();
+        let seg = Segmentation::new(
+            &s,
+            vec![Part {
+                name: "all".into(),
+                joints: vec![0, 1, 2],
+                feature_joints: vec![0, 1, 2],
+                anchor: Anchor::Ground,
+            }],
+        )
+        .unwrap();
+        (set, seg)
+    }
+
+    #[test]
+    fn tiled_matches_reference_for_any_tile() {
+        let (set, seg) = set();
+        let f = &crate::features::compute(&set, &seg, &BuildConfig::default())[0];
+        let p = Prepared::new(f);
+        for (a, b) in [(0, 0), (0, 1), (1, 0), (1, 1), (0, 2), (2, 2)] {
+            for window in [1, 5, 10] {
+                let reference = reference::window_distance_grid(f, a, b, window);
+                for tile in [1, 7, 16, 256] {
+                    let fast = window_distance_grid(&p, a, b, window, tile);
+                    assert_eq!(fast.len(), reference.len());
+                    for (k, (x, y)) in fast.iter().zip(&reference).enumerate() {
+                        assert!(
+                            (f64::from(*x) - y).abs() < 1e-4,
+                            "pair {a},{b} W {window} tile {tile} cell {k}: {x} vs {y}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn short_clips_have_no_windows() {
+        assert_eq!(window_count(10, 10), 0);
+        assert_eq!(window_count(11, 10), 1);
+        let (set, seg) = set();
+        let f = &crate::features::compute(&set, &seg, &BuildConfig::default())[0];
+        let p = Prepared::new(f);
+        assert_eq!(window_distance_grid(&p, 2, 0, 10, 4).len(), 60);
+        assert!(window_distance_grid(&p, 2, 2, 11, 4).is_empty());
+    }
+}

@@ -1,0 +1,288 @@
+//! Transition candidates: local minima of a part's window distance under the threshold.
+//!
+//! The rule (the same for the fast and the reference path):
+//!
+//! - a cell `(a, i; b, j)` is a window start pair with `i + W < frames(a)` and `j + W <
+//!   frames(b)` (the blend after the jump needs W frames on both sides);
+//! - it is a candidate when `D < threshold` and it is the smallest cell of the square
+//!   neighbourhood `|i' − i| ≤ r, |j' − j| ≤ r` (cells outside the grid are absent), ties
+//!   broken by `(i, j)` order so that a flat valley yields one candidate (its first cell)
+//!   instead of none or all of them. The radius `r` is [`BuildConfig::minimum_radius`]
+//!   (default `W / 2`): a 3×3 neighbourhood picks up every ripple of the noisy valley floor
+//!   along a diagonal and gives several near-identical transitions a frame or two apart, while
+//!   `±W/2` keeps the best match of each stretch of valley — its neighbours would blend over
+//!   almost the same frames anyway;
+//! - within one clip, pairs with `|i − j| < W` are never candidates (they would blend a clip
+//!   into itself a few frames later), but they are still neighbours: the valley of `D = 0` on
+//!   the diagonal then stops cells just outside the band from counting as minima.
+//!
+//! The distance is symmetric, so each unordered pair of clips is scanned once (`a ≤ b`, and for
+//! `a = b` only `j ≥ i + W`); every candidate found gives two transitions, `a,i → b,j+1` and
+//! `b,j → a,i+1`.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+
+use crate::distance::{Prepared, Scratch, reference, window_count, window_sums_tile};
+use crate::features::PartFeatures;
+
+/// Core rows and columns of one tile of the fast path. A tile's buffers hold about
+/// `(TILE + 2r + W)²` floats (≈ 330 KiB for W = 10), small enough to stay in cache.
+pub const TILE: usize = 256;
+
+/// A matched pair of window starts, `a ≤ b` (and `i + W ≤ j` when `a = b`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Candidate {
+    /// First clip.
+    pub a: u32,
+    /// Window start in `a`.
+    pub i: u32,
+    /// Second clip.
+    pub b: u32,
+    /// Window start in `b`.
+    pub j: u32,
+    /// `D(a, i; b, j)` in fractions of rest height, computed directly (f64) for the candidate.
+    pub distance: f32,
+}
+
+impl Candidate {
+    /// The sort key: clips, then frames.
+    #[inline]
+    #[must_use]
+    pub fn key(&self) -> (u32, u32, u32, u32) {
+        (self.a, self.i, self.b, self.j)
+    }
+}
+
+/// Parameters of candidate detection.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CandidateParams {
+    /// Window W in frames (≥ 1).
+    pub window: usize,
+    /// Threshold on `D` (fractions of rest height).
+    pub threshold: f32,
+    /// Neighbourhood radius `r` of the local-minimum test (≥ 1).
+    pub radius: usize,
+}
+
+/// Whether cell `(u, v)` of a row-major `rows × cols` grid is a local minimum of its
+/// `±radius` neighbourhood, ties broken by `(u, v)` order.
+#[inline]
+fn is_local_min<T: PartialOrd + Copy>(
+    grid: &[T],
+    rows: usize,
+    cols: usize,
+    u: usize,
+    v: usize,
+    radius: usize,
+) -> bool {
+    let at = |x: usize, y: usize| grid[x * cols + y];
+    let centre = at(u, v);
+    // A smaller (or earlier equal) neighbour disqualifies the cell. Checking the ring at
+    // distance 1 first lets almost every non-minimum exit after a few comparisons.
+    let beats = |x: usize, y: usize| {
+        let n = at(x, y);
+        n < centre || (n == centre && (x, y) < (u, v))
+    };
+    for ring in 1..=radius {
+        let (x0, x1) = (u.saturating_sub(ring), (u + ring).min(rows - 1));
+        let (y0, y1) = (v.saturating_sub(ring), (v + ring).min(cols - 1));
+        for x in x0..=x1 {
+            let on_edge_row = x + ring == u || x == u + ring;
+            if on_edge_row {
+                if (y0..=y1).any(|y| beats(x, y)) {
+                    return false;
+                }
+            } else {
+                if v >= ring && beats(x, v - ring) {
+                    return false;
+                }
+                if v + ring < cols && beats(x, v + ring) {
+                    return false;
+                }
+            }
+        }
+    }
+    true
+}
+
+/// One unit of work of the fast path: a tile of one clip pair of one part.
+#[derive(Clone, Copy, Debug)]
+struct Task {
+    part: usize,
+    a: usize,
+    b: usize,
+    i0: usize,
+    i1: usize,
+    j0: usize,
+    j1: usize,
+}
+
+fn plan(features: &[&PartFeatures], params: &CandidateParams) -> Vec<Task> {
+    let w = params.window;
+    let mut tasks = Vec::new();
+    for (part, f) in features.iter().enumerate() {
+        let clips = f.clip_count();
+        for a in 0..clips {
+            let ma = window_count(f.clip_frames(a), w);
+            for b in a..clips {
+                let mb = window_count(f.clip_frames(b), w);
+                for i0 in (0..ma).step_by(TILE) {
+                    let i1 = (i0 + TILE).min(ma);
+                    for j0 in (0..mb).step_by(TILE) {
+                        let j1 = (j0 + TILE).min(mb);
+                        // Within one clip only j ≥ i + W counts; skip tiles with no such cell.
+                        if a == b && j1 <= i0 + w {
+                            continue;
+                        }
+                        tasks.push(Task { part, a, b, i0, i1, j0, j1 });
+                    }
+                }
+            }
+        }
+    }
+    tasks
+}
+
+/// Candidates of every part, fast path: tiles of every clip pair of every part in parallel
+/// (rayon), each tile with a halo of `radius` cells so that minima at tile borders see their
+/// whole neighbourhood. `progress(done, total)` is called after each tile. Result: one sorted
+/// list per part.
+#[must_use]
+pub fn find(
+    features: &[&PartFeatures],
+    params: &CandidateParams,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Vec<Vec<Candidate>> {
+    let prepared: Vec<Prepared> = features.par_iter().map(|f| Prepared::new(f)).collect();
+    let tasks = plan(features, params);
+    let total = tasks.len();
+    let done = AtomicUsize::new(0);
+    let found: Vec<(usize, Vec<Candidate>)> = tasks
+        .par_iter()
+        .map_init(Scratch::default, |scratch, task| {
+            let out = tile_candidates(features[task.part], &prepared[task.part], task, params, scratch);
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            (task.part, out)
+        })
+        .collect();
+    let mut per_part = vec![Vec::new(); features.len()];
+    for (part, list) in found {
+        per_part[part].extend(list);
+    }
+    for list in &mut per_part {
+        list.sort_by_key(Candidate::key);
+    }
+    per_part
+}
+
+fn tile_candidates(
+    f: &PartFeatures,
+    p: &Prepared,
+    t: &Task,
+    params: &CandidateParams,
+    scratch: &mut Scratch,
+) -> Vec<Candidate> {
+    let (w, r) = (params.window, params.radius);
+    let ma = window_count(p.clip_frames(t.a), w);
+    let mb = window_count(p.clip_frames(t.b), w);
+    let (ie0, ie1) = (t.i0.saturating_sub(r), (t.i1 + r).min(ma));
+    let (je0, je1) = (t.j0.saturating_sub(r), (t.j1 + r).min(mb));
+    let (rows, cols) = (ie1 - ie0, je1 - je0);
+    let sums = window_sums_tile(p, t.a, ie0..ie1, t.b, je0..je1, w, scratch);
+    let limit = params.threshold * params.threshold * w as f32;
+    let mut out = Vec::new();
+    for i in t.i0..t.i1 {
+        let u = i - ie0;
+        let j_start = if t.a == t.b { t.j0.max(i + w) } else { t.j0 };
+        for j in j_start..t.j1 {
+            let v = j - je0;
+            if sums[u * cols + v] < limit && is_local_min(sums, rows, cols, u, v, r) {
+                out.push(Candidate {
+                    a: t.a as u32,
+                    i: i as u32,
+                    b: t.b as u32,
+                    j: j as u32,
+                    distance: f.window_distance(t.a, i, t.b, j, w) as f32,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Candidates of every part through the reference path: the whole grid of every clip pair by
+/// direct summation ([`reference::window_sums_grid`]), then the same minimum rule. O(N² · W ·
+/// dim) time and O(N²) memory per clip pair: for tests and benches only.
+#[must_use]
+pub fn find_reference(features: &[&PartFeatures], params: &CandidateParams) -> Vec<Vec<Candidate>> {
+    let w = params.window;
+    let limit = f64::from(params.threshold).powi(2) * w as f64;
+    features
+        .iter()
+        .map(|f| {
+            let mut out = Vec::new();
+            for a in 0..f.clip_count() {
+                for b in a..f.clip_count() {
+                    let (ma, mb) = (window_count(f.clip_frames(a), w), window_count(f.clip_frames(b), w));
+                    if ma == 0 || mb == 0 {
+                        continue;
+                    }
+                    let grid = reference::window_sums_grid(f, a, b, w);
+                    for i in 0..ma {
+                        let j_start = if a == b { i + w } else { 0 };
+                        for j in j_start..mb {
+                            if grid[i * mb + j] < limit && is_local_min(&grid, ma, mb, i, j, params.radius) {
+                                out.push(Candidate {
+                                    a: a as u32,
+                                    i: i as u32,
+                                    b: b as u32,
+                                    j: j as u32,
+                                    distance: (grid[i * mb + j] / w as f64).sqrt() as f32,
+                                });
+                            }
+                        }
+                    }
+                }
+            }
+            out.sort_by_key(Candidate::key);
+            out
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A grid with known minima: a bowl of value (x−3)² + (y−4)² plus a separate dip at (8, 1),
+    /// and a flat plateau row.
+    #[test]
+    fn local_minimum_rule() {
+        let (rows, cols) = (10, 9);
+        let mut g = vec![0.0f64; rows * cols];
+        for x in 0..rows {
+            for y in 0..cols {
+                g[x * cols + y] = ((x as f64 - 3.0).powi(2) + (y as f64 - 4.0).powi(2)).min(20.0);
+            }
+        }
+        g[8 * cols + 1] = 1.0;
+        let minima = |r: usize| -> Vec<(usize, usize)> {
+            (0..rows)
+                .flat_map(|x| (0..cols).map(move |y| (x, y)))
+                .filter(|&(x, y)| is_local_min(&g, rows, cols, x, y, r))
+                .collect()
+        };
+        assert_eq!(minima(1), vec![(3, 4), (8, 1)]);
+        // Radius 5 reaches from (8,1) to the bowl, whose centre (0) is smaller.
+        assert_eq!(minima(5), vec![(3, 4)]);
+        // A flat grid: ties go to the earliest cell, so a plateau gives exactly one minimum.
+        let flat = vec![1.0f32; 4 * 4];
+        let m: Vec<_> = (0..4)
+            .flat_map(|x| (0..4).map(move |y| (x, y)))
+            .filter(|&(x, y)| is_local_min(&flat, 4, 4, x, y, 1))
+            .collect();
+        assert_eq!(m, vec![(0, 0)]);
+    }
+}

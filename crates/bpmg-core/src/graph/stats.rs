@@ -1,0 +1,136 @@
+//! Build statistics: what pruning kept and cut per part, transitions per behaviour pair, and the
+//! connectivity summary of a graph set (a table for the CLI).
+
+use std::fmt::Write as _;
+
+use super::{ClipInfo, GraphSet, PartStats, Transition};
+
+/// Statistics of one part. `transitions` may include edges outside the component; only those
+/// with both ends in it count as kept. Candidate counts are directed transitions before pruning.
+pub(crate) fn part_stats(
+    part: &str,
+    clips: &[ClipInfo],
+    behaviours: usize,
+    in_component: &[bool],
+    transitions: &[Transition],
+    candidates_part: usize,
+    candidates_whole_body: usize,
+) -> PartStats {
+    let mut offsets = Vec::with_capacity(clips.len() + 1);
+    offsets.push(0usize);
+    for c in clips {
+        offsets.push(offsets[offsets.len() - 1] + c.frames as usize);
+    }
+    let node = |clip: u32, frame: u32| offsets[clip as usize] + frame as usize;
+    let behaviour_of = |clip: u32| clips[clip as usize].behaviour_index as usize;
+    let mut by_behaviour = vec![vec![0usize; behaviours]; behaviours];
+    let mut kept = 0;
+    for t in transitions {
+        if in_component[node(t.from_clip, t.from_frame)] && in_component[node(t.to_clip, t.to_frame)] {
+            kept += 1;
+            let (from, to) = (behaviour_of(t.from_clip), behaviour_of(t.to_clip));
+            if from < behaviours && to < behaviours {
+                by_behaviour[from][to] += 1;
+            }
+        }
+    }
+    let mut frames_in = vec![0usize; behaviours];
+    let mut frames_all = vec![0usize; behaviours];
+    for (c, info) in clips.iter().enumerate() {
+        let b = info.behaviour_index as usize;
+        if b < behaviours {
+            frames_all[b] += info.frames as usize;
+            frames_in[b] += in_component[offsets[c]..offsets[c + 1]].iter().filter(|&&k| k).count();
+        }
+    }
+    PartStats {
+        part: part.to_owned(),
+        frames_total: in_component.len(),
+        frames_kept: in_component.iter().filter(|&&k| k).count(),
+        candidates_part,
+        candidates_whole_body,
+        transitions_kept: kept,
+        transitions_by_behaviour: by_behaviour,
+        behaviour_fraction_kept: frames_in
+            .iter()
+            .zip(&frames_all)
+            .map(|(&i, &a)| if a == 0 { 0.0 } else { i as f32 / a as f32 })
+            .collect(),
+    }
+}
+
+impl GraphSet {
+    /// The statistics as a plain-text table: one row per part (frames kept and cut, candidates
+    /// own and whole-body, transitions kept, fraction of each behaviour's frames kept), then the
+    /// transitions per behaviour pair of every part, then the connected behaviours.
+    #[must_use]
+    pub fn stats_table(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "threshold {} · window {} frames · {} fps · {} clips · {} frames · whole-body union {}",
+            self.config.threshold,
+            self.config.window,
+            self.config.fps,
+            self.clips.len(),
+            self.clips.iter().map(|c| c.frames as usize).sum::<usize>(),
+            if self.config.include_whole_body && self.graphs.len() > 1 { "on" } else { "off" },
+        );
+        let _ = write!(
+            s,
+            "{:<12} {:>8} {:>8} {:>10} {:>10} {:>8}",
+            "part", "kept", "cut", "cand.own", "cand.wb", "edges"
+        );
+        for b in &self.behaviours {
+            let _ = write!(s, " {:>10}", truncate(b, 10));
+        }
+        s.push('\n');
+        for g in &self.graphs {
+            let st = &g.stats;
+            let _ = write!(
+                s,
+                "{:<12} {:>8} {:>8} {:>10} {:>10} {:>8}",
+                truncate(&st.part, 12),
+                st.frames_kept,
+                st.frames_total - st.frames_kept,
+                st.candidates_part,
+                st.candidates_whole_body,
+                st.transitions_kept
+            );
+            for f in &st.behaviour_fraction_kept {
+                let _ = write!(s, " {:>9.1}%", 100.0 * f);
+            }
+            s.push('\n');
+        }
+        for g in &self.graphs {
+            let _ = writeln!(s, "transitions of {} (from \\ to):", g.part);
+            let _ = write!(s, "  {:<12}", "");
+            for b in &self.behaviours {
+                let _ = write!(s, " {:>10}", truncate(b, 10));
+            }
+            s.push('\n');
+            for (from, row) in g.stats.transitions_by_behaviour.iter().enumerate() {
+                let name = self.behaviours.get(from).map_or("?", String::as_str);
+                let _ = write!(s, "  {:<12}", truncate(name, 12));
+                for n in row {
+                    let _ = write!(s, " {n:>10}");
+                }
+                s.push('\n');
+            }
+        }
+        let connected = self.connected_behaviours();
+        let names: Vec<&str> = connected.iter().map(|&b| self.behaviours[b].as_str()).collect();
+        let _ = writeln!(
+            s,
+            "connected behaviours: {} of {} ({})",
+            connected.len(),
+            self.behaviours.len(),
+            names.join(", ")
+        );
+        s
+    }
+}
+
+fn truncate(s: &str, n: usize) -> String {
+    s.chars().take(n).collect()
+}
