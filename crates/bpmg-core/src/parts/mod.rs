@@ -7,6 +7,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::skeleton::Skeleton;
 
+mod config;
+mod names;
+
+pub use config::{PartConfig, SegmentationConfig};
+
 /// Name of the lower-body part of the paper's segmentation.
 pub const LOWER_BODY: &str = "lower_body";
 /// Name of the trunk part.
@@ -97,12 +102,25 @@ pub enum SegmentationError {
         /// What is wrong.
         message: String,
     },
+    /// A configuration file has a syntax error or does not match the config's shape.
+    #[error("{path}:{line}:{column}: {message}")]
+    ConfigSyntax {
+        /// The file.
+        path: String,
+        /// One-based line (0 when unknown).
+        line: usize,
+        /// One-based column (0 when unknown).
+        column: usize,
+        /// What is wrong.
+        message: String,
+    },
 }
 
 impl Segmentation {
     /// Checks that `parts` covers every joint of `skeleton` exactly once.
     pub fn new(skeleton: &Skeleton, mut parts: Vec<Part>) -> Result<Self, SegmentationError> {
         let mut joint_part = vec![usize::MAX; skeleton.len()];
+        let names_before: Vec<String> = parts.iter().map(|p| p.name.clone()).collect();
         for (p, part) in parts.iter_mut().enumerate() {
             if part.joints.is_empty() {
                 return Err(SegmentationError::BadPart {
@@ -121,9 +139,15 @@ impl Segmentation {
                     });
                 }
                 if joint_part[j] != usize::MAX {
+                    // Parts before `p` are final, so the earlier owner can be named.
+                    let first = if joint_part[j] == p {
+                        part.name.clone()
+                    } else {
+                        names_before[joint_part[j]].clone()
+                    };
                     return Err(SegmentationError::Overlap {
                         joint: skeleton.joint(j).name.clone(),
-                        first: String::new(),
+                        first,
                         second: part.name.clone(),
                     });
                 }
@@ -159,8 +183,81 @@ impl Segmentation {
         if !unplaced.is_empty() {
             return Err(SegmentationError::Unplaced { joints: unplaced });
         }
-        // Fix up the overlap message's first part now that all parts are known.
         Ok(Self { parts, joint_part })
+    }
+
+    /// The paper's four parts (Fig. 1), in this order: `lower_body` (the motion root, the joints
+    /// above it and both legs), `trunk` (lower back, spine, chest, neck, head), `right_arm` and
+    /// `left_arm` (each from the clavicle or shoulder down to the fingers).
+    ///
+    /// The split is read from joint names — CMU (`LHipJoint`, `LowerBack`, `RightShoulder`),
+    /// Mixamo (`mixamorig:LeftArm`; any `prefix:` is dropped) and common naming (`Left`/`Right`/
+    /// `L`/`R` prefixes, `_l`/`.R` suffixes; spine, chest, neck, head, clavicle, shoulder, arm,
+    /// hand, finger, thigh, shin, knee, foot, toe …) — and from the hierarchy: an arm or a leg is
+    /// the whole subtree below its topmost arm or leg joint, and a joint whose name says nothing
+    /// follows its parent. Anchors: lower body [`Anchor::Ground`], trunk [`Anchor::Root`], each
+    /// arm the joint it hangs from. Feature joints are [`default_feature_joints`], or all of a
+    /// part's joints where that would leave none.
+    ///
+    /// # Errors
+    /// [`SegmentationError::Unplaced`] listing the joints the names do not place, or
+    /// [`SegmentationError::BadPart`] naming a part with no joints (no legs, no trunk, an arm
+    /// missing).
+    pub fn paper(skeleton: &Skeleton) -> Result<Self, SegmentationError> {
+        use names::{Region, Side};
+        let regions = names::regions(skeleton);
+        let unplaced: Vec<String> = (0..skeleton.len())
+            .filter(|&j| regions[j] == Region::Unplaced)
+            .map(|j| skeleton.joint(j).name.clone())
+            .collect();
+        if !unplaced.is_empty() {
+            return Err(SegmentationError::Unplaced { joints: unplaced });
+        }
+        let select = |f: &dyn Fn(Region) -> bool| -> Vec<usize> {
+            (0..skeleton.len()).filter(|&j| f(regions[j])).collect()
+        };
+        let lower = select(&|r| matches!(r, Region::Root | Region::Leg));
+        let trunk = select(&|r| r == Region::Trunk);
+        let right = select(&|r| r == Region::Arm(Side::Right));
+        let left = select(&|r| r == Region::Arm(Side::Left));
+        let missing = |part: &str, what: &str| SegmentationError::BadPart {
+            part: part.to_owned(),
+            reason: format!("no joint is named like {what}"),
+        };
+        if !regions.contains(&Region::Leg) {
+            return Err(missing(LOWER_BODY, "a leg (hip joint, thigh, upleg, knee, foot …)"));
+        }
+        if trunk.is_empty() {
+            return Err(missing(TRUNK, "a spine, chest, neck or head joint"));
+        }
+        if right.is_empty() {
+            return Err(missing(RIGHT_ARM, "a right clavicle, shoulder, arm or hand"));
+        }
+        if left.is_empty() {
+            return Err(missing(LEFT_ARM, "a left clavicle, shoulder, arm or hand"));
+        }
+        // An arm hangs from the parent of its topmost joint (joints are in topological order,
+        // so the first one is the topmost); an arm joint always has a parent.
+        let arm_anchor =
+            |arm: &[usize]| Anchor::Joint(arm.first().and_then(|&j| skeleton.parent(j)).unwrap_or(0));
+        let part = |name: &str, joints: Vec<usize>, anchor: Anchor| {
+            let mut feature_joints = default_feature_joints(skeleton, &joints);
+            if feature_joints.is_empty() {
+                feature_joints.clone_from(&joints);
+            }
+            Part { name: name.to_owned(), joints, feature_joints, anchor }
+        };
+        let right_anchor = arm_anchor(&right);
+        let left_anchor = arm_anchor(&left);
+        Self::new(
+            skeleton,
+            vec![
+                part(LOWER_BODY, lower, Anchor::Ground),
+                part(TRUNK, trunk, Anchor::Root),
+                part(RIGHT_ARM, right, right_anchor),
+                part(LEFT_ARM, left, left_anchor),
+            ],
+        )
     }
 
     /// One part holding every joint, anchored on the ground frame: the standard motion graph.
