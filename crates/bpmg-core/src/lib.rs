@@ -23,6 +23,7 @@ pub mod io;
 pub mod limits;
 pub mod motion;
 pub mod parts;
+pub mod search;
 pub mod skeleton;
 #[doc(hidden)]
 pub mod testing;

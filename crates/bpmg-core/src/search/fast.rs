@@ -1,0 +1,554 @@
+//! The fast search: per part and departure frame one breadth-first search over the unit-cost
+//! graph (bounded by the horizon), giving every way into the target clips; then, per target clip,
+//! a sweep over the synchronisation frame `s` and the earliest departure of the window, with the
+//! feasible transition times of each part kept in a bit set.
+
+// Loops index several per-part tables at once.
+#![allow(clippy::needless_range_loop)]
+
+use crate::graph::{GraphSet, PartGraph, Transition};
+
+use super::{PartPlan, PlanCost, SearchConfig, SearchError, TransitionPlan, check_inputs, unreachable};
+
+/// One way for a part into a target clip: wait `w`, then a shortest path of `l` edges ending with
+/// a transition into `clip` at frame `j`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Opt {
+    pub(crate) clip: u32,
+    pub(crate) j: u32,
+    pub(crate) w: u32,
+    pub(crate) l: u32,
+    pub(crate) dist: f32,
+}
+
+/// What a part does in the best plan found so far.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Choice {
+    Move(Opt),
+    /// Stay from the given frame of the target clip.
+    Stay(u32),
+}
+
+const BITS: usize = (super::MAX_HORIZON as usize + 1).div_ceil(64);
+type Bits = [u64; BITS];
+
+#[inline]
+fn set_range(bits: &mut Bits, lo: u32, hi: u32) {
+    for t in lo..=hi {
+        bits[t as usize / 64] |= 1u64 << (t % 64);
+    }
+}
+
+#[inline]
+fn first_common(bits: &[Bits]) -> Option<u32> {
+    for k in 0..BITS {
+        let mut word = u64::MAX;
+        for b in bits {
+            word &= b[k];
+        }
+        if word != 0 {
+            return Some(k as u32 * 64 + word.trailing_zeros());
+        }
+    }
+    None
+}
+
+/// Reusable scratch for the fast search. Create one per thread (or per character) and plan many
+/// requests with it: after the first few requests it no longer allocates.
+#[derive(Clone, Debug, Default)]
+pub struct Planner {
+    /// Per part: the options toward the current target behaviour, sorted by (clip, j, w).
+    opts: Vec<Vec<Opt>>,
+    /// Per part: the frame it may stay at, when its clip is of the target behaviour.
+    stay: Vec<Option<(u32, u32)>>,
+    /// Per part, per node: last frame of the successor run the node lies on.
+    run_end: Vec<Vec<u32>>,
+    /// Per part: the node count the tables were made for (to notice another graph set).
+    nodes: Vec<usize>,
+    stamp: Vec<u32>,
+    generation: u32,
+    depth: Vec<u32>,
+    dsum: Vec<f32>,
+    via: Vec<Option<Transition>>,
+    queue: Vec<u32>,
+    bits: Vec<Bits>,
+    wvals: Vec<u32>,
+    cursors: Vec<(usize, u32)>,
+    choice: Vec<Choice>,
+    best_choice: Vec<Choice>,
+}
+
+impl Planner {
+    /// Scratch sized for `graphs`.
+    #[must_use]
+    pub fn new(graphs: &GraphSet) -> Self {
+        let mut p = Self::default();
+        p.prepare(graphs);
+        p
+    }
+
+    fn prepare(&mut self, graphs: &GraphSet) {
+        let same = self.nodes.len() == graphs.graphs.len()
+            && self.nodes.iter().zip(&graphs.graphs).all(|(&n, g)| n == g.node_count());
+        if same {
+            return;
+        }
+        let parts = graphs.graphs.len();
+        self.nodes = graphs.graphs.iter().map(PartGraph::node_count).collect();
+        self.run_end = graphs.graphs.iter().map(run_ends).collect();
+        let max_nodes = self.nodes.iter().copied().max().unwrap_or(0);
+        self.stamp = vec![0; max_nodes];
+        self.generation = 0;
+        self.depth = vec![0; max_nodes];
+        self.dsum = vec![0.0; max_nodes];
+        self.via = vec![None; max_nodes];
+        self.queue = Vec::with_capacity(max_nodes);
+        self.opts = (0..parts).map(|_| Vec::with_capacity(1024)).collect();
+        self.stay = vec![None; parts];
+        self.bits = vec![[0; BITS]; parts];
+        self.wvals = Vec::with_capacity(256);
+        self.cursors = Vec::with_capacity(parts);
+        self.choice = Vec::with_capacity(parts);
+        self.best_choice = Vec::with_capacity(parts);
+    }
+
+    /// Plans from the parts' cursors into `out` (its buffers are reused, so a warmed-up planner
+    /// and plan do not allocate). See [`super::plan`].
+    pub fn plan_into(
+        &mut self,
+        graphs: &GraphSet,
+        cursors: &[(usize, u32)],
+        target_behaviour: usize,
+        config: &SearchConfig,
+        out: &mut TransitionPlan,
+    ) -> Result<PlanCost, SearchError> {
+        let cost = self.search(graphs, cursors, target_behaviour, config)?;
+        out.target_behaviour = target_behaviour as u32;
+        out.target_clip = cost.target_clip;
+        out.sync_frame = cost.sync_frame;
+        out.time = cost.time;
+        out.response = cost.response;
+        out.parts.resize_with(graphs.graphs.len(), PartPlan::default);
+        for p in 0..graphs.graphs.len() {
+            let choice = self.best_choice[p];
+            let (clip, frame) = cursors[p];
+            let pp = &mut out.parts[p];
+            pp.part = p as u32;
+            pp.start_clip = clip as u32;
+            pp.start_frame = frame;
+            pp.path.clear();
+            match choice {
+                Choice::Stay(f) => {
+                    pp.stays = true;
+                    pp.wait = 0;
+                    pp.origin_frame = f;
+                    pp.length = cost.sync_frame - f;
+                    pp.end_frame = cost.sync_frame;
+                    pp.distance = 0.0;
+                }
+                Choice::Move(o) => {
+                    pp.stays = false;
+                    pp.wait = o.w;
+                    pp.origin_frame = frame + o.w;
+                    pp.length = o.l;
+                    pp.end_frame = o.j;
+                    pp.distance = o.dist;
+                    self.reconstruct(
+                        &graphs.graphs[p],
+                        cursors[p],
+                        o,
+                        graphs,
+                        target_behaviour,
+                        config,
+                        &mut pp.path,
+                    );
+                }
+            }
+            pp.scaled_length = cost.time - pp.wait - (cost.sync_frame - pp.end_frame);
+        }
+        Ok(cost)
+    }
+
+    /// The cost of the best plan without building it.
+    pub fn evaluate(
+        &mut self,
+        graphs: &GraphSet,
+        cursors: &[(usize, u32)],
+        target_behaviour: usize,
+        config: &SearchConfig,
+    ) -> Result<PlanCost, SearchError> {
+        self.search(graphs, cursors, target_behaviour, config)
+    }
+
+    /// The cost of a whole-body request (every part at `(clip, frame)`).
+    pub fn evaluate_whole_body(
+        &mut self,
+        graphs: &GraphSet,
+        clip: usize,
+        frame: u32,
+        target_behaviour: usize,
+        config: &SearchConfig,
+    ) -> Result<PlanCost, SearchError> {
+        let mut cursors = std::mem::take(&mut self.cursors);
+        cursors.clear();
+        cursors.resize(graphs.graphs.len(), (clip, frame));
+        let r = self.search(graphs, &cursors, target_behaviour, config);
+        self.cursors = cursors;
+        r
+    }
+
+    fn search(
+        &mut self,
+        graphs: &GraphSet,
+        cursors: &[(usize, u32)],
+        target: usize,
+        config: &SearchConfig,
+    ) -> Result<PlanCost, SearchError> {
+        check_inputs(graphs, cursors, target, config)?;
+        self.prepare(graphs);
+        let is_target = |clip: u32| graphs.clips[clip as usize].behaviour_index as usize == target;
+        for (p, g) in graphs.graphs.iter().enumerate() {
+            let (clip, frame) = cursors[p];
+            self.stay[p] = (config.allow_stay && is_target(clip as u32)).then_some((clip as u32, frame));
+            let mut opts = std::mem::take(&mut self.opts[p]);
+            opts.clear();
+            self.collect_options(g, cursors[p], &is_target, config, &mut opts);
+            opts.sort_unstable_by(|a, b| {
+                (a.clip, a.j, a.w, a.l).cmp(&(b.clip, b.j, b.w, b.l)).then(a.dist.total_cmp(&b.dist))
+            });
+            opts.dedup_by(|b, a| (a.clip, a.j, a.w) == (b.clip, b.j, b.w));
+            self.opts[p] = opts;
+        }
+        let mut best: Option<PlanCost> = None;
+        for (c, info) in graphs.clips.iter().enumerate() {
+            if info.behaviour_index as usize == target {
+                self.sweep_clip(graphs, c as u32, config, &mut best);
+            }
+        }
+        best.ok_or_else(|| unreachable(graphs, target, config))
+    }
+
+    /// Every option of one part: for each departure frame on its current run, a BFS from the
+    /// transitions leaving it.
+    fn collect_options(
+        &mut self,
+        g: &PartGraph,
+        (clip, frame): (usize, u32),
+        is_target: &dyn Fn(u32) -> bool,
+        config: &SearchConfig,
+        opts: &mut Vec<Opt>,
+    ) {
+        let mut w = 0u32;
+        loop {
+            let i = frame + w;
+            let l_max = config.max_length_after(w);
+            if l_max == 0 {
+                break;
+            }
+            if !g.transitions_from(clip, i).is_empty() {
+                self.bfs(g, clip, i, l_max, |t, l, dist| {
+                    if is_target(t.to_clip) {
+                        opts.push(Opt { clip: t.to_clip, j: t.to_frame, w, l, dist });
+                    }
+                });
+            }
+            if !g.has_successor(clip, i) {
+                break;
+            }
+            w += 1;
+        }
+    }
+
+    /// Breadth-first search from the transitions leaving `(clip, i)`, up to paths of `l_max`
+    /// edges. Calls `entry(t, l, dist)` for every transition `t` that ends a path of `l` edges
+    /// (the shortest to the node it leaves, plus one) with summed distance `dist`.
+    fn bfs(
+        &mut self,
+        g: &PartGraph,
+        clip: usize,
+        i: u32,
+        l_max: u32,
+        mut entry: impl FnMut(&Transition, u32, f32),
+    ) {
+        self.generation = self.generation.wrapping_add(1);
+        if self.generation == 0 {
+            self.stamp.fill(0);
+            self.generation = 1;
+        }
+        self.queue.clear();
+        for t in g.transitions_from(clip, i) {
+            entry(t, 1, t.distance);
+            let n = g.node(t.to_clip as usize, t.to_frame);
+            self.relax(n, 1, t.distance, Some(*t));
+        }
+        let mut head = 0;
+        while head < self.queue.len() {
+            let n = self.queue[head] as usize;
+            head += 1;
+            let (d, s) = (self.depth[n], self.dsum[n]);
+            if d >= l_max {
+                continue;
+            }
+            let (c, f) = g.node_clip_frame(n);
+            if g.has_successor(c, f) {
+                self.relax(n + 1, d + 1, s, None);
+            }
+            for t in g.transitions_from(c, f) {
+                entry(t, d + 1, s + t.distance);
+                self.relax(g.node(t.to_clip as usize, t.to_frame), d + 1, s + t.distance, Some(*t));
+            }
+        }
+    }
+
+    #[inline]
+    fn relax(&mut self, n: usize, d: u32, s: f32, via: Option<Transition>) {
+        if self.stamp[n] != self.generation {
+            self.stamp[n] = self.generation;
+            self.depth[n] = d;
+            self.dsum[n] = s;
+            self.via[n] = via;
+            self.queue.push(n as u32);
+        } else if self.depth[n] == d && s < self.dsum[n] {
+            self.dsum[n] = s;
+            self.via[n] = via;
+        }
+    }
+
+    /// Rebuilds the path of option `o` of one part.
+    #[allow(clippy::too_many_arguments)]
+    fn reconstruct(
+        &mut self,
+        g: &PartGraph,
+        (clip, frame): (usize, u32),
+        o: Opt,
+        graphs: &GraphSet,
+        target: usize,
+        config: &SearchConfig,
+        path: &mut Vec<Transition>,
+    ) {
+        let _ = (graphs, target);
+        let i = frame + o.w;
+        // The last transition and the node it leaves: the best (smallest distance) among those
+        // at depth l − 1 (or the departure itself for l = 1).
+        let mut last: Option<(Option<usize>, Transition, f32)> = None;
+        let mut consider = |from: Option<usize>, t: &Transition, dist: f32| {
+            if t.to_clip == o.clip && t.to_frame == o.j && last.as_ref().is_none_or(|(_, _, d)| dist < *d) {
+                last = Some((from, *t, dist));
+            }
+        };
+        if o.l == 1 {
+            for t in g.transitions_from(clip, i) {
+                consider(None, t, t.distance);
+            }
+        } else {
+            self.bfs(g, clip, i, config.max_length_after(o.w), |_, _, _| {});
+            for &n in &self.queue {
+                let n = n as usize;
+                if self.depth[n] + 1 == o.l {
+                    let (c, f) = g.node_clip_frame(n);
+                    for t in g.transitions_from(c, f) {
+                        consider(Some(n), t, self.dsum[n] + t.distance);
+                    }
+                }
+            }
+        }
+        let Some((from, t_last, _)) = last else {
+            return;
+        };
+        path.push(t_last);
+        let mut cur = from;
+        while let Some(n) = cur {
+            match self.via[n] {
+                Some(t) => {
+                    path.push(t);
+                    cur = (self.depth[n] > 1).then(|| g.node(t.from_clip as usize, t.from_frame));
+                }
+                None => cur = Some(n - 1),
+            }
+        }
+        path.reverse();
+    }
+
+    /// Finds the best plan into clip `c`, updating `best`.
+    fn sweep_clip(&mut self, graphs: &GraphSet, c: u32, config: &SearchConfig, best: &mut Option<PlanCost>) {
+        let parts = graphs.graphs.len();
+        let frames = graphs.clips[c as usize].frames;
+        let (h, wt) = (config.horizon, config.time_window);
+        let mut ranges = [(0usize, 0usize); 64];
+        if parts > ranges.len() {
+            return;
+        }
+        for p in 0..parts {
+            let o = &self.opts[p];
+            let lo = o.partition_point(|x| x.clip < c);
+            let hi = o.partition_point(|x| x.clip <= c);
+            ranges[p] = (lo, hi);
+        }
+        for s in 0..frames {
+            // Per part: the candidate options (j within the window below s, run reaching s) and
+            // the lower bound of T over them.
+            let mut lb_all = 0u32;
+            let mut feasible = true;
+            for p in 0..parts {
+                let g = &graphs.graphs[p];
+                let run_end = &self.run_end[p];
+                let (lo, hi) = ranges[p];
+                let o = &self.opts[p][lo..hi];
+                let a = o.partition_point(|x| x.j + wt < s);
+                let b = o.partition_point(|x| x.j <= s);
+                let mut lb = u32::MAX;
+                for x in &o[a..b] {
+                    if run_end[g.node(c as usize, x.j)] >= s {
+                        lb = lb.min(x.w + config.min_scaled(x.l) + s - x.j);
+                    }
+                }
+                if let Some((sc, f)) = self.stay[p]
+                    && sc == c
+                    && f <= s
+                    && run_end[g.node(c as usize, f)] >= s
+                {
+                    lb = lb.min(config.min_scaled(s - f));
+                }
+                if lb == u32::MAX {
+                    feasible = false;
+                    break;
+                }
+                lb_all = lb_all.max(lb);
+            }
+            if !feasible || lb_all > h || best.is_some_and(|b| lb_all > b.time) {
+                continue;
+            }
+            // Earliest departure of the window: every distinct wait among the candidates.
+            self.wvals.clear();
+            for p in 0..parts {
+                let (lo, hi) = ranges[p];
+                let o = &self.opts[p][lo..hi];
+                let a = o.partition_point(|x| x.j + wt < s);
+                let b = o.partition_point(|x| x.j <= s);
+                self.wvals.extend(o[a..b].iter().map(|x| x.w));
+                if self.stay[p].is_some_and(|(sc, _)| sc == c) {
+                    self.wvals.push(0);
+                }
+            }
+            self.wvals.sort_unstable();
+            self.wvals.dedup();
+            for wi in 0..self.wvals.len() {
+                let w0 = self.wvals[wi];
+                self.try_box(graphs, c, s, w0, config, ranges[..parts].iter().copied(), best);
+            }
+        }
+    }
+
+    /// Tries the box "waits in `[w0, w0 + Wt]`, end frames in `[s − Wt, s]`, sync at `s`".
+    #[allow(clippy::too_many_arguments)]
+    fn try_box(
+        &mut self,
+        graphs: &GraphSet,
+        c: u32,
+        s: u32,
+        w0: u32,
+        config: &SearchConfig,
+        ranges: impl Iterator<Item = (usize, usize)> + Clone,
+        best: &mut Option<PlanCost>,
+    ) {
+        let (h, wt) = (config.horizon, config.time_window);
+        let parts = graphs.graphs.len();
+        let stay_ok = |p: usize, this: &Self| -> Option<u32> {
+            let (sc, f) = this.stay[p]?;
+            (sc == c && f <= s && w0 == 0 && this.run_end[p][graphs.graphs[p].node(c as usize, f)] >= s)
+                .then_some(f)
+        };
+        for (p, (lo, hi)) in ranges.clone().enumerate() {
+            let g = &graphs.graphs[p];
+            let mut bits = [0u64; BITS];
+            let o = &self.opts[p][lo..hi];
+            let a = o.partition_point(|x| x.j + wt < s);
+            let b = o.partition_point(|x| x.j <= s);
+            for x in &o[a..b] {
+                if x.w >= w0 && x.w <= w0 + wt && self.run_end[p][g.node(c as usize, x.j)] >= s {
+                    let tlo = x.w + config.min_scaled(x.l) + s - x.j;
+                    let thi = (x.w + config.max_scaled(x.l) + s - x.j).min(h);
+                    if tlo <= thi {
+                        set_range(&mut bits, tlo, thi);
+                    }
+                }
+            }
+            if let Some(f) = stay_ok(p, self) {
+                let l = s - f;
+                let (tlo, thi) = (config.min_scaled(l), config.max_scaled(l).min(h));
+                if tlo <= thi {
+                    set_range(&mut bits, tlo, thi);
+                }
+            }
+            self.bits[p] = bits;
+        }
+        let Some(t) = first_common(&self.bits[..parts]) else {
+            return;
+        };
+        if best.is_some_and(|b| t > b.time) {
+            return;
+        }
+        // Each part independently takes its earliest departure, then its smallest distance:
+        // that minimises the response, the summed waits and the summed distance at once.
+        self.choice.clear();
+        let (mut resp, mut total_w, mut dist) = (u32::MAX, 0u32, 0.0f32);
+        for (p, (lo, hi)) in ranges.enumerate() {
+            let g = &graphs.graphs[p];
+            let mut pick: Option<(u32, f32, Choice)> = None;
+            if let Some(f) = stay_ok(p, self) {
+                let l = s - f;
+                if config.min_scaled(l) <= t && t <= config.max_scaled(l) {
+                    pick = Some((0, 0.0, Choice::Stay(f)));
+                }
+            }
+            let o = &self.opts[p][lo..hi];
+            let a = o.partition_point(|x| x.j + wt < s);
+            let b = o.partition_point(|x| x.j <= s);
+            for x in &o[a..b] {
+                if x.w >= w0 && x.w <= w0 + wt && self.run_end[p][g.node(c as usize, x.j)] >= s {
+                    let tlo = x.w + config.min_scaled(x.l) + s - x.j;
+                    let thi = x.w + config.max_scaled(x.l) + s - x.j;
+                    if tlo <= t && t <= thi && pick.is_none_or(|(pw, pd, _)| (x.w, x.dist) < (pw, pd)) {
+                        pick = Some((x.w, x.dist, Choice::Move(*x)));
+                    }
+                }
+            }
+            let Some((pw, pd, ch)) = pick else {
+                return;
+            };
+            resp = resp.min(pw);
+            total_w += pw;
+            dist += pd;
+            self.choice.push(ch);
+        }
+        let cost = PlanCost {
+            time: t,
+            response: resp,
+            total_wait: total_w,
+            distance: dist,
+            target_clip: c,
+            sync_frame: s,
+        };
+        if best.is_none_or(|b| cost.better_than(&b)) {
+            *best = Some(cost);
+            std::mem::swap(&mut self.best_choice, &mut self.choice);
+        }
+    }
+}
+
+/// Per node: the last frame of the successor run it lies on (its own frame when it has no
+/// successor or is outside the component).
+pub(crate) fn run_ends(g: &PartGraph) -> Vec<u32> {
+    let mut out = vec![0u32; g.node_count()];
+    for c in 0..g.clip_count() {
+        let frames = g.clip_frames(c);
+        let mut end = frames.saturating_sub(1);
+        for f in (0..frames).rev() {
+            if !g.has_successor(c, f) {
+                end = f;
+            }
+            out[g.node(c, f)] = end;
+        }
+    }
+    out
+}

@@ -1,0 +1,431 @@
+//! The conditioned multi-part transition search (DESIGN.md "Search" and "Metrics").
+//!
+//! # The model
+//!
+//! Time is counted in frames of the graph's frame rate from the request (time 0). Every edge of
+//! a part graph costs one frame: a successor `(c, f) → (c, f + 1)` or a transition
+//! `(a, i) → (b, j + 1)`. At the request, part `p` is at node `(c_p, f_p)` (for a whole-body
+//! request every part is at `(c, f_req)`). Its plan toward behaviour `L` is:
+//!
+//! 1. **wait** `w_p` frames on its current clip (successor edges at rate 1) to the origin frame
+//!    `i_p = f_p + w_p`;
+//! 2. the **transition path**: `l_p ≥ 1` edges that start with a transition at `i_p` and end with
+//!    a transition into a clip `C` of `L` at the end frame `j_p` (the path may chain transitions
+//!    and successor runs in between). Of all such paths from `i_p` to `(C, j_p)` the shortest is
+//!    taken (ties: the smallest summed transition distance). The path is time-scaled: it plays
+//!    in `l'_p` frames at the rate `l_p / l'_p`, which must lie in `[min_rate, max_rate]`;
+//! 3. the target clip `C` from `j_p` to the synchronisation frame `s` at rate 1.
+//!
+//! Every part reaches frame `s` of `C` at the same time, the **transition time** (paper eq. 1)
+//!
+//! ```text
+//! T = w_p + l'_p + (s − j_p)        for every part p
+//! ```
+//!
+//! with `s = max(J)` at the optimum, so `T = (i_p − f_req) + l'_p + (max(J) − j_p)`. The **response**
+//! is `min_p w_p` (`min(I) − f_req` for a whole-body request): the frames until the first part
+//! starts moving. Constraints: the time window `max_p w_p − min_p w_p ≤ Wt` (departures, i.e.
+//! `max(I) − min(I)` for a whole-body request) and `max(J) − min(J) ≤ Wt`; `T ≤ horizon`; every
+//! frame a part plays lies in its graph's component.
+//!
+//! A part already playing a clip of `L` may **stay** (when [`SearchConfig::allow_stay`]): its path
+//! is its own clip's successors from `f_p` to `s` (no transition), time-scaled like a path, with
+//! `w_p = 0`, `i_p = f_p`, `l_p = s − f_p` and `j_p = s`, so eq. 1 still holds and it counts as
+//! having started at once (response 0). Only the part's own clip can be the target clip then.
+//!
+//! The plan minimises, in order: `T`; the response `min_p w_p`; the summed waits `Σ w_p` (the
+//! earliest departures); the summed transition distance.
+//!
+//! SMG is the same search on a one-part [`GraphSet`].
+//!
+//! Two implementations: [`Planner`] (fast: one breadth-first search per departure frame and
+//! part, then a sweep over synchronisation frames with bit sets of feasible `T`) and
+//! [`reference::plan_reference`] (exhaustive: exact-length dynamic programming for the paths and
+//! a brute-force product over the parts' options). Tests check that they agree.
+
+mod fast;
+pub mod reference;
+
+use serde::{Deserialize, Serialize};
+
+use crate::graph::{GraphSet, Transition};
+
+pub use fast::Planner;
+
+/// The largest [`SearchConfig::horizon`] accepted (the fast search keeps feasible times in a
+/// fixed bit set).
+pub const MAX_HORIZON: u32 = 511;
+
+/// Parameters of the search.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SearchConfig {
+    /// The time window `Wt` in frames: departures and end frames of the parts may differ by at
+    /// most this much (default 20).
+    pub time_window: u32,
+    /// Slowest playback rate of a transition path (default 0.5; in `(0, max_rate]`).
+    pub min_rate: f32,
+    /// Fastest playback rate (default 1.0: parts are only slowed down; above 1 is allowed as an
+    /// experiment).
+    pub max_rate: f32,
+    /// The most frames a plan may take (`T ≤ horizon`, default 180 = 3 s at 60 fps; at most
+    /// [`MAX_HORIZON`]).
+    pub horizon: u32,
+    /// Whether a part already in the target behaviour may stay in its clip (default true). The
+    /// runtime turns it off to loop inside the current behaviour.
+    pub allow_stay: bool,
+}
+
+impl Default for SearchConfig {
+    fn default() -> Self {
+        Self { time_window: 20, min_rate: 0.5, max_rate: 1.0, horizon: 180, allow_stay: true }
+    }
+}
+
+impl SearchConfig {
+    /// Checks the ranges documented on the fields.
+    pub fn validate(&self) -> Result<(), SearchError> {
+        let bad = |reason: String| Err(SearchError::BadConfig { reason });
+        if !(self.min_rate.is_finite() && self.min_rate > 0.0) {
+            return bad(format!("min_rate {} must be a positive number", self.min_rate));
+        }
+        if !(self.max_rate.is_finite() && self.max_rate >= self.min_rate) {
+            return bad(format!("max_rate {} must be at least min_rate {}", self.max_rate, self.min_rate));
+        }
+        if self.horizon == 0 || self.horizon > MAX_HORIZON {
+            return bad(format!("horizon {} must be in 1..={MAX_HORIZON}", self.horizon));
+        }
+        Ok(())
+    }
+
+    /// Fewest frames a path of `l` edges can take (`⌈l / max_rate⌉`).
+    #[inline]
+    #[must_use]
+    pub(crate) fn min_scaled(&self, l: u32) -> u32 {
+        (f64::from(l) / f64::from(self.max_rate) - 1e-9).ceil().max(0.0) as u32
+    }
+
+    /// Most frames a path of `l` edges can take (`⌊l / min_rate⌋`).
+    #[inline]
+    #[must_use]
+    pub(crate) fn max_scaled(&self, l: u32) -> u32 {
+        (f64::from(l) / f64::from(self.min_rate) + 1e-9).floor() as u32
+    }
+
+    /// Longest path that still fits in the horizon after waiting `w` frames.
+    #[inline]
+    #[must_use]
+    pub(crate) fn max_length_after(&self, w: u32) -> u32 {
+        let budget = self.horizon.saturating_sub(w);
+        let mut l = (f64::from(budget) * f64::from(self.max_rate) + 1e-9).floor() as u32;
+        while l > 0 && self.min_scaled(l) > budget {
+            l -= 1;
+        }
+        l
+    }
+}
+
+/// Why no plan was made.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SearchError {
+    /// The configuration is out of range.
+    #[error("invalid search configuration: {reason}")]
+    BadConfig {
+        /// What is wrong.
+        reason: String,
+    },
+    /// One cursor per part is needed.
+    #[error("{got} cursors given for {expected} parts")]
+    PartCount {
+        /// Parts in the graph set.
+        expected: usize,
+        /// Cursors given.
+        got: usize,
+    },
+    /// The target behaviour index is out of range.
+    #[error("behaviour {index} does not exist (the graph set has {count})")]
+    UnknownBehaviour {
+        /// The index given.
+        index: usize,
+        /// Behaviours in the set.
+        count: usize,
+    },
+    /// A part's cursor is not a node of its graph's component.
+    #[error("part `{part}` is at clip {clip} frame {frame}, which is not in its graph")]
+    NotInGraph {
+        /// Part name.
+        part: String,
+        /// Clip index.
+        clip: usize,
+        /// Frame.
+        frame: u32,
+    },
+    /// No plan reaches the behaviour within the horizon and the time window.
+    #[error("behaviour `{behaviour}` cannot be reached within {horizon} frames")]
+    Unreachable {
+        /// Behaviour name.
+        behaviour: String,
+        /// The horizon searched.
+        horizon: u32,
+    },
+}
+
+/// One part's share of a [`TransitionPlan`].
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PartPlan {
+    /// Part index (into [`GraphSet::graphs`]).
+    pub part: u32,
+    /// Clip the part was playing at the request.
+    pub start_clip: u32,
+    /// Frame the part was at when the request was planned.
+    pub start_frame: u32,
+    /// Frames waited on the start clip before the path starts (`i_p − f_p`).
+    pub wait: u32,
+    /// The origin frame `i_p` in the start clip, where the first transition leaves.
+    pub origin_frame: u32,
+    /// The transition edges of the path, in order; between two of them the part plays successor
+    /// frames of the clip it is in. Empty when the part stays.
+    pub path: Vec<Transition>,
+    /// `l_p`: edges of the path (transitions plus successors between them).
+    pub length: u32,
+    /// `l'_p`: frames the path takes after time scaling.
+    pub scaled_length: u32,
+    /// `j_p`: the frame of the target clip the path ends at.
+    pub end_frame: u32,
+    /// Summed window distance of the path's transitions.
+    pub distance: f32,
+    /// Whether the part stays in its own clip (no transition).
+    pub stays: bool,
+}
+
+impl PartPlan {
+    /// Playback rate of the path, `l_p / l'_p` (1 for an empty path).
+    #[must_use]
+    pub fn rate(&self) -> f32 {
+        if self.scaled_length == 0 { 1.0 } else { self.length as f32 / self.scaled_length as f32 }
+    }
+
+    /// Frame of the target clip this part is at when `T` frames have passed.
+    #[must_use]
+    pub fn arrival_offset(&self) -> u32 {
+        self.wait + self.scaled_length
+    }
+}
+
+/// The result of a search: every part's path into the target clip and the shared timing.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TransitionPlan {
+    /// Target behaviour index.
+    pub target_behaviour: u32,
+    /// The target clip every part lands in.
+    pub target_clip: u32,
+    /// The synchronisation frame `s` of the target clip.
+    pub sync_frame: u32,
+    /// `T`: frames from the request until every part plays frame `s` of the target clip.
+    pub time: u32,
+    /// Frames from the request until the first part starts (`min(I) − f_req`).
+    pub response: u32,
+    /// One entry per part, in part order.
+    pub parts: Vec<PartPlan>,
+}
+
+impl TransitionPlan {
+    /// Summed transition distance over all parts.
+    #[must_use]
+    pub fn distance(&self) -> f32 {
+        self.parts.iter().map(|p| p.distance).sum()
+    }
+
+    /// The plan's cost summary.
+    #[must_use]
+    pub fn cost(&self) -> PlanCost {
+        PlanCost {
+            time: self.time,
+            response: self.response,
+            total_wait: self.parts.iter().map(|p| p.wait).sum(),
+            distance: self.distance(),
+            target_clip: self.target_clip,
+            sync_frame: self.sync_frame,
+        }
+    }
+
+    /// Checks every invariant of the model against `graphs`: paths follow real edges inside
+    /// each part's component, the lengths and rates add up to `T` for every part, the windows
+    /// hold, and the response is the earliest wait. Returns the first violation as a sentence.
+    pub fn check(&self, graphs: &GraphSet, config: &SearchConfig) -> Result<(), String> {
+        if self.parts.len() != graphs.graphs.len() {
+            return Err(format!("{} part plans for {} parts", self.parts.len(), graphs.graphs.len()));
+        }
+        let (c, s) = (self.target_clip as usize, self.sync_frame);
+        if graphs.clips.get(c).map(|i| i.behaviour_index) != Some(self.target_behaviour) {
+            return Err("target clip is not of the target behaviour".into());
+        }
+        for pp in &self.parts {
+            let g = &graphs.graphs[pp.part as usize];
+            let name = &g.part;
+            if pp.wait + pp.scaled_length + (s - pp.end_frame.min(s)) != self.time || pp.end_frame > s {
+                return Err(format!("part {name} does not reach frame {s} at T = {}", self.time));
+            }
+            let (mut clip, mut frame) = (pp.start_clip as usize, pp.start_frame);
+            for _ in 0..pp.wait {
+                if !g.has_successor(clip, frame) {
+                    return Err(format!("part {name} waits past the end of its run"));
+                }
+                frame += 1;
+            }
+            if frame != pp.origin_frame {
+                return Err(format!("part {name}: origin frame mismatch"));
+            }
+            let mut edges = 0u32;
+            for t in &pp.path {
+                if t.from_clip as usize != clip || t.from_frame < frame {
+                    return Err(format!("part {name}: path is not connected"));
+                }
+                while frame < t.from_frame {
+                    if !g.has_successor(clip, frame) {
+                        return Err(format!("part {name}: path leaves the component"));
+                    }
+                    frame += 1;
+                    edges += 1;
+                }
+                if !g.transitions_from(clip, frame).contains(t) {
+                    return Err(format!("part {name}: transition is not an edge of its graph"));
+                }
+                clip = t.to_clip as usize;
+                frame = t.to_frame;
+                edges += 1;
+            }
+            if pp.stays {
+                if !pp.path.is_empty() || pp.end_frame != s || clip != c {
+                    return Err(format!("part {name}: a staying part must stay in the target clip"));
+                }
+                edges = s - frame;
+            } else if pp.path.is_empty() || clip != c || frame != pp.end_frame {
+                return Err(format!("part {name}: path does not end at its end frame in the target clip"));
+            }
+            if edges != pp.length {
+                return Err(format!("part {name}: length {} but the path has {edges} edges", pp.length));
+            }
+            for f in frame..s {
+                if !g.has_successor(c, f) {
+                    return Err(format!("part {name}: target clip frames {frame}..{s} leave the component"));
+                }
+            }
+            if pp.length > 0 {
+                let r = f64::from(pp.length) / f64::from(pp.scaled_length.max(1));
+                if r < f64::from(config.min_rate) - 1e-6 || r > f64::from(config.max_rate) + 1e-6 {
+                    return Err(format!("part {name}: rate {r} outside the allowed range"));
+                }
+            } else if pp.scaled_length != 0 {
+                return Err(format!("part {name}: an empty path cannot take time"));
+            }
+        }
+        let span = |v: &mut dyn Iterator<Item = u32>| {
+            let v: Vec<u32> = v.collect();
+            v.iter().max().copied().unwrap_or(0) - v.iter().min().copied().unwrap_or(0)
+        };
+        if span(&mut self.parts.iter().map(|p| p.wait)) > config.time_window
+            || span(&mut self.parts.iter().map(|p| p.end_frame)) > config.time_window
+        {
+            return Err("the time window is violated".into());
+        }
+        if self.parts.iter().map(|p| p.wait).min() != Some(self.response) {
+            return Err("response is not the earliest departure".into());
+        }
+        if self.time > config.horizon || self.response > self.time {
+            return Err("T outside [response, horizon]".into());
+        }
+        Ok(())
+    }
+}
+
+/// The objective values of a plan, in the order the search minimises them.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlanCost {
+    /// `T` in frames.
+    pub time: u32,
+    /// Response in frames.
+    pub response: u32,
+    /// Summed waits `Σ w_p`.
+    pub total_wait: u32,
+    /// Summed transition distance.
+    pub distance: f32,
+    /// Target clip.
+    pub target_clip: u32,
+    /// Synchronisation frame.
+    pub sync_frame: u32,
+}
+
+impl PlanCost {
+    /// Whether `self` is strictly better than `other` in the search's objective order.
+    #[must_use]
+    pub fn better_than(&self, other: &PlanCost) -> bool {
+        (self.time, self.response, self.total_wait) < (other.time, other.response, other.total_wait)
+            || ((self.time, self.response, self.total_wait) == (other.time, other.response, other.total_wait)
+                && self.distance < other.distance - 1e-5)
+    }
+}
+
+/// Plans a transition from the parts' cursors (`(clip, frame)` per part, in part order) to
+/// `target_behaviour`, with the fast search. Allocates its scratch; reuse a [`Planner`] to plan
+/// many requests.
+pub fn plan(
+    graphs: &GraphSet,
+    cursors: &[(usize, u32)],
+    target_behaviour: usize,
+    config: &SearchConfig,
+) -> Result<TransitionPlan, SearchError> {
+    let mut planner = Planner::new(graphs);
+    let mut out = TransitionPlan::default();
+    planner.plan_into(graphs, cursors, target_behaviour, config, &mut out)?;
+    Ok(out)
+}
+
+/// The cost of a whole-body request: every part at `(clip, frame)`, toward `target_behaviour`.
+/// The cheap entry point for evaluations (TBF, response, LM): no paths are reconstructed.
+pub fn evaluate_whole_body(
+    planner: &mut Planner,
+    graphs: &GraphSet,
+    clip: usize,
+    frame: u32,
+    target_behaviour: usize,
+    config: &SearchConfig,
+) -> Result<PlanCost, SearchError> {
+    planner.evaluate_whole_body(graphs, clip, frame, target_behaviour, config)
+}
+
+/// Validates the inputs shared by both implementations.
+pub(crate) fn check_inputs(
+    graphs: &GraphSet,
+    cursors: &[(usize, u32)],
+    target_behaviour: usize,
+    config: &SearchConfig,
+) -> Result<(), SearchError> {
+    config.validate()?;
+    if cursors.len() != graphs.graphs.len() {
+        return Err(SearchError::PartCount { expected: graphs.graphs.len(), got: cursors.len() });
+    }
+    if target_behaviour >= graphs.behaviours.len() {
+        return Err(SearchError::UnknownBehaviour {
+            index: target_behaviour,
+            count: graphs.behaviours.len(),
+        });
+    }
+    for (g, &(clip, frame)) in graphs.graphs.iter().zip(cursors) {
+        if !g.contains(clip, frame) {
+            return Err(SearchError::NotInGraph { part: g.part.clone(), clip, frame });
+        }
+    }
+    Ok(())
+}
+
+/// The unreachable error for `target_behaviour`.
+pub(crate) fn unreachable(graphs: &GraphSet, target_behaviour: usize, config: &SearchConfig) -> SearchError {
+    SearchError::Unreachable {
+        behaviour: graphs.behaviours[target_behaviour].clone(),
+        horizon: config.horizon,
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,213 @@
+//! The exhaustive reference search, for tests: the same model as the fast [`super::Planner`],
+//! computed the slow, obvious way. Paths come from an exact-length dynamic programme over
+//! every walk (no first-discovery shortcut); plans from a brute-force product over every
+//! combination of the parts' options and every synchronisation frame, pruned only by the
+//! window and by an empty intersection of feasible times.
+
+use std::collections::BTreeMap;
+
+use crate::graph::{GraphSet, PartGraph};
+
+use super::{PlanCost, SearchConfig, SearchError, check_inputs, unreachable};
+
+/// One way of a part into a target clip, or staying (`stay_from = Some(f)`).
+#[derive(Clone, Copy, Debug)]
+struct RefOpt {
+    w: u32,
+    j: u32,
+    l: u32,
+    dist: f32,
+    stay_from: Option<u32>,
+}
+
+/// The best plan's cost by exhaustive search. Same inputs and errors as [`super::plan`].
+pub fn plan_reference(
+    graphs: &GraphSet,
+    cursors: &[(usize, u32)],
+    target_behaviour: usize,
+    config: &SearchConfig,
+) -> Result<PlanCost, SearchError> {
+    check_inputs(graphs, cursors, target_behaviour, config)?;
+    let is_target = |c: usize| graphs.clips[c].behaviour_index as usize == target_behaviour;
+    // Per part: target clip → options.
+    let per_part: Vec<BTreeMap<usize, Vec<RefOpt>>> = graphs
+        .graphs
+        .iter()
+        .zip(cursors)
+        .map(|(g, &cur)| {
+            let mut by_clip: BTreeMap<usize, Vec<RefOpt>> = BTreeMap::new();
+            for ((c, j, w), (l, dist)) in options(g, cur, &is_target, config) {
+                by_clip.entry(c).or_default().push(RefOpt { w, j, l, dist, stay_from: None });
+            }
+            if config.allow_stay && is_target(cur.0) {
+                by_clip.entry(cur.0).or_default().push(RefOpt {
+                    w: 0,
+                    j: 0,
+                    l: 0,
+                    dist: 0.0,
+                    stay_from: Some(cur.1),
+                });
+            }
+            by_clip
+        })
+        .collect();
+    let mut best: Option<PlanCost> = None;
+    for c in (0..graphs.clips.len()).filter(|&c| is_target(c)) {
+        let lists: Vec<&[RefOpt]> = match per_part.iter().map(|m| m.get(&c).map(Vec::as_slice)).collect() {
+            Some(l) => l,
+            None => continue,
+        };
+        let mut chosen = Vec::with_capacity(lists.len());
+        combine(graphs, c, config, &lists, &mut chosen, &mut best);
+    }
+    best.ok_or_else(|| unreachable(graphs, target_behaviour, config))
+}
+
+/// `(clip, j, w) → (l, dist)`: per departure wait `w`, the fewest edges (then the smallest
+/// summed distance) of any walk that starts with a transition at the departure and ends with a
+/// transition into target clip `clip` at frame `j`.
+fn options(
+    g: &PartGraph,
+    (clip, frame): (usize, u32),
+    is_target: &dyn Fn(usize) -> bool,
+    config: &SearchConfig,
+) -> BTreeMap<(usize, u32, u32), (u32, f32)> {
+    let mut out: BTreeMap<(usize, u32, u32), (u32, f32)> = BTreeMap::new();
+    let mut record = |key: (usize, u32, u32), l: u32, d: f32| {
+        let e = out.entry(key).or_insert((l, d));
+        if l < e.0 || (l == e.0 && d < e.1) {
+            *e = (l, d);
+        }
+    };
+    let n = g.node_count();
+    let mut w = 0u32;
+    loop {
+        let i = frame + w;
+        let l_max = config.max_length_after(w);
+        if l_max == 0 {
+            break;
+        }
+        // layer[k][node] = smallest summed distance of a walk of exactly k edges (k ≥ 1).
+        let mut layer = vec![f32::INFINITY; n];
+        for t in g.transitions_from(clip, i) {
+            if is_target(t.to_clip as usize) {
+                record((t.to_clip as usize, t.to_frame, w), 1, t.distance);
+            }
+            let x = g.node(t.to_clip as usize, t.to_frame);
+            layer[x] = layer[x].min(t.distance);
+        }
+        for k in 1..l_max {
+            let mut next = vec![f32::INFINITY; n];
+            let mut any = false;
+            for (x, &d) in layer.iter().enumerate() {
+                if !d.is_finite() {
+                    continue;
+                }
+                any = true;
+                let (c, f) = g.node_clip_frame(x);
+                if g.has_successor(c, f) {
+                    next[x + 1] = next[x + 1].min(d);
+                }
+                for t in g.transitions_from(c, f) {
+                    if is_target(t.to_clip as usize) {
+                        record((t.to_clip as usize, t.to_frame, w), k + 1, d + t.distance);
+                    }
+                    let y = g.node(t.to_clip as usize, t.to_frame);
+                    next[y] = next[y].min(d + t.distance);
+                }
+            }
+            if !any {
+                break;
+            }
+            layer = next;
+        }
+        if !g.has_successor(clip, i) {
+            break;
+        }
+        w += 1;
+    }
+    out
+}
+
+/// Whether every frame `from..=to` of clip `c` plays inside the part's component.
+fn run_ok(g: &PartGraph, c: usize, from: u32, to: u32) -> bool {
+    g.contains(c, from) && (from..to).all(|f| g.has_successor(c, f))
+}
+
+fn combine(
+    graphs: &GraphSet,
+    c: usize,
+    config: &SearchConfig,
+    lists: &[&[RefOpt]],
+    chosen: &mut Vec<RefOpt>,
+    best: &mut Option<PlanCost>,
+) {
+    let wt = config.time_window;
+    let p = chosen.len();
+    if p == lists.len() {
+        leaf(graphs, c, config, chosen, best);
+        return;
+    }
+    for o in lists[p] {
+        chosen.push(*o);
+        let movers = || chosen.iter().filter(|x| x.stay_from.is_none());
+        let waits = chosen.iter().map(|x| x.w);
+        let w_ok = waits.clone().max().unwrap_or(0) - waits.min().unwrap_or(0) <= wt;
+        let j_ok = movers().map(|x| x.j).max().unwrap_or(0) - movers().map(|x| x.j).min().unwrap_or(0) <= wt;
+        // Feasible T − s of the movers (the same for every s).
+        let lo = movers().map(|x| i64::from(x.w + config.min_scaled(x.l)) - i64::from(x.j)).max();
+        let hi = movers().map(|x| i64::from(x.w + config.max_scaled(x.l)) - i64::from(x.j)).min();
+        let tau_ok = match (lo, hi) {
+            (Some(lo), Some(hi)) => lo <= hi,
+            _ => true,
+        };
+        if w_ok && j_ok && tau_ok {
+            combine(graphs, c, config, lists, chosen, best);
+        }
+        chosen.pop();
+    }
+}
+
+fn leaf(graphs: &GraphSet, c: usize, config: &SearchConfig, chosen: &[RefOpt], best: &mut Option<PlanCost>) {
+    let frames = graphs.clips[c].frames;
+    let s_min = chosen.iter().map(|x| x.stay_from.unwrap_or(x.j)).max().unwrap_or(0);
+    for s in s_min..frames {
+        let mut lo = 0u32;
+        let mut hi = config.horizon;
+        let mut ok = true;
+        let (mut jmin, mut jmax) = (s, s);
+        for (p, x) in chosen.iter().enumerate() {
+            let g = &graphs.graphs[p];
+            let (tlo, thi) = match x.stay_from {
+                Some(f) => {
+                    ok &= run_ok(g, c, f, s);
+                    (config.min_scaled(s - f), config.max_scaled(s - f))
+                }
+                None => {
+                    ok &= run_ok(g, c, x.j, s);
+                    jmin = jmin.min(x.j);
+                    jmax = jmax.max(x.j);
+                    (x.w + config.min_scaled(x.l) + s - x.j, x.w + config.max_scaled(x.l) + s - x.j)
+                }
+            };
+            lo = lo.max(tlo);
+            hi = hi.min(thi);
+        }
+        // Staying parts end at s, so the end-frame window includes s.
+        let stays = chosen.iter().any(|x| x.stay_from.is_some());
+        let j_span = if stays { s - jmin } else { jmax - jmin };
+        if ok && lo <= hi && j_span <= config.time_window {
+            let cost = PlanCost {
+                time: lo,
+                response: chosen.iter().map(|x| x.w).min().unwrap_or(0),
+                total_wait: chosen.iter().map(|x| x.w).sum(),
+                distance: chosen.iter().map(|x| x.dist).sum(),
+                target_clip: c as u32,
+                sync_frame: s,
+            };
+            if best.is_none_or(|b| cost.better_than(&b)) {
+                *best = Some(cost);
+            }
+        }
+    }
+}

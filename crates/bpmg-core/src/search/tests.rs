@@ -1,0 +1,270 @@
+#![allow(clippy::unwrap_used)]
+
+use glam::Vec3;
+use proptest::prelude::*;
+
+use super::reference::plan_reference;
+use super::*;
+use crate::graph::{BuildConfig, CandidateSource, ClipInfo, PartGraph, PartStats, Transition};
+use crate::parts::{Anchor, Part, Segmentation};
+use crate::skeleton::{Joint, Skeleton};
+
+/// A graph set with `parts` parts over clips of the given (behaviour, frames), every node in
+/// the component, and per part the given transitions `(from_clip, i, to_clip, j + 1)`.
+fn graph_set(clips: &[(u32, u32)], behaviours: usize, edges: &[Vec<(u32, u32, u32, u32)>]) -> GraphSet {
+    let parts = edges.len();
+    // One joint per part plus a tip on part 0, so that the rest pose has a height.
+    let mut joints: Vec<Joint> = (0..parts)
+        .map(|k| Joint::new(format!("j{k}"), if k == 0 { None } else { Some(k - 1) }, Vec3::Y))
+        .collect();
+    joints.push(Joint::new("tip", Some(parts - 1), Vec3::Y));
+    let skeleton = Skeleton::new(joints, 0).expect("valid skeleton");
+    let seg_parts = (0..parts)
+        .map(|k| Part {
+            name: format!("p{k}"),
+            joints: if k == 0 { vec![0, parts] } else { vec![k] },
+            feature_joints: vec![k],
+            anchor: Anchor::Root,
+        })
+        .collect();
+    let segmentation = Segmentation::new(&skeleton, seg_parts).expect("valid segmentation");
+    let frames: Vec<u32> = clips.iter().map(|c| c.1).collect();
+    let total: u32 = frames.iter().sum();
+    let graphs = edges
+        .iter()
+        .enumerate()
+        .map(|(k, e)| {
+            let t = e
+                .iter()
+                .map(|&(a, i, b, j)| Transition {
+                    from_clip: a,
+                    from_frame: i,
+                    to_clip: b,
+                    to_frame: j,
+                    distance: 0.01 * (1 + (i * 7 + j * 3 + a + b) % 5) as f32,
+                    blend_frames: 4,
+                    source: CandidateSource::Part,
+                })
+                .collect();
+            PartGraph::new(format!("p{k}"), &frames, vec![true; total as usize], t, PartStats::default())
+        })
+        .collect();
+    GraphSet {
+        config: BuildConfig::default(),
+        segmentation,
+        skeleton_hash: skeleton.structure_hash(),
+        clips: clips
+            .iter()
+            .enumerate()
+            .map(|(c, &(b, f))| ClipInfo {
+                name: format!("c{c}"),
+                behaviour: format!("b{b}"),
+                behaviour_index: b,
+                frames: f,
+            })
+            .collect(),
+        behaviours: (0..behaviours).map(|b| format!("b{b}")).collect(),
+        graphs,
+    }
+}
+
+fn cfg(window: u32, horizon: u32) -> SearchConfig {
+    SearchConfig { time_window: window, horizon, ..SearchConfig::default() }
+}
+
+#[test]
+fn rejects_bad_inputs() {
+    let gs = graph_set(&[(0, 10), (1, 10)], 2, &[vec![(0, 2, 1, 3)]]);
+    let c = SearchConfig::default();
+    assert!(matches!(plan(&gs, &[], 1, &c), Err(SearchError::PartCount { expected: 1, got: 0 })));
+    assert!(matches!(plan(&gs, &[(0, 0)], 5, &c), Err(SearchError::UnknownBehaviour { .. })));
+    assert!(matches!(plan(&gs, &[(0, 10)], 1, &c), Err(SearchError::NotInGraph { .. })));
+    let bad = SearchConfig { min_rate: 0.0, ..c };
+    assert!(matches!(plan(&gs, &[(0, 0)], 1, &bad), Err(SearchError::BadConfig { .. })));
+    let bad = SearchConfig { horizon: MAX_HORIZON + 1, ..c };
+    assert!(matches!(plan(&gs, &[(0, 0)], 1, &bad), Err(SearchError::BadConfig { .. })));
+    // The only transition is at frame 2: from frame 3 on there is no way.
+    assert!(matches!(plan(&gs, &[(0, 3)], 1, &c), Err(SearchError::Unreachable { .. })));
+}
+
+#[test]
+fn single_part_counts_time_like_eq1() {
+    // Clip 0 (b0) frames 0..20; transition at i = 5 into clip 1 (b1) at j + 1 = 8.
+    let gs = graph_set(&[(0, 20), (1, 20)], 2, &[vec![(0, 5, 1, 8)]]);
+    let p = plan(&gs, &[(0, 2)], 1, &SearchConfig::default()).unwrap();
+    p.check(&gs, &SearchConfig::default()).unwrap();
+    // Wait 3 frames (2 → 5), jump (1 frame): T = 3 + 1 + (s − j) with s = j = 8.
+    assert_eq!((p.time, p.response, p.sync_frame), (4, 3, 8));
+    let pp = &p.parts[0];
+    assert_eq!((pp.wait, pp.origin_frame, pp.length, pp.scaled_length, pp.end_frame), (3, 5, 1, 1, 8));
+    assert_eq!(pp.path.len(), 1);
+}
+
+#[test]
+fn early_part_is_slowed_to_arrive_together() {
+    // Part 0 leaves at once: a jump into clip 2, 3 frames there, a jump into clip 1 at 10
+    // (l = 5 edges). Part 1 can only leave at 8, jumping into clip 1 at 12.
+    // At s = 12: part 1 needs T ∈ [8 + 1, 8 + 2]; part 0 needs [5, 10] + (12 − 10) = [7, 12].
+    // So T = 9 and part 0 plays its 5 edges in 9 − 2 = 7 frames.
+    let edges = vec![vec![(0, 0, 2, 0), (2, 3, 1, 10)], vec![(0, 8, 1, 12)]];
+    let gs = graph_set(&[(0, 30), (1, 30), (2, 30)], 2, &edges);
+    let c = cfg(20, 60);
+    let p = plan(&gs, &[(0, 0), (0, 0)], 1, &c).unwrap();
+    p.check(&gs, &c).unwrap();
+    assert_eq!((p.time, p.response, p.sync_frame), (9, 0, 12));
+    assert_eq!((p.parts[0].length, p.parts[0].scaled_length, p.parts[0].end_frame), (5, 7, 10));
+    assert_eq!((p.parts[1].wait, p.parts[1].scaled_length), (8, 1));
+    assert_eq!(p.parts[0].path.len(), 2);
+    let r = plan_reference(&gs, &[(0, 0), (0, 0)], 1, &c).unwrap();
+    assert_eq!((p.time, p.response), (r.time, r.response));
+}
+
+#[test]
+fn scaling_lets_an_early_part_wait_on_the_path() {
+    // Part 0 jumps at frame 0 into clip 2 and then at frame 2 of clip 2 into target clip 1 at 6:
+    // l = 1 + 2 + 1 = 4 edges. Part 1 leaves at 3 and enters clip 1 at 6: T = 4.
+    // Unscaled, part 0 would arrive at 4 too: rate 1. Shift part 1 to leave at 5: part 0 must
+    // stretch to 6 frames (rate 4/6 ≥ 0.5).
+    let edges = vec![vec![(0, 0, 2, 0), (2, 2, 1, 6)], vec![(0, 5, 1, 6)]];
+    let gs = graph_set(&[(0, 30), (1, 30), (2, 30)], 2, &edges);
+    let c = cfg(20, 60);
+    let p = plan(&gs, &[(0, 0), (0, 0)], 1, &c).unwrap();
+    p.check(&gs, &c).unwrap();
+    assert_eq!((p.time, p.response, p.sync_frame), (6, 0, 6));
+    assert_eq!((p.parts[0].length, p.parts[0].scaled_length), (4, 6));
+    assert!((p.parts[0].rate() - 4.0 / 6.0).abs() < 1e-6);
+    assert_eq!(p.parts[0].path.len(), 2);
+    // With the rate fixed at 1 part 0 cannot wait on the path; it has no later departure, so
+    // the request is unreachable.
+    let rigid = SearchConfig { min_rate: 1.0, ..c };
+    assert!(matches!(plan(&gs, &[(0, 0), (0, 0)], 1, &rigid), Err(SearchError::Unreachable { .. })));
+    assert!(plan_reference(&gs, &[(0, 0), (0, 0)], 1, &rigid).is_err());
+}
+
+#[test]
+fn time_window_binds_departures() {
+    // Part 0 can only leave at 0 (into frame 15), part 1 only at 25 (into frame 40): they
+    // would meet at s = 40, T = 26, but departures and end frames are 25 apart.
+    let edges = vec![vec![(0, 0, 1, 15)], vec![(0, 25, 1, 40)]];
+    let gs = graph_set(&[(0, 60), (1, 60)], 2, &edges);
+    assert!(plan(&gs, &[(0, 0), (0, 0)], 1, &cfg(20, 120)).is_err());
+    let p = plan(&gs, &[(0, 0), (0, 0)], 1, &cfg(30, 120)).unwrap();
+    p.check(&gs, &cfg(30, 120)).unwrap();
+    assert_eq!((p.time, p.response, p.sync_frame), (26, 0, 40));
+}
+
+#[test]
+fn staying_part_is_time_scaled_in_its_clip() {
+    // Part 0 is already in clip 1 (behaviour 1) at frame 5; part 1 is in clip 0 and jumps at 3
+    // into clip 1 at 10.
+    let edges = vec![vec![(0, 0, 1, 0)], vec![(0, 3, 1, 10)]];
+    let gs = graph_set(&[(0, 30), (1, 30)], 2, &edges);
+    let c = cfg(20, 60);
+    let p = plan(&gs, &[(1, 5), (0, 0)], 1, &c).unwrap();
+    p.check(&gs, &c).unwrap();
+    assert!(p.parts[0].stays);
+    assert_eq!(p.response, 0);
+    let r = plan_reference(&gs, &[(1, 5), (0, 0)], 1, &c).unwrap();
+    assert_eq!((p.time, p.response, p.total_wait()), (r.time, r.response, r.total_wait));
+    // A request for the behaviour the whole body is in is served at once.
+    let p = plan(&gs, &[(1, 5), (1, 5)], 1, &c).unwrap();
+    assert_eq!((p.time, p.response), (0, 0));
+    // Without staying the parts must find a transition into behaviour 1.
+    let no_stay = SearchConfig { allow_stay: false, ..c };
+    assert!(plan(&gs, &[(1, 5), (1, 5)], 1, &no_stay).is_err());
+}
+
+impl TransitionPlan {
+    fn total_wait(&self) -> u32 {
+        self.parts.iter().map(|p| p.wait).sum()
+    }
+}
+
+/// Compares the fast and the reference search on one request.
+fn agree(gs: &GraphSet, cursors: &[(usize, u32)], target: usize, c: &SearchConfig) -> Result<(), String> {
+    let fast = plan(gs, cursors, target, c);
+    let slow = plan_reference(gs, cursors, target, c);
+    match (fast, slow) {
+        (Ok(f), Ok(s)) => {
+            f.check(gs, c).map_err(|e| format!("{cursors:?} → {target}: invalid plan: {e}\n{f:#?}"))?;
+            let fc = f.cost();
+            if (fc.time, fc.response, fc.total_wait) != (s.time, s.response, s.total_wait)
+                || (fc.distance - s.distance).abs() > 1e-4
+            {
+                return Err(format!("{cursors:?} → {target}: fast {fc:?} reference {s:?}"));
+            }
+            Ok(())
+        }
+        (Err(_), Err(_)) => Ok(()),
+        (f, s) => Err(format!("{cursors:?} → {target}: fast {:?} reference {:?}", f.map(|p| p.cost()), s)),
+    }
+}
+
+fn arb_set() -> impl Strategy<Value = GraphSet> {
+    (1usize..=3, proptest::collection::vec((0u32..3, 8u32..24), 2..4)).prop_flat_map(|(parts, clips)| {
+        let n = clips.len() as u32;
+        let clips2 = clips.clone();
+        let edge = (0..n, 0u32..24, 0..n, 0u32..24);
+        proptest::collection::vec(proptest::collection::vec(edge, 1..10), parts).prop_map(move |edges| {
+            let fixed: Vec<Vec<(u32, u32, u32, u32)>> = edges
+                .into_iter()
+                .map(|e| {
+                    e.into_iter()
+                        .map(|(a, i, b, j)| (a, i % clips2[a as usize].1, b, j % clips2[b as usize].1))
+                        .filter(|&(a, i, b, j)| !(a == b && i + 1 == j))
+                        .collect()
+                })
+                .collect();
+            graph_set(&clips2, 3, &fixed)
+        })
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    /// Fast and reference search give the same T, response, summed waits and distance on every
+    /// whole-body request of random small graph sets, and on random per-part cursors.
+    #[test]
+    fn fast_matches_reference_on_random_graphs(
+        gs in arb_set(),
+        window in 0u32..8,
+        horizon in 4u32..40,
+        max_rate in prop_oneof![Just(1.0f32), Just(1.5f32)],
+        stay in any::<bool>(),
+        seed in any::<u64>(),
+    ) {
+        let c = SearchConfig { time_window: window, horizon, min_rate: 0.5, max_rate, allow_stay: stay };
+        let parts = gs.graphs.len();
+        for (clip, info) in gs.clips.iter().enumerate() {
+            for f in 0..info.frames {
+                for target in 0..gs.behaviours.len() {
+                    let cursors = vec![(clip, f); parts];
+                    prop_assert!(agree(&gs, &cursors, target, &c).is_ok(), "{}", agree(&gs, &cursors, target, &c).unwrap_err());
+                }
+            }
+        }
+        let mut x = seed;
+        for _ in 0..20 {
+            let cursors: Vec<(usize, u32)> = (0..parts).map(|_| {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                let clip = (x >> 33) as usize % gs.clips.len();
+                (clip, (x >> 13) as u32 % gs.clips[clip].frames)
+            }).collect();
+            let target = (x >> 50) as usize % gs.behaviours.len();
+            prop_assert!(agree(&gs, &cursors, target, &c).is_ok(), "{}", agree(&gs, &cursors, target, &c).unwrap_err());
+        }
+    }
+}
+
+#[test]
+fn plan_round_trips_through_serde() {
+    let gs = graph_set(&[(0, 20), (1, 20)], 2, &[vec![(0, 5, 1, 8)]]);
+    let p = plan(&gs, &[(0, 2)], 1, &SearchConfig::default()).unwrap();
+    let text = serde_json::to_string(&p).unwrap();
+    let back: TransitionPlan = serde_json::from_str(&text).unwrap();
+    assert_eq!(p, back);
+    let mut planner = Planner::new(&gs);
+    let cost = planner.evaluate_whole_body(&gs, 0, 2, 1, &SearchConfig::default()).unwrap();
+    assert_eq!(cost, p.cost());
+}
