@@ -157,17 +157,12 @@ impl MotionSet {
             }
         }
         files.retain(|p| !manifest.exclude.contains(&file_name(p)));
-        if let Some(reference) = &manifest.reference {
-            // The reference file goes first: its skeleton is the set's.
-            if let Some(pos) = files.iter().position(|p| &file_name(p) == reference) {
-                let r = files.remove(pos);
-                files.insert(0, r);
-            }
-        }
         if files.is_empty() {
             return Err(LoadError::NoClips { path: dir.to_owned() });
         }
-        let mut loaded = Self::load_files(&files)?;
+        let reference =
+            manifest.reference.as_ref().and_then(|r| files.iter().position(|p| &file_name(p) == r));
+        let mut loaded = Self::load_files_with_reference(&files, reference)?;
         for (clip, source) in loaded.set.clips.iter_mut().zip(&loaded.set.sources) {
             let file = file_name(source);
             let anim_key = clip.name.split_once('#').map(|(_, a)| format!("{file}#{a}"));
@@ -181,51 +176,78 @@ impl MotionSet {
         Ok(loaded)
     }
 
-    /// Loads the given files into one set. The first file's skeleton is the reference; a file
-    /// with the same topology but other bone lengths is put on it (root motion scaled by the
-    /// ratio of leg lengths) with a warning; another topology is an error naming both files.
+    /// Loads the given files into one set. The reference skeleton is the one shared (same bone
+    /// lengths) by the most files, the earliest file winning ties; a file with the same topology
+    /// but other bone lengths is put on it (root motion scaled by the ratio of leg lengths) with
+    /// a warning naming the file; another topology is an error naming both files.
     pub fn load_files(files: &[PathBuf]) -> Result<Loaded, LoadError> {
-        let mut reference: Option<(Skeleton, PathBuf)> = None;
+        Self::load_files_with_reference(files, None)
+    }
+
+    /// As [`load_files`](Self::load_files), with the reference skeleton taken from
+    /// `files[reference]` when given.
+    pub fn load_files_with_reference(
+        files: &[PathBuf],
+        reference: Option<usize>,
+    ) -> Result<Loaded, LoadError> {
+        let mut read = Vec::with_capacity(files.len());
+        for path in files {
+            let (skeleton, clips) = read_motion_file(path)?;
+            read.push((path, skeleton, clips));
+        }
+        if read.is_empty() {
+            return Err(LoadError::NoClips { path: PathBuf::from(".") });
+        }
+        for (path, skeleton, _) in &read[1..] {
+            if let Some(detail) = read[0].1.topology_difference(skeleton) {
+                return Err(LoadError::Topology {
+                    reference: read[0].0.clone(),
+                    other: (*path).clone(),
+                    detail,
+                });
+            }
+        }
+        let same_bones = |a: &Skeleton, b: &Skeleton| {
+            a.root() == b.root()
+                && a.joints()
+                    .iter()
+                    .zip(b.joints())
+                    .all(|(x, y)| (x.offset - y.offset).length() <= 1e-4 * a.rest_height())
+        };
+        let reference = reference.filter(|&r| r < read.len()).unwrap_or_else(|| {
+            let votes: Vec<usize> = read
+                .iter()
+                .map(|(_, s, _)| read.iter().filter(|(_, t, _)| same_bones(s, t)).count())
+                .collect();
+            let best = votes.iter().copied().max().unwrap_or(0);
+            votes.iter().position(|&v| v == best).unwrap_or(0)
+        });
+        let ref_skel = read[reference].1.clone();
+        let ref_path = read[reference].0.clone();
         let mut clips = Vec::new();
         let mut sources = Vec::new();
         let mut warnings = Vec::new();
-        for path in files {
-            let (skeleton, file_clips) = read_motion_file(path)?;
-            let Some((ref_skel, ref_path)) = &reference else {
-                reference = Some((skeleton, path.clone()));
-                sources.extend(std::iter::repeat_n(path.clone(), file_clips.len()));
-                clips.extend(file_clips);
-                continue;
-            };
-            if let Some(detail) = ref_skel.topology_difference(&skeleton) {
-                return Err(LoadError::Topology { reference: ref_path.clone(), other: path.clone(), detail });
+        for (path, skeleton, file_clips) in read {
+            let retarget = !same_bones(&ref_skel, &skeleton);
+            let scale = ref_skel.leg_length() / skeleton.leg_length();
+            if retarget {
+                let message = format!(
+                    "same joints as {} but other bone lengths: rotations kept, root motion scaled by {scale:.3} (ratio of leg lengths)",
+                    ref_path.display()
+                );
+                tracing::warn!(path = %path.display(), "{message}");
+                warnings.push(LoadWarning { path: path.clone(), message });
             }
-            let same_offsets = ref_skel
-                .joints()
-                .iter()
-                .zip(skeleton.joints())
-                .all(|(a, b)| (a.offset - b.offset).length() <= 1e-4 * ref_skel.rest_height());
-            let same_root = ref_skel.root() == skeleton.root();
             for mut clip in file_clips {
-                if !same_offsets || !same_root {
-                    let scale = ref_skel.leg_length() / skeleton.leg_length();
+                if retarget {
                     clip.scale_translations(scale);
-                    let message = format!(
-                        "same joints as {} but other bone lengths: rotations kept, root motion scaled by {scale:.3} (ratio of leg lengths)",
-                        ref_path.display()
-                    );
-                    tracing::warn!(path = %path.display(), "{message}");
-                    warnings.push(LoadWarning { path: path.clone(), message });
                 }
                 sources.push(path.clone());
                 clips.push(clip);
             }
         }
-        let Some((skeleton, _)) = reference else {
-            return Err(LoadError::NoClips { path: PathBuf::from(".") });
-        };
         let behaviours = behaviour_order(&clips, &[]);
-        Ok(Loaded { set: Self { skeleton, clips, sources, behaviours }, warnings })
+        Ok(Loaded { set: Self { skeleton: ref_skel, clips, sources, behaviours }, warnings })
     }
 
     /// The reference skeleton.
