@@ -527,9 +527,20 @@ fn khronos_validator_reports_no_errors_on_a_written_file() {
         eprintln!("notice: tools/gltf-validate/node_modules not found (run `npm install` there); skipping");
         return;
     }
-    let (skeleton, clip, what) = validator_motion();
-    let out: PathBuf = std::env::temp_dir().join(format!("bpmg-validate-{}.glb", std::process::id()));
-    write_glb_file(&out, &skeleton, &clip).unwrap();
+    let mut motions = vec![validator_motion()];
+    // The fox: rest rotations on every joint and bone tips from its mesh.
+    if let Some(dir) = bpmg_core::testing::assets_src_dir() {
+        let (skeleton, clips) = read_file(&dir.join("Fox.glb")).unwrap();
+        motions.push((skeleton, clips[1].clone(), "Fox walk".into()));
+    }
+    for (i, (skeleton, clip, what)) in motions.into_iter().enumerate() {
+        validate(&tool, &skeleton, &clip, &what, i);
+    }
+}
+
+fn validate(tool: &Path, skeleton: &Skeleton, clip: &Clip, what: &str, i: usize) {
+    let out: PathBuf = std::env::temp_dir().join(format!("bpmg-validate-{}-{i}.glb", std::process::id()));
+    write_glb_file(&out, skeleton, clip).unwrap();
     let result = std::process::Command::new("node").arg(tool.join("validate.js")).arg(&out).output();
     let output = match result {
         Ok(output) => output,
