@@ -150,17 +150,16 @@ pub enum BvhErrorKind {
         /// The limit.
         limit: usize,
     },
-    /// Frames × channels is above [`crate::limits::MAX_VALUES`].
-    #[error(
-        "{values} motion values ({frames} frames × {channels} channels) is more than the limit of {limit}"
-    )]
+    /// Frames × values per frame is above [`crate::limits::MAX_VALUES`].
+    #[error("{values} values ({frames} frames × {per_frame}) is more than the limit of {limit}")]
     TooManyValues {
-        /// Frames × channels.
+        /// Frames × values per frame.
         values: u64,
         /// The frame count declared.
         frames: u64,
-        /// Channels per frame.
-        channels: usize,
+        /// Values per frame: the file's channels, or the 4 per joint of the rotations stored
+        /// if that is more (a file of many joints without channels still costs memory).
+        per_frame: usize,
         /// The limit.
         limit: usize,
     },

@@ -263,11 +263,11 @@ fn header(lx: &mut Lexer<'_>, h: &Hierarchy<'_>) -> Result<Header, Fail> {
     if frames > MAX_FRAMES as u64 {
         return Err(count.fail(src, K::TooManyFrames { frames, limit: MAX_FRAMES }));
     }
-    let values = frames.saturating_mul(h.channels as u64);
+    // The clip stores a quaternion per joint and frame, whatever the file's channels.
+    let per_frame = h.channels.max(4 * h.joints.len());
+    let values = frames.saturating_mul(per_frame as u64);
     if values > MAX_VALUES as u64 {
-        return Err(
-            count.fail(src, K::TooManyValues { values, frames, channels: h.channels, limit: MAX_VALUES })
-        );
+        return Err(count.fail(src, K::TooManyValues { values, frames, per_frame, limit: MAX_VALUES }));
     }
     let frame = lx.expect_any("Frame Time:")?;
     if !frame.is("Frame") {
