@@ -21,6 +21,7 @@ pub mod features;
 pub mod graph;
 pub mod io;
 pub mod limits;
+pub mod metrics;
 pub mod motion;
 pub mod parts;
 pub mod search;

@@ -1,0 +1,329 @@
+//! The paper's measures (DESIGN.md "Metrics"): transition time and TBF, response (whole-body
+//! and per part), connectivity, the behaviour-to-behaviour local maneuverability and response
+//! matrices, and — what the paper claims but does not measure — smoothness.
+//!
+//! Everything is in frames of the graph's frame rate (60 fps for the paper's set-up). The
+//! entry points:
+//!
+//! - [`evaluate_requests`]: every request of one graph set (the raw material; parallel);
+//! - [`Requests::summary`] / [`Requests::matrix`] / [`common_summaries`]: Table 1, Table 2 and
+//!   the comparison on the requests both methods serve;
+//! - [`evaluate_sweep`]: builds every [`Method`] at every threshold and does the above;
+//! - [`choose_thresholds`]: a sweep from the data (first cross-behaviour transitions to past
+//!   SMG's full connectivity).
+//!
+//! ```no_run
+//! use bpmg_core::metrics::{EvalConfig, Method, evaluate_sweep};
+//! use bpmg_core::{MotionSet, Segmentation};
+//!
+//! let set = MotionSet::load_dir("data".as_ref())?.set.resampled(60.0);
+//! let segmentation = Segmentation::paper(set.skeleton())?;
+//! let sweep = evaluate_sweep(&set, &segmentation, &EvalConfig::default(), &[0.1, 0.2])?;
+//! for row in &sweep {
+//!     for m in &row.methods {
+//!         println!("{} {} TBF {:?}", row.threshold, m.method.key(), m.summary.tbf);
+//!     }
+//! }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod smoothness;
+mod tables;
+
+use serde::{Deserialize, Serialize};
+
+use crate::graph::{BuildConfig, BuildError, GraphSet, build, build_pair};
+use crate::motion::MotionSet;
+use crate::parts::Segmentation;
+use crate::search::{SearchConfig, SearchError};
+
+pub use tables::{
+    BehaviourMatrix, DatasetSummary, Request, Requests, Served, common_summaries, evaluate_requests,
+    evaluate_requests_reference,
+};
+
+/// A method under evaluation: which graphs answer the requests.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// The standard motion graph: one whole-body part.
+    Smg,
+    /// Body part motion graphs with the whole-body candidates in every part (ours, the default).
+    Bpmg,
+    /// Body part motion graphs with per-part candidates only (the paper's graphs).
+    BpmgPaper,
+}
+
+impl Method {
+    /// Every method, in report order.
+    pub const ALL: [Method; 3] = [Method::Smg, Method::Bpmg, Method::BpmgPaper];
+
+    /// The name used in JSON, CSV and tables: `smg`, `bpmg`, `bpmg_paper`.
+    #[must_use]
+    pub fn key(self) -> &'static str {
+        match self {
+            Method::Smg => "smg",
+            Method::Bpmg => "bpmg",
+            Method::BpmgPaper => "bpmg_paper",
+        }
+    }
+
+    /// Parses [`key`](Self::key).
+    #[must_use]
+    pub fn from_key(key: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.key() == key)
+    }
+}
+
+/// An evaluation that could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    /// A graph could not be built at a threshold.
+    #[error("building the graphs at threshold {threshold}: {source}")]
+    Build {
+        /// The threshold.
+        threshold: f32,
+        /// Why.
+        #[source]
+        source: BuildError,
+    },
+    /// The search configuration is out of range.
+    #[error(transparent)]
+    Search(#[from] SearchError),
+    /// No method was asked for.
+    #[error("no method to evaluate")]
+    NoMethod,
+}
+
+/// Builds the graph set of each method in `methods` at `config.threshold` (the whole-body scan
+/// is shared between SMG and BPMG). `config.include_whole_body` is ignored: each method sets it.
+/// Returns the sets in the order of `methods`.
+///
+/// # Errors
+/// A [`BuildError`] for a configuration or motion set the builder rejects.
+pub fn build_methods(
+    set: &MotionSet,
+    segmentation: &Segmentation,
+    config: &BuildConfig,
+    methods: &[Method],
+) -> Result<Vec<GraphSet>, BuildError> {
+    let mut pair: Option<(GraphSet, GraphSet)> = None;
+    if methods.iter().any(|m| matches!(m, Method::Smg | Method::Bpmg)) {
+        let union = BuildConfig { include_whole_body: true, ..config.clone() };
+        pair = Some(build_pair(set, segmentation, &union, &|_| {})?);
+    }
+    let mut paper: Option<GraphSet> = None;
+    if methods.contains(&Method::BpmgPaper) {
+        let pure = BuildConfig { include_whole_body: false, ..config.clone() };
+        paper = Some(build(set, segmentation, &pure, &|_| {})?);
+    }
+    let mut out = Vec::with_capacity(methods.len());
+    for m in methods {
+        let built = match m {
+            Method::Smg => pair.as_ref().map(|(_, smg)| smg.clone()),
+            Method::Bpmg => pair.as_ref().map(|(bpmg, _)| bpmg.clone()),
+            Method::BpmgPaper => paper.clone(),
+        };
+        // Each set was built above for the methods that need it; the fallback never runs but
+        // keeps this path free of panics.
+        let g = match built {
+            Some(g) => g,
+            None => build(set, &Segmentation::whole_body(set.skeleton()), config, &|_| {})?,
+        };
+        out.push(g);
+    }
+    Ok(out)
+}
+
+/// What to evaluate and how.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalConfig {
+    /// Build parameters; the threshold is replaced by each value of the sweep.
+    pub build: BuildConfig,
+    /// Search parameters (time window, playback rates, horizon).
+    pub search: SearchConfig,
+    /// The methods, in report order.
+    pub methods: Vec<Method>,
+}
+
+impl Default for EvalConfig {
+    fn default() -> Self {
+        Self { build: BuildConfig::default(), search: SearchConfig::default(), methods: Method::ALL.to_vec() }
+    }
+}
+
+/// One method at one threshold.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MethodResult {
+    /// The method.
+    pub method: Method,
+    /// Every request and its outcome.
+    pub requests: Requests,
+    /// Table 1's row.
+    pub summary: DatasetSummary,
+}
+
+/// Every method at one threshold.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ThresholdResult {
+    /// The threshold, in fractions of rest height.
+    pub threshold: f32,
+    /// One result per method, in [`EvalConfig::methods`] order.
+    pub methods: Vec<MethodResult>,
+}
+
+impl ThresholdResult {
+    /// The result of `method`, if it was evaluated.
+    #[must_use]
+    pub fn get(&self, method: Method) -> Option<&MethodResult> {
+        self.methods.iter().find(|m| m.method == method)
+    }
+}
+
+/// Builds every method of `config` at every threshold and evaluates all requests.
+///
+/// # Errors
+/// [`EvalError::Build`] when a build fails, [`EvalError::Search`] for a bad search
+/// configuration, [`EvalError::NoMethod`] when `config.methods` is empty.
+pub fn evaluate_sweep(
+    set: &MotionSet,
+    segmentation: &Segmentation,
+    config: &EvalConfig,
+    thresholds: &[f32],
+) -> Result<Vec<ThresholdResult>, EvalError> {
+    if config.methods.is_empty() {
+        return Err(EvalError::NoMethod);
+    }
+    config.search.validate()?;
+    let mut out = Vec::with_capacity(thresholds.len());
+    for &threshold in thresholds {
+        let build_config = BuildConfig { threshold, ..config.build.clone() };
+        let graphs = build_methods(set, segmentation, &build_config, &config.methods)
+            .map_err(|source| EvalError::Build { threshold, source })?;
+        let mut methods = Vec::with_capacity(graphs.len());
+        for (&method, g) in config.methods.iter().zip(&graphs) {
+            let requests = evaluate_requests(g, &config.search)?;
+            let summary = requests.summary();
+            methods.push(MethodResult { method, requests, summary });
+        }
+        tracing::debug!(threshold, "evaluated");
+        out.push(ThresholdResult { threshold, methods });
+    }
+    Ok(out)
+}
+
+/// The lowest threshold of the sweep at which `method` connects every behaviour, with its
+/// result (Table 2 uses it).
+#[must_use]
+pub fn lowest_fully_connected(sweep: &[ThresholdResult], method: Method) -> Option<(f32, &MethodResult)> {
+    sweep.iter().find_map(|row| {
+        let m = row.get(method)?;
+        (m.summary.connected == m.requests.behaviours.len()).then_some((row.threshold, m))
+    })
+}
+
+/// Connectivity points of a data set, found by bisection on a grid of `1/1000` of rest height.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConnectivityPoints {
+    /// Lowest threshold at which BPMG (with the whole-body union) connects two behaviours: the
+    /// first transitions between behaviours.
+    pub first_transitions: Option<f32>,
+    /// Lowest threshold at which each method connects every behaviour (`None` below 1.0).
+    pub all_connected: Vec<(Method, Option<f32>)>,
+}
+
+/// The largest threshold [`connectivity_points`] tries.
+pub const MAX_SCAN_THRESHOLD: f32 = 1.0;
+
+/// The lowest threshold on the `0.001` grid in `(0, MAX_SCAN_THRESHOLD]` at which `method`
+/// connects at least `behaviours` behaviours. Bisection: it relies on connectivity growing with
+/// the threshold. A larger threshold only adds candidates (the local minima do not depend on
+/// it), so the largest component can only grow; the count of behaviours in it could in
+/// principle drop when another component becomes the largest, which bisection would not see.
+///
+/// # Errors
+/// A [`BuildError`] from a build.
+pub fn lowest_threshold_connecting(
+    set: &MotionSet,
+    segmentation: &Segmentation,
+    base: &BuildConfig,
+    method: Method,
+    behaviours: usize,
+) -> Result<Option<f32>, BuildError> {
+    let connected = |milli: u32| -> Result<bool, BuildError> {
+        let c = BuildConfig { threshold: milli as f32 / 1000.0, ..base.clone() };
+        let g = build_methods(set, segmentation, &c, &[method])?;
+        Ok(g.first().is_some_and(|g| g.connected_behaviours().len() >= behaviours))
+    };
+    let hi_milli = (MAX_SCAN_THRESHOLD * 1000.0) as u32;
+    if !connected(hi_milli)? {
+        return Ok(None);
+    }
+    // Invariant: connected(hi), !connected(lo) (lo = 0 is "no candidates at all").
+    let (mut lo, mut hi) = (0u32, hi_milli);
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        if connected(mid)? {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Ok(Some(hi as f32 / 1000.0))
+}
+
+/// [`ConnectivityPoints`] of a data set for the given methods.
+///
+/// # Errors
+/// A [`BuildError`] from a build.
+pub fn connectivity_points(
+    set: &MotionSet,
+    segmentation: &Segmentation,
+    base: &BuildConfig,
+    methods: &[Method],
+) -> Result<ConnectivityPoints, BuildError> {
+    let all = set.behaviours().len();
+    let first_transitions =
+        lowest_threshold_connecting(set, segmentation, base, Method::Bpmg, 2.min(all.max(1)))?;
+    let all_connected = methods
+        .iter()
+        .map(|&m| Ok((m, lowest_threshold_connecting(set, segmentation, base, m, all)?)))
+        .collect::<Result<Vec<_>, BuildError>>()?;
+    Ok(ConnectivityPoints { first_transitions, all_connected })
+}
+
+/// A threshold sweep chosen from the data: at least `count` (≥ 2) evenly spaced values from
+/// where the first transitions between behaviours appear to 15% past where SMG connects every
+/// behaviour, plus each method's exact full-connectivity point, so both methods' full
+/// connectivity shows in Table 1. Values are rounded to `0.001`.
+///
+/// When SMG never connects every behaviour below [`MAX_SCAN_THRESHOLD`], the sweep ends there.
+///
+/// # Errors
+/// A [`BuildError`] from a build.
+pub fn choose_thresholds(
+    set: &MotionSet,
+    segmentation: &Segmentation,
+    base: &BuildConfig,
+    count: usize,
+) -> Result<(Vec<f32>, ConnectivityPoints), BuildError> {
+    let points = connectivity_points(set, segmentation, base, &Method::ALL)?;
+    let start = points.first_transitions.unwrap_or(0.01);
+    let smg_all = points.all_connected.iter().find(|(m, _)| *m == Method::Smg).and_then(|(_, t)| *t);
+    let end = smg_all.map_or(MAX_SCAN_THRESHOLD, |t| (t * 1.15).min(MAX_SCAN_THRESHOLD)).max(start);
+    let count = count.max(2);
+    let mut milli: Vec<u32> = (0..count)
+        .map(|k| {
+            let t = start + (end - start) * k as f32 / (count - 1) as f32;
+            (t * 1000.0).round() as u32
+        })
+        .collect();
+    milli.extend(points.all_connected.iter().filter_map(|(_, t)| t.map(|t| (t * 1000.0).round() as u32)));
+    milli.retain(|&m| m > 0);
+    milli.sort_unstable();
+    milli.dedup();
+    Ok((milli.into_iter().map(|m| m as f32 / 1000.0).collect(), points))
+}
+
+#[cfg(test)]
+mod tests;

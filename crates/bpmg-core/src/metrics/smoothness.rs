@@ -1,0 +1,2 @@
+//! Smoothness of transitions (joint acceleration and foot skating), compared with the unedited
+//! source clips.
