@@ -1,0 +1,159 @@
+//! `bpmg info`: what a motion file, a data folder or a graph file holds.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use bpmg_core::{MotionSet, Segmentation};
+use serde::Serialize;
+
+/// Arguments of `bpmg info`.
+#[derive(Debug, clap::Args)]
+pub struct InfoArgs {
+    /// BVH/glTF files, data folders, or saved graph files (.bpmg).
+    #[arg(required = true)]
+    pub paths: Vec<PathBuf>,
+    /// Print JSON instead of tables.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Serialize)]
+struct JointJson {
+    name: String,
+    parent: Option<usize>,
+    part: Option<String>,
+}
+
+#[derive(Debug, Serialize)]
+struct SkeletonJson {
+    joints: Vec<JointJson>,
+    motion_root: usize,
+    rest_height: f32,
+}
+
+#[derive(Debug, Serialize)]
+struct ClipJson {
+    path: String,
+    name: String,
+    behaviour: String,
+    frames: usize,
+    fps: f32,
+    duration_s: f32,
+}
+
+#[derive(Debug, Serialize)]
+struct InfoJson {
+    skeleton: SkeletonJson,
+    /// Behaviours in display order (the manifest's `order`, then first appearance).
+    behaviours: Vec<String>,
+    clips: Vec<ClipJson>,
+}
+
+fn is_graph_file(path: &Path) -> bool {
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("bpmg"))
+}
+
+/// Runs `bpmg info`.
+pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
+    let (graphs, motion): (Vec<&PathBuf>, Vec<&PathBuf>) = args.paths.iter().partition(|p| is_graph_file(p));
+    for path in graphs {
+        super::graph_file_info(path)?;
+    }
+    if motion.is_empty() {
+        return Ok(());
+    }
+    let mut sets = Vec::new();
+    for path in &motion {
+        let loaded = if path.is_dir() {
+            MotionSet::load_dir(path)
+        } else {
+            MotionSet::load_files(&[path.to_path_buf()])
+        }
+        .with_context(|| format!("reading {}", path.display()))?;
+        sets.push(loaded.set);
+    }
+    // One skeleton for everything listed: the first set's.
+    let skeleton = sets[0].skeleton().clone();
+    for (set, path) in sets.iter().zip(&motion).skip(1) {
+        if let Some(detail) = skeleton.topology_difference(set.skeleton()) {
+            anyhow::bail!(
+                "{} and {} have different skeletons: {detail}",
+                motion[0].display(),
+                path.display()
+            );
+        }
+    }
+    let segmentation = match Segmentation::paper(&skeleton) {
+        Ok(s) => Some(s),
+        Err(e) => {
+            eprintln!("note: {}: no body-part split: {e}", motion[0].display());
+            None
+        }
+    };
+    let joints = skeleton
+        .joints()
+        .iter()
+        .enumerate()
+        .map(|(i, j)| JointJson {
+            name: j.name.clone(),
+            parent: j.parent,
+            part: segmentation.as_ref().map(|s| s.parts()[s.part_of(i)].name.clone()),
+        })
+        .collect();
+    let clips = sets
+        .iter()
+        .flat_map(|set| set.clips().iter().zip(set.sources()))
+        .map(|(c, src)| ClipJson {
+            path: src.display().to_string(),
+            name: c.name.clone(),
+            behaviour: c.behaviour.clone(),
+            frames: c.frames(),
+            fps: c.fps(),
+            duration_s: c.duration_s(),
+        })
+        .collect();
+    let mut behaviours: Vec<String> = Vec::new();
+    for b in sets.iter().flat_map(|s| s.behaviours()) {
+        if !behaviours.contains(b) {
+            behaviours.push(b.clone());
+        }
+    }
+    let info = InfoJson {
+        behaviours,
+        skeleton: SkeletonJson { joints, motion_root: skeleton.root(), rest_height: skeleton.rest_height() },
+        clips,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&info)?);
+    } else {
+        print_tables(&info);
+    }
+    Ok(())
+}
+
+fn print_tables(info: &InfoJson) {
+    let s = &info.skeleton;
+    println!(
+        "skeleton: {} joints, motion root `{}`, rest height {:.3}",
+        s.joints.len(),
+        s.joints[s.motion_root].name,
+        s.rest_height
+    );
+    let width = s.joints.iter().map(|j| j.name.len()).max().unwrap_or(4).max(5);
+    println!("  {:>3}  {:<width$}  {:<width$}  part", "#", "joint", "parent");
+    for (i, j) in s.joints.iter().enumerate() {
+        let parent = j.parent.map_or("-", |p| s.joints[p].name.as_str());
+        println!("  {i:>3}  {:<width$}  {parent:<width$}  {}", j.name, j.part.as_deref().unwrap_or("-"));
+    }
+    println!();
+    let bw = info.clips.iter().map(|c| c.behaviour.len()).max().unwrap_or(9).max(9);
+    println!("behaviours: {}", info.behaviours.join(", "));
+    println!("clips: {}", info.clips.len());
+    println!("  {:<bw$}  {:>7}  {:>7}  {:>9}  path", "behaviour", "frames", "fps", "duration");
+    for c in &info.clips {
+        println!(
+            "  {:<bw$}  {:>7}  {:>7.2}  {:>8.3}s  {}",
+            c.behaviour, c.frames, c.fps, c.duration_s, c.path
+        );
+    }
+}

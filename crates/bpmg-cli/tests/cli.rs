@@ -1,0 +1,111 @@
+//! The `bpmg` binary as a user runs it: exit codes, stdout/stderr split, JSON shapes.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bpmg(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bpmg")).args(args).current_dir(workspace()).output().expect("run bpmg")
+}
+
+fn workspace() -> PathBuf {
+    bpmg_core::testing::workspace_root()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("bpmg-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn info_json(path: &Path) -> serde_json::Value {
+    let out = bpmg(&["info", "--json", path.to_str().unwrap()]);
+    assert!(out.status.success(), "bpmg info failed: {}", stderr(&out));
+    serde_json::from_slice(&out.stdout).expect("info --json prints JSON on stdout")
+}
+
+#[test]
+fn info_on_the_cmu_folder_lists_joints_with_parts_and_clips_as_stored() {
+    let Some(cmu) = bpmg_core::testing::cmu_dir() else { return };
+    let v = info_json(&cmu);
+    let joints = v["skeleton"]["joints"].as_array().unwrap();
+    assert_eq!(joints.len(), 31);
+    assert_eq!(joints[0]["name"], "Hips");
+    assert!(joints[0]["parent"].is_null());
+    let part_of = |name: &str| joints.iter().find(|j| j["name"] == name).unwrap()["part"].clone();
+    assert_eq!(part_of("LeftToeBase"), "lower_body");
+    assert_eq!(part_of("Neck1"), "trunk");
+    assert_eq!(part_of("RThumb"), "right_arm");
+    assert_eq!(part_of("LeftShoulder"), "left_arm");
+    let clips = v["clips"].as_array().unwrap();
+    assert_eq!(clips.len(), 4);
+    let walk = clips.iter().find(|c| c["behaviour"] == "walk").unwrap();
+    // As stored: 120 fps, no resampling; frames as the file's header says.
+    assert_eq!(walk["frames"], 416);
+    assert!((walk["fps"].as_f64().unwrap() - 120.0).abs() < 0.01);
+    assert!((walk["duration_s"].as_f64().unwrap() - 416.0 / 120.0).abs() < 0.01);
+    // The subject-8 clip is put on subject 16's skeleton, and the user is told on stderr.
+    let out = bpmg(&["info", cmu.to_str().unwrap()]);
+    assert!(out.status.success());
+    assert!(stderr(&out).contains("long_step_walk.bvh"), "warning names the file: {}", stderr(&out));
+    assert!(stdout(&out).contains("RightShoulder"));
+}
+
+#[test]
+fn info_on_the_embedded_assets_lists_four_behaviours() {
+    let v = info_json(&workspace().join("assets/locomotion"));
+    let behaviours: Vec<&str> =
+        v["clips"].as_array().unwrap().iter().map(|c| c["behaviour"].as_str().unwrap()).collect();
+    assert_eq!(behaviours.len(), 4, "{behaviours:?}");
+    for b in ["walk", "run", "long_step_walk", "slow_walk"] {
+        assert!(behaviours.contains(&b), "{b} missing from {behaviours:?}");
+    }
+    assert_eq!(v["skeleton"]["joints"].as_array().unwrap().len(), 31);
+}
+
+#[test]
+fn a_broken_file_exits_non_zero_with_one_line_naming_file_and_line() {
+    let dir = scratch("broken");
+    let file = dir.join("broken.bvh");
+    std::fs::write(&file, "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 zero\n").unwrap();
+    let out = bpmg(&["info", file.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let err = stderr(&out);
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "one line: {err}");
+    assert!(lines[0].contains("broken.bvh:4:"), "names file and line: {err}");
+    assert!(stdout(&out).is_empty());
+    let out = bpmg(&["info", dir.join("missing.bvh").to_str().unwrap()]);
+    assert!(!out.status.success());
+    assert!(stderr(&out).contains("missing.bvh"));
+}
+
+#[test]
+fn generate_is_deterministic_and_matches_the_committed_assets() {
+    let a = scratch("gen-a");
+    let out = bpmg(&["generate", "--out", a.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    for b in ["walk", "run", "long_step_walk", "slow_walk"] {
+        let written = std::fs::read(a.join(format!("{b}.bvh"))).unwrap();
+        let committed = std::fs::read(workspace().join(format!("assets/locomotion/{b}.bvh")))
+            .expect("assets/locomotion is committed");
+        assert!(
+            written == committed,
+            "assets/locomotion/{b}.bvh is stale: rerun `bpmg generate --out assets/locomotion`"
+        );
+    }
+    let v = info_json(&a);
+    assert_eq!(
+        v["behaviours"],
+        serde_json::json!(["walk", "run", "long_step_walk", "slow_walk"]),
+        "manifest order"
+    );
+}
