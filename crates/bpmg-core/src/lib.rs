@@ -18,12 +18,14 @@ pub mod clip;
 pub mod distance;
 pub mod error;
 pub mod features;
+pub mod generate;
 pub mod graph;
 pub mod io;
 pub mod limits;
 pub mod metrics;
 pub mod motion;
 pub mod parts;
+pub mod runtime;
 pub mod search;
 pub mod skeleton;
 #[doc(hidden)]

@@ -51,6 +51,7 @@ use serde::{Deserialize, Serialize};
 use crate::graph::{GraphSet, Transition};
 
 pub use fast::Planner;
+pub(crate) use fast::run_ends;
 
 /// The largest [`SearchConfig::horizon`] accepted (the fast search keeps feasible times in a
 /// fixed bit set).

@@ -1,0 +1,731 @@
+//! The runtime character: per-part cursors following plans, crossfades, root motion, pose.
+
+use std::sync::Arc;
+
+use glam::{Affine3A, Quat, Vec3};
+
+use super::Event;
+use super::blend::Ground;
+use super::cursor::{Crossfade, PartCursor, Stage};
+use crate::clip::{Clip, slerp_short};
+use crate::graph::{GraphSet, Transition};
+use crate::motion::MotionSet;
+use crate::search::{PartPlan, Planner, SearchConfig, SearchError, TransitionPlan};
+
+/// Runtime parameters of a [`Character`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CharacterConfig {
+    /// The search parameters used for requests and loops.
+    pub search: SearchConfig,
+    /// When the body is this many frames (or fewer) from the end of a part's run, the character
+    /// plans a transition into its own behaviour (a loop). Default 30 (0.5 s at 60 fps).
+    pub loop_margin_frames: u32,
+}
+
+impl Default for CharacterConfig {
+    fn default() -> Self {
+        Self { search: SearchConfig::default(), loop_margin_frames: 30 }
+    }
+}
+
+/// A character that cannot be made from the given data.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CharacterError {
+    /// The graphs were not built from this motion set.
+    #[error("the graph set does not belong to the motion set: {what}")]
+    Mismatch {
+        /// What differs.
+        what: String,
+    },
+    /// The start behaviour does not exist.
+    #[error("unknown behaviour `{name}`; known behaviours: {}", known.join(", "))]
+    UnknownBehaviour {
+        /// The name given.
+        name: String,
+        /// The behaviours of the graph set.
+        known: Vec<String>,
+    },
+    /// No frame of the behaviour lies in every part's graph.
+    #[error("no frame of behaviour `{behaviour}` lies in every part's graph")]
+    NoStart {
+        /// The behaviour.
+        behaviour: String,
+    },
+}
+
+/// A request the character could not serve; it keeps playing what it played.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RequestError {
+    /// No behaviour has this name.
+    #[error("unknown behaviour `{name}`; known behaviours: {}", known.join(", "))]
+    UnknownBehaviour {
+        /// The name given.
+        name: String,
+        /// The behaviours of the graph set.
+        known: Vec<String>,
+    },
+    /// The search found no plan.
+    #[error("cannot transition to `{behaviour}` from here: {source}")]
+    Unreachable {
+        /// The behaviour.
+        behaviour: String,
+        /// Why.
+        #[source]
+        source: SearchError,
+    },
+}
+
+/// What a successful request scheduled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PlanSummary {
+    /// Target behaviour index.
+    pub behaviour: usize,
+    /// Frames until the whole body plays the target clip (`T`).
+    pub time: u32,
+    /// Frames until the first part starts (the response).
+    pub response: u32,
+    /// The target clip.
+    pub target_clip: usize,
+    /// The synchronisation frame in the target clip.
+    pub sync_frame: u32,
+}
+
+/// Tables shared by every clone of a character.
+#[derive(Debug)]
+struct Shared {
+    /// Per part, per node: the last frame of the successor run the node lies on.
+    run_end: Vec<Vec<u32>>,
+    /// Per node (whole-body state): the loop plan into the node's own behaviour, for nodes
+    /// within the loop margin of a run end.
+    loops: Vec<Option<TransitionPlan>>,
+    joint_part: Vec<u16>,
+    root_part: usize,
+}
+
+/// A character driven by a graph set. Caller-owned; `Send + Sync`; cloning shares the graphs,
+/// the motion and the precomputed loop plans.
+#[derive(Clone, Debug)]
+pub struct Character {
+    graphs: Arc<GraphSet>,
+    motion: Arc<MotionSet>,
+    shared: Arc<Shared>,
+    config: CharacterConfig,
+    planner: Option<Box<Planner>>,
+    plan: TransitionPlan,
+    plan_active: bool,
+    plan_is_loop: bool,
+    plan_elapsed: f32,
+    loop_blocked: bool,
+    behaviour: usize,
+    cursors: Vec<PartCursor>,
+    ground: Ground,
+    fps: f32,
+    local_rotations: Vec<Quat>,
+    local_translations: Vec<Vec3>,
+    model: Vec<Affine3A>,
+    events: Vec<Event>,
+    search_cursors: Vec<(usize, u32)>,
+}
+
+const _: () = {
+    const fn assert_send_sync<T: Send + Sync>() {}
+    assert_send_sync::<Character>();
+};
+
+/// Checks that `graphs` were built from `motion` (clip names and frames, frame rate, skeleton).
+pub(crate) fn check_match(graphs: &GraphSet, motion: &MotionSet) -> Result<(), CharacterError> {
+    let bad = |what: String| Err(CharacterError::Mismatch { what });
+    if graphs.skeleton_hash != motion.skeleton().structure_hash() {
+        return bad("the skeleton differs (structure hash)".into());
+    }
+    if graphs.clips.len() != motion.clips().len() {
+        return bad(format!(
+            "{} clips in the graphs, {} in the motion set",
+            graphs.clips.len(),
+            motion.clips().len()
+        ));
+    }
+    for (info, clip) in graphs.clips.iter().zip(motion.clips()) {
+        if info.name != clip.name || info.frames as usize != clip.frames() {
+            return bad(format!(
+                "clip `{}` ({} frames) in the graphs, `{}` ({} frames) in the motion set",
+                info.name,
+                info.frames,
+                clip.name,
+                clip.frames()
+            ));
+        }
+        if (clip.fps() - graphs.config.fps).abs() > 1e-3 * graphs.config.fps {
+            return bad(format!(
+                "clip `{}` is at {} fps, the graphs at {}",
+                clip.name,
+                clip.fps(),
+                graphs.config.fps
+            ));
+        }
+    }
+    let seg = &graphs.segmentation;
+    let joints: usize = seg.parts().iter().map(|p| p.joints.len()).sum();
+    let n = motion.skeleton().len();
+    if seg.is_empty() || joints != n || seg.parts().iter().flat_map(|p| &p.joints).any(|&j| j >= n) {
+        return bad("the segmentation does not cover the skeleton".into());
+    }
+    if graphs.graphs.len() != seg.len() || graphs.graphs.iter().any(|g| g.clip_count() != graphs.clips.len())
+    {
+        return bad("one graph per part over every clip is needed".into());
+    }
+    Ok(())
+}
+
+impl Character {
+    /// A character playing `start_behaviour`, at the frame of its first clip that is in every
+    /// part's graph and furthest from a run end. `motion` must be the set the graphs were built
+    /// from, at the graphs' frame rate.
+    pub fn new(
+        graphs: Arc<GraphSet>,
+        motion: Arc<MotionSet>,
+        config: CharacterConfig,
+        start_behaviour: &str,
+    ) -> Result<Self, CharacterError> {
+        check_match(&graphs, &motion)?;
+        config.search.validate().map_err(|e| CharacterError::Mismatch { what: e.to_string() })?;
+        let behaviour =
+            graphs.behaviour_index(start_behaviour).ok_or_else(|| CharacterError::UnknownBehaviour {
+                name: start_behaviour.to_owned(),
+                known: graphs.behaviours.clone(),
+            })?;
+        let run_end: Vec<Vec<u32>> = graphs.graphs.iter().map(crate::search::run_ends).collect();
+        let n = motion.skeleton().len();
+        let seg = &graphs.segmentation;
+        let joint_part = (0..n).map(|j| seg.part_of(j) as u16).collect();
+        let root_part = seg.part_of(motion.skeleton().root());
+        let remaining = |c: usize, f: u32| -> Option<u32> {
+            let g0 = &graphs.graphs[0];
+            if !graphs.graphs.iter().all(|g| g.contains(c, f)) {
+                return None;
+            }
+            run_end.iter().map(|r| r[g0.node(c, f)] - f).min()
+        };
+        // The loop plans, computed once for every whole-body state near a run end.
+        let margin = config.loop_margin_frames;
+        let mut planner = Planner::new(&graphs);
+        let loop_cfg = SearchConfig { allow_stay: false, ..config.search };
+        let g0 = &graphs.graphs[0];
+        let mut loops = vec![None; g0.node_count()];
+        for (c, info) in graphs.clips.iter().enumerate() {
+            for f in 0..info.frames {
+                if remaining(c, f).is_some_and(|r| r < margin) {
+                    let cursors = vec![(c, f); graphs.graphs.len()];
+                    let mut plan = TransitionPlan::default();
+                    let b = info.behaviour_index as usize;
+                    if planner.plan_into(&graphs, &cursors, b, &loop_cfg, &mut plan).is_ok() {
+                        loops[g0.node(c, f)] = Some(plan);
+                    }
+                }
+            }
+        }
+        let start = graphs
+            .clips
+            .iter()
+            .enumerate()
+            .filter(|(_, i)| i.behaviour_index as usize == behaviour)
+            .flat_map(|(c, i)| (0..i.frames).filter_map(move |f| Some((c, f, remaining(c, f)?))))
+            .max_by_key(|&(_, _, r)| r)
+            .ok_or_else(|| CharacterError::NoStart { behaviour: start_behaviour.to_owned() })?;
+        let parts = graphs.graphs.len();
+        let fps = graphs.config.fps;
+        let shared = Arc::new(Shared { run_end, loops, joint_part, root_part });
+        let mut ch = Self {
+            graphs,
+            motion,
+            shared,
+            config,
+            planner: Some(Box::new(planner)),
+            plan: TransitionPlan::default(),
+            plan_active: false,
+            plan_is_loop: false,
+            plan_elapsed: 0.0,
+            loop_blocked: false,
+            behaviour,
+            cursors: vec![PartCursor::new(start.0 as u32, start.1 as f32); parts],
+            ground: Ground::IDENTITY,
+            fps,
+            local_rotations: vec![Quat::IDENTITY; n],
+            local_translations: vec![Vec3::ZERO; n],
+            model: vec![Affine3A::IDENTITY; n],
+            events: Vec::with_capacity(16),
+            search_cursors: Vec::with_capacity(parts),
+        };
+        ch.pose();
+        Ok(ch)
+    }
+
+    /// Moves every part to frame `frame` of clip `clip` (ending any plan), e.g. to spread a
+    /// crowd over the clips.
+    pub fn warp(&mut self, clip: usize, frame: u32) -> Result<(), CharacterError> {
+        if !self.graphs.graphs.iter().all(|g| g.contains(clip, frame)) {
+            return Err(CharacterError::NoStart { behaviour: format!("clip {clip} frame {frame}") });
+        }
+        self.behaviour = self.graphs.clips[clip].behaviour_index as usize;
+        for c in &mut self.cursors {
+            *c = PartCursor::new(clip as u32, frame as f32);
+        }
+        self.plan_active = false;
+        self.loop_blocked = false;
+        self.pose();
+        Ok(())
+    }
+
+    /// Plans a transition to `behaviour` from the parts' current cursors (replanning if a
+    /// transition is under way). On an error nothing changes.
+    pub fn request(&mut self, behaviour: &str) -> Result<PlanSummary, RequestError> {
+        let graphs = Arc::clone(&self.graphs);
+        let target = graphs.behaviour_index(behaviour).ok_or_else(|| RequestError::UnknownBehaviour {
+            name: behaviour.to_owned(),
+            known: graphs.behaviours.clone(),
+        })?;
+        self.plan_from_cursors(target, self.config.search, false)
+            .map_err(|source| RequestError::Unreachable { behaviour: behaviour.to_owned(), source })?;
+        let p = &self.plan;
+        Ok(PlanSummary {
+            behaviour: target,
+            time: p.time,
+            response: p.response,
+            target_clip: p.target_clip as usize,
+            sync_frame: p.sync_frame,
+        })
+    }
+
+    fn plan_from_cursors(
+        &mut self,
+        target: usize,
+        config: SearchConfig,
+        is_loop: bool,
+    ) -> Result<(), SearchError> {
+        let graphs = Arc::clone(&self.graphs);
+        self.search_cursors.clear();
+        self.search_cursors.extend(self.cursors.iter().map(PartCursor::node));
+        let planner = self.planner.get_or_insert_with(|| Box::new(Planner::new(&graphs)));
+        let mut plan = std::mem::take(&mut self.plan);
+        let r = planner.plan_into(&graphs, &self.search_cursors, target, &config, &mut plan);
+        self.plan = plan;
+        r?;
+        self.start_plan(is_loop);
+        Ok(())
+    }
+
+    /// Puts every cursor on its part of `self.plan`.
+    fn start_plan(&mut self, is_loop: bool) {
+        self.plan_active = true;
+        self.plan_is_loop = is_loop;
+        self.plan_elapsed = 0.0;
+        for (c, pp) in self.cursors.iter_mut().zip(&self.plan.parts) {
+            if pp.stays {
+                c.stage = Stage::Staying;
+                c.rate = pp.rate();
+            } else {
+                c.stage = Stage::Waiting;
+                c.rate = 1.0;
+            }
+        }
+    }
+
+    /// Advances the character by `dt_s` seconds and returns this tick's events. Any `dt_s ≥ 0`
+    /// works (large steps are sub-stepped); a negative or non-finite `dt_s` is treated as 0 with
+    /// a warning. Does not allocate after the first ticks.
+    pub fn tick(&mut self, dt_s: f32) -> &[Event] {
+        self.events.clear();
+        let dt = if dt_s.is_finite() && dt_s >= 0.0 {
+            dt_s
+        } else {
+            tracing::warn!(dt_s, "Character::tick: dt must be a finite number ≥ 0; treated as 0");
+            0.0
+        };
+        let mut frames = f64::from(dt) * f64::from(self.fps);
+        // Sub-steps of at most half the loop margin, so loops are planned in time at any dt.
+        let max_step = (f64::from(self.config.loop_margin_frames) * 0.5).max(1.0);
+        let mut steps = 0;
+        loop {
+            self.maybe_loop();
+            self.check_arrival();
+            if frames <= 0.0 || steps >= 100_000 {
+                break;
+            }
+            let step = frames.min(max_step);
+            for p in 0..self.cursors.len() {
+                self.advance_part(p, step as f32);
+            }
+            self.plan_elapsed += step as f32;
+            frames -= step;
+            steps += 1;
+        }
+        self.pose();
+        &self.events
+    }
+
+    /// Starts a loop plan when the body nears the end of a run and no plan is active.
+    fn maybe_loop(&mut self) {
+        if self.plan_active || self.loop_blocked {
+            return;
+        }
+        let g0 = &self.graphs.graphs[0];
+        let remaining = self
+            .cursors
+            .iter()
+            .zip(&self.shared.run_end)
+            .map(|(c, r)| {
+                let (clip, f) = c.node();
+                if f < g0.clip_frames(clip) { r[g0.node(clip, f)] as f32 - c.frame } else { 0.0 }
+            })
+            .fold(f32::INFINITY, f32::min);
+        if remaining >= self.config.loop_margin_frames as f32 {
+            return;
+        }
+        let (clip, f) = self.cursors[self.shared.root_part].node();
+        let shared = Arc::clone(&self.shared);
+        let table = (f < g0.clip_frames(clip)).then(|| shared.loops[g0.node(clip, f)].as_ref()).flatten();
+        if let Some(plan) = table
+            && self.cursors.iter().zip(&plan.parts).all(|(c, pp)| {
+                let (cc, cf) = c.node();
+                cc == pp.start_clip as usize && cf <= pp.origin_frame
+            })
+        {
+            copy_plan(&mut self.plan, plan);
+            self.start_plan(true);
+            return;
+        }
+        // Parts out of step (after an emergency jump): plan on demand.
+        let loop_cfg = SearchConfig { allow_stay: false, ..self.config.search };
+        if self.plan_from_cursors(self.behaviour, loop_cfg, true).is_err() {
+            self.loop_blocked = true;
+        }
+    }
+
+    fn check_arrival(&mut self) {
+        if !self.plan_active {
+            return;
+        }
+        let (c, s) = (self.plan.target_clip, self.plan.sync_frame as f32);
+        let arrived =
+            self.cursors.iter().all(|k| k.stage == Stage::InTarget && k.clip == c && k.frame >= s - 1e-3);
+        // A plan that overran its time by far (float drift, a part forced off its path) ends
+        // anyway, so the character never gets stuck in a plan.
+        let overdue = self.plan_elapsed > self.plan.time as f32 + 2.0 * self.config.search.horizon as f32;
+        if arrived || overdue {
+            self.plan_active = false;
+            self.loop_blocked = false;
+            self.behaviour = self.plan.target_behaviour as usize;
+            for k in &mut self.cursors {
+                k.stage = Stage::Idle;
+                k.rate = 1.0;
+            }
+            if !self.plan_is_loop {
+                self.events.push(Event::Arrived { behaviour: self.behaviour as u16 });
+            }
+        }
+    }
+
+    /// Moves part `p` on by `tau` frames of time, through its plan's boundaries.
+    fn advance_part(&mut self, p: usize, mut tau: f32) {
+        let mut guard = 0;
+        while tau > 1e-6 && guard < 256 {
+            guard += 1;
+            let cur = self.cursors[p];
+            match cur.stage {
+                Stage::Waiting => {
+                    let pp = &self.plan.parts[p];
+                    let need = pp.origin_frame as f32 - cur.frame;
+                    if need <= 0.0 {
+                        let rate = pp.rate();
+                        let c = &mut self.cursors[p];
+                        c.stage = Stage::OnPath { step: 0 };
+                        c.rate = rate;
+                        if !self.plan_is_loop {
+                            self.events.push(Event::PartStarted { part: p as u16 });
+                        }
+                        continue;
+                    }
+                    let d = tau.min(need);
+                    self.move_by(p, d);
+                    tau -= d;
+                }
+                Stage::OnPath { step } => {
+                    let pp = &self.plan.parts[p];
+                    let Some(&t) = pp.path.get(step as usize) else {
+                        self.finish_path(p);
+                        continue;
+                    };
+                    let last = step as usize + 1 == pp.path.len();
+                    let need = ((t.from_frame as f32 + 1.0 - cur.frame) / cur.rate).max(0.0);
+                    if tau < need {
+                        self.move_by(p, tau * cur.rate);
+                        tau = 0.0;
+                    } else {
+                        self.move_by(p, need * cur.rate);
+                        tau -= need;
+                        self.jump(p, &t);
+                        self.cursors[p].stage = Stage::OnPath { step: step + 1 };
+                        if last {
+                            self.finish_path(p);
+                        }
+                    }
+                }
+                Stage::Staying => {
+                    let need = ((self.plan.sync_frame as f32 - cur.frame) / cur.rate).max(0.0);
+                    if tau < need {
+                        self.move_by(p, tau * cur.rate);
+                        tau = 0.0;
+                    } else {
+                        self.move_by(p, need * cur.rate);
+                        tau -= need;
+                        let c = &mut self.cursors[p];
+                        c.stage = Stage::InTarget;
+                        c.rate = 1.0;
+                    }
+                }
+                Stage::Idle | Stage::InTarget => {
+                    // Past the run's end there is no successor: take the best transition from the
+                    // run's last frame (in an SCC one exists). Loops normally start long before.
+                    let g = &self.graphs.graphs[p];
+                    let (clip, f) = cur.node();
+                    let end =
+                        if f < g.clip_frames(clip) { self.shared.run_end[p][g.node(clip, f)] } else { f };
+                    let need = (end as f32 + 1.0 - cur.frame).max(0.0);
+                    if tau < need {
+                        self.move_by(p, tau);
+                        tau = 0.0;
+                    } else {
+                        self.move_by(p, need);
+                        tau -= need;
+                        match self.emergency_transition(p, clip, end) {
+                            Some(t) => {
+                                self.jump(p, &t);
+                                self.loop_blocked = false;
+                            }
+                            None => {
+                                tracing::warn!(
+                                    part = p,
+                                    clip,
+                                    frame = end,
+                                    "no edge leaves this frame; holding it"
+                                );
+                                self.cursors[p].frame = end as f32;
+                                tau = 0.0;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    fn finish_path(&mut self, p: usize) {
+        let c = &mut self.cursors[p];
+        c.stage = Stage::InTarget;
+        c.rate = 1.0;
+        if !self.plan_is_loop {
+            self.events.push(Event::PartFinished { part: p as u16 });
+        }
+    }
+
+    /// The transition from `(clip, frame)` a part takes when it runs out of frames: into its
+    /// own behaviour if possible, then the smallest distance.
+    fn emergency_transition(&self, p: usize, clip: usize, frame: u32) -> Option<Transition> {
+        let b = self.graphs.clips[clip].behaviour_index;
+        let key = |t: &&Transition| (self.graphs.clips[t.to_clip as usize].behaviour_index != b, t.distance);
+        self.graphs.graphs[p]
+            .transitions_from(clip, frame)
+            .iter()
+            .min_by(|x, y| key(x).partial_cmp(&key(y)).unwrap_or(std::cmp::Ordering::Equal))
+            .copied()
+    }
+
+    #[inline]
+    fn move_by(&mut self, p: usize, frames: f32) {
+        let c = &mut self.cursors[p];
+        c.frame += frames;
+        c.advance_fade(frames);
+    }
+
+    /// Jumps part `p` along `t` and starts the crossfade from the continuing source.
+    fn jump(&mut self, p: usize, t: &Transition) {
+        let motion = Arc::clone(&self.motion);
+        let clips = motion.clips();
+        let root = motion.skeleton().root();
+        let src_frame = t.from_frame as f32 + 1.0;
+        let c = self.cursors[p];
+        let fade = match c.fade {
+            // A jump inside a crossfade keeps the older source and the weight reached so far.
+            Some(f) => Crossfade { start_weight: f.weight(), elapsed: 0.0, ..f },
+            None => Crossfade {
+                src_clip: c.clip,
+                src_frame,
+                src_ground: self.ground,
+                elapsed: 0.0,
+                length: 1.0,
+                start_weight: 0.0,
+            },
+        };
+        if p == self.shared.root_part {
+            let from = Ground::of_clip(&clips[t.from_clip as usize], root, src_frame);
+            let to = Ground::of_clip(&clips[t.to_clip as usize], root, t.to_frame as f32);
+            self.ground = self.ground.then(&from).then(&to.inverse());
+        }
+        let c = &mut self.cursors[p];
+        c.clip = t.to_clip;
+        c.frame = t.to_frame as f32;
+        c.fade = (t.blend_frames > 0).then_some(Crossfade { length: f32::from(t.blend_frames), ..fade });
+    }
+
+    /// Samples every joint from its part's cursor, crossfades, and runs forward kinematics.
+    fn pose(&mut self) {
+        let motion = &*self.motion;
+        let skeleton = motion.skeleton();
+        let clips = motion.clips();
+        let root = skeleton.root();
+        let shared = &*self.shared;
+        for (j, joint) in skeleton.joints().iter().enumerate() {
+            let cur = &self.cursors[shared.joint_part[j] as usize];
+            let mut q = sample_rotation(&clips[cur.clip as usize], cur.frame, j);
+            if let Some(f) = &cur.fade {
+                let mut qs = sample_rotation(&clips[f.src_clip as usize], f.src_frame, j);
+                if j == root {
+                    qs = Quat::from_rotation_y(f.src_ground.yaw - self.ground.yaw) * qs;
+                }
+                q = slerp_short(qs, q, f.weight());
+            }
+            self.local_rotations[j] = q;
+            self.local_translations[j] = joint.offset;
+        }
+        let cur = &self.cursors[shared.root_part];
+        let mut pos = clips[cur.clip as usize].sample_root_translation(cur.frame);
+        if let Some(f) = &cur.fade {
+            let rel = self.ground.inverse().then(&f.src_ground);
+            let src = clips[f.src_clip as usize].sample_root_translation(f.src_frame);
+            pos = rel.apply(src).lerp(pos, f.weight());
+        }
+        self.local_translations[root] = pos;
+        let world = Affine3A::from_rotation_translation(self.ground.rotation(), self.ground.offset);
+        for (j, joint) in skeleton.joints().iter().enumerate() {
+            let local =
+                Affine3A::from_rotation_translation(self.local_rotations[j], self.local_translations[j]);
+            self.model[j] = match joint.parent {
+                Some(parent) => self.model[parent] * local,
+                None => world * local,
+            };
+        }
+    }
+
+    /// Local joint rotations of the current pose (clip space; the world heading is in the
+    /// transforms of [`model_transforms`](Self::model_transforms)).
+    #[must_use]
+    pub fn local_rotations(&self) -> &[Quat] {
+        &self.local_rotations
+    }
+
+    /// Local joint translations (rest offsets; the motion root's clip-space translation).
+    #[must_use]
+    pub fn local_translations(&self) -> &[Vec3] {
+        &self.local_translations
+    }
+
+    /// World transforms of every joint (root motion included), in skeleton order.
+    #[must_use]
+    pub fn model_transforms(&self) -> &[Affine3A] {
+        &self.model
+    }
+
+    /// World transform of the motion root joint.
+    #[must_use]
+    pub fn root_transform(&self) -> Affine3A {
+        self.model[self.motion.skeleton().root()]
+    }
+
+    /// The events of the last tick.
+    #[must_use]
+    pub fn events(&self) -> &[Event] {
+        &self.events
+    }
+
+    /// One cursor per part.
+    #[must_use]
+    pub fn cursors(&self) -> &[PartCursor] {
+        &self.cursors
+    }
+
+    /// The plan being followed, if a requested transition is under way (loops are not shown).
+    #[must_use]
+    pub fn plan(&self) -> Option<&TransitionPlan> {
+        (self.plan_active && !self.plan_is_loop).then_some(&self.plan)
+    }
+
+    /// The behaviour the character is in (the previous one until a transition arrives).
+    #[must_use]
+    pub fn behaviour(&self) -> &str {
+        &self.graphs.behaviours[self.behaviour]
+    }
+
+    /// Index of [`behaviour`](Self::behaviour).
+    #[must_use]
+    pub fn behaviour_index(&self) -> usize {
+        self.behaviour
+    }
+
+    /// The graphs.
+    #[must_use]
+    pub fn graphs(&self) -> &Arc<GraphSet> {
+        &self.graphs
+    }
+
+    /// The motion set.
+    #[must_use]
+    pub fn motion(&self) -> &Arc<MotionSet> {
+        &self.motion
+    }
+
+    /// The part holding the motion root (whose cursor drives root motion).
+    #[must_use]
+    pub fn root_part(&self) -> usize {
+        self.shared.root_part
+    }
+}
+
+/// Copies `src` into `dst` reusing `dst`'s buffers (no allocation once they are big enough).
+fn copy_plan(dst: &mut TransitionPlan, src: &TransitionPlan) {
+    dst.target_behaviour = src.target_behaviour;
+    dst.target_clip = src.target_clip;
+    dst.sync_frame = src.sync_frame;
+    dst.time = src.time;
+    dst.response = src.response;
+    dst.parts.resize_with(src.parts.len(), PartPlan::default);
+    for (d, s) in dst.parts.iter_mut().zip(&src.parts) {
+        d.path.clear();
+        d.path.extend_from_slice(&s.path);
+        d.part = s.part;
+        d.start_clip = s.start_clip;
+        d.start_frame = s.start_frame;
+        d.wait = s.wait;
+        d.origin_frame = s.origin_frame;
+        d.length = s.length;
+        d.scaled_length = s.scaled_length;
+        d.end_frame = s.end_frame;
+        d.distance = s.distance;
+        d.stays = s.stays;
+    }
+}
+
+/// A joint's local rotation at a continuous frame (clamped), interpolated between the two
+/// neighbouring frames (normalised lerp along the shorter arc: adjacent frames are close, so it
+/// matches slerp to well under a thousandth of a radian and costs a third).
+#[inline]
+fn sample_rotation(clip: &Clip, frame: f32, joint: usize) -> Quat {
+    let last = clip.frames() - 1;
+    let f = if frame.is_finite() { frame.clamp(0.0, last as f32) } else { 0.0 };
+    let f0 = f as usize;
+    let f1 = (f0 + 1).min(last);
+    let a = clip.rotations(f0)[joint];
+    if f1 == f0 {
+        return a;
+    }
+    a.lerp(clip.rotations(f1)[joint], f - f0 as f32)
+}

@@ -1,0 +1,46 @@
+//! The runtime: a [`Character`] that plays the graphs, plans transitions on request and blends
+//! them, and a [`Crowd`] that ticks many characters in parallel.
+//!
+//! A character holds one cursor per part (clip, continuous frame, playback rate, place in the
+//! current plan). [`Character::tick`] advances every cursor by `dt`, samples each part's clip
+//! with interpolation between frames, crossfades the [`Transition::blend_frames`] frames after
+//! every jump (slerp with a smoothstep weight, from the continuing source clip into the target),
+//! writes each joint's rotation from its part's cursor, integrates root motion from the part
+//! that holds the motion root (re-aligning heading and ground position at each of its jumps),
+//! and runs forward kinematics. Inside a behaviour it loops by planning a transition into the
+//! same behaviour before a clip's run ends. `tick` never fails and does not allocate after the
+//! first ticks.
+//!
+//! [`Transition::blend_frames`]: crate::graph::Transition::blend_frames
+
+mod blend;
+mod character;
+mod crowd;
+mod cursor;
+mod script;
+
+pub use character::{Character, CharacterConfig, CharacterError, PlanSummary, RequestError};
+pub use crowd::Crowd;
+pub use cursor::{PartCursor, Stage};
+pub use script::{ScriptError, parse_script};
+
+/// Something that happened during one [`Character::tick`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Event {
+    /// Part `part` took the first transition of its planned path.
+    PartStarted {
+        /// Part index.
+        part: u16,
+    },
+    /// Part `part` entered the target clip (the end of its path).
+    PartFinished {
+        /// Part index.
+        part: u16,
+    },
+    /// Every part plays the target clip at the synchronisation frame: the whole body is in
+    /// `behaviour`.
+    Arrived {
+        /// Behaviour index.
+        behaviour: u16,
+    },
+}

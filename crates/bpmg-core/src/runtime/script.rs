@@ -1,0 +1,97 @@
+//! Request scripts for `bpmg synth`: `"walk@0,run@1.5,slow_walk@4"`.
+
+/// A malformed script. Positions are zero-based byte offsets into the script.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ScriptError {
+    /// The script has no entries.
+    #[error("the script is empty; write requests like `walk@0,run@1.5`")]
+    Empty,
+    /// An entry is not `behaviour@seconds`.
+    #[error("entry {index} (at position {position}) `{entry}` is not `behaviour@seconds`")]
+    Malformed {
+        /// Zero-based entry index.
+        index: usize,
+        /// Byte offset of the entry.
+        position: usize,
+        /// The entry as written.
+        entry: String,
+    },
+    /// The time is not a non-negative number.
+    #[error("entry {index} (at position {position}): `{time}` is not a time in seconds ≥ 0")]
+    BadTime {
+        /// Zero-based entry index.
+        index: usize,
+        /// Byte offset of the time.
+        position: usize,
+        /// The time as written.
+        time: String,
+    },
+    /// Times must not decrease.
+    #[error("entry {index} (at position {position}): time {time} s is before the previous entry's")]
+    OutOfOrder {
+        /// Zero-based entry index.
+        index: usize,
+        /// Byte offset of the entry.
+        position: usize,
+        /// The time.
+        time: f32,
+    },
+}
+
+/// Parses `behaviour@seconds` entries separated by commas (whitespace around them is ignored).
+/// Times must be finite, ≥ 0 and non-decreasing.
+pub fn parse_script(text: &str) -> Result<Vec<(String, f32)>, ScriptError> {
+    let mut out: Vec<(String, f32)> = Vec::new();
+    let mut position = 0;
+    for (index, raw) in text.split(',').enumerate() {
+        let lead = raw.len() - raw.trim_start().len();
+        let entry = raw.trim();
+        let start = position + lead;
+        position += raw.len() + 1;
+        if entry.is_empty() && text.trim().is_empty() {
+            return Err(ScriptError::Empty);
+        }
+        let malformed = || ScriptError::Malformed { index, position: start, entry: entry.to_owned() };
+        let (name, time) = entry.split_once('@').ok_or_else(malformed)?;
+        let (name, time_text) = (name.trim(), time.trim());
+        if name.is_empty() || name.contains(char::is_whitespace) {
+            return Err(malformed());
+        }
+        let time_pos = start + entry.find('@').map_or(0, |k| k + 1);
+        let time: f32 =
+            time_text.parse().ok().filter(|t: &f32| t.is_finite() && *t >= 0.0).ok_or_else(|| {
+                ScriptError::BadTime { index, position: time_pos, time: time_text.to_owned() }
+            })?;
+        if out.last().is_some_and(|(_, t)| time < *t) {
+            return Err(ScriptError::OutOfOrder { index, position: start, time });
+        }
+        out.push((name.to_owned(), time));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_and_names_positions() {
+        let s = parse_script("walk@0, run@1.5 ,slow_walk@4").unwrap_or_default();
+        assert_eq!(s, vec![("walk".into(), 0.0), ("run".into(), 1.5), ("slow_walk".into(), 4.0)]);
+        assert_eq!(parse_script(""), Err(ScriptError::Empty));
+        assert_eq!(
+            parse_script("walk@0,run"),
+            Err(ScriptError::Malformed { index: 1, position: 7, entry: "run".into() })
+        );
+        assert_eq!(
+            parse_script("walk@0,run@x"),
+            Err(ScriptError::BadTime { index: 1, position: 11, time: "x".into() })
+        );
+        assert!(matches!(parse_script("walk@-1"), Err(ScriptError::BadTime { .. })));
+        assert!(matches!(parse_script("walk@NaN"), Err(ScriptError::BadTime { .. })));
+        assert!(matches!(parse_script("walk@2,run@1"), Err(ScriptError::OutOfOrder { index: 1, .. })));
+        assert!(matches!(parse_script("walk@0,,run@1"), Err(ScriptError::Malformed { index: 1, .. })));
+        let e = parse_script("walk@0,run@x").err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.contains("position 11"), "{e}");
+    }
+}

@@ -1,0 +1,211 @@
+//! The runtime character through its public API, on the hand-made data of `support`.
+
+#![allow(clippy::unwrap_used)]
+
+mod support;
+
+use std::sync::Arc;
+
+use bpmg_core::runtime::{Character, CharacterConfig, Crowd, Event, RequestError};
+use glam::Vec3;
+use proptest::prelude::*;
+
+fn character(parts: usize) -> Character {
+    let (g, m) = support::toy(parts);
+    Character::new(g, m, CharacterConfig::default(), "walk").unwrap()
+}
+
+fn positions(c: &Character) -> Vec<Vec3> {
+    c.model_transforms().iter().map(|m| Vec3::from(m.translation)).collect()
+}
+
+fn assert_sane(c: &Character) {
+    for q in c.local_rotations() {
+        assert!(q.is_finite() && (q.length() - 1.0).abs() < 1e-3, "{q:?}");
+    }
+    for m in c.model_transforms() {
+        assert!(m.is_finite());
+    }
+}
+
+#[test]
+fn rejects_mismatched_data_and_unknown_behaviours() {
+    let (g, m) = support::toy(4);
+    let mut other = (*g).clone();
+    other.skeleton_hash ^= 1;
+    assert!(Character::new(Arc::new(other), Arc::clone(&m), CharacterConfig::default(), "walk").is_err());
+    let mut other = (*g).clone();
+    other.clips[1].frames -= 1;
+    assert!(Character::new(Arc::new(other), Arc::clone(&m), CharacterConfig::default(), "walk").is_err());
+    let e = Character::new(Arc::clone(&g), Arc::clone(&m), CharacterConfig::default(), "swim").unwrap_err();
+    assert!(e.to_string().contains("walk, run"), "{e}");
+    let mut c = Character::new(g, m, CharacterConfig::default(), "walk").unwrap();
+    let before = c.cursors()[0];
+    match c.request("fly") {
+        Err(RequestError::UnknownBehaviour { name, known }) => {
+            assert_eq!(name, "fly");
+            assert_eq!(known, ["walk", "run"]);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(c.cursors()[0], before, "a failed request changes nothing");
+    c.tick(0.1);
+    assert_eq!(c.behaviour(), "walk");
+}
+
+#[test]
+fn request_runs_the_plan_and_reports_events() {
+    let mut c = character(4);
+    c.tick(0.05);
+    let summary = c.request("run").unwrap();
+    assert!(summary.time >= summary.response);
+    let plan = c.plan().unwrap().clone();
+    plan.check(c.graphs(), &CharacterConfig::default().search).unwrap();
+    let (mut started, mut finished, mut arrived_at) = (vec![false; 4], vec![false; 4], None);
+    let dt = 1.0 / 60.0;
+    for k in 1..=400 {
+        for e in c.tick(dt) {
+            match *e {
+                Event::PartStarted { part } => started[part as usize] = true,
+                Event::PartFinished { part } => finished[part as usize] = true,
+                Event::Arrived { behaviour } => {
+                    assert_eq!(behaviour, 1);
+                    arrived_at.get_or_insert(k);
+                }
+            }
+        }
+        assert_sane(&c);
+    }
+    assert!(started.iter().all(|&s| s) && finished.iter().all(|&f| f), "{started:?} {finished:?}");
+    // At 60 Hz one tick is one frame: the body arrives T frames after the request (± 1).
+    let at = arrived_at.expect("the body arrives");
+    assert!(
+        (at as i64 - i64::from(summary.time)).abs() <= 1,
+        "arrived after {at} ticks, T = {}",
+        summary.time
+    );
+    assert_eq!(c.behaviour(), "run");
+    assert!(c.cursors().iter().all(|k| k.clip == 1));
+}
+
+#[test]
+fn loops_inside_a_behaviour_without_freezing() {
+    for parts in [1, 4] {
+        let mut c = character(parts);
+        let mut last = c.root_transform().translation.z;
+        for second in 0..12 {
+            for _ in 0..60 {
+                c.tick(1.0 / 60.0);
+                assert_sane(&c);
+            }
+            let z = c.root_transform().translation.z;
+            // Walking at 0.02 per frame: about 1.2 per second, never standing still.
+            assert!(z - last > 0.8 && z - last < 1.6, "second {second}: moved {}", z - last);
+            last = z;
+            assert_eq!(c.behaviour(), "walk");
+            assert!(c.cursors().iter().all(|k| k.clip == 0));
+        }
+    }
+}
+
+#[test]
+fn bad_dt_is_treated_as_zero() {
+    let mut c = character(4);
+    c.tick(0.1);
+    let before = positions(&c);
+    for dt in [-1.0, f32::NAN, f32::INFINITY, 0.0] {
+        c.tick(dt);
+        assert_eq!(positions(&c), before);
+    }
+    // A huge step is sub-stepped and still loops.
+    c.tick(30.0);
+    assert_sane(&c);
+    assert_eq!(c.behaviour(), "walk");
+}
+
+#[test]
+fn replanning_during_a_transition_and_crowds() {
+    let mut c = character(4);
+    c.request("run").unwrap();
+    for _ in 0..3 {
+        c.tick(1.0 / 60.0);
+    }
+    let s = c.request("walk").unwrap();
+    assert!(s.time >= s.response);
+    for _ in 0..300 {
+        c.tick(1.0 / 60.0);
+        assert_sane(&c);
+    }
+    assert_eq!(c.behaviour(), "walk");
+    assert!(c.cursors().iter().all(|k| k.clip == 0), "back in the walk clip");
+
+    let proto = character(4);
+    let mut crowd = Crowd::new((0..8).map(|_| proto.clone()).collect());
+    for (k, ch) in crowd.characters.iter_mut().enumerate() {
+        ch.warp(k % 2, 10 + k as u32).unwrap();
+    }
+    for _ in 0..120 {
+        crowd.tick(1.0 / 60.0);
+    }
+    let dts: Vec<f32> = (0..8).map(|k| 0.01 * k as f32).collect();
+    crowd.tick_each(&dts);
+    // A crowd member ticks exactly like the same character ticked alone.
+    let mut alone = proto.clone();
+    alone.warp(0, 10).unwrap();
+    for _ in 0..120 {
+        alone.tick(1.0 / 60.0);
+    }
+    alone.tick(0.0);
+    assert_eq!(positions(&alone), positions(&crowd.characters[0]));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    /// Random request sequences at random dt: poses stay valid, joints never jump more than the
+    /// data's own per-frame motion allows, and every plan is consistent (all parts reach the
+    /// sync frame at T, T ≥ response ≥ 0).
+    #[test]
+    fn random_requests_keep_the_pose_valid(
+        parts in prop_oneof![Just(1usize), Just(4usize)],
+        steps in proptest::collection::vec((0.0f32..0.1, proptest::option::weighted(0.05, 0usize..3)), 50..400),
+    ) {
+        let (g, m) = support::toy(parts);
+        let bound_per_frame = support::max_joint_step(&m);
+        let config = CharacterConfig::default();
+        let mut c = Character::new(g, m, config, "walk").unwrap();
+        let mut prev = positions(&c);
+        for (dt, req) in steps {
+            if let Some(r) = req {
+                let name = ["walk", "run", "jump"][r];
+                match c.request(name) {
+                    Ok(s) => {
+                        prop_assert!(s.time >= s.response);
+                        let plan = c.plan().unwrap();
+                        prop_assert!(plan.check(c.graphs(), &config.search).is_ok(), "{:?}", plan.check(c.graphs(), &config.search));
+                        for pp in &plan.parts {
+                            prop_assert_eq!(pp.wait + pp.scaled_length + (plan.sync_frame - pp.end_frame), plan.time);
+                        }
+                    }
+                    Err(e) => {
+                        let expected = name == "jump" || matches!(e, RequestError::Unreachable { .. });
+                        prop_assert!(expected, "{e}");
+                    }
+                }
+            }
+            c.tick(dt);
+            for q in c.local_rotations() {
+                prop_assert!(q.is_finite() && (q.length() - 1.0).abs() < 1e-3);
+            }
+            let now = positions(&c);
+            // Frames played this tick (paths play at rate ≤ 1), plus one frame of slack for a
+            // jump between matched poses and the crossfade's weight change.
+            let bound = (dt * 60.0 + 1.0) * bound_per_frame * 2.0;
+            for (a, b) in prev.iter().zip(&now) {
+                prop_assert!(b.is_finite());
+                prop_assert!((*a - *b).length() <= bound, "jump {} > {}", (*a - *b).length(), bound);
+            }
+            prev = now;
+        }
+    }
+}
