@@ -1,0 +1,193 @@
+//! A procedural locomotion generator: the project's own default data set.
+//!
+//! [`generate_locomotion`] makes the paper's four behaviours — `walk`, `run`, `long_step_walk`,
+//! `slow_walk` — on a CMU-like 31-joint skeleton ([`cmu_like_skeleton`]: CMU's joint names,
+//! order and hierarchy, subject 16's bone lengths), so that the paper segmentation and
+//! everything built for the CMU clips apply unchanged.
+//!
+//! The motion comes from a parametric gait model ([`GaitParams`]), not from noise: a timeline
+//! of steps (cadence, step length), footholds planned along +Z, each foot planted through stance
+//! while it rolls over the heel and then the toes, and arcing through the swing; the legs are
+//! solved by analytic two-bone IK onto those feet, so that a stance foot does not slide and
+//! touches the ground; the hips bob (vaulting in walks, flight in the run), turn and drop with
+//! the stride; the trunk leans and counter-rotates; the arms swing against the legs. Cycles
+//! differ slightly, drawn from the seed by a built-in SplitMix64, so a seed always gives the
+//! same data on every platform.
+//!
+//! ```
+//! use bpmg_core::generate::{GenerateConfig, generate_locomotion};
+//! let set = generate_locomotion(&GenerateConfig { cycles: 2, ..GenerateConfig::default() })?;
+//! assert_eq!(set.behaviours(), ["walk", "run", "long_step_walk", "slow_walk"]);
+//! assert_eq!(set.skeleton().len(), 31);
+//! # Ok::<(), bpmg_core::generate::GenerateError>(())
+//! ```
+
+mod gait;
+mod pose;
+mod rng;
+mod skel;
+
+use glam::{Quat, Vec3};
+use serde::{Deserialize, Serialize};
+
+pub use gait::GaitParams;
+pub use skel::cmu_like_skeleton;
+
+use crate::clip::Clip;
+use crate::error::ClipError;
+use crate::motion::MotionSet;
+use gait::{FootPlanner, Timeline};
+use rng::SplitMix64;
+
+/// Metres per skeleton unit: CMU's ASF unit, 1/0.45 inch.
+pub const METRES_PER_UNIT: f32 = 0.056_444;
+
+/// The behaviours [`generate_locomotion`] makes, in display order.
+pub const BEHAVIOURS: [&str; 4] = ["walk", "run", "long_step_walk", "slow_walk"];
+
+/// Most gait cycles per clip: beyond this a clip would exceed [`crate::limits::MAX_FRAMES`]
+/// at ordinary frame rates anyway.
+pub const MAX_CYCLES: usize = 10_000;
+
+/// What to generate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GenerateConfig {
+    /// Seed of the cycle-to-cycle variation; the same seed gives the same data.
+    pub seed: u64,
+    /// Gait cycles (two steps each) per clip, 1 to [`MAX_CYCLES`].
+    pub cycles: usize,
+    /// Frame rate of the clips, positive (the paper works at 60).
+    pub fps: f32,
+}
+
+impl Default for GenerateConfig {
+    fn default() -> Self {
+        Self { seed: 1, cycles: 6, fps: 60.0 }
+    }
+}
+
+/// A configuration the generator cannot honour.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum GenerateError {
+    /// `cycles` is 0 or above [`MAX_CYCLES`].
+    #[error("cycles must be between 1 and {MAX_CYCLES}, got {cycles}")]
+    BadCycles {
+        /// The value given.
+        cycles: usize,
+    },
+    /// `fps` is not a positive finite number.
+    #[error("frame rate {fps} is not a positive finite number")]
+    BadFps {
+        /// The value given.
+        fps: f32,
+    },
+    /// The clip would have more frames than [`crate::limits::MAX_FRAMES`].
+    #[error("behaviour `{behaviour}` would have {frames} frames, more than the limit of {limit}")]
+    TooLong {
+        /// The behaviour.
+        behaviour: String,
+        /// Frames it would have.
+        frames: f64,
+        /// The limit.
+        limit: usize,
+    },
+    /// Gait parameters outside what the model can produce.
+    #[error("behaviour `{behaviour}`: {reason}")]
+    BadParams {
+        /// The behaviour.
+        behaviour: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The generated clip was rejected (a bug: it would contain NaN).
+    #[error(transparent)]
+    Clip(#[from] ClipError),
+}
+
+/// The gait parameters of one of [`BEHAVIOURS`].
+#[must_use]
+pub fn behaviour_params(behaviour: &str) -> Option<GaitParams> {
+    match behaviour {
+        "walk" => Some(GaitParams::walk()),
+        "run" => Some(GaitParams::run()),
+        "long_step_walk" => Some(GaitParams::long_step_walk()),
+        "slow_walk" => Some(GaitParams::slow_walk()),
+        _ => None,
+    }
+}
+
+/// The four behaviours of the paper as one motion set on [`cmu_like_skeleton`], each clip
+/// `config.cycles` gait cycles long, named and labelled after its behaviour.
+///
+/// # Errors
+/// [`GenerateError`] for a zero or huge cycle count or a bad frame rate.
+pub fn generate_locomotion(config: &GenerateConfig) -> Result<MotionSet, GenerateError> {
+    let skeleton = cmu_like_skeleton();
+    let mut clips = Vec::with_capacity(BEHAVIOURS.len());
+    for behaviour in BEHAVIOURS {
+        let params = behaviour_params(behaviour).unwrap_or_else(GaitParams::walk);
+        clips.push(generate_gait(behaviour, &params, config)?);
+    }
+    let mut set = MotionSet::new(skeleton, clips)?;
+    set.set_behaviour_order(&BEHAVIOURS.map(String::from));
+    Ok(set)
+}
+
+/// One clip of gait `params` on [`cmu_like_skeleton`], named and labelled `behaviour`. The
+/// variation depends on `config.seed` and on `behaviour`, not on what else is generated.
+///
+/// # Errors
+/// [`GenerateError`] for a bad config or parameters.
+pub fn generate_gait(
+    behaviour: &str,
+    params: &GaitParams,
+    config: &GenerateConfig,
+) -> Result<Clip, GenerateError> {
+    if config.cycles == 0 || config.cycles > MAX_CYCLES {
+        return Err(GenerateError::BadCycles { cycles: config.cycles });
+    }
+    if !(config.fps.is_finite() && config.fps > 0.0) {
+        return Err(GenerateError::BadFps { fps: config.fps });
+    }
+    params.check().map_err(|reason| GenerateError::BadParams { behaviour: behaviour.to_owned(), reason })?;
+    let expected = 2.0 * config.cycles as f64 * f64::from(params.step_s()) * f64::from(config.fps) * 1.2;
+    if expected > crate::limits::MAX_FRAMES as f64 {
+        return Err(GenerateError::TooLong {
+            behaviour: behaviour.to_owned(),
+            frames: expected,
+            limit: crate::limits::MAX_FRAMES,
+        });
+    }
+    let mut rng = SplitMix64::new(config.seed ^ name_hash(behaviour));
+    // Decorrelate nearby seeds before use.
+    rng = SplitMix64::new(rng.next_u64());
+    let timeline = Timeline::new(params, config.cycles, &mut rng);
+    let planner = FootPlanner { params, timeline: &timeline, hip_z: skel::hip_offset().z };
+    let frames = ((timeline.duration_s * config.fps).round() as usize).max(2);
+    // Frames are planned with half a second of margin on both sides, so that the hips can dip
+    // ahead of a reach just outside the clip.
+    let margin = (0.5 * config.fps).ceil() as usize;
+    let plans: Vec<pose::FramePlan> = (0..frames + 2 * margin)
+        .map(|i| {
+            let t = (i as f32 - margin as f32) / config.fps;
+            pose::plan(params, &timeline, &planner, timeline.sigma(t))
+        })
+        .collect();
+    let heights = pose::hip_heights(params, &plans, config.fps);
+    let mut roots = Vec::with_capacity(frames);
+    let mut rotations = Vec::with_capacity(frames * skel::JOINTS);
+    let mut frame = [Quat::IDENTITY; skel::JOINTS];
+    for (plan, &y) in plans.iter().zip(&heights).skip(margin).take(frames) {
+        let root: Vec3 = pose::solve(params, &timeline, plan, y, &mut frame);
+        roots.push(root);
+        rotations.extend_from_slice(&frame);
+    }
+    Ok(Clip::new(behaviour, behaviour, config.fps, skel::JOINTS, roots, rotations, Vec::new())?)
+}
+
+/// FNV-1a of a behaviour name, so that each behaviour has its own random stream.
+fn name_hash(name: &str) -> u64 {
+    let mut h = crate::skeleton::Fnv::new();
+    h.write(name.as_bytes());
+    h.finish()
+}
