@@ -1,1 +1,93 @@
-fn main() {}
+//! `bpmg-viewer`: press number keys and watch body part motion graph transitions.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use bpmg_viewer::app::{Config, parse_script};
+use bpmg_viewer::headless::{Shot, screenshot};
+use bpmg_viewer::state::ViewMode;
+use clap::Parser;
+
+/// Interactive viewer for body part motion graphs.
+#[derive(Debug, Parser)]
+#[command(version, about)]
+struct Args {
+    /// Folder of BVH / glTF clips (default: the workspace's assets/locomotion).
+    #[arg(long)]
+    data: Option<PathBuf>,
+    /// Use the built-in procedural demo figure instead of a data folder.
+    #[arg(long, conflicts_with = "data")]
+    demo: bool,
+    /// Render one frame offscreen (no window) to this PNG and exit.
+    #[arg(long)]
+    screenshot: Option<PathBuf>,
+    /// Requests at simulated times, e.g. "run@0.5,walk@2".
+    #[arg(long, default_value = "")]
+    script: String,
+    /// Simulated time of the screenshot, seconds.
+    #[arg(long, default_value_t = 3.0)]
+    at: f64,
+    /// Screenshot size, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1280x720")]
+    size: String,
+    /// View mode at start: smg, bpmg or side.
+    #[arg(long, default_value = "bpmg")]
+    mode: String,
+    /// Graph threshold at start, fraction of rest height.
+    #[arg(long, default_value_t = 0.1)]
+    threshold: f32,
+}
+
+fn parse_size(text: &str) -> Result<[u32; 2]> {
+    let (w, h) = text.split_once('x').context("--size must look like 1280x720")?;
+    let w: u32 = w.trim().parse().context("--size width")?;
+    let h: u32 = h.trim().parse().context("--size height")?;
+    if !(16..=8192).contains(&w) || !(16..=8192).contains(&h) {
+        bail!("--size must be between 16x16 and 8192x8192");
+    }
+    Ok([w, h])
+}
+
+fn main() -> Result<()> {
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
+            "info,wgpu=warn,wgpu_core=warn,wgpu_hal=warn,naga=warn,eframe=warn,egui_wgpu=warn".into()
+        }))
+        .with_writer(std::io::stderr)
+        .init();
+    let args = Args::parse();
+    let mode = match args.mode.as_str() {
+        "smg" => ViewMode::Smg,
+        "bpmg" => ViewMode::Bpmg,
+        "side" | "side-by-side" => ViewMode::SideBySide,
+        other => bail!("--mode `{other}`: expected smg, bpmg or side"),
+    };
+    if !(args.threshold.is_finite() && args.threshold > 0.0) {
+        bail!("--threshold must be a positive number");
+    }
+    let config = Config {
+        data_dir: if args.demo {
+            None
+        } else {
+            Some(args.data.unwrap_or_else(bpmg_viewer::data::default_data_dir))
+        },
+        script: parse_script(&args.script).map_err(anyhow::Error::msg).context("--script")?,
+        threshold: args.threshold,
+        mode,
+    };
+    if let Some(out) = args.screenshot {
+        let shot = Shot { size: parse_size(&args.size)?, at_s: args.at.max(0.0) };
+        return screenshot(config, &shot, &out);
+    }
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default().with_inner_size([1280.0, 800.0]).with_title("bpmg viewer"),
+        renderer: eframe::Renderer::Wgpu,
+        ..Default::default()
+    };
+    eframe::run_native(
+        "bpmg viewer",
+        options,
+        Box::new(move |cc| Ok(Box::new(bpmg_viewer::ViewerApp::from_eframe(cc, config)))),
+    )
+    .map_err(|e| anyhow::anyhow!("{e}"))
+}

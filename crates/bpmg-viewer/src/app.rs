@@ -1,0 +1,486 @@
+//! The application: owns the user's choices, the simulation and the background build, reads
+//! input, and lays out the panels around the 3D view.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use glam::Vec3;
+
+use crate::data::Data;
+use crate::figure::Figure;
+use crate::jobs::{Built, Job, Source};
+use crate::render::gpu::SceneCallback;
+use crate::render::scene::{self, SceneSnapshot};
+use crate::sim::{Method, RequestOutcome, STEP_S, Sim};
+use crate::state::{ViewMode, ViewState};
+
+/// Lateral distance between the two characters in side-by-side mode, metres.
+const SIDE_BY_SIDE_GAP_M: f32 = 1.6;
+
+/// How the app starts.
+#[derive(Clone, Debug)]
+pub struct Config {
+    /// The data folder, or `None` for the built-in demo figure.
+    pub data_dir: Option<PathBuf>,
+    /// Requests at simulated times: (behaviour name, time in seconds).
+    pub script: Vec<(String, f64)>,
+    /// Initial threshold.
+    pub threshold: f32,
+    /// Initial view mode.
+    pub mode: ViewMode,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            data_dir: Some(crate::data::default_data_dir()),
+            script: Vec::new(),
+            threshold: 0.1,
+            mode: ViewMode::Bpmg,
+        }
+    }
+}
+
+/// Parses `run@0.5,walk@2` into (behaviour, seconds) pairs.
+pub fn parse_script(text: &str) -> Result<Vec<(String, f64)>, String> {
+    let mut out = Vec::new();
+    for item in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let (name, at) = item
+            .split_once('@')
+            .ok_or_else(|| format!("script item `{item}`: expected behaviour@seconds"))?;
+        let at: f64 = at
+            .trim()
+            .parse()
+            .map_err(|_| format!("script item `{item}`: `{at}` is not a number of seconds"))?;
+        if !(at.is_finite() && at >= 0.0) {
+            return Err(format!("script item `{item}`: time must be ≥ 0"));
+        }
+        out.push((name.trim().to_owned(), at));
+    }
+    out.sort_by(|a, b| a.1.total_cmp(&b.1));
+    Ok(out)
+}
+
+/// The last request, as the panels show it.
+#[derive(Clone, Debug)]
+pub struct LastRequest {
+    /// Behaviour name.
+    pub behaviour: String,
+    /// Simulation step of the request.
+    pub step: u64,
+    /// The answer of each method.
+    pub outcomes: Vec<(Method, RequestOutcome)>,
+}
+
+/// Loaded data and running characters.
+#[derive(Debug)]
+pub struct World {
+    /// The data.
+    pub data: Arc<Data>,
+    /// The SMG (index 0) and BPMG (index 1) characters.
+    pub sim: Sim,
+    /// Part name of each joint (colours).
+    pub joint_parts: Vec<&'static str>,
+    /// Threshold of the graphs.
+    pub threshold: f32,
+}
+
+/// Frame timing for the FPS readout.
+#[derive(Clone, Debug, Default)]
+pub struct FpsMeter {
+    smoothed_dt: f32,
+}
+
+impl FpsMeter {
+    fn update(&mut self, dt: f32) {
+        if dt.is_finite() && dt > 0.0 {
+            self.smoothed_dt = if self.smoothed_dt == 0.0 { dt } else { self.smoothed_dt * 0.95 + dt * 0.05 };
+        }
+    }
+
+    /// Frames per second, smoothed.
+    #[must_use]
+    pub fn fps(&self) -> f32 {
+        if self.smoothed_dt > 0.0 { 1.0 / self.smoothed_dt } else { 0.0 }
+    }
+}
+
+/// The viewer.
+#[derive(Debug)]
+pub struct ViewerApp {
+    /// The user's choices.
+    pub state: ViewState,
+    /// Data and characters, once built.
+    pub world: Option<World>,
+    /// The running build, if any.
+    pub job: Option<Job>,
+    /// Errors to show (file and reason).
+    pub errors: Vec<String>,
+    /// The last request.
+    pub last_request: Option<LastRequest>,
+    /// FPS readout.
+    pub fps: FpsMeter,
+    /// Whether the 3D view can draw (a wgpu render state was given).
+    pub has_gpu: bool,
+    script: Vec<(String, f64)>,
+    next_script: usize,
+    /// When set, the simulation does not follow real time (offscreen rendering drives it).
+    external_clock: bool,
+    camera_snapped: bool,
+}
+
+impl ViewerApp {
+    /// Creates the app; `render_state` (when drawing through wgpu) receives the 3D view's GPU
+    /// resources. Loading and graph building start in the background.
+    #[must_use]
+    pub fn new(config: Config, render_state: Option<&egui_wgpu::RenderState>) -> Self {
+        if let Some(rs) = render_state {
+            crate::render::gpu::install(rs);
+        }
+        let source = match config.data_dir {
+            Some(dir) => Source::Dir(dir),
+            None => Source::Demo,
+        };
+        let state = ViewState { mode: config.mode, threshold: config.threshold, ..ViewState::default() };
+        Self {
+            job: Some(Job::start(source, config.threshold)),
+            state,
+            world: None,
+            errors: Vec::new(),
+            last_request: None,
+            fps: FpsMeter::default(),
+            has_gpu: render_state.is_some(),
+            script: config.script,
+            next_script: 0,
+            external_clock: false,
+            camera_snapped: false,
+        }
+    }
+
+    /// Creates the app inside eframe.
+    #[must_use]
+    pub fn from_eframe(cc: &eframe::CreationContext<'_>, config: Config) -> Self {
+        Self::new(config, cc.wgpu_render_state.as_ref())
+    }
+
+    /// Blocks until the running build (if any) finishes and takes its result.
+    pub fn wait_for_build(&mut self) {
+        if let Some(job) = self.job.take() {
+            let result = job.wait();
+            self.accept(result);
+        }
+    }
+
+    /// Stops following real time: the simulation moves only through [`run_until`].
+    ///
+    /// [`run_until`]: Self::run_until
+    pub fn use_external_clock(&mut self) {
+        self.external_clock = true;
+    }
+
+    /// Steps the simulation until `time_s`, firing scripted requests on the way.
+    pub fn run_until(&mut self, time_s: f64) {
+        while let Some(world) = &self.world
+            && world.sim.time_s() + f64::from(STEP_S) * 0.5 < time_s
+        {
+            self.fire_script();
+            if let Some(world) = &mut self.world {
+                world.sim.step_forward();
+            }
+        }
+        self.fire_script();
+    }
+
+    fn accept(&mut self, result: Result<Built, String>) {
+        match result {
+            Ok(built) => {
+                for w in built.data.warnings.iter().chain(&built.drivers.warnings) {
+                    eprintln!("bpmg-viewer: warning: {w}");
+                    self.errors.push(format!("warning: {w}"));
+                }
+                let drivers = built.drivers;
+                let root = built.data.set.skeleton().root();
+                let sim = Sim::new(vec![drivers.make(Method::Smg), drivers.make(Method::Bpmg)], root);
+                self.world = Some(World {
+                    joint_parts: drivers.joint_parts(),
+                    data: built.data,
+                    sim,
+                    threshold: built.threshold,
+                });
+                self.last_request = None;
+                self.next_script = 0;
+                self.camera_snapped = false;
+            }
+            Err(e) => {
+                eprintln!("bpmg-viewer: {e}");
+                self.errors.push(e);
+            }
+        }
+    }
+
+    fn poll_job(&mut self) {
+        let Some(job) = &self.job else { return };
+        if let Some(result) = job.poll() {
+            self.job = None;
+            self.accept(result);
+        }
+    }
+
+    /// Rebuilds the graphs at the slider's threshold in the background.
+    pub fn rebuild(&mut self) {
+        let Some(world) = &self.world else { return };
+        self.job = Some(Job::start(Source::Loaded(world.data.clone()), self.state.threshold));
+    }
+
+    /// Behaviour names in key order (key 1 is the first).
+    #[must_use]
+    pub fn behaviours(&self) -> &[String] {
+        self.world.as_ref().map_or(&[], |w| w.data.set.behaviours())
+    }
+
+    /// Requests behaviour `index` from every character at the same instant.
+    pub fn request(&mut self, index: usize) {
+        let Some(world) = &mut self.world else { return };
+        let Some(name) = world.data.set.behaviours().get(index).cloned() else { return };
+        world.sim.request(index);
+        let outcomes = world
+            .sim
+            .actors()
+            .iter()
+            .filter_map(|a| Some((a.driver.method(), a.last_outcome.clone()?)))
+            .collect();
+        self.last_request = Some(LastRequest { behaviour: name, step: world.sim.step_count(), outcomes });
+    }
+
+    fn fire_script(&mut self) {
+        let Some(world) = &self.world else { return };
+        let now = world.sim.time_s() + 1e-9;
+        while let Some((name, at)) = self.script.get(self.next_script).cloned() {
+            if at > now {
+                break;
+            }
+            self.next_script += 1;
+            match self.behaviours().iter().position(|b| *b == name) {
+                Some(index) => self.request(index),
+                None => {
+                    let known = self.behaviours().join(", ");
+                    let e = format!("script: no behaviour `{name}` (known: {known})");
+                    eprintln!("bpmg-viewer: {e}");
+                    self.errors.push(e);
+                }
+            }
+        }
+    }
+
+    /// The indices of the shown characters (into the sim's actors) and their lateral offsets.
+    #[must_use]
+    pub fn shown(&self) -> Vec<(usize, Vec3)> {
+        match self.state.mode {
+            ViewMode::Smg => vec![(0, Vec3::ZERO)],
+            ViewMode::Bpmg => vec![(1, Vec3::ZERO)],
+            ViewMode::SideBySide => vec![
+                (0, Vec3::new(-SIDE_BY_SIDE_GAP_M / 2.0, 0.0, 0.0)),
+                (1, Vec3::new(SIDE_BY_SIDE_GAP_M / 2.0, 0.0, 0.0)),
+            ],
+        }
+    }
+
+    fn handle_keys(&mut self, ui: &egui::Ui) {
+        use egui::Key;
+        let digits = [
+            Key::Num1,
+            Key::Num2,
+            Key::Num3,
+            Key::Num4,
+            Key::Num5,
+            Key::Num6,
+            Key::Num7,
+            Key::Num8,
+            Key::Num9,
+        ];
+        let pressed: Vec<Key> = ui.input(|i| {
+            i.events
+                .iter()
+                .filter_map(|e| match e {
+                    egui::Event::Key { key, pressed: true, repeat: false, .. } => Some(*key),
+                    _ => None,
+                })
+                .collect()
+        });
+        // A text field with focus keeps its keys.
+        if ui.ctx().text_edit_focused() {
+            return;
+        }
+        for key in pressed {
+            if let Some(index) = digits.iter().position(|k| *k == key) {
+                self.request(index);
+                continue;
+            }
+            match key {
+                Key::Space => self.state.paused = !self.state.paused,
+                Key::Period => self.step(true),
+                Key::Comma => self.step(false),
+                Key::Plus | Key::Equals => self.state.change_speed(true),
+                Key::Minus => self.state.change_speed(false),
+                Key::M => self.state.mode = self.state.mode.next(),
+                Key::R => self.reset(),
+                _ => {}
+            }
+        }
+    }
+
+    /// Single-steps one frame forwards or backwards (pausing).
+    pub fn step(&mut self, forward: bool) {
+        self.state.paused = true;
+        if forward {
+            self.fire_script();
+        }
+        if let Some(world) = &mut self.world {
+            if forward {
+                world.sim.step_forward();
+            } else {
+                world.sim.step_back();
+            }
+        }
+    }
+
+    /// Back to the start.
+    pub fn reset(&mut self) {
+        if let Some(world) = &mut self.world {
+            world.sim.reset();
+        }
+        self.last_request = None;
+        self.next_script = 0;
+        self.camera_snapped = false;
+    }
+
+    /// Runs one UI frame: input, simulation, panels and the 3D view.
+    pub fn show(&mut self, ui: &mut egui::Ui) {
+        let (dt, raw_dt) = ui.input(|i| (i.stable_dt.clamp(0.0, 0.25), i.unstable_dt));
+        self.fps.update(raw_dt);
+        self.poll_job();
+        self.handle_keys(ui);
+        if !self.state.paused && !self.external_clock {
+            let speed = self.state.speed();
+            if let Some(world) = &mut self.world {
+                let steps = world.sim.steps_due(dt, speed);
+                for _ in 0..steps {
+                    self.fire_script();
+                    if let Some(world) = &mut self.world {
+                        world.sim.step_forward();
+                    }
+                }
+            }
+        }
+        self.follow_camera(dt);
+        crate::ui::panels(self, ui);
+        egui::CentralPanel::default().frame(egui::Frame::NONE).show(ui, |ui| self.view_3d(ui));
+        if (!self.state.paused && !self.external_clock) || self.job.is_some() {
+            ui.ctx().request_repaint();
+        }
+    }
+
+    fn root_world(&self, actor: usize, offset: Vec3) -> Option<Vec3> {
+        let world = self.world.as_ref()?;
+        let skeleton = world.data.set.skeleton();
+        let m = world.sim.actors().get(actor)?.driver.joint_transforms().get(skeleton.root())?;
+        let scale = crate::figure::DISPLAY_HEIGHT_M / skeleton.rest_height();
+        Some(Vec3::from(m.translation) * scale + offset)
+    }
+
+    fn follow_camera(&mut self, dt: f32) {
+        let points: Vec<Vec3> = self.shown().into_iter().filter_map(|(a, o)| self.root_world(a, o)).collect();
+        if points.is_empty() {
+            return;
+        }
+        let centre = points.iter().copied().sum::<Vec3>() / points.len() as f32;
+        let goal = Vec3::new(centre.x, 0.9, centre.z);
+        let cam = &mut self.state.camera;
+        if !self.camera_snapped || self.external_clock {
+            cam.target = goal;
+            self.camera_snapped = true;
+        } else {
+            // Critically damped-ish follow: smooth, frame-rate independent.
+            let k = 1.0 - (-dt * 5.0).exp();
+            cam.target = cam.target.lerp(goal, k);
+        }
+    }
+
+    fn view_3d(&mut self, ui: &mut egui::Ui) {
+        let rect = ui.available_rect_before_wrap();
+        let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
+        if response.dragged() {
+            let d = response.drag_delta();
+            self.state.camera.orbit(d.x * 0.008, d.y * 0.008);
+        }
+        if response.hovered() {
+            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+            if scroll != 0.0 {
+                self.state.camera.zoom((-scroll * 0.002).exp());
+            }
+        }
+        if !self.has_gpu {
+            ui.painter().text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                "no wgpu render state: the 3D view needs the wgpu backend",
+                egui::FontId::proportional(16.0),
+                egui::Color32::LIGHT_RED,
+            );
+            return;
+        }
+        let ppp = ui.ctx().pixels_per_point();
+        let size_px =
+            [(rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32];
+        let snapshot = self.snapshot(size_px, rect.width() / rect.height().max(1.0));
+        ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, SceneCallback { scene: snapshot }));
+        if self.world.is_none() {
+            let text = if self.job.is_some() { "loading…" } else { "no data: see the errors panel" };
+            ui.painter().text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                text,
+                egui::FontId::proportional(20.0),
+                egui::Color32::GRAY,
+            );
+        }
+    }
+
+    /// The owned scene of this frame.
+    #[must_use]
+    pub fn snapshot(&self, size_px: [u32; 2], aspect: f32) -> SceneSnapshot {
+        let mut snap =
+            SceneSnapshot { size_px, camera: Some(self.state.camera.matrices(aspect)), ..Default::default() };
+        scene::push_grid(&mut snap.segments, self.state.camera.target, 12);
+        let Some(world) = &self.world else { return snap };
+        let skeleton = world.data.set.skeleton();
+        for (index, offset) in self.shown() {
+            let Some(actor) = world.sim.actors().get(index) else { continue };
+            let figure = Figure::new(skeleton, &world.joint_parts, offset);
+            figure.push_pose(skeleton, actor.driver.joint_transforms(), &mut snap.bones, &mut snap.balls);
+            figure.push_trail(&actor.trail, &mut snap.segments);
+        }
+        snap
+    }
+}
+
+impl eframe::App for ViewerApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        self.show(ui);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_scripts() {
+        let s = parse_script("run@0.5, walk@2,stand@1").unwrap();
+        assert_eq!(s, vec![("run".into(), 0.5), ("stand".into(), 1.0), ("walk".into(), 2.0)]);
+        assert!(parse_script("run").unwrap_err().contains("behaviour@seconds"));
+        assert!(parse_script("run@x").unwrap_err().contains("not a number"));
+        assert!(parse_script("run@-1").is_err());
+        assert!(parse_script("").unwrap().is_empty());
+    }
+}

@@ -1,0 +1,190 @@
+//! Turns a character's joint transforms into the bones, joints and trail the 3D view draws,
+//! coloured by body part as in the paper's Fig. 1.
+
+use bpmg_core::Skeleton;
+use glam::{Affine3A, Vec3};
+
+use crate::render::scene::{Ball, Bone, Segment};
+
+/// Standing height the view scales every skeleton to, so the grid reads in metres.
+pub const DISPLAY_HEIGHT_M: f32 = 1.75;
+
+/// Part colours (linear RGB): lower body yellow, trunk green, right arm red, left arm blue.
+pub const LOWER_BODY: [f32; 3] = [0.95, 0.70, 0.02];
+/// Trunk.
+pub const TRUNK: [f32; 3] = [0.05, 0.62, 0.10];
+/// Right arm.
+pub const RIGHT_ARM: [f32; 3] = [0.85, 0.04, 0.03];
+/// Left arm.
+pub const LEFT_ARM: [f32; 3] = [0.04, 0.20, 0.95];
+
+/// The colour of a part by its name (the names of `bpmg_core::parts`); other names are grey.
+#[must_use]
+pub fn part_colour(part: &str) -> [f32; 3] {
+    match part {
+        bpmg_core::parts::LOWER_BODY => LOWER_BODY,
+        bpmg_core::parts::TRUNK => TRUNK,
+        bpmg_core::parts::RIGHT_ARM => RIGHT_ARM,
+        bpmg_core::parts::LEFT_ARM => LEFT_ARM,
+        _ => [0.6, 0.6, 0.6],
+    }
+}
+
+/// Guesses a joint's part from its name (CMU BVH and ASF, Mixamo and similar naming). Used
+/// only for colouring; joints it cannot place are drawn as trunk.
+#[must_use]
+pub fn guess_part(skeleton: &Skeleton, joint: usize) -> &'static str {
+    // The root and everything above it move with the pelvis.
+    if skeleton.is_ancestor(joint, skeleton.root()) {
+        return bpmg_core::parts::LOWER_BODY;
+    }
+    let mut j = Some(joint);
+    while let Some(i) = j {
+        if let Some(part) = part_from_name(&skeleton.joint(i).name) {
+            return part;
+        }
+        j = skeleton.parent(i);
+    }
+    bpmg_core::parts::TRUNK
+}
+
+fn part_from_name(name: &str) -> Option<&'static str> {
+    let lower = name.to_ascii_lowercase();
+    let lower = lower.rsplit(':').next().unwrap_or(&lower);
+    const ARM: [&str; 10] =
+        ["shoulder", "clavicle", "arm", "humerus", "radius", "wrist", "hand", "elbow", "finger", "thumb"];
+    const LEG: [&str; 8] = ["leg", "hip", "femur", "tibia", "foot", "toe", "knee", "ankle"];
+    const TRUNK: [&str; 6] = ["spine", "chest", "neck", "head", "thorax", "back"];
+    let has = |words: &[&str]| words.iter().any(|w| lower.contains(w));
+    let (left, right) = side(lower);
+    if has(&ARM) {
+        if left {
+            return Some(bpmg_core::parts::LEFT_ARM);
+        }
+        if right {
+            return Some(bpmg_core::parts::RIGHT_ARM);
+        }
+    }
+    if has(&LEG) {
+        return Some(bpmg_core::parts::LOWER_BODY);
+    }
+    if has(&TRUNK) {
+        return Some(bpmg_core::parts::TRUNK);
+    }
+    None
+}
+
+/// (left, right) from `Left…`, `…_L`, `l…` (ASF: `lhumerus`) and similar.
+fn side(lower: &str) -> (bool, bool) {
+    let left =
+        lower.contains("left") || lower.ends_with("_l") || lower.ends_with(".l") || lower.starts_with('l');
+    let right =
+        lower.contains("right") || lower.ends_with("_r") || lower.ends_with(".r") || lower.starts_with('r');
+    match (left, right) {
+        (true, true) => (lower.contains("left"), lower.contains("right")),
+        other => other,
+    }
+}
+
+/// How one character is drawn.
+#[derive(Clone, Debug)]
+pub struct Figure {
+    /// World metres per file unit.
+    pub scale: f32,
+    /// Added to every point after scaling (side-by-side placement).
+    pub offset: Vec3,
+    /// Colour of each joint (and of the bone that ends at it).
+    pub joint_colours: Vec<[f32; 3]>,
+}
+
+impl Figure {
+    /// A figure for `skeleton`, coloured by `joint_part` (one part name per joint).
+    #[must_use]
+    pub fn new(skeleton: &Skeleton, joint_part: &[&str], offset: Vec3) -> Self {
+        let scale = DISPLAY_HEIGHT_M / skeleton.rest_height();
+        let joint_colours = (0..skeleton.len())
+            .map(|j| part_colour(joint_part.get(j).copied().unwrap_or(bpmg_core::parts::TRUNK)))
+            .collect();
+        Self { scale, offset, joint_colours }
+    }
+
+    /// A world point (metres) from a file-unit point.
+    #[must_use]
+    pub fn world(&self, p: Vec3) -> Vec3 {
+        p * self.scale + self.offset
+    }
+
+    /// Pushes bones and joints of the pose `transforms` (model transforms, file units).
+    pub fn push_pose(
+        &self,
+        skeleton: &Skeleton,
+        transforms: &[Affine3A],
+        bones: &mut Vec<Bone>,
+        balls: &mut Vec<Ball>,
+    ) {
+        let bone_radius = 0.028;
+        let ball_radius = 0.042;
+        let world: Vec<Vec3> = transforms.iter().map(|m| self.world(Vec3::from(m.translation))).collect();
+        for (j, joint) in skeleton.joints().iter().enumerate() {
+            let (Some(&p), Some(&colour)) = (world.get(j), self.joint_colours.get(j)) else { continue };
+            if let Some(parent) = joint.parent
+                && let Some(&a) = world.get(parent)
+                && (a - p).length() > 1e-3
+            {
+                bones.push(Bone { a, b: p, radius: bone_radius, colour });
+            }
+            let on_parent = joint.parent.and_then(|q| world.get(q)).is_some_and(|a| (*a - p).length() < 1e-3);
+            if !on_parent {
+                balls.push(Ball { centre: p, radius: ball_radius, colour });
+            }
+            for site in &joint.end_sites {
+                let Some(m) = transforms.get(j) else { continue };
+                let tip = self.world(m.transform_point3(*site));
+                if (tip - p).length() > 1e-3 {
+                    bones.push(Bone { a: p, b: tip, radius: bone_radius, colour });
+                    balls.push(Ball { centre: tip, radius: bone_radius * 1.2, colour });
+                }
+            }
+        }
+    }
+
+    /// Pushes the root's ground trail (file-unit root positions, oldest first).
+    pub fn push_trail<'a>(&self, trail: impl IntoIterator<Item = &'a Vec3>, segments: &mut Vec<Segment>) {
+        let points: Vec<Vec3> =
+            trail.into_iter().map(|p| self.world(*p) * Vec3::new(1.0, 0.0, 1.0)).collect();
+        let n = points.len().max(1) as f32;
+        for (k, w) in points.windows(2).enumerate() {
+            let fade = (k as f32 + 1.0) / n;
+            let lift = Vec3::Y * 0.004;
+            segments.push(Segment {
+                a: w[0] + lift,
+                b: w[1] + lift,
+                colour: [0.95 * fade, 0.55 * fade, 0.95 * fade, 1.0],
+            });
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn guesses_cmu_and_asf_names() {
+        for (name, part) in [
+            ("LeftUpLeg", "lower_body"),
+            ("RightFoot", "lower_body"),
+            ("Spine1", "trunk"),
+            ("Head", "trunk"),
+            ("LeftShoulder", "left_arm"),
+            ("RightForeArm", "right_arm"),
+            ("RThumb", "right_arm"),
+            ("lhumerus", "left_arm"),
+            ("rradius", "right_arm"),
+            ("mixamorig:LeftHand", "left_arm"),
+        ] {
+            assert_eq!(part_from_name(name), Some(part), "{name}");
+        }
+        assert_eq!(part_from_name("Bone007"), None);
+    }
+}

@@ -1,0 +1,366 @@
+//! Characters ticking at a fixed step, independent of the display rate.
+//!
+//! [`Sim`] owns one or two characters (SMG, BPMG, or both side by side), advances them in fixed
+//! steps of [`STEP_S`] from an accumulator fed by real time × playback speed, keeps a short
+//! history so that `,` can step back, and records each character's root trail. What drives a
+//! character is behind the [`Driver`] trait, so the method (a clip player, the BPMG runtime)
+//! is a local choice in [`drivers`].
+
+pub mod clip_player;
+pub mod drivers;
+
+use std::collections::VecDeque;
+
+use glam::{Affine3A, Vec3};
+
+/// The fixed simulation step (60 Hz, the frame rate graphs are built at).
+pub const STEP_S: f32 = 1.0 / 60.0;
+/// Steps kept for stepping backwards (10 s).
+const HISTORY: usize = 600;
+/// Longest catch-up after a stall: more real time than this is dropped, so a slow frame does
+/// not make the next one slower still.
+const MAX_STEPS_PER_ADVANCE: u32 = 20;
+/// Trail: one point every this many steps, at most this many points.
+const TRAIL_EVERY: u64 = 3;
+const TRAIL_LEN: usize = 400;
+
+/// Which motion graph method drives a character.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Method {
+    /// Standard motion graph: the whole body is one part.
+    Smg,
+    /// Body part motion graphs.
+    Bpmg,
+}
+
+impl Method {
+    /// Short label for the UI.
+    #[must_use]
+    pub fn label(self) -> &'static str {
+        match self {
+            Method::Smg => "SMG",
+            Method::Bpmg => "BPMG",
+        }
+    }
+}
+
+/// What a part is doing now.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PartActivity {
+    /// Playing its clip.
+    Playing,
+    /// Waiting on its clip for `frames_left` more frames before its transition starts.
+    Waiting {
+        /// Frames until the transition starts.
+        frames_left: u32,
+    },
+    /// Inside a transition toward the target behaviour.
+    Transition {
+        /// Frames left until the synchronisation frame.
+        frames_left: u32,
+        /// Blending source into target (inside a blend window).
+        blending: bool,
+    },
+}
+
+/// One step of a part's planned route, for the timeline, in frames relative to the request.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Segment {
+    /// What the part plays (clip name).
+    pub clip: String,
+    /// Start frame relative to the request.
+    pub start: u32,
+    /// End frame relative to the request (exclusive).
+    pub end: u32,
+    /// Kind of segment.
+    pub kind: SegmentKind,
+}
+
+/// Kinds of timeline segment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SegmentKind {
+    /// Waiting on the current clip before the first transition.
+    Wait,
+    /// On the transition path (between the first jump and the synchronisation frame).
+    Path,
+    /// A blend window (source crossfaded into target).
+    Blend,
+    /// Playing the target clip after synchronisation.
+    Target,
+}
+
+/// A part's last plan as the timeline draws it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PartTimeline {
+    /// Segments in time order.
+    pub segments: Vec<Segment>,
+    /// Frame (relative to the request) at which all parts are synchronised in the target clip.
+    pub sync_frame: Option<u32>,
+}
+
+/// What the UI shows for one part.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PartView {
+    /// Part name (`lower_body`, …, or `whole_body` for SMG).
+    pub name: String,
+    /// Behaviour the part plays now (index into the motion set's behaviours).
+    pub behaviour: usize,
+    /// Clip name.
+    pub clip: String,
+    /// Frame position in the clip.
+    pub frame: f32,
+    /// Frames of the clip.
+    pub clip_frames: u32,
+    /// Activity.
+    pub activity: PartActivity,
+    /// The last request's plan for this part; `None` before any request.
+    pub timeline: Option<PartTimeline>,
+}
+
+/// The answer to one request.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RequestOutcome {
+    /// Behaviour requested.
+    pub behaviour: usize,
+    /// Frames from the request until the first part starts its transition.
+    pub response_frames: Option<u32>,
+    /// Frames from the request until the whole body plays the target (paper eq. 1).
+    pub transition_frames: Option<u32>,
+    /// Why the request was not served (already in it, unreachable, …).
+    pub refused: Option<String>,
+}
+
+/// What drives one character. Implementations own their pose buffers, so queries borrow.
+pub trait Driver: Send {
+    /// The method.
+    fn method(&self) -> Method;
+    /// Requests `behaviour` (index into the motion set's behaviours) now.
+    fn request(&mut self, behaviour: usize) -> RequestOutcome;
+    /// Advances by one fixed step.
+    fn tick(&mut self, dt_s: f32);
+    /// Model transforms of every joint in world space (file units), after the last tick.
+    fn joint_transforms(&self) -> &[Affine3A];
+    /// The behaviour the whole body plays (or is heading for).
+    fn behaviour(&self) -> usize;
+    /// Per-part state for the panels.
+    fn parts(&self) -> Vec<PartView>;
+    /// A copy, for the step-back history.
+    fn boxed_clone(&self) -> Box<dyn Driver>;
+}
+
+/// One character in the scene.
+pub struct Actor {
+    /// What drives it.
+    pub driver: Box<dyn Driver>,
+    /// Root positions (file units), oldest first.
+    pub trail: VecDeque<Vec3>,
+    /// The last request's outcome.
+    pub last_outcome: Option<RequestOutcome>,
+}
+
+impl std::fmt::Debug for Actor {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Actor").field("method", &self.driver.method()).finish_non_exhaustive()
+    }
+}
+
+impl Clone for Actor {
+    fn clone(&self) -> Self {
+        Self {
+            driver: self.driver.boxed_clone(),
+            trail: self.trail.clone(),
+            last_outcome: self.last_outcome.clone(),
+        }
+    }
+}
+
+/// The simulation: fixed-step characters plus playback control.
+#[derive(Debug)]
+pub struct Sim {
+    actors: Vec<Actor>,
+    initial: Vec<Actor>,
+    history: VecDeque<(u64, Vec<Actor>)>,
+    accumulator_s: f32,
+    step: u64,
+    root_joint: usize,
+}
+
+impl Sim {
+    /// A simulation of `drivers` (one per character), all starting now.
+    #[must_use]
+    pub fn new(drivers: Vec<Box<dyn Driver>>, root_joint: usize) -> Self {
+        let actors: Vec<Actor> = drivers
+            .into_iter()
+            .map(|driver| Actor { driver, trail: VecDeque::new(), last_outcome: None })
+            .collect();
+        let mut sim = Self {
+            initial: actors.clone(),
+            actors,
+            history: VecDeque::new(),
+            accumulator_s: 0.0,
+            step: 0,
+            root_joint,
+        };
+        sim.record_trail();
+        sim
+    }
+
+    /// The characters.
+    #[must_use]
+    pub fn actors(&self) -> &[Actor] {
+        &self.actors
+    }
+
+    /// Steps taken since the start (or the last reset).
+    #[must_use]
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+
+    /// Simulated time in seconds.
+    #[must_use]
+    pub fn time_s(&self) -> f64 {
+        self.step as f64 * f64::from(STEP_S)
+    }
+
+    /// Feeds `real_dt_s × speed` seconds into the accumulator and returns how many whole steps
+    /// it now holds (and removes them); the caller takes them with [`step_forward`], so that it
+    /// can fire scheduled requests between steps.
+    ///
+    /// [`step_forward`]: Self::step_forward
+    pub fn steps_due(&mut self, real_dt_s: f32, speed: f32) -> u32 {
+        let dt = real_dt_s * speed;
+        if !(dt.is_finite() && dt > 0.0) {
+            return 0;
+        }
+        self.accumulator_s += dt;
+        let mut steps = 0;
+        while self.accumulator_s >= STEP_S && steps < MAX_STEPS_PER_ADVANCE {
+            self.accumulator_s -= STEP_S;
+            steps += 1;
+        }
+        if steps == MAX_STEPS_PER_ADVANCE {
+            self.accumulator_s = self.accumulator_s.min(STEP_S);
+        }
+        steps
+    }
+
+    /// Advances exactly one step.
+    pub fn step_forward(&mut self) {
+        self.history.push_back((self.step, self.actors.clone()));
+        if self.history.len() > HISTORY {
+            self.history.pop_front();
+        }
+        for actor in &mut self.actors {
+            actor.driver.tick(STEP_S);
+        }
+        self.step += 1;
+        if self.step % TRAIL_EVERY == 0 {
+            self.record_trail();
+        }
+    }
+
+    /// Goes back one step if the history holds it. Returns whether it did.
+    pub fn step_back(&mut self) -> bool {
+        match self.history.pop_back() {
+            Some((step, actors)) => {
+                self.step = step;
+                self.actors = actors;
+                self.accumulator_s = 0.0;
+                for actor in &mut self.actors {
+                    actor.trail.pop_back();
+                }
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Sends the same request to every character at the same instant.
+    pub fn request(&mut self, behaviour: usize) {
+        for actor in &mut self.actors {
+            actor.last_outcome = Some(actor.driver.request(behaviour));
+        }
+    }
+
+    /// Back to the state at construction.
+    pub fn reset(&mut self) {
+        self.actors = self.initial.clone();
+        self.history.clear();
+        self.accumulator_s = 0.0;
+        self.step = 0;
+    }
+
+    fn record_trail(&mut self) {
+        let root = self.root_joint;
+        for actor in &mut self.actors {
+            let Some(m) = actor.driver.joint_transforms().get(root) else { continue };
+            let p = Vec3::from(m.translation);
+            actor.trail.push_back(p);
+            if actor.trail.len() > TRAIL_LEN {
+                actor.trail.pop_front();
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use super::*;
+
+    fn sim() -> Sim {
+        let data =
+            crate::data::Data { dir: "(demo)".into(), set: crate::demo::motion_set(), warnings: Vec::new() };
+        let d = drivers::Drivers::build(Arc::new(data), 0.1, &|_, _| {}).unwrap();
+        Sim::new(vec![d.make(Method::Smg), d.make(Method::Bpmg)], 0)
+    }
+
+    #[test]
+    fn steps_do_not_depend_on_display_rate() {
+        // One simulated second at 30, 60, 144 and 240 Hz display rates: the same 60 steps and
+        // the same pose.
+        let mut poses = Vec::new();
+        for hz in [30.0f32, 60.0, 144.0, 240.0] {
+            let mut s = sim();
+            let frames = hz as usize;
+            let mut taken = 0;
+            for _ in 0..frames {
+                for _ in 0..s.steps_due(1.0 / hz, 1.0) {
+                    s.step_forward();
+                    taken += 1;
+                }
+            }
+            assert!((59..=60).contains(&taken), "{hz} Hz took {taken} steps");
+            while s.step_count() < 60 {
+                s.step_forward();
+            }
+            poses.push(Vec3::from(s.actors()[0].driver.joint_transforms()[0].translation));
+        }
+        for p in &poses {
+            assert!((*p - poses[0]).length() < 1e-4, "{poses:?}");
+        }
+    }
+
+    #[test]
+    fn step_back_restores_and_reset_rewinds() {
+        let mut s = sim();
+        for _ in 0..10 {
+            s.step_forward();
+        }
+        let at10 = Vec3::from(s.actors()[1].driver.joint_transforms()[3].translation);
+        s.step_forward();
+        assert!(s.step_back());
+        assert_eq!(s.step_count(), 10);
+        let again = Vec3::from(s.actors()[1].driver.joint_transforms()[3].translation);
+        assert!((at10 - again).length() < 1e-6);
+        s.request(1);
+        assert!(s.actors().iter().all(|a| a.last_outcome.is_some()));
+        s.reset();
+        assert_eq!(s.step_count(), 0);
+        assert!(s.actors().iter().all(|a| a.last_outcome.is_none()));
+        // A stalled display does not make the simulation run away.
+        assert!(s.steps_due(10.0, 1.0) <= MAX_STEPS_PER_ADVANCE);
+    }
+}

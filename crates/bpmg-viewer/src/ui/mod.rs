@@ -1,0 +1,155 @@
+//! The egui panels around the 3D view.
+
+mod timeline;
+
+use egui::{Color32, RichText};
+
+use crate::app::ViewerApp;
+use crate::figure;
+use crate::sim::{PartActivity, STEP_S};
+
+fn colour(c: [f32; 3]) -> Color32 {
+    let e =
+        |v: f32| (255.0 * if v <= 0.003_130_8 { v * 12.92 } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 }) as u8;
+    Color32::from_rgb(e(c[0]), e(c[1]), e(c[2]))
+}
+
+/// Colour of a part's label (as its bones).
+#[must_use]
+pub fn part_colour32(part: &str) -> Color32 {
+    colour(figure::part_colour(part))
+}
+
+/// Frames at the simulation rate as milliseconds.
+fn ms(frames: u32) -> f32 {
+    frames as f32 * STEP_S * 1000.0
+}
+
+/// Lays out every panel (the central 3D view is the app's).
+pub fn panels(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    egui::Panel::top("bpmg top").show(ui, |ui| top_bar(app, ui));
+    egui::Panel::right("bpmg side").resizable(true).default_size(330.0).show(ui, |ui| {
+        egui::ScrollArea::vertical().show(ui, |ui| side_panel(app, ui));
+    });
+    egui::Panel::bottom("bpmg timeline").resizable(true).default_size(150.0).show(ui, |ui| {
+        timeline::show(app, ui);
+    });
+}
+
+fn top_bar(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    ui.horizontal_wrapped(|ui| {
+        ui.label(RichText::new("bpmg viewer").strong());
+        ui.separator();
+        ui.label(format!("mode [M]: {}", app.state.mode.label()));
+        ui.separator();
+        let current = app.world.as_ref().and_then(|w| w.sim.actors().get(1)).map(|a| a.driver.behaviour());
+        for (k, name) in app.behaviours().to_vec().iter().enumerate().take(9) {
+            let text = RichText::new(format!("[{}] {name}", k + 1));
+            let text = if Some(k) == current { text.strong().color(Color32::WHITE) } else { text };
+            if ui.button(text).clicked() {
+                app.request(k);
+            }
+        }
+        ui.separator();
+        let play = if app.state.paused { "paused [Space]" } else { "playing [Space]" };
+        ui.label(play);
+        ui.label(format!("speed [+/-]: ×{}", app.state.speed()));
+        ui.label("step [, .]  reset [R]");
+        ui.separator();
+        if let Some(w) = &app.world {
+            ui.label(format!("t = {:.2} s (frame {})", w.sim.time_s(), w.sim.step_count()));
+        }
+        ui.label(format!("{:.0} FPS", app.fps.fps()));
+    });
+}
+
+fn side_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    if let Some(world) = &app.world {
+        ui.label(format!("data: {} ({} clips)", world.data.dir.display(), world.data.set.clips().len()));
+    }
+    ui.heading("Parts");
+    if let Some(world) = &app.world {
+        let behaviours = world.data.set.behaviours();
+        for actor in world.sim.actors() {
+            ui.label(RichText::new(actor.driver.method().label()).strong());
+            egui::Grid::new(("parts", actor.driver.method().label())).striped(true).show(ui, |ui| {
+                for part in actor.driver.parts() {
+                    ui.label(RichText::new(&part.name).color(part_colour32(&part.name)));
+                    ui.label(behaviours.get(part.behaviour).map_or("?", String::as_str));
+                    ui.label(format!("{} @ {:.0}/{}", part.clip, part.frame, part.clip_frames));
+                    ui.label(match part.activity {
+                        PartActivity::Playing => "playing".to_owned(),
+                        PartActivity::Waiting { frames_left } => format!("waits {frames_left} f"),
+                        PartActivity::Transition { frames_left, blending } => {
+                            format!("{} {frames_left} f", if blending { "blends" } else { "in transition" })
+                        }
+                    });
+                    ui.end_row();
+                }
+            });
+        }
+    }
+    ui.separator();
+    ui.heading("Last request");
+    match &app.last_request {
+        None => {
+            ui.label("none yet: press a number key");
+        }
+        Some(req) => {
+            ui.label(format!("{} requested at frame {}", req.behaviour, req.step));
+            egui::Grid::new("outcomes").striped(true).show(ui, |ui| {
+                ui.label("method");
+                ui.label("response");
+                ui.label("transition");
+                ui.end_row();
+                for (method, o) in &req.outcomes {
+                    ui.label(method.label());
+                    match (&o.refused, o.response_frames, o.transition_frames) {
+                        (Some(why), _, _) => {
+                            ui.label(RichText::new(why).color(Color32::LIGHT_RED));
+                            ui.label("");
+                        }
+                        (None, r, t) => {
+                            let f = |v: Option<u32>| {
+                                v.map_or("–".into(), |v| format!("{v} f = {:.0} ms", ms(v)))
+                            };
+                            ui.label(f(r));
+                            ui.label(f(t));
+                        }
+                    }
+                    ui.end_row();
+                }
+            });
+        }
+    }
+    ui.separator();
+    ui.heading("Graphs");
+    let mut threshold = app.state.threshold;
+    let slider = ui.add(egui::Slider::new(&mut threshold, 0.01..=0.5).text("threshold (× rest height)"));
+    app.state.threshold = threshold;
+    if slider.drag_stopped() || (slider.changed() && !slider.dragged()) {
+        app.rebuild();
+    }
+    if let Some(job) = &app.job {
+        let (fraction, stage) = job.progress.get();
+        ui.horizontal(|ui| {
+            ui.spinner();
+            ui.label(format!("building at {:.3}: {stage}", job.threshold));
+        });
+        ui.add(egui::ProgressBar::new(fraction).show_percentage());
+    } else if let Some(world) = &app.world {
+        ui.label(format!("built at threshold {:.3}", world.threshold));
+    }
+    if !app.errors.is_empty() {
+        ui.separator();
+        ui.heading(RichText::new("Errors").color(Color32::LIGHT_RED));
+        for e in &app.errors {
+            ui.label(RichText::new(e).color(Color32::LIGHT_RED));
+        }
+        if ui.button("clear").clicked() {
+            app.errors.clear();
+        }
+    }
+    ui.separator();
+    ui.label(RichText::new("drag: orbit · scroll: zoom").weak());
+}
