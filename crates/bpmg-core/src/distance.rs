@@ -97,11 +97,13 @@ impl Prepared {
 #[derive(Clone, Debug, Default)]
 pub struct Scratch {
     products: Vec<f32>,
-    sums: Vec<f32>,
+    sums: Vec<f64>,
 }
 
-/// Rows between direct recomputations of a window sum: bounds the drift of the f32 running
-/// sums (each step adds one term and removes another) to a few dozen roundings.
+/// Rows between direct recomputations of a window sum: bounds the drift of the running sums
+/// (each step adds one term and removes another). The sums are f64: in f32, a diagonal that
+/// passes through large distances before a near-zero one would keep an error of an ulp of the
+/// large values.
 const REANCHOR_ROWS: usize = 32;
 
 /// Window sums `S[u][v] = Σ_{k<W} |x_{i+k} − y_{j+k}|²` for the window starts `i ∈ rows` of clip
@@ -118,21 +120,29 @@ pub fn window_sums_tile<'s>(
     cols: Range<usize>,
     window: usize,
     scratch: &'s mut Scratch,
-) -> &'s [f32] {
+) -> &'s [f64] {
     assert!(window > 0, "window must be at least one frame");
     assert!(rows.end + window - 1 <= f.clip_frames(a) && cols.end + window - 1 <= f.clip_frames(b));
     let (nr, nc) = (rows.len(), cols.len());
+    if nr == 0 || nc == 0 {
+        return &scratch.sums[..0];
+    }
     let (ra, rb) = (nr + window - 1, nc + window - 1);
     let d = f.dim;
     let fa = f.clip_offsets[a] + rows.start;
     let fb = f.clip_offsets[b] + cols.start;
     let products = &mut scratch.products;
-    products.clear();
-    products.resize(ra * rb, 0.0);
-    if nr == 0 || nc == 0 {
-        scratch.sums.clear();
-        return &scratch.sums;
+    // No clearing: sgemm with beta = 0 overwrites every element, and the norm pass below
+    // writes them when the part has no features.
+    if products.len() < ra * rb {
+        products.resize(ra * rb, 0.0);
     }
+    let products = &mut products[..ra * rb];
+    let sums = &mut scratch.sums;
+    if sums.len() < nr * nc {
+        sums.resize(nr * nc, 0.0);
+    }
+    let sums = &mut sums[..nr * nc];
     if d > 0 {
         gemm_abt(
             &f.values[fa * d..(fa + ra) * d],
@@ -143,6 +153,8 @@ pub fn window_sums_tile<'s>(
             -2.0,
             products,
         );
+    } else {
+        products.fill(0.0);
     }
     let (na, nb) = (&f.norms[fa..fa + ra], &f.norms[fb..fb + rb]);
     for (row, &x) in products.chunks_exact_mut(rb).zip(na) {
@@ -150,18 +162,21 @@ pub fn window_sums_tile<'s>(
             *p = (*p + x + y).max(0.0);
         }
     }
-    let sums = &mut scratch.sums;
-    sums.clear();
-    sums.resize(nr * nc, 0.0);
-    let direct = |u: usize, v: usize| -> f32 { (0..window).map(|k| products[(u + k) * rb + v + k]).sum() };
+    let products = &*products;
     for u in 0..nr {
         if u % REANCHOR_ROWS == 0 {
-            for v in 0..nc {
-                sums[u * nc + v] = direct(u, v);
+            // A direct row: add the W shifted product rows (vectorisable slice zips).
+            let row = &mut sums[u * nc..(u + 1) * nc];
+            row.fill(0.0);
+            for k in 0..window {
+                let p = &products[(u + k) * rb + k..(u + k) * rb + k + nc];
+                for (s, q) in row.iter_mut().zip(p) {
+                    *s += f64::from(*q);
+                }
             }
             continue;
         }
-        sums[u * nc] = direct(u, 0);
+        sums[u * nc] = (0..window).map(|k| f64::from(products[(u + k) * rb + k])).sum();
         // S[u][v] = S[u−1][v−1] + P[u−1+W][v−1+W] − P[u−1][v−1]: a running sum along each
         // diagonal, written row by row so that the inner loop is a vectorisable slice zip.
         let (done, rest) = sums.split_at_mut(u * nc);
@@ -170,14 +185,23 @@ pub fn window_sums_tile<'s>(
         let enter = &products[(u - 1 + window) * rb + window..(u - 1 + window) * rb + window + nc - 1];
         let leave = &products[(u - 1) * rb..(u - 1) * rb + nc - 1];
         for (((c, p), e), l) in cur.iter_mut().zip(prev).zip(enter).zip(leave) {
-            *c = (p + e - l).max(0.0);
+            *c = (p + f64::from(*e) - f64::from(*l)).max(0.0);
         }
     }
     // Near-identical windows lose their distance to f32 cancellation in `|x|² + |y|² − 2x·y`
     // (an absolute error of a few ulps of |x|², i.e. ~1e-4 in D near 0). Such cells are rare
     // (the diagonal of a clip with itself, duplicated frames), so recompute them exactly.
-    let tiny = NEAR_ZERO_D * NEAR_ZERO_D * window as f32;
+    // Cells whose true sum could be that small given the rounding bound of the f32 product
+    // (d + 2 roundings of magnitude |x|² + |y|² per frame) are recomputed too, so that data
+    // with large coordinates (far from the column means) still gets exact near-zero cells.
+    let largest = |n: &[f32]| n.iter().fold(0.0f32, |m, &x| m.max(x));
+    let bound =
+        f64::from(f32::EPSILON) * (d + 2) as f64 * window as f64 * f64::from(largest(na) + largest(nb));
+    let tiny = NEAR_ZERO_D * NEAR_ZERO_D * window as f64 + bound;
     for u in 0..nr {
+        if !sums[u * nc..(u + 1) * nc].iter().any(|&s| s < tiny) {
+            continue;
+        }
         for v in 0..nc {
             if sums[u * nc + v] < tiny {
                 let mut s = 0.0f64;
@@ -188,7 +212,7 @@ pub fn window_sums_tile<'s>(
                         s += e * e;
                     }
                 }
-                sums[u * nc + v] = s as f32;
+                sums[u * nc + v] = s;
             }
         }
     }
@@ -197,7 +221,7 @@ pub fn window_sums_tile<'s>(
 
 /// Window distances below this (fractions of rest height) are recomputed directly by
 /// [`window_sums_tile`]; above it the f32 product's error in `D` is below 1e-5.
-const NEAR_ZERO_D: f32 = 2e-3;
+const NEAR_ZERO_D: f64 = 2e-3;
 
 /// `c = alpha · A · Bᵀ` for row-major `A` (`m × k`) and `B` (`n × k`), `c` row-major `m × n`.
 ///
@@ -246,7 +270,7 @@ pub fn window_distance_grid(f: &Prepared, a: usize, b: usize, window: usize, til
             let sums = window_sums_tile(f, a, i0..i1, b, j0..j1, window, &mut scratch);
             for (u, row) in sums.chunks_exact(j1 - j0).enumerate() {
                 for (v, s) in row.iter().enumerate() {
-                    out[(i0 + u) * mb + j0 + v] = (s / window as f32).sqrt();
+                    out[(i0 + u) * mb + j0 + v] = (s / window as f64).sqrt() as f32;
                 }
             }
         }

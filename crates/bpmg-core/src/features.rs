@@ -38,6 +38,31 @@ pub struct PartFeatures {
 }
 
 impl PartFeatures {
+    /// Features from rows computed elsewhere (tests, custom features): `clip_frames[c]` rows of
+    /// `dim` values for each clip, concatenated. `None` when `values` has another length.
+    #[must_use]
+    pub fn from_rows(
+        part: impl Into<String>,
+        dim: usize,
+        clip_frames: &[usize],
+        values: Vec<f32>,
+    ) -> Option<Self> {
+        let mut clip_offsets = Vec::with_capacity(clip_frames.len() + 1);
+        clip_offsets.push(0);
+        for f in clip_frames {
+            clip_offsets.push(clip_offsets[clip_offsets.len() - 1] + f);
+        }
+        let total = clip_offsets[clip_offsets.len() - 1];
+        (values.len() == total * dim).then(|| Self {
+            part: part.into(),
+            joints: Vec::new(),
+            has_root_motion: false,
+            dim,
+            clip_offsets,
+            values,
+        })
+    }
+
     /// Values per frame.
     #[inline]
     #[must_use]

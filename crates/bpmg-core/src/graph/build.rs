@@ -6,8 +6,6 @@
 //! plays the same set sees the same frame numbers. A set at another rate is an error, not a
 //! silent resample.
 
-use rayon::prelude::*;
-
 use super::candidates::{self, Candidate, CandidateParams};
 use super::scc::{Csr, largest_component};
 use super::stats::part_stats;
@@ -248,34 +246,41 @@ fn run(
     let whole_features = need_whole.then(|| features::compute(set, &whole, config).remove(0));
     progress(BuildProgress { stage: BuildStage::Features, done: feature_parts, total: feature_parts });
 
-    let mut all: Vec<&PartFeatures> = part_features.iter().collect();
-    all.extend(whole_features.as_ref());
     let params = CandidateParams {
         window: config.window,
         threshold: config.threshold,
         radius: config.effective_radius(),
     };
-    let report = |done, total| progress(BuildProgress { stage: BuildStage::Distances, done, total });
-    let mut found = match backend {
-        Backend::Tiled => candidates::find(&all, &params, &report),
-        Backend::Reference => {
-            report(0, all.len());
-            let out = candidates::find_reference(&all, &params);
-            report(all.len(), all.len());
-            out
-        }
+    // Parts are scanned one after the other (each one's tiles in parallel) and assembled at
+    // once, so that only one part's candidates are in memory besides the whole-body ones.
+    let mut order: Vec<&PartFeatures> = whole_features.iter().collect();
+    order.extend(&part_features);
+    let units: Vec<usize> = match backend {
+        Backend::Tiled => order.iter().map(|f| candidates::tile_count(&[f], &params)).collect(),
+        Backend::Reference => vec![1; order.len()],
     };
-    let whole_candidates = if need_whole { found.pop() } else { None };
+    let total_units: usize = units.iter().sum();
+    let scan = |k: usize| -> Vec<Candidate> {
+        let before: usize = units[..k].iter().sum();
+        let report = |done: usize, _| {
+            progress(BuildProgress { stage: BuildStage::Distances, done: before + done, total: total_units });
+        };
+        let found = match backend {
+            Backend::Tiled => candidates::find(&[order[k]], &params, &report),
+            Backend::Reference => {
+                let out = candidates::find_reference(&[order[k]], &params);
+                report(1, 1);
+                out
+            }
+        };
+        found.into_iter().next().unwrap_or_default()
+    };
+    progress(BuildProgress { stage: BuildStage::Distances, done: 0, total: total_units });
+    let whole_candidates = whole_features.as_ref().map(|_| scan(0));
+    let first_part = usize::from(whole_features.is_some());
 
     let clips = clip_infos(set);
-    let graph_count = segmentation.len() + usize::from(want_smg);
-    progress(BuildProgress { stage: BuildStage::Graphs, done: 0, total: graph_count });
-    let union_list = if union { whole_candidates.as_deref() } else { None };
-    let graphs: Vec<PartGraph> = part_features
-        .par_iter()
-        .zip(found.par_iter())
-        .map(|(f, own)| assemble(f, own, union_list, &clips, set.behaviours().len(), config.window))
-        .collect();
+    let behaviours = set.behaviours().len();
     let make = |segmentation: &Segmentation, graphs| GraphSet {
         config: config.clone(),
         segmentation: segmentation.clone(),
@@ -286,10 +291,17 @@ fn run(
     };
     let smg = match (want_smg, &whole_features, &whole_candidates) {
         (true, Some(f), Some(c)) => {
-            Some(make(&whole, vec![assemble(f, c, None, &clips, set.behaviours().len(), config.window)]))
+            Some(make(&whole, vec![assemble(f, c, None, &clips, behaviours, config.window)]))
         }
         _ => None,
     };
+    let union_list = if union { whole_candidates.as_deref() } else { None };
+    let graphs: Vec<PartGraph> = part_features
+        .iter()
+        .enumerate()
+        .map(|(p, f)| assemble(f, &scan(first_part + p), union_list, &clips, behaviours, config.window))
+        .collect();
+    let graph_count = segmentation.len() + usize::from(want_smg);
     progress(BuildProgress { stage: BuildStage::Graphs, done: graph_count, total: graph_count });
     Ok((make(segmentation, graphs), smg))
 }
@@ -367,13 +379,14 @@ fn assemble(
     }
     let nodes = offsets[offsets.len() - 1] as usize;
     let node = |c: u32, frame: u32| offsets[c as usize] + frame;
-    let mut edges: Vec<(u32, u32)> = Vec::with_capacity(nodes + transitions.len());
-    for (c, &n) in clip_frames.iter().enumerate() {
-        edges
-            .extend((0..n.saturating_sub(1)).map(|frame| (node(c as u32, frame), node(c as u32, frame + 1))));
-    }
-    edges.extend(transitions.iter().map(|t| (node(t.from_clip, t.from_frame), node(t.to_clip, t.to_frame))));
-    let in_component = largest_component(&Csr::from_edges(nodes, &edges));
+    let edges = || {
+        let successors = clip_frames.iter().enumerate().flat_map(move |(c, &n)| {
+            (0..n.saturating_sub(1)).map(move |frame| (node(c as u32, frame), node(c as u32, frame + 1)))
+        });
+        successors
+            .chain(transitions.iter().map(|t| (node(t.from_clip, t.from_frame), node(t.to_clip, t.to_frame))))
+    };
+    let in_component = largest_component(&Csr::from_edge_fn(nodes, edges));
     let stats = part_stats(
         &f.part,
         clips,

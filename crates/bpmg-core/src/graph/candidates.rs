@@ -145,6 +145,12 @@ fn plan(features: &[&PartFeatures], params: &CandidateParams) -> Vec<Task> {
     tasks
 }
 
+/// Number of tiles [`find`] scans for these parts (the `total` of its progress reports).
+#[must_use]
+pub fn tile_count(features: &[&PartFeatures], params: &CandidateParams) -> usize {
+    plan(features, params).len()
+}
+
 /// Candidates of every part, fast path: tiles of every clip pair of every part in parallel
 /// (rayon), each tile with a halo of `radius` cells so that minima at tile borders see their
 /// whole neighbourhood. `progress(done, total)` is called after each tile. Result: one sorted
@@ -191,13 +197,36 @@ fn tile_candidates(
     let (je0, je1) = (t.j0.saturating_sub(r), (t.j1 + r).min(mb));
     let (rows, cols) = (ie1 - ie0, je1 - je0);
     let sums = window_sums_tile(p, t.a, ie0..ie1, t.b, je0..je1, w, scratch);
-    let limit = params.threshold * params.threshold * w as f32;
+    let limit = f64::from(params.threshold).powi(2) * w as f64;
     let mut out = Vec::new();
+    let mut mask: Vec<u8> = Vec::with_capacity(cols);
     for i in t.i0..t.i1 {
         let u = i - ie0;
         let j_start = if t.a == t.b { t.j0.max(i + w) } else { t.j0 };
-        for j in j_start..t.j1 {
-            let v = j - je0;
+        if j_start >= t.j1 {
+            continue;
+        }
+        let (vs, ve) = (j_start - je0, t.j1 - je0);
+        // Cheap necessary condition first, vectorised over the row: below the threshold and no
+        // smaller cross neighbour. Most cells fail it; the survivors get the full test. Border
+        // cells of the grid (a side without neighbours) always get the full test.
+        mask.clear();
+        mask.resize(ve - vs, 1);
+        if u > 0 && u + 1 < rows {
+            let (lo, hi) = (vs.max(1), ve.min(cols - 1));
+            if lo < hi {
+                let row = &sums[u * cols..(u + 1) * cols];
+                let up = &sums[(u - 1) * cols..u * cols];
+                let down = &sums[(u + 1) * cols..(u + 2) * cols];
+                let cells = row[lo..hi].iter().zip(&row[lo - 1..hi - 1]).zip(&row[lo + 1..hi + 1]);
+                let cross = up[lo..hi].iter().zip(&down[lo..hi]);
+                for (m, (((c, l), r), (p, q))) in mask[lo - vs..hi - vs].iter_mut().zip(cells.zip(cross)) {
+                    *m = u8::from((*c < limit) & (c <= l) & (c <= r) & (c <= p) & (c <= q));
+                }
+            }
+        }
+        for (k, _) in mask.iter().enumerate().filter(|(_, m)| **m != 0) {
+            let (v, j) = (vs + k, j_start + k);
             if sums[u * cols + v] < limit && is_local_min(sums, rows, cols, u, v, r) {
                 out.push(Candidate {
                     a: t.a as u32,

@@ -134,7 +134,9 @@ impl PartGraph {
         transitions.retain(|t| {
             in_component[node(t.from_clip, t.from_frame)] && in_component[node(t.to_clip, t.to_frame)]
         });
-        transitions.sort_by_key(|t| (node(t.from_clip, t.from_frame), node(t.to_clip, t.to_frame)));
+        // Unstable: no extra buffer for large graphs (a stable sort would need one as large as
+        // the edges); the order is still deterministic.
+        transitions.sort_unstable_by_key(|t| (node(t.from_clip, t.from_frame), node(t.to_clip, t.to_frame)));
         let mut out_start = vec![0u32; total as usize + 1];
         for t in &transitions {
             out_start[node(t.from_clip, t.from_frame) + 1] += 1;

@@ -18,8 +18,18 @@ impl Csr {
     /// If an edge names a node `>= nodes`.
     #[must_use]
     pub fn from_edges(nodes: usize, edges: &[(u32, u32)]) -> Self {
+        Self::from_edge_fn(nodes, || edges.iter().copied())
+    }
+
+    /// Builds the rows from a function that lists the edges (called twice: once to count, once
+    /// to fill), so that no edge list has to be held in memory.
+    ///
+    /// # Panics
+    /// If an edge names a node `>= nodes`, or the two calls list different edges.
+    #[must_use]
+    pub fn from_edge_fn<I: Iterator<Item = (u32, u32)>>(nodes: usize, edges: impl Fn() -> I) -> Self {
         let mut start = vec![0u32; nodes + 1];
-        for &(from, to) in edges {
+        for (from, to) in edges() {
             assert!((from as usize) < nodes && (to as usize) < nodes, "edge outside the graph");
             start[from as usize + 1] += 1;
         }
@@ -27,8 +37,8 @@ impl Csr {
             start[v + 1] += start[v];
         }
         let mut fill = start.clone();
-        let mut targets = vec![0u32; edges.len()];
-        for &(from, to) in edges {
+        let mut targets = vec![0u32; start[nodes] as usize];
+        for (from, to) in edges() {
             targets[fill[from as usize] as usize] = to;
             fill[from as usize] += 1;
         }

@@ -1,0 +1,112 @@
+//! Builds BPMG (four parts) and SMG together on the CMU clips, or on a large data set made of
+//! many perturbed copies of them, and prints the time and statistics. Used to measure the scale
+//! target (`/usr/bin/time -v cargo run --release --example scale_build -- --frames 100000`).
+//!
+//! Arguments: `--frames N` (total frames, default: the CMU clips once), `--threshold T`,
+//! `--threads N` (rayon pool size), `--sweep` (connectivity over thresholds 0.02..0.40),
+//! `--reference` (also time the reference path).
+
+use std::time::Instant;
+
+use bpmg_core::graph::{Backend, BuildConfig, build_pair_with};
+use bpmg_core::{Clip, MotionSet, Segmentation};
+use glam::Quat;
+
+fn arg<T: std::str::FromStr>(args: &[String], name: &str) -> Option<T> {
+    args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).and_then(|v| v.parse().ok())
+}
+
+/// Copies of the clips, each time-warped (resampled to another rate, then labelled back to
+/// 60 fps) and with a small constant rotation offset on every joint, so that no two copies are
+/// identical.
+fn enlarge(set: &MotionSet, frames: usize) -> MotionSet {
+    let skeleton = set.skeleton();
+    let mut clips = Vec::new();
+    let mut total = 0;
+    let mut k = 0u32;
+    while total < frames {
+        for c in set.clips() {
+            if total >= frames {
+                break;
+            }
+            // A deterministic spread of speeds in [0.85, 1.15] and offsets of up to ~3°.
+            let phase = (k as f32 * 0.618_034).fract();
+            let warped = c.resampled(skeleton, 60.0 * (0.85 + 0.3 * phase));
+            let offset = Quat::from_rotation_z(0.05 * (phase - 0.5));
+            let rotations: Vec<Quat> = warped.all_rotations().iter().map(|q| offset * *q).collect();
+            let clip = Clip::new(
+                format!("{}#{k}", c.name),
+                c.behaviour.clone(),
+                60.0,
+                warped.joint_count(),
+                warped.root_translations().to_vec(),
+                rotations,
+                warped.translation_tracks().to_vec(),
+            )
+            .expect("a perturbed copy of a valid clip is valid");
+            total += clip.frames();
+            clips.push(clip);
+            k += 1;
+        }
+    }
+    MotionSet::new(skeleton.clone(), clips).expect("same skeleton")
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let Some(dir) = bpmg_core::testing::cmu_dir() else { return };
+    let set = MotionSet::load_dir(&dir).expect("CMU clips load").set.resampled(60.0);
+    let set = match arg::<usize>(&args, "--frames") {
+        Some(n) => enlarge(&set, n),
+        None => set,
+    };
+    if let Some(n) = arg::<usize>(&args, "--threads") {
+        rayon::ThreadPoolBuilder::new().num_threads(n).build_global().expect("first pool");
+    }
+    let segmentation = Segmentation::paper(set.skeleton()).expect("CMU names");
+    let config =
+        BuildConfig { threshold: arg(&args, "--threshold").unwrap_or(0.1), ..BuildConfig::default() };
+    println!(
+        "{} clips, {} frames, {} threads",
+        set.clips().len(),
+        set.total_frames(),
+        rayon::current_num_threads()
+    );
+    if args.iter().any(|a| a == "--sweep") {
+        println!("threshold  bpmg  smg  bpmg-pure");
+        for k in 1..=20 {
+            let threshold = 0.02 * k as f32;
+            let c = BuildConfig { threshold, ..config.clone() };
+            let (b, s) = build_pair_with(&set, &segmentation, &c, Backend::Tiled, &|_| {}).expect("build");
+            let pure = BuildConfig { include_whole_body: false, ..c };
+            let (p, _) = build_pair_with(&set, &segmentation, &pure, Backend::Tiled, &|_| {}).expect("build");
+            println!(
+                "{threshold:9.2}  {:4}  {:3}  {:9}",
+                b.connected_behaviours().len(),
+                s.connected_behaviours().len(),
+                p.connected_behaviours().len()
+            );
+        }
+        return;
+    }
+    let t = Instant::now();
+    let (bpmg, smg) = build_pair_with(&set, &segmentation, &config, Backend::Tiled, &|_| {}).expect("build");
+    println!("tiled build (BPMG + SMG): {:.3} s", t.elapsed().as_secs_f64());
+    if args.iter().any(|a| a == "--reference") {
+        let t = Instant::now();
+        let (rb, rs) =
+            build_pair_with(&set, &segmentation, &config, Backend::Reference, &|_| {}).expect("build");
+        println!(
+            "reference build: {:.3} s (same graphs: {})",
+            t.elapsed().as_secs_f64(),
+            rb.graphs
+                .iter()
+                .zip(&bpmg.graphs)
+                .chain(rs.graphs.iter().zip(&smg.graphs))
+                .all(|(a, b)| a.in_component() == b.in_component()
+                    && a.transitions().len() == b.transitions().len())
+        );
+    }
+    print!("{}", bpmg.stats_table());
+    print!("{}", smg.stats_table());
+}

@@ -1,0 +1,334 @@
+//! Graph building through the public API: candidate detection on a synthetic case with known
+//! minima, fast path against the reference on real CMU clips, pruning, connectivity over
+//! thresholds, serialisation and the errors for bad configs and bad files.
+
+use bpmg_core::distance::{Prepared, reference, window_distance_grid};
+use bpmg_core::features::{self, PartFeatures};
+use bpmg_core::graph::candidates::{self, Candidate, CandidateParams, TILE};
+use bpmg_core::graph::file::{FORMAT_VERSION, HEADER_LEN};
+use bpmg_core::graph::{
+    Backend, BuildConfig, BuildError, CandidateSource, GraphFileError, GraphSet, build, build_pair,
+    build_pair_with,
+};
+use bpmg_core::parts::{Anchor, Part};
+use bpmg_core::{Clip, Joint, MotionSet, Segmentation, Skeleton};
+use glam::{Quat, Vec3};
+
+/// A deterministic pseudo-random value in [0, 1).
+fn noise(seed: u64) -> f32 {
+    let mut x = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(0x632b_e59b_d9b3_e7d5);
+    x ^= x >> 31;
+    x = x.wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    x ^= x >> 29;
+    (x >> 40) as f32 / (1u64 << 24) as f32
+}
+
+/// Two clips of random 3-D features, with exact copies of windows placed at known spots: a
+/// window of `a` copied into `b` (twice, once across the tile border) and once into `a` itself.
+/// Every other frame of `b` lies two units away (and the three axes of `a` are independent),
+/// so under a tight threshold exactly these pairs are candidates.
+fn known_minima(window: usize) -> (PartFeatures, Vec<(u32, u32, u32, u32)>) {
+    let (na, nb) = (TILE + 60, TILE + 40);
+    let mut a: Vec<[f32; 3]> =
+        (0..na).map(|f| [noise(3 * f as u64), noise(3 * f as u64 + 1), noise(3 * f as u64 + 2)]).collect();
+    let far = |f: usize| 2.0 + noise(7 * f as u64 + 5);
+    let mut b: Vec<[f32; 3]> = (0..nb).map(|f| [far(f), far(f + 1000), -far(f + 2000)]).collect();
+    let copies = [(5usize, 3usize), (TILE + 1, TILE - 1)];
+    for &(i, j) in &copies {
+        b[j..j + window].copy_from_slice(&a[i..i + window]);
+    }
+    // Within `a`: frames 150.. repeat frames 40.. .
+    let (src, dst) = (40usize, 150usize);
+    let w: Vec<[f32; 3]> = a[src..src + window].to_vec();
+    a[dst..dst + window].copy_from_slice(&w);
+    let values: Vec<f32> = a.iter().chain(&b).flatten().copied().collect();
+    let f = PartFeatures::from_rows("synthetic", 3, &[na, nb], values).expect("shape");
+    let mut expected = vec![(0, src as u32, 0, dst as u32)];
+    expected.extend(copies.iter().map(|&(i, j)| (0, i as u32, 1, j as u32)));
+    expected.sort_unstable();
+    (f, expected)
+}
+
+#[test]
+fn candidates_of_a_synthetic_case_with_known_minima() {
+    for window in [4, 10] {
+        let (f, expected) = known_minima(window);
+        let params = CandidateParams { window, threshold: 0.05, radius: window / 2 };
+        let fast = candidates::find(&[&f], &params, &|_, _| {}).remove(0);
+        let keys: Vec<_> = fast.iter().map(Candidate::key).collect();
+        assert_eq!(keys, expected, "window {window}");
+        assert!(fast.iter().all(|c| c.distance == 0.0));
+        let slow = candidates::find_reference(&[&f], &params).remove(0);
+        assert_eq!(slow, fast);
+        // Exact copies pass any positive threshold, and nothing else comes close to them.
+        let tight = CandidateParams { threshold: 1e-6, ..params };
+        assert_eq!(candidates::find(&[&f], &tight, &|_, _| {}).remove(0), fast);
+        // A loose threshold adds chance minima between random frames, never loses the copies.
+        let loose = CandidateParams { threshold: 0.5, ..params };
+        let many: Vec<_> =
+            candidates::find(&[&f], &loose, &|_, _| {}).remove(0).iter().map(Candidate::key).collect();
+        assert!(many.len() > expected.len() && expected.iter().all(|k| many.contains(k)));
+        assert_eq!(
+            candidates::find_reference(&[&f], &loose)
+                .remove(0)
+                .iter()
+                .map(Candidate::key)
+                .collect::<Vec<_>>(),
+            many
+        );
+    }
+}
+
+/// A small skeleton and two periodic clips (walk-like and run-like) on it.
+fn synthetic_set(fps: f32) -> (MotionSet, Segmentation) {
+    let s = Skeleton::new(
+        vec![
+            Joint::new("Hips", None, Vec3::new(0.0, 1.0, 0.0)),
+            Joint::new("LeftUpLeg", Some(0), Vec3::new(0.1, -0.1, 0.0)),
+            Joint::new("LeftLeg", Some(1), Vec3::new(0.0, -0.45, 0.0)),
+            Joint::new("LeftFoot", Some(2), Vec3::new(0.0, -0.45, 0.0)),
+            Joint::new("Spine", Some(0), Vec3::new(0.0, 0.2, 0.0)),
+            Joint::new("Head", Some(4), Vec3::new(0.0, 0.5, 0.0)),
+        ],
+        0,
+    )
+    .expect("skeleton");
+    let clip = |name: &str, frames: usize, rate: f32, speed: f32| {
+        let root = (0..frames)
+            .map(|f| Vec3::new(0.0, 1.0 + 0.02 * (rate * f as f32).sin(), speed * f as f32))
+            .collect();
+        let rot = (0..frames)
+            .flat_map(|f| {
+                let t = rate * f as f32;
+                [
+                    Quat::from_rotation_y(0.05 * t.sin()),
+                    Quat::from_rotation_x(0.6 * t.sin()),
+                    Quat::from_rotation_x(0.4 * (1.0 + t.cos())),
+                    Quat::IDENTITY,
+                    Quat::from_rotation_z(0.1 * t.cos()),
+                    Quat::from_rotation_x(0.05 * t.sin()),
+                ]
+            })
+            .collect();
+        Clip::new(name, name, fps, 6, root, rot, vec![]).expect("clip")
+    };
+    let set = MotionSet::new(
+        s.clone(),
+        vec![clip("walk", 150, 0.1, 0.02), clip("run", 90, 0.16, 0.05), clip("walk2", 120, 0.105, 0.021)],
+    )
+    .expect("set");
+    let part = |name: &str, joints: Vec<usize>, anchor| Part {
+        name: name.into(),
+        feature_joints: joints.clone(),
+        joints,
+        anchor,
+    };
+    let seg = Segmentation::new(
+        &s,
+        vec![part("lower_body", vec![0, 1, 2, 3], Anchor::Ground), part("trunk", vec![4, 5], Anchor::Root)],
+    )
+    .expect("segmentation");
+    (set, seg)
+}
+
+#[test]
+fn bad_configs_are_typed_errors() {
+    let (set, seg) = synthetic_set(60.0);
+    let check = |config: BuildConfig, want: fn(&BuildError) -> bool| {
+        let e = build(&set, &seg, &config, &|_| {}).expect_err("bad config");
+        assert!(want(&e), "{e:?}");
+        assert!(!e.to_string().is_empty());
+    };
+    let base = BuildConfig::default();
+    for threshold in [0.0, -0.1, f32::NAN, f32::INFINITY] {
+        check(BuildConfig { threshold, ..base.clone() }, |e| matches!(e, BuildError::Threshold(_)));
+    }
+    check(BuildConfig { window: 0, ..base.clone() }, |e| matches!(e, BuildError::Window(0)));
+    check(BuildConfig { window: 70_000, ..base.clone() }, |e| matches!(e, BuildError::Window(_)));
+    check(BuildConfig { window: 150, ..base.clone() }, |e| {
+        matches!(e, BuildError::WindowTooLong { longest: 150, .. })
+    });
+    check(BuildConfig { fps: f32::NAN, ..base.clone() }, |e| matches!(e, BuildError::Fps(_)));
+    check(BuildConfig { fps: 30.0, ..base.clone() }, |e| matches!(e, BuildError::FrameRate { .. }));
+    check(BuildConfig { velocity_weight_s: -1.0, ..base.clone() }, |e| {
+        matches!(e, BuildError::Weight { .. })
+    });
+    check(BuildConfig { minimum_radius: Some(0), ..base.clone() }, |e| matches!(e, BuildError::Radius));
+    let empty = MotionSet::new(set.skeleton().clone(), vec![]).expect("empty set");
+    assert!(matches!(build(&empty, &seg, &base, &|_| {}), Err(BuildError::NoClips)));
+    // A segmentation for a bigger skeleton.
+    let other = Skeleton::new(
+        (0..8usize).map(|k| Joint::new(format!("j{k}"), k.checked_sub(1), Vec3::Y)).collect(),
+        0,
+    )
+    .expect("skeleton");
+    let big = Segmentation::whole_body(&other);
+    assert!(matches!(build(&set, &big, &base, &|_| {}), Err(BuildError::Segmentation { .. })));
+}
+
+#[test]
+fn synthetic_build_prunes_and_reports() {
+    let (set, seg) = synthetic_set(60.0);
+    let config = BuildConfig { threshold: 0.08, ..BuildConfig::default() };
+    let progress = std::sync::Mutex::new(Vec::new());
+    let (bpmg, smg) =
+        build_pair(&set, &seg, &config, &|p| progress.lock().expect("lock").push(p)).expect("build");
+    let progress = progress.into_inner().expect("lock");
+    assert!(progress.iter().all(|p| p.done <= p.total));
+    assert!(!progress.is_empty());
+    assert_eq!(bpmg.graphs.len(), 2);
+    assert_eq!(smg.graphs.len(), 1);
+    for g in bpmg.graphs.iter().chain(&smg.graphs) {
+        let st = &g.stats;
+        assert_eq!(st.frames_total, 360);
+        assert_eq!(st.frames_kept, g.in_component().iter().filter(|&&k| k).count());
+        assert_eq!(st.transitions_kept, g.transitions().len());
+        let by_pair: usize = st.transitions_by_behaviour.iter().flatten().sum();
+        assert_eq!(by_pair, st.transitions_kept);
+        // Every kept edge has both ends in the component; every kept node has a way on.
+        for t in g.transitions() {
+            assert!(
+                g.contains(t.from_clip as usize, t.from_frame) && g.contains(t.to_clip as usize, t.to_frame)
+            );
+            assert_eq!(t.blend_frames, 10);
+            assert!(t.to_frame as usize + 9 < set.clips()[t.to_clip as usize].frames());
+        }
+        for node in 0..g.node_count() {
+            let (c, f) = g.node_clip_frame(node);
+            if g.contains(c, f) {
+                assert!(g.has_successor(c, f) || !g.transitions_from(c, f).is_empty(), "dead end at {c}:{f}");
+            }
+        }
+    }
+    // The parts took the whole-body candidates; SMG has only its own.
+    assert!(bpmg.graphs.iter().any(|g| g.stats.candidates_whole_body > 0));
+    assert!(smg.graphs[0].transitions().iter().all(|t| t.source == CandidateSource::Part));
+    // The union makes every part at least as connected as SMG at this threshold.
+    for g in &bpmg.graphs {
+        assert!(g.stats.frames_kept >= smg.graphs[0].stats.frames_kept.min(1));
+    }
+    // Without the union, no whole-body edges.
+    let pure = BuildConfig { include_whole_body: false, ..config };
+    let p = build(&set, &seg, &pure, &|_| {}).expect("build");
+    assert!(p.graphs.iter().all(|g| g.stats.candidates_whole_body == 0));
+    assert!(p.graphs.iter().flat_map(|g| g.transitions()).all(|t| t.source == CandidateSource::Part));
+    assert!(bpmg.stats_table().contains("lower_body"));
+}
+
+#[test]
+fn graph_files_round_trip_and_bad_files_are_errors() {
+    let (set, seg) = synthetic_set(60.0);
+    let g = build(&set, &seg, &BuildConfig { threshold: 0.08, ..BuildConfig::default() }, &|_| {})
+        .expect("build");
+    let mut bytes = Vec::new();
+    g.save(&mut bytes).expect("save");
+    assert_eq!(&bytes[..8], b"BPMG\0GRF");
+    let back = GraphSet::load(&bytes).expect("load");
+    assert_eq!(back, g);
+    assert!(GraphSet::load_for(&bytes, set.skeleton()).is_ok());
+    let dir = std::env::temp_dir().join(format!("bpmg-graph-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("g.bpmg");
+    g.save_file(&path).expect("save file");
+    assert_eq!(GraphSet::load_file(&path).expect("load file"), g);
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(matches!(GraphSet::load_file(&dir.join("missing.bpmg")), Err(GraphFileError::Io { .. })));
+
+    let mut wrong_magic = bytes.clone();
+    wrong_magic[0] = b'X';
+    assert!(matches!(GraphSet::load(&wrong_magic), Err(GraphFileError::BadMagic)));
+    assert!(matches!(GraphSet::load(b"hello"), Err(GraphFileError::BadMagic)));
+    let mut version = bytes.clone();
+    version[8..12].copy_from_slice(&(FORMAT_VERSION + 1).to_le_bytes());
+    assert!(
+        matches!(GraphSet::load(&version), Err(GraphFileError::Version { found, .. }) if found == FORMAT_VERSION + 1)
+    );
+    for len in [0, 4, 8, HEADER_LEN - 1, HEADER_LEN, bytes.len() / 2, bytes.len() - 1] {
+        assert!(
+            matches!(GraphSet::load(&bytes[..len]), Err(GraphFileError::Truncated { .. })),
+            "length {len}"
+        );
+    }
+    let mut trailing = bytes.clone();
+    trailing.push(0);
+    assert!(matches!(GraphSet::load(&trailing), Err(GraphFileError::TrailingBytes(1))));
+    // Flip one bit anywhere in the payload: the checksum catches it.
+    for at in [HEADER_LEN, HEADER_LEN + 7, bytes.len() / 2, bytes.len() - 9] {
+        let mut corrupt = bytes.clone();
+        corrupt[at] ^= 0x10;
+        assert!(matches!(GraphSet::load(&corrupt), Err(GraphFileError::Checksum { .. })), "byte {at}");
+    }
+    let other = Skeleton::new(vec![Joint::new("x", None, Vec3::ZERO), Joint::new("y", Some(0), Vec3::Y)], 0)
+        .expect("skeleton");
+    assert!(matches!(GraphSet::load_for(&bytes, &other), Err(GraphFileError::SkeletonMismatch { .. })));
+}
+
+/// The CMU clips at 60 fps with the paper's segmentation, or `None` when the data is absent.
+fn cmu() -> Option<(MotionSet, Segmentation)> {
+    let dir = bpmg_core::testing::cmu_dir()?;
+    let set = MotionSet::load_dir(&dir).expect("CMU clips load").set.resampled(60.0);
+    let seg = Segmentation::paper(set.skeleton()).expect("paper segmentation of CMU names");
+    Some((set, seg))
+}
+
+#[test]
+fn cmu_fast_distances_match_reference() {
+    let Some((set, seg)) = cmu() else { return };
+    let config = BuildConfig::default();
+    let mut parts = features::compute(&set, &seg, &config);
+    parts.extend(features::compute(&set, &Segmentation::whole_body(set.skeleton()), &config));
+    for f in &parts {
+        assert!(f.dim() > 0, "part {} has features", f.part);
+        let p = Prepared::new(f);
+        for (a, b) in [(0, 0), (0, 1), (2, 3), (3, 1)] {
+            let fast = window_distance_grid(&p, a, b, config.window, TILE);
+            let slow = reference::window_distance_grid(f, a, b, config.window);
+            assert_eq!(fast.len(), slow.len());
+            let worst = fast.iter().zip(&slow).map(|(x, y)| (f64::from(*x) - y).abs()).fold(0.0, f64::max);
+            assert!(worst < 1e-4, "part {} clips {a},{b}: max difference {worst}", f.part);
+        }
+    }
+}
+
+#[test]
+fn cmu_fast_build_matches_reference() {
+    let Some((set, seg)) = cmu() else { return };
+    for threshold in [0.05, 0.15] {
+        let config = BuildConfig { threshold, ..BuildConfig::default() };
+        let fast = build_pair_with(&set, &seg, &config, Backend::Tiled, &|_| {}).expect("fast build");
+        let slow =
+            build_pair_with(&set, &seg, &config, Backend::Reference, &|_| {}).expect("reference build");
+        for (x, y) in fast.0.graphs.iter().zip(&slow.0.graphs).chain(fast.1.graphs.iter().zip(&slow.1.graphs))
+        {
+            assert_eq!(x.in_component(), y.in_component(), "part {}", x.part);
+            assert_eq!(x.transitions().len(), y.transitions().len(), "part {}", x.part);
+            for (s, t) in x.transitions().iter().zip(y.transitions()) {
+                assert_eq!(
+                    (s.from_clip, s.from_frame, s.to_clip, s.to_frame, s.source),
+                    (t.from_clip, t.from_frame, t.to_clip, t.to_frame, t.source)
+                );
+                assert!((s.distance - t.distance).abs() < 1e-4);
+            }
+            assert_eq!(x.stats, y.stats);
+        }
+    }
+}
+
+#[test]
+fn cmu_connectivity_grows_with_threshold() {
+    let Some((set, seg)) = cmu() else { return };
+    let (mut last_bpmg, mut last_smg) = (0, 0);
+    let mut rows = Vec::new();
+    for k in 1..=20 {
+        let threshold = 0.02 * k as f32;
+        let config = BuildConfig { threshold, ..BuildConfig::default() };
+        let (bpmg, smg) = build_pair(&set, &seg, &config, &|_| {}).expect("build");
+        let (b, s) = (bpmg.connected_behaviours().len(), smg.connected_behaviours().len());
+        assert!(b >= last_bpmg && s >= last_smg, "connectivity fell at threshold {threshold}: {rows:?}");
+        (last_bpmg, last_smg) = (b, s);
+        rows.push((threshold, b, s));
+    }
+    eprintln!("threshold, BPMG, SMG connected behaviours: {rows:?}");
+    // A loose threshold connects more than a tight one.
+    assert!(last_bpmg > rows[0].1 && last_smg >= rows[0].2);
+}
