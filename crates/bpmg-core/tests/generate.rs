@@ -450,5 +450,26 @@ fn debug_print_gait() {
             }
         }
         assert_eq!(g.frames(), c.frames());
+        // `BPMG_DEBUG_GAIT_DUMP=DIR`: model-space joint positions per frame (x y z per joint,
+        // parents on the first line) for plotting.
+        if let Some(dir) = std::env::var_os("BPMG_DEBUG_GAIT_DUMP") {
+            let model = fk(skeleton, c);
+            let mut text = skeleton
+                .joints()
+                .iter()
+                .map(|j| j.parent.map_or(-1, |p| p as i64).to_string())
+                .collect::<Vec<_>>()
+                .join(" ");
+            text.push('\n');
+            for m in &model {
+                let row: Vec<String> = m
+                    .iter()
+                    .map(|t| format!("{:.3} {:.3} {:.3}", t.translation.x, t.translation.y, t.translation.z))
+                    .collect();
+                text.push_str(&row.join(" "));
+                text.push('\n');
+            }
+            std::fs::write(std::path::Path::new(&dir).join(format!("{}.txt", c.name)), text).expect("dump");
+        }
     }
 }
