@@ -1,0 +1,160 @@
+//! `bpmg eval`: the paper's Table 1 (TBF, response, per-part response, connectivity per
+//! threshold and method) and Table 2 (behaviour-to-behaviour LM and response), the comparison
+//! on the requests both methods serve, the smoothness table, and optionally the search
+//! variants; as text, JSON, CSV and a chart.
+
+mod plot;
+mod report;
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use bpmg_core::metrics::{EvalConfig, Method, choose_thresholds, evaluate_sweep};
+use bpmg_core::search::SearchConfig;
+use bpmg_core::{BuildConfig, MotionSet, Segmentation};
+
+/// Which methods `bpmg eval` compares.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodChoice {
+    /// SMG and BPMG, BPMG in both graph variants (rows `smg`, `bpmg`, `bpmg_paper`).
+    Both,
+    /// The standard motion graph only.
+    Smg,
+    /// BPMG only, both variants (`bpmg`: per-part + whole-body candidates; `bpmg_paper`:
+    /// per-part only).
+    Bpmg,
+}
+
+impl MethodChoice {
+    fn methods(self) -> Vec<Method> {
+        match self {
+            MethodChoice::Both => Method::ALL.to_vec(),
+            MethodChoice::Smg => vec![Method::Smg],
+            MethodChoice::Bpmg => vec![Method::Bpmg, Method::BpmgPaper],
+        }
+    }
+}
+
+/// Arguments of `bpmg eval`.
+#[derive(Debug, clap::Args)]
+pub struct EvalArgs {
+    /// Data folder (BVH/glTF files, optional behaviours.toml). Default: assets/locomotion.
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// Thresholds to sweep, in fractions of rest height (comma-separated). Default: at least
+    /// 6 values chosen from the data, from the first transitions between behaviours to past
+    /// where SMG connects every behaviour.
+    #[arg(long, value_delimiter = ',')]
+    pub thresholds: Vec<f32>,
+    /// Methods to evaluate.
+    #[arg(long, value_enum, default_value_t = MethodChoice::Both)]
+    pub method: MethodChoice,
+    /// Blend window W in frames (also the window of the frame distance).
+    #[arg(long, default_value_t = 10)]
+    pub window: usize,
+    /// Time window Wt of the search, in frames.
+    #[arg(long, default_value_t = 20)]
+    pub time_window: u32,
+    /// Slowest playback rate of a transition path.
+    #[arg(long, default_value_t = 0.5)]
+    pub min_rate: f32,
+    /// Fastest playback rate of a transition path (above 1 is an experiment).
+    #[arg(long, default_value_t = 1.0)]
+    pub max_rate: f32,
+    /// Longest transition searched, in frames.
+    #[arg(long, default_value_t = 180)]
+    pub horizon: u32,
+    /// Frame rate the clips are resampled to (the paper uses 60).
+    #[arg(long, default_value_t = 60.0)]
+    pub fps: f32,
+    /// Measure smoothness on every N-th request frame (1: all).
+    #[arg(long, default_value_t = 1)]
+    pub smoothness_stride: usize,
+    /// Skip the smoothness measurement.
+    #[arg(long)]
+    pub no_smoothness: bool,
+    /// Also measure the search variants (max rate 1.5; Wt 10 and 40; W 5 and 20) at each
+    /// method's Table 2 threshold and SMG's.
+    #[arg(long)]
+    pub variants: bool,
+    /// Write the results as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write Table 1 as CSV.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Draw response and TBF against threshold (.svg or .png).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+/// The paper's behaviour order (C1 normal walk, C2 run, C3 long-step walk, C4 slow walk), used
+/// when the data has those behaviours.
+const PAPER_ORDER: [&str; 4] = ["walk", "run", "long_step_walk", "slow_walk"];
+
+/// Runs `bpmg eval`.
+pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
+    let data = args.data.clone().unwrap_or_else(super::default_data_dir);
+    let loaded = MotionSet::load_dir(&data).with_context(|| format!("reading {}", data.display()))?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {}: {}", w.path.display(), w.message);
+    }
+    anyhow::ensure!(args.fps.is_finite() && args.fps > 0.0, "--fps must be a positive number");
+    let mut set = loaded.set.resampled(args.fps);
+    if PAPER_ORDER.iter().all(|b| set.behaviour_index(b).is_some()) {
+        set.set_behaviour_order(&PAPER_ORDER.map(String::from));
+    }
+    let segmentation = Segmentation::paper(set.skeleton()).with_context(|| {
+        format!("splitting the skeleton of {} into the paper's four parts", data.display())
+    })?;
+    let config = EvalConfig {
+        build: BuildConfig { window: args.window, fps: args.fps, ..BuildConfig::default() },
+        search: SearchConfig {
+            time_window: args.time_window,
+            min_rate: args.min_rate,
+            max_rate: args.max_rate,
+            horizon: args.horizon,
+            ..SearchConfig::default()
+        },
+        methods: args.method.methods(),
+    };
+    config.build.validate().context("build configuration")?;
+    config.search.validate().context("search configuration")?;
+
+    let started = std::time::Instant::now();
+    let (thresholds, points) = if args.thresholds.is_empty() {
+        let (t, p) =
+            choose_thresholds(&set, &segmentation, &config.build, 6).context("choosing thresholds")?;
+        (t, Some(p))
+    } else {
+        (args.thresholds.clone(), None)
+    };
+    eprintln!(
+        "evaluating {} clips ({} frames at {} fps) at thresholds {:?}",
+        set.clips().len(),
+        set.total_frames(),
+        args.fps,
+        thresholds
+    );
+    let sweep = evaluate_sweep(&set, &segmentation, &config, &thresholds).context("evaluating")?;
+    let mut out = report::Report::new(&data, &set, &config, points, sweep);
+    if !args.no_smoothness {
+        out.measure_smoothness(&set, &segmentation, args.smoothness_stride)?;
+    }
+    if args.variants {
+        out.measure_variants(&set, &segmentation)?;
+    }
+    eprintln!("done in {:.1} s", started.elapsed().as_secs_f64());
+    print!("{}", out.text());
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&out.json())?;
+        std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(path) = &args.csv {
+        std::fs::write(path, out.csv()).with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(path) = &args.plot {
+        plot::write(path, &out.sweep, &config.methods)?;
+    }
+    Ok(())
+}

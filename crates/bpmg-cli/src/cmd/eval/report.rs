@@ -1,0 +1,446 @@
+//! The results of `bpmg eval` and their text, JSON and CSV forms.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::Context;
+use bpmg_core::metrics::{
+    ConnectivityPoints, DatasetSummary, EvalConfig, Method, Smoothness, SmoothnessConfig, ThresholdResult,
+    build_methods, common_summaries, evaluate_sweep, lowest_fully_connected, measure_smoothness,
+};
+use bpmg_core::runtime::CharacterConfig;
+use bpmg_core::search::SearchConfig;
+use bpmg_core::{BuildConfig, MotionSet, Segmentation};
+use serde_json::{Value, json};
+
+/// One search or build variant measured at fixed thresholds.
+pub struct Variant {
+    name: String,
+    config: EvalConfig,
+    rows: Vec<ThresholdResult>,
+}
+
+/// Everything `bpmg eval` measured.
+pub struct Report {
+    data: PathBuf,
+    clips: Vec<(String, String, usize)>,
+    fps: f32,
+    config: EvalConfig,
+    points: Option<ConnectivityPoints>,
+    /// Table 1's rows, per threshold.
+    pub sweep: Vec<ThresholdResult>,
+    smoothness: Vec<(Method, f32, Smoothness)>,
+    smoothness_config: SmoothnessConfig,
+    variants: Vec<Variant>,
+}
+
+fn f(x: Option<f64>) -> String {
+    x.map_or_else(|| "—".to_owned(), |v| format!("{v:.2}"))
+}
+
+fn summary_json(s: &DatasetSummary) -> Value {
+    json!({
+        "tbf": s.tbf,
+        "response": s.response,
+        "response_by_part": s.response_by_part.iter().map(|(k, v)| (k.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        "requests": s.requests,
+        "served": s.served,
+        "unreachable": s.unreachable,
+    })
+}
+
+impl Report {
+    /// Wraps a finished sweep.
+    pub fn new(
+        data: &Path,
+        set: &MotionSet,
+        config: &EvalConfig,
+        points: Option<ConnectivityPoints>,
+        sweep: Vec<ThresholdResult>,
+    ) -> Self {
+        Self {
+            data: data.to_owned(),
+            clips: set.clips().iter().map(|c| (c.name.clone(), c.behaviour.clone(), c.frames())).collect(),
+            fps: config.build.fps,
+            config: config.clone(),
+            points,
+            sweep,
+            smoothness: Vec::new(),
+            smoothness_config: SmoothnessConfig::default(),
+            variants: Vec::new(),
+        }
+    }
+
+    /// The Table 2 threshold of each method: the lowest of the sweep connecting every behaviour.
+    fn table2_thresholds(&self) -> Vec<(Method, f32)> {
+        self.config
+            .methods
+            .iter()
+            .filter_map(|&m| lowest_fully_connected(&self.sweep, m).map(|(t, _)| (m, t)))
+            .collect()
+    }
+
+    /// Plays every request at each method's Table 2 threshold on the runtime character.
+    pub fn measure_smoothness(
+        &mut self,
+        set: &MotionSet,
+        segmentation: &Segmentation,
+        stride: usize,
+    ) -> anyhow::Result<()> {
+        self.smoothness_config =
+            SmoothnessConfig { frame_stride: stride.max(1), ..SmoothnessConfig::default() };
+        let motion = Arc::new(set.clone());
+        for (m, t) in self.table2_thresholds() {
+            let build = BuildConfig { threshold: t, ..self.config.build.clone() };
+            let graphs = build_methods(set, segmentation, &build, &[m])?.pop().context("no graph built")?;
+            let character = CharacterConfig { search: self.config.search, ..CharacterConfig::default() };
+            let s =
+                measure_smoothness(Arc::new(graphs), Arc::clone(&motion), character, &self.smoothness_config)
+                    .with_context(|| format!("measuring the smoothness of {}", m.key()))?;
+            self.smoothness.push((m, t, s));
+        }
+        Ok(())
+    }
+
+    /// The search variants DESIGN.md names, at each method's Table 2 threshold and SMG's.
+    pub fn measure_variants(&mut self, set: &MotionSet, segmentation: &Segmentation) -> anyhow::Result<()> {
+        let mut thresholds: Vec<f32> = self.table2_thresholds().iter().map(|&(_, t)| t).collect();
+        thresholds.sort_by(f32::total_cmp);
+        thresholds.dedup();
+        let base = self.config.clone();
+        let search = |s: SearchConfig| EvalConfig { search: s, ..base.clone() };
+        let window =
+            |w: usize| EvalConfig { build: BuildConfig { window: w, ..base.build.clone() }, ..base.clone() };
+        let list: Vec<(String, EvalConfig)> = vec![
+            ("base".into(), base.clone()),
+            ("max_rate 1.5".into(), search(SearchConfig { max_rate: 1.5, ..base.search })),
+            ("Wt 10".into(), search(SearchConfig { time_window: 10, ..base.search })),
+            ("Wt 40".into(), search(SearchConfig { time_window: 40, ..base.search })),
+            ("W 5".into(), window(5)),
+            ("W 20".into(), window(20)),
+        ];
+        for (name, config) in list {
+            eprintln!("variant {name}");
+            let rows = evaluate_sweep(set, segmentation, &config, &thresholds)
+                .with_context(|| format!("variant {name}"))?;
+            self.variants.push(Variant { name, config, rows });
+        }
+        Ok(())
+    }
+
+    fn part_names(&self) -> Vec<String> {
+        self.sweep
+            .iter()
+            .flat_map(|r| &r.methods)
+            .find(|m| m.method != Method::Smg)
+            .map(|m| m.requests.parts.clone())
+            .unwrap_or_default()
+    }
+
+    /// The tables as text.
+    pub fn text(&self) -> String {
+        let mut s = String::new();
+        let parts = self.part_names();
+        let _ = writeln!(
+            s,
+            "data: {} ({} clips at {} fps) · W {} · Wt {} · rates [{}, {}] · horizon {}",
+            self.data.display(),
+            self.clips.len(),
+            self.fps,
+            self.config.build.window,
+            self.config.search.time_window,
+            self.config.search.min_rate,
+            self.config.search.max_rate,
+            self.config.search.horizon
+        );
+        if let Some(p) = &self.points {
+            let _ = write!(s, "connectivity: first transitions at {:?}", p.first_transitions);
+            for (m, t) in &p.all_connected {
+                let _ = write!(s, " · {} connects all at {:?}", m.key(), t);
+            }
+            s.push('\n');
+        }
+        let _ = writeln!(
+            s,
+            "\nTable 1: TBF and response (frames at {} fps); per-part responses; connected behaviours",
+            self.fps
+        );
+        let _ = write!(s, "{:>9} {:<11} {:>7} {:>8}", "threshold", "method", "TBF", "response");
+        for p in &parts {
+            let _ = write!(s, " {:>10}", p);
+        }
+        let _ = writeln!(s, " {:>9} {:>7} {:>11} {:>8}", "connected", "served", "unreachable", "outside");
+        for row in &self.sweep {
+            for m in &row.methods {
+                let sm = &m.summary;
+                let _ = write!(
+                    s,
+                    "{:>9.3} {:<11} {:>7} {:>8}",
+                    row.threshold,
+                    m.method.key(),
+                    f(sm.tbf),
+                    f(sm.response)
+                );
+                for p in &parts {
+                    // SMG moves every joint at once: each part's response is the whole body's.
+                    let v = sm.response_by_part.iter().find(|(k, _)| k == p).map_or(sm.response, |(_, v)| *v);
+                    let _ = write!(s, " {:>10}", f(v));
+                }
+                let _ = writeln!(
+                    s,
+                    " {:>7}/{} {:>7} {:>11} {:>8}",
+                    sm.connected,
+                    m.requests.behaviours.len(),
+                    sm.served,
+                    sm.unreachable,
+                    sm.outside_frames
+                );
+            }
+        }
+        let _ = writeln!(s, "\nCommon requests (both methods serve them): TBF / response");
+        for row in &self.sweep {
+            for (a, b) in self.common_pairs() {
+                if let (Some(ra), Some(rb)) = (row.get(a), row.get(b)) {
+                    let (sa, sb) = common_summaries(&ra.requests, &rb.requests);
+                    let _ = writeln!(
+                        s,
+                        "{:>9.3} {:>6} requests  {:<10} {:>6} / {:<6}  {:<10} {:>6} / {:<6}",
+                        row.threshold,
+                        sa.served,
+                        a.key(),
+                        f(sa.tbf),
+                        f(sa.response),
+                        b.key(),
+                        f(sb.tbf),
+                        f(sb.response)
+                    );
+                }
+            }
+        }
+        for &m in &self.config.methods {
+            let Some((t, r)) = lowest_fully_connected(&self.sweep, m) else {
+                let _ = writeln!(
+                    s,
+                    "\nTable 2 ({}): no threshold of the sweep connects every behaviour",
+                    m.key()
+                );
+                continue;
+            };
+            let mat = r.requests.matrix();
+            let _ = writeln!(
+                s,
+                "\nTable 2 ({}, threshold {t:.3}): LM / response, frames (row: from, column: to)",
+                m.key()
+            );
+            let _ = write!(s, "{:<16}", "");
+            for b in &mat.behaviours {
+                let _ = write!(s, " {:>16}", b);
+            }
+            s.push('\n');
+            for (k, row) in mat.behaviours.iter().enumerate() {
+                let _ = write!(s, "{:<16}", row);
+                for l in 0..mat.behaviours.len() {
+                    let cell = format!("{} / {}", f(mat.lm[k][l]), f(mat.response[k][l]));
+                    let _ = write!(s, " {cell:>16}");
+                }
+                let unr: usize = mat.unreachable[k].iter().sum();
+                if unr > 0 {
+                    let _ = write!(s, "  ({unr} unreachable)");
+                }
+                s.push('\n');
+            }
+        }
+        if !self.smoothness.is_empty() {
+            let _ = writeln!(
+                s,
+                "\nSmoothness (Table 2 thresholds): per transition window vs the source clip over the same frames\n{:<11} {:>9} {:>11} {:>23} {:>23} {:>21} {:>21}",
+                "method",
+                "threshold",
+                "transitions",
+                "max accel h/s² mean",
+                "p95 (source mean/p95)",
+                "skating h/s mean",
+                "p95 (source)"
+            );
+            for (m, t, sm) in &self.smoothness {
+                let (a, k) = (&sm.max_acceleration, &sm.skating);
+                let _ = writeln!(
+                    s,
+                    "{:<11} {:>9.3} {:>11} {:>23.1} {:>10.1} ({:.1}/{:.1}) {:>21.3} {:>10.3} ({:.3}/{:.3})",
+                    m.key(),
+                    t,
+                    sm.samples.len(),
+                    a.transition.mean,
+                    a.transition.p95,
+                    a.source.mean,
+                    a.source.p95,
+                    k.transition.mean,
+                    k.transition.p95,
+                    k.source.mean,
+                    k.source.p95
+                );
+            }
+        }
+        if !self.variants.is_empty() {
+            let _ = writeln!(s, "\nSearch variants: TBF / response (connected) at fixed thresholds");
+            for v in &self.variants {
+                for row in &v.rows {
+                    let _ = write!(s, "{:<13} {:>7.3}", v.name, row.threshold);
+                    for m in &row.methods {
+                        let sm = &m.summary;
+                        let _ = write!(
+                            s,
+                            "  {:<10} {:>6} / {:<5} ({})",
+                            m.method.key(),
+                            f(sm.tbf),
+                            f(sm.response),
+                            sm.connected
+                        );
+                    }
+                    s.push('\n');
+                }
+            }
+        }
+        s
+    }
+
+    /// The pairs compared on common requests: SMG against each BPMG variant evaluated.
+    fn common_pairs(&self) -> Vec<(Method, Method)> {
+        let has = |m| self.config.methods.contains(&m);
+        [Method::Bpmg, Method::BpmgPaper]
+            .into_iter()
+            .filter(|&b| has(Method::Smg) && has(b))
+            .map(|b| (Method::Smg, b))
+            .collect()
+    }
+
+    /// The JSON document (the shape, plus details).
+    pub fn json(&self) -> Value {
+        let table1: Vec<Value> = self
+            .sweep
+            .iter()
+            .flat_map(|row| {
+                row.methods.iter().map(move |m| {
+                    let sm = &m.summary;
+                    let mut v = summary_json(sm);
+                    v["method"] = json!(m.method.key());
+                    v["threshold"] = json!(row.threshold);
+                    v["connected"] = json!(sm.connected);
+                    v["connected_behaviours"] = json!(sm.connected_behaviours);
+                    v["unreachable_unconnected_target"] = json!(sm.unreachable_unconnected_target);
+                    v["outside_frames"] = json!(sm.outside_frames);
+                    v
+                })
+            })
+            .collect();
+        let mut common = Vec::new();
+        for row in &self.sweep {
+            for (a, b) in self.common_pairs() {
+                if let (Some(ra), Some(rb)) = (row.get(a), row.get(b)) {
+                    let (sa, sb) = common_summaries(&ra.requests, &rb.requests);
+                    common.push(json!({
+                        "threshold": row.threshold,
+                        "methods": [a.key(), b.key()],
+                        "requests": sa.served,
+                        a.key(): summary_json(&sa),
+                        b.key(): summary_json(&sb),
+                    }));
+                }
+            }
+        }
+        let mut table2 = serde_json::Map::new();
+        for &m in &self.config.methods {
+            if let Some((t, r)) = lowest_fully_connected(&self.sweep, m) {
+                let mat = r.requests.matrix();
+                table2.insert(
+                    m.key().into(),
+                    json!({
+                        "threshold": t,
+                        "behaviours": mat.behaviours,
+                        "lm": mat.lm,
+                        "response": mat.response,
+                        "served": mat.served,
+                        "unreachable": mat.unreachable,
+                    }),
+                );
+            }
+        }
+        let mut smoothness = serde_json::Map::new();
+        smoothness.insert("config".into(), json!(self.smoothness_config));
+        smoothness.insert(
+            "units".into(),
+            json!({"max_acceleration": "rest heights per s²", "skating": "rest heights per s"}),
+        );
+        for (m, t, sm) in &self.smoothness {
+            smoothness.insert(
+                m.key().into(),
+                json!({
+                    "threshold": t,
+                    "transitions": sm.samples.len(),
+                    "unreachable": sm.unreachable,
+                    "max_acceleration": sm.max_acceleration,
+                    "skating": sm.skating,
+                    "feet": sm.feet.joints,
+                }),
+            );
+        }
+        let variants: Vec<Value> = self
+            .variants
+            .iter()
+            .flat_map(|v| {
+                v.rows.iter().flat_map(move |row| {
+                    row.methods.iter().map(move |m| {
+                        let mut x = summary_json(&m.summary);
+                        x["variant"] = json!(v.name);
+                        x["method"] = json!(m.method.key());
+                        x["threshold"] = json!(row.threshold);
+                        x["connected"] = json!(m.summary.connected);
+                        x["window"] = json!(v.config.build.window);
+                        x["search"] = json!(v.config.search);
+                        x
+                    })
+                })
+            })
+            .collect();
+        json!({
+            "data": self.data.display().to_string(),
+            "fps": self.fps,
+            "clips": self.clips.iter().map(|(n, b, f)| json!({"name": n, "behaviour": b, "frames": f})).collect::<Vec<_>>(),
+            "config": {"build": self.config.build, "search": self.config.search},
+            "connectivity": self.points,
+            "table1": table1,
+            "common": common,
+            "table2": table2,
+            "smoothness": smoothness,
+            "variants": variants,
+        })
+    }
+
+    /// Table 1 as CSV (one row per threshold and method; per-part responses as columns).
+    pub fn csv(&self) -> String {
+        let parts = self.part_names();
+        let mut s = String::from("threshold,method,tbf,response");
+        for p in &parts {
+            let _ = write!(s, ",response_{p}");
+        }
+        s.push_str(",connected,requests,served,unreachable,outside_frames\n");
+        let c = |x: Option<f64>| x.map_or_else(String::new, |v| format!("{v:.4}"));
+        for row in &self.sweep {
+            for m in &row.methods {
+                let sm = &m.summary;
+                let _ = write!(s, "{},{},{},{}", row.threshold, m.method.key(), c(sm.tbf), c(sm.response));
+                for p in &parts {
+                    let v = sm.response_by_part.iter().find(|(k, _)| k == p).map_or(sm.response, |(_, v)| *v);
+                    let _ = write!(s, ",{}", c(v));
+                }
+                let _ = writeln!(
+                    s,
+                    ",{},{},{},{},{}",
+                    sm.connected, sm.requests, sm.served, sm.unreachable, sm.outside_frames
+                );
+            }
+        }
+        s
+    }
+}
