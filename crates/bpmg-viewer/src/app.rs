@@ -35,7 +35,7 @@ impl Default for Config {
         Self {
             data_dir: Some(crate::data::default_data_dir()),
             script: Vec::new(),
-            threshold: 0.1,
+            threshold: crate::state::DEFAULT_THRESHOLD,
             mode: ViewMode::Bpmg,
         }
     }
@@ -127,6 +127,13 @@ pub struct ViewerApp {
     /// When set, the simulation does not follow real time (offscreen rendering drives it).
     external_clock: bool,
     camera_snapped: bool,
+    /// Whether the camera yaw was set from the direction of travel (or by the user).
+    camera_aimed: bool,
+    /// Side-by-side characters stand apart along this ground axis: across the direction of
+    /// travel, so they walk abreast.
+    side_axis: Vec3,
+    /// Where the 3D view was drawn in the last frame (points), for tests that read the image.
+    pub last_view_rect: Option<egui::Rect>,
 }
 
 impl ViewerApp {
@@ -154,6 +161,9 @@ impl ViewerApp {
             next_script: 0,
             external_clock: false,
             camera_snapped: false,
+            camera_aimed: false,
+            side_axis: Vec3::X,
+            last_view_rect: None,
         }
     }
 
@@ -249,6 +259,22 @@ impl ViewerApp {
             .iter()
             .filter_map(|a| Some((a.driver.method(), a.last_outcome.clone()?)))
             .collect();
+        let outcomes: Vec<(Method, RequestOutcome)> = outcomes;
+        for (method, o) in &outcomes {
+            match &o.refused {
+                None => tracing::info!(
+                    method = method.label(),
+                    behaviour = %name,
+                    frame = world.sim.step_count(),
+                    response_frames = o.response_frames,
+                    transition_frames = o.transition_frames,
+                    "request"
+                ),
+                Some(why) => {
+                    tracing::info!(method = method.label(), behaviour = %name, "request refused: {why}")
+                }
+            }
+        }
         self.last_request = Some(LastRequest { behaviour: name, step: world.sim.step_count(), outcomes });
     }
 
@@ -279,8 +305,8 @@ impl ViewerApp {
             ViewMode::Smg => vec![(0, Vec3::ZERO)],
             ViewMode::Bpmg => vec![(1, Vec3::ZERO)],
             ViewMode::SideBySide => vec![
-                (0, Vec3::new(-SIDE_BY_SIDE_GAP_M / 2.0, 0.0, 0.0)),
-                (1, Vec3::new(SIDE_BY_SIDE_GAP_M / 2.0, 0.0, 0.0)),
+                (0, self.side_axis * (-SIDE_BY_SIDE_GAP_M / 2.0)),
+                (1, self.side_axis * (SIDE_BY_SIDE_GAP_M / 2.0)),
             ],
         }
     }
@@ -352,6 +378,7 @@ impl ViewerApp {
         self.last_request = None;
         self.next_script = 0;
         self.camera_snapped = false;
+        self.camera_aimed = false;
     }
 
     /// Runs one UI frame: input, simulation, panels and the 3D view.
@@ -388,6 +415,17 @@ impl ViewerApp {
         Some(Vec3::from(m.translation) * scale + offset)
     }
 
+    /// Direction of travel (yaw about +Y, radians) of the first shown character, from its
+    /// trail, once it has moved far enough to tell.
+    fn travel_heading(&self) -> Option<f32> {
+        let world = self.world.as_ref()?;
+        let (index, _) = *self.shown().first()?;
+        let trail = &world.sim.actors().get(index)?.trail;
+        let d = (*trail.back()? - *trail.front()?) * crate::figure::DISPLAY_HEIGHT_M
+            / world.data.set.skeleton().rest_height();
+        (d.x.hypot(d.z) > 0.2).then(|| d.x.atan2(d.z))
+    }
+
     fn follow_camera(&mut self, dt: f32) {
         let points: Vec<Vec3> = self.shown().into_iter().filter_map(|(a, o)| self.root_world(a, o)).collect();
         if points.is_empty() {
@@ -395,12 +433,23 @@ impl ViewerApp {
         }
         let centre = points.iter().copied().sum::<Vec3>() / points.len() as f32;
         let goal = Vec3::new(centre.x, 0.9, centre.z);
+        if !self.camera_aimed
+            && let Some(h) = self.travel_heading()
+        {
+            // A three-quarter view from the front-left of the way the character travels,
+            // whatever way the data faces; the user orbits from there.
+            self.state.camera.yaw = h + 0.9;
+            self.side_axis = Vec3::new(h.cos(), 0.0, -h.sin());
+            self.camera_aimed = true;
+        }
         let cam = &mut self.state.camera;
-        if !self.camera_snapped || self.external_clock {
+        if !self.camera_snapped {
             cam.target = goal;
             self.camera_snapped = true;
+        } else if self.external_clock {
+            cam.target = goal;
         } else {
-            // Critically damped-ish follow: smooth, frame-rate independent.
+            // Exponential follow: smooth and frame-rate independent.
             let k = 1.0 - (-dt * 5.0).exp();
             cam.target = cam.target.lerp(goal, k);
         }
@@ -409,7 +458,9 @@ impl ViewerApp {
     fn view_3d(&mut self, ui: &mut egui::Ui) {
         let rect = ui.available_rect_before_wrap();
         let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
+        self.last_view_rect = Some(rect);
         if response.dragged() {
+            self.camera_aimed = true;
             let d = response.drag_delta();
             self.state.camera.orbit(d.x * 0.008, d.y * 0.008);
         }
@@ -434,6 +485,7 @@ impl ViewerApp {
             [(rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32];
         let snapshot = self.snapshot(size_px, rect.width() / rect.height().max(1.0));
         ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, SceneCallback { scene: snapshot }));
+        self.paint_labels(ui, rect);
         if self.world.is_none() {
             let text = if self.job.is_some() { "loading…" } else { "no data: see the errors panel" };
             ui.painter().text(
@@ -442,6 +494,37 @@ impl ViewerApp {
                 text,
                 egui::FontId::proportional(20.0),
                 egui::Color32::GRAY,
+            );
+        }
+    }
+
+    /// Writes each shown character's method above its head.
+    fn paint_labels(&self, ui: &egui::Ui, rect: egui::Rect) {
+        let Some(world) = &self.world else { return };
+        let camera = self.state.camera.matrices(rect.width() / rect.height().max(1.0));
+        let scale = crate::figure::DISPLAY_HEIGHT_M / world.data.set.skeleton().rest_height();
+        for (index, offset) in self.shown() {
+            let Some(actor) = world.sim.actors().get(index) else { continue };
+            let transforms = actor.driver.joint_transforms();
+            let Some(top) =
+                transforms.iter().map(|m| Vec3::from(m.translation)).max_by(|a, b| a.y.total_cmp(&b.y))
+            else {
+                continue;
+            };
+            let p = camera.view_proj.project_point3(top * scale + offset + Vec3::Y * 0.25);
+            if !(p.is_finite() && p.z > 0.0 && p.z < 1.0) {
+                continue;
+            }
+            let pos = egui::pos2(
+                rect.left() + (p.x * 0.5 + 0.5) * rect.width(),
+                rect.top() + (0.5 - p.y * 0.5) * rect.height(),
+            );
+            ui.painter().text(
+                pos,
+                egui::Align2::CENTER_BOTTOM,
+                actor.driver.method().label(),
+                egui::FontId::proportional(18.0),
+                egui::Color32::from_gray(230),
             );
         }
     }
@@ -458,7 +541,7 @@ impl ViewerApp {
             let Some(actor) = world.sim.actors().get(index) else { continue };
             let figure = Figure::new(skeleton, &world.joint_parts, offset);
             figure.push_pose(skeleton, actor.driver.joint_transforms(), &mut snap.bones, &mut snap.balls);
-            figure.push_trail(&actor.trail, &mut snap.segments);
+            figure.push_trail(&actor.trail, &mut snap.bones);
         }
         snap
     }

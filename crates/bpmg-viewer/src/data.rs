@@ -12,7 +12,9 @@ pub const FPS: f32 = 60.0;
 #[must_use]
 pub fn default_data_dir() -> PathBuf {
     let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/locomotion");
-    if built.is_dir() {
+    if let Ok(built) = built.canonicalize()
+        && built.is_dir()
+    {
         return built;
     }
     PathBuf::from("assets/locomotion")

@@ -4,7 +4,7 @@
 use bpmg_core::Skeleton;
 use glam::{Affine3A, Vec3};
 
-use crate::render::scene::{Ball, Bone, Segment};
+use crate::render::scene::{Ball, Bone};
 
 /// Standing height the view scales every skeleton to, so the grid reads in metres.
 pub const DISPLAY_HEIGHT_M: f32 = 1.75;
@@ -148,18 +148,20 @@ impl Figure {
         }
     }
 
-    /// Pushes the root's ground trail (file-unit root positions, oldest first).
-    pub fn push_trail<'a>(&self, trail: impl IntoIterator<Item = &'a Vec3>, segments: &mut Vec<Segment>) {
+    /// Pushes the root's ground trail (file-unit root positions, oldest first) as thin tubes
+    /// on the ground, fading out with age; tubes read better than one-pixel lines.
+    pub fn push_trail<'a>(&self, trail: impl IntoIterator<Item = &'a Vec3>, bones: &mut Vec<Bone>) {
+        let lift = Vec3::Y * 0.012;
         let points: Vec<Vec3> =
-            trail.into_iter().map(|p| self.world(*p) * Vec3::new(1.0, 0.0, 1.0)).collect();
+            trail.into_iter().map(|p| self.world(*p) * Vec3::new(1.0, 0.0, 1.0) + lift).collect();
         let n = points.len().max(1) as f32;
         for (k, w) in points.windows(2).enumerate() {
-            let fade = (k as f32 + 1.0) / n;
-            let lift = Vec3::Y * 0.004;
-            segments.push(Segment {
-                a: w[0] + lift,
-                b: w[1] + lift,
-                colour: [0.95 * fade, 0.55 * fade, 0.95 * fade, 1.0],
+            let fade = 0.25 + 0.75 * (k as f32 + 1.0) / n;
+            bones.push(Bone {
+                a: w[0],
+                b: w[1],
+                radius: 0.01,
+                colour: [0.80 * fade, 0.25 * fade, 0.80 * fade],
             });
         }
     }

@@ -34,7 +34,7 @@ struct Args {
     #[arg(long, default_value = "bpmg")]
     mode: String,
     /// Graph threshold at start, fraction of rest height.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = bpmg_viewer::state::DEFAULT_THRESHOLD)]
     threshold: f32,
 }
 

@@ -35,6 +35,11 @@ impl ViewMode {
     }
 }
 
+/// The viewer's starting threshold (fraction of rest height). Higher than the library's
+/// default so that every behaviour of the bundled locomotion set is reachable by BPMG and the
+/// difference to SMG shows at once; the slider and `--threshold` change it.
+pub const DEFAULT_THRESHOLD: f32 = 0.25;
+
 /// Playback speeds `+`/`-` step through.
 pub const SPEEDS: [f32; 8] = [0.1, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 4.0];
 
@@ -59,7 +64,7 @@ impl Default for ViewState {
             mode: ViewMode::Bpmg,
             paused: false,
             speed_index: 4,
-            threshold: 0.1,
+            threshold: DEFAULT_THRESHOLD,
             camera: OrbitCamera::default(),
         }
     }

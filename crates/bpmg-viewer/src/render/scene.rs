@@ -81,7 +81,7 @@ pub struct OrbitCamera {
 
 impl Default for OrbitCamera {
     fn default() -> Self {
-        Self { yaw: 0.6, pitch: 0.3, distance: 3.6, target: Vec3::new(0.0, 0.9, 0.0), fov_y: 0.8 }
+        Self { yaw: 0.6, pitch: 0.3, distance: 3.2, target: Vec3::new(0.0, 0.9, 0.0), fov_y: 0.8 }
     }
 }
 

@@ -1,17 +1,21 @@
-//! Chooses what drives the characters of each method.
+//! Builds what drives the characters of each method: the motion graphs (in the background
+//! job), then one runtime character per method.
 
 use std::sync::Arc;
 
-use bpmg_core::Segmentation;
+use bpmg_core::graph::build::{BuildProgress, BuildStage, build, build_pair};
+use bpmg_core::runtime::{Character, CharacterConfig};
+use bpmg_core::{BuildConfig, GraphSet, MotionSet, Segmentation};
 
-use super::clip_player::ClipPlayer;
+use super::runtime::RuntimeDriver;
 use super::{Driver, Method};
 use crate::data::Data;
 
-/// Makes characters for one motion set at one threshold.
+/// Characters at their start state, one per method; [`make`](Drivers::make) clones them.
 #[derive(Clone, Debug)]
 pub struct Drivers {
-    set: Arc<bpmg_core::MotionSet>,
+    smg: Character,
+    bpmg: Character,
     joint_parts: Vec<&'static str>,
     /// Problems that did not stop the build (file and reason).
     pub warnings: Vec<String>,
@@ -22,35 +26,86 @@ fn static_part_name(name: &str) -> &'static str {
     [LOWER_BODY, TRUNK, RIGHT_ARM, LEFT_ARM].into_iter().find(|p| *p == name).unwrap_or(TRUNK)
 }
 
+/// Maps the builder's stages onto one fraction: distances dominate the time.
+fn fraction(p: BuildProgress) -> (f32, &'static str) {
+    let f = if p.total == 0 { 1.0 } else { p.done as f32 / p.total as f32 };
+    match p.stage {
+        BuildStage::Features => (0.1 * f, "features"),
+        BuildStage::Distances => (0.1 + 0.75 * f, "window distances"),
+        BuildStage::Graphs => (0.85 + 0.1 * f, "graphs"),
+    }
+}
+
+/// A character on `graphs` starting in the first behaviour that has a start frame.
+fn character(graphs: GraphSet, motion: &Arc<MotionSet>, what: &str) -> Result<Character, String> {
+    let graphs = Arc::new(graphs);
+    let mut last = String::from("no behaviours");
+    for b in graphs.behaviours.clone() {
+        match Character::new(graphs.clone(), motion.clone(), CharacterConfig::default(), &b) {
+            Ok(c) => return Ok(c),
+            Err(e) => last = e.to_string(),
+        }
+    }
+    Err(format!("{what}: no behaviour can start at this threshold ({last}); try a higher threshold"))
+}
+
 impl Drivers {
-    /// Prepares drivers for `data` at `threshold`; `progress(fraction, stage)` reports how far
-    /// it got. The error says what could not be built and why.
-    pub fn build(data: Arc<Data>, threshold: f32, progress: &dyn Fn(f32, &str)) -> Result<Self, String> {
-        let _ = threshold;
+    /// Builds SMG and BPMG graphs of `data` at `threshold` and a character on each;
+    /// `progress(fraction, stage)` reports how far it got. The error says what could not be
+    /// built and why. A skeleton the paper's segmentation cannot split gets a warning and a
+    /// whole-body graph for both characters.
+    pub fn build(
+        data: Arc<Data>,
+        threshold: f32,
+        progress: &(dyn Fn(f32, &str) + Sync),
+    ) -> Result<Self, String> {
         let skeleton = data.set.skeleton();
+        let motion = Arc::new(data.set.clone());
+        let config = BuildConfig { threshold, ..BuildConfig::default() };
+        let report = |p: BuildProgress| {
+            let (f, stage) = fraction(p);
+            progress(f, stage);
+        };
         let mut warnings = Vec::new();
-        let joint_parts = match Segmentation::paper(skeleton) {
+        let source = data
+            .set
+            .sources()
+            .first()
+            .map_or_else(|| data.dir.display().to_string(), |p| p.display().to_string());
+        let (bpmg, smg, joint_parts) = match Segmentation::paper(skeleton) {
             Ok(seg) => {
-                (0..skeleton.len()).map(|j| static_part_name(&seg.parts()[seg.part_of(j)].name)).collect()
+                let (bpmg, smg) = build_pair(&data.set, &seg, &config, &report)
+                    .map_err(|e| format!("{}: {e}", data.dir.display()))?;
+                let parts = (0..skeleton.len())
+                    .map(|j| static_part_name(&seg.parts()[seg.part_of(j)].name))
+                    .collect();
+                (bpmg, smg, parts)
             }
             Err(e) => {
-                let source = data
-                    .set
-                    .sources()
-                    .first()
-                    .map_or_else(|| data.dir.display().to_string(), |p| p.display().to_string());
-                warnings.push(format!("{source}: the skeleton cannot be split into body parts: {e}"));
-                (0..skeleton.len()).map(|j| crate::figure::guess_part(skeleton, j)).collect()
+                warnings.push(format!(
+                    "{source}: the skeleton cannot be split into body parts ({e}); BPMG falls back to the whole-body graph"
+                ));
+                let whole = Segmentation::whole_body(skeleton);
+                let smg = build(&data.set, &whole, &config, &report)
+                    .map_err(|e| format!("{}: {e}", data.dir.display()))?;
+                let parts = (0..skeleton.len()).map(|j| crate::figure::guess_part(skeleton, j)).collect();
+                (smg.clone(), smg, parts)
             }
         };
-        progress(1.0, "clip player");
-        Ok(Self { set: Arc::new(data.set.clone()), joint_parts, warnings })
+        progress(0.95, "characters");
+        let smg = character(smg, &motion, "SMG")?;
+        let bpmg = character(bpmg, &motion, "BPMG")?;
+        Ok(Self { smg, bpmg, joint_parts, warnings })
     }
 
     /// A fresh character driven by `method`.
     #[must_use]
     pub fn make(&self, method: Method) -> Box<dyn Driver> {
-        Box::new(ClipPlayer::new(self.set.clone(), method))
+        let ch = match method {
+            Method::Smg => self.smg.clone(),
+            Method::Bpmg => self.bpmg.clone(),
+        };
+        Box::new(RuntimeDriver::new(ch, method))
     }
 
     /// Part name of each joint (for colouring) under the BPMG segmentation.

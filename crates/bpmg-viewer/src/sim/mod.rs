@@ -3,11 +3,11 @@
 //! [`Sim`] owns one or two characters (SMG, BPMG, or both side by side), advances them in fixed
 //! steps of [`STEP_S`] from an accumulator fed by real time × playback speed, keeps a short
 //! history so that `,` can step back, and records each character's root trail. What drives a
-//! character is behind the [`Driver`] trait, so the method (a clip player, the BPMG runtime)
-//! is a local choice in [`drivers`].
+//! character is behind the [`Driver`] trait ([`runtime`] wraps `bpmg_core::runtime::Character`), so
+//! what drives a character is a local choice in [`drivers`].
 
-pub mod clip_player;
 pub mod drivers;
+pub mod runtime;
 
 use std::collections::VecDeque;
 

@@ -65,7 +65,14 @@ fn top_bar(app: &mut ViewerApp, ui: &mut egui::Ui) {
 
 fn side_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     if let Some(world) = &app.world {
-        ui.label(format!("data: {} ({} clips)", world.data.dir.display(), world.data.set.clips().len()));
+        ui.add(
+            egui::Label::new(format!(
+                "data: {} ({} clips)",
+                world.data.dir.display(),
+                world.data.set.clips().len()
+            ))
+            .wrap(),
+        );
     }
     ui.heading("Parts");
     if let Some(world) = &app.world {
@@ -105,8 +112,8 @@ fn side_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
                 for (method, o) in &req.outcomes {
                     ui.label(method.label());
                     match (&o.refused, o.response_frames, o.transition_frames) {
-                        (Some(why), _, _) => {
-                            ui.label(RichText::new(why).color(Color32::LIGHT_RED));
+                        (Some(_), _, _) => {
+                            ui.label(RichText::new("refused").color(Color32::LIGHT_RED));
                             ui.label("");
                         }
                         (None, r, t) => {
@@ -120,6 +127,16 @@ fn side_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
                     ui.end_row();
                 }
             });
+            for (method, o) in &req.outcomes {
+                if let Some(why) = &o.refused {
+                    ui.add(
+                        egui::Label::new(
+                            RichText::new(format!("{}: {why}", method.label())).color(Color32::LIGHT_RED),
+                        )
+                        .wrap(),
+                    );
+                }
+            }
         }
     }
     ui.separator();
@@ -144,7 +161,7 @@ fn side_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
         ui.separator();
         ui.heading(RichText::new("Errors").color(Color32::LIGHT_RED));
         for e in &app.errors {
-            ui.label(RichText::new(e).color(Color32::LIGHT_RED));
+            ui.add(egui::Label::new(RichText::new(e).color(Color32::LIGHT_RED)).wrap());
         }
         if ui.button("clear").clicked() {
             app.errors.clear();

@@ -1,0 +1,193 @@
+//! The [`Driver`] of a `bpmg_core::runtime::Character`: SMG (one whole-body part) or BPMG (the
+//! paper's four parts), with the plan of the last request turned into timeline segments.
+
+use bpmg_core::runtime::{Character, Stage};
+use bpmg_core::search::{PartPlan, TransitionPlan};
+use glam::Affine3A;
+
+use super::{Driver, Method, PartActivity, PartTimeline, PartView, RequestOutcome, Segment, SegmentKind};
+
+/// Frames of the target clip the timeline shows after the synchronisation frame.
+const TARGET_TAIL: u32 = 30;
+
+/// A runtime character and what the panels need from its last request.
+#[derive(Clone, Debug)]
+pub struct RuntimeDriver {
+    character: Character,
+    method: Method,
+    timelines: Option<Vec<PartTimeline>>,
+    /// Frames since the last request, and its transition time `T`.
+    since_request: u32,
+    plan_time: u32,
+}
+
+impl RuntimeDriver {
+    /// Wraps `character`, labelled `method`.
+    #[must_use]
+    pub fn new(character: Character, method: Method) -> Self {
+        Self { character, method, timelines: None, since_request: 0, plan_time: 0 }
+    }
+
+    fn clip_name(&self, clip: u32) -> String {
+        self.character
+            .graphs()
+            .clips
+            .get(clip as usize)
+            .map_or_else(|| format!("clip {clip}"), |c| c.name.clone())
+    }
+}
+
+/// The timeline of one part's plan, in frames after the request.
+#[must_use]
+pub fn part_timeline(
+    plan: &TransitionPlan,
+    part: &PartPlan,
+    clip_name: &dyn Fn(u32) -> String,
+) -> PartTimeline {
+    let mut segments = Vec::new();
+    let target = clip_name(plan.target_clip);
+    if part.stays {
+        // Already in the target clip: it plays on, time-scaled, until the sync frame.
+        segments.push(Segment { clip: target.clone(), start: 0, end: plan.time, kind: SegmentKind::Target });
+    } else {
+        if part.wait > 0 {
+            segments.push(Segment {
+                clip: clip_name(part.start_clip),
+                start: 0,
+                end: part.wait,
+                kind: SegmentKind::Wait,
+            });
+        }
+        let path_start = part.wait;
+        let path_end = part.wait + part.scaled_length;
+        segments.push(Segment {
+            clip: target.clone(),
+            start: path_start,
+            end: path_end,
+            kind: SegmentKind::Path,
+        });
+        // Each jump starts a blend window; the path is played at `rate`, so path frames take
+        // 1/rate display frames.
+        let scale = if part.length > 0 { part.scaled_length as f32 / part.length as f32 } else { 1.0 };
+        let mut offset = 0u32;
+        for (k, t) in part.path.iter().enumerate() {
+            if k > 0 {
+                let prev = &part.path[k - 1];
+                offset += 1 + t.from_frame.saturating_sub(prev.to_frame);
+            }
+            let start = path_start + (offset as f32 * scale).round() as u32;
+            let end = start + ((f32::from(t.blend_frames) * scale).round() as u32).max(1);
+            segments.push(Segment { clip: clip_name(t.to_clip), start, end, kind: SegmentKind::Blend });
+        }
+        if path_end < plan.time {
+            segments.push(Segment {
+                clip: target.clone(),
+                start: path_end,
+                end: plan.time,
+                kind: SegmentKind::Target,
+            });
+        }
+    }
+    segments.push(Segment {
+        clip: target,
+        start: plan.time,
+        end: plan.time + TARGET_TAIL,
+        kind: SegmentKind::Target,
+    });
+    PartTimeline { segments, sync_frame: Some(plan.time) }
+}
+
+impl Driver for RuntimeDriver {
+    fn method(&self) -> Method {
+        self.method
+    }
+
+    fn request(&mut self, behaviour: usize) -> RequestOutcome {
+        let refused = |why: String| RequestOutcome {
+            behaviour,
+            response_frames: None,
+            transition_frames: None,
+            refused: Some(why),
+        };
+        let Some(name) = self.character.graphs().behaviours.get(behaviour).cloned() else {
+            return refused(format!("no behaviour #{behaviour}"));
+        };
+        match self.character.request(&name) {
+            Ok(summary) => {
+                self.since_request = 0;
+                self.plan_time = summary.time;
+                if let Some(plan) = self.character.plan() {
+                    let name = |c: u32| self.clip_name(c);
+                    self.timelines = Some(plan.parts.iter().map(|p| part_timeline(plan, p, &name)).collect());
+                }
+                RequestOutcome {
+                    behaviour,
+                    response_frames: Some(summary.response),
+                    transition_frames: Some(summary.time),
+                    refused: None,
+                }
+            }
+            Err(e) => refused(e.to_string()),
+        }
+    }
+
+    fn tick(&mut self, dt_s: f32) {
+        self.character.tick(dt_s);
+        self.since_request = self.since_request.saturating_add(1);
+    }
+
+    fn joint_transforms(&self) -> &[Affine3A] {
+        self.character.model_transforms()
+    }
+
+    fn behaviour(&self) -> usize {
+        self.character.behaviour_index()
+    }
+
+    fn parts(&self) -> Vec<PartView> {
+        let graphs = self.character.graphs();
+        let left = self.plan_time.saturating_sub(self.since_request);
+        self.character
+            .cursors()
+            .iter()
+            .enumerate()
+            .map(|(p, c)| {
+                let info = graphs.clips.get(c.clip as usize);
+                let activity = match c.stage {
+                    Stage::Idle if c.blending() => {
+                        PartActivity::Transition { frames_left: 0, blending: true }
+                    }
+                    Stage::Idle => PartActivity::Playing,
+                    Stage::Waiting => {
+                        let origin = self
+                            .character
+                            .plan()
+                            .and_then(|plan| plan.parts.get(p))
+                            .map_or(0.0, |pp| pp.origin_frame as f32);
+                        PartActivity::Waiting { frames_left: (origin - c.frame).max(0.0).ceil() as u32 }
+                    }
+                    Stage::OnPath { .. } | Stage::Staying | Stage::InTarget => {
+                        PartActivity::Transition { frames_left: left, blending: c.blending() }
+                    }
+                };
+                PartView {
+                    name: graphs
+                        .segmentation
+                        .parts()
+                        .get(p)
+                        .map_or_else(|| format!("part {p}"), |x| x.name.clone()),
+                    behaviour: info.map_or(0, |i| i.behaviour_index as usize),
+                    clip: info.map_or_else(String::new, |i| i.name.clone()),
+                    frame: c.frame,
+                    clip_frames: info.map_or(0, |i| i.frames),
+                    activity,
+                    timeline: self.timelines.as_ref().and_then(|t| t.get(p).cloned()),
+                }
+            })
+            .collect()
+    }
+
+    fn boxed_clone(&self) -> Box<dyn Driver> {
+        Box::new(self.clone())
+    }
+}
