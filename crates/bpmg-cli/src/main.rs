@@ -22,6 +22,12 @@ enum Command {
     Info(cmd::info::InfoArgs),
     /// Write the procedural locomotion data set (walk, run, long_step_walk, slow_walk) as BVH.
     Generate(cmd::generate::GenerateArgs),
+    /// Build body part motion graphs (and/or the standard motion graph) and save them.
+    Build(cmd::build::BuildArgs),
+    /// Render a scripted sequence of behaviour requests at 60 fps into a .bvh or .glb file.
+    Synth(cmd::synth::SynthArgs),
+    /// Reproduce the paper's Table 1 and Table 2 (TBF, response, LM) and measure smoothness.
+    Eval(cmd::eval::EvalArgs),
 }
 
 fn main() -> ExitCode {
@@ -39,6 +45,9 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Info(args) => cmd::info::run(args),
         Command::Generate(args) => cmd::generate::run(args),
+        Command::Build(args) => cmd::build::run(args),
+        Command::Synth(args) => cmd::synth::run(args),
+        Command::Eval(args) => cmd::eval::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

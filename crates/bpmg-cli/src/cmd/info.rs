@@ -57,7 +57,7 @@ fn is_graph_file(path: &Path) -> bool {
 pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
     let (graphs, motion): (Vec<&PathBuf>, Vec<&PathBuf>) = args.paths.iter().partition(|p| is_graph_file(p));
     for path in graphs {
-        super::graph_file_info(path)?;
+        super::build::print_graph_file_info(path)?;
     }
     if motion.is_empty() {
         return Ok(());

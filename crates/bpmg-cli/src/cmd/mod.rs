@@ -1,7 +1,10 @@
 //! One module per subcommand.
 
+pub mod build;
+pub mod eval;
 pub mod generate;
 pub mod info;
+pub mod synth;
 
 use std::path::PathBuf;
 
@@ -14,9 +17,4 @@ pub fn default_data_dir() -> PathBuf {
     }
     let built = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/locomotion");
     if built.is_dir() { built } else { local }
-}
-
-/// `bpmg info FILE.bpmg`.
-pub fn graph_file_info(path: &std::path::Path) -> anyhow::Result<()> {
-    anyhow::bail!("{}: graph files are not supported yet", path.display())
 }
