@@ -10,6 +10,40 @@
 //! [`io`] reads and writes it, [`motion`] gathers a folder into a [`MotionSet`], [`parts`]
 //! splits the skeleton into body parts.
 //!
+//! [`search`] plans a transition (the conditioned multi-part search) and [`runtime`] plays it
+//! on a [`runtime::Character`].
+//!
+//! ## Embedding
+//!
+//! The same steps as `examples/embed.rs`: load a folder, build the graphs, create a character,
+//! request a behaviour, tick at whatever rate the engine runs, read the joint transforms.
+//!
+//! ```no_run
+//! use std::sync::Arc;
+//! use bpmg_core::graph::build;
+//! use bpmg_core::runtime::{Character, CharacterConfig, Event};
+//! use bpmg_core::{BuildConfig, MotionSet, Segmentation};
+//!
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let motion = MotionSet::load_dir("assets/locomotion".as_ref())?.set.resampled(60.0);
+//! let parts = Segmentation::paper(motion.skeleton())?;
+//! let graphs = Arc::new(build(&motion, &parts, &BuildConfig::default(), &|_| {})?);
+//! let mut hero = Character::new(graphs, Arc::new(motion), CharacterConfig::default(), "walk")?;
+//! let plan = hero.request("run")?; // response and transition time, in frames
+//! println!("running in {} frames", plan.time);
+//! for dt in [1.0 / 60.0, 1.0 / 144.0, 1.0 / 30.0] {
+//!     for event in hero.tick(dt) {
+//!         if let Event::Arrived { .. } = event {
+//!             println!("now {}", hero.behaviour());
+//!         }
+//!     }
+//!     let joints: &[glam::Affine3A] = hero.model_transforms(); // world space, one per joint
+//!     let _ = joints;
+//! }
+//! # Ok(())
+//! # }
+//! ```
+//!
 //! The crate has no global state, no engine dependency, and its types are `Send + Sync`.
 
 #![warn(missing_docs)]

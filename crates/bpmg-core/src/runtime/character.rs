@@ -241,7 +241,13 @@ impl Character {
             shared,
             config,
             planner: Some(Box::new(planner)),
-            plan: TransitionPlan::default(),
+            // Room for long paths, so following plans does not allocate after warm-up.
+            plan: TransitionPlan {
+                parts: (0..parts)
+                    .map(|_| PartPlan { path: Vec::with_capacity(32), ..PartPlan::default() })
+                    .collect(),
+                ..TransitionPlan::default()
+            },
             plan_active: false,
             plan_is_loop: false,
             plan_elapsed: 0.0,

@@ -1,0 +1,132 @@
+//! `bpmg synth`: render a scripted sequence of behaviour requests at 60 fps into a BVH or GLB
+//! file on the input skeleton.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use anyhow::{Context as _, bail};
+use bpmg_core::graph::{BuildConfig, build};
+use bpmg_core::runtime::{Character, CharacterConfig, parse_script};
+use bpmg_core::{Clip, MotionSet, Segmentation};
+use glam::{Quat, Vec3};
+
+/// Frame rate of the synthesised motion (the graphs' rate).
+const FPS: f32 = 60.0;
+
+/// Which graphs drive the character.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SynthMethod {
+    /// Body part motion graphs (the paper's four parts).
+    Bpmg,
+    /// The standard (whole-body) motion graph.
+    Smg,
+}
+
+/// Arguments of `bpmg synth`.
+#[derive(Debug, clap::Args)]
+pub struct SynthArgs {
+    /// Data folder of BVH/glTF clips (optionally with behaviours.toml).
+    #[arg(long, default_value = "assets/locomotion")]
+    pub data: PathBuf,
+    /// Which graphs drive the character.
+    #[arg(long, value_enum, default_value_t = SynthMethod::Bpmg)]
+    pub method: SynthMethod,
+    /// Requests as `behaviour@seconds`, comma-separated; the first one is the start behaviour.
+    #[arg(long)]
+    pub script: String,
+    /// Length of the output in seconds.
+    #[arg(long, default_value_t = 8.0)]
+    pub duration: f32,
+    /// Candidate threshold on the window distance, as a fraction of rest height.
+    #[arg(long, default_value_t = BuildConfig::default().threshold)]
+    pub threshold: f32,
+    /// Output file: `.bvh` or `.glb`.
+    #[arg(short = 'o', long)]
+    pub output: PathBuf,
+}
+
+/// Runs `bpmg synth`.
+pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
+    if !(args.duration.is_finite() && args.duration > 0.0 && args.duration <= 3600.0) {
+        bail!("--duration {} must be between 0 and 3600 seconds", args.duration);
+    }
+    let ext = args.output.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    if !matches!(ext.as_deref(), Some("bvh" | "glb")) {
+        bail!("{}: the output must end in .bvh or .glb", args.output.display());
+    }
+    let script = parse_script(&args.script).context("--script")?;
+    let loaded =
+        MotionSet::load_dir(&args.data).with_context(|| format!("loading {}", args.data.display()))?;
+    let set = loaded.set.resampled(FPS);
+    for (name, _) in &script {
+        if set.behaviour_index(name).is_none() {
+            bail!(
+                "unknown behaviour `{name}` in the script; known behaviours: {}",
+                set.behaviours().join(", ")
+            );
+        }
+    }
+    let segmentation = match args.method {
+        SynthMethod::Bpmg => {
+            Segmentation::paper(set.skeleton()).context("splitting the skeleton into parts")?
+        }
+        SynthMethod::Smg => Segmentation::whole_body(set.skeleton()),
+    };
+    let config = BuildConfig { threshold: args.threshold, fps: FPS, ..BuildConfig::default() };
+    let graphs = build(&set, &segmentation, &config, &|_| {}).context("building the graphs")?;
+    let skeleton = set.skeleton().clone();
+    let mut character =
+        Character::new(Arc::new(graphs), Arc::new(set), CharacterConfig::default(), &script[0].0)
+            .context("placing the character")?;
+    let clip = render(&mut character, &script, args.duration)?;
+    match ext.as_deref() {
+        Some("glb") => bpmg_core::io::gltf::write_glb_file(&args.output, &skeleton, &clip)?,
+        _ => bpmg_core::io::bvh::write_file(&args.output, &skeleton, &clip)?,
+    }
+    eprintln!("wrote {} ({} frames at {FPS} fps)", args.output.display(), clip.frames());
+    Ok(())
+}
+
+/// Plays the script on `character` and records one frame per 1/60 s: joint 0's world rotation,
+/// the other joints' local rotations, and the motion root's translation in its parent's frame.
+pub fn render(character: &mut Character, script: &[(String, f32)], duration_s: f32) -> anyhow::Result<Clip> {
+    let skeleton = character.motion().skeleton().clone();
+    let n = skeleton.len();
+    let root = skeleton.root();
+    let frames = (duration_s * FPS).round() as usize + 1;
+    let mut rotations = Vec::with_capacity(frames * n);
+    let mut root_translation = Vec::with_capacity(frames);
+    let mut next = 0;
+    for k in 0..frames {
+        let t = k as f32 / FPS;
+        while next < script.len() && script[next].1 <= t + 1e-6 {
+            let (name, at) = &script[next];
+            if let Err(e) = character.request(name) {
+                // The character keeps playing; say so and go on with the script.
+                eprintln!("warning: request `{name}` at {at} s: {e}");
+            }
+            next += 1;
+        }
+        if k > 0 {
+            character.tick(1.0 / FPS);
+        }
+        let model = character.model_transforms();
+        for j in 0..n {
+            let q = if j == 0 {
+                let (_, r, _) = model[0].to_scale_rotation_translation();
+                r.normalize()
+            } else {
+                character.local_rotations()[j]
+            };
+            rotations.push(q);
+        }
+        let world: Vec3 = model[root].translation.into();
+        let local = match skeleton.parent(root) {
+            Some(p) => model[p].inverse().transform_point3(world),
+            None => world,
+        };
+        root_translation.push(local);
+    }
+    debug_assert!(rotations.iter().all(|q: &Quat| q.is_finite()));
+    Ok(Clip::new("synth", "synth", FPS, n, root_translation, rotations, vec![])?)
+}

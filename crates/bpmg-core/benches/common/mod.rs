@@ -1,0 +1,39 @@
+//! Shared set-up of the benches: the CMU clips at 60 fps and their graphs.
+
+#![allow(dead_code, clippy::unwrap_used)]
+
+use bpmg_core::graph::build::build_pair;
+use bpmg_core::{BuildConfig, GraphSet, MotionSet, Segmentation};
+
+/// The paper's BPMG and SMG thresholds (Table 2).
+pub const BPMG_THRESHOLD: f32 = 0.105;
+/// SMG's threshold.
+pub const SMG_THRESHOLD: f32 = 0.165;
+
+/// `(motion, bpmg, smg)` on the CMU clips, each graph set at its own threshold; `None` (with a
+/// notice) when the clips are absent.
+pub fn cmu() -> Option<(MotionSet, GraphSet, GraphSet)> {
+    let dir = bpmg_core::testing::cmu_dir()?;
+    let set = MotionSet::load_dir(&dir).unwrap().set.resampled(60.0);
+    let seg = Segmentation::paper(set.skeleton()).unwrap();
+    let at = |t: f32| BuildConfig { threshold: t, ..BuildConfig::default() };
+    let (bpmg, _) = build_pair(&set, &seg, &at(BPMG_THRESHOLD), &|_| {}).unwrap();
+    let (_, smg) = build_pair(&set, &seg, &at(SMG_THRESHOLD), &|_| {}).unwrap();
+    Some((set, bpmg, smg))
+}
+
+/// Every whole-body request `(clip, frame, target)` of a graph set: frames in every part's
+/// graph, targets other than the clip's own behaviour.
+pub fn requests(gs: &GraphSet) -> Vec<(usize, u32, usize)> {
+    let mut out = Vec::new();
+    for (c, info) in gs.clips.iter().enumerate() {
+        for f in 0..info.frames {
+            if gs.graphs.iter().all(|g| g.contains(c, f)) {
+                for b in (0..gs.behaviours.len()).filter(|&b| b != info.behaviour_index as usize) {
+                    out.push((c, f, b));
+                }
+            }
+        }
+    }
+    out
+}
