@@ -37,6 +37,7 @@ use crate::motion::MotionSet;
 use crate::parts::Segmentation;
 use crate::search::{SearchConfig, SearchError};
 
+pub use smoothness::{Smoothness, SmoothnessConfig, measure_smoothness};
 pub use tables::{
     BehaviourMatrix, DatasetSummary, Request, Requests, Served, common_summaries, evaluate_requests,
     evaluate_requests_reference,

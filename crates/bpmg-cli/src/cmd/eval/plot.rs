@@ -1,5 +1,5 @@
 //! `bpmg eval --plot`: response and TBF against threshold, one colour per method, filled marks
-//! where a method connects every behaviour.
+//! where a method connects every behaviour, hollow ones where some behaviour is unreachable.
 
 use std::path::Path;
 
@@ -24,6 +24,10 @@ fn colour(m: Method) -> RGBColor {
 /// Writes the chart to `path` (`.svg`, or `.png` with the text in egui's bundled font).
 pub fn write(path: &Path, sweep: &[ThresholdResult], methods: &[Method]) -> anyhow::Result<()> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    // Text layout needs a font even for SVG: register egui's (bundled in the binary), so the
+    // chart never depends on the system's fonts.
+    plotters::style::register_font("sans-serif", FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT)
+        .map_err(|_| anyhow::anyhow!("the bundled font did not load"))?;
     match ext.as_deref() {
         Some("svg") => {
             let root = SVGBackend::new(path, SIZE).into_drawing_area();

@@ -6,13 +6,17 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use bpmg_core::metrics::{
-    ConnectivityPoints, DatasetSummary, EvalConfig, Method, Smoothness, SmoothnessConfig, ThresholdResult,
-    build_methods, common_summaries, evaluate_sweep, lowest_fully_connected, measure_smoothness,
+    BehaviourMatrix, ConnectivityPoints, DatasetSummary, EvalConfig, Method, Smoothness, SmoothnessConfig,
+    ThresholdResult, build_methods, common_summaries, evaluate_sweep, lowest_fully_connected,
+    measure_smoothness,
 };
 use bpmg_core::runtime::CharacterConfig;
 use bpmg_core::search::SearchConfig;
 use bpmg_core::{BuildConfig, MotionSet, Segmentation};
 use serde_json::{Value, json};
+
+const LOWEST: &str = "each method's lowest threshold connecting every behaviour";
+const SAME: &str = "the lowest threshold at which every method connects every behaviour";
 
 /// One search or build variant measured at fixed thresholds.
 pub struct Variant {
@@ -219,18 +223,18 @@ impl Report {
             }
         }
         for &m in &self.config.methods {
-            let Some((t, r)) = lowest_fully_connected(&self.sweep, m) else {
+            if lowest_fully_connected(&self.sweep, m).is_none() {
                 let _ = writeln!(
                     s,
                     "\nTable 2 ({}): no threshold of the sweep connects every behaviour",
                     m.key()
                 );
-                continue;
-            };
-            let mat = r.requests.matrix();
+            }
+        }
+        for (label, m, t, mat) in self.table2_entries() {
             let _ = writeln!(
                 s,
-                "\nTable 2 ({}, threshold {t:.3}): LM / response, frames (row: from, column: to)",
+                "\nTable 2 ({}, threshold {t:.3}, {label}): LM / response, frames (row: from, column: to)",
                 m.key()
             );
             let _ = write!(s, "{:<16}", "");
@@ -305,6 +309,32 @@ impl Report {
         s
     }
 
+    /// Table 2's matrices: each method at its own lowest fully connecting threshold (the
+    /// paper's choice), then every method at the lowest threshold where all of them connect
+    /// everything (like with like).
+    fn table2_entries(&self) -> Vec<(&'static str, Method, f32, BehaviourMatrix)> {
+        let mut out = Vec::new();
+        let mut common: Option<f32> = None;
+        for &m in &self.config.methods {
+            match lowest_fully_connected(&self.sweep, m) {
+                Some((t, r)) => {
+                    out.push((LOWEST, m, t, r.requests.matrix()));
+                    common = Some(common.map_or(t, |c: f32| c.max(t)));
+                }
+                None => return out,
+            }
+        }
+        if let Some(t) = common
+            && let Some(row) = self.sweep.iter().find(|r| r.threshold == t)
+            && self.config.methods.len() > 1
+        {
+            for m in &row.methods {
+                out.push((SAME, m.method, t, m.requests.matrix()));
+            }
+        }
+        out
+    }
+
     /// The pairs compared on common requests: SMG against each BPMG variant evaluated.
     fn common_pairs(&self) -> Vec<(Method, Method)> {
         let has = |m| self.config.methods.contains(&m);
@@ -350,20 +380,21 @@ impl Report {
             }
         }
         let mut table2 = serde_json::Map::new();
-        for &m in &self.config.methods {
-            if let Some((t, r)) = lowest_fully_connected(&self.sweep, m) {
-                let mat = r.requests.matrix();
-                table2.insert(
-                    m.key().into(),
-                    json!({
-                        "threshold": t,
-                        "behaviours": mat.behaviours,
-                        "lm": mat.lm,
-                        "response": mat.response,
-                        "served": mat.served,
-                        "unreachable": mat.unreachable,
-                    }),
-                );
+        let mut same = serde_json::Map::new();
+        for (label, m, t, mat) in self.table2_entries() {
+            let v = json!({
+                "threshold": t,
+                "behaviours": mat.behaviours,
+                "lm": mat.lm,
+                "response": mat.response,
+                "served": mat.served,
+                "unreachable": mat.unreachable,
+            });
+            if label == LOWEST {
+                table2.insert(m.key().into(), v);
+            } else {
+                same.insert("threshold".into(), json!(t));
+                same.insert(m.key().into(), v);
             }
         }
         let mut smoothness = serde_json::Map::new();
@@ -412,6 +443,7 @@ impl Report {
             "table1": table1,
             "common": common,
             "table2": table2,
+            "table2_same_threshold": same,
             "smoothness": smoothness,
             "variants": variants,
         })
