@@ -34,8 +34,14 @@ type Bits = [u64; BITS];
 
 #[inline]
 fn set_range(bits: &mut Bits, lo: u32, hi: u32) {
-    for t in lo..=hi {
-        bits[t as usize / 64] |= 1u64 << (t % 64);
+    // Whole words at a time: bits lo..=hi.
+    let (lo, hi) = (lo as usize, hi as usize);
+    for k in lo / 64..=hi / 64 {
+        let from = if k == lo / 64 { lo % 64 } else { 0 };
+        let to = if k == hi / 64 { hi % 64 } else { 63 };
+        let width = to - from + 1;
+        let mask = if width == 64 { u64::MAX } else { ((1u64 << width) - 1) << from };
+        bits[k] |= mask;
     }
 }
 
@@ -206,6 +212,29 @@ impl Planner {
     ) -> Result<PlanCost, SearchError> {
         check_inputs(graphs, cursors, target, config)?;
         self.prepare(graphs);
+        // Iterative deepening on the horizon: a search bounded by h that finds a plan has found
+        // the best plan for any larger horizon too (every option of a plan with T ≤ h is within
+        // h), and a short horizon explores far less.
+        let mut h = config.horizon.min(32);
+        loop {
+            let bounded = SearchConfig { horizon: h, ..*config };
+            if let Some(best) = self.search_bounded(graphs, cursors, target, &bounded) {
+                return Ok(best);
+            }
+            if h >= config.horizon {
+                return Err(unreachable(graphs, target, config));
+            }
+            h = (2 * h).min(config.horizon);
+        }
+    }
+
+    fn search_bounded(
+        &mut self,
+        graphs: &GraphSet,
+        cursors: &[(usize, u32)],
+        target: usize,
+        config: &SearchConfig,
+    ) -> Option<PlanCost> {
         let is_target = |clip: u32| graphs.clips[clip as usize].behaviour_index as usize == target;
         for (p, g) in graphs.graphs.iter().enumerate() {
             let (clip, frame) = cursors[p];
@@ -225,7 +254,7 @@ impl Planner {
                 self.sweep_clip(graphs, c as u32, config, &mut best);
             }
         }
-        best.ok_or_else(|| unreachable(graphs, target, config))
+        best
     }
 
     /// Every option of one part: for each departure frame on its current run, a BFS from the
@@ -434,6 +463,10 @@ impl Planner {
             self.wvals.dedup();
             for wi in 0..self.wvals.len() {
                 let w0 = self.wvals[wi];
+                // Every part of this box waits at least w0 and then moves, so T > w0.
+                if best.is_some_and(|b| w0 >= b.time) {
+                    break;
+                }
                 self.try_box(graphs, c, s, w0, config, ranges[..parts].iter().copied(), best);
             }
         }
