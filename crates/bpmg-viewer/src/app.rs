@@ -498,10 +498,20 @@ impl ViewerApp {
         }
     }
 
+    /// The user's camera, backed off in side-by-side mode so that both characters fit.
+    #[must_use]
+    pub fn view_camera(&self) -> scene::OrbitCamera {
+        let mut camera = self.state.camera;
+        if self.state.mode == ViewMode::SideBySide {
+            camera.zoom(1.4);
+        }
+        camera
+    }
+
     /// Writes each shown character's method above its head.
     fn paint_labels(&self, ui: &egui::Ui, rect: egui::Rect) {
         let Some(world) = &self.world else { return };
-        let camera = self.state.camera.matrices(rect.width() / rect.height().max(1.0));
+        let camera = self.view_camera().matrices(rect.width() / rect.height().max(1.0));
         let scale = crate::figure::DISPLAY_HEIGHT_M / world.data.set.skeleton().rest_height();
         for (index, offset) in self.shown() {
             let Some(actor) = world.sim.actors().get(index) else { continue };
@@ -532,8 +542,11 @@ impl ViewerApp {
     /// The owned scene of this frame.
     #[must_use]
     pub fn snapshot(&self, size_px: [u32; 2], aspect: f32) -> SceneSnapshot {
-        let mut snap =
-            SceneSnapshot { size_px, camera: Some(self.state.camera.matrices(aspect)), ..Default::default() };
+        let mut snap = SceneSnapshot {
+            size_px,
+            camera: Some(self.view_camera().matrices(aspect)),
+            ..Default::default()
+        };
         scene::push_grid(&mut snap.segments, self.state.camera.target, 12);
         let Some(world) = &self.world else { return snap };
         let skeleton = world.data.set.skeleton();

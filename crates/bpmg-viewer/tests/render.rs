@@ -213,7 +213,9 @@ fn figure_columns(harness: &mut Harness<'static, ViewerApp>) -> usize {
     let view = crop(&image, harness.state().last_view_rect.expect("view laid out"));
     if let Some(dir) = std::env::var_os("BPMG_VIEWER_TEST_IMAGES") {
         let n = std::fs::read_dir(&dir).map(|d| d.count()).unwrap_or(0);
-        image.save(std::path::Path::new(&dir).join(format!("figure_columns_{n}.png"))).unwrap();
+        image
+            .save(std::path::Path::new(&dir).join(format!("figure_columns_{n}.png")))
+            .expect("write test image");
     }
     let mut columns = vec![0usize; view.width() as usize];
     for (x, _, p) in view.enumerate_pixels() {
@@ -235,4 +237,52 @@ fn figure_columns(harness: &mut Harness<'static, ViewerApp>) -> usize {
         }
     }
     runs
+}
+
+/// A fresh folder under the system temp dir.
+fn temp_folder(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("bpmg-viewer-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp folder");
+    dir
+}
+
+fn loaded_app(dir: std::path::PathBuf) -> ViewerApp {
+    let mut app = ViewerApp::new(Config { data_dir: Some(dir), ..Config::default() }, None);
+    app.use_external_clock();
+    app.wait_for_build();
+    app
+}
+
+#[test]
+fn bad_file_is_reported_with_its_name() {
+    let dir = temp_folder("bad-file");
+    std::fs::write(dir.join("broken.bvh"), "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 zero 0\n").unwrap();
+    let app = loaded_app(dir);
+    assert!(app.world.is_none());
+    assert!(app.errors.iter().any(|e| e.contains("broken.bvh")), "{:?}", app.errors);
+}
+
+#[test]
+fn skeleton_without_body_parts_warns_and_still_plays() {
+    // Joint names the segmentation cannot place: a warning naming the file, then whole-body
+    // graphs for both characters.
+    let dir = temp_folder("no-parts");
+    let mut bvh = String::from(
+        "HIERARCHY\nROOT Bone0\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n  JOINT Bone1\n  {\n    OFFSET 0 -10 0\n    CHANNELS 3 Zrotation Xrotation Yrotation\n    End Site\n    {\n      OFFSET 0 -10 0\n    }\n  }\n}\nMOTION\nFrames: 240\nFrame Time: 0.0166667\n",
+    );
+    for f in 0..240 {
+        let a = (f as f32 * 0.1).sin() * 20.0;
+        bvh.push_str(&format!("0 20 {:.3} 0 {a:.3} 0 0 {a:.3} 0\n", f as f32 * 0.5));
+    }
+    std::fs::write(dir.join("swing.bvh"), bvh).unwrap();
+    let mut app = loaded_app(dir);
+    assert!(app.world.is_some(), "{:?}", app.errors);
+    assert!(
+        app.errors.iter().any(|e| e.contains("swing.bvh") && e.contains("cannot be split into body parts")),
+        "{:?}",
+        app.errors
+    );
+    app.run_until(1.0);
+    assert_eq!(app.world.as_ref().unwrap().sim.step_count(), 60);
 }

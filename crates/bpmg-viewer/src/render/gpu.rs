@@ -490,7 +490,7 @@ fn rgba(c: [f32; 3]) -> [f32; 4] {
 /// Maps the unit cylinder (radius 1, y in 0..1) onto the segment `a`–`b` with `radius`.
 fn cylinder_model(a: Vec3, b: Vec3, radius: f32) -> Option<Mat4> {
     let axis = b - a;
-    if !(axis.length_squared() > 1e-12) || !a.is_finite() || !b.is_finite() {
+    if axis.length_squared() <= 1e-12 || !axis.is_finite() || !a.is_finite() {
         return None;
     }
     let dir = axis.normalize();

@@ -255,7 +255,7 @@ impl Sim {
             actor.driver.tick(STEP_S);
         }
         self.step += 1;
-        if self.step % TRAIL_EVERY == 0 {
+        if self.step.is_multiple_of(TRAIL_EVERY) {
             self.record_trail();
         }
     }

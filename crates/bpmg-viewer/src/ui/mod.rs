@@ -28,10 +28,10 @@ fn ms(frames: u32) -> f32 {
 /// Lays out every panel (the central 3D view is the app's).
 pub fn panels(app: &mut ViewerApp, ui: &mut egui::Ui) {
     egui::Panel::top("bpmg top").show(ui, |ui| top_bar(app, ui));
-    egui::Panel::right("bpmg side").resizable(true).default_size(330.0).show(ui, |ui| {
+    egui::Panel::right("bpmg side").resizable(false).exact_size(380.0).show(ui, |ui| {
         egui::ScrollArea::vertical().show(ui, |ui| side_panel(app, ui));
     });
-    egui::Panel::bottom("bpmg timeline").resizable(true).default_size(150.0).show(ui, |ui| {
+    egui::Panel::bottom("bpmg timeline").resizable(false).exact_size(150.0).show(ui, |ui| {
         timeline::show(app, ui);
     });
 }
