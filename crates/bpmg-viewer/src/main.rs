@@ -49,9 +49,12 @@ fn parse_size(text: &str) -> Result<[u32; 2]> {
 }
 
 fn main() -> Result<()> {
+    // wgpu probes every backend; on a machine without /dev/dri its GL probe logs an EGL
+    // error even though Vulkan (lavapipe) then works, so the GL backend's log is off unless
+    // RUST_LOG asks for it.
     tracing_subscriber::fmt()
         .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
-            "info,wgpu=warn,wgpu_core=warn,wgpu_hal=warn,naga=warn,eframe=warn,egui_wgpu=warn".into()
+            "info,wgpu=warn,wgpu_core=warn,wgpu_hal=warn,wgpu_hal::gles=off,naga=warn,eframe=warn,egui_wgpu=warn".into()
         }))
         .with_writer(std::io::stderr)
         .init();

@@ -286,3 +286,22 @@ fn skeleton_without_body_parts_warns_and_still_plays() {
     app.run_until(1.0);
     assert_eq!(app.world.as_ref().unwrap().sim.step_count(), 60);
 }
+
+#[test]
+fn threshold_change_rebuilds_in_the_background() {
+    let mut harness = harness();
+    let before = harness.state().world.as_ref().unwrap().threshold;
+    harness.state_mut().state.threshold = 0.4;
+    harness.state_mut().rebuild();
+    assert!(harness.state().job.is_some(), "the rebuild runs as a job");
+    // The UI keeps running frames while the job works, and shows its progress.
+    let mut frames = 0;
+    while harness.state().job.is_some() && frames < 3000 {
+        harness.step();
+        frames += 1;
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    let world = harness.state().world.as_ref().unwrap();
+    assert!((world.threshold - 0.4).abs() < 1e-6, "rebuilt at 0.4, was {before}");
+    assert!(harness.state().errors.is_empty(), "{:?}", harness.state().errors);
+}

@@ -29,7 +29,7 @@ fn ms(frames: u32) -> f32 {
 pub fn panels(app: &mut ViewerApp, ui: &mut egui::Ui) {
     egui::Panel::top("bpmg top").show(ui, |ui| top_bar(app, ui));
     egui::Panel::right("bpmg side").resizable(false).exact_size(380.0).show(ui, |ui| {
-        egui::ScrollArea::vertical().show(ui, |ui| side_panel(app, ui));
+        egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| side_panel(app, ui));
     });
     egui::Panel::bottom("bpmg timeline").resizable(false).exact_size(150.0).show(ui, |ui| {
         timeline::show(app, ui);
@@ -79,21 +79,28 @@ fn side_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
         let behaviours = world.data.set.behaviours();
         for actor in world.sim.actors() {
             ui.label(RichText::new(actor.driver.method().label()).strong());
-            egui::Grid::new(("parts", actor.driver.method().label())).striped(true).show(ui, |ui| {
-                for part in actor.driver.parts() {
+            for part in actor.driver.parts() {
+                let activity = match part.activity {
+                    PartActivity::Playing => "playing".to_owned(),
+                    PartActivity::Waiting { frames_left } => format!("waits {frames_left} f"),
+                    PartActivity::Transition { frames_left, blending } => {
+                        format!("{} {frames_left} f", if blending { "blends," } else { "in transition," })
+                    }
+                };
+                ui.horizontal_wrapped(|ui| {
                     ui.label(RichText::new(&part.name).color(part_colour32(&part.name)));
-                    ui.label(behaviours.get(part.behaviour).map_or("?", String::as_str));
-                    ui.label(format!("{} @ {:.0}/{}", part.clip, part.frame, part.clip_frames));
-                    ui.label(match part.activity {
-                        PartActivity::Playing => "playing".to_owned(),
-                        PartActivity::Waiting { frames_left } => format!("waits {frames_left} f"),
-                        PartActivity::Transition { frames_left, blending } => {
-                            format!("{} {frames_left} f", if blending { "blends" } else { "in transition" })
-                        }
-                    });
-                    ui.end_row();
-                }
-            });
+                    ui.label(
+                        RichText::new(behaviours.get(part.behaviour).map_or("?", String::as_str)).strong(),
+                    );
+                    ui.label(
+                        RichText::new(format!(
+                            "{} @ {:.0}/{} · {activity}",
+                            part.clip, part.frame, part.clip_frames
+                        ))
+                        .weak(),
+                    );
+                });
+            }
         }
     }
     ui.separator();

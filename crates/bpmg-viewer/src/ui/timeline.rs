@@ -71,6 +71,24 @@ pub fn show(app: &ViewerApp, ui: &mut egui::Ui) {
                         );
                         painter.rect_filled(r, 1.0, kind_colour(s.kind));
                     }
+                    // Clip names where they fit: on waits and target runs (blend windows sit on
+                    // top of the path and are too short to label).
+                    for s in t
+                        .segments
+                        .iter()
+                        .filter(|s| matches!(s.kind, SegmentKind::Wait | SegmentKind::Target))
+                    {
+                        let (x0, x1) = (x(s.start as f32), x(s.end as f32));
+                        if x1 - x0 > 8.0 * s.clip.len() as f32 {
+                            painter.text(
+                                Pos2::new(x0 + 3.0, rect.center().y),
+                                egui::Align2::LEFT_CENTER,
+                                &s.clip,
+                                egui::FontId::proportional(11.0),
+                                Color32::from_gray(235),
+                            );
+                        }
+                    }
                     if let Some(sync) = t.sync_frame {
                         let sx = x(sync as f32);
                         painter.line_segment(
