@@ -191,3 +191,89 @@ impl Driver for RuntimeDriver {
         Box::new(self.clone())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use bpmg_core::Transition;
+    use bpmg_core::graph::CandidateSource;
+
+    use super::*;
+
+    fn edge(from: (u32, u32), to: (u32, u32)) -> Transition {
+        Transition {
+            from_clip: from.0,
+            from_frame: from.1,
+            to_clip: to.0,
+            to_frame: to.1,
+            distance: 0.1,
+            blend_frames: 10,
+            source: CandidateSource::Part,
+        }
+    }
+
+    fn part(wait: u32, path: Vec<Transition>, length: u32, scaled_length: u32, stays: bool) -> PartPlan {
+        PartPlan {
+            part: 0,
+            start_clip: 0,
+            start_frame: 5,
+            wait,
+            origin_frame: 5 + wait,
+            path,
+            length,
+            scaled_length,
+            end_frame: 20,
+            distance: 0.1,
+            stays,
+        }
+    }
+
+    #[test]
+    fn timeline_has_wait_path_blends_and_sync() {
+        let names = |c: u32| ["walk", "run", "jog"][c as usize].to_owned();
+        // Wait 4, then walk → jog at once, 6 successor frames, jog → run; 8 edges at rate 0.5.
+        let p = part(4, vec![edge((0, 9), (2, 30)), edge((2, 36), (1, 12))], 8, 16, false);
+        let plan = TransitionPlan {
+            target_behaviour: 1,
+            target_clip: 1,
+            sync_frame: 25,
+            time: 24,
+            response: 4,
+            parts: vec![p.clone()],
+        };
+        let t = part_timeline(&plan, &p, &names);
+        assert_eq!(t.sync_frame, Some(24));
+        let kinds: Vec<SegmentKind> = t.segments.iter().map(|s| s.kind).collect();
+        use SegmentKind::*;
+        assert_eq!(kinds, [Wait, Path, Blend, Blend, Target, Target]);
+        let s = &t.segments;
+        assert_eq!((s[0].start, s[0].end, s[0].clip.as_str()), (0, 4, "walk"));
+        assert_eq!((s[1].start, s[1].end), (4, 20));
+        // Blends start at the jumps: path frames 0 and 7 (1 + 6 successors), scaled ×2.
+        assert_eq!((s[2].start, s[2].end, s[2].clip.as_str()), (4, 24, "jog"));
+        assert_eq!((s[3].start, s[3].end, s[3].clip.as_str()), (18, 38, "run"));
+        // In the target from the path's end until the sync frame, then the tail.
+        assert_eq!((s[4].start, s[4].end), (20, 24));
+        assert_eq!((s[5].start, s[5].clip.as_str()), (24, "run"));
+    }
+
+    #[test]
+    fn staying_part_plays_the_target_until_sync() {
+        let names = |c: u32| format!("clip{c}");
+        let p = part(0, Vec::new(), 0, 0, true);
+        let plan = TransitionPlan {
+            target_behaviour: 0,
+            target_clip: 0,
+            sync_frame: 40,
+            time: 12,
+            response: 0,
+            parts: vec![],
+        };
+        let t = part_timeline(&plan, &p, &names);
+        assert_eq!(t.segments.len(), 2);
+        assert_eq!(
+            (t.segments[0].kind, t.segments[0].start, t.segments[0].end),
+            (SegmentKind::Target, 0, 12)
+        );
+        assert_eq!(t.sync_frame, Some(12));
+    }
+}
