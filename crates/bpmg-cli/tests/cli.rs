@@ -109,3 +109,99 @@ fn generate_is_deterministic_and_matches_the_committed_assets() {
         "manifest order"
     );
 }
+
+fn ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| v == "true" || v == "1")
+}
+
+/// Mean horizontal root speed (units/s) over frames `range` of a clip.
+fn root_speed(clip: &bpmg_core::Clip, range: std::ops::Range<usize>) -> f32 {
+    let a = clip.root_translation(range.start);
+    let b = clip.root_translation(range.end);
+    let d = glam::Vec2::new(b.x - a.x, b.z - a.z).length();
+    d / ((range.end - range.start) as f32 / clip.fps())
+}
+
+#[test]
+fn synth_writes_a_bvh_that_both_readers_accept_and_that_speeds_up_when_asked_to_run() {
+    let dir = scratch("synth");
+    let out = dir.join("out.bvh");
+    let o = bpmg(
+        &["synth", "--method", "bpmg", "--script", "walk@0,run@1.5,slow_walk@4", "--duration", "6", "-o"]
+            .iter()
+            .copied()
+            .chain([out.to_str().unwrap()])
+            .collect::<Vec<_>>(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (skeleton, clip) = bpmg_core::io::bvh::read_file(&out).expect("our reader reads the output");
+    let (reference, _) =
+        bpmg_core::io::bvh::read_file(&workspace().join("assets/locomotion/walk.bvh")).unwrap();
+    assert!(skeleton.topology_difference(&reference).is_none(), "same joints, names and order as the input");
+    assert_eq!(clip.frames(), 6 * 60 + 1);
+    assert!((clip.fps() - 60.0).abs() < 1e-3);
+    // Walking before the run request, running well after it: the root moves faster.
+    let walk = root_speed(&clip, 10..80);
+    let run = root_speed(&clip, 170..230);
+    assert!(run > 1.5 * walk, "run {run} vs walk {walk} units/s");
+
+    // An independent reader: Python's bvhio.
+    let script = format!(
+        "import bvhio\nb = bvhio.readAsBvh({:?})\nprint(b.FrameCount, len(b.Root.layout()), round(1.0 / b.FrameTime))\n",
+        out.to_str().unwrap()
+    );
+    match Command::new("python3").args(["-c", &script]).output() {
+        Ok(p) if p.status.success() => {
+            let text = String::from_utf8_lossy(&p.stdout);
+            assert_eq!(
+                text.split_whitespace().collect::<Vec<_>>(),
+                ["361", "31", "60"],
+                "bvhio read: {text}"
+            );
+        }
+        other => {
+            assert!(!ci(), "bvhio must be installed in CI (scripts/setup): {other:?}");
+            eprintln!("notice: python3 with bvhio not available; skipping the independent reader");
+        }
+    }
+}
+
+#[test]
+fn synth_glb_passes_the_khronos_validator() {
+    let validator = workspace().join("tools/gltf-validate");
+    if !validator.join("node_modules").is_dir() {
+        assert!(!ci(), "the glTF validator must be installed in CI (scripts/setup)");
+        eprintln!("notice: tools/gltf-validate/node_modules missing; skipping");
+        return;
+    }
+    let dir = scratch("synth-glb");
+    let out = dir.join("out.glb");
+    let o = bpmg(&[
+        "synth",
+        "--method",
+        "smg",
+        "--script",
+        "walk@0,slow_walk@1",
+        "--duration",
+        "3",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = Command::new("node").arg(validator.join("validate.js")).arg(&out).output().expect("run node");
+    assert!(v.status.success(), "validator: {}{}", stdout(&v), stderr(&v));
+    let (skeleton, clips) = bpmg_core::io::gltf::read_file(&out).expect("our glTF reader reads it back");
+    assert_eq!(skeleton.len(), 31);
+    assert_eq!(clips.len(), 1);
+}
+
+#[test]
+fn synth_rejects_an_unknown_behaviour_listing_the_known_ones() {
+    let dir = scratch("synth-bad");
+    let out = dir.join("x.bvh");
+    let o = bpmg(&["synth", "--script", "walk@0,fly@1", "-o", out.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(err.contains("`fly`") && err.contains("long_step_walk") && err.contains("slow_walk"), "{err}");
+    assert!(!out.exists(), "nothing written on error");
+}

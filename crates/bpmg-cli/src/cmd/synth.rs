@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use anyhow::{Context as _, bail};
+use bpmg_core::graph::auto::{ThresholdRange, build_connected};
 use bpmg_core::graph::{BuildConfig, build};
 use bpmg_core::runtime::{Character, CharacterConfig, parse_script};
 use bpmg_core::{Clip, MotionSet, Segmentation};
@@ -37,9 +38,10 @@ pub struct SynthArgs {
     /// Length of the output in seconds.
     #[arg(long, default_value_t = 8.0)]
     pub duration: f32,
-    /// Candidate threshold on the window distance, as a fraction of rest height.
-    #[arg(long, default_value_t = BuildConfig::default().threshold)]
-    pub threshold: f32,
+    /// Candidate threshold on the window distance, as a fraction of rest height. Default: the
+    /// lowest threshold at which the method's graphs connect every behaviour.
+    #[arg(long)]
+    pub threshold: Option<f32>,
     /// Output file: `.bvh` or `.glb`.
     #[arg(short = 'o', long)]
     pub output: PathBuf,
@@ -72,8 +74,26 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
         }
         SynthMethod::Smg => Segmentation::whole_body(set.skeleton()),
     };
-    let config = BuildConfig { threshold: args.threshold, fps: FPS, ..BuildConfig::default() };
-    let graphs = build(&set, &segmentation, &config, &|_| {}).context("building the graphs")?;
+    let graphs = match args.threshold {
+        Some(threshold) => {
+            let config = BuildConfig { threshold, fps: FPS, ..BuildConfig::default() };
+            build(&set, &segmentation, &config, &|_| {}).context("building the graphs")?
+        }
+        None => {
+            let config = BuildConfig { fps: FPS, ..BuildConfig::default() };
+            let range = ThresholdRange::default();
+            build_connected(&set, &segmentation, &config, range)
+                .context("building the graphs")?
+                .with_context(|| {
+                    format!(
+                        "no threshold up to {} connects every behaviour of {}; pass --threshold",
+                        range.max,
+                        args.data.display()
+                    )
+                })?
+        }
+    };
+    eprintln!("threshold {:.3} ({} graph(s))", graphs.config.threshold, graphs.graphs.len());
     let skeleton = set.skeleton().clone();
     let mut character =
         Character::new(Arc::new(graphs), Arc::new(set), CharacterConfig::default(), &script[0].0)

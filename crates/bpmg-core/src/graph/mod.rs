@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::parts::Segmentation;
 
+pub mod auto;
 pub mod build;
 pub mod candidates;
 pub mod file;

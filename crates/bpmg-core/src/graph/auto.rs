@@ -1,0 +1,109 @@
+//! Choosing a threshold from the data: the lowest one at which a segmentation's graphs connect
+//! every behaviour. Thresholds are fractions of rest height, and where behaviours connect depends
+//! on the data (the CMU clips and the generated set differ), so tools that need "a threshold
+//! that works" ask for this instead of a fixed number.
+
+use super::build::{BuildError, build};
+use super::{BuildConfig, GraphSet};
+use crate::motion::MotionSet;
+use crate::parts::Segmentation;
+
+/// Where to look for the connecting threshold.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ThresholdRange {
+    /// Smallest threshold tried (> 0).
+    pub min: f32,
+    /// Largest threshold tried.
+    pub max: f32,
+    /// Resolution: the answer is a multiple of this (> 0).
+    pub step: f32,
+}
+
+impl Default for ThresholdRange {
+    fn default() -> Self {
+        Self { min: 0.01, max: 1.0, step: 0.005 }
+    }
+}
+
+/// The graphs at the lowest multiple of `range.step` in `[range.min, range.max]` at which every
+/// behaviour of `set` is connected (in the largest component of every part graph), with that
+/// threshold in the returned config; `None` when even `range.max` does not connect them all.
+///
+/// Connectivity grows with the threshold (more candidates, a component that only grows), so a
+/// bisection needs about log2((max − min) / step) builds.
+pub fn build_connected(
+    set: &MotionSet,
+    segmentation: &Segmentation,
+    config: &BuildConfig,
+    range: ThresholdRange,
+) -> Result<Option<GraphSet>, BuildError> {
+    if !(range.step.is_finite() && range.step > 0.0) {
+        return Err(BuildError::Threshold(range.step));
+    }
+    let wanted = set.behaviours().len();
+    let at = |k: u32| -> Result<GraphSet, BuildError> {
+        let config = BuildConfig { threshold: k as f32 * range.step, ..config.clone() };
+        build(set, segmentation, &config, &|_| {})
+    };
+    let lo = ((range.min / range.step).ceil() as u32).max(1);
+    let hi = (range.max / range.step).floor() as u32;
+    if hi < lo {
+        return Err(BuildError::Threshold(range.max));
+    }
+    let top = at(hi)?;
+    if top.connected_behaviours().len() < wanted {
+        return Ok(None);
+    }
+    // Invariant: `hi` connects everything; everything below `lo` is unknown or does not.
+    let (mut lo, mut hi, mut best) = (lo, hi, top);
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        let graphs = at(mid)?;
+        if graphs.connected_behaviours().len() >= wanted {
+            hi = mid;
+            best = graphs;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    Ok(Some(best))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate::{GenerateConfig, generate_locomotion};
+
+    #[test]
+    fn finds_the_lowest_connecting_step_for_both_methods() {
+        let set = generate_locomotion(&GenerateConfig { cycles: 3, ..GenerateConfig::default() }).unwrap();
+        let config = BuildConfig::default();
+        let range = ThresholdRange { min: 0.02, max: 0.6, step: 0.01 };
+        for segmentation in
+            [Segmentation::paper(set.skeleton()).unwrap(), Segmentation::whole_body(set.skeleton())]
+        {
+            let graphs =
+                build_connected(&set, &segmentation, &config, range).unwrap().expect("connects by 0.6");
+            let t = graphs.config.threshold;
+            assert_eq!(graphs.connected_behaviours().len(), 4, "at {t}");
+            // One step lower does not connect everything (or is below the range).
+            if t - range.step >= range.min - 1e-6 {
+                let below = BuildConfig { threshold: t - range.step, ..config.clone() };
+                let g = build(&set, &segmentation, &below, &|_| {}).unwrap();
+                assert!(g.connected_behaviours().len() < 4, "{} connects already", below.threshold);
+            }
+            let k = t / range.step;
+            assert!((k - k.round()).abs() < 1e-3, "a multiple of the step: {t}");
+        }
+        let none = build_connected(
+            &set,
+            &Segmentation::whole_body(set.skeleton()),
+            &config,
+            ThresholdRange { min: 0.001, max: 0.002, step: 0.001 },
+        )
+        .unwrap();
+        assert!(none.is_none(), "a tiny threshold connects nothing");
+        let bad = ThresholdRange { step: 0.0, ..range };
+        assert!(build_connected(&set, &Segmentation::whole_body(set.skeleton()), &config, bad).is_err());
+    }
+}
