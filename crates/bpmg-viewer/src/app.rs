@@ -204,8 +204,11 @@ impl ViewerApp {
     fn accept(&mut self, result: Result<Built, String>) {
         match result {
             Ok(built) => {
+                // The loader already logged its warnings; the build's are new.
+                for w in &built.drivers.warnings {
+                    tracing::warn!("{w}");
+                }
                 for w in built.data.warnings.iter().chain(&built.drivers.warnings) {
-                    eprintln!("bpmg-viewer: warning: {w}");
                     self.errors.push(format!("warning: {w}"));
                 }
                 let drivers = built.drivers;

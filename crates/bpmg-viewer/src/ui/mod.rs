@@ -166,7 +166,7 @@ fn side_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     }
     if !app.errors.is_empty() {
         ui.separator();
-        ui.heading(RichText::new("Errors").color(Color32::LIGHT_RED));
+        ui.heading(RichText::new("Errors and warnings").color(Color32::LIGHT_RED));
         for e in &app.errors {
             ui.add(egui::Label::new(RichText::new(e).color(Color32::LIGHT_RED)).wrap());
         }
