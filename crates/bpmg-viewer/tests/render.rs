@@ -75,6 +75,7 @@ fn four_part_colours_are_drawn_and_the_character_moves() {
     app.run_until(0.5);
     let early = view(&mut offscreen, &mut app);
     let counts = class_counts(&early);
+    eprintln!("part pixels at 0.5 s (lower body, trunk, right arm, left arm): {counts:?}");
     for (part, n) in ["lower body", "trunk", "right arm", "left arm"].iter().zip(counts) {
         assert!(n > 150, "{part}: only {n} pixels of its colour in the view ({counts:?})");
     }
