@@ -43,6 +43,11 @@ fn f(x: Option<f64>) -> String {
     x.map_or_else(|| "—".to_owned(), |v| format!("{v:.2}"))
 }
 
+/// A threshold as JSON: f32 printed as f64 shows noise digits (0.11699999868869781).
+fn thr(t: f32) -> Value {
+    json!((f64::from(t) * 1e4).round() / 1e4)
+}
+
 fn summary_json(s: &DatasetSummary) -> Value {
     json!({
         "tbf": s.tbf,
@@ -355,7 +360,7 @@ impl Report {
                     let sm = &m.summary;
                     let mut v = summary_json(sm);
                     v["method"] = json!(m.method.key());
-                    v["threshold"] = json!(row.threshold);
+                    v["threshold"] = thr(row.threshold);
                     v["connected"] = json!(sm.connected);
                     v["connected_behaviours"] = json!(sm.connected_behaviours);
                     v["unreachable_unconnected_target"] = json!(sm.unreachable_unconnected_target);
@@ -370,7 +375,7 @@ impl Report {
                 if let (Some(ra), Some(rb)) = (row.get(a), row.get(b)) {
                     let (sa, sb) = common_summaries(&ra.requests, &rb.requests);
                     common.push(json!({
-                        "threshold": row.threshold,
+                        "threshold": thr(row.threshold),
                         "methods": [a.key(), b.key()],
                         "requests": sa.served,
                         a.key(): summary_json(&sa),
@@ -383,7 +388,7 @@ impl Report {
         let mut same = serde_json::Map::new();
         for (label, m, t, mat) in self.table2_entries() {
             let v = json!({
-                "threshold": t,
+                "threshold": thr(t),
                 "behaviours": mat.behaviours,
                 "lm": mat.lm,
                 "response": mat.response,
@@ -393,7 +398,7 @@ impl Report {
             if label == LOWEST {
                 table2.insert(m.key().into(), v);
             } else {
-                same.insert("threshold".into(), json!(t));
+                same.insert("threshold".into(), thr(t));
                 same.insert(m.key().into(), v);
             }
         }
@@ -407,7 +412,7 @@ impl Report {
             smoothness.insert(
                 m.key().into(),
                 json!({
-                    "threshold": t,
+                    "threshold": thr(*t),
                     "transitions": sm.samples.len(),
                     "unreachable": sm.unreachable,
                     "max_acceleration": sm.max_acceleration,
@@ -425,7 +430,7 @@ impl Report {
                         let mut x = summary_json(&m.summary);
                         x["variant"] = json!(v.name);
                         x["method"] = json!(m.method.key());
-                        x["threshold"] = json!(row.threshold);
+                        x["threshold"] = thr(row.threshold);
                         x["connected"] = json!(m.summary.connected);
                         x["window"] = json!(v.config.build.window);
                         x["search"] = json!(v.config.search);
@@ -439,7 +444,10 @@ impl Report {
             "fps": self.fps,
             "clips": self.clips.iter().map(|(n, b, f)| json!({"name": n, "behaviour": b, "frames": f})).collect::<Vec<_>>(),
             "config": {"build": self.config.build, "search": self.config.search},
-            "connectivity": self.points,
+            "connectivity": self.points.as_ref().map(|p| json!({
+                "first_transitions": p.first_transitions.map(thr),
+                "all_connected": p.all_connected.iter().map(|(m, t)| (m.key().to_owned(), json!(t.map(thr)))).collect::<serde_json::Map<_, _>>(),
+            })),
             "table1": table1,
             "common": common,
             "table2": table2,
