@@ -6,8 +6,11 @@
 // Loops index several per-part tables at once.
 #![allow(clippy::needless_range_loop)]
 
+use std::sync::Arc;
+
 use crate::graph::{GraphSet, PartGraph, Transition};
 
+use super::tables::{PartTables, Scale, Tables};
 use super::{PartPlan, PlanCost, SearchConfig, SearchError, TransitionPlan, check_inputs, unreachable};
 
 /// One way for a part into a target clip: wait `w`, then a shortest path of `l` edges ending with
@@ -61,21 +64,26 @@ fn first_common(bits: &[Bits]) -> Option<u32> {
 
 /// Reusable scratch for the fast search. Create one per thread (or per character) and plan many
 /// requests with it: after the first few requests it no longer allocates.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct Planner {
     /// Per part: the options toward the current target behaviour, sorted by (clip, j, w).
     opts: Vec<Vec<Opt>>,
     /// Per part: the frame it may stay at, when its clip is of the target behaviour.
     stay: Vec<Option<(u32, u32)>>,
-    /// Per part, per node: last frame of the successor run the node lies on.
-    run_end: Vec<Vec<u32>>,
-    /// Per part: the node count the tables were made for (to notice another graph set).
-    nodes: Vec<usize>,
+    /// Immutable tables of the graph set (adjacency, run ends, reach bounds), shared by clones.
+    tables: Arc<Tables>,
+    /// The time-scaling functions of the current playback rates, tabulated.
+    scale: Scale,
+    /// Per part, per departure wait `w` on its current run: the fewest edges of any path from
+    /// that departure into the target behaviour (`u32::MAX`: none).
+    lmin: Vec<Vec<u32>>,
     stamp: Vec<u32>,
     generation: u32,
     depth: Vec<u32>,
     dsum: Vec<f32>,
-    via: Vec<Option<Transition>>,
+    /// Per node: the transition (index into the part's edges) it was reached by, or `NO_EDGE`
+    /// when reached by a successor edge.
+    via: Vec<u32>,
     queue: Vec<u32>,
     bits: Vec<Bits>,
     wvals: Vec<u32>,
@@ -84,8 +92,34 @@ pub struct Planner {
     best_choice: Vec<Choice>,
 }
 
+const NO_EDGE: u32 = u32::MAX;
+
+impl Default for Planner {
+    fn default() -> Self {
+        Self {
+            opts: Vec::new(),
+            stay: Vec::new(),
+            tables: Tables::empty(),
+            scale: Scale::default(),
+            lmin: Vec::new(),
+            stamp: Vec::new(),
+            generation: 0,
+            depth: Vec::new(),
+            dsum: Vec::new(),
+            via: Vec::new(),
+            queue: Vec::new(),
+            bits: Vec::new(),
+            wvals: Vec::new(),
+            cursors: Vec::new(),
+            choice: Vec::new(),
+            best_choice: Vec::new(),
+        }
+    }
+}
+
 impl Planner {
-    /// Scratch sized for `graphs`.
+    /// Scratch and tables for `graphs`. Building the tables costs about one search per part and
+    /// behaviour; clones share them.
     #[must_use]
     pub fn new(graphs: &GraphSet) -> Self {
         let mut p = Self::default();
@@ -94,20 +128,18 @@ impl Planner {
     }
 
     fn prepare(&mut self, graphs: &GraphSet) {
-        let same = self.nodes.len() == graphs.graphs.len()
-            && self.nodes.iter().zip(&graphs.graphs).all(|(&n, g)| n == g.node_count());
-        if same {
+        if self.tables.matches(graphs) {
             return;
         }
         let parts = graphs.graphs.len();
-        self.nodes = graphs.graphs.iter().map(PartGraph::node_count).collect();
-        self.run_end = graphs.graphs.iter().map(run_ends).collect();
-        let max_nodes = self.nodes.iter().copied().max().unwrap_or(0);
+        self.tables = Tables::new(graphs);
+        let max_nodes = graphs.graphs.iter().map(PartGraph::node_count).max().unwrap_or(0);
         self.stamp = vec![0; max_nodes];
         self.generation = 0;
         self.depth = vec![0; max_nodes];
         self.dsum = vec![0.0; max_nodes];
-        self.via = vec![None; max_nodes];
+        self.via = vec![NO_EDGE; max_nodes];
+        self.lmin = (0..parts).map(|_| Vec::with_capacity(super::MAX_HORIZON as usize + 1)).collect();
         self.queue = Vec::with_capacity(max_nodes);
         self.opts = (0..parts).map(|_| Vec::with_capacity(1024)).collect();
         self.stay = vec![None; parts];
@@ -161,9 +193,9 @@ impl Planner {
                     pp.distance = o.dist;
                     self.reconstruct(
                         &graphs.graphs[p],
+                        p,
                         cursors[p],
                         o,
-                        graphs,
                         target_behaviour,
                         config,
                         &mut pp.path,
@@ -212,10 +244,23 @@ impl Planner {
     ) -> Result<PlanCost, SearchError> {
         check_inputs(graphs, cursors, target, config)?;
         self.prepare(graphs);
+        self.scale.prepare(config);
+        // A lower bound of T from the reach tables: each part's earliest possible arrival. A part
+        // with no way into the behaviour within the horizon makes the request unreachable at once.
+        let mut lb = 0u32;
+        for p in 0..graphs.graphs.len() {
+            match self.departure_bounds(graphs, p, cursors[p], target, config) {
+                Some(e) => lb = lb.max(e),
+                None => return Err(unreachable(graphs, target, config)),
+            }
+        }
+        if lb > config.horizon {
+            return Err(unreachable(graphs, target, config));
+        }
         // Iterative deepening on the horizon: a search bounded by h that finds a plan has found
         // the best plan for any larger horizon too (every option of a plan with T ≤ h is within
-        // h), and a short horizon explores far less.
-        let mut h = config.horizon.min(32);
+        // h), and a short horizon explores far less. No plan is faster than `lb`.
+        let mut h = lb.max(config.horizon.min(16));
         loop {
             let bounded = SearchConfig { horizon: h, ..*config };
             if let Some(best) = self.search_bounded(graphs, cursors, target, &bounded) {
@@ -224,8 +269,59 @@ impl Planner {
             if h >= config.horizon {
                 return Err(unreachable(graphs, target, config));
             }
-            h = (2 * h).min(config.horizon);
+            h = (h + (h / 2).max(8)).min(config.horizon);
         }
+    }
+
+    /// Fills `self.lmin[p]` (per departure wait on the part's run, the fewest edges into the
+    /// target behaviour) and returns the part's earliest possible arrival: the smallest
+    /// `w + ⌈lmin(w) / max_rate⌉` (0 when it may stay), `None` when no departure can reach the
+    /// behaviour within the horizon.
+    fn departure_bounds(
+        &mut self,
+        graphs: &GraphSet,
+        p: usize,
+        (clip, frame): (usize, u32),
+        target: usize,
+        config: &SearchConfig,
+    ) -> Option<u32> {
+        let tab = &self.tables.parts[p];
+        let g = &graphs.graphs[p];
+        let reach = &tab.reach[target];
+        let lmin = &mut self.lmin[p];
+        lmin.clear();
+        let stays = config.allow_stay && graphs.clips[clip].behaviour_index as usize == target;
+        let mut best = if stays { Some(0) } else { None };
+        let mut n = g.node(clip, frame);
+        let mut w = 0u32;
+        loop {
+            let l_max = self.scale.max_length_after(config.horizon, w);
+            if l_max == 0 {
+                break;
+            }
+            let mut l = u32::MAX;
+            for k in tab.out(n) {
+                let lk = if tab.to_behaviour[k] as usize == target {
+                    1
+                } else {
+                    1 + u32::from(reach[tab.to_node[k] as usize])
+                };
+                l = l.min(lk);
+            }
+            if l <= l_max {
+                let e = w + self.scale.min_scaled(l);
+                best = Some(best.map_or(e, |b: u32| b.min(e)));
+            } else {
+                l = u32::MAX;
+            }
+            lmin.push(l);
+            if !tab.succ[n] {
+                break;
+            }
+            n += 1;
+            w += 1;
+        }
+        best
     }
 
     fn search_bounded(
@@ -236,12 +332,32 @@ impl Planner {
         config: &SearchConfig,
     ) -> Option<PlanCost> {
         let is_target = |clip: u32| graphs.clips[clip as usize].behaviour_index as usize == target;
+        // The time window on departures: every part waits at least its first feasible departure
+        // (0 if it may stay) and at most its last, so all waits lie in [max first − Wt, min last + Wt].
+        let (mut w_lo, mut w_hi) = (0u32, u32::MAX);
+        for (p, &(clip, _)) in cursors.iter().enumerate() {
+            let stays = config.allow_stay && is_target(clip as u32);
+            let feasible = |w: usize| {
+                let l = self.lmin[p][w];
+                l != u32::MAX && l <= self.scale.max_length_after(config.horizon, w as u32)
+            };
+            let n = self.lmin[p].len();
+            let first = (0..n).find(|&w| feasible(w)).map(|w| w as u32);
+            let last = (0..n).rev().find(|&w| feasible(w)).map(|w| w as u32);
+            let (first, last) = match (stays, first, last) {
+                (true, _, l) => (0, l.unwrap_or(0)),
+                (false, Some(f), Some(l)) => (f, l),
+                _ => return None,
+            };
+            w_lo = w_lo.max(first.saturating_sub(config.time_window));
+            w_hi = w_hi.min(last.saturating_add(config.time_window));
+        }
         for (p, g) in graphs.graphs.iter().enumerate() {
             let (clip, frame) = cursors[p];
             self.stay[p] = (config.allow_stay && is_target(clip as u32)).then_some((clip as u32, frame));
             let mut opts = std::mem::take(&mut self.opts[p]);
             opts.clear();
-            self.collect_options(g, cursors[p], &is_target, config, &mut opts);
+            self.collect_options(g, p, cursors[p], target, (w_lo, w_hi), config, &mut opts);
             opts.sort_unstable_by(|a, b| {
                 (a.clip, a.j, a.w, a.l).cmp(&(b.clip, b.j, b.w, b.l)).then(a.dist.total_cmp(&b.dist))
             });
@@ -257,58 +373,68 @@ impl Planner {
         best
     }
 
-    /// Every option of one part: for each departure frame on its current run, a BFS from the
-    /// transitions leaving it.
+    /// Every option of one part: for each departure frame on its current run (waits in
+    /// `w_range`) that can reach the behaviour within the horizon, a BFS from the transitions
+    /// leaving it.
+    #[allow(clippy::too_many_arguments)]
     fn collect_options(
         &mut self,
         g: &PartGraph,
+        p: usize,
         (clip, frame): (usize, u32),
-        is_target: &dyn Fn(u32) -> bool,
+        target: usize,
+        (w_lo, w_hi): (u32, u32),
         config: &SearchConfig,
         opts: &mut Vec<Opt>,
     ) {
-        let mut w = 0u32;
-        loop {
-            let i = frame + w;
-            let l_max = config.max_length_after(w);
+        let tables = Arc::clone(&self.tables);
+        let tab = &tables.parts[p];
+        let trans = g.transitions();
+        let n0 = g.node(clip, frame);
+        let last = (self.lmin[p].len() as u32).min(w_hi.saturating_add(1));
+        for w in w_lo..last {
+            let l_max = self.scale.max_length_after(config.horizon, w);
             if l_max == 0 {
                 break;
             }
-            if !g.transitions_from(clip, i).is_empty() {
-                self.bfs(g, clip, i, l_max, |t, l, dist| {
-                    if is_target(t.to_clip) {
-                        opts.push(Opt { clip: t.to_clip, j: t.to_frame, w, l, dist });
-                    }
-                });
+            if self.lmin[p][w as usize] > l_max {
+                continue;
             }
-            if !g.has_successor(clip, i) {
-                break;
-            }
-            w += 1;
+            self.bfs(tab, trans, target, n0 + w as usize, l_max, |k, l, dist| {
+                if tab.to_behaviour[k] as usize == target {
+                    let t = &trans[k];
+                    opts.push(Opt { clip: t.to_clip, j: t.to_frame, w, l, dist });
+                }
+            });
         }
     }
 
-    /// Breadth-first search from the transitions leaving `(clip, i)`, up to paths of `l_max`
-    /// edges. Calls `entry(t, l, dist)` for every transition `t` that ends a path of `l` edges
-    /// (the shortest to the node it leaves, plus one) with summed distance `dist`.
+    /// Breadth-first search from the transitions leaving node `start`, up to paths of `l_max`
+    /// edges, visiting only nodes from which the target behaviour can still be entered within
+    /// `l_max` (by the reach table: the shortest depths and distances of the nodes on any path
+    /// into the behaviour are unchanged). Calls `entry(k, l, dist)` for every transition `k`
+    /// that ends a path of `l` edges (the shortest to the node it leaves, plus one) with summed
+    /// distance `dist`.
     fn bfs(
         &mut self,
-        g: &PartGraph,
-        clip: usize,
-        i: u32,
+        tab: &PartTables,
+        trans: &[Transition],
+        target: usize,
+        start: usize,
         l_max: u32,
-        mut entry: impl FnMut(&Transition, u32, f32),
+        mut entry: impl FnMut(usize, u32, f32),
     ) {
         self.generation = self.generation.wrapping_add(1);
         if self.generation == 0 {
             self.stamp.fill(0);
             self.generation = 1;
         }
+        let reach = &tab.reach[target];
         self.queue.clear();
-        for t in g.transitions_from(clip, i) {
-            entry(t, 1, t.distance);
-            let n = g.node(t.to_clip as usize, t.to_frame);
-            self.relax(n, 1, t.distance, Some(*t));
+        for k in tab.out(start) {
+            let t = &trans[k];
+            entry(k, 1, t.distance);
+            self.relax(reach, l_max, tab.to_node[k] as usize, 1, t.distance, k as u32);
         }
         let mut head = 0;
         while head < self.queue.len() {
@@ -318,20 +444,25 @@ impl Planner {
             if d >= l_max {
                 continue;
             }
-            let (c, f) = g.node_clip_frame(n);
-            if g.has_successor(c, f) {
-                self.relax(n + 1, d + 1, s, None);
+            if tab.succ[n] {
+                self.relax(reach, l_max, n + 1, d + 1, s, NO_EDGE);
             }
-            for t in g.transitions_from(c, f) {
-                entry(t, d + 1, s + t.distance);
-                self.relax(g.node(t.to_clip as usize, t.to_frame), d + 1, s + t.distance, Some(*t));
+            for k in tab.out(n) {
+                let sd = s + trans[k].distance;
+                entry(k, d + 1, sd);
+                self.relax(reach, l_max, tab.to_node[k] as usize, d + 1, sd, k as u32);
             }
         }
     }
 
     #[inline]
-    fn relax(&mut self, n: usize, d: u32, s: f32, via: Option<Transition>) {
+    #[allow(clippy::too_many_arguments)]
+    fn relax(&mut self, reach: &[u16], l_max: u32, n: usize, d: u32, s: f32, via: u32) {
         if self.stamp[n] != self.generation {
+            // No path into the behaviour within l_max passes through n: leave it unvisited.
+            if d + u32::from(reach[n]) > l_max {
+                return;
+            }
             self.stamp[n] = self.generation;
             self.depth[n] = d;
             self.dsum[n] = s;
@@ -348,51 +479,60 @@ impl Planner {
     fn reconstruct(
         &mut self,
         g: &PartGraph,
+        p: usize,
         (clip, frame): (usize, u32),
         o: Opt,
-        graphs: &GraphSet,
         target: usize,
         config: &SearchConfig,
         path: &mut Vec<Transition>,
     ) {
-        let _ = (graphs, target);
-        let i = frame + o.w;
+        let tables = Arc::clone(&self.tables);
+        let tab = &tables.parts[p];
+        let trans = g.transitions();
+        let start = g.node(clip, frame + o.w);
         // The last transition and the node it leaves: the best (smallest distance) among those
         // at depth l − 1 (or the departure itself for l = 1).
-        let mut last: Option<(Option<usize>, Transition, f32)> = None;
-        let mut consider = |from: Option<usize>, t: &Transition, dist: f32| {
+        let mut last: Option<(Option<usize>, usize, f32)> = None;
+        let mut consider = |from: Option<usize>, k: usize, dist: f32| {
+            let t = &trans[k];
             if t.to_clip == o.clip && t.to_frame == o.j && last.as_ref().is_none_or(|(_, _, d)| dist < *d) {
-                last = Some((from, *t, dist));
+                last = Some((from, k, dist));
             }
         };
         if o.l == 1 {
-            for t in g.transitions_from(clip, i) {
-                consider(None, t, t.distance);
+            for k in tab.out(start) {
+                consider(None, k, trans[k].distance);
             }
         } else {
-            self.bfs(g, clip, i, config.max_length_after(o.w), |_, _, _| {});
+            self.bfs(
+                tab,
+                trans,
+                target,
+                start,
+                self.scale.max_length_after(config.horizon, o.w),
+                |_, _, _| {},
+            );
             for &n in &self.queue {
                 let n = n as usize;
                 if self.depth[n] + 1 == o.l {
-                    let (c, f) = g.node_clip_frame(n);
-                    for t in g.transitions_from(c, f) {
-                        consider(Some(n), t, self.dsum[n] + t.distance);
+                    for k in tab.out(n) {
+                        consider(Some(n), k, self.dsum[n] + trans[k].distance);
                     }
                 }
             }
         }
-        let Some((from, t_last, _)) = last else {
+        let Some((from, k_last, _)) = last else {
             return;
         };
-        path.push(t_last);
+        path.push(trans[k_last]);
         let mut cur = from;
         while let Some(n) = cur {
             match self.via[n] {
-                Some(t) => {
-                    path.push(t);
-                    cur = (self.depth[n] > 1).then(|| g.node(t.from_clip as usize, t.from_frame));
+                NO_EDGE => cur = Some(n - 1),
+                k => {
+                    path.push(trans[k as usize]);
+                    cur = (self.depth[n] > 1).then(|| tab.from_node[k as usize] as usize);
                 }
-                None => cur = Some(n - 1),
             }
         }
         path.reverse();
@@ -420,7 +560,7 @@ impl Planner {
             let mut feasible = true;
             for p in 0..parts {
                 let g = &graphs.graphs[p];
-                let run_end = &self.run_end[p];
+                let run_end = &self.tables.parts[p].run_end;
                 let (lo, hi) = ranges[p];
                 let o = &self.opts[p][lo..hi];
                 let a = o.partition_point(|x| x.j + wt < s);
@@ -428,7 +568,7 @@ impl Planner {
                 let mut lb = u32::MAX;
                 for x in &o[a..b] {
                     if run_end[g.node(c as usize, x.j)] >= s {
-                        lb = lb.min(x.w + config.min_scaled(x.l) + s - x.j);
+                        lb = lb.min(x.w + self.scale.min_scaled(x.l) + s - x.j);
                     }
                 }
                 if let Some((sc, f)) = self.stay[p]
@@ -436,7 +576,7 @@ impl Planner {
                     && f <= s
                     && run_end[g.node(c as usize, f)] >= s
                 {
-                    lb = lb.min(config.min_scaled(s - f));
+                    lb = lb.min(self.scale.min_scaled(s - f));
                 }
                 if lb == u32::MAX {
                     feasible = false;
@@ -488,7 +628,10 @@ impl Planner {
         let parts = graphs.graphs.len();
         let stay_ok = |p: usize, this: &Self| -> Option<u32> {
             let (sc, f) = this.stay[p]?;
-            (sc == c && f <= s && w0 == 0 && this.run_end[p][graphs.graphs[p].node(c as usize, f)] >= s)
+            (sc == c
+                && f <= s
+                && w0 == 0
+                && this.tables.parts[p].run_end[graphs.graphs[p].node(c as usize, f)] >= s)
                 .then_some(f)
         };
         for (p, (lo, hi)) in ranges.clone().enumerate() {
@@ -498,9 +641,9 @@ impl Planner {
             let a = o.partition_point(|x| x.j + wt < s);
             let b = o.partition_point(|x| x.j <= s);
             for x in &o[a..b] {
-                if x.w >= w0 && x.w <= w0 + wt && self.run_end[p][g.node(c as usize, x.j)] >= s {
-                    let tlo = x.w + config.min_scaled(x.l) + s - x.j;
-                    let thi = (x.w + config.max_scaled(x.l) + s - x.j).min(h);
+                if x.w >= w0 && x.w <= w0 + wt && self.tables.parts[p].run_end[g.node(c as usize, x.j)] >= s {
+                    let tlo = x.w + self.scale.min_scaled(x.l) + s - x.j;
+                    let thi = (x.w + self.scale.max_scaled(x.l) + s - x.j).min(h);
                     if tlo <= thi {
                         set_range(&mut bits, tlo, thi);
                     }
@@ -508,7 +651,7 @@ impl Planner {
             }
             if let Some(f) = stay_ok(p, self) {
                 let l = s - f;
-                let (tlo, thi) = (config.min_scaled(l), config.max_scaled(l).min(h));
+                let (tlo, thi) = (self.scale.min_scaled(l), self.scale.max_scaled(l).min(h));
                 if tlo <= thi {
                     set_range(&mut bits, tlo, thi);
                 }
@@ -530,7 +673,7 @@ impl Planner {
             let mut pick: Option<(u32, f32, Choice)> = None;
             if let Some(f) = stay_ok(p, self) {
                 let l = s - f;
-                if config.min_scaled(l) <= t && t <= config.max_scaled(l) {
+                if self.scale.min_scaled(l) <= t && t <= self.scale.max_scaled(l) {
                     pick = Some((0, 0.0, Choice::Stay(f)));
                 }
             }
@@ -538,9 +681,9 @@ impl Planner {
             let a = o.partition_point(|x| x.j + wt < s);
             let b = o.partition_point(|x| x.j <= s);
             for x in &o[a..b] {
-                if x.w >= w0 && x.w <= w0 + wt && self.run_end[p][g.node(c as usize, x.j)] >= s {
-                    let tlo = x.w + config.min_scaled(x.l) + s - x.j;
-                    let thi = x.w + config.max_scaled(x.l) + s - x.j;
+                if x.w >= w0 && x.w <= w0 + wt && self.tables.parts[p].run_end[g.node(c as usize, x.j)] >= s {
+                    let tlo = x.w + self.scale.min_scaled(x.l) + s - x.j;
+                    let thi = x.w + self.scale.max_scaled(x.l) + s - x.j;
                     if tlo <= t && t <= thi && pick.is_none_or(|(pw, pd, _)| (x.w, x.dist) < (pw, pd)) {
                         pick = Some((x.w, x.dist, Choice::Move(*x)));
                     }

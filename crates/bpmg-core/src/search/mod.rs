@@ -45,6 +45,7 @@
 
 mod fast;
 pub mod reference;
+mod tables;
 
 use serde::{Deserialize, Serialize};
 

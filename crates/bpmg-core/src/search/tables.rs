@@ -1,0 +1,220 @@
+//! Immutable per-graph-set tables of the fast search, built once per [`super::Planner`] (and
+//! shared by its clones): node-indexed adjacency, run ends, and per part and behaviour a
+//! reverse breadth-first search giving every node's fewest edges to enter that behaviour.
+//!
+//! Memory is linear in the graph: per part, a few words per node and per transition plus two
+//! bytes per node and behaviour.
+
+use std::sync::Arc;
+
+use crate::graph::{GraphSet, PartGraph};
+
+use super::MAX_HORIZON;
+
+/// A node that cannot enter the behaviour within [`MAX_HORIZON`] + 1 edges. Every real value
+/// is smaller, and any value above [`MAX_HORIZON`] already rules a path out of every horizon,
+/// so storing "far" as this is still a valid lower bound for the search.
+pub(crate) const UNREACHED: u16 = u16::MAX;
+
+/// One part's tables.
+#[derive(Debug)]
+pub(crate) struct PartTables {
+    /// Per node: whether the successor edge `n → n + 1` exists.
+    pub(crate) succ: Vec<bool>,
+    /// Compressed rows: the transitions leaving node `n` are
+    /// `graph.transitions()[out_start[n]..out_start[n + 1]]`.
+    pub(crate) out_start: Vec<u32>,
+    /// Per transition (in `graph.transitions()` order): its destination node.
+    pub(crate) to_node: Vec<u32>,
+    /// Per transition: its source node.
+    pub(crate) from_node: Vec<u32>,
+    /// Per transition: the behaviour of the clip it enters.
+    pub(crate) to_behaviour: Vec<u32>,
+    /// Per node: the last frame of the successor run it lies on.
+    pub(crate) run_end: Vec<u32>,
+    /// Per behaviour, per node: the fewest edges of a path from the node whose last edge is a
+    /// transition into a clip of the behaviour ([`UNREACHED`] when none within
+    /// `MAX_HORIZON + 1`).
+    pub(crate) reach: Vec<Vec<u16>>,
+}
+
+impl PartTables {
+    /// The transitions leaving node `n`, as a range of indices into `graph.transitions()`.
+    #[inline]
+    pub(crate) fn out(&self, n: usize) -> std::ops::Range<usize> {
+        self.out_start[n] as usize..self.out_start[n + 1] as usize
+    }
+}
+
+/// The tables of every part, with the identity of the graph set they were made for.
+#[derive(Debug)]
+pub(crate) struct Tables {
+    key: Vec<(usize, usize, usize)>,
+    behaviours: usize,
+    pub(crate) parts: Vec<PartTables>,
+}
+
+impl Tables {
+    /// Empty tables that match no graph set with parts.
+    pub(crate) fn empty() -> Arc<Self> {
+        Arc::new(Self { key: Vec::new(), behaviours: usize::MAX, parts: Vec::new() })
+    }
+
+    /// Builds the tables of `graphs`.
+    pub(crate) fn new(graphs: &GraphSet) -> Arc<Self> {
+        let behaviour_of: Vec<u32> = graphs.clips.iter().map(|c| c.behaviour_index).collect();
+        let parts =
+            graphs.graphs.iter().map(|g| part_tables(g, &behaviour_of, graphs.behaviours.len())).collect();
+        Arc::new(Self { key: key(graphs), behaviours: graphs.behaviours.len(), parts })
+    }
+
+    /// Whether the tables were made for `graphs`. Graph sets are immutable once built; a planner
+    /// notices another set by its part count, node and edge counts and the address of its edges
+    /// (a clone of a set at another address only costs a rebuild).
+    pub(crate) fn matches(&self, graphs: &GraphSet) -> bool {
+        self.behaviours == graphs.behaviours.len()
+            && self.key.len() == graphs.graphs.len()
+            && self.key.iter().zip(&graphs.graphs).all(|(&k, g)| k == part_key(g))
+    }
+}
+
+fn part_key(g: &PartGraph) -> (usize, usize, usize) {
+    (g.node_count(), g.transitions().len(), g.transitions().as_ptr() as usize)
+}
+
+fn key(graphs: &GraphSet) -> Vec<(usize, usize, usize)> {
+    graphs.graphs.iter().map(part_key).collect()
+}
+
+fn part_tables(g: &PartGraph, behaviour_of: &[u32], behaviours: usize) -> PartTables {
+    let nodes = g.node_count();
+    let mut succ = vec![false; nodes];
+    for c in 0..g.clip_count() {
+        for f in 0..g.clip_frames(c) {
+            succ[g.node(c, f)] = g.has_successor(c, f);
+        }
+    }
+    let trans = g.transitions();
+    let from_node: Vec<u32> =
+        trans.iter().map(|t| g.node(t.from_clip as usize, t.from_frame) as u32).collect();
+    let to_node: Vec<u32> = trans.iter().map(|t| g.node(t.to_clip as usize, t.to_frame) as u32).collect();
+    let to_behaviour: Vec<u32> = trans.iter().map(|t| behaviour_of[t.to_clip as usize]).collect();
+    // `transitions()` is sorted by source node, so the rows are prefix sums of the counts.
+    let mut out_start = vec![0u32; nodes + 1];
+    for &n in &from_node {
+        out_start[n as usize + 1] += 1;
+    }
+    for n in 0..nodes {
+        out_start[n + 1] += out_start[n];
+    }
+    // Reverse rows: the sources of the transitions entering each node.
+    let mut in_start = vec![0u32; nodes + 1];
+    for &n in &to_node {
+        in_start[n as usize + 1] += 1;
+    }
+    for n in 0..nodes {
+        in_start[n + 1] += in_start[n];
+    }
+    let mut fill = in_start.clone();
+    let mut in_from = vec![0u32; trans.len()];
+    for (k, &n) in to_node.iter().enumerate() {
+        in_from[fill[n as usize] as usize] = from_node[k];
+        fill[n as usize] += 1;
+    }
+    let mut queue = Vec::with_capacity(nodes);
+    let reach = (0..behaviours)
+        .map(|b| {
+            let mut h = vec![UNREACHED; nodes];
+            queue.clear();
+            // Every source of an entry is one edge (the entry) from the behaviour.
+            for (k, &tb) in to_behaviour.iter().enumerate() {
+                let n = from_node[k] as usize;
+                if tb as usize == b && h[n] == UNREACHED {
+                    h[n] = 1;
+                    queue.push(n as u32);
+                }
+            }
+            let mut head = 0;
+            while head < queue.len() {
+                let n = queue[head] as usize;
+                head += 1;
+                let v = h[n] + 1;
+                if u32::from(v) > MAX_HORIZON + 1 {
+                    continue;
+                }
+                if n > 0 && succ[n - 1] && h[n - 1] == UNREACHED {
+                    h[n - 1] = v;
+                    queue.push(n as u32 - 1);
+                }
+                for &m in &in_from[in_start[n] as usize..in_start[n + 1] as usize] {
+                    if h[m as usize] == UNREACHED {
+                        h[m as usize] = v;
+                        queue.push(m);
+                    }
+                }
+            }
+            h
+        })
+        .collect();
+    PartTables { succ, out_start, to_node, from_node, to_behaviour, run_end: super::run_ends(g), reach }
+}
+
+/// [`SearchConfig`](super::SearchConfig)'s time-scaling functions tabulated for one pair of
+/// playback rates (they take a float division and a rounding each, and the search calls them
+/// in its inner loops). Values past the tables fall back to the functions themselves.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Scale {
+    rates: (u32, u32),
+    min: Vec<u32>,
+    max: Vec<u32>,
+    /// Per frame budget `b` (`0..=MAX_HORIZON`): the longest path that fits in `b` frames.
+    len_for_budget: Vec<u32>,
+    config: super::SearchConfig,
+}
+
+/// Longest table of path lengths kept (paths are at most `MAX_HORIZON × max_rate` edges).
+const SCALE_TABLE_MAX: usize = 4096;
+
+impl Scale {
+    /// Makes the tables match `config`'s rates (no work when they already do).
+    pub(crate) fn prepare(&mut self, config: &super::SearchConfig) {
+        let rates = (config.min_rate.to_bits(), config.max_rate.to_bits());
+        if rates == self.rates && !self.len_for_budget.is_empty() {
+            return;
+        }
+        let base = super::SearchConfig { horizon: MAX_HORIZON, ..*config };
+        let longest = (base.max_length_after(0) as usize + 1).min(SCALE_TABLE_MAX);
+        self.rates = rates;
+        self.config = base;
+        self.min = (0..longest as u32).map(|l| base.min_scaled(l)).collect();
+        self.max = (0..longest as u32).map(|l| base.max_scaled(l)).collect();
+        self.len_for_budget = (0..=MAX_HORIZON)
+            .map(|b| super::SearchConfig { horizon: b, ..base }.max_length_after(0))
+            .collect();
+    }
+
+    /// [`SearchConfig::min_scaled`](super::SearchConfig::min_scaled).
+    #[inline]
+    pub(crate) fn min_scaled(&self, l: u32) -> u32 {
+        match self.min.get(l as usize) {
+            Some(&v) => v,
+            None => self.config.min_scaled(l),
+        }
+    }
+
+    /// [`SearchConfig::max_scaled`](super::SearchConfig::max_scaled).
+    #[inline]
+    pub(crate) fn max_scaled(&self, l: u32) -> u32 {
+        match self.max.get(l as usize) {
+            Some(&v) => v,
+            None => self.config.max_scaled(l),
+        }
+    }
+
+    /// [`SearchConfig::max_length_after`](super::SearchConfig::max_length_after) for horizon
+    /// `horizon` (at most [`MAX_HORIZON`]).
+    #[inline]
+    pub(crate) fn max_length_after(&self, horizon: u32, w: u32) -> u32 {
+        self.len_for_budget.get(horizon.saturating_sub(w) as usize).copied().unwrap_or(0)
+    }
+}
