@@ -3,15 +3,14 @@
 //! both connect them all, BPMG's mean response is at most half of SMG's and its TBF is lower.
 //! Plus the runtime cross-check of the smoothness measurement.
 //!
-//! The sweep here is the part of `bpmg eval`'s sweep where both methods connect everything:
-//! SMG's full-connectivity threshold and 15% above it (the full sweep runs in `bpmg eval`; it
-//! takes minutes, too long for the test suite).
+//! The sweep is the one `bpmg eval` chooses from the data (first transitions between behaviours
+//! to 15% past SMG's full connectivity, plus each method's full-connectivity point).
 
 use std::sync::Arc;
 
 use bpmg_core::metrics::{
-    EvalConfig, Method, SmoothnessConfig, build_methods, common_summaries, connectivity_points,
-    evaluate_requests, evaluate_sweep, measure_smoothness,
+    EvalConfig, Method, SmoothnessConfig, build_methods, choose_thresholds, common_summaries,
+    connectivity_points, evaluate_requests, evaluate_sweep, measure_smoothness,
 };
 use bpmg_core::runtime::CharacterConfig;
 use bpmg_core::{BuildConfig, MotionSet, Segmentation};
@@ -37,7 +36,8 @@ fn bpmg_connects_sooner_responds_faster_and_transitions_quicker_than_smg() {
     let smg_all = smg_all.expect("SMG connects all four behaviours below threshold 1");
     assert!(bpmg_all < smg_all, "BPMG connects all behaviours at {bpmg_all}, SMG at {smg_all}: not lower");
 
-    let thresholds = [smg_all, ((smg_all * 1.15) * 1000.0).round() / 1000.0];
+    let (thresholds, _) = choose_thresholds(&set, &seg, &config.build, 6).expect("builds");
+    assert!(thresholds.contains(&smg_all) && thresholds.len() >= 6, "{thresholds:?}");
     let sweep = evaluate_sweep(&set, &seg, &config, &thresholds).expect("sweep");
     let mut checked = 0;
     for row in &sweep {
