@@ -27,7 +27,7 @@ fn stderr(o: &Output) -> String {
 }
 
 fn info_json(path: &Path) -> serde_json::Value {
-    let out = bpmg(&["info", "--json", path.to_str().unwrap()]);
+    let out = bpmg(&["info", "--json", path.to_str().expect("UTF-8 path")]);
     assert!(out.status.success(), "bpmg info failed: {}", stderr(&out));
     serde_json::from_slice(&out.stdout).expect("info --json prints JSON on stdout")
 }
