@@ -85,6 +85,15 @@ pub struct Planner {
     /// when reached by a successor edge.
     via: Vec<u32>,
     queue: Vec<u32>,
+    /// Per part: `opts[p]` of end node `n` are `opts[p][bucket[p][n]..bucket[p][n + 1]]`.
+    bucket: Vec<Vec<u32>>,
+    /// Options as the BFS finds them, before sorting by end node.
+    raw: Vec<Opt>,
+    /// Per node: the BFS generation (`entry_gen`) in which it was last entered, and the index
+    /// of its option in `raw`.
+    entry_stamp: Vec<u32>,
+    entry_at: Vec<u32>,
+    entry_gen: u32,
     bits: Vec<Bits>,
     wvals: Vec<u32>,
     cursors: Vec<(usize, u32)>,
@@ -108,6 +117,11 @@ impl Default for Planner {
             dsum: Vec::new(),
             via: Vec::new(),
             queue: Vec::new(),
+            bucket: Vec::new(),
+            raw: Vec::new(),
+            entry_stamp: Vec::new(),
+            entry_at: Vec::new(),
+            entry_gen: 0,
             bits: Vec::new(),
             wvals: Vec::new(),
             cursors: Vec::new(),
@@ -127,6 +141,15 @@ impl Planner {
         p
     }
 
+    /// A planner that keeps no arrival profiles, so every departure runs its BFS (the path
+    /// large graphs take past the profile budget); for tests.
+    #[cfg(test)]
+    pub(crate) fn without_profiles(graphs: &GraphSet) -> Self {
+        let mut p = Self::new(graphs);
+        p.tables = Tables::with_budget(graphs, 0, 0);
+        p
+    }
+
     fn prepare(&mut self, graphs: &GraphSet) {
         if self.tables.matches(graphs) {
             return;
@@ -139,6 +162,11 @@ impl Planner {
         self.depth = vec![0; max_nodes];
         self.dsum = vec![0.0; max_nodes];
         self.via = vec![NO_EDGE; max_nodes];
+        self.entry_stamp = vec![0; max_nodes];
+        self.entry_at = vec![0; max_nodes];
+        self.entry_gen = 0;
+        self.raw = Vec::with_capacity(1024);
+        self.bucket = graphs.graphs.iter().map(|g| Vec::with_capacity(g.node_count() + 2)).collect();
         self.lmin = (0..parts).map(|_| Vec::with_capacity(super::MAX_HORIZON as usize + 1)).collect();
         self.queue = Vec::with_capacity(max_nodes);
         self.opts = (0..parts).map(|_| Vec::with_capacity(1024)).collect();
@@ -191,15 +219,7 @@ impl Planner {
                     pp.length = o.l;
                     pp.end_frame = o.j;
                     pp.distance = o.dist;
-                    self.reconstruct(
-                        &graphs.graphs[p],
-                        p,
-                        cursors[p],
-                        o,
-                        target_behaviour,
-                        config,
-                        &mut pp.path,
-                    );
+                    self.reconstruct(&graphs.graphs[p], p, cursors[p], o, target_behaviour, &mut pp.path);
                 }
             }
             pp.scaled_length = cost.time - pp.wait - (cost.sync_frame - pp.end_frame);
@@ -355,14 +375,31 @@ impl Planner {
         for (p, g) in graphs.graphs.iter().enumerate() {
             let (clip, frame) = cursors[p];
             self.stay[p] = (config.allow_stay && is_target(clip as u32)).then_some((clip as u32, frame));
-            let mut opts = std::mem::take(&mut self.opts[p]);
+            let mut raw = std::mem::take(&mut self.raw);
+            raw.clear();
+            self.collect_options(g, p, cursors[p], target, (w_lo, w_hi), config, &mut raw);
+            // Counting sort by end node (stable: waits stay increasing within a node), so the
+            // options of any end-frame range of a clip are one slice.
+            let nodes = g.node_count();
+            let bucket = &mut self.bucket[p];
+            bucket.clear();
+            bucket.resize(nodes + 2, 0);
+            for o in &raw {
+                bucket[g.node(o.clip as usize, o.j) + 2] += 1;
+            }
+            for n in 2..nodes + 2 {
+                bucket[n] += bucket[n - 1];
+            }
+            let opts = &mut self.opts[p];
             opts.clear();
-            self.collect_options(g, p, cursors[p], target, (w_lo, w_hi), config, &mut opts);
-            opts.sort_unstable_by(|a, b| {
-                (a.clip, a.j, a.w, a.l).cmp(&(b.clip, b.j, b.w, b.l)).then(a.dist.total_cmp(&b.dist))
-            });
-            opts.dedup_by(|b, a| (a.clip, a.j, a.w) == (b.clip, b.j, b.w));
-            self.opts[p] = opts;
+            opts.resize(raw.len(), Opt { clip: 0, j: 0, w: 0, l: 0, dist: 0.0 });
+            for o in &raw {
+                let slot = &mut bucket[g.node(o.clip as usize, o.j) + 1];
+                opts[*slot as usize] = *o;
+                *slot += 1;
+            }
+            bucket.truncate(nodes + 1);
+            self.raw = raw;
         }
         let mut best: Option<PlanCost> = None;
         for (c, info) in graphs.clips.iter().enumerate() {
@@ -392,6 +429,8 @@ impl Planner {
         let trans = g.transitions();
         let n0 = g.node(clip, frame);
         let last = (self.lmin[p].len() as u32).min(w_hi.saturating_add(1));
+        let mut seen = std::mem::take(&mut self.entry_stamp);
+        let mut at = std::mem::take(&mut self.entry_at);
         for w in w_lo..last {
             let l_max = self.scale.max_length_after(config.horizon, w);
             if l_max == 0 {
@@ -400,13 +439,45 @@ impl Planner {
             if self.lmin[p][w as usize] > l_max {
                 continue;
             }
+            if let Some(arrivals) = tab.profile(n0 + w as usize, target) {
+                // Precomputed: the arrivals are already one per end node, sorted by length.
+                for a in arrivals {
+                    if a.l > l_max {
+                        break;
+                    }
+                    let t = &trans[a.edge as usize];
+                    opts.push(Opt { clip: t.to_clip, j: t.to_frame, w, l: a.l, dist: a.dist });
+                }
+                continue;
+            }
+            self.entry_gen = self.entry_gen.wrapping_add(1);
+            if self.entry_gen == 0 {
+                seen.fill(0);
+                self.entry_gen = 1;
+            }
+            let generation = self.entry_gen;
+            // One option per end node and departure: the fewest edges, then the smallest
+            // distance (the BFS reports entries in nondecreasing length).
             self.bfs(tab, trans, target, n0 + w as usize, l_max, |k, l, dist| {
                 if tab.to_behaviour[k] as usize == target {
-                    let t = &trans[k];
-                    opts.push(Opt { clip: t.to_clip, j: t.to_frame, w, l, dist });
+                    let n = tab.to_node[k] as usize;
+                    if seen[n] != generation {
+                        seen[n] = generation;
+                        at[n] = opts.len() as u32;
+                        let t = &trans[k];
+                        opts.push(Opt { clip: t.to_clip, j: t.to_frame, w, l, dist });
+                    } else {
+                        let o = &mut opts[at[n] as usize];
+                        if l < o.l || (l == o.l && dist < o.dist) {
+                            o.l = l;
+                            o.dist = dist;
+                        }
+                    }
                 }
             });
         }
+        self.entry_stamp = seen;
+        self.entry_at = at;
     }
 
     /// Breadth-first search from the transitions leaving node `start`, up to paths of `l_max`
@@ -483,7 +554,6 @@ impl Planner {
         (clip, frame): (usize, u32),
         o: Opt,
         target: usize,
-        config: &SearchConfig,
         path: &mut Vec<Transition>,
     ) {
         let tables = Arc::clone(&self.tables);
@@ -504,14 +574,9 @@ impl Planner {
                 consider(None, k, trans[k].distance);
             }
         } else {
-            self.bfs(
-                tab,
-                trans,
-                target,
-                start,
-                self.scale.max_length_after(config.horizon, o.w),
-                |_, _, _| {},
-            );
+            // Only depths up to l matter: the nodes of every path of l edges into the behaviour
+            // keep their depths and distances under the reach pruning at l.
+            self.bfs(tab, trans, target, start, o.l, |_, _, _| {});
             for &n in &self.queue {
                 let n = n as usize;
                 if self.depth[n] + 1 == o.l {
@@ -538,20 +603,21 @@ impl Planner {
         path.reverse();
     }
 
+    /// Options of part `p` into clip `c` whose end frame lies in `[s − Wt, s]`: a range of
+    /// `self.opts[p]` (sorted by end node, then wait).
+    #[inline]
+    fn cands(&self, g: &PartGraph, p: usize, c: u32, s: u32, wt: u32) -> std::ops::Range<usize> {
+        let b = &self.bucket[p];
+        b[g.node(c as usize, s.saturating_sub(wt))] as usize..b[g.node(c as usize, s) + 1] as usize
+    }
+
     /// Finds the best plan into clip `c`, updating `best`.
     fn sweep_clip(&mut self, graphs: &GraphSet, c: u32, config: &SearchConfig, best: &mut Option<PlanCost>) {
         let parts = graphs.graphs.len();
         let frames = graphs.clips[c as usize].frames;
         let (h, wt) = (config.horizon, config.time_window);
-        let mut ranges = [(0usize, 0usize); 64];
-        if parts > ranges.len() {
+        if parts > 64 {
             return;
-        }
-        for p in 0..parts {
-            let o = &self.opts[p];
-            let lo = o.partition_point(|x| x.clip < c);
-            let hi = o.partition_point(|x| x.clip <= c);
-            ranges[p] = (lo, hi);
         }
         for s in 0..frames {
             // Per part: the candidate options (j within the window below s, run reaching s) and
@@ -561,12 +627,9 @@ impl Planner {
             for p in 0..parts {
                 let g = &graphs.graphs[p];
                 let run_end = &self.tables.parts[p].run_end;
-                let (lo, hi) = ranges[p];
-                let o = &self.opts[p][lo..hi];
-                let a = o.partition_point(|x| x.j + wt < s);
-                let b = o.partition_point(|x| x.j <= s);
+                let o = &self.opts[p][self.cands(g, p, c, s, wt)];
                 let mut lb = u32::MAX;
-                for x in &o[a..b] {
+                for x in o {
                     if run_end[g.node(c as usize, x.j)] >= s {
                         lb = lb.min(x.w + self.scale.min_scaled(x.l) + s - x.j);
                     }
@@ -587,33 +650,34 @@ impl Planner {
             if !feasible || lb_all > h || best.is_some_and(|b| lb_all > b.time) {
                 continue;
             }
-            // Earliest departure of the window: every distinct wait among the candidates.
-            self.wvals.clear();
+            // Earliest departure of the window: every distinct wait among the candidates, in
+            // increasing order (a bit set of waits).
+            let mut waits = [0u64; BITS];
             for p in 0..parts {
-                let (lo, hi) = ranges[p];
-                let o = &self.opts[p][lo..hi];
-                let a = o.partition_point(|x| x.j + wt < s);
-                let b = o.partition_point(|x| x.j <= s);
-                self.wvals.extend(o[a..b].iter().map(|x| x.w));
+                let g = &graphs.graphs[p];
+                for x in &self.opts[p][self.cands(g, p, c, s, wt)] {
+                    waits[x.w as usize / 64] |= 1 << (x.w % 64);
+                }
                 if self.stay[p].is_some_and(|(sc, _)| sc == c) {
-                    self.wvals.push(0);
+                    waits[0] |= 1;
                 }
             }
-            self.wvals.sort_unstable();
-            self.wvals.dedup();
-            for wi in 0..self.wvals.len() {
-                let w0 = self.wvals[wi];
-                // Every part of this box waits at least w0 and then moves, so T > w0.
-                if best.is_some_and(|b| w0 >= b.time) {
-                    break;
+            'boxes: for k in 0..BITS {
+                let mut word = waits[k];
+                while word != 0 {
+                    let w0 = k as u32 * 64 + word.trailing_zeros();
+                    word &= word - 1;
+                    // Every part of this box waits at least w0 and then moves, so T > w0.
+                    if best.is_some_and(|b| w0 >= b.time) {
+                        break 'boxes;
+                    }
+                    self.try_box(graphs, c, s, w0, config, best);
                 }
-                self.try_box(graphs, c, s, w0, config, ranges[..parts].iter().copied(), best);
             }
         }
     }
 
     /// Tries the box "waits in `[w0, w0 + Wt]`, end frames in `[s − Wt, s]`, sync at `s`".
-    #[allow(clippy::too_many_arguments)]
     fn try_box(
         &mut self,
         graphs: &GraphSet,
@@ -621,7 +685,6 @@ impl Planner {
         s: u32,
         w0: u32,
         config: &SearchConfig,
-        ranges: impl Iterator<Item = (usize, usize)> + Clone,
         best: &mut Option<PlanCost>,
     ) {
         let (h, wt) = (config.horizon, config.time_window);
@@ -634,14 +697,12 @@ impl Planner {
                 && this.tables.parts[p].run_end[graphs.graphs[p].node(c as usize, f)] >= s)
                 .then_some(f)
         };
-        for (p, (lo, hi)) in ranges.clone().enumerate() {
+        for p in 0..parts {
             let g = &graphs.graphs[p];
+            let run_end = &self.tables.parts[p].run_end;
             let mut bits = [0u64; BITS];
-            let o = &self.opts[p][lo..hi];
-            let a = o.partition_point(|x| x.j + wt < s);
-            let b = o.partition_point(|x| x.j <= s);
-            for x in &o[a..b] {
-                if x.w >= w0 && x.w <= w0 + wt && self.tables.parts[p].run_end[g.node(c as usize, x.j)] >= s {
+            for x in &self.opts[p][self.cands(g, p, c, s, wt)] {
+                if x.w >= w0 && x.w <= w0 + wt && run_end[g.node(c as usize, x.j)] >= s {
                     let tlo = x.w + self.scale.min_scaled(x.l) + s - x.j;
                     let thi = (x.w + self.scale.max_scaled(x.l) + s - x.j).min(h);
                     if tlo <= thi {
@@ -668,8 +729,9 @@ impl Planner {
         // that minimises the response, the summed waits and the summed distance at once.
         self.choice.clear();
         let (mut resp, mut total_w, mut dist) = (u32::MAX, 0u32, 0.0f32);
-        for (p, (lo, hi)) in ranges.enumerate() {
+        for p in 0..parts {
             let g = &graphs.graphs[p];
+            let run_end = &self.tables.parts[p].run_end;
             let mut pick: Option<(u32, f32, Choice)> = None;
             if let Some(f) = stay_ok(p, self) {
                 let l = s - f;
@@ -677,11 +739,8 @@ impl Planner {
                     pick = Some((0, 0.0, Choice::Stay(f)));
                 }
             }
-            let o = &self.opts[p][lo..hi];
-            let a = o.partition_point(|x| x.j + wt < s);
-            let b = o.partition_point(|x| x.j <= s);
-            for x in &o[a..b] {
-                if x.w >= w0 && x.w <= w0 + wt && self.tables.parts[p].run_end[g.node(c as usize, x.j)] >= s {
+            for x in &self.opts[p][self.cands(g, p, c, s, wt)] {
+                if x.w >= w0 && x.w <= w0 + wt && run_end[g.node(c as usize, x.j)] >= s {
                     let tlo = x.w + self.scale.min_scaled(x.l) + s - x.j;
                     let thi = x.w + self.scale.max_scaled(x.l) + s - x.j;
                     if tlo <= t && t <= thi && pick.is_none_or(|(pw, pd, _)| (x.w, x.dist) < (pw, pd)) {

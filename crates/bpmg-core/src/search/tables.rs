@@ -36,6 +36,29 @@ pub(crate) struct PartTables {
     /// transition into a clip of the behaviour ([`UNREACHED`] when none within
     /// `MAX_HORIZON + 1`).
     pub(crate) reach: Vec<Vec<u16>>,
+    /// Behaviours (the stride of `prof_start`).
+    behaviours: usize,
+    /// Arrival profiles: for departure node `n` and behaviour `b`, every way into the
+    /// behaviour, `prof[prof_start[n * behaviours + b]..prof_start[n * behaviours + b + 1]]`,
+    /// sorted by length. Empty for nodes without transitions or past the memory budget (see
+    /// `profiled`).
+    prof_start: Vec<u32>,
+    prof: Vec<Arrival>,
+    /// Per node: whether its profile was computed (else the search runs its BFS).
+    profiled: Vec<bool>,
+}
+
+/// One way into a behaviour from a departure: the shortest path (fewest edges, then smallest
+/// summed distance) that starts with a transition at the departure node and ends with the
+/// transition into the end node of `edge`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Arrival {
+    /// Index of the last transition (into `graph.transitions()`); it gives the end clip and frame.
+    pub(crate) edge: u32,
+    /// Edges of the path.
+    pub(crate) l: u32,
+    /// Summed distance of the path's transitions.
+    pub(crate) dist: f32,
 }
 
 impl PartTables {
@@ -43,6 +66,17 @@ impl PartTables {
     #[inline]
     pub(crate) fn out(&self, n: usize) -> std::ops::Range<usize> {
         self.out_start[n] as usize..self.out_start[n + 1] as usize
+    }
+
+    /// The arrival profile of departure node `n` into behaviour `b` (sorted by length), or
+    /// `None` when it was not precomputed.
+    #[inline]
+    pub(crate) fn profile(&self, n: usize, b: usize) -> Option<&[Arrival]> {
+        if !self.profiled[n] {
+            return None;
+        }
+        let k = n * self.behaviours + b;
+        Some(&self.prof[self.prof_start[k] as usize..self.prof_start[k + 1] as usize])
     }
 }
 
@@ -62,9 +96,19 @@ impl Tables {
 
     /// Builds the tables of `graphs`.
     pub(crate) fn new(graphs: &GraphSet) -> Arc<Self> {
+        Self::with_budget(graphs, PROFILE_ENTRIES_MAX, PROFILE_VISITS_MAX)
+    }
+
+    /// Builds the tables of `graphs`, keeping arrival profiles only within the budget
+    /// (arrivals per part, BFS node visits per part).
+    pub(crate) fn with_budget(graphs: &GraphSet, entries_max: usize, visits_max: usize) -> Arc<Self> {
         let behaviour_of: Vec<u32> = graphs.clips.iter().map(|c| c.behaviour_index).collect();
-        let parts =
-            graphs.graphs.iter().map(|g| part_tables(g, &behaviour_of, graphs.behaviours.len())).collect();
+        let budget = (entries_max, visits_max);
+        let parts = graphs
+            .graphs
+            .iter()
+            .map(|g| part_tables(g, &behaviour_of, graphs.behaviours.len(), budget))
+            .collect();
         Arc::new(Self { key: key(graphs), behaviours: graphs.behaviours.len(), parts })
     }
 
@@ -86,7 +130,7 @@ fn key(graphs: &GraphSet) -> Vec<(usize, usize, usize)> {
     graphs.graphs.iter().map(part_key).collect()
 }
 
-fn part_tables(g: &PartGraph, behaviour_of: &[u32], behaviours: usize) -> PartTables {
+fn part_tables(g: &PartGraph, behaviour_of: &[u32], behaviours: usize, budget: (usize, usize)) -> PartTables {
     let nodes = g.node_count();
     let mut succ = vec![false; nodes];
     for c in 0..g.clip_count() {
@@ -156,7 +200,126 @@ fn part_tables(g: &PartGraph, behaviour_of: &[u32], behaviours: usize) -> PartTa
             h
         })
         .collect();
-    PartTables { succ, out_start, to_node, from_node, to_behaviour, run_end: super::run_ends(g), reach }
+    let mut t = PartTables {
+        succ,
+        out_start,
+        to_node,
+        from_node,
+        to_behaviour,
+        run_end: super::run_ends(g),
+        reach,
+        behaviours,
+        prof_start: Vec::new(),
+        prof: Vec::new(),
+        profiled: vec![false; nodes],
+    };
+    profiles(&mut t, g, budget);
+    t
+}
+
+/// Most arrivals kept per part (12 bytes each), and most BFS node visits spent building them:
+/// profiles are quadratic in the graph, so large graphs keep them only for their first
+/// departure nodes and search the others on the fly.
+const PROFILE_ENTRIES_MAX: usize = 1 << 21;
+const PROFILE_VISITS_MAX: usize = 1 << 25;
+
+/// Fills the arrival profiles of every departure node (a node with transitions), one full BFS
+/// each, within the budgets.
+fn profiles(t: &mut PartTables, g: &PartGraph, (entries_max, visits_max): (usize, usize)) {
+    let nodes = t.succ.len();
+    let trans = g.transitions();
+    let b_count = t.behaviours;
+    t.prof_start = vec![0; nodes * b_count + 1];
+    let mut depth = vec![u32::MAX; nodes];
+    let mut dsum = vec![0f32; nodes];
+    // Per end node: its arrival in the current BFS (index into `found`), or u32::MAX.
+    let mut found_at = vec![u32::MAX; nodes];
+    let mut found: Vec<Arrival> = Vec::new();
+    let mut queue: Vec<u32> = Vec::with_capacity(nodes);
+    let mut visits = 0usize;
+    let mut per_b: Vec<Vec<Arrival>> = vec![Vec::new(); b_count];
+    for n in 0..nodes {
+        let k_at = n * b_count;
+        let start = t.prof.len() as u32;
+        for b in 0..b_count {
+            t.prof_start[k_at + b] = start;
+        }
+        t.prof_start[k_at + b_count] = start;
+        if t.out(n).is_empty() {
+            t.profiled[n] = true;
+            continue;
+        }
+        if visits >= visits_max || t.prof.len() >= entries_max {
+            continue;
+        }
+        // The BFS of the fast search without any bound: shortest depths, then smallest sums.
+        found.clear();
+        queue.clear();
+        let mut enter = |k: usize, l: u32, dist: f32, found: &mut Vec<Arrival>| {
+            let e = t.to_node[k] as usize;
+            match found_at[e] {
+                u32::MAX => {
+                    found_at[e] = found.len() as u32;
+                    found.push(Arrival { edge: k as u32, l, dist });
+                }
+                i => {
+                    let a = &mut found[i as usize];
+                    if l < a.l || (l == a.l && dist < a.dist) {
+                        *a = Arrival { edge: k as u32, l, dist };
+                    }
+                }
+            }
+        };
+        let relax = |m: usize, d: u32, s: f32, depth: &mut [u32], dsum: &mut [f32], queue: &mut Vec<u32>| {
+            if depth[m] == u32::MAX {
+                depth[m] = d;
+                dsum[m] = s;
+                queue.push(m as u32);
+            } else if depth[m] == d && s < dsum[m] {
+                dsum[m] = s;
+            }
+        };
+        for k in t.out(n) {
+            enter(k, 1, trans[k].distance, &mut found);
+            relax(t.to_node[k] as usize, 1, trans[k].distance, &mut depth, &mut dsum, &mut queue);
+        }
+        let mut head = 0;
+        while head < queue.len() {
+            let m = queue[head] as usize;
+            head += 1;
+            let (d, s) = (depth[m], dsum[m]);
+            if t.succ[m] {
+                relax(m + 1, d + 1, s, &mut depth, &mut dsum, &mut queue);
+            }
+            for k in t.out(m) {
+                let sd = s + trans[k].distance;
+                enter(k, d + 1, sd, &mut found);
+                relax(t.to_node[k] as usize, d + 1, sd, &mut depth, &mut dsum, &mut queue);
+            }
+        }
+        visits += queue.len() + 1;
+        for &m in &queue {
+            depth[m as usize] = u32::MAX;
+        }
+        for v in &mut per_b {
+            v.clear();
+        }
+        for a in &found {
+            found_at[t.to_node[a.edge as usize] as usize] = u32::MAX;
+            // A clip labelled with a behaviour index past the list can never be a target.
+            if let Some(v) = per_b.get_mut(t.to_behaviour[a.edge as usize] as usize) {
+                v.push(*a);
+            }
+        }
+        for (b, v) in per_b.iter_mut().enumerate() {
+            // By length; ties keep the BFS order (stable).
+            v.sort_by_key(|a| a.l);
+            t.prof.extend_from_slice(v);
+            t.prof_start[k_at + b + 1] = t.prof.len() as u32;
+        }
+        t.profiled[n] = true;
+    }
+    t.prof.shrink_to_fit();
 }
 
 /// [`SearchConfig`](super::SearchConfig)'s time-scaling functions tabulated for one pair of

@@ -268,3 +268,98 @@ fn plan_round_trips_through_serde() {
     let cost = planner.evaluate_whole_body(&gs, 0, 2, 1, &SearchConfig::default()).unwrap();
     assert_eq!(cost, p.cost());
 }
+
+/// The cost of the planner `planner` on one request, compared with the reference.
+fn agree_with(
+    planner: &mut Planner,
+    gs: &GraphSet,
+    cursors: &[(usize, u32)],
+    target: usize,
+    c: &SearchConfig,
+) -> Result<(), String> {
+    let mut out = TransitionPlan::default();
+    let fast = planner.plan_into(gs, cursors, target, c, &mut out);
+    let slow = plan_reference(gs, cursors, target, c);
+    match (fast, slow) {
+        (Ok(f), Ok(s)) => {
+            out.check(gs, c).map_err(|e| format!("{cursors:?} → {target}: invalid plan: {e}\n{out:#?}"))?;
+            if (f.time, f.response, f.total_wait) != (s.time, s.response, s.total_wait)
+                || (f.distance - s.distance).abs() > 1e-4
+            {
+                return Err(format!("{cursors:?} → {target}: fast {f:?} reference {s:?}"));
+            }
+            Ok(())
+        }
+        (Err(SearchError::Unreachable { .. }), Err(SearchError::Unreachable { .. })) => Ok(()),
+        (f, s) => Err(format!("{cursors:?} → {target}: fast {f:?} reference {s:?}")),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 120, ..ProptestConfig::default() })]
+
+    /// The on-the-fly BFS path (taken by departures past the arrival-profile budget) agrees
+    /// with the reference too, and so does one planner reused across every request of a set
+    /// (tables and scratch kept between requests).
+    #[test]
+    fn bfs_path_and_reused_planner_match_reference(
+        gs in arb_set(),
+        window in 0u32..8,
+        horizon in 4u32..40,
+        max_rate in prop_oneof![Just(1.0f32), Just(1.5f32)],
+        stay in any::<bool>(),
+    ) {
+        let c = SearchConfig { time_window: window, horizon, min_rate: 0.5, max_rate, allow_stay: stay };
+        let parts = gs.graphs.len();
+        let mut no_profiles = Planner::without_profiles(&gs);
+        let mut reused = Planner::new(&gs);
+        for (clip, info) in gs.clips.iter().enumerate() {
+            for f in 0..info.frames {
+                for target in 0..gs.behaviours.len() {
+                    let cursors = vec![(clip, f); parts];
+                    if !gs.graphs.iter().all(|g| g.contains(clip, f)) {
+                        continue;
+                    }
+                    let r = agree_with(&mut no_profiles, &gs, &cursors, target, &c);
+                    prop_assert!(r.is_ok(), "no profiles: {}", r.unwrap_err());
+                    let r = agree_with(&mut reused, &gs, &cursors, target, &c);
+                    prop_assert!(r.is_ok(), "reused: {}", r.unwrap_err());
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn unreachable_behaviour_is_answered_without_search_and_agrees() {
+    // Part 1 has no transition into behaviour 1 at all; part 0 has one. Behaviour 2 has no
+    // clip. Behaviour 1 from clip 0 frame 0 for part 0 alone: reachable, but only beyond a
+    // short horizon (wait 9, jump at frame 9).
+    let edges = vec![vec![(0, 9, 1, 3)], vec![(0, 2, 2, 5)]];
+    let gs = graph_set(&[(0, 20), (1, 20), (0, 20)], 3, &edges);
+    let c = SearchConfig::default();
+    for (cursors, target) in [(vec![(0, 0), (0, 0)], 1), (vec![(0, 0), (2, 4)], 1), (vec![(0, 0), (0, 0)], 2)]
+    {
+        for planner in [Planner::new(&gs), Planner::without_profiles(&gs)] {
+            let mut planner = planner;
+            let mut out = TransitionPlan::default();
+            let fast = planner.plan_into(&gs, &cursors, target, &c, &mut out);
+            assert!(matches!(fast, Err(SearchError::Unreachable { .. })), "{cursors:?} → {target}: {fast:?}");
+            assert!(matches!(
+                plan_reference(&gs, &cursors, target, &c),
+                Err(SearchError::Unreachable { .. })
+            ));
+        }
+    }
+    // One part: reachable at T = 10 with the default horizon, not within 9 frames.
+    let one = graph_set(&[(0, 20), (1, 20)], 2, &[vec![(0, 9, 1, 3)]]);
+    let p = plan(&one, &[(0, 0)], 1, &c).unwrap();
+    assert_eq!((p.time, p.response), (10, 9));
+    for h in [9, 10] {
+        let short = SearchConfig { horizon: h, ..c };
+        let fast = plan(&one, &[(0, 0)], 1, &short).map(|p| p.time);
+        let slow = plan_reference(&one, &[(0, 0)], 1, &short).map(|p| p.time);
+        assert_eq!(fast.is_ok(), slow.is_ok(), "horizon {h}");
+        assert_eq!(fast.is_ok(), h >= 10, "horizon {h}");
+    }
+}
