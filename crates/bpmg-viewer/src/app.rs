@@ -24,8 +24,10 @@ pub struct Config {
     pub data_dir: Option<PathBuf>,
     /// Requests at simulated times: (behaviour name, time in seconds).
     pub script: Vec<(String, f64)>,
-    /// Initial threshold.
-    pub threshold: f32,
+    /// Initial threshold; `None` picks it from the data: the lowest at which both methods'
+    /// graphs connect every behaviour (SMG connects last), so either character can reach any
+    /// behaviour and the difference the user sees is how fast each reacts.
+    pub threshold: Option<f32>,
     /// Initial view mode.
     pub mode: ViewMode,
 }
@@ -35,7 +37,7 @@ impl Default for Config {
         Self {
             data_dir: Some(crate::data::default_data_dir()),
             script: Vec::new(),
-            threshold: crate::state::DEFAULT_THRESHOLD,
+            threshold: None,
             mode: ViewMode::Bpmg,
         }
     }
@@ -148,7 +150,11 @@ impl ViewerApp {
             Some(dir) => Source::Dir(dir),
             None => Source::Demo,
         };
-        let state = ViewState { mode: config.mode, threshold: config.threshold, ..ViewState::default() };
+        let state = ViewState {
+            mode: config.mode,
+            threshold: config.threshold.unwrap_or(crate::state::DEFAULT_THRESHOLD),
+            ..ViewState::default()
+        };
         Self {
             job: Some(Job::start(source, config.threshold)),
             state,
@@ -212,6 +218,7 @@ impl ViewerApp {
                     self.errors.push(format!("warning: {w}"));
                 }
                 let drivers = built.drivers;
+                self.state.threshold = built.threshold;
                 let root = built.data.set.skeleton().root();
                 let sim = Sim::new(vec![drivers.make(Method::Smg), drivers.make(Method::Bpmg)], root);
                 self.world = Some(World {
@@ -242,7 +249,7 @@ impl ViewerApp {
     /// Rebuilds the graphs at the slider's threshold in the background.
     pub fn rebuild(&mut self) {
         let Some(world) = &self.world else { return };
-        self.job = Some(Job::start(Source::Loaded(world.data.clone()), self.state.threshold));
+        self.job = Some(Job::start(Source::Loaded(world.data.clone()), Some(self.state.threshold)));
     }
 
     /// Behaviour names in key order (key 1 is the first).

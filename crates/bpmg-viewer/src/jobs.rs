@@ -6,6 +6,7 @@ use std::sync::{Arc, Mutex, mpsc};
 
 use crate::data::{self, Data};
 use crate::sim::drivers::Drivers;
+use crate::state::DEFAULT_THRESHOLD;
 
 /// What a job needs: a folder to load (or the built-in demo), or data already loaded.
 #[derive(Clone, Debug)]
@@ -60,15 +61,15 @@ impl Progress {
 pub struct Job {
     /// Shared progress.
     pub progress: Arc<Progress>,
-    /// The threshold being built.
-    pub threshold: f32,
+    /// The threshold being built (`None`: chosen from the data).
+    pub threshold: Option<f32>,
     result: mpsc::Receiver<Result<Built, String>>,
 }
 
 impl Job {
     /// Starts loading/building on a new thread.
     #[must_use]
-    pub fn start(source: Source, threshold: f32) -> Self {
+    pub fn start(source: Source, threshold: Option<f32>) -> Self {
         let progress = Arc::new(Progress::default());
         let (send, result) = mpsc::channel();
         let p = progress.clone();
@@ -96,7 +97,7 @@ impl Job {
     }
 }
 
-fn run(source: Source, threshold: f32, progress: &Progress) -> Result<Built, String> {
+fn run(source: Source, threshold: Option<f32>, progress: &Progress) -> Result<Built, String> {
     let data = match source {
         Source::Dir(dir) => {
             progress.set(0.0, &format!("loading {}", dir.display()));
@@ -109,8 +110,28 @@ fn run(source: Source, threshold: f32, progress: &Progress) -> Result<Built, Str
         }),
         Source::Loaded(data) => data,
     };
+    let threshold = match threshold {
+        Some(t) => t,
+        None => {
+            progress.set(0.05, "choosing the threshold");
+            connecting_threshold(&data.set)
+        }
+    };
     progress.set(0.1, "building graphs");
     let drivers = Drivers::build(data.clone(), threshold, &|f, stage| progress.set(0.1 + 0.9 * f, stage))?;
     progress.set(1.0, "done");
     Ok(Built { data, drivers, threshold })
+}
+
+/// The lowest threshold at which the whole-body (SMG) graph connects every behaviour — BPMG's
+/// part graphs, which also take the whole-body candidates, connect by then too. Falls back to
+/// [`DEFAULT_THRESHOLD`] when none up to 1.0 does.
+fn connecting_threshold(set: &bpmg_core::MotionSet) -> f32 {
+    use bpmg_core::graph::auto::{ThresholdRange, build_connected};
+    let config = bpmg_core::BuildConfig::default();
+    let whole = bpmg_core::Segmentation::whole_body(set.skeleton());
+    match build_connected(set, &whole, &config, ThresholdRange::default()) {
+        Ok(Some(graphs)) => graphs.config.threshold,
+        Ok(None) | Err(_) => DEFAULT_THRESHOLD,
+    }
 }

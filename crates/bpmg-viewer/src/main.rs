@@ -33,9 +33,10 @@ struct Args {
     /// View mode at start: smg, bpmg or side.
     #[arg(long, default_value = "bpmg")]
     mode: String,
-    /// Graph threshold at start, fraction of rest height.
-    #[arg(long, default_value_t = bpmg_viewer::state::DEFAULT_THRESHOLD)]
-    threshold: f32,
+    /// Graph threshold at start, fraction of rest height. Default: the lowest at which both
+    /// methods connect every behaviour of the data.
+    #[arg(long)]
+    threshold: Option<f32>,
 }
 
 fn parse_size(text: &str) -> Result<[u32; 2]> {
@@ -65,7 +66,7 @@ fn main() -> Result<()> {
         "side" | "side-by-side" => ViewMode::SideBySide,
         other => bail!("--mode `{other}`: expected smg, bpmg or side"),
     };
-    if !(args.threshold.is_finite() && args.threshold > 0.0) {
+    if args.threshold.is_some_and(|t| !(t.is_finite() && t > 0.0)) {
         bail!("--threshold must be a positive number");
     }
     let config = Config {

@@ -35,9 +35,8 @@ impl ViewMode {
     }
 }
 
-/// The viewer's starting threshold (fraction of rest height). Higher than the library's
-/// default so that every behaviour of the bundled locomotion set is reachable by BPMG and the
-/// difference to SMG shows at once; the slider and `--threshold` change it.
+/// The slider's threshold (fraction of rest height) until the first build reports the one it
+/// chose from the data, and the fallback when no threshold up to 1.0 connects every behaviour.
 pub const DEFAULT_THRESHOLD: f32 = 0.25;
 
 /// Playback speeds `+`/`-` step through.

@@ -158,7 +158,10 @@ fn side_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
         let (fraction, stage) = job.progress.get();
         ui.horizontal(|ui| {
             ui.spinner();
-            ui.label(format!("building at {:.3}: {stage}", job.threshold));
+            match job.threshold {
+                Some(t) => ui.label(format!("building at {t:.3}: {stage}")),
+                None => ui.label(format!("building: {stage}")),
+            };
         });
         ui.add(egui::ProgressBar::new(fraction).show_percentage());
     } else if let Some(world) = &app.world {
