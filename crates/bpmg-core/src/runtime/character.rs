@@ -98,8 +98,55 @@ struct Shared {
     /// Per node (whole-body state): the loop plan into the node's own behaviour, for nodes
     /// within the loop margin of a run end.
     loops: Vec<Option<TransitionPlan>>,
-    joint_part: Vec<u16>,
     root_part: usize,
+    /// Per part: its joints, in skeleton order.
+    part_joints: Vec<Vec<u32>>,
+    /// Per joint: its parent, or `NO_PARENT` (placed by the character's ground transform).
+    parents: Vec<u32>,
+}
+
+const NO_PARENT: u32 = u32::MAX;
+
+/// Where one part's cursor samples its clip this tick: the two frames around the cursor and the
+/// weight between them (see `sample_rotation`), and the same for its crossfade source.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct PartSample {
+    clip: u32,
+    frames: Bracket,
+    /// The crossfade source and the target's weight, when blending.
+    fade: Option<(u32, Bracket, f32)>,
+}
+
+/// Two neighbouring frames (`f0`, `f1 = f0 + 1` or `f0` at the end) and the weight of `f1`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Bracket {
+    f0: usize,
+    f1: usize,
+    t: f32,
+}
+
+impl Bracket {
+    /// The bracket of a continuous frame position in a clip (clamped; NaN and infinities
+    /// sample frame 0), exactly as `sample_rotation` computes it.
+    #[inline]
+    fn of(clip: &Clip, frame: f32) -> Self {
+        let last = clip.frames() - 1;
+        let f = if frame.is_finite() { frame.clamp(0.0, last as f32) } else { 0.0 };
+        let f0 = f as usize;
+        let f1 = (f0 + 1).min(last);
+        Self { f0, f1, t: f - f0 as f32 }
+    }
+
+    /// Joint `joint`'s rotation at this bracket of `clip` (normalised lerp; see
+    /// `sample_rotation`).
+    #[inline]
+    fn rotation(&self, clip: &Clip, joint: usize) -> Quat {
+        let a = clip.rotations(self.f0)[joint];
+        if self.f1 == self.f0 {
+            return a;
+        }
+        a.lerp(clip.rotations(self.f1)[joint], self.t)
+    }
 }
 
 /// A character driven by a graph set. Caller-owned; `Send + Sync`; cloning shares the graphs,
@@ -125,6 +172,8 @@ pub struct Character {
     model: Vec<Affine3A>,
     events: Vec<Event>,
     search_cursors: Vec<(usize, u32)>,
+    /// Per part: where its cursor samples this tick (scratch of `pose`).
+    samples: Vec<PartSample>,
 }
 
 const _: () = {
@@ -197,8 +246,14 @@ impl Character {
         let run_end: Vec<Vec<u32>> = graphs.graphs.iter().map(crate::search::run_ends).collect();
         let n = motion.skeleton().len();
         let seg = &graphs.segmentation;
-        let joint_part = (0..n).map(|j| seg.part_of(j) as u16).collect();
+        let joint_part: Vec<u16> = (0..n).map(|j| seg.part_of(j) as u16).collect();
         let root_part = seg.part_of(motion.skeleton().root());
+        let mut part_joints = vec![Vec::new(); seg.len()];
+        for (j, &p) in joint_part.iter().enumerate() {
+            part_joints[p as usize].push(j as u32);
+        }
+        let parents =
+            motion.skeleton().joints().iter().map(|j| j.parent.map_or(NO_PARENT, |p| p as u32)).collect();
         let remaining = |c: usize, f: u32| -> Option<u32> {
             let g0 = &graphs.graphs[0];
             if !graphs.graphs.iter().all(|g| g.contains(c, f)) {
@@ -234,7 +289,8 @@ impl Character {
             .ok_or_else(|| CharacterError::NoStart { behaviour: start_behaviour.to_owned() })?;
         let parts = graphs.graphs.len();
         let fps = graphs.config.fps;
-        let shared = Arc::new(Shared { run_end, loops, joint_part, root_part });
+        let shared = Arc::new(Shared { run_end, loops, root_part, part_joints, parents });
+        let rest_offsets: Vec<Vec3> = motion.skeleton().joints().iter().map(|j| j.offset).collect();
         let mut ch = Self {
             graphs,
             motion,
@@ -257,10 +313,12 @@ impl Character {
             ground: Ground::IDENTITY,
             fps,
             local_rotations: vec![Quat::IDENTITY; n],
-            local_translations: vec![Vec3::ZERO; n],
+            // Rest offsets; `pose` rewrites only the motion root's.
+            local_translations: rest_offsets,
             model: vec![Affine3A::IDENTITY; n],
             events: Vec::with_capacity(16),
             search_cursors: Vec::with_capacity(parts),
+            samples: vec![PartSample::default(); parts],
         };
         ch.pose();
         Ok(ch)
@@ -584,24 +642,49 @@ impl Character {
     }
 
     /// Samples every joint from its part's cursor, crossfades, and runs forward kinematics.
+    /// The frame brackets and crossfade weight are found once per part, then each part's own
+    /// joints are sampled; the arithmetic per joint is that of `sample_rotation` and
+    /// [`slerp_short`], so poses do not depend on how the work is grouped.
     fn pose(&mut self) {
         let motion = &*self.motion;
-        let skeleton = motion.skeleton();
         let clips = motion.clips();
-        let root = skeleton.root();
+        let root = motion.skeleton().root();
         let shared = &*self.shared;
-        for (j, joint) in skeleton.joints().iter().enumerate() {
-            let cur = &self.cursors[shared.joint_part[j] as usize];
-            let mut q = sample_rotation(&clips[cur.clip as usize], cur.frame, j);
-            if let Some(f) = &cur.fade {
-                let mut qs = sample_rotation(&clips[f.src_clip as usize], f.src_frame, j);
-                if j == root {
-                    qs = Quat::from_rotation_y(f.src_ground.yaw - self.ground.yaw) * qs;
+        for (s, cur) in self.samples.iter_mut().zip(&self.cursors) {
+            let clip = &clips[cur.clip as usize];
+            *s = PartSample {
+                clip: cur.clip,
+                frames: Bracket::of(clip, cur.frame),
+                fade: cur
+                    .fade
+                    .as_ref()
+                    .map(|f| (f.src_clip, Bracket::of(&clips[f.src_clip as usize], f.src_frame), f.weight())),
+            };
+        }
+        for (s, joints) in self.samples.iter().zip(&shared.part_joints) {
+            let clip = &clips[s.clip as usize];
+            match s.fade {
+                None => {
+                    for &j in joints {
+                        let j = j as usize;
+                        self.local_rotations[j] = s.frames.rotation(clip, j);
+                    }
                 }
-                q = slerp_short(qs, q, f.weight());
+                Some((src_clip, src, w)) => {
+                    let src_clip = &clips[src_clip as usize];
+                    for &j in joints {
+                        let j = j as usize;
+                        let q = s.frames.rotation(clip, j);
+                        let mut qs = src.rotation(src_clip, j);
+                        if j == root
+                            && let Some(f) = &self.cursors[shared.root_part].fade
+                        {
+                            qs = Quat::from_rotation_y(f.src_ground.yaw - self.ground.yaw) * qs;
+                        }
+                        self.local_rotations[j] = slerp_short(qs, q, w);
+                    }
+                }
             }
-            self.local_rotations[j] = q;
-            self.local_translations[j] = joint.offset;
         }
         let cur = &self.cursors[shared.root_part];
         let mut pos = clips[cur.clip as usize].sample_root_translation(cur.frame);
@@ -612,13 +695,16 @@ impl Character {
         }
         self.local_translations[root] = pos;
         let world = Affine3A::from_rotation_translation(self.ground.rotation(), self.ground.offset);
-        for (j, joint) in skeleton.joints().iter().enumerate() {
+        let n = self.model.len().min(self.local_rotations.len()).min(shared.parents.len());
+        for j in 0..n {
             let local =
                 Affine3A::from_rotation_translation(self.local_rotations[j], self.local_translations[j]);
-            self.model[j] = match joint.parent {
-                Some(parent) => self.model[parent] * local,
-                None => world * local,
+            // Parents come before their children (skeleton order), so theirs is already done.
+            let parent = match shared.parents[j] {
+                NO_PARENT => world,
+                p => self.model[p as usize],
             };
+            self.model[j] = parent * local;
         }
     }
 
@@ -720,10 +806,11 @@ fn copy_plan(dst: &mut TransitionPlan, src: &TransitionPlan) {
     }
 }
 
-/// A joint's local rotation at a continuous frame (clamped), interpolated between the two
+/// The reference sampler that [`Bracket`] computes in two steps (per part, then per joint): a
+/// joint's local rotation at a continuous frame (clamped), interpolated between the two
 /// neighbouring frames (normalised lerp along the shorter arc: adjacent frames are close, so it
 /// matches slerp to well under a thousandth of a radian and costs a third).
-#[inline]
+#[cfg(test)]
 fn sample_rotation(clip: &Clip, frame: f32, joint: usize) -> Quat {
     let last = clip.frames() - 1;
     let f = if frame.is_finite() { frame.clamp(0.0, last as f32) } else { 0.0 };
@@ -734,4 +821,40 @@ fn sample_rotation(clip: &Clip, frame: f32, joint: usize) -> Quat {
         return a;
     }
     a.lerp(clip.rotations(f1)[joint], f - f0 as f32)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bracket_sampling_matches_the_reference_sampler() {
+        let (frames, joints) = (7usize, 3usize);
+        let rotations: Vec<Quat> = (0..frames * joints)
+            .map(|k| Quat::from_euler(glam::EulerRot::YXZ, 0.3 * k as f32, 0.1 * k as f32, -0.2 * k as f32))
+            .collect();
+        let clip = Clip::new("c", "walk", 60.0, joints, vec![Vec3::ZERO; frames], rotations, vec![]).unwrap();
+        let positions = [
+            -3.0,
+            -0.0,
+            0.0,
+            0.25,
+            1.0,
+            2.5,
+            5.999,
+            6.0,
+            6.5,
+            100.0,
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+        ];
+        for frame in positions {
+            let b = Bracket::of(&clip, frame);
+            for j in 0..joints {
+                // Bit for bit: poses must not change with how sampling is grouped.
+                assert_eq!(b.rotation(&clip, j), sample_rotation(&clip, frame, j), "frame {frame} joint {j}");
+            }
+        }
+    }
 }

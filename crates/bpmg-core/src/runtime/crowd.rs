@@ -4,6 +4,15 @@ use rayon::prelude::*;
 
 use super::Character;
 
+/// Fewest characters ticked per rayon task: a tick takes about a microsecond, so smaller tasks
+/// would cost more in scheduling than they save; a crowd this small ticks on the calling thread.
+pub(crate) const CHUNK_MIN: usize = 16;
+
+/// Characters per task: a few tasks per thread (for load balance), at least [`CHUNK_MIN`].
+fn chunk_len(n: usize) -> usize {
+    n.div_ceil(4 * rayon::current_num_threads().max(1)).max(CHUNK_MIN)
+}
+
 /// A group of characters ticked together on the rayon thread pool. Each character is
 /// independent; their events are read per character after the tick.
 #[derive(Debug, Default)]
@@ -19,10 +28,20 @@ impl Crowd {
         Self { characters }
     }
 
-    /// Ticks every character by `dt_s` in parallel.
+    /// Ticks every character by `dt_s` in parallel (small crowds on the calling thread, larger
+    /// ones in chunks of 16 or more characters per task).
     pub fn tick(&mut self, dt_s: f32) {
-        self.characters.par_iter_mut().for_each(|c| {
-            c.tick(dt_s);
+        if self.characters.len() <= CHUNK_MIN {
+            for c in &mut self.characters {
+                c.tick(dt_s);
+            }
+            return;
+        }
+        let chunk = chunk_len(self.characters.len());
+        self.characters.par_chunks_mut(chunk).for_each(|cs| {
+            for c in cs {
+                c.tick(dt_s);
+            }
         });
     }
 
@@ -32,8 +51,17 @@ impl Crowd {
     /// If `dt_s.len() != self.characters.len()`.
     pub fn tick_each(&mut self, dt_s: &[f32]) {
         assert_eq!(dt_s.len(), self.characters.len(), "one dt per character");
-        self.characters.par_iter_mut().zip(dt_s.par_iter()).for_each(|(c, &dt)| {
-            c.tick(dt);
+        if self.characters.len() <= CHUNK_MIN {
+            for (c, &dt) in self.characters.iter_mut().zip(dt_s) {
+                c.tick(dt);
+            }
+            return;
+        }
+        let chunk = chunk_len(self.characters.len());
+        self.characters.par_chunks_mut(chunk).zip(dt_s.par_chunks(chunk)).for_each(|(cs, dts)| {
+            for (c, &dt) in cs.iter_mut().zip(dts) {
+                c.tick(dt);
+            }
         });
     }
 }

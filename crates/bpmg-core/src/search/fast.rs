@@ -619,7 +619,30 @@ impl Planner {
         if parts > 64 {
             return;
         }
-        for s in 0..frames {
+        // Sync frames where every part has a candidate: from the latest of the parts' first end
+        // frames (or staying frame) to the earliest of their last end frames plus the window (or
+        // the end of the staying run).
+        let (mut s_lo, mut s_hi) = (0u32, frames.saturating_sub(1));
+        for p in 0..parts {
+            let g = &graphs.graphs[p];
+            let b = &self.bucket[p];
+            let (lo, hi) =
+                (b[g.node(c as usize, 0)] as usize, b[g.node(c as usize, frames - 1) + 1] as usize);
+            let mut range: Option<(u32, u32)> =
+                (lo < hi).then(|| (self.opts[p][lo].j, self.opts[p][hi - 1].j.saturating_add(wt)));
+            if let Some((sc, f)) = self.stay[p]
+                && sc == c
+            {
+                let end = self.tables.parts[p].run_end[g.node(c as usize, f)];
+                range = Some(range.map_or((f, end), |(a, z)| (a.min(f), z.max(end))));
+            }
+            let Some((a, z)) = range else {
+                return;
+            };
+            s_lo = s_lo.max(a);
+            s_hi = s_hi.min(z);
+        }
+        for s in s_lo..=s_hi {
             // Per part: the candidate options (j within the window below s, run reaching s) and
             // the lower bound of T over them.
             let mut lb_all = 0u32;
