@@ -234,14 +234,8 @@ impl GraphSet {
             return bad(format!("{} graphs for {} parts", self.graphs.len(), self.segmentation.len()));
         }
         for g in &self.graphs {
-            if g.clip_count() != self.clips.len() {
-                return bad(format!(
-                    "part `{}` has {} clips, the set {}",
-                    g.part,
-                    g.clip_count(),
-                    self.clips.len()
-                ));
-            }
+            // The graph's own checks first: `clip_count` subtracts one from the length of the
+            // clip offsets, which a crafted file may leave empty (found by fuzzing).
             if let Err(what) = g.check_shape(&self.clips) {
                 return bad(format!("part `{}`: {what}", g.part));
             }

@@ -1,0 +1,30 @@
+//! The `bpmg synth --script` parser on arbitrary text: requests or an error, never a panic.
+//! Accepted requests have non-empty names without whitespace and finite, non-negative,
+//! non-decreasing times; error positions lie inside the text.
+
+#![no_main]
+
+use bpmg_core::runtime::{ScriptError, parse_script};
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    match parse_script(text) {
+        Ok(requests) => {
+            let mut last = 0.0_f32;
+            for (name, time) in &requests {
+                assert!(!name.is_empty() && !name.contains(char::is_whitespace), "name {name:?}");
+                assert!(time.is_finite() && *time >= last, "time {time} after {last}");
+                last = *time;
+            }
+        }
+        Err(
+            ScriptError::Malformed { position, .. }
+            | ScriptError::BadTime { position, .. }
+            | ScriptError::OutOfOrder { position, .. },
+        ) => assert!(position <= text.len(), "position {position} in {} bytes", text.len()),
+        Err(ScriptError::Empty) => {}
+    }
+});
