@@ -6,7 +6,8 @@
 //! cargo run --release -p bpmg-core --example profile_search [STRIDE]
 //! ```
 //!
-//! The graphs are built once and cached in the system's temp folder.
+//! The graphs are built once and cached in the system's temp folder. With `BPMG_SLOW` set,
+//! every request slower than 500 µs is listed on stderr.
 
 use std::path::Path;
 use std::time::Instant;

@@ -17,6 +17,7 @@ mod blend;
 mod character;
 mod crowd;
 mod cursor;
+mod sample;
 mod script;
 
 pub use character::{Character, CharacterConfig, CharacterError, PlanSummary, RequestError};

@@ -1,5 +1,7 @@
-//! The fast search: per part and departure frame one breadth-first search over the unit-cost
-//! graph (bounded by the horizon), giving every way into the target clips; then, per target clip,
+//! The fast search: per part and departure frame every shortest way into the target clips
+//! (read from the precomputed arrival profile of the departure node, or found by a breadth-first
+//! search pruned by the reach table), only for departures that the reach bounds and the time
+//! window leave possible; then, per target clip,
 //! a sweep over the synchronisation frame `s` and the earliest departure of the window, with the
 //! feasible transition times of each part kept in a bit set.
 
@@ -792,21 +794,4 @@ impl Planner {
             std::mem::swap(&mut self.best_choice, &mut self.choice);
         }
     }
-}
-
-/// Per node: the last frame of the successor run it lies on (its own frame when it has no
-/// successor or is outside the component).
-pub(crate) fn run_ends(g: &PartGraph) -> Vec<u32> {
-    let mut out = vec![0u32; g.node_count()];
-    for c in 0..g.clip_count() {
-        let frames = g.clip_frames(c);
-        let mut end = frames.saturating_sub(1);
-        for f in (0..frames).rev() {
-            if !g.has_successor(c, f) {
-                end = f;
-            }
-            out[g.node(c, f)] = end;
-        }
-    }
-    out
 }

@@ -38,8 +38,12 @@
 //!
 //! SMG is the same search on a one-part [`GraphSet`].
 //!
-//! Two implementations: [`Planner`] (fast: one breadth-first search per departure frame and
-//! part, then a sweep over synchronisation frames with bit sets of feasible `T`) and
+//! Two implementations: [`Planner`] (fast: per graph set it precomputes, per part and
+//! behaviour, every node's fewest edges into the behaviour (a reverse BFS, which bounds `T`
+//! from below, answers unreachable requests at once and prunes departures) and, within a memory
+//! budget, every departure node's arrival profile (its shortest way into each entry; past the
+//! budget a pruned BFS per departure frame takes its place); then a sweep over synchronisation
+//! frames with bit sets of feasible `T`, deepening the horizon from the lower bound) and
 //! [`reference::plan_reference`] (exhaustive: exact-length dynamic programming for the paths and
 //! a brute-force product over the parts' options). Tests check that they agree.
 
@@ -52,7 +56,7 @@ use serde::{Deserialize, Serialize};
 use crate::graph::{GraphSet, Transition};
 
 pub use fast::Planner;
-pub(crate) use fast::run_ends;
+pub(crate) use tables::run_ends;
 
 /// The largest [`SearchConfig::horizon`] accepted (the fast search keeps feasible times in a
 /// fixed bit set).

@@ -206,7 +206,7 @@ fn part_tables(g: &PartGraph, behaviour_of: &[u32], behaviours: usize, budget: (
         to_node,
         from_node,
         to_behaviour,
-        run_end: super::run_ends(g),
+        run_end: run_ends(g),
         reach,
         behaviours,
         prof_start: Vec::new(),
@@ -380,4 +380,21 @@ impl Scale {
     pub(crate) fn max_length_after(&self, horizon: u32, w: u32) -> u32 {
         self.len_for_budget.get(horizon.saturating_sub(w) as usize).copied().unwrap_or(0)
     }
+}
+
+/// Per node: the last frame of the successor run it lies on (its own frame when it has no
+/// successor or is outside the component).
+pub(crate) fn run_ends(g: &PartGraph) -> Vec<u32> {
+    let mut out = vec![0u32; g.node_count()];
+    for c in 0..g.clip_count() {
+        let frames = g.clip_frames(c);
+        let mut end = frames.saturating_sub(1);
+        for f in (0..frames).rev() {
+            if !g.has_successor(c, f) {
+                end = f;
+            }
+            out[g.node(c, f)] = end;
+        }
+    }
+    out
 }
