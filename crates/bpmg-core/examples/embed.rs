@@ -5,30 +5,36 @@
 //! cargo run --release -p bpmg-core --example embed [DATA_DIR]
 //! ```
 //!
-//! DATA_DIR defaults to the shared CMU clips (or `assets/locomotion`).
+//! DATA_DIR defaults to the embedded `assets/locomotion` (try `../shared/mocap/cmu`).
 
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use bpmg_core::graph::auto::{ThresholdRange, build_connected};
 use bpmg_core::graph::build;
 use bpmg_core::runtime::{Character, CharacterConfig, Crowd, Event};
 use bpmg_core::{BuildConfig, MotionSet, Segmentation};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let dir = std::env::args()
-        .nth(1)
-        .map(PathBuf::from)
-        .or_else(bpmg_core::testing::cmu_dir)
-        .unwrap_or_else(|| PathBuf::from("assets/locomotion"));
+    let dir = std::env::args().nth(1).map_or_else(
+        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/locomotion"),
+        PathBuf::from,
+    );
 
     // 1. Load every BVH/glTF file of the folder and resample to the graphs' 60 fps.
     let motion = MotionSet::load_dir(&dir)?.set.resampled(60.0);
 
     // 2. Build one graph per body part (offline work: save it with `GraphSet::save_file` and
-    //    load it at start-up in a shipped game).
+    //    load it at start-up in a shipped game). The threshold is a fraction of rest height;
+    //    `build_connected` picks the lowest one at which every behaviour is reachable.
     let parts = Segmentation::paper(motion.skeleton())?;
-    let config = BuildConfig { threshold: 0.105, ..BuildConfig::default() };
-    let graphs = Arc::new(build(&motion, &parts, &config, &|_| {})?);
+    let config = BuildConfig::default();
+    let graphs = match build_connected(&motion, &parts, &config, ThresholdRange::default())? {
+        Some(graphs) => graphs,
+        None => build(&motion, &parts, &config, &|_| {})?,
+    };
+    println!("threshold {:.3}", graphs.config.threshold);
+    let graphs = Arc::new(graphs);
     let motion = Arc::new(motion);
     println!("behaviours: {}", graphs.behaviours.join(", "));
 

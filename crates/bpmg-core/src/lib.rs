@@ -20,22 +20,24 @@
 //!
 //! ```no_run
 //! use std::sync::Arc;
-//! use bpmg_core::graph::build;
+//! use bpmg_core::graph::auto::{ThresholdRange, build_connected};
 //! use bpmg_core::runtime::{Character, CharacterConfig, Event};
 //! use bpmg_core::{BuildConfig, MotionSet, Segmentation};
 //!
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! let motion = MotionSet::load_dir("assets/locomotion".as_ref())?.set.resampled(60.0);
 //! let parts = Segmentation::paper(motion.skeleton())?;
-//! let graphs = Arc::new(build(&motion, &parts, &BuildConfig::default(), &|_| {})?);
+//! // The lowest threshold (fraction of rest height) at which every behaviour is reachable.
+//! let graphs = build_connected(&motion, &parts, &BuildConfig::default(), ThresholdRange::default())?
+//!     .ok_or("no threshold connects every behaviour")?;
+//! let graphs = Arc::new(graphs);
 //! let mut hero = Character::new(graphs, Arc::new(motion), CharacterConfig::default(), "walk")?;
 //! let plan = hero.request("run")?; // response and transition time, in frames
 //! println!("running in {} frames", plan.time);
 //! for dt in [1.0 / 60.0, 1.0 / 144.0, 1.0 / 30.0] {
-//!     for event in hero.tick(dt) {
-//!         if let Event::Arrived { .. } = event {
-//!             println!("now {}", hero.behaviour());
-//!         }
+//!     let arrived = hero.tick(dt).iter().any(|e| matches!(e, Event::Arrived { .. }));
+//!     if arrived {
+//!         println!("now {}", hero.behaviour());
 //!     }
 //!     let joints: &[glam::Affine3A] = hero.model_transforms(); // world space, one per joint
 //!     let _ = joints;
