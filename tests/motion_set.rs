@@ -70,7 +70,8 @@ fn manifest_errors_name_file_and_line() {
     let Some(cmu) = testing::cmu_dir() else { return };
     let dir = scratch("bad-manifest");
     copy(&cmu.join("walk.bvh"), &dir, "walk.bvh");
-    std::fs::write(dir.join("behaviours.toml"), "order = [\"walk\"]\n[clips]\n\"missing.bvh\" = \"run\"\n").unwrap();
+    std::fs::write(dir.join("behaviours.toml"), "order = [\"walk\"]\n[clips]\n\"missing.bvh\" = \"run\"\n")
+        .unwrap();
     match MotionSet::load_dir(&dir) {
         Err(LoadError::Manifest { line, message, .. }) => {
             assert_eq!(line, 3);
@@ -90,7 +91,11 @@ fn other_topology_is_an_error_naming_both_files_and_the_joint() {
     let Some(cmu) = testing::cmu_dir() else { return };
     let dir = scratch("topology");
     copy(&cmu.join("walk.bvh"), &dir, "a_walk.bvh");
-    let text = std::fs::read_to_string(cmu.join("run.bvh")).unwrap().replacen("JOINT LeftFoot", "JOINT LeftAnkle", 1);
+    let text = std::fs::read_to_string(cmu.join("run.bvh")).unwrap().replacen(
+        "JOINT LeftFoot",
+        "JOINT LeftAnkle",
+        1,
+    );
     std::fs::write(dir.join("b_run.bvh"), text).unwrap();
     let err = MotionSet::load_dir(&dir).expect_err("different joint names");
     let msg = err.to_string();
