@@ -16,3 +16,9 @@ pub const MAX_VALUES: usize = 256 * 1024 * 1024;
 /// Largest absolute coordinate or angle accepted in a file; larger values are treated as
 /// corrupt data rather than motion.
 pub const MAX_ABS_VALUE: f64 = 1.0e7;
+/// A glTF animation is sampled at 60 fps; it may yield at most this many frames per key of its
+/// densest channel (10 s of samples per key) ...
+pub const MAX_GLTF_FRAMES_PER_KEY: usize = 600;
+/// ... or this many frames (one minute at 60 fps), whichever is more. A few keys spread over
+/// hours would otherwise make a tiny file expand into gigabytes of samples.
+pub const MIN_GLTF_FRAME_BUDGET: usize = 3600;

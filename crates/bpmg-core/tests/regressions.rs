@@ -63,6 +63,7 @@ fn gltf_regressions_fail_cleanly() {
         &[
             ("huge_accessor_count.gltf", "4000000000 elements, more than the limit"),
             ("too_long_animation.gltf", "more frames than the limit"),
+            ("long_sparse_animation.gltf", "keys per channel: sampling it at 60 fps needs 960001 frames"),
         ],
         |bytes, path| {
             let e = bpmg_core::io::gltf::parse(bytes, path, None).err()?.to_string();

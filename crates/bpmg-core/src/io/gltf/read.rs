@@ -12,7 +12,9 @@ use json::validation::Checked;
 use super::{SAMPLE_FPS, accessor, gltf_error};
 use crate::clip::{Clip, TranslationTrack, slerp_short};
 use crate::error::LoadError;
-use crate::limits::{MAX_DEPTH, MAX_FRAMES, MAX_JOINTS, MAX_VALUES};
+use crate::limits::{
+    MAX_DEPTH, MAX_FRAMES, MAX_GLTF_FRAMES_PER_KEY, MAX_JOINTS, MAX_VALUES, MIN_GLTF_FRAME_BUDGET,
+};
 use crate::skeleton::{Joint, Skeleton};
 
 pub(super) fn parse(
@@ -276,6 +278,7 @@ fn read_animation(
     let err = |m: String| gltf_error(path, format!("{label}: {m}"));
     let mut channels: Vec<Channel> = Vec::with_capacity(animation.channels.len());
     let mut end_s = 0.0f32;
+    let mut max_keys = 0usize;
     for (c, channel) in animation.channels.iter().enumerate() {
         let s = channel.sampler.value();
         let sampler =
@@ -295,6 +298,7 @@ fn read_animation(
             return Err(err(format!("channel {c}: key times are not finite and increasing")));
         }
         end_s = end_s.max(last);
+        max_keys = max_keys.max(times.len());
         let node = channel.target.node.value();
         let rotation = match property {
             Property::Rotation => true,
@@ -362,6 +366,14 @@ fn read_animation(
         if frames_f < (MAX_FRAMES - 1) as f64 { (frames_f + 1e-3).floor() as usize + 1 } else { usize::MAX };
     if frames > MAX_FRAMES || frames.saturating_mul(joints).saturating_mul(4) > MAX_VALUES {
         return Err(err(format!("lasts {end_s} s, more frames than the limit")));
+    }
+    // Samples are bounded by what the file holds, so that a few keys hours apart cannot expand
+    // a tiny file into gigabytes (found while fuzzing).
+    let budget = max_keys.saturating_mul(MAX_GLTF_FRAMES_PER_KEY).max(MIN_GLTF_FRAME_BUDGET);
+    if frames > budget {
+        return Err(err(format!(
+            "lasts {end_s} s with at most {max_keys} keys per channel: sampling it at {SAMPLE_FPS} fps needs {frames} frames, more than the limit of {budget} ({MAX_GLTF_FRAMES_PER_KEY} per key)"
+        )));
     }
     let mut rotations = Vec::with_capacity(frames * joints);
     for _ in 0..frames {
