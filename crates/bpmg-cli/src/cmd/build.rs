@@ -25,9 +25,10 @@ pub enum Method {
 /// Arguments of `bpmg build`.
 #[derive(Debug, clap::Args)]
 pub struct BuildArgs {
-    /// Data folder of BVH/glTF clips (optionally with behaviours.toml).
-    #[arg(long, default_value = "assets/locomotion")]
-    pub data: PathBuf,
+    /// Data folder of BVH/glTF clips (optionally with behaviours.toml). Default: the embedded
+    /// assets/locomotion.
+    #[arg(long)]
+    pub data: Option<PathBuf>,
     /// Candidate threshold on the window distance, as a fraction of rest height.
     #[arg(long, default_value_t = BuildConfig::default().threshold)]
     pub threshold: f32,
@@ -73,14 +74,15 @@ pub fn run(args: &BuildArgs) -> anyhow::Result<()> {
         ..BuildConfig::default()
     };
     config.validate().context("invalid build parameters")?;
-    let loaded = MotionSet::load_dir(&args.data)
-        .with_context(|| format!("loading clips from {}", args.data.display()))?;
+    let data = args.data.clone().unwrap_or_else(super::default_data_dir);
+    let loaded =
+        MotionSet::load_dir(&data).with_context(|| format!("loading clips from {}", data.display()))?;
     for w in &loaded.warnings {
         eprintln!("warning: {}: {}", w.path.display(), w.message);
     }
     let set = loaded.set.resampled(config.fps);
     let segmentation = Segmentation::paper(set.skeleton())
-        .with_context(|| format!("splitting the skeleton of {} into body parts", args.data.display()))?;
+        .with_context(|| format!("splitting the skeleton of {} into body parts", data.display()))?;
 
     let bar = progress_bar();
     let stage = Mutex::new(None::<BuildStage>);

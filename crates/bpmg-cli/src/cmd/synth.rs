@@ -26,9 +26,10 @@ pub enum SynthMethod {
 /// Arguments of `bpmg synth`.
 #[derive(Debug, clap::Args)]
 pub struct SynthArgs {
-    /// Data folder of BVH/glTF clips (optionally with behaviours.toml).
-    #[arg(long, default_value = "assets/locomotion")]
-    pub data: PathBuf,
+    /// Data folder of BVH/glTF clips (optionally with behaviours.toml). Default: the embedded
+    /// assets/locomotion.
+    #[arg(long)]
+    pub data: Option<PathBuf>,
     /// Which graphs drive the character.
     #[arg(long, value_enum, default_value_t = SynthMethod::Bpmg)]
     pub method: SynthMethod,
@@ -57,8 +58,8 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
         bail!("{}: the output must end in .bvh or .glb", args.output.display());
     }
     let script = parse_script(&args.script).context("--script")?;
-    let loaded =
-        MotionSet::load_dir(&args.data).with_context(|| format!("loading {}", args.data.display()))?;
+    let data = args.data.clone().unwrap_or_else(super::default_data_dir);
+    let loaded = MotionSet::load_dir(&data).with_context(|| format!("loading {}", data.display()))?;
     let set = loaded.set.resampled(FPS);
     for (name, _) in &script {
         if set.behaviour_index(name).is_none() {
@@ -88,7 +89,7 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
                     format!(
                         "no threshold up to {} connects every behaviour of {}; pass --threshold",
                         range.max,
-                        args.data.display()
+                        data.display()
                     )
                 })?
         }
