@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use bpmg_core::graph::{Backend, BuildConfig, build_pair_with};
+use bpmg_core::graph::{Backend, BuildConfig, BuildProgress, build_pair_with};
 use bpmg_core::{Clip, MotionSet, Segmentation};
 use glam::Quat;
 
@@ -90,7 +90,16 @@ fn main() {
         return;
     }
     let t = Instant::now();
-    let (bpmg, smg) = build_pair_with(&set, &segmentation, &config, Backend::Tiled, &|_| {}).expect("build");
+    // Prints when each stage starts, so a slow stage shows in the output.
+    let last = std::sync::Mutex::new(None);
+    let stages = |p: BuildProgress| {
+        let mut last = last.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if *last != Some(p.stage) {
+            println!("  {:?} from {:.3} s", p.stage, t.elapsed().as_secs_f64());
+            *last = Some(p.stage);
+        }
+    };
+    let (bpmg, smg) = build_pair_with(&set, &segmentation, &config, Backend::Tiled, &stages).expect("build");
     println!("tiled build (BPMG + SMG): {:.3} s", t.elapsed().as_secs_f64());
     if args.iter().any(|a| a == "--reference") {
         let t = Instant::now();

@@ -98,6 +98,7 @@ impl Prepared {
 pub struct Scratch {
     products: Vec<f32>,
     sums: Vec<f64>,
+    has_tiny: Vec<bool>,
 }
 
 /// Rows between direct recomputations of a window sum: bounds the drift of the running sums
@@ -113,6 +114,23 @@ const REANCHOR_ROWS: usize = 32;
 /// If a window runs past its clip (`rows.end + window > frames(a)`, likewise for `cols`), or
 /// `window == 0`.
 pub fn window_sums_tile<'s>(
+    f: &Prepared,
+    a: usize,
+    rows: Range<usize>,
+    b: usize,
+    cols: Range<usize>,
+    window: usize,
+    scratch: &'s mut Scratch,
+) -> &'s [f64] {
+    window_sums_tile_inline(f, a, rows, b, cols, window, scratch)
+}
+
+/// The body of [`window_sums_tile`], always inlined so that a caller compiled for wider vector
+/// instructions (see `graph::candidates`) gets its loops compiled for them too. Plain adds,
+/// subtractions and comparisons only (Rust never contracts them into FMAs), so every
+/// instruction set gives the same bits.
+#[inline(always)]
+pub(crate) fn window_sums_tile_inline<'s>(
     f: &Prepared,
     a: usize,
     rows: Range<usize>,
@@ -163,6 +181,21 @@ pub fn window_sums_tile<'s>(
         }
     }
     let products = &*products;
+    // Near-identical windows lose their distance to f32 cancellation in `|x|² + |y|² − 2x·y`
+    // (an absolute error of a few ulps of |x|², i.e. ~1e-4 in D near 0). Such cells are rare
+    // (the diagonal of a clip with itself, duplicated frames), so they are recomputed exactly
+    // after the running sums. Cells whose true sum could be that small given the rounding
+    // bound of the f32 product (d + 2 roundings of magnitude |x|² + |y|² per frame) are
+    // recomputed too, so that data with large coordinates (far from the column means) still
+    // gets exact near-zero cells.
+    let largest = |n: &[f32]| n.iter().fold(0.0f32, |m, &x| m.max(x));
+    let bound =
+        f64::from(f32::EPSILON) * (d + 2) as f64 * window as f64 * f64::from(largest(na) + largest(nb));
+    let tiny = NEAR_ZERO_D * NEAR_ZERO_D * window as f64 + bound;
+    // Whether each row has such a cell (an OR reduction, which vectorises where a minimum
+    // would not).
+    let has_tiny = &mut scratch.has_tiny;
+    has_tiny.clear();
     for u in 0..nr {
         if u % REANCHOR_ROWS == 0 {
             // A direct row: add the W shifted product rows (vectorisable slice zips).
@@ -174,9 +207,11 @@ pub fn window_sums_tile<'s>(
                     *s += f64::from(*q);
                 }
             }
+            has_tiny.push(row.iter().fold(false, |t, &x| t | (x < tiny)));
             continue;
         }
-        sums[u * nc] = (0..window).map(|k| f64::from(products[(u + k) * rb + k])).sum();
+        let first: f64 = (0..window).map(|k| f64::from(products[(u + k) * rb + k])).sum();
+        sums[u * nc] = first;
         // S[u][v] = S[u−1][v−1] + P[u−1+W][v−1+W] − P[u−1][v−1]: a running sum along each
         // diagonal, written row by row so that the inner loop is a vectorisable slice zip.
         let (done, rest) = sums.split_at_mut(u * nc);
@@ -184,22 +219,19 @@ pub fn window_sums_tile<'s>(
         let cur = &mut rest[1..nc];
         let enter = &products[(u - 1 + window) * rb + window..(u - 1 + window) * rb + window + nc - 1];
         let leave = &products[(u - 1) * rb..(u - 1) * rb + nc - 1];
-        for (((c, p), e), l) in cur.iter_mut().zip(prev).zip(enter).zip(leave) {
-            *c = (p + f64::from(*e) - f64::from(*l)).max(0.0);
+        let n = cur.len();
+        let (prev, enter, leave) = (&prev[..n], &enter[..n], &leave[..n]);
+        let mut t = u8::from(first < tiny);
+        for k in 0..n {
+            let c = (prev[k] + f64::from(enter[k]) - f64::from(leave[k])).max(0.0);
+            cur[k] = c;
+            t |= u8::from(c < tiny);
         }
+        has_tiny.push(t != 0);
     }
-    // Near-identical windows lose their distance to f32 cancellation in `|x|² + |y|² − 2x·y`
-    // (an absolute error of a few ulps of |x|², i.e. ~1e-4 in D near 0). Such cells are rare
-    // (the diagonal of a clip with itself, duplicated frames), so recompute them exactly.
-    // Cells whose true sum could be that small given the rounding bound of the f32 product
-    // (d + 2 roundings of magnitude |x|² + |y|² per frame) are recomputed too, so that data
-    // with large coordinates (far from the column means) still gets exact near-zero cells.
-    let largest = |n: &[f32]| n.iter().fold(0.0f32, |m, &x| m.max(x));
-    let bound =
-        f64::from(f32::EPSILON) * (d + 2) as f64 * window as f64 * f64::from(largest(na) + largest(nb));
-    let tiny = NEAR_ZERO_D * NEAR_ZERO_D * window as f64 + bound;
+    // Recompute the near-zero cells exactly (see `tiny` above).
     for u in 0..nr {
-        if !sums[u * nc..(u + 1) * nc].iter().any(|&s| s < tiny) {
+        if !has_tiny[u] {
             continue;
         }
         for v in 0..nc {

@@ -332,3 +332,43 @@ fn cmu_connectivity_grows_with_threshold() {
     // A loose threshold connects more than a tight one.
     assert!(last_bpmg > rows[0].1 && last_smg >= rows[0].2);
 }
+
+/// A writer that takes `room` bytes and then fails, like a full disk.
+struct FullDisk {
+    room: usize,
+    taken: Vec<u8>,
+}
+
+impl std::io::Write for FullDisk {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if self.taken.len() + buf.len() > self.room {
+            return Err(std::io::Error::other("no space left"));
+        }
+        self.taken.extend_from_slice(buf);
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+#[test]
+fn saving_streams_the_payload_and_reports_a_failing_writer() {
+    let (set, seg) = synthetic_set(60.0);
+    let g = build(&set, &seg, &BuildConfig { threshold: 0.08, ..BuildConfig::default() }, &|_| {})
+        .expect("build");
+    let mut bytes = Vec::new();
+    g.save(&mut bytes).expect("save");
+    // Enough room: the same bytes as into a Vec.
+    let mut roomy = FullDisk { room: bytes.len(), taken: Vec::new() };
+    g.save(&mut roomy).expect("save with just enough room");
+    assert_eq!(roomy.taken, bytes);
+    // Too little room anywhere (header, payload, checksum): an error, never a panic or a file
+    // that claims to be whole.
+    for room in [0, HEADER_LEN - 1, HEADER_LEN + 1, bytes.len() / 2, bytes.len() - 1] {
+        let mut disk = FullDisk { room, taken: Vec::new() };
+        assert!(matches!(g.save(&mut disk), Err(GraphFileError::Write(_))), "room {room}");
+        assert!(GraphSet::load(&disk.taken).is_err(), "room {room}");
+    }
+}

@@ -354,20 +354,22 @@ fn assemble(
     behaviours: usize,
     window: usize,
 ) -> PartGraph {
-    let mut transitions: Vec<Transition> = Vec::with_capacity(2 * own.len());
+    // The whole-body candidates this part does not have already (`own` is sorted by key).
+    let extra: Vec<&Candidate> = whole
+        .unwrap_or_default()
+        .iter()
+        .filter(|c| own.binary_search_by_key(&c.key(), Candidate::key).is_err())
+        .collect();
+    // Sized once: dense data has millions of transitions, and growing by doubling would hold
+    // the old and the new buffer at once.
+    let mut transitions: Vec<Transition> = Vec::with_capacity(2 * (own.len() + extra.len()));
     for c in own {
         transitions.extend(transitions_of(c, c.distance, window, CandidateSource::Part));
     }
     let candidates_part = transitions.len();
-    if let Some(whole) = whole {
-        for c in whole {
-            // Both lists are sorted by key.
-            if own.binary_search_by_key(&c.key(), Candidate::key).is_err() {
-                let d =
-                    f.window_distance(c.a as usize, c.i as usize, c.b as usize, c.j as usize, window) as f32;
-                transitions.extend(transitions_of(c, d, window, CandidateSource::WholeBody));
-            }
-        }
+    for c in extra {
+        let d = f.window_distance(c.a as usize, c.i as usize, c.b as usize, c.j as usize, window) as f32;
+        transitions.extend(transitions_of(c, d, window, CandidateSource::WholeBody));
     }
     let candidates_whole_body = transitions.len() - candidates_part;
 

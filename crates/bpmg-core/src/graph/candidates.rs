@@ -24,7 +24,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
-use crate::distance::{Prepared, Scratch, reference, window_count, window_sums_tile};
+use crate::distance::{Prepared, Scratch, reference, window_count, window_sums_tile_inline};
 use crate::features::PartFeatures;
 
 /// Core rows and columns of one tile of the fast path. A tile's buffers hold about
@@ -161,44 +161,171 @@ pub fn find(
     params: &CandidateParams,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Vec<Vec<Candidate>> {
+    find_with(features, params, progress, Isa::best())
+}
+
+/// The instruction sets the fast path's loops are compiled for. Each gives the same bits (plain
+/// adds, subtractions and comparisons; Rust never fuses them into FMAs), only faster.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Isa {
+    /// The target's baseline (SSE2 on x86-64).
+    Baseline,
+    /// x86-64 with AVX2.
+    Avx2,
+    /// x86-64 with AVX-512F.
+    Avx512,
+}
+
+impl Isa {
+    /// The widest set this CPU has.
+    pub(crate) fn best() -> Self {
+        [Isa::Avx512, Isa::Avx2].into_iter().find(|isa| isa.available()).unwrap_or(Isa::Baseline)
+    }
+
+    /// Whether this CPU can run code compiled for the set.
+    pub(crate) fn available(self) -> bool {
+        match self {
+            Isa::Baseline => true,
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => std::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => std::is_x86_feature_detected!("avx512f"),
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+}
+
+/// [`find`] through the loops compiled for `isa` (which must be [`available`](Isa::available);
+/// an unavailable one falls back to the baseline).
+pub(crate) fn find_with(
+    features: &[&PartFeatures],
+    params: &CandidateParams,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    isa: Isa,
+) -> Vec<Vec<Candidate>> {
+    let isa = if isa.available() { isa } else { Isa::Baseline };
     let prepared: Vec<Prepared> = features.par_iter().map(|f| Prepared::new(f)).collect();
     let tasks = plan(features, params);
     let total = tasks.len();
     let done = AtomicUsize::new(0);
-    let found: Vec<(usize, Vec<Candidate>)> = tasks
+    // Each rayon split gathers its tiles' candidates per part; the splits are then joined into
+    // one exactly sized list per part. Dense data (long periodic clips) has millions of
+    // candidates, so the build holds them once plus the splits' lists, never a list per tile.
+    let parts = features.len();
+    let gathered: Vec<Vec<Vec<Candidate>>> = tasks
         .par_iter()
-        .map_init(Scratch::default, |scratch, task| {
-            let out = tile_candidates(features[task.part], &prepared[task.part], task, params, scratch);
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-            (task.part, out)
-        })
+        .fold(
+            || (Scratch::default(), vec![Vec::new(); parts]),
+            |(mut scratch, mut lists), task| {
+                let list = &mut lists[task.part];
+                tile_candidates(
+                    features[task.part],
+                    &prepared[task.part],
+                    task,
+                    params,
+                    &mut scratch,
+                    list,
+                    isa,
+                );
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                (scratch, lists)
+            },
+        )
+        .map(|(_, lists)| lists)
         .collect();
-    let mut per_part = vec![Vec::new(); features.len()];
-    for (part, list) in found {
-        per_part[part].extend(list);
-    }
-    for list in &mut per_part {
-        list.sort_by_key(Candidate::key);
-    }
-    per_part
+    (0..parts)
+        .map(|part| {
+            let len = gathered.iter().map(|lists| lists[part].len()).sum();
+            let mut list = Vec::with_capacity(len);
+            for lists in &gathered {
+                list.extend_from_slice(&lists[part]);
+            }
+            // Keys are unique (every cell lies in one tile), so an unstable sort gives the one
+            // order without the buffer a stable sort allocates.
+            list.sort_unstable_by_key(Candidate::key);
+            list
+        })
+        .collect()
 }
 
+/// Appends one tile's candidates to `out`, through the loops compiled for `isa`, which the
+/// caller has checked is [`available`](Isa::available) (the same numbers on every set: see
+/// [`window_sums_tile_inline`]).
+#[allow(clippy::too_many_arguments)]
 fn tile_candidates(
     f: &PartFeatures,
     p: &Prepared,
     t: &Task,
     params: &CandidateParams,
     scratch: &mut Scratch,
-) -> Vec<Candidate> {
+    out: &mut Vec<Candidate>,
+    isa: Isa,
+) {
+    match isa {
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => {
+            #[allow(unsafe_code)]
+            // SAFETY: `find_with` runs this set only when the CPU has AVX-512F.
+            unsafe {
+                tile_candidates_avx512(f, p, t, params, scratch, out);
+            }
+        }
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => {
+            #[allow(unsafe_code)]
+            // SAFETY: `find_with` runs this set only when the CPU has AVX2.
+            unsafe {
+                tile_candidates_avx2(f, p, t, params, scratch, out);
+            }
+        }
+        _ => tile_candidates_inline(f, p, t, params, scratch, out),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn tile_candidates_avx512(
+    f: &PartFeatures,
+    p: &Prepared,
+    t: &Task,
+    params: &CandidateParams,
+    scratch: &mut Scratch,
+    out: &mut Vec<Candidate>,
+) {
+    tile_candidates_inline(f, p, t, params, scratch, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn tile_candidates_avx2(
+    f: &PartFeatures,
+    p: &Prepared,
+    t: &Task,
+    params: &CandidateParams,
+    scratch: &mut Scratch,
+    out: &mut Vec<Candidate>,
+) {
+    tile_candidates_inline(f, p, t, params, scratch, out);
+}
+
+#[inline(always)]
+fn tile_candidates_inline(
+    f: &PartFeatures,
+    p: &Prepared,
+    t: &Task,
+    params: &CandidateParams,
+    scratch: &mut Scratch,
+    out: &mut Vec<Candidate>,
+) {
     let (w, r) = (params.window, params.radius);
     let ma = window_count(p.clip_frames(t.a), w);
     let mb = window_count(p.clip_frames(t.b), w);
     let (ie0, ie1) = (t.i0.saturating_sub(r), (t.i1 + r).min(ma));
     let (je0, je1) = (t.j0.saturating_sub(r), (t.j1 + r).min(mb));
     let (rows, cols) = (ie1 - ie0, je1 - je0);
-    let sums = window_sums_tile(p, t.a, ie0..ie1, t.b, je0..je1, w, scratch);
+    let sums = window_sums_tile_inline(p, t.a, ie0..ie1, t.b, je0..je1, w, scratch);
     let limit = f64::from(params.threshold).powi(2) * w as f64;
-    let mut out = Vec::new();
     let mut mask: Vec<u8> = Vec::with_capacity(cols);
     for i in t.i0..t.i1 {
         let u = i - ie0;
@@ -225,20 +352,30 @@ fn tile_candidates(
                 }
             }
         }
-        for (k, _) in mask.iter().enumerate().filter(|(_, m)| **m != 0) {
-            let (v, j) = (vs + k, j_start + k);
-            if sums[u * cols + v] < limit && is_local_min(sums, rows, cols, u, v, r) {
-                out.push(Candidate {
-                    a: t.a as u32,
-                    i: i as u32,
-                    b: t.b as u32,
-                    j: j as u32,
-                    distance: f.window_distance(t.a, i, t.b, j, w) as f32,
-                });
+        // Survivors are sparse: skip the mask eight cells at a time.
+        for (c, chunk) in mask.chunks(8).enumerate() {
+            let word = match <[u8; 8]>::try_from(chunk) {
+                Ok(bytes) => u64::from_ne_bytes(bytes),
+                Err(_) => chunk.iter().fold(0, |acc, &m| acc | u64::from(m)),
+            };
+            if word == 0 {
+                continue;
+            }
+            for (k, _) in chunk.iter().enumerate().filter(|(_, m)| **m != 0) {
+                let k = 8 * c + k;
+                let (v, j) = (vs + k, j_start + k);
+                if sums[u * cols + v] < limit && is_local_min(sums, rows, cols, u, v, r) {
+                    out.push(Candidate {
+                        a: t.a as u32,
+                        i: i as u32,
+                        b: t.b as u32,
+                        j: j as u32,
+                        distance: f.window_distance(t.a, i, t.b, j, w) as f32,
+                    });
+                }
             }
         }
     }
-    out
 }
 
 /// Candidates of every part through the reference path: the whole grid of every clip pair by
@@ -284,6 +421,37 @@ pub fn find_reference(features: &[&PartFeatures], params: &CandidateParams) -> V
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every instruction set this CPU has finds exactly the baseline's candidates (same cells,
+    /// same distances) on the generated locomotion set, for every part and the whole body.
+    #[test]
+    fn every_instruction_set_gives_the_same_candidates() {
+        use crate::generate::{GenerateConfig, generate_locomotion};
+        use crate::graph::BuildConfig;
+        use crate::parts::Segmentation;
+        let set = generate_locomotion(&GenerateConfig { cycles: 2, ..GenerateConfig::default() }).unwrap();
+        let config = BuildConfig { threshold: 0.3, ..BuildConfig::default() };
+        let mut features =
+            crate::features::compute(&set, &Segmentation::paper(set.skeleton()).unwrap(), &config);
+        features.extend(crate::features::compute(&set, &Segmentation::whole_body(set.skeleton()), &config));
+        let refs: Vec<&PartFeatures> = features.iter().collect();
+        for radius in [1, 5] {
+            let params = CandidateParams { window: config.window, threshold: config.threshold, radius };
+            let baseline = find_with(&refs, &params, &|_, _| {}, Isa::Baseline);
+            assert!(baseline.iter().all(|list| !list.is_empty()), "every part has candidates");
+            for isa in [Isa::Avx2, Isa::Avx512] {
+                if isa.available() {
+                    assert_eq!(
+                        find_with(&refs, &params, &|_, _| {}, isa),
+                        baseline,
+                        "{isa:?}, radius {radius}"
+                    );
+                } else {
+                    eprintln!("{isa:?} not available on this CPU: not compared");
+                }
+            }
+        }
+    }
 
     /// A grid with known minima: a bowl of value (x−3)² + (y−4)² plus a separate dip at (8, 1),
     /// and a flat plateau row.

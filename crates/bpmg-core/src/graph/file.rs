@@ -95,6 +95,72 @@ pub enum GraphFileError {
     },
 }
 
+/// Where [`GraphSet::save`] sends the payload: counts it, and with a writer also hashes it and
+/// passes it on in blocks. `Extend` cannot fail, so the first write error is kept for
+/// [`finish`](Sink::finish).
+struct Sink<'w, W: Write> {
+    writer: Option<&'w mut W>,
+    buffer: Vec<u8>,
+    len: u64,
+    hash: Fnv,
+    error: Option<std::io::Error>,
+}
+
+/// Bytes [`Sink`] gathers before each write.
+const SINK_BLOCK: usize = 1 << 16;
+
+impl Sink<'static, std::io::Sink> {
+    fn counting() -> Self {
+        Self { writer: None, buffer: Vec::new(), len: 0, hash: Fnv::new(), error: None }
+    }
+}
+
+impl<'w, W: Write> Sink<'w, W> {
+    fn writing(writer: &'w mut W) -> Self {
+        Self {
+            writer: Some(writer),
+            buffer: Vec::with_capacity(SINK_BLOCK),
+            len: 0,
+            hash: Fnv::new(),
+            error: None,
+        }
+    }
+
+    fn flush_block(&mut self) {
+        if let Some(w) = self.writer.as_mut()
+            && self.error.is_none()
+        {
+            self.hash.write(&self.buffer);
+            if let Err(e) = w.write_all(&self.buffer) {
+                self.error = Some(e);
+            }
+        }
+        self.buffer.clear();
+    }
+
+    fn finish(mut self) -> Result<Self, GraphFileError> {
+        self.flush_block();
+        match self.error.take() {
+            Some(e) => Err(GraphFileError::Write(e)),
+            None => Ok(self),
+        }
+    }
+}
+
+impl<W: Write> Extend<u8> for Sink<'_, W> {
+    fn extend<I: IntoIterator<Item = u8>>(&mut self, bytes: I) {
+        for b in bytes {
+            self.len += 1;
+            if self.writer.is_some() {
+                self.buffer.push(b);
+                if self.buffer.len() == SINK_BLOCK {
+                    self.flush_block();
+                }
+            }
+        }
+    }
+}
+
 fn checksum(bytes: &[u8]) -> u64 {
     let mut h = Fnv::new();
     h.write(bytes);
@@ -142,17 +208,26 @@ impl GraphFileHeader {
 }
 
 impl GraphSet {
-    /// Writes the graph set in the format above.
+    /// Writes the graph set in the format above. The payload is streamed (serialised once to
+    /// measure it, then again into `w`), so saving needs no copy of the file in memory.
     pub fn save(&self, w: &mut impl Write) -> Result<(), GraphFileError> {
-        let payload = postcard::to_allocvec(self).map_err(|e| GraphFileError::Decode(e.to_string()))?;
-        let mut out = Vec::with_capacity(HEADER_LEN + payload.len() + 8);
-        out.extend_from_slice(&MAGIC);
-        out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-        out.extend_from_slice(&self.skeleton_hash.to_le_bytes());
-        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-        out.extend_from_slice(&payload);
-        out.extend_from_slice(&checksum(&payload).to_le_bytes());
-        w.write_all(&out).map_err(GraphFileError::Write)
+        let encode = |e: postcard::Error| GraphFileError::Decode(e.to_string());
+        let measured = postcard::to_extend(self, Sink::counting()).map_err(encode)?;
+        let mut head = Vec::with_capacity(HEADER_LEN);
+        head.extend_from_slice(&MAGIC);
+        head.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        head.extend_from_slice(&self.skeleton_hash.to_le_bytes());
+        head.extend_from_slice(&measured.len.to_le_bytes());
+        w.write_all(&head).map_err(GraphFileError::Write)?;
+        let written = postcard::to_extend(self, Sink::writing(&mut *w)).map_err(encode)?.finish()?;
+        let (len, sum) = (written.len, written.hash.finish());
+        if len != measured.len {
+            // Serialising the same value twice gives the same bytes; this guards the header.
+            return Err(GraphFileError::Write(std::io::Error::other(
+                "the payload changed while it was written",
+            )));
+        }
+        w.write_all(&sum.to_le_bytes()).map_err(GraphFileError::Write)
     }
 
     /// Writes the graph set to `path` (created or replaced).

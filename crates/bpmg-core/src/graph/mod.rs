@@ -135,6 +135,7 @@ impl PartGraph {
         transitions.retain(|t| {
             in_component[node(t.from_clip, t.from_frame)] && in_component[node(t.to_clip, t.to_frame)]
         });
+        transitions.shrink_to_fit();
         // Unstable: no extra buffer for large graphs (a stable sort would need one as large as
         // the edges); the order is still deterministic.
         transitions.sort_unstable_by_key(|t| (node(t.from_clip, t.from_frame), node(t.to_clip, t.to_frame)));
