@@ -11,11 +11,13 @@
 //! test binary:
 //! - no leak: the number of live heap blocks never rises above its value after warm-up (by
 //!   more than [`SLACK_BLOCKS`]);
+//! - no creep: the live bytes never rise more than [`FLAT_BYTES`] above their value after
+//!   warm-up, requests included (a planner keeps a fixed room for options and gives back what a
+//!   large search grew beyond it; a character's plan paths keep a fixed room too);
 //! - the ticks themselves hold their memory: the live bytes grow by at most [`TICK_BYTES`]
 //!   over all crowd ticks after warm-up, and they allocate at most once per crowd tick (the
-//!   thread pool's queues, the occasional on-demand loop plan);
-//! - requests only grow the planner's scratch buffers to their high-water marks (reallocations,
-//!   never new blocks), within [`BYTES_PER_CHARACTER`] per character.
+//!   thread pool's queues, the occasional on-demand loop plan that needs more room);
+//! - a character holds at most [`BYTES_PER_CHARACTER`] of heap.
 
 // A counting global allocator needs `unsafe impl GlobalAlloc`; it only forwards to the system
 // allocator and counts, and lives in this test binary alone.
@@ -43,12 +45,12 @@ const WARM_UP_TICKS: usize = 500;
 /// Live heap blocks that may appear after warm-up (a leak of one block per thousand character
 /// ticks would be ten thousand).
 const SLACK_BLOCKS: i64 = 64;
-/// How much the live heap may grow over all crowd ticks after warm-up (measured: about 30 kB,
-/// the scratch of loops planned on demand reaching its high-water mark).
+/// How much the live heap may grow over all crowd ticks after warm-up.
 const TICK_BYTES: i64 = 256 * 1024;
-/// The most heap one character may hold, its planner's scratch at its high-water mark included
-/// (measured on this data: about 0.56 MB after 10,000 ticks, still creeping up as rarer
-/// requests need longer option lists).
+/// How far the live heap may rise above its value after warm-up, over the whole run (for
+/// 1,000 characters: 64 bytes each).
+const FLAT_BYTES: i64 = 64 * 1024;
+/// The most heap one character may hold, its planner's scratch included.
 const BYTES_PER_CHARACTER: i64 = 1024 * 1024;
 /// Slack on the smooth motion term: interpolated sampling (normalised lerp between frames)
 /// does not move at a perfectly uniform speed, and angles are measured in f32.
@@ -450,6 +452,11 @@ fn storm_of_characters_stays_sane_and_flat() {
         blocks_max - blocks_after_warm_up <= SLACK_BLOCKS,
         "{} heap blocks more after warm-up: a leak",
         blocks_max - blocks_after_warm_up
+    );
+    assert!(
+        live_max - live_after_warm_up <= FLAT_BYTES,
+        "the live heap rose by {} B after warm-up",
+        live_max - live_after_warm_up
     );
     assert!(tick_bytes <= TICK_BYTES, "the crowd ticks grew the heap by {tick_bytes} B after warm-up");
     assert!(tick_allocs <= tick_phases, "{tick_allocs} allocations in {tick_phases} crowd ticks");

@@ -259,7 +259,7 @@ impl Character {
             // Room for long paths, so following plans does not allocate after warm-up.
             plan: TransitionPlan {
                 parts: (0..parts)
-                    .map(|_| PartPlan { path: Vec::with_capacity(32), ..PartPlan::default() })
+                    .map(|_| PartPlan { path: Vec::with_capacity(PATH_ROOM), ..PartPlan::default() })
                     .collect(),
                 ..TransitionPlan::default()
             },
@@ -330,6 +330,7 @@ impl Character {
         self.search_cursors.extend(self.cursors.iter().map(PartCursor::node));
         let planner = self.planner.get_or_insert_with(|| Box::new(Planner::new(&graphs)));
         let mut plan = std::mem::take(&mut self.plan);
+        reset_paths(&mut plan);
         let r = planner.plan_into(&graphs, &self.search_cursors, target, &config, &mut plan);
         self.plan = plan;
         r?;
@@ -742,7 +743,26 @@ impl Character {
 }
 
 /// Copies `src` into `dst` reusing `dst`'s buffers (no allocation once they are big enough).
+/// Transitions every part's path has room for. Paths are a few transitions long; a longer one
+/// grows its buffer for as long as it is followed, and the next plan gives the excess back.
+const PATH_ROOM: usize = 32;
+
+/// Empties the plan's paths and gives each room for [`PATH_ROOM`] transitions exactly: a
+/// character's memory then does not depend on the plans it has followed (nor on whether it is a
+/// clone, whose paths `Vec::clone` leaves without spare room).
+fn reset_paths(plan: &mut TransitionPlan) {
+    for pp in &mut plan.parts {
+        pp.path.clear();
+        if pp.path.capacity() > PATH_ROOM {
+            pp.path.shrink_to(PATH_ROOM);
+        } else {
+            pp.path.reserve_exact(PATH_ROOM);
+        }
+    }
+}
+
 fn copy_plan(dst: &mut TransitionPlan, src: &TransitionPlan) {
+    reset_paths(dst);
     dst.target_behaviour = src.target_behaviour;
     dst.target_clip = src.target_clip;
     dst.sync_frame = src.sync_frame;

@@ -65,8 +65,14 @@ fn first_common(bits: &[Bits]) -> Option<u32> {
 }
 
 /// Reusable scratch for the fast search. Create one per thread (or per character) and plan many
-/// requests with it: after the first few requests it no longer allocates.
-#[derive(Clone, Debug)]
+/// requests with it.
+///
+/// Its memory is fixed when it is made for a graph set: buffers of one entry per node, and
+/// option lists of [`retained_options`](Self::retained_options) entries per part. A search that
+/// finds more options than that grows a list for its own duration and gives the excess back
+/// when it returns, so a planner's heap does not creep up with the rare large request, and the
+/// common request does not allocate. Clones keep the capacities of the original.
+#[derive(Debug)]
 pub struct Planner {
     /// Per part: the options toward the current target behaviour, sorted by (clip, j, w).
     opts: Vec<Vec<Opt>>,
@@ -97,10 +103,51 @@ pub struct Planner {
     entry_at: Vec<u32>,
     entry_gen: u32,
     bits: Vec<Bits>,
-    wvals: Vec<u32>,
     cursors: Vec<(usize, u32)>,
     choice: Vec<Choice>,
     best_choice: Vec<Choice>,
+    /// Capacity `raw` and every `opts[p]` keep between searches.
+    retained: usize,
+}
+
+/// Bounds of [`Planner::retained_options`]: at least this many options per part…
+const RETAINED_MIN: usize = 1024;
+/// …and at most this many (20 bytes each), however large the graphs.
+const RETAINED_MAX: usize = 16 * 1024;
+
+/// A copy of `v` with the same capacity (`Vec::clone` keeps only the length).
+fn with_capacity_of<T: Clone>(v: &Vec<T>) -> Vec<T> {
+    let mut out = Vec::with_capacity(v.capacity());
+    out.extend_from_slice(v);
+    out
+}
+
+impl Clone for Planner {
+    fn clone(&self) -> Self {
+        Self {
+            opts: self.opts.iter().map(with_capacity_of).collect(),
+            stay: self.stay.clone(),
+            tables: Arc::clone(&self.tables),
+            scale: self.scale.clone(),
+            lmin: self.lmin.iter().map(with_capacity_of).collect(),
+            stamp: self.stamp.clone(),
+            generation: self.generation,
+            depth: self.depth.clone(),
+            dsum: self.dsum.clone(),
+            via: self.via.clone(),
+            queue: with_capacity_of(&self.queue),
+            bucket: self.bucket.iter().map(with_capacity_of).collect(),
+            raw: with_capacity_of(&self.raw),
+            entry_stamp: self.entry_stamp.clone(),
+            entry_at: self.entry_at.clone(),
+            entry_gen: self.entry_gen,
+            bits: self.bits.clone(),
+            cursors: with_capacity_of(&self.cursors),
+            choice: with_capacity_of(&self.choice),
+            best_choice: with_capacity_of(&self.best_choice),
+            retained: self.retained,
+        }
+    }
 }
 
 const NO_EDGE: u32 = u32::MAX;
@@ -125,10 +172,10 @@ impl Default for Planner {
             entry_at: Vec::new(),
             entry_gen: 0,
             bits: Vec::new(),
-            wvals: Vec::new(),
             cursors: Vec::new(),
             choice: Vec::new(),
             best_choice: Vec::new(),
+            retained: 0,
         }
     }
 }
@@ -167,14 +214,16 @@ impl Planner {
         self.entry_stamp = vec![0; max_nodes];
         self.entry_at = vec![0; max_nodes];
         self.entry_gen = 0;
-        self.raw = Vec::with_capacity(1024);
+        // Measured on the generated locomotion set (1,578 nodes per part): half of all requests
+        // find at most 350 options per part, 99 % at most 3,037, the largest 4,108.
+        self.retained = (2 * max_nodes).clamp(RETAINED_MIN, RETAINED_MAX);
+        self.raw = Vec::with_capacity(self.retained);
         self.bucket = graphs.graphs.iter().map(|g| Vec::with_capacity(g.node_count() + 2)).collect();
         self.lmin = (0..parts).map(|_| Vec::with_capacity(super::MAX_HORIZON as usize + 1)).collect();
         self.queue = Vec::with_capacity(max_nodes);
-        self.opts = (0..parts).map(|_| Vec::with_capacity(1024)).collect();
+        self.opts = (0..parts).map(|_| Vec::with_capacity(self.retained)).collect();
         self.stay = vec![None; parts];
         self.bits = vec![[0; BITS]; parts];
-        self.wvals = Vec::with_capacity(256);
         self.cursors = Vec::with_capacity(parts);
         self.choice = Vec::with_capacity(parts);
         self.best_choice = Vec::with_capacity(parts);
@@ -257,7 +306,38 @@ impl Planner {
         r
     }
 
+    /// Options per part the planner keeps room for between searches: twice the nodes of its
+    /// largest part graph, within 1,024..=16,384.
+    #[must_use]
+    pub fn retained_options(&self) -> usize {
+        self.retained
+    }
+
     fn search(
+        &mut self,
+        graphs: &GraphSet,
+        cursors: &[(usize, u32)],
+        target: usize,
+        config: &SearchConfig,
+    ) -> Result<PlanCost, SearchError> {
+        let r = self.search_untrimmed(graphs, cursors, target, config);
+        // Give back what a large search grew beyond the retained room (the lists' contents are
+        // not needed once the search has returned).
+        let keep = self.retained;
+        if self.raw.capacity() > keep {
+            self.raw.clear();
+            self.raw.shrink_to(keep);
+        }
+        for o in &mut self.opts {
+            if o.capacity() > keep {
+                o.clear();
+                o.shrink_to(keep);
+            }
+        }
+        r
+    }
+
+    fn search_untrimmed(
         &mut self,
         graphs: &GraphSet,
         cursors: &[(usize, u32)],
