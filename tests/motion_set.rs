@@ -1,15 +1,13 @@
 //! Loading folders into a motion set: behaviour labels, the manifest, retargeting of clips with
 //! other bone lengths, and topology mismatches.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use bpmg_core::{LoadError, MotionSet, testing};
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("bpmg-motion-set-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("create scratch dir");
-    dir
+/// A fresh folder for one test, removed when the test passes.
+fn scratch(name: &str) -> testing::ScratchDir {
+    testing::ScratchDir::new(&format!("motion-set-{name}"))
 }
 
 fn copy(from: &Path, to_dir: &Path, name: &str) {

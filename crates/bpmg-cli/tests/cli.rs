@@ -11,11 +11,9 @@ fn workspace() -> PathBuf {
     bpmg_core::testing::workspace_root()
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("bpmg-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    dir
+/// A fresh folder for one test, removed when the test passes.
+fn scratch(name: &str) -> bpmg_core::testing::ScratchDir {
+    bpmg_core::testing::ScratchDir::new(&format!("cli-{name}"))
 }
 
 fn stdout(o: &Output) -> String {

@@ -54,3 +54,51 @@ pub fn assets_src_dir() -> Option<PathBuf> {
     let dir = mocap_dir()?.parent()?.join("assets-src");
     dir.is_dir().then_some(dir)
 }
+
+/// A fresh folder under the system temp dir for one test, named after the test and the
+/// process, and removed when dropped — unless the thread is panicking (a failing test), in
+/// which case it is kept and its path printed, to look at.
+#[derive(Debug)]
+pub struct ScratchDir {
+    path: PathBuf,
+}
+
+impl ScratchDir {
+    /// Creates (or empties) `<temp>/bpmg-<name>-<pid>`.
+    ///
+    /// # Panics
+    /// When the folder cannot be created.
+    #[must_use]
+    pub fn new(name: &str) -> Self {
+        let path = std::env::temp_dir().join(format!("bpmg-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&path);
+        if let Err(e) = std::fs::create_dir_all(&path) {
+            panic!("cannot create the scratch folder {}: {e}", path.display());
+        }
+        Self { path }
+    }
+
+    /// The folder.
+    #[must_use]
+    pub fn path(&self) -> &std::path::Path {
+        &self.path
+    }
+}
+
+impl std::ops::Deref for ScratchDir {
+    type Target = std::path::Path;
+
+    fn deref(&self) -> &std::path::Path {
+        &self.path
+    }
+}
+
+impl Drop for ScratchDir {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("kept the scratch folder of the failing test: {}", self.path.display());
+        } else {
+            let _ = std::fs::remove_dir_all(&self.path);
+        }
+    }
+}

@@ -326,8 +326,7 @@ fn external_buffers_are_read_relative_to_the_base_folder() {
     // SimpleSkin with its data: URIs moved to .bin files beside the .gltf.
     let mut json: Value =
         serde_json::from_slice(&std::fs::read(dir.join("SimpleSkin.gltf")).unwrap()).unwrap();
-    let out = std::env::temp_dir().join(format!("bpmg-gltf-external-{}", std::process::id()));
-    std::fs::create_dir_all(&out).unwrap();
+    let out = bpmg_core::testing::ScratchDir::new("gltf-external");
     for (i, buffer) in json["buffers"].as_array_mut().unwrap().iter_mut().enumerate() {
         let uri = buffer["uri"].as_str().unwrap();
         let data = decode_base64(uri.split_once(',').unwrap().1);
@@ -343,7 +342,6 @@ fn external_buffers_are_read_relative_to_the_base_folder() {
     assert_eq!(clips[0].frames(), 331);
     let message = gltf_message(parse(&text, &path, None));
     assert!(message.contains("external"), "{message}");
-    std::fs::remove_dir_all(&out).unwrap();
 }
 
 fn decode_base64(text: &str) -> Vec<u8> {

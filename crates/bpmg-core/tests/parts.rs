@@ -451,10 +451,9 @@ fn overlap_names_both_parts() {
     assert_eq!(err.to_string(), "joint `Spine1` is in both `trunk` and `right_arm`");
 }
 
-fn temp_dir() -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("bpmg-parts-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
+/// A fresh folder for one test, removed when the test passes.
+fn temp_dir(name: &str) -> bpmg_core::testing::ScratchDir {
+    bpmg_core::testing::ScratchDir::new(&format!("parts-{name}"))
 }
 
 #[test]
@@ -472,7 +471,7 @@ fn config_round_trips_through_toml_and_json() {
     assert_eq!(SegmentationConfig::parse_toml(&toml_text, "t.toml").expect("parse toml"), config);
     assert_eq!(SegmentationConfig::parse_json(&json_text, "t.json").expect("parse json"), config);
 
-    let dir = temp_dir();
+    let dir = temp_dir("round-trip");
     for (file, text) in [("seg.toml", &toml_text), ("seg.JSON", &json_text)] {
         let path = dir.join(file);
         std::fs::write(&path, text).expect("write");
@@ -606,7 +605,7 @@ fn bad_configs_are_rejected_with_file_and_line() {
     ));
 
     // Files: a missing file and a wrong extension name the file.
-    let dir = temp_dir();
+    let dir = temp_dir("bad-files");
     let missing = dir.join("absent.toml");
     let err = SegmentationConfig::load(&missing).expect_err("missing");
     assert!(

@@ -240,12 +240,9 @@ fn figure_columns(harness: &mut Harness<'static, ViewerApp>) -> usize {
     runs
 }
 
-/// A fresh folder under the system temp dir.
-fn temp_folder(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("bpmg-viewer-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp folder");
-    dir
+/// A fresh folder under the system temp dir, removed when the test passes.
+fn temp_folder(name: &str) -> bpmg_core::testing::ScratchDir {
+    bpmg_core::testing::ScratchDir::new(&format!("viewer-{name}"))
 }
 
 fn loaded_app(dir: std::path::PathBuf) -> ViewerApp {
@@ -259,7 +256,7 @@ fn loaded_app(dir: std::path::PathBuf) -> ViewerApp {
 fn bad_file_is_reported_with_its_name() {
     let dir = temp_folder("bad-file");
     std::fs::write(dir.join("broken.bvh"), "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 zero 0\n").unwrap();
-    let app = loaded_app(dir);
+    let app = loaded_app(dir.to_path_buf());
     assert!(app.world.is_none());
     assert!(app.errors.iter().any(|e| e.contains("broken.bvh")), "{:?}", app.errors);
 }
@@ -277,7 +274,7 @@ fn skeleton_without_body_parts_warns_and_still_plays() {
         bvh.push_str(&format!("0 20 {:.3} 0 {a:.3} 0 0 {a:.3} 0\n", f as f32 * 0.5));
     }
     std::fs::write(dir.join("swing.bvh"), bvh).unwrap();
-    let mut app = loaded_app(dir);
+    let mut app = loaded_app(dir.to_path_buf());
     assert!(app.world.is_some(), "{:?}", app.errors);
     assert!(
         app.errors.iter().any(|e| e.contains("swing.bvh") && e.contains("cannot be split into body parts")),
