@@ -110,27 +110,16 @@ const REANCHOR_ROWS: usize = 32;
 /// Window sums `S[u][v] = Σ_{k<W} |x_{i+k} − y_{j+k}|²` for the window starts `i ∈ rows` of clip
 /// `a` and `j ∈ cols` of clip `b`, row-major (`rows.len() × cols.len()`). `D = sqrt(S / W)`.
 ///
+/// Always inlined, so that a caller compiled for wider vector instructions (see
+/// `graph::candidates`) gets these loops compiled for them too. Plain adds, subtractions and
+/// comparisons only (Rust never contracts them into FMAs), so every instruction set gives the
+/// same bits.
+///
 /// # Panics
 /// If a window runs past its clip (`rows.end + window > frames(a)`, likewise for `cols`), or
 /// `window == 0`.
-pub fn window_sums_tile<'s>(
-    f: &Prepared,
-    a: usize,
-    rows: Range<usize>,
-    b: usize,
-    cols: Range<usize>,
-    window: usize,
-    scratch: &'s mut Scratch,
-) -> &'s [f64] {
-    window_sums_tile_inline(f, a, rows, b, cols, window, scratch)
-}
-
-/// The body of [`window_sums_tile`], always inlined so that a caller compiled for wider vector
-/// instructions (see `graph::candidates`) gets its loops compiled for them too. Plain adds,
-/// subtractions and comparisons only (Rust never contracts them into FMAs), so every
-/// instruction set gives the same bits.
 #[inline(always)]
-pub(crate) fn window_sums_tile_inline<'s>(
+pub fn window_sums_tile<'s>(
     f: &Prepared,
     a: usize,
     rows: Range<usize>,

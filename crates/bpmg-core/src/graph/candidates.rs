@@ -24,7 +24,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
-use crate::distance::{Prepared, Scratch, reference, window_count, window_sums_tile_inline};
+use crate::distance::{Prepared, Scratch, reference, window_count, window_sums_tile};
 use crate::features::PartFeatures;
 
 /// Core rows and columns of one tile of the fast path. A tile's buffers hold about
@@ -251,7 +251,7 @@ pub(crate) fn find_with(
 
 /// Appends one tile's candidates to `out`, through the loops compiled for `isa`, which the
 /// caller has checked is [`available`](Isa::available) (the same numbers on every set: see
-/// [`window_sums_tile_inline`]).
+/// [`window_sums_tile`]).
 #[allow(clippy::too_many_arguments)]
 fn tile_candidates(
     f: &PartFeatures,
@@ -283,31 +283,27 @@ fn tile_candidates(
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn tile_candidates_avx512(
-    f: &PartFeatures,
-    p: &Prepared,
-    t: &Task,
-    params: &CandidateParams,
-    scratch: &mut Scratch,
-    out: &mut Vec<Candidate>,
-) {
-    tile_candidates_inline(f, p, t, params, scratch, out);
+/// `tile_candidates_inline` compiled for a target feature (`unsafe` to call: the CPU must have
+/// it).
+macro_rules! compiled_for {
+    ($name:ident, $feature:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $feature)]
+        fn $name(
+            f: &PartFeatures,
+            p: &Prepared,
+            t: &Task,
+            params: &CandidateParams,
+            scratch: &mut Scratch,
+            out: &mut Vec<Candidate>,
+        ) {
+            tile_candidates_inline(f, p, t, params, scratch, out);
+        }
+    };
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn tile_candidates_avx2(
-    f: &PartFeatures,
-    p: &Prepared,
-    t: &Task,
-    params: &CandidateParams,
-    scratch: &mut Scratch,
-    out: &mut Vec<Candidate>,
-) {
-    tile_candidates_inline(f, p, t, params, scratch, out);
-}
+compiled_for!(tile_candidates_avx512, "avx512f");
+compiled_for!(tile_candidates_avx2, "avx2");
 
 #[inline(always)]
 fn tile_candidates_inline(
@@ -324,7 +320,7 @@ fn tile_candidates_inline(
     let (ie0, ie1) = (t.i0.saturating_sub(r), (t.i1 + r).min(ma));
     let (je0, je1) = (t.j0.saturating_sub(r), (t.j1 + r).min(mb));
     let (rows, cols) = (ie1 - ie0, je1 - je0);
-    let sums = window_sums_tile_inline(p, t.a, ie0..ie1, t.b, je0..je1, w, scratch);
+    let sums = window_sums_tile(p, t.a, ie0..ie1, t.b, je0..je1, w, scratch);
     let limit = f64::from(params.threshold).powi(2) * w as f64;
     let mut mask: Vec<u8> = Vec::with_capacity(cols);
     for i in t.i0..t.i1 {
