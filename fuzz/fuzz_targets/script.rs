@@ -1,6 +1,6 @@
 //! The `bpmg synth --script` parser on arbitrary text: requests or an error, never a panic.
-//! Accepted requests have non-empty names without whitespace and finite, non-negative,
-//! non-decreasing times; error positions lie inside the text.
+//! Accepted requests have non-empty names without surrounding whitespace and finite,
+//! non-negative, non-decreasing times; error positions lie inside the text.
 
 #![no_main]
 
@@ -15,7 +15,7 @@ fuzz_target!(|data: &[u8]| {
         Ok(requests) => {
             let mut last = 0.0_f32;
             for (name, time) in &requests {
-                assert!(!name.is_empty() && !name.contains(char::is_whitespace), "name {name:?}");
+                assert!(!name.is_empty() && name.trim() == name && !name.contains([',', '@']), "name {name:?}");
                 assert!(time.is_finite() && *time >= last, "time {time} after {last}");
                 last = *time;
             }

@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use bpmg_core::runtime::ScriptError;
 use glam::Vec3;
 
 use crate::data::Data;
@@ -43,24 +44,14 @@ impl Default for Config {
     }
 }
 
-/// Parses `run@0.5,walk@2` into (behaviour, seconds) pairs.
-pub fn parse_script(text: &str) -> Result<Vec<(String, f64)>, String> {
-    let mut out = Vec::new();
-    for item in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let (name, at) = item
-            .split_once('@')
-            .ok_or_else(|| format!("script item `{item}`: expected behaviour@seconds"))?;
-        let at: f64 = at
-            .trim()
-            .parse()
-            .map_err(|_| format!("script item `{item}`: `{at}` is not a number of seconds"))?;
-        if !(at.is_finite() && at >= 0.0) {
-            return Err(format!("script item `{item}`: time must be ≥ 0"));
-        }
-        out.push((name.trim().to_owned(), at));
+/// Parses `--script run@0.5,walk@2` into (behaviour, seconds) pairs with the rules of `bpmg synth
+/// --script` ([`bpmg_core::runtime::parse_script`]: times non-decreasing, errors naming the
+/// entry and its position); an empty text is no script.
+pub fn parse_script(text: &str) -> Result<Vec<(String, f64)>, ScriptError> {
+    if text.trim().is_empty() {
+        return Ok(Vec::new());
     }
-    out.sort_by(|a, b| a.1.total_cmp(&b.1));
-    Ok(out)
+    Ok(bpmg_core::runtime::parse_script(text)?.into_iter().map(|(name, at)| (name, f64::from(at))).collect())
 }
 
 /// The last request, as the panels show it.
@@ -582,11 +573,14 @@ mod tests {
 
     #[test]
     fn parses_scripts() {
-        let s = parse_script("run@0.5, walk@2,stand@1").unwrap();
-        assert_eq!(s, vec![("run".into(), 0.5), ("stand".into(), 1.0), ("walk".into(), 2.0)]);
-        assert!(parse_script("run").unwrap_err().contains("behaviour@seconds"));
-        assert!(parse_script("run@x").unwrap_err().contains("not a number"));
+        // The same syntax as `bpmg synth --script`.
+        let s = parse_script("run@0.5, slow walk@1,walk@2").unwrap();
+        assert_eq!(s, vec![("run".into(), 0.5), ("slow walk".into(), 1.0), ("walk".into(), 2.0)]);
+        assert!(parse_script("run").unwrap_err().to_string().contains("behaviour@seconds"));
+        assert!(parse_script("run@x").unwrap_err().to_string().contains("is not a time"));
         assert!(parse_script("run@-1").is_err());
+        assert!(matches!(parse_script("walk@2,run@1"), Err(ScriptError::OutOfOrder { index: 1, .. })));
         assert!(parse_script("").unwrap().is_empty());
+        assert!(parse_script("  ").unwrap().is_empty());
     }
 }

@@ -75,7 +75,7 @@ fn main() -> Result<()> {
         } else {
             Some(args.data.unwrap_or_else(bpmg_viewer::data::default_data_dir))
         },
-        script: parse_script(&args.script).map_err(anyhow::Error::msg).context("--script")?,
+        script: parse_script(&args.script).context("--script")?,
         threshold: args.threshold,
         mode,
     };

@@ -38,8 +38,10 @@ pub enum ScriptError {
     },
 }
 
-/// Parses `behaviour@seconds` entries separated by commas (whitespace around them is ignored).
-/// Times must be finite, ≥ 0 and non-decreasing.
+/// Parses `behaviour@seconds` entries separated by commas. Whitespace around names and times is
+/// ignored; a name may contain inner spaces (behaviours are named after file stems, which can).
+/// Times must be finite, ≥ 0 and non-decreasing. The `bpmg synth --script` and viewer
+/// `--script` syntax.
 pub fn parse_script(text: &str) -> Result<Vec<(String, f32)>, ScriptError> {
     let mut out: Vec<(String, f32)> = Vec::new();
     let mut position = 0;
@@ -54,7 +56,7 @@ pub fn parse_script(text: &str) -> Result<Vec<(String, f32)>, ScriptError> {
         let malformed = || ScriptError::Malformed { index, position: start, entry: entry.to_owned() };
         let (name, time) = entry.split_once('@').ok_or_else(malformed)?;
         let (name, time_text) = (name.trim(), time.trim());
-        if name.is_empty() || name.contains(char::is_whitespace) {
+        if name.is_empty() {
             return Err(malformed());
         }
         let time_pos = start + entry.find('@').map_or(0, |k| k + 1);
@@ -91,6 +93,8 @@ mod tests {
         assert!(matches!(parse_script("walk@NaN"), Err(ScriptError::BadTime { .. })));
         assert!(matches!(parse_script("walk@2,run@1"), Err(ScriptError::OutOfOrder { index: 1, .. })));
         assert!(matches!(parse_script("walk@0,,run@1"), Err(ScriptError::Malformed { index: 1, .. })));
+        assert_eq!(parse_script(" slow walk @ 2 "), Ok(vec![("slow walk".into(), 2.0)]));
+        assert!(matches!(parse_script(" @1"), Err(ScriptError::Malformed { index: 0, .. })));
         let e = parse_script("walk@0,run@x").err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("position 11"), "{e}");
     }
