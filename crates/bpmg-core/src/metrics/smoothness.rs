@@ -320,6 +320,11 @@ pub fn measure_smoothness(
                 let mut unreachable = 0;
                 let mut out = Vec::new();
                 for target in (0..graphs.behaviours.len()).filter(|&t| t != from) {
+                    // Every measurement starts from the same character (placement included), so
+                    // the results do not depend on which requests a rayon split ran before:
+                    // `warp` keeps the world placement, whose size sets the f32 rounding of
+                    // the positions the accelerations are taken from.
+                    ch.clone_from(&base);
                     // The frame is in every part's graph, so the warp succeeds.
                     if ch.warp(clip, frame).is_err() {
                         unreachable += 1;
@@ -384,6 +389,37 @@ mod tests {
 
     fn feet(joints: Vec<usize>, ground: Vec<f32>) -> Feet {
         Feet { joints, ground, rest_height: 2.0 }
+    }
+
+    /// The measurement does not depend on how rayon splits the requests: one thread and two
+    /// give the same bits (each measurement starts from the same character).
+    #[test]
+    fn smoothness_is_the_same_on_any_number_of_threads() {
+        use crate::generate::{GenerateConfig, generate_locomotion};
+        use crate::graph::{BuildConfig, build};
+        use crate::parts::Segmentation;
+        let motion = generate_locomotion(&GenerateConfig { cycles: 2, ..GenerateConfig::default() }).unwrap();
+        let seg = Segmentation::paper(motion.skeleton()).unwrap();
+        let graphs =
+            build(&motion, &seg, &BuildConfig { threshold: 0.3, ..BuildConfig::default() }, &|_| {}).unwrap();
+        let (graphs, motion) = (Arc::new(graphs), Arc::new(motion));
+        let config = SmoothnessConfig { frame_stride: 3, ..SmoothnessConfig::default() };
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                measure_smoothness(
+                    Arc::clone(&graphs),
+                    Arc::clone(&motion),
+                    CharacterConfig::default(),
+                    &config,
+                )
+            })
+            .unwrap()
+        };
+        let one = on(1);
+        assert!(one.samples.len() > 10, "{} transitions measured", one.samples.len());
+        assert_eq!(on(2), one);
+        assert_eq!(on(3), one);
     }
 
     #[test]

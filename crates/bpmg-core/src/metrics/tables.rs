@@ -73,7 +73,7 @@ fn served_of(plan: &TransitionPlan) -> Served {
 }
 
 /// Evaluates every request of `graphs` with the fast search, in parallel over request frames
-/// (one [`Planner`] per rayon worker).
+/// (one clone of one [`Planner`] per rayon split).
 ///
 /// # Errors
 /// [`SearchError::BadConfig`] when `search` is out of range (checked once up front). An
@@ -82,10 +82,13 @@ pub fn evaluate_requests(graphs: &GraphSet, search: &SearchConfig) -> Result<Req
     search.validate()?;
     let frames = request_frames(graphs);
     let behaviours = graphs.behaviours.len() as u32;
+    // The tables once; rayon calls `map_init`'s init once per split of the work, which may be
+    // far more often than once per thread, so each split gets a clone (sharing the tables).
+    let proto = Planner::new(graphs);
     let per_frame: Vec<Vec<Request>> = frames
         .par_iter()
         .map_init(
-            || (Planner::new(graphs), TransitionPlan::default()),
+            || (proto.clone(), TransitionPlan::default()),
             |(planner, out), &(clip, frame)| {
                 let from = graphs.clips[clip].behaviour_index;
                 (0..behaviours)
