@@ -209,3 +209,34 @@ proptest! {
         }
     }
 }
+
+/// A request the search cannot serve, made while another transition is under way, leaves that
+/// transition exactly as it was (its paths included) and the character follows it to the end.
+#[test]
+fn a_failed_request_during_a_transition_changes_nothing() {
+    use bpmg_core::generate::{GenerateConfig, generate_locomotion};
+    use bpmg_core::graph::{BuildConfig, build};
+    let motion = generate_locomotion(&GenerateConfig::default()).unwrap();
+    let seg = bpmg_core::Segmentation::paper(motion.skeleton()).unwrap();
+    // At this threshold `run` is outside the lower body's component: requests for it fail.
+    let graphs = build(&motion, &seg, &BuildConfig::default(), &|_| {}).unwrap();
+    let (graphs, motion) = (Arc::new(graphs), Arc::new(motion));
+    let mut c = Character::new(Arc::clone(&graphs), motion, CharacterConfig::default(), "walk").unwrap();
+    c.tick(0.2);
+    let summary = c.request("slow_walk").unwrap();
+    assert!(summary.time > 2, "{summary:?}");
+    c.tick(1.0 / 60.0);
+    let (plan, cursors) = (c.plan().cloned().unwrap(), c.cursors().to_vec());
+    assert!(plan.parts.iter().any(|p| !p.path.is_empty()), "some part moves along a path");
+    match c.request("run") {
+        Err(RequestError::Unreachable { behaviour, .. }) => assert_eq!(behaviour, "run"),
+        other => panic!("expected run to be unreachable at this threshold: {other:?}"),
+    }
+    assert_eq!(c.plan(), Some(&plan), "the plan under way is untouched");
+    assert_eq!(c.cursors(), &cursors[..]);
+    for _ in 0..summary.time + 30 {
+        c.tick(1.0 / 60.0);
+        assert_sane(&c);
+    }
+    assert_eq!(c.behaviour(), "slow_walk");
+}

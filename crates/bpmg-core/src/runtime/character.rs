@@ -747,16 +747,16 @@ impl Character {
 /// grows its buffer for as long as it is followed, and the next plan gives the excess back.
 const PATH_ROOM: usize = 32;
 
-/// Empties the plan's paths and gives each room for [`PATH_ROOM`] transitions exactly: a
+/// Gives each of the plan's paths room for [`PATH_ROOM`] transitions exactly (or its length, if
+/// longer), keeping its contents — a failed request must leave the plan under way as it was. A
 /// character's memory then does not depend on the plans it has followed (nor on whether it is a
 /// clone, whose paths `Vec::clone` leaves without spare room).
 fn reset_paths(plan: &mut TransitionPlan) {
     for pp in &mut plan.parts {
-        pp.path.clear();
         if pp.path.capacity() > PATH_ROOM {
             pp.path.shrink_to(PATH_ROOM);
         } else {
-            pp.path.reserve_exact(PATH_ROOM);
+            pp.path.reserve_exact(PATH_ROOM - pp.path.len());
         }
     }
 }
