@@ -8,7 +8,7 @@
 //!   matrix product (`|x|² + |y|² − 2 x·y`, clamped at 0, with `matrixmultiply::sgemm`), then
 //!   window sums along the diagonals with running sums. A tile holds `(rows + W − 1) × (cols +
 //!   W − 1)` values, so memory is bounded by the tile size, never by the data.
-//! - [`reference`], plain `O(N² · W · dim)` loops in f64, kept for tests and benches.
+//! - [`mod@reference`], plain `O(N² · W · dim)` loops in f64, kept for tests and benches.
 //!
 //! Only window starts `i` with `i + W < frames` are used (the transition's blend needs the W
 //! frames after `i` in the source and after `j` in the target), so clip `c` has

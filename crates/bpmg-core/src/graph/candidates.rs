@@ -7,7 +7,7 @@
 //! - it is a candidate when `D < threshold` and it is the smallest cell of the square
 //!   neighbourhood `|i' − i| ≤ r, |j' − j| ≤ r` (cells outside the grid are absent), ties
 //!   broken by `(i, j)` order so that a flat valley yields one candidate (its first cell)
-//!   instead of none or all of them. The radius `r` is [`BuildConfig::minimum_radius`]
+//!   instead of none or all of them. The radius `r` is [`BuildConfig::minimum_radius`](crate::graph::BuildConfig::minimum_radius)
 //!   (default `W / 2`): a 3×3 neighbourhood picks up every ripple of the noisy valley floor
 //!   along a diagonal and gives several near-identical transitions a frame or two apart, while
 //!   `±W/2` keeps the best match of each stretch of valley — its neighbours would blend over

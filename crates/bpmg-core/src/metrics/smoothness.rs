@@ -4,7 +4,7 @@
 //!
 //! # Method
 //!
-//! A transition is played by the runtime [`Character`](crate::runtime::Character) (see
+//! A transition is played by the runtime [`Character`] (see
 //! [`measure_smoothness`]): warped to the request frame, asked for the target
 //! behaviour, then ticked at `1 / fps` for `T + W + 1` ticks (`T` the plan's transition time,
 //! `W` the blend window: the last crossfade ends at most `W` frames after the last part lands),
