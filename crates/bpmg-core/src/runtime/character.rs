@@ -330,7 +330,7 @@ impl Character {
         self.search_cursors.extend(self.cursors.iter().map(PartCursor::node));
         let planner = self.planner.get_or_insert_with(|| Box::new(Planner::new(&graphs)));
         let mut plan = std::mem::take(&mut self.plan);
-        reset_paths(&mut plan);
+        normalise_path_room(&mut plan);
         let r = planner.plan_into(&graphs, &self.search_cursors, target, &config, &mut plan);
         self.plan = plan;
         r?;
@@ -742,7 +742,6 @@ impl Character {
     }
 }
 
-/// Copies `src` into `dst` reusing `dst`'s buffers (no allocation once they are big enough).
 /// Transitions every part's path has room for. Paths are a few transitions long; a longer one
 /// grows its buffer for as long as it is followed, and the next plan gives the excess back.
 const PATH_ROOM: usize = 32;
@@ -751,7 +750,7 @@ const PATH_ROOM: usize = 32;
 /// longer), keeping its contents — a failed request must leave the plan under way as it was. A
 /// character's memory then does not depend on the plans it has followed (nor on whether it is a
 /// clone, whose paths `Vec::clone` leaves without spare room).
-fn reset_paths(plan: &mut TransitionPlan) {
+fn normalise_path_room(plan: &mut TransitionPlan) {
     for pp in &mut plan.parts {
         if pp.path.capacity() > PATH_ROOM {
             pp.path.shrink_to(PATH_ROOM);
@@ -761,8 +760,9 @@ fn reset_paths(plan: &mut TransitionPlan) {
     }
 }
 
+/// Copies `src` into `dst` reusing `dst`'s buffers (no allocation once they are big enough).
 fn copy_plan(dst: &mut TransitionPlan, src: &TransitionPlan) {
-    reset_paths(dst);
+    normalise_path_room(dst);
     dst.target_behaviour = src.target_behaviour;
     dst.target_clip = src.target_clip;
     dst.sync_frame = src.sync_frame;

@@ -324,16 +324,14 @@ impl Planner {
         // Give back what a large search grew beyond the retained room (the lists' contents are
         // not needed once the search has returned).
         let keep = self.retained;
-        if self.raw.capacity() > keep {
-            self.raw.clear();
-            self.raw.shrink_to(keep);
-        }
-        for o in &mut self.opts {
-            if o.capacity() > keep {
-                o.clear();
-                o.shrink_to(keep);
+        let trim = |list: &mut Vec<Opt>| {
+            if list.capacity() > keep {
+                list.clear();
+                list.shrink_to(keep);
             }
-        }
+        };
+        trim(&mut self.raw);
+        self.opts.iter_mut().for_each(trim);
         r
     }
 
