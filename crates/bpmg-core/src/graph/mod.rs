@@ -15,6 +15,8 @@ pub mod auto;
 pub mod build;
 pub mod candidates;
 pub mod file;
+#[cfg(test)]
+pub(crate) mod fixtures;
 pub mod scc;
 pub mod stats;
 

@@ -1,79 +1,16 @@
 #![allow(clippy::unwrap_used)]
 
-use glam::Vec3;
-
 use super::*;
-use crate::graph::{CandidateSource, ClipInfo, PartGraph, PartStats, Transition};
-use crate::parts::{Anchor, Part};
-use crate::skeleton::{Joint, Skeleton};
+use crate::graph::{PartGraph, PartStats, fixtures};
 
-/// A graph set over clips `(behaviour, frames)` with one part per entry of `edges`; part `k`'s
-/// transitions are `(from_clip, i, to_clip, j + 1)`, and `outside[k]` lists the `(clip, frame)`
-/// nodes left out of part `k`'s component.
+/// [`fixtures::graph_set`] with every transition at distance 0.01.
 fn graph_set(
     clips: &[(u32, u32)],
     behaviours: usize,
     edges: &[Vec<(u32, u32, u32, u32)>],
     outside: &[Vec<(u32, u32)>],
 ) -> GraphSet {
-    let parts = edges.len();
-    let mut joints: Vec<Joint> = (0..parts)
-        .map(|k| Joint::new(format!("j{k}"), if k == 0 { None } else { Some(k - 1) }, Vec3::Y))
-        .collect();
-    joints.push(Joint::new("tip", Some(parts - 1), Vec3::Y));
-    let skeleton = Skeleton::new(joints, 0).unwrap();
-    let seg_parts = (0..parts)
-        .map(|k| Part {
-            name: format!("p{k}"),
-            joints: if k == 0 { vec![0, parts] } else { vec![k] },
-            feature_joints: vec![k],
-            anchor: Anchor::Root,
-        })
-        .collect();
-    let segmentation = Segmentation::new(&skeleton, seg_parts).unwrap();
-    let frames: Vec<u32> = clips.iter().map(|c| c.1).collect();
-    let offset = |c: u32| frames[..c as usize].iter().sum::<u32>() as usize;
-    let total: u32 = frames.iter().sum();
-    let graphs = edges
-        .iter()
-        .enumerate()
-        .map(|(k, e)| {
-            let t = e
-                .iter()
-                .map(|&(a, i, b, j)| Transition {
-                    from_clip: a,
-                    from_frame: i,
-                    to_clip: b,
-                    to_frame: j,
-                    distance: 0.01,
-                    blend_frames: 4,
-                    source: CandidateSource::Part,
-                })
-                .collect();
-            let mut in_component = vec![true; total as usize];
-            for &(c, f) in outside.get(k).map_or(&[][..], Vec::as_slice) {
-                in_component[offset(c) + f as usize] = false;
-            }
-            PartGraph::new(format!("p{k}"), &frames, in_component, t, PartStats::default())
-        })
-        .collect();
-    GraphSet {
-        config: BuildConfig::default(),
-        segmentation,
-        skeleton_hash: skeleton.structure_hash(),
-        clips: clips
-            .iter()
-            .enumerate()
-            .map(|(c, &(b, f))| ClipInfo {
-                name: format!("c{c}"),
-                behaviour: format!("b{b}"),
-                behaviour_index: b,
-                frames: f,
-            })
-            .collect(),
-        behaviours: (0..behaviours).map(|b| format!("b{b}")).collect(),
-        graphs,
-    }
+    fixtures::graph_set(clips, behaviours, edges, outside, |_, _, _, _| 0.01)
 }
 
 fn approx(a: Option<f64>, b: f64) {

@@ -1,71 +1,16 @@
 #![allow(clippy::unwrap_used)]
 
-use glam::Vec3;
 use proptest::prelude::*;
 
 use super::reference::plan_reference;
 use super::*;
-use crate::graph::{BuildConfig, CandidateSource, ClipInfo, PartGraph, PartStats, Transition};
-use crate::parts::{Anchor, Part, Segmentation};
-use crate::skeleton::{Joint, Skeleton};
+use crate::graph::fixtures;
 
-/// A graph set with `parts` parts over clips of the given (behaviour, frames), every node in
-/// the component, and per part the given transitions `(from_clip, i, to_clip, j + 1)`.
+/// [`fixtures::graph_set`] with every node in the component and distances that vary by edge.
 fn graph_set(clips: &[(u32, u32)], behaviours: usize, edges: &[Vec<(u32, u32, u32, u32)>]) -> GraphSet {
-    let parts = edges.len();
-    // One joint per part plus a tip on part 0, so that the rest pose has a height.
-    let mut joints: Vec<Joint> = (0..parts)
-        .map(|k| Joint::new(format!("j{k}"), if k == 0 { None } else { Some(k - 1) }, Vec3::Y))
-        .collect();
-    joints.push(Joint::new("tip", Some(parts - 1), Vec3::Y));
-    let skeleton = Skeleton::new(joints, 0).expect("valid skeleton");
-    let seg_parts = (0..parts)
-        .map(|k| Part {
-            name: format!("p{k}"),
-            joints: if k == 0 { vec![0, parts] } else { vec![k] },
-            feature_joints: vec![k],
-            anchor: Anchor::Root,
-        })
-        .collect();
-    let segmentation = Segmentation::new(&skeleton, seg_parts).expect("valid segmentation");
-    let frames: Vec<u32> = clips.iter().map(|c| c.1).collect();
-    let total: u32 = frames.iter().sum();
-    let graphs = edges
-        .iter()
-        .enumerate()
-        .map(|(k, e)| {
-            let t = e
-                .iter()
-                .map(|&(a, i, b, j)| Transition {
-                    from_clip: a,
-                    from_frame: i,
-                    to_clip: b,
-                    to_frame: j,
-                    distance: 0.01 * (1 + (i * 7 + j * 3 + a + b) % 5) as f32,
-                    blend_frames: 4,
-                    source: CandidateSource::Part,
-                })
-                .collect();
-            PartGraph::new(format!("p{k}"), &frames, vec![true; total as usize], t, PartStats::default())
-        })
-        .collect();
-    GraphSet {
-        config: BuildConfig::default(),
-        segmentation,
-        skeleton_hash: skeleton.structure_hash(),
-        clips: clips
-            .iter()
-            .enumerate()
-            .map(|(c, &(b, f))| ClipInfo {
-                name: format!("c{c}"),
-                behaviour: format!("b{b}"),
-                behaviour_index: b,
-                frames: f,
-            })
-            .collect(),
-        behaviours: (0..behaviours).map(|b| format!("b{b}")).collect(),
-        graphs,
-    }
+    fixtures::graph_set(clips, behaviours, edges, &[], |a, i, b, j| {
+        0.01 * (1 + (i * 7 + j * 3 + a + b) % 5) as f32
+    })
 }
 
 fn cfg(window: u32, horizon: u32) -> SearchConfig {
