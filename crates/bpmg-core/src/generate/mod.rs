@@ -24,7 +24,7 @@
 
 mod gait;
 mod pose;
-mod rng;
+pub(crate) mod rng;
 mod skel;
 
 use glam::{Quat, Vec3};

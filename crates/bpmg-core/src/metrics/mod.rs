@@ -27,6 +27,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod quality;
 pub mod smoothness;
 mod tables;
 
@@ -37,6 +38,9 @@ use crate::motion::MotionSet;
 use crate::parts::Segmentation;
 use crate::search::{SearchConfig, SearchError};
 
+pub use quality::{
+    Quality, QualityConfig, QualityError, SequenceConfig, SequenceQuality, SourceQuality, measure_sequence,
+};
 pub use smoothness::{Smoothness, SmoothnessConfig, measure_smoothness};
 pub use tables::{
     BehaviourMatrix, DatasetSummary, Request, Requests, Served, common_summaries, evaluate_requests,

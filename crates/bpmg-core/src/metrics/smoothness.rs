@@ -25,7 +25,9 @@
 //!   height lies within [`FOOT_REST_BAND`] rest heights of the lowest joint (ankles and toes).
 //!
 //! Both are reported per method as mean and 95th percentile over transitions, beside the same
-//! over the source windows.
+//! over the source windows. The transition windows are also pooled into the statistics of
+//! [`super::quality`] (acceleration and jerk percentiles over every joint and sample, foot skate,
+//! pops), reported beside the same for the whole source clips.
 
 use std::sync::Arc;
 
@@ -33,6 +35,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::quality::{Accumulator, Quality, QualityConfig, SourceQuality};
 use crate::graph::GraphSet;
 use crate::motion::MotionSet;
 use crate::runtime::{Character, CharacterConfig, CharacterError};
@@ -263,6 +266,10 @@ pub struct Smoothness {
     pub feet: Feet,
     /// Every measured transition.
     pub samples: Vec<TransitionSample>,
+    /// The transition windows pooled (see [`super::quality`]).
+    pub quality: Quality,
+    /// The source clips, measured the same way.
+    pub source_quality: SourceQuality,
 }
 
 /// Why smoothness could not be measured.
@@ -299,6 +306,13 @@ pub fn measure_smoothness(
     let base =
         Character::new(Arc::clone(&graphs), Arc::clone(&motion), character, &graphs.behaviours[start])?;
     let feet = Feet::of(&motion);
+    let quality_config = QualityConfig {
+        contact_height: config.contact_height,
+        contact_speed: config.contact_speed,
+        ..QualityConfig::default()
+    };
+    let source_quality = SourceQuality::of(&motion, &quality_config);
+    let max_step = &source_quality.max_step;
     let skeleton = motion.skeleton();
     let joints = skeleton.len();
     let fps = graphs.config.fps;
@@ -311,7 +325,7 @@ pub fn measure_smoothness(
         .filter(|&(c, f)| graphs.graphs.iter().all(|g| g.contains(c, f)))
         .filter(|&(_, f)| (f as usize).is_multiple_of(config.frame_stride))
         .collect();
-    let per_frame: Vec<(usize, Vec<TransitionSample>)> = frames
+    let per_frame: Vec<(usize, Vec<TransitionSample>, Accumulator)> = frames
         .par_iter()
         .map_init(
             || (base.clone(), Vec::<Vec3>::new(), vec![Vec3::ZERO; joints]),
@@ -319,6 +333,7 @@ pub fn measure_smoothness(
                 let from = graphs.clips[clip].behaviour_index as usize;
                 let mut unreachable = 0;
                 let mut out = Vec::new();
+                let mut pooled = Accumulator::default();
                 for target in (0..graphs.behaviours.len()).filter(|&t| t != from) {
                     // Every measurement starts from the same character (placement included), so
                     // the results do not depend on which requests a rayon split ran before:
@@ -342,6 +357,7 @@ pub fn measure_smoothness(
                         window.extend(ch.model_transforms().iter().map(|m| Vec3::from(m.translation)));
                     }
                     let transition = window_stats(window, joints, fps, &feet, config);
+                    pooled.add(window, joints, fps, &feet, Some(max_step), &quality_config);
                     let source_clip = &motion.clips()[clip];
                     let last = (frame as usize + ticks as usize).min(source_clip.frames() - 1);
                     window.clear();
@@ -360,12 +376,17 @@ pub fn measure_smoothness(
                         source,
                     });
                 }
-                (unreachable, out)
+                (unreachable, out, pooled)
             },
         )
         .collect();
-    let unreachable = per_frame.iter().map(|(u, _)| u).sum();
-    let samples: Vec<TransitionSample> = per_frame.into_iter().flat_map(|(_, s)| s).collect();
+    let unreachable = per_frame.iter().map(|(u, _, _)| u).sum();
+    let mut pooled = Accumulator::default();
+    let mut samples: Vec<TransitionSample> = Vec::new();
+    for (_, s, a) in per_frame {
+        samples.extend(s);
+        pooled.merge(a);
+    }
     let pick = |f: &dyn Fn(&WindowStats) -> Option<f32>| -> Paired {
         let t: Vec<f32> = samples.iter().filter_map(|s| f(&s.transition)).collect();
         let s: Vec<f32> = samples.iter().filter_map(|s| f(&s.source)).collect();
@@ -378,6 +399,8 @@ pub fn measure_smoothness(
         skating: pick(&|w| w.skating),
         feet,
         samples,
+        quality: pooled.finish(),
+        source_quality,
     })
 }
 

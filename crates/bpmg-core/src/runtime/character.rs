@@ -7,11 +7,48 @@ use glam::{Affine3A, Quat, Vec3};
 use super::Event;
 use super::blend::Ground;
 use super::cursor::{Crossfade, PartCursor, Stage};
+use super::inertia::{Inertia, PartClock, angular_velocity, carry_rotation, exp_rotation, log_rotation};
 use super::sample::{Bracket, PartSample};
 use crate::clip::slerp_short;
 use crate::graph::{GraphSet, Transition};
 use crate::motion::MotionSet;
 use crate::search::{PartPlan, Planner, SearchConfig, SearchError, TransitionPlan};
+
+/// How a part's pose continues across a jump to another clip.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[non_exhaustive]
+pub enum BlendMode {
+    /// The paper's blend: the source clip keeps playing after the jump and fades out over the
+    /// transition's blend window (a smoothstep slerp). Two clips are sampled while it lasts; a
+    /// jump during a fade keeps the older source and the weight reached so far.
+    Crossfade,
+    /// Inertialization (the default): the part plays the new clip at once, and the difference
+    /// between the pose it showed and the new clip's pose — per joint a rotation offset and its
+    /// angular velocity, for the motion root also a translation offset and its velocity in the
+    /// ground frame — decays with a critically damped spring of half-life
+    /// [`CharacterConfig::halflife_s`]. Offsets accumulate, so a jump during a decay continues
+    /// from what is shown: position and velocity stay continuous through any sequence of jumps.
+    #[default]
+    Inertialize,
+}
+
+impl BlendMode {
+    /// The name used by the CLI and the configuration files (`crossfade`, `inertialize`).
+    #[must_use]
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::Crossfade => "crossfade",
+            Self::Inertialize => "inertialize",
+        }
+    }
+
+    /// The mode named `key` (see [`key`](Self::key)).
+    #[must_use]
+    pub fn from_key(key: &str) -> Option<Self> {
+        [Self::Crossfade, Self::Inertialize].into_iter().find(|m| m.key() == key)
+    }
+}
 
 /// Runtime parameters of a [`Character`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -21,11 +58,28 @@ pub struct CharacterConfig {
     /// When the body is this many frames (or fewer) from the end of a part's run, the character
     /// plans a transition into its own behaviour (a loop). Default 30 (0.5 s at 60 fps).
     pub loop_margin_frames: u32,
+    /// How jumps are blended (default [`BlendMode::Inertialize`]).
+    pub blend: BlendMode,
+    /// Half-life of the inertialization spring in seconds (default 0.1). The spring's damping is
+    /// `4 ln 2 / halflife` (Holden's convention); a resting offset is under 1 % of its size after
+    /// seven half-lives. Values at or below a millisecond are taken as one millisecond.
+    pub halflife_s: f32,
+    /// Frames of time over which a part's playback rate changes (at a path's start and end and
+    /// when staying parts reach the synchronisation frame), so joint velocities do not step;
+    /// the ramp's shape costs no time, so plans keep their timing (default 8; 0: at once, the
+    /// paper's model). See `PartCursor::instant_rate`.
+    pub rate_ramp_frames: f32,
 }
 
 impl Default for CharacterConfig {
     fn default() -> Self {
-        Self { search: SearchConfig::default(), loop_margin_frames: 30 }
+        Self {
+            search: SearchConfig::default(),
+            loop_margin_frames: 30,
+            blend: BlendMode::default(),
+            halflife_s: 0.1,
+            rate_ramp_frames: 8.0,
+        }
     }
 }
 
@@ -133,6 +187,8 @@ pub struct Character {
     search_cursors: Vec<(usize, u32)>,
     /// Per part: where its cursor samples this tick (scratch of `pose`).
     samples: Vec<PartSample>,
+    /// The offsets of inertialized blending (unused with [`BlendMode::Crossfade`]).
+    inertia: Inertia,
 }
 
 const _: () = {
@@ -278,6 +334,7 @@ impl Character {
             events: Vec::with_capacity(16),
             search_cursors: Vec::with_capacity(parts),
             samples: vec![PartSample::default(); parts],
+            inertia: Inertia::new(n, parts, config.halflife_s),
         };
         ch.pose();
         Ok(ch)
@@ -295,6 +352,7 @@ impl Character {
         }
         self.plan_active = false;
         self.loop_blocked = false;
+        self.inertia.clear();
         self.pose();
         Ok(())
     }
@@ -343,13 +401,14 @@ impl Character {
         self.plan_active = true;
         self.plan_is_loop = is_loop;
         self.plan_elapsed = 0.0;
+        let ramp = self.config.rate_ramp_frames;
         for (c, pp) in self.cursors.iter_mut().zip(&self.plan.parts) {
             if pp.stays {
                 c.stage = Stage::Staying;
-                c.rate = pp.rate();
+                c.set_rate(pp.rate(), ramp);
             } else {
                 c.stage = Stage::Waiting;
-                c.rate = 1.0;
+                c.set_rate(1.0, ramp);
             }
         }
     }
@@ -439,9 +498,10 @@ impl Character {
             self.plan_active = false;
             self.loop_blocked = false;
             self.behaviour = self.plan.target_behaviour as usize;
+            let ramp = self.config.rate_ramp_frames;
             for k in &mut self.cursors {
                 k.stage = Stage::Idle;
-                k.rate = 1.0;
+                k.set_rate(1.0, ramp);
             }
             if !self.plan_is_loop {
                 self.events.push(Event::Arrived { behaviour: self.behaviour as u16 });
@@ -451,6 +511,7 @@ impl Character {
 
     /// Moves part `p` on by `tau` frames of time, through its plan's boundaries.
     fn advance_part(&mut self, p: usize, mut tau: f32) {
+        let ramp = self.config.rate_ramp_frames;
         let mut guard = 0;
         while tau > 1e-6 && guard < 256 {
             guard += 1;
@@ -463,15 +524,13 @@ impl Character {
                         let rate = pp.rate();
                         let c = &mut self.cursors[p];
                         c.stage = Stage::OnPath { step: 0 };
-                        c.rate = rate;
+                        c.set_rate(rate, ramp);
                         if !self.plan_is_loop {
                             self.events.push(Event::PartStarted { part: p as u16 });
                         }
                         continue;
                     }
-                    let d = tau.min(need);
-                    self.move_by(p, d);
-                    tau -= d;
+                    self.play(p, &mut tau, need);
                 }
                 Stage::OnPath { step } => {
                     let pp = &self.plan.parts[p];
@@ -480,13 +539,7 @@ impl Character {
                         continue;
                     };
                     let last = step as usize + 1 == pp.path.len();
-                    let need = ((t.from_frame as f32 + 1.0 - cur.frame) / cur.rate).max(0.0);
-                    if tau < need {
-                        self.move_by(p, tau * cur.rate);
-                        tau = 0.0;
-                    } else {
-                        self.move_by(p, need * cur.rate);
-                        tau -= need;
+                    if self.play(p, &mut tau, t.from_frame as f32 + 1.0 - cur.frame) {
                         self.jump(p, &t);
                         self.cursors[p].stage = Stage::OnPath { step: step + 1 };
                         if last {
@@ -495,16 +548,10 @@ impl Character {
                     }
                 }
                 Stage::Staying => {
-                    let need = ((self.plan.sync_frame as f32 - cur.frame) / cur.rate).max(0.0);
-                    if tau < need {
-                        self.move_by(p, tau * cur.rate);
-                        tau = 0.0;
-                    } else {
-                        self.move_by(p, need * cur.rate);
-                        tau -= need;
+                    if self.play(p, &mut tau, self.plan.sync_frame as f32 - cur.frame) {
                         let c = &mut self.cursors[p];
                         c.stage = Stage::InTarget;
-                        c.rate = 1.0;
+                        c.set_rate(1.0, ramp);
                     }
                 }
                 Stage::Idle | Stage::InTarget => {
@@ -514,13 +561,7 @@ impl Character {
                     let (clip, f) = cur.node();
                     let end =
                         if f < g.clip_frames(clip) { self.shared.run_end[p][g.node(clip, f)] } else { f };
-                    let need = (end as f32 + 1.0 - cur.frame).max(0.0);
-                    if tau < need {
-                        self.move_by(p, tau);
-                        tau = 0.0;
-                    } else {
-                        self.move_by(p, need);
-                        tau -= need;
+                    if self.play(p, &mut tau, end as f32 + 1.0 - cur.frame) {
                         match self.emergency_transition(p, clip, end) {
                             Some(t) => {
                                 self.jump(p, &t);
@@ -543,10 +584,27 @@ impl Character {
         }
     }
 
+    /// Plays part `p` for up to `*tau` frames of time or until it has moved `frames` frames
+    /// (a stage boundary), whichever comes first, at its (possibly ramping) rate; takes the
+    /// time spent off `*tau`. Returns whether the boundary was reached.
+    fn play(&mut self, p: usize, tau: &mut f32, frames: f32) -> bool {
+        let c = self.cursors[p];
+        let frames = frames.max(0.0);
+        let need = c.time_for(frames);
+        let (moved, spent, reached) =
+            if *tau < need { (c.frames_in(*tau), *tau, false) } else { (frames, need, true) };
+        self.move_by(p, moved);
+        self.cursors[p].advance_ramp(spent);
+        self.spend(p, spent);
+        *tau -= spent;
+        reached
+    }
+
     fn finish_path(&mut self, p: usize) {
+        let ramp = self.config.rate_ramp_frames;
         let c = &mut self.cursors[p];
         c.stage = Stage::InTarget;
-        c.rate = 1.0;
+        c.set_rate(1.0, ramp);
         if !self.plan_is_loop {
             self.events.push(Event::PartFinished { part: p as u16 });
         }
@@ -562,6 +620,12 @@ impl Character {
             .iter()
             .min_by(|x, y| key(x).partial_cmp(&key(y)).unwrap_or(std::cmp::Ordering::Equal))
             .copied()
+    }
+
+    /// Lets `frames` frames of time pass for part `p`'s inertialization clock.
+    #[inline]
+    fn spend(&mut self, p: usize, frames: f32) {
+        self.inertia.advance(p, frames / self.fps);
     }
 
     #[inline]
@@ -590,6 +654,7 @@ impl Character {
                 start_weight: 0.0,
             },
         };
+        let old_ground = self.ground;
         if p == self.shared.root_part {
             let from = Ground::of_clip(&clips[t.from_clip as usize], root, src_frame);
             let to = Ground::of_clip(&clips[t.to_clip as usize], root, t.to_frame as f32);
@@ -598,7 +663,64 @@ impl Character {
         let c = &mut self.cursors[p];
         c.clip = t.to_clip;
         c.frame = t.to_frame as f32;
-        c.fade = (t.blend_frames > 0).then_some(Crossfade { length: f32::from(t.blend_frames), ..fade });
+        match self.config.blend {
+            BlendMode::Crossfade => {
+                c.fade =
+                    (t.blend_frames > 0).then_some(Crossfade { length: f32::from(t.blend_frames), ..fade });
+            }
+            BlendMode::Inertialize => {
+                c.fade = None;
+                self.inertialize_jump(p, t, old_ground);
+            }
+        }
+    }
+
+    /// Folds the pose part `p` showed just before jumping along `t` into its offsets: per joint,
+    /// the rotation it showed (offset included) relative to the new clip's, and the difference
+    /// of their angular velocities; for the root part also the root's translation and velocity,
+    /// carried from the old ground alignment into the new one. Velocities are one-frame
+    /// differences: arriving at the source frame, leaving the target frame.
+    fn inertialize_jump(&mut self, p: usize, t: &Transition, old_ground: Ground) {
+        let motion = Arc::clone(&self.motion);
+        let shared = Arc::clone(&self.shared);
+        let clips = motion.clips();
+        let root = motion.skeleton().root();
+        let (src, dst) = (&clips[t.from_clip as usize], &clips[t.to_clip as usize]);
+        let (sf, df) = (t.from_frame as usize + 1, t.to_frame as usize);
+        let (s0, s1) = (sf.saturating_sub(1), sf.min(src.frames() - 1));
+        let (d0, d1) = (df.min(dst.frames() - 1), (df + 1).min(dst.frames() - 1));
+        let dt = 1.0 / self.fps;
+        let is_root_part = p == shared.root_part;
+        // The root's rotation is shown under the old heading; express it under the new one.
+        let turn = Quat::from_rotation_y(old_ground.yaw - self.ground.yaw);
+        for &j in &shared.part_joints[p] {
+            let j = j as usize;
+            let (x, v) = self.inertia.rotation(p, j);
+            let (qs0, qs) = (src.rotations(s0)[j], src.rotations(s1)[j]);
+            let (qd, qd1) = (dst.rotations(d0)[j], dst.rotations(d1)[j]);
+            let ws = if s1 > s0 { angular_velocity(qs0, qs, dt) } else { glam::Vec3::ZERO };
+            let wd = if d1 > d0 { angular_velocity(qd, qd1, dt) } else { glam::Vec3::ZERO };
+            let (x0, v0) = if is_root_part && j == root {
+                // Shown under the old heading: turn the shown rotation and velocity first.
+                let shown = turn * exp_rotation(x) * qs;
+                (log_rotation(shown * qd.conjugate()), turn * (v + ws) - wd)
+            } else {
+                carry_rotation(x, v, qs, ws, qd, wd)
+            };
+            self.inertia.rot_x0[j] = x0;
+            self.inertia.rot_v0[j] = v0;
+        }
+        if is_root_part {
+            let (x, v) = self.inertia.translation(p);
+            let (ps0, ps) = (src.root_translation(s0), src.root_translation(s1));
+            let (pd, pd1) = (dst.root_translation(d0), dst.root_translation(d1));
+            let vs = if s1 > s0 { (ps - ps0) / dt } else { Vec3::ZERO };
+            let vd = if d1 > d0 { (pd1 - pd) / dt } else { Vec3::ZERO };
+            let shown = self.ground.inverse().apply(old_ground.apply(ps + x));
+            self.inertia.pos_x0 = shown - pd;
+            self.inertia.pos_v0 = turn * (vs + v) - vd;
+        }
+        self.inertia.clocks[p] = PartClock { elapsed_s: 0.0, active: true };
     }
 
     /// Samples every joint from its part's cursor, crossfades, and runs forward kinematics.
@@ -621,9 +743,20 @@ impl Character {
                     .map(|f| (f.src_clip, Bracket::of(&clips[f.src_clip as usize], f.src_frame), f.weight())),
             };
         }
-        for (s, joints) in self.samples.iter().zip(&shared.part_joints) {
+        for (p, (s, joints)) in self.samples.iter().zip(&shared.part_joints).enumerate() {
             let clip = &clips[s.clip as usize];
             match s.fade {
+                None if self.inertia.clocks[p].active => {
+                    // x(t) = e^(−y t) (x0 + (v0 + y x0) t), with the exponential once per part.
+                    let (y, t) = (self.inertia.y, self.inertia.clocks[p].elapsed_s);
+                    let e = (-y * t).exp();
+                    for &j in joints {
+                        let j = j as usize;
+                        let (x0, v0) = (self.inertia.rot_x0[j], self.inertia.rot_v0[j]);
+                        let x = e * (x0 + (v0 + y * x0) * t);
+                        self.local_rotations[j] = exp_rotation(x) * s.frames.rotation(clip, j);
+                    }
+                }
                 None => {
                     for &j in joints {
                         let j = j as usize;
@@ -653,6 +786,7 @@ impl Character {
             let src = clips[f.src_clip as usize].sample_root_translation(f.src_frame);
             pos = rel.apply(src).lerp(pos, f.weight());
         }
+        pos += self.inertia.translation(shared.root_part).0;
         self.local_translations[root] = pos;
         let world = Affine3A::from_rotation_translation(self.ground.rotation(), self.ground.offset);
         let n = self.model.len().min(self.local_rotations.len()).min(shared.parents.len());
@@ -739,6 +873,34 @@ impl Character {
     #[must_use]
     pub fn root_part(&self) -> usize {
         self.shared.root_part
+    }
+
+    /// The character's configuration.
+    #[must_use]
+    pub fn config(&self) -> &CharacterConfig {
+        &self.config
+    }
+
+    /// Switches how later jumps are blended. A crossfade or inertialization under way ends
+    /// at once (the pose may step once), so the two modes never mix.
+    pub fn set_blend(&mut self, blend: BlendMode) {
+        if blend == self.config.blend {
+            return;
+        }
+        self.config.blend = blend;
+        for c in &mut self.cursors {
+            c.fade = None;
+        }
+        self.inertia.clear();
+        self.pose();
+    }
+
+    /// Whether part `part` is still blending out of a jump (a crossfade playing, or an
+    /// inertialization offset decaying). `false` for a part index out of range.
+    #[must_use]
+    pub fn part_blending(&self, part: usize) -> bool {
+        self.cursors.get(part).is_some_and(|c| c.fade.is_some())
+            || self.inertia.clocks.get(part).is_some_and(|c| c.active)
     }
 }
 

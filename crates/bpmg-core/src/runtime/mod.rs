@@ -3,11 +3,14 @@
 //!
 //! A character holds one cursor per part (clip, continuous frame, playback rate, place in the
 //! current plan). [`Character::tick`] advances every cursor by `dt`, samples each part's clip
-//! with interpolation between frames, crossfades the [`Transition::blend_frames`] frames after
-//! every jump (slerp with a smoothstep weight, from the continuing source clip into the target),
-//! writes each joint's rotation from its part's cursor, integrates root motion from the part
-//! that holds the motion root (re-aligning heading and ground position at each of its jumps),
-//! and runs forward kinematics. Inside a behaviour it loops by planning a transition into the
+//! with interpolation between frames, blends every jump — by default with inertialization (the
+//! new clip plays at once; the pose and velocity it jumped from decay into it with a critically
+//! damped spring, see [`BlendMode::Inertialize`]), or with the paper's crossfade over the
+//! [`Transition::blend_frames`] frames after the jump ([`BlendMode::Crossfade`]: slerp with a
+//! smoothstep weight, from the continuing source clip into the target) — writes each joint's
+//! rotation from its part's cursor, integrates root motion from the part that holds the motion
+//! root (re-aligning heading and ground position at each of its jumps), and runs forward
+//! kinematics. Inside a behaviour it loops by planning a transition into the
 //! same behaviour before a clip's run ends. `tick` never fails and does not allocate after the
 //! first ticks.
 //!
@@ -17,10 +20,11 @@ mod blend;
 mod character;
 mod crowd;
 mod cursor;
+mod inertia;
 mod sample;
 mod script;
 
-pub use character::{Character, CharacterConfig, CharacterError, PlanSummary, RequestError};
+pub use character::{BlendMode, Character, CharacterConfig, CharacterError, PlanSummary, RequestError};
 pub use crowd::Crowd;
 pub use cursor::{PartCursor, Stage};
 pub use script::{ScriptError, parse_script};

@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 use crate::graph::{GraphSet, PartGraph, Transition};
 
-use super::tables::{PartTables, Scale, Tables};
+use super::tables::{Levels, NO_LANDING, PartTables, Scale, Tables};
 use super::{PartPlan, PlanCost, SearchConfig, SearchError, TransitionPlan, check_inputs, unreachable};
 
 /// One way for a part into a target clip: wait `w`, then a shortest path of `l` edges ending with
@@ -92,7 +92,10 @@ pub struct Planner {
     /// Per node: the transition (index into the part's edges) it was reached by, or `NO_EDGE`
     /// when reached by a successor edge.
     via: Vec<u32>,
+    /// The nodes a BFS expanded, in order.
     queue: Vec<u32>,
+    /// The BFS's nodes waiting by depth.
+    levels: Levels,
     /// Per part: `opts[p]` of end node `n` are `opts[p][bucket[p][n]..bucket[p][n + 1]]`.
     bucket: Vec<Vec<u32>>,
     /// Options as the BFS finds them, before sorting by end node.
@@ -136,6 +139,7 @@ impl Clone for Planner {
             dsum: self.dsum.clone(),
             via: self.via.clone(),
             queue: with_capacity_of(&self.queue),
+            levels: self.levels.clone(),
             bucket: self.bucket.iter().map(with_capacity_of).collect(),
             raw: with_capacity_of(&self.raw),
             entry_stamp: self.entry_stamp.clone(),
@@ -166,6 +170,7 @@ impl Default for Planner {
             dsum: Vec::new(),
             via: Vec::new(),
             queue: Vec::new(),
+            levels: Levels::default(),
             bucket: Vec::new(),
             raw: Vec::new(),
             entry_stamp: Vec::new(),
@@ -186,7 +191,7 @@ impl Planner {
     #[must_use]
     pub fn new(graphs: &GraphSet) -> Self {
         let mut p = Self::default();
-        p.prepare(graphs);
+        p.prepare(graphs, SearchConfig::default().dwell(graphs));
         p
     }
 
@@ -195,16 +200,18 @@ impl Planner {
     #[cfg(test)]
     pub(crate) fn without_profiles(graphs: &GraphSet) -> Self {
         let mut p = Self::new(graphs);
-        p.tables = Tables::with_budget(graphs, 0, 0);
+        p.tables = Tables::with_budget(graphs, SearchConfig::default().dwell(graphs), 0, 0);
         p
     }
 
-    fn prepare(&mut self, graphs: &GraphSet) {
-        if self.tables.matches(graphs) {
+    /// Makes the tables for `graphs` and paths with `dwell` (a planner asked for another dwell
+    /// than its tables were made for rebuilds them: keep one planner per configuration).
+    fn prepare(&mut self, graphs: &GraphSet, dwell: u32) {
+        if self.tables.matches(graphs) && self.tables.dwell == dwell {
             return;
         }
         let parts = graphs.graphs.len();
-        self.tables = Tables::new(graphs);
+        self.tables = Tables::new(graphs, dwell);
         let max_nodes = graphs.graphs.iter().map(PartGraph::node_count).max().unwrap_or(0);
         self.stamp = vec![0; max_nodes];
         self.generation = 0;
@@ -343,7 +350,7 @@ impl Planner {
         config: &SearchConfig,
     ) -> Result<PlanCost, SearchError> {
         check_inputs(graphs, cursors, target, config)?;
-        self.prepare(graphs);
+        self.prepare(graphs, config.dwell(graphs));
         self.scale.prepare(config);
         // A lower bound of T from the reach tables: each part's earliest possible arrival. A part
         // with no way into the behaviour within the horizon makes the request unreachable at once.
@@ -581,47 +588,69 @@ impl Planner {
             self.generation = 1;
         }
         let reach = &tab.reach[target];
+        let dwell = tab.dwell;
         self.queue.clear();
+        self.levels.reset(dwell);
         for k in tab.out(start) {
             let t = &trans[k];
             entry(k, 1, t.distance);
-            self.relax(reach, l_max, tab.to_node[k] as usize, 1, t.distance, k as u32);
+            self.relax(reach, l_max, tab.land[k], dwell, t.distance, k as u32);
         }
-        let mut head = 0;
-        while head < self.queue.len() {
-            let n = self.queue[head] as usize;
-            head += 1;
-            let (d, s) = (self.depth[n], self.dsum[n]);
-            if d >= l_max {
-                continue;
+        // Level by level (Dial's algorithm: edges cost 1 or the dwell), so a node is expanded
+        // once, at its fewest edges, with the smallest distance at that depth.
+        let mut level = 1;
+        while !self.levels.is_empty() {
+            let bucket = self.levels.take(level);
+            for &n in &bucket {
+                let n = n as usize;
+                if self.depth[n] != level {
+                    continue; // scheduled again at a smaller depth, and expanded there
+                }
+                self.queue.push(n as u32);
+                if level >= l_max {
+                    continue;
+                }
+                let s = self.dsum[n];
+                if tab.succ[n] {
+                    self.relax(reach, l_max, n as u32 + 1, level + 1, s, NO_EDGE);
+                }
+                for k in tab.out(n) {
+                    let sd = s + trans[k].distance;
+                    entry(k, level + 1, sd);
+                    self.relax(reach, l_max, tab.land[k], level + dwell, sd, k as u32);
+                }
             }
-            if tab.succ[n] {
-                self.relax(reach, l_max, n + 1, d + 1, s, NO_EDGE);
-            }
-            for k in tab.out(n) {
-                let sd = s + trans[k].distance;
-                entry(k, d + 1, sd);
-                self.relax(reach, l_max, tab.to_node[k] as usize, d + 1, sd, k as u32);
-            }
+            self.levels.restore(level, bucket);
+            level += 1;
         }
     }
 
     #[inline]
     #[allow(clippy::too_many_arguments)]
-    fn relax(&mut self, reach: &[u16], l_max: u32, n: usize, d: u32, s: f32, via: u32) {
-        if self.stamp[n] != self.generation {
+    fn relax(&mut self, reach: &[u16], l_max: u32, n: u32, d: u32, s: f32, via: u32) {
+        if n == NO_LANDING {
+            return;
+        }
+        let n = n as usize;
+        let schedule = if self.stamp[n] != self.generation {
             // No path into the behaviour within l_max passes through n: leave it unvisited.
             if d + u32::from(reach[n]) > l_max {
                 return;
             }
             self.stamp[n] = self.generation;
-            self.depth[n] = d;
-            self.dsum[n] = s;
-            self.via[n] = via;
-            self.queue.push(n as u32);
-        } else if self.depth[n] == d && s < self.dsum[n] {
-            self.dsum[n] = s;
-            self.via[n] = via;
+            true
+        } else if d < self.depth[n] {
+            true
+        } else if d == self.depth[n] && s < self.dsum[n] {
+            false
+        } else {
+            return;
+        };
+        self.depth[n] = d;
+        self.dsum[n] = s;
+        self.via[n] = via;
+        if schedule {
+            self.levels.push(d, n as u32);
         }
     }
 
@@ -676,7 +705,8 @@ impl Planner {
                 NO_EDGE => cur = Some(n - 1),
                 k => {
                     path.push(trans[k as usize]);
-                    cur = (self.depth[n] > 1).then(|| tab.from_node[k as usize] as usize);
+                    // A transition from the departure itself lands at depth `dwell`.
+                    cur = (self.depth[n] > tab.dwell).then(|| tab.from_node[k as usize] as usize);
                 }
             }
         }

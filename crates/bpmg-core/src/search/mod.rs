@@ -28,6 +28,15 @@
 //! `max(I) − min(I)` for a whole-body request) and `max(J) − min(J) ≤ Wt`; `T ≤ horizon`; every
 //! frame a part plays lies in its graph's component.
 //!
+//! **Dwell.** A jump cuts short the blend of the jump before it, so a path that hops from clip
+//! to clip every frame or two — which the fewest-edges rule alone favours — looks rough however
+//! it is blended. With a dwell `D` ([`SearchConfig::min_dwell`], default the blend window), a
+//! transition that does not end its path must be followed by at least `D − 1` successor edges
+//! of the clip it enters before the path takes another transition: such a transition lands on
+//! `(b, j + D)` at the cost of `D` edges (the `D − 1` frames must lie on one run of the part's
+//! component). The last transition (into the target clip) needs no dwell: the target clip plays
+//! on. `D = 1` is the paper's model.
+//!
 //! A part already playing a clip of `L` may **stay** (when [`SearchConfig::allow_stay`]): its path
 //! is its own clip's successors from `f_p` to `s` (no transition), time-scaled like a path, with
 //! `w_p = 0`, `i_p = f_p`, `l_p = s − f_p` and `j_p = s`, so eq. 1 still holds and it counts as
@@ -80,11 +89,24 @@ pub struct SearchConfig {
     /// Whether a part already in the target behaviour may stay in its clip (default true). The
     /// runtime turns it off to loop inside the current behaviour.
     pub allow_stay: bool,
+    /// The fewest frames between two jumps of a part on one path (the *dwell*): a transition
+    /// that does not end the path is followed by at least `dwell − 1` successor frames before
+    /// the next one, so its blend has time to play out instead of being cut by the next jump.
+    /// `None` (the default) is the graphs' blend window; `Some(1)` (or 0) puts no price on a
+    /// jump, the paper's model. See the module docs.
+    pub min_dwell: Option<u32>,
 }
 
 impl Default for SearchConfig {
     fn default() -> Self {
-        Self { time_window: 20, min_rate: 0.5, max_rate: 1.0, horizon: 180, allow_stay: true }
+        Self {
+            time_window: 20,
+            min_rate: 0.5,
+            max_rate: 1.0,
+            horizon: 180,
+            allow_stay: true,
+            min_dwell: None,
+        }
     }
 }
 
@@ -102,6 +124,13 @@ impl SearchConfig {
             return bad(format!("horizon {} must be in 1..={MAX_HORIZON}", self.horizon));
         }
         Ok(())
+    }
+
+    /// The dwell in frames for `graphs` (at least 1; see [`min_dwell`](Self::min_dwell)).
+    #[inline]
+    #[must_use]
+    pub fn dwell(&self, graphs: &GraphSet) -> u32 {
+        self.min_dwell.unwrap_or(graphs.config.window as u32).clamp(1, MAX_HORIZON)
     }
 
     /// Fewest frames a path of `l` edges can take (`⌈l / max_rate⌉`).
@@ -283,9 +312,16 @@ impl TransitionPlan {
                 return Err(format!("part {name}: origin frame mismatch"));
             }
             let mut edges = 0u32;
-            for t in &pp.path {
+            let dwell = config.dwell(graphs);
+            for (k, t) in pp.path.iter().enumerate() {
                 if t.from_clip as usize != clip || t.from_frame < frame {
                     return Err(format!("part {name}: path is not connected"));
+                }
+                if k > 0 && t.from_frame < frame + (dwell - 1) {
+                    return Err(format!(
+                        "part {name}: transition {k} leaves {} frames after the last one lands (dwell {dwell})",
+                        t.from_frame - frame + 1
+                    ));
                 }
                 while frame < t.from_frame {
                     if !g.has_successor(clip, frame) {

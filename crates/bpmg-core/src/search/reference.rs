@@ -36,7 +36,7 @@ pub fn plan_reference(
         .zip(cursors)
         .map(|(g, &cur)| {
             let mut by_clip: BTreeMap<usize, Vec<RefOpt>> = BTreeMap::new();
-            for ((c, j, w), (l, dist)) in options(g, cur, &is_target, config) {
+            for ((c, j, w), (l, dist)) in options(g, cur, &is_target, config, config.dwell(graphs)) {
                 by_clip.entry(c).or_default().push(RefOpt { w, j, l, dist, stay_from: None });
             }
             if config.allow_stay && is_target(cur.0) {
@@ -65,12 +65,14 @@ pub fn plan_reference(
 
 /// `(clip, j, w) → (l, dist)`: per departure wait `w`, the fewest edges (then the smallest
 /// summed distance) of any walk that starts with a transition at the departure and ends with a
-/// transition into target clip `clip` at frame `j`.
+/// transition into target clip `clip` at frame `j`, where every transition but the last is
+/// followed by `dwell − 1` successor edges (at least) before the next.
 fn options(
     g: &PartGraph,
     (clip, frame): (usize, u32),
     is_target: &dyn Fn(usize) -> bool,
     config: &SearchConfig,
+    dwell: u32,
 ) -> BTreeMap<(usize, u32, u32), (u32, f32)> {
     let mut out: BTreeMap<(usize, u32, u32), (u32, f32)> = BTreeMap::new();
     let mut record = |key: (usize, u32, u32), l: u32, d: f32| {
@@ -87,39 +89,43 @@ fn options(
         if l_max == 0 {
             break;
         }
-        // layer[k][node] = smallest summed distance of a walk of exactly k edges (k ≥ 1).
-        let mut layer = vec![f32::INFINITY; n];
+        // layers[k][node] = smallest summed distance of a walk of exactly k edges (k ≥ 1) that
+        // may take a transition at `node`. A transition the walk goes on from puts it `dwell`
+        // edges further, `dwell − 1` frames into the clip it enters.
+        let mut layers: Vec<Option<Vec<f32>>> = vec![None; l_max as usize + dwell as usize + 1];
+        let put = |layers: &mut Vec<Option<Vec<f32>>>, k: u32, x: usize, d: f32| {
+            let layer = layers[k as usize].get_or_insert_with(|| vec![f32::INFINITY; n]);
+            layer[x] = layer[x].min(d);
+        };
+        let landing =
+            |c: usize, f: u32| run_ok(g, c, f, f + dwell - 1).then(|| g.node(c, f) + dwell as usize - 1);
         for t in g.transitions_from(clip, i) {
             if is_target(t.to_clip as usize) {
                 record((t.to_clip as usize, t.to_frame, w), 1, t.distance);
             }
-            let x = g.node(t.to_clip as usize, t.to_frame);
-            layer[x] = layer[x].min(t.distance);
+            if let Some(x) = landing(t.to_clip as usize, t.to_frame) {
+                put(&mut layers, dwell, x, t.distance);
+            }
         }
         for k in 1..l_max {
-            let mut next = vec![f32::INFINITY; n];
-            let mut any = false;
+            let Some(layer) = layers[k as usize].take() else { continue };
             for (x, &d) in layer.iter().enumerate() {
                 if !d.is_finite() {
                     continue;
                 }
-                any = true;
                 let (c, f) = g.node_clip_frame(x);
                 if g.has_successor(c, f) {
-                    next[x + 1] = next[x + 1].min(d);
+                    put(&mut layers, k + 1, x + 1, d);
                 }
                 for t in g.transitions_from(c, f) {
                     if is_target(t.to_clip as usize) {
                         record((t.to_clip as usize, t.to_frame, w), k + 1, d + t.distance);
                     }
-                    let y = g.node(t.to_clip as usize, t.to_frame);
-                    next[y] = next[y].min(d + t.distance);
+                    if let Some(y) = landing(t.to_clip as usize, t.to_frame) {
+                        put(&mut layers, k + dwell, y, d + t.distance);
+                    }
                 }
             }
-            if !any {
-                break;
-            }
-            layer = next;
         }
         if !g.has_successor(clip, i) {
             break;

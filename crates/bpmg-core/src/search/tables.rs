@@ -26,6 +26,10 @@ pub(crate) struct PartTables {
     pub(crate) out_start: Vec<u32>,
     /// Per transition (in `graph.transitions()` order): its destination node.
     pub(crate) to_node: Vec<u32>,
+    /// Per transition: where a path that goes on after it may take its next transition — its
+    /// destination plus `dwell − 1` successor frames — or [`NO_LANDING`] when the destination's
+    /// run is shorter than that.
+    pub(crate) land: Vec<u32>,
     /// Per transition: its source node.
     pub(crate) from_node: Vec<u32>,
     /// Per transition: the behaviour of the clip it enters.
@@ -38,6 +42,8 @@ pub(crate) struct PartTables {
     pub(crate) reach: Vec<Vec<u16>>,
     /// Behaviours (the stride of `prof_start`).
     behaviours: usize,
+    /// The dwell of the paths (see [`super::SearchConfig::min_dwell`]), ≥ 1.
+    pub(crate) dwell: u32,
     /// Arrival profiles: for departure node `n` and behaviour `b`, every way into the
     /// behaviour, `prof[prof_start[n * behaviours + b]..prof_start[n * behaviours + b + 1]]`,
     /// sorted by length. Empty for nodes without transitions or past the memory budget (see
@@ -80,36 +86,100 @@ impl PartTables {
     }
 }
 
+/// A transition after which no path can go on within the dwell (see [`PartTables::land`]).
+pub(crate) const NO_LANDING: u32 = u32::MAX;
+
 /// The tables of every part, with the identity of the graph set they were made for.
 #[derive(Debug)]
 pub(crate) struct Tables {
     key: Vec<(usize, usize, usize)>,
     behaviours: usize,
+    /// The dwell the landings and profiles were made for.
+    pub(crate) dwell: u32,
     pub(crate) parts: Vec<PartTables>,
+}
+
+/// Nodes waiting to be expanded, by depth: a shortest-path search on edges that cost 1 (a
+/// successor, a path's last transition) or `dwell` (a transition the path goes on from), kept
+/// as `dwell + 1` buckets (Dial's algorithm). With `dwell = 1` it visits nodes in exactly the
+/// order of a FIFO breadth-first search.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Levels {
+    ring: Vec<Vec<u32>>,
+    pending: usize,
+}
+
+impl Levels {
+    /// Empties the buckets, for edges of at most `dwell` frames.
+    pub(crate) fn reset(&mut self, dwell: u32) {
+        self.ring.resize_with(dwell as usize + 1, Vec::new);
+        self.ring.truncate(dwell as usize + 1);
+        self.ring.iter_mut().for_each(Vec::clear);
+        self.pending = 0;
+    }
+
+    /// Schedules node `n` at `depth`.
+    #[inline]
+    pub(crate) fn push(&mut self, depth: u32, n: u32) {
+        let k = depth as usize % self.ring.len();
+        self.ring[k].push(n);
+        self.pending += 1;
+    }
+
+    /// Whether any node is scheduled.
+    #[inline]
+    pub(crate) fn is_empty(&self) -> bool {
+        self.pending == 0
+    }
+
+    /// Takes the bucket of `depth` (give it back with [`restore`](Self::restore)).
+    #[inline]
+    pub(crate) fn take(&mut self, depth: u32) -> Vec<u32> {
+        let k = depth as usize % self.ring.len();
+        let b = std::mem::take(&mut self.ring[k]);
+        self.pending -= b.len();
+        b
+    }
+
+    /// Gives back an emptied bucket's buffer.
+    #[inline]
+    pub(crate) fn restore(&mut self, depth: u32, mut bucket: Vec<u32>) {
+        bucket.clear();
+        let k = depth as usize % self.ring.len();
+        if self.ring[k].is_empty() {
+            self.ring[k] = bucket;
+        }
+    }
 }
 
 impl Tables {
     /// Empty tables that match no graph set with parts.
     pub(crate) fn empty() -> Arc<Self> {
-        Arc::new(Self { key: Vec::new(), behaviours: usize::MAX, parts: Vec::new() })
+        Arc::new(Self { key: Vec::new(), behaviours: usize::MAX, dwell: 0, parts: Vec::new() })
     }
 
     /// Builds the tables of `graphs`.
-    pub(crate) fn new(graphs: &GraphSet) -> Arc<Self> {
-        Self::with_budget(graphs, PROFILE_ENTRIES_MAX, PROFILE_VISITS_MAX)
+    pub(crate) fn new(graphs: &GraphSet, dwell: u32) -> Arc<Self> {
+        Self::with_budget(graphs, dwell, PROFILE_ENTRIES_MAX, PROFILE_VISITS_MAX)
     }
 
-    /// Builds the tables of `graphs`, keeping arrival profiles only within the budget
-    /// (arrivals per part, BFS node visits per part).
-    pub(crate) fn with_budget(graphs: &GraphSet, entries_max: usize, visits_max: usize) -> Arc<Self> {
+    /// Builds the tables of `graphs` for paths with `dwell` (≥ 1), keeping arrival profiles
+    /// only within the budget (arrivals per part, BFS node visits per part).
+    pub(crate) fn with_budget(
+        graphs: &GraphSet,
+        dwell: u32,
+        entries_max: usize,
+        visits_max: usize,
+    ) -> Arc<Self> {
         let behaviour_of: Vec<u32> = graphs.clips.iter().map(|c| c.behaviour_index).collect();
         let budget = (entries_max, visits_max);
+        let dwell = dwell.max(1);
         let parts = graphs
             .graphs
             .iter()
-            .map(|g| part_tables(g, &behaviour_of, graphs.behaviours.len(), budget))
+            .map(|g| part_tables(g, &behaviour_of, graphs.behaviours.len(), dwell, budget))
             .collect();
-        Arc::new(Self { key: key(graphs), behaviours: graphs.behaviours.len(), parts })
+        Arc::new(Self { key: key(graphs), behaviours: graphs.behaviours.len(), dwell, parts })
     }
 
     /// Whether the tables were made for `graphs`. Graph sets are immutable once built; a planner
@@ -130,7 +200,13 @@ fn key(graphs: &GraphSet) -> Vec<(usize, usize, usize)> {
     graphs.graphs.iter().map(part_key).collect()
 }
 
-fn part_tables(g: &PartGraph, behaviour_of: &[u32], behaviours: usize, budget: (usize, usize)) -> PartTables {
+fn part_tables(
+    g: &PartGraph,
+    behaviour_of: &[u32],
+    behaviours: usize,
+    dwell: u32,
+    budget: (usize, usize),
+) -> PartTables {
     let nodes = g.node_count();
     let mut succ = vec![false; nodes];
     for c in 0..g.clip_count() {
@@ -143,6 +219,15 @@ fn part_tables(g: &PartGraph, behaviour_of: &[u32], behaviours: usize, budget: (
         trans.iter().map(|t| g.node(t.from_clip as usize, t.from_frame) as u32).collect();
     let to_node: Vec<u32> = trans.iter().map(|t| g.node(t.to_clip as usize, t.to_frame) as u32).collect();
     let to_behaviour: Vec<u32> = trans.iter().map(|t| behaviour_of[t.to_clip as usize]).collect();
+    let run_end = run_ends(g);
+    let land: Vec<u32> = trans
+        .iter()
+        .zip(&to_node)
+        .map(|(t, &n)| {
+            let last = t.to_frame + (dwell - 1);
+            if run_end[n as usize] >= last { n + (dwell - 1) } else { NO_LANDING }
+        })
+        .collect();
     // `transitions()` is sorted by source node, so the rows are prefix sums of the counts.
     let mut out_start = vec![0u32; nodes + 1];
     for &n in &from_node {
@@ -204,11 +289,13 @@ fn part_tables(g: &PartGraph, behaviour_of: &[u32], behaviours: usize, budget: (
         succ,
         out_start,
         to_node,
+        land,
         from_node,
         to_behaviour,
-        run_end: run_ends(g),
+        run_end,
         reach,
         behaviours,
+        dwell,
         prof_start: Vec::new(),
         prof: Vec::new(),
         profiled: vec![false; nodes],
@@ -235,7 +322,10 @@ fn profiles(t: &mut PartTables, g: &PartGraph, (entries_max, visits_max): (usize
     // Per end node: its arrival in the current BFS (index into `found`), or u32::MAX.
     let mut found_at = vec![u32::MAX; nodes];
     let mut found: Vec<Arrival> = Vec::new();
+    // Expanded nodes, in order (to reset `depth` after each search).
     let mut queue: Vec<u32> = Vec::with_capacity(nodes);
+    let mut levels = Levels::default();
+    let dwell = t.dwell;
     let mut visits = 0usize;
     let mut per_b: Vec<Vec<Arrival>> = vec![Vec::new(); b_count];
     for n in 0..nodes {
@@ -270,32 +360,47 @@ fn profiles(t: &mut PartTables, g: &PartGraph, (entries_max, visits_max): (usize
                 }
             }
         };
-        let relax = |m: usize, d: u32, s: f32, depth: &mut [u32], dsum: &mut [f32], queue: &mut Vec<u32>| {
-            if depth[m] == u32::MAX {
+        // Shortest depths first (a node's depth only falls until its level is expanded), then
+        // the smallest sums at equal depth.
+        let relax = |m: u32, d: u32, s: f32, depth: &mut [u32], dsum: &mut [f32], levels: &mut Levels| {
+            if m == NO_LANDING {
+                return;
+            }
+            let m = m as usize;
+            if d < depth[m] {
                 depth[m] = d;
                 dsum[m] = s;
-                queue.push(m as u32);
+                levels.push(d, m as u32);
             } else if depth[m] == d && s < dsum[m] {
                 dsum[m] = s;
             }
         };
+        levels.reset(dwell);
         for k in t.out(n) {
             enter(k, 1, trans[k].distance, &mut found);
-            relax(t.to_node[k] as usize, 1, trans[k].distance, &mut depth, &mut dsum, &mut queue);
+            relax(t.land[k], dwell, trans[k].distance, &mut depth, &mut dsum, &mut levels);
         }
-        let mut head = 0;
-        while head < queue.len() {
-            let m = queue[head] as usize;
-            head += 1;
-            let (d, s) = (depth[m], dsum[m]);
-            if t.succ[m] {
-                relax(m + 1, d + 1, s, &mut depth, &mut dsum, &mut queue);
+        let mut level = 1;
+        while !levels.is_empty() {
+            let bucket = levels.take(level);
+            for &m in &bucket {
+                let m = m as usize;
+                if depth[m] != level {
+                    continue; // scheduled again at a smaller depth, and expanded there
+                }
+                queue.push(m as u32);
+                let s = dsum[m];
+                if t.succ[m] {
+                    relax(m as u32 + 1, level + 1, s, &mut depth, &mut dsum, &mut levels);
+                }
+                for k in t.out(m) {
+                    let sd = s + trans[k].distance;
+                    enter(k, level + 1, sd, &mut found);
+                    relax(t.land[k], level + dwell, sd, &mut depth, &mut dsum, &mut levels);
+                }
             }
-            for k in t.out(m) {
-                let sd = s + trans[k].distance;
-                enter(k, d + 1, sd, &mut found);
-                relax(t.to_node[k] as usize, d + 1, sd, &mut depth, &mut dsum, &mut queue);
-            }
+            levels.restore(level, bucket);
+            level += 1;
         }
         visits += queue.len() + 1;
         for &m in &queue {

@@ -13,8 +13,9 @@ fn graph_set(clips: &[(u32, u32)], behaviours: usize, edges: &[Vec<(u32, u32, u3
     })
 }
 
+/// The paper's model (no dwell), which the hand-made cases below spell out.
 fn cfg(window: u32, horizon: u32) -> SearchConfig {
-    SearchConfig { time_window: window, horizon, ..SearchConfig::default() }
+    SearchConfig { time_window: window, horizon, min_dwell: Some(1), ..SearchConfig::default() }
 }
 
 #[test]
@@ -177,9 +178,10 @@ proptest! {
         horizon in 4u32..40,
         max_rate in prop_oneof![Just(1.0f32), Just(1.5f32)],
         stay in any::<bool>(),
+        min_dwell in prop_oneof![Just(None), Just(Some(1)), Just(Some(3))],
         seed in any::<u64>(),
     ) {
-        let c = SearchConfig { time_window: window, horizon, min_rate: 0.5, max_rate, allow_stay: stay };
+        let c = SearchConfig { time_window: window, horizon, min_rate: 0.5, max_rate, allow_stay: stay, min_dwell };
         let parts = gs.graphs.len();
         for (clip, info) in gs.clips.iter().enumerate() {
             for f in 0..info.frames {
@@ -253,8 +255,9 @@ proptest! {
         horizon in 4u32..40,
         max_rate in prop_oneof![Just(1.0f32), Just(1.5f32)],
         stay in any::<bool>(),
+        min_dwell in prop_oneof![Just(None), Just(Some(1)), Just(Some(4))],
     ) {
-        let c = SearchConfig { time_window: window, horizon, min_rate: 0.5, max_rate, allow_stay: stay };
+        let c = SearchConfig { time_window: window, horizon, min_rate: 0.5, max_rate, allow_stay: stay, min_dwell };
         let parts = gs.graphs.len();
         let mut no_profiles = Planner::without_profiles(&gs);
         let mut reused = Planner::new(&gs);
@@ -307,4 +310,38 @@ fn unreachable_behaviour_is_answered_without_search_and_agrees() {
         assert_eq!(fast.is_ok(), slow.is_ok(), "horizon {h}");
         assert_eq!(fast.is_ok(), h >= 10, "horizon {h}");
     }
+}
+
+/// With a dwell, a path that chains transitions plays the dwell's frames of each intermediate
+/// clip; without one it may hop at once. Both searches agree, and `check` holds the rule.
+#[test]
+fn dwell_spaces_the_jumps_of_a_path() {
+    // Clip 0 (behaviour 0) → clip 1 (behaviour 2) → clip 2 (behaviour 1): the only way into
+    // behaviour 1 goes through clip 1, from frame 5 (a hop right after landing on frame 4) or
+    // from frame 12.
+    let gs = graph_set(
+        &[(0, 30), (2, 30), (1, 30)],
+        3,
+        &[vec![(0, 3, 1, 4), (1, 4, 2, 6), (1, 12, 2, 9), (2, 20, 0, 1)]],
+    );
+    let hop = SearchConfig { min_dwell: Some(1), horizon: 60, ..SearchConfig::default() };
+    let p = plan(&gs, &[(0, 0)], 1, &hop).unwrap();
+    p.check(&gs, &hop).unwrap();
+    let path = &p.parts[0].path;
+    assert_eq!((path.len(), path[1].from_frame), (2, 4), "{path:?}");
+    for d in [2u32, 5, 9] {
+        let c = SearchConfig { min_dwell: Some(d), ..hop };
+        let p = plan(&gs, &[(0, 0)], 1, &c).unwrap();
+        p.check(&gs, &c).unwrap();
+        let path = &p.parts[0].path;
+        assert_eq!(path[1].from_frame, 12, "dwell {d}: {path:?}");
+        assert!(agree(&gs, &[(0, 0)], 1, &c).is_ok(), "{}", agree(&gs, &[(0, 0)], 1, &c).unwrap_err());
+        // The hop plan breaks the rule.
+        let hopping = plan(&gs, &[(0, 0)], 1, &hop).unwrap();
+        assert!(hopping.check(&gs, &c).is_err());
+    }
+    // A dwell longer than clip 1's run after frame 4 (to frame 29): no way in.
+    let c = SearchConfig { min_dwell: Some(27), ..hop };
+    assert!(plan(&gs, &[(0, 0)], 1, &c).is_err());
+    assert!(plan_reference(&gs, &[(0, 0)], 1, &c).is_err());
 }

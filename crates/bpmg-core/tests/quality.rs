@@ -1,0 +1,70 @@
+//! Motion quality on real capture: a long seeded sequence of behaviour requests on the CMU
+//! clips, measured by the crate's own quality measure (`metrics::quality`), against the
+//! targets of the transition-quality work: BPMG with the default blending moves about as
+//! smoothly as the source clips, no worse than SMG with the same blending, and never pops.
+
+#![allow(clippy::unwrap_used)]
+
+use std::sync::Arc;
+
+use bpmg_core::graph::BuildConfig;
+use bpmg_core::graph::auto::{ThresholdRange, build_connected};
+use bpmg_core::metrics::{QualityConfig, SequenceConfig, measure_sequence};
+use bpmg_core::runtime::{BlendMode, CharacterConfig};
+use bpmg_core::{GraphSet, MotionSet, Segmentation};
+
+fn connected(set: &MotionSet, seg: &Segmentation) -> Arc<GraphSet> {
+    let config = BuildConfig { fps: 60.0, ..BuildConfig::default() };
+    Arc::new(build_connected(set, seg, &config, ThresholdRange::default()).unwrap().expect("connects"))
+}
+
+#[test]
+fn bpmg_moves_like_its_sources_on_the_cmu_clips() {
+    let Some(dir) = bpmg_core::testing::cmu_dir() else { return };
+    let set = Arc::new(MotionSet::load_dir(&dir).unwrap().set.resampled(60.0));
+    let bpmg = connected(&set, &Segmentation::paper(set.skeleton()).unwrap());
+    let smg = connected(&set, &Segmentation::whole_body(set.skeleton()));
+    let seq = SequenceConfig { seconds: 60.0, seed: 1, ..SequenceConfig::default() };
+    let qc = QualityConfig::default();
+    let run = |g: &Arc<GraphSet>, blend| {
+        let config = CharacterConfig { blend, ..CharacterConfig::default() };
+        measure_sequence(Arc::clone(g), Arc::clone(&set), config, &seq, &qc).unwrap()
+    };
+    let b = run(&bpmg, BlendMode::Inertialize);
+    let s = run(&smg, BlendMode::Inertialize);
+    let src = &b.source;
+    let (acc, jerk) = (src.largest(|q| q.acc_p99), src.largest(|q| q.jerk_p99));
+    let skate = src.mean_skate().unwrap();
+    eprintln!(
+        "sources: acc p99 ≤ {acc:.1}, jerk p99 ≤ {jerk:.0}, skate {skate:.3}\n\
+         BPMG @{:.3}: {:?} (T {:.1}, response {:.1}, {} of {} failed)\n\
+         SMG  @{:.3}: {:?} (T {:.1}, response {:.1}, {} of {} failed)",
+        bpmg.config.threshold,
+        b.quality,
+        b.mean_time,
+        b.mean_response,
+        b.failed,
+        b.requests,
+        smg.config.threshold,
+        s.quality,
+        s.mean_time,
+        s.mean_response,
+        s.failed,
+        s.requests,
+    );
+    assert!(b.requests >= 30 && b.failed * 10 <= b.requests, "most requests are served");
+    let q = &b.quality;
+    assert!(q.acc_p99 <= 1.2 * acc, "BPMG acc p99 {} > 1.2 × the sources' {acc}", q.acc_p99);
+    assert!(q.acc_p99 <= s.quality.acc_p99, "BPMG acc p99 {} > SMG's {}", q.acc_p99, s.quality.acc_p99);
+    assert!(q.jerk_p99 <= 1.5 * jerk, "BPMG jerk p99 {} > 1.5 × the sources' {jerk}", q.jerk_p99);
+    let k = q.skate.unwrap();
+    assert!(k <= 1.1 * skate, "BPMG foot skate {k} > the sources' {skate} + 10 %");
+    assert_eq!(q.pops, 0, "BPMG pops");
+    // BPMG keeps its speed: it answers in well under half of SMG's response.
+    assert!(
+        b.mean_response <= 0.5 * s.mean_response,
+        "response {} vs SMG {}",
+        b.mean_response,
+        s.mean_response
+    );
+}
