@@ -51,6 +51,7 @@
 #![warn(missing_docs)]
 
 pub mod clip;
+pub mod contact;
 pub mod distance;
 pub mod error;
 pub mod features;

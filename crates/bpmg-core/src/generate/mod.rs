@@ -24,7 +24,7 @@
 
 mod gait;
 mod pose;
-mod rng;
+pub(crate) mod rng;
 mod skel;
 
 use glam::{Quat, Vec3};
@@ -143,27 +143,9 @@ pub fn generate_gait(
     params: &GaitParams,
     config: &GenerateConfig,
 ) -> Result<Clip, GenerateError> {
-    if config.cycles == 0 || config.cycles > MAX_CYCLES {
-        return Err(GenerateError::BadCycles { cycles: config.cycles });
-    }
-    if !(config.fps.is_finite() && config.fps > 0.0) {
-        return Err(GenerateError::BadFps { fps: config.fps });
-    }
-    params.check().map_err(|reason| GenerateError::BadParams { behaviour: behaviour.to_owned(), reason })?;
-    let expected = 2.0 * config.cycles as f64 * f64::from(params.step_s()) * f64::from(config.fps) * 1.2;
-    if expected > crate::limits::MAX_FRAMES as f64 {
-        return Err(GenerateError::TooLong {
-            behaviour: behaviour.to_owned(),
-            frames: expected,
-            limit: crate::limits::MAX_FRAMES,
-        });
-    }
-    let mut rng = SplitMix64::new(config.seed ^ name_hash(behaviour));
-    // Decorrelate nearby seeds before use.
-    rng = SplitMix64::new(rng.next_u64());
-    let timeline = Timeline::new(params, config.cycles, &mut rng);
+    let timeline = timeline_for(behaviour, params, config)?;
     let planner = FootPlanner { params, timeline: &timeline, hip_z: skel::hip_offset().z };
-    let frames = ((timeline.duration_s * config.fps).round() as usize).max(2);
+    let frames = frame_count(&timeline, config);
     // Frames are planned with half a second of margin on both sides, so that the hips can dip
     // ahead of a reach just outside the clip.
     let margin = (0.5 * config.fps).ceil() as usize;
@@ -183,6 +165,57 @@ pub fn generate_gait(
         rotations.extend_from_slice(&frame);
     }
     Ok(Clip::new(behaviour, behaviour, config.fps, skel::JOINTS, roots, rotations, Vec::new())?)
+}
+
+/// Number of frames of a clip with this timeline.
+fn frame_count(timeline: &Timeline, config: &GenerateConfig) -> usize {
+    ((timeline.duration_s * config.fps).round() as usize).max(2)
+}
+
+/// The checked step timeline of one clip, drawn from the seed and the behaviour name.
+fn timeline_for(
+    behaviour: &str,
+    params: &GaitParams,
+    config: &GenerateConfig,
+) -> Result<Timeline, GenerateError> {
+    if config.cycles == 0 || config.cycles > MAX_CYCLES {
+        return Err(GenerateError::BadCycles { cycles: config.cycles });
+    }
+    if !(config.fps.is_finite() && config.fps > 0.0) {
+        return Err(GenerateError::BadFps { fps: config.fps });
+    }
+    params.check().map_err(|reason| GenerateError::BadParams { behaviour: behaviour.to_owned(), reason })?;
+    let expected = 2.0 * config.cycles as f64 * f64::from(params.step_s()) * f64::from(config.fps) * 1.2;
+    if expected > crate::limits::MAX_FRAMES as f64 {
+        return Err(GenerateError::TooLong {
+            behaviour: behaviour.to_owned(),
+            frames: expected,
+            limit: crate::limits::MAX_FRAMES,
+        });
+    }
+    let mut rng = SplitMix64::new(config.seed ^ name_hash(behaviour));
+    // Decorrelate nearby seeds before use.
+    rng = SplitMix64::new(rng.next_u64());
+    Ok(Timeline::new(params, config.cycles, &mut rng))
+}
+
+/// The generator's own contact plan for the clip [`generate_gait`] makes with the same
+/// arguments: per frame, whether the left and the right foot are in stance (planted: rolling
+/// over the heel, flat, or pivoting on the toes), for checking contact detection.
+#[cfg(test)]
+pub(crate) fn stance_phases(
+    behaviour: &str,
+    params: &GaitParams,
+    config: &GenerateConfig,
+) -> Result<Vec<[bool; 2]>, GenerateError> {
+    let timeline = timeline_for(behaviour, params, config)?;
+    let planner = FootPlanner { params, timeline: &timeline, hip_z: skel::hip_offset().z };
+    Ok((0..frame_count(&timeline, config))
+        .map(|i| {
+            let sigma = timeline.sigma(i as f32 / config.fps);
+            [gait::Foot::Left, gait::Foot::Right].map(|f| planner.pose(f, sigma).1.is_none())
+        })
+        .collect())
 }
 
 /// FNV-1a of a behaviour name, so that each behaviour has its own random stream.

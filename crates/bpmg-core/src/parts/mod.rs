@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::skeleton::Skeleton;
 
 mod config;
-mod names;
+pub(crate) mod names;
 
 pub use config::{PartConfig, SegmentationConfig};
 
