@@ -17,6 +17,7 @@ mod blend;
 mod character;
 mod crowd;
 mod cursor;
+pub(crate) mod ik;
 mod sample;
 mod script;
 

@@ -1,0 +1,585 @@
+//! Analytic two-bone IK (hip–knee–ankle) on model-space poses, for foot locking.
+//!
+//! The runtime runs forward kinematics first, then corrects each locked leg: [`solve`] reads the
+//! hip, knee and ankle positions of the pose, and returns two model-space delta rotations that
+//! move the ankle onto the target; [`apply`] writes them into the local rotations and recomputes
+//! the model transforms of the leg's joints. Nothing here allocates.
+//!
+//! The solution keeps the knee a hinge: the knee turns only about the current bend axis (the
+//! normal of the hip–knee–ankle plane), then the whole leg turns rigidly about the hip so that
+//! thigh and bend plane land where the target triangle needs them. The bend plane is chosen by a
+//! pole direction; [`leg_pole`] derives it from the pose (the knee's current bend, or the foot's
+//! forward direction when the leg is nearly straight), so a target at the current ankle changes
+//! nothing.
+//!
+//! A leg that must stretch further than [`TwoBoneConfig::softness`] short of its full length
+//! reaches less and less of the remaining distance (an exponential approach, continuous and with
+//! a continuous first derivative): the knee never snaps straight, and the knee angle stays a
+//! continuous function of the target distance. Targets nearer the hip than the two bones can fold
+//! are clamped the other way. Degenerate input (zero-length bones, a target at the hip, a pole
+//! along the leg, non-finite values) gives a finite answer, the identity where nothing sensible
+//! exists.
+//!
+//! How the runtime uses it, per tick after forward kinematics, for each [`crate::contact::Leg`]
+//! whose lock is on (all in the space of `model`, which is world space in `Character::pose`):
+//!
+//! ```text
+//! let chain = Chain::from(leg);
+//! // The foot's forward direction: toe − ankle from `model` (or the root's facing without a toe).
+//! let target = animated_ankle.lerp(locked_ankle, lock_weight);
+//! let s = solve_pose(&model, chain, target, forward, TwoBoneConfig::default());
+//! // Keep the foot's locked world rotation (slerped by the same weight), or pass None.
+//! apply(skeleton, chain, &s, Some(foot_rotation), &mut local_rotations, &local_translations, &mut model);
+//! ```
+//!
+//! `apply` touches only the leg's own joints (`leg.subtree`), so legs can be solved one after
+//! the other on the same pose.
+
+#![cfg_attr(
+    not(test),
+    expect(dead_code, reason = "foot locking in the runtime (issue 11) is the caller, integrated next")
+)]
+
+use glam::{Affine3A, Mat3, Quat, Vec3};
+
+use crate::skeleton::Skeleton;
+
+/// Parameters of the solver.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct TwoBoneConfig {
+    /// Width of the soft limit, a fraction of thigh + shin: targets up to `1 − softness` of the
+    /// full length are reached exactly, farther ones approach full extension exponentially and
+    /// never reach it. Default 0.02 (the leg reaches within 0.75 % of its length when the target
+    /// lies at full extension). 0 disables the soft limit (the leg then snaps straight).
+    pub(crate) softness: f32,
+}
+
+impl Default for TwoBoneConfig {
+    fn default() -> Self {
+        Self { softness: 0.02 }
+    }
+}
+
+/// The result of [`solve`]: rotate the leg (the hip joint and everything below it) by `hip`
+/// about the hip, then the shin (the knee joint and everything below it) by `knee` about the
+/// knee's new position. Both are model-space rotations: the hip joint's new model rotation is
+/// `hip * old`, the knee joint's `knee * hip * old`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct TwoBone {
+    /// Model-space delta of the hip joint.
+    pub(crate) hip: Quat,
+    /// Model-space delta of the knee joint, applied after `hip`.
+    pub(crate) knee: Quat,
+    /// Where the ankle ends up (the target, or the nearest point the leg reaches toward it).
+    pub(crate) ankle: Vec3,
+    /// Whether `ankle` is the target (within the solver's precision): false when the target is
+    /// out of reach or inside the soft limit.
+    pub(crate) reached: bool,
+}
+
+impl TwoBone {
+    /// No change: the ankle stays at `ankle`.
+    #[must_use]
+    pub(crate) fn identity(ankle: Vec3) -> Self {
+        Self { hip: Quat::IDENTITY, knee: Quat::IDENTITY, ankle, reached: false }
+    }
+}
+
+/// Joints of one leg, as [`apply`] needs them.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Chain<'a> {
+    /// The joint whose rotation swings the thigh (it sits at the hip).
+    pub(crate) hip: usize,
+    /// The joint whose rotation swings the shin (it sits at the knee), below `hip`.
+    pub(crate) knee: usize,
+    /// The foot joint, below `knee`.
+    pub(crate) ankle: usize,
+    /// `hip` and every joint below it, ascending (skeleton order, so parents come first).
+    pub(crate) subtree: &'a [usize],
+}
+
+impl<'a> From<&'a crate::contact::Leg> for Chain<'a> {
+    fn from(leg: &'a crate::contact::Leg) -> Self {
+        Self { hip: leg.hip, knee: leg.knee, ankle: leg.ankle, subtree: &leg.subtree }
+    }
+}
+
+/// The distance the leg reaches for a target `d` from the hip: `d` up to `limit − soft`, then
+/// `limit − soft · e^{−(d − (limit − soft))/soft}`, which meets `d` with the same slope and
+/// approaches `limit` without reaching it.
+#[must_use]
+pub(crate) fn soft_reach(d: f32, limit: f32, soft: f32) -> f32 {
+    let start = limit - soft;
+    if soft <= 0.0 || d <= start {
+        return d.min(limit);
+    }
+    limit - soft * (-(d - start) / soft).exp()
+}
+
+/// The unit component of `v` perpendicular to the unit vector `axis`, or `None` when `v` is
+/// (nearly) along it.
+fn perpendicular(v: Vec3, axis: Vec3) -> Option<Vec3> {
+    let p = v - axis * v.dot(axis);
+    let len = p.length();
+    (len.is_finite() && len > 1e-6 * v.length().max(1e-30)).then(|| p / len)
+}
+
+/// Knee offsets from the hip–ankle line below this fraction of the leg's length count as a
+/// straight leg in [`leg_pole`], whose pole then leans on the forward direction.
+const STRAIGHT_BEND: f32 = 0.05;
+
+/// A pole for [`solve`] from the current pose: the knee's bend direction (its offset from the
+/// hip–ankle line) when the knee is bent, blended continuously into `forward` (the foot's forward
+/// direction, toe − ankle, or the character's facing) as the leg straightens, where the bend
+/// direction means nothing. With the current bend as pole, a target at the current ankle leaves
+/// a bent leg exactly as it is.
+#[must_use]
+pub(crate) fn leg_pole(hip: Vec3, knee: Vec3, ankle: Vec3, forward: Vec3) -> Vec3 {
+    let axis = (ankle - hip).normalize_or_zero();
+    let bend = (knee - hip) - axis * (knee - hip).dot(axis);
+    let straight = STRAIGHT_BEND * ((knee - hip).length() + (ankle - knee).length());
+    // 1 for a straight leg, 0 from a bend of `straight` on, smooth in between.
+    let lean = if straight > 0.0 { (1.0 - bend.length() / straight).clamp(0.0, 1.0) } else { 1.0 };
+    let pole = bend + forward.normalize_or_zero() * (straight * lean * lean);
+    if pole.is_finite() { pole } else { Vec3::ZERO }
+}
+
+/// Solves the leg with hip, knee and ankle at `hip`, `knee`, `ankle` (model space) for the
+/// ankle target `target`, bending the knee toward `pole` (its component perpendicular to the
+/// hip–target line; when that vanishes, the current bend direction; then any).
+#[must_use]
+pub(crate) fn solve(
+    hip: Vec3,
+    knee: Vec3,
+    ankle: Vec3,
+    target: Vec3,
+    pole: Vec3,
+    config: TwoBoneConfig,
+) -> TwoBone {
+    if !(hip.is_finite() && knee.is_finite() && ankle.is_finite() && target.is_finite()) {
+        return TwoBone::identity(if ankle.is_finite() { ankle } else { Vec3::ZERO });
+    }
+    let pole = if pole.is_finite() { pole } else { Vec3::ZERO };
+    let thigh = knee - hip;
+    let shin = ankle - knee;
+    let (l1, l2) = (thigh.length(), shin.length());
+    let total = l1 + l2;
+    let tiny = 1e-6 * total;
+    if !total.is_finite() || total <= 1e-30 {
+        return TwoBone::identity(ankle);
+    }
+    if l1 <= tiny || l2 <= tiny {
+        return solve_one_bone(hip, knee, ankle, target, l1, l2);
+    }
+    let to_target = target - hip;
+    let d_target = to_target.length();
+    // The direction to reach in: toward the target, or along the leg when it is at the hip.
+    let u = (to_target / d_target)
+        .try_normalize()
+        .filter(|_| d_target > tiny)
+        .or_else(|| (ankle - hip).try_normalize())
+        .unwrap_or(thigh / l1);
+    let soft = config.softness.clamp(0.0, 0.5) * total;
+    let min_reach = (l1 - l2).abs();
+    let d = soft_reach(d_target, total, soft).clamp(min_reach, total);
+    // The bend direction in the target plane.
+    let w = perpendicular(pole, u)
+        .or_else(|| perpendicular(thigh, u))
+        .unwrap_or_else(|| u.any_orthonormal_vector());
+
+    // Current bend: the angle between thigh and shin directions (0 = straight), about the
+    // normal of the hip–knee–ankle plane.
+    let x0 = thigh / l1;
+    let cross = thigh.cross(shin);
+    let bend0 = cross.length().atan2(thigh.dot(shin));
+    let n0 = perpendicular(cross, x0)
+        // A straight leg has no plane; bend it toward the pole (w × x0, see below).
+        .or_else(|| perpendicular(w.cross(x0), x0))
+        .or_else(|| perpendicular(u.cross(x0), x0))
+        .unwrap_or_else(|| x0.any_orthonormal_vector());
+    // Wanted bend: |hip → ankle|² = l1² + l2² + 2 l1 l2 cos(bend).
+    let cos_bend = ((d * d - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).clamp(-1.0, 1.0);
+    let bend1 = cos_bend.acos();
+    let knee_bend = Quat::from_axis_angle(n0, bend1 - bend0);
+
+    // Target triangle: knee at angle `alpha` from the hip–ankle line, toward w.
+    let cos_a = ((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d.max(tiny))).clamp(-1.0, 1.0);
+    let sin_a = (1.0 - cos_a * cos_a).max(0.0).sqrt();
+    let x1 = cos_a * u + sin_a * w;
+    // thigh' × shin' = d sin(alpha) (w × u): the new plane normal, defined even when straight.
+    let n1 = w.cross(u);
+    // The rigid turn taking (thigh direction, bend normal) to the new ones. Both frames are
+    // orthonormal (n ⟂ x), so the matrix is a rotation.
+    let f0 = Mat3::from_cols(x0, n0.cross(x0), n0);
+    let f1 = Mat3::from_cols(x1, n1.cross(x1), n1);
+    let turn = Quat::from_mat3(&(f1 * f0.transpose())).normalize();
+    // The shin's delta in the frame after the turn: turn · bend · turn⁻¹.
+    let knee_delta = (turn * knee_bend * turn.inverse()).normalize();
+    let new_knee = hip + turn * thigh;
+    let new_ankle = new_knee + knee_delta * (turn * shin);
+    let result = TwoBone {
+        hip: turn,
+        knee: knee_delta,
+        ankle: new_ankle,
+        // Neither the soft limit nor the fold limit moved the target.
+        reached: d_target >= min_reach && d_target <= total - soft && d_target > tiny,
+    };
+    if result.hip.is_finite() && result.knee.is_finite() && result.ankle.is_finite() {
+        result
+    } else {
+        TwoBone::identity(ankle)
+    }
+}
+
+/// A leg with one bone of zero length: one rotation aims the remaining bone at the target.
+fn solve_one_bone(hip: Vec3, knee: Vec3, ankle: Vec3, target: Vec3, l1: f32, l2: f32) -> TwoBone {
+    // Whichever joint the real bone hangs from turns it toward the target.
+    let (pivot, tip) = if l1 > l2 { (hip, knee) } else { (knee, ankle) };
+    let (Some(from), Some(to)) = ((tip - pivot).try_normalize(), (target - pivot).try_normalize()) else {
+        return TwoBone::identity(ankle);
+    };
+    let q = Quat::from_rotation_arc(from, to).normalize();
+    if !q.is_finite() {
+        return TwoBone::identity(ankle);
+    }
+    let new_ankle = pivot + q * (ankle - pivot);
+    let reached = (new_ankle - target).length() <= 1e-4 * (l1 + l2).max(1.0);
+    if l1 > l2 {
+        TwoBone { hip: q, knee: Quat::IDENTITY, ankle: new_ankle, reached }
+    } else {
+        TwoBone { hip: Quat::IDENTITY, knee: q, ankle: new_ankle, reached }
+    }
+}
+
+/// [`solve`] on a posed skeleton: positions read from `model`, the pole from the pose
+/// ([`leg_pole`] with `forward`). Returns the identity when an index is out of range.
+#[must_use]
+pub(crate) fn solve_pose(
+    model: &[Affine3A],
+    chain: Chain<'_>,
+    target: Vec3,
+    forward: Vec3,
+    config: TwoBoneConfig,
+) -> TwoBone {
+    let at = |j: usize| model.get(j).map(|m| Vec3::from(m.translation));
+    let (Some(hip), Some(knee), Some(ankle)) = (at(chain.hip), at(chain.knee), at(chain.ankle)) else {
+        return TwoBone::identity(target);
+    };
+    solve(hip, knee, ankle, target, leg_pole(hip, knee, ankle, forward), config)
+}
+
+/// The rotation part of a model transform (FK of unit quaternions has no scale).
+#[inline]
+fn rotation_of(m: &Affine3A) -> Quat {
+    Quat::from_mat3a(&m.matrix3).normalize()
+}
+
+/// Writes a [`TwoBone`] solution into a pose: the local rotations of the hip and knee joints
+/// (and of the ankle when `ankle_rotation` gives the foot's model-space rotation to keep, so
+/// the foot stays flat where it was locked rather than tilting with the shin), and the model
+/// transforms of `chain.subtree`, recomputed from their parents in skeleton order. `model` must
+/// hold the pose the solution was computed from, with parents' transforms (including the
+/// world placement) above the hip. Does nothing when an index is out of range.
+pub(crate) fn apply(
+    skeleton: &Skeleton,
+    chain: Chain<'_>,
+    solution: &TwoBone,
+    ankle_rotation: Option<Quat>,
+    local_rotations: &mut [Quat],
+    local_translations: &[Vec3],
+    model: &mut [Affine3A],
+) {
+    let n = skeleton.len().min(local_rotations.len()).min(local_translations.len()).min(model.len());
+    if chain.hip >= n || chain.knee >= n || chain.ankle >= n || chain.subtree.iter().any(|&j| j >= n) {
+        return;
+    }
+    let new_hip = (solution.hip * rotation_of(&model[chain.hip])).normalize();
+    let new_knee = (solution.knee * solution.hip * rotation_of(&model[chain.knee])).normalize();
+    for &j in chain.subtree {
+        let parent = skeleton.parent(j).map_or(Affine3A::IDENTITY, |p| model[p]);
+        let wanted = if j == chain.hip {
+            Some(new_hip)
+        } else if j == chain.knee {
+            Some(new_knee)
+        } else if j == chain.ankle {
+            ankle_rotation
+        } else {
+            None
+        };
+        if let Some(q) = wanted.filter(|q| q.is_finite()) {
+            local_rotations[j] = (rotation_of(&parent).inverse() * q).normalize();
+        }
+        model[j] = parent * Affine3A::from_rotation_translation(local_rotations[j], local_translations[j]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate::rng::SplitMix64 as Rng;
+    use crate::skeleton::Joint;
+
+    fn random_vec(rng: &mut Rng, scale: f32) -> Vec3 {
+        Vec3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()) * scale
+    }
+
+    /// Applies a solution to the three points the way the pose does.
+    fn moved(hip: Vec3, knee: Vec3, ankle: Vec3, s: &TwoBone) -> (Vec3, Vec3) {
+        let k = hip + s.hip * (knee - hip);
+        let a = k + s.knee * (s.hip * (ankle - knee));
+        (k, a)
+    }
+
+    /// A random leg (bone lengths 0.2–1.2) bent somewhere, and a pole.
+    fn random_leg(rng: &mut Rng) -> (Vec3, Vec3, Vec3, Vec3) {
+        let hip = random_vec(rng, 2.0);
+        let l1 = 0.2 + rng.unit();
+        let l2 = 0.2 + rng.unit();
+        let knee = hip + random_vec(rng, 1.0).normalize_or(Vec3::NEG_Y) * l1;
+        let ankle = knee + random_vec(rng, 1.0).normalize_or(Vec3::NEG_Y) * l2;
+        (hip, knee, ankle, random_vec(rng, 1.0))
+    }
+
+    #[test]
+    fn reaches_reachable_targets() {
+        let mut rng = Rng::new(11);
+        let config = TwoBoneConfig::default();
+        let mut worst = 0.0f32;
+        for _ in 0..20_000 {
+            let (hip, knee, ankle, pole) = random_leg(&mut rng);
+            let (l1, l2) = ((knee - hip).length(), (ankle - knee).length());
+            let lo = (l1 - l2).abs() * 1.001 + 1e-3;
+            let hi = (l1 + l2) * (1.0 - config.softness);
+            let dist = lo + (hi - lo) * rng.unit();
+            let target = hip + random_vec(&mut rng, 1.0).normalize_or(Vec3::X) * dist;
+            let s = solve(hip, knee, ankle, target, pole, config);
+            let (k, a) = moved(hip, knee, ankle, &s);
+            let err = (a - target).length();
+            worst = worst.max(err);
+            assert!(err < 1e-4, "missed by {err}");
+            assert!(s.reached);
+            assert!(((k - hip).length() - l1).abs() < 1e-4 && ((a - k).length() - l2).abs() < 1e-4);
+            assert!((s.ankle - a).length() < 1e-4);
+        }
+        eprintln!("two-bone IK: worst miss over 20000 reachable targets {worst:.2e}");
+    }
+
+    #[test]
+    fn knee_bends_toward_the_pole() {
+        let mut rng = Rng::new(12);
+        for _ in 0..5_000 {
+            let (hip, knee, ankle, pole) = random_leg(&mut rng);
+            let (l1, l2) = ((knee - hip).length(), (ankle - knee).length());
+            let dist = (l1 - l2).abs() + 0.2 * (l1 + l2 - (l1 - l2).abs()) * (1.0 + 3.0 * rng.unit());
+            let target = hip + random_vec(&mut rng, 1.0).normalize_or(Vec3::X) * dist;
+            let u = (target - hip).normalize();
+            if (pole - u * pole.dot(u)).length() < 1e-2 {
+                continue;
+            }
+            let s = solve(hip, knee, ankle, target, pole, TwoBoneConfig::default());
+            let (k, _) = moved(hip, knee, ankle, &s);
+            let off = (k - hip) - u * (k - hip).dot(u);
+            assert!(off.dot(pole) > 0.0, "knee offset {off} against pole {pole}");
+        }
+    }
+
+    #[test]
+    fn knee_stays_a_hinge() {
+        // The shin turns about the bend axis only: the knee's relative rotation changes about the
+        // thigh-frame axis that was the bend normal.
+        let mut rng = Rng::new(13);
+        for _ in 0..2_000 {
+            let (hip, knee, ankle, _) = random_leg(&mut rng);
+            let normal = (knee - hip).cross(ankle - knee).normalize();
+            let target = hip + (ankle - hip) * (0.6 + 0.3 * rng.unit()) + random_vec(&mut rng, 0.1);
+            let pole = leg_pole(hip, knee, ankle, Vec3::Z);
+            let s = solve(hip, knee, ankle, target, pole, TwoBoneConfig::default());
+            // Relative shin rotation change (in the hip-turned frame) is about hip·normal.
+            let (axis, angle) = s.knee.to_axis_angle();
+            let hinge = s.hip * normal;
+            if angle.abs() > 1e-3 && (std::f32::consts::TAU - angle).abs() > 1e-3 {
+                assert!(axis.cross(hinge).length() < 1e-3, "knee turned about {axis}, hinge {hinge}");
+            }
+        }
+    }
+
+    #[test]
+    fn current_ankle_as_target_changes_nothing() {
+        let mut rng = Rng::new(14);
+        for _ in 0..2_000 {
+            let (hip, knee, ankle, _) = random_leg(&mut rng);
+            let total = (knee - hip).length() + (ankle - knee).length();
+            let axis = (ankle - hip).normalize();
+            let bend = ((knee - hip) - axis * (knee - hip).dot(axis)).length();
+            if (ankle - hip).length() > 0.97 * total || bend < STRAIGHT_BEND * total {
+                // Inside the soft limit the ankle is pulled in a little; a straight leg swings to
+                // the forward direction.
+                continue;
+            }
+            let s =
+                solve(hip, knee, ankle, ankle, leg_pole(hip, knee, ankle, Vec3::Z), TwoBoneConfig::default());
+            let (k, a) = moved(hip, knee, ankle, &s);
+            assert!((k - knee).length() < 1e-4 && (a - ankle).length() < 1e-4, "{k} {knee} / {a} {ankle}");
+        }
+    }
+
+    #[test]
+    fn unreachable_targets_clamp_without_nan() {
+        let mut rng = Rng::new(15);
+        for _ in 0..5_000 {
+            let (hip, knee, ankle, pole) = random_leg(&mut rng);
+            let (l1, l2) = ((knee - hip).length(), (ankle - knee).length());
+            let dir = random_vec(&mut rng, 1.0).normalize_or(Vec3::X);
+            let far = hip + dir * (l1 + l2) * (1.0 + 10.0 * rng.unit());
+            let s = solve(hip, knee, ankle, far, pole, TwoBoneConfig::default());
+            let (k, a) = moved(hip, knee, ankle, &s);
+            assert!(k.is_finite() && a.is_finite() && s.hip.is_finite() && s.knee.is_finite());
+            // Straightened toward the target, short of full extension.
+            assert!((a - hip).normalize().dot(dir) > 1.0 - 1e-4);
+            let reach = (a - hip).length();
+            // Short of full extension (for far targets by less than f32 resolves).
+            assert!(
+                reach <= (l1 + l2) * (1.0 + 1e-6) && reach > (l1 + l2) * 0.98,
+                "reach {reach} of {}",
+                l1 + l2
+            );
+            assert!(!s.reached);
+            // Too near: the leg folds as far as it can, toward the target.
+            let near = hip + dir * (l1 - l2).abs() * 0.5 * rng.unit();
+            let s = solve(hip, knee, ankle, near, pole, TwoBoneConfig::default());
+            let (k, a) = moved(hip, knee, ankle, &s);
+            assert!(k.is_finite() && a.is_finite());
+            assert!(((a - hip).length() - (l1 - l2).abs()).abs() < 1e-3);
+        }
+    }
+
+    #[test]
+    fn degenerate_input_is_finite() {
+        let o = Vec3::ZERO;
+        let y = Vec3::NEG_Y;
+        let cases = [
+            // Zero-length thigh, shin, both.
+            (o, o, y, Vec3::new(1.0, 0.0, 0.0), Vec3::Z),
+            (o, y, y, Vec3::new(1.0, 0.0, 0.0), Vec3::Z),
+            (o, o, o, Vec3::new(1.0, 0.0, 0.0), Vec3::Z),
+            // Target at the hip.
+            (o, y, 2.0 * y, o, Vec3::Z),
+            // Straight leg, pole along the leg, target along the leg.
+            (o, y, 2.0 * y, 1.5 * y, y),
+            (o, y, 2.0 * y, 3.0 * y, Vec3::ZERO),
+            // Folded leg (ankle at hip).
+            (o, y, o, Vec3::X, Vec3::Z),
+            // Non-finite.
+            (o, y, 2.0 * y, Vec3::NAN, Vec3::Z),
+            (o, y, 2.0 * y, Vec3::X, Vec3::NAN),
+            (o, y, 2.0 * y, Vec3::splat(f32::INFINITY), Vec3::Z),
+        ];
+        for (hip, knee, ankle, target, pole) in cases {
+            let s = solve(hip, knee, ankle, target, pole, TwoBoneConfig::default());
+            assert!(
+                s.hip.is_finite() && s.knee.is_finite() && s.ankle.is_finite(),
+                "{hip} {knee} {ankle} {target}"
+            );
+            assert!((s.hip.length() - 1.0).abs() < 1e-4 && (s.knee.length() - 1.0).abs() < 1e-4);
+            let p = leg_pole(hip, knee, ankle, Vec3::Z);
+            assert!(p.is_finite());
+        }
+        // A straight leg bends toward the pole.
+        let s = solve(o, y, 2.0 * y, 1.5 * y, Vec3::Z, TwoBoneConfig::default());
+        let (k, a) = moved(o, y, 2.0 * y, &s);
+        assert!(k.z > 0.1 && (a - 1.5 * y).length() < 1e-4, "{k} {a}");
+        // One zero-length bone: the other aims at the target.
+        let s = solve(o, o, y, Vec3::X * 3.0, Vec3::Z, TwoBoneConfig::default());
+        assert!((s.ankle - Vec3::X).length() < 1e-5);
+    }
+
+    #[test]
+    fn soft_extension_is_continuous() {
+        // Knee angle as the target moves out through the soft limit and past full extension: no
+        // step anywhere, and the slope stays bounded.
+        let (hip, knee, ankle) = (Vec3::ZERO, Vec3::new(0.0, -1.0, 0.1), Vec3::new(0.0, -2.0, 0.0));
+        let config = TwoBoneConfig::default();
+        let total = (knee - hip).length() + (ankle - knee).length();
+        let steps = 20_000;
+        let mut prev: Option<f32> = None;
+        let mut max_step = 0.0f32;
+        for i in 0..=steps {
+            let d = total * (0.9 + 0.3 * i as f32 / steps as f32);
+            let target = Vec3::new(0.0, -d, 0.0);
+            let s = solve(hip, knee, ankle, target, Vec3::Z, config);
+            let (k, a) = moved(hip, knee, ankle, &s);
+            let angle = (k - hip).angle_between(a - k);
+            assert!(angle.is_finite() && angle > 0.0, "knee straight at {d}");
+            if let Some(p) = prev {
+                max_step = max_step.max((angle - p).abs());
+            }
+            prev = Some(angle);
+        }
+        // 0.3 leg lengths in 20000 steps: a continuous angle moves by well under a degree a step.
+        assert!(max_step < 2e-3, "knee angle jumped by {max_step} rad");
+        // soft_reach itself: continuous and C¹ at the start of the soft zone.
+        let (limit, soft) = (2.0, 0.04);
+        let start = limit - soft;
+        assert!((soft_reach(start, limit, soft) - start).abs() < 1e-6);
+        let slope = (soft_reach(start + 1e-3, limit, soft) - soft_reach(start, limit, soft)) / 1e-3;
+        assert!((slope - 1.0).abs() < 0.03, "slope {slope}");
+        assert!(soft_reach(limit, limit, soft) < limit && soft_reach(100.0, limit, soft) <= limit);
+    }
+
+    #[test]
+    fn apply_moves_the_posed_ankle_onto_the_target() {
+        // A small skeleton: root, a zero-offset pelvis-side joint, hip, knee, ankle, toe.
+        let joints = vec![
+            Joint::new("Hips", None, Vec3::ZERO),
+            Joint::new("LHipJoint", Some(0), Vec3::ZERO),
+            Joint::new("LeftUpLeg", Some(1), Vec3::new(1.0, -1.0, 0.5)),
+            Joint::new("LeftLeg", Some(2), Vec3::new(0.5, -7.0, 0.0)),
+            Joint::new("LeftFoot", Some(3), Vec3::new(0.5, -7.5, 0.0)),
+            Joint::new("LeftToeBase", Some(4), Vec3::new(0.0, -0.6, 2.0)),
+            Joint::new("Spine", Some(0), Vec3::new(0.0, 3.0, 0.0)),
+        ];
+        let skeleton = Skeleton::new(joints, 0).unwrap();
+        let mut rng = Rng::new(16);
+        let subtree = [2, 3, 4, 5];
+        let chain = Chain { hip: 2, knee: 3, ankle: 4, subtree: &subtree };
+        for _ in 0..500 {
+            let mut rot: Vec<Quat> =
+                (0..7).map(|_| Quat::from_scaled_axis(random_vec(&mut rng, 0.6)).normalize()).collect();
+            let mut tr = skeleton.rest_translations();
+            tr[0] = random_vec(&mut rng, 5.0);
+            let world =
+                Affine3A::from_rotation_translation(Quat::from_rotation_y(rng.symmetric() * 3.0), Vec3::X);
+            let mut model = vec![Affine3A::IDENTITY; 7];
+            skeleton.local_to_model(&rot, &tr, &mut model);
+            for m in &mut model {
+                *m = world * *m;
+            }
+            let ankle_before = Vec3::from(model[4].translation);
+            let target = ankle_before + random_vec(&mut rng, 3.0);
+            let foot_rot = rotation_of(&model[4]);
+            let s = solve_pose(&model, chain, target, Vec3::Z, TwoBoneConfig::default());
+            apply(&skeleton, chain, &s, Some(foot_rot), &mut rot, &tr, &mut model);
+            // The model transforms are FK of the new local rotations.
+            let mut check = vec![Affine3A::IDENTITY; 7];
+            skeleton.local_to_model(&rot, &tr, &mut check);
+            for (a, b) in model.iter().zip(&check) {
+                let b = world * *b;
+                assert!((Vec3::from(a.translation) - Vec3::from(b.translation)).length() < 1e-4);
+            }
+            let ankle = Vec3::from(model[4].translation);
+            assert!((ankle - s.ankle).length() < 1e-4);
+            if s.reached {
+                assert!((ankle - target).length() < 1e-4, "{ankle} vs {target}");
+            }
+            assert!(rotation_of(&model[4]).dot(foot_rot).abs() > 1.0 - 1e-5, "foot rotation kept");
+            assert!(rot.iter().all(|q| q.is_finite()));
+        }
+        // Out-of-range indices: nothing happens, no panic.
+        let bad = Chain { hip: 2, knee: 3, ankle: 99, subtree: &subtree };
+        let mut rot = vec![Quat::IDENTITY; 7];
+        let mut model = vec![Affine3A::IDENTITY; 7];
+        let s = solve_pose(&model, bad, Vec3::ONE, Vec3::Z, TwoBoneConfig::default());
+        apply(&skeleton, bad, &s, None, &mut rot, &skeleton.rest_translations(), &mut model);
+        assert!(rot.iter().all(|q| *q == Quat::IDENTITY));
+    }
+}
