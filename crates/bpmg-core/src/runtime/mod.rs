@@ -20,6 +20,7 @@ mod blend;
 mod character;
 mod crowd;
 mod cursor;
+pub(crate) mod ik;
 mod inertia;
 mod sample;
 mod script;
