@@ -55,6 +55,9 @@ const BYTES_PER_CHARACTER: i64 = 1024 * 1024;
 /// Slack on the smooth motion term: interpolated sampling (normalised lerp between frames)
 /// does not move at a perfectly uniform speed, and angles are measured in f32.
 const SLACK: f32 = 1.25;
+/// What foot locking may add to a leg joint's turn per frame (rad): the lock holds the ankle
+/// at most 5 % of the leg's length from the animation and releases over 20 frames.
+const IK_TURN: f32 = 0.02;
 /// Absolute tolerance of an angle (rad) or a distance (m) measured in f32.
 const EPS: f32 = 2e-3;
 
@@ -144,6 +147,12 @@ fn heading(q: Quat) -> Quat {
 /// the runtime re-aligns it), and `L_min`, `L_max` the shortest and longest blends. The motion
 /// root's world position is bounded the same way from its largest speed per frame `v` and its
 /// largest height change across a transition.
+///
+/// `max_rate` is the fastest a cursor plays at any instant: the search's `max_rate`, plus what
+/// a ramped rate change overshoots (up to 0.512 × the change, between `min_rate` and 1).
+/// "Crossfades" include inertialization: its offset moves by at most `(1 + 1/e)|v0| +
+/// y|x0|/e` per second, within the crossfade bound for the default half-life. A leg held by
+/// foot locking may turn a little more than its clips: [`IK_TURN`] per frame.
 #[derive(Debug)]
 struct Bounds {
     fps: f32,
@@ -199,13 +208,15 @@ impl Bounds {
             }
         }
         let fps = graphs.config.fps;
-        let max_rate = config.search.max_rate.max(1.0);
+        let ramp_overshoot = 0.52 * (config.search.max_rate.max(1.0) - config.search.min_rate).max(0.0);
+        let max_rate = config.search.max_rate.max(1.0) + ramp_overshoot;
         Self { fps, max_rate, omega, jump, speed, jump_height, blend_min, blend_max: blend_max.max(1.0) }
     }
 
     /// The most joint `j` may turn in a tick of `dt_s`.
-    fn turn(&self, j: usize, dt_s: f32, blending: bool, jumped: bool) -> f32 {
-        self.limit(self.omega[j], self.jump[j], dt_s, blending, jumped)
+    fn turn(&self, j: usize, dt_s: f32, blending: bool, jumped: bool, leg: bool) -> f32 {
+        let ik = if leg { IK_TURN * dt_s * self.fps * self.max_rate } else { 0.0 };
+        self.limit(self.omega[j], self.jump[j], dt_s, blending, jumped) + ik
     }
 
     /// The most the motion root may move in a tick of `dt_s`.
@@ -246,6 +257,8 @@ struct Actor {
     root_rotation: Quat,
     root_position: Vec3,
     cursors: Vec<PartCursor>,
+    /// Per part: whether it was blending out of a jump (crossfade or inertialization).
+    blending: Vec<bool>,
     requests: u64,
     served: u64,
     /// The largest measured turn or travel as a fraction of its bound, over the run.
@@ -259,6 +272,9 @@ impl Actor {
         self.root_rotation = Quat::from_mat3a(&root.matrix3).normalize();
         self.root_position = root.translation.into();
         self.cursors.copy_from_slice(c.cursors());
+        for (p, b) in self.blending.iter_mut().enumerate() {
+            *b = c.part_blending(p);
+        }
     }
 }
 
@@ -269,7 +285,7 @@ fn check(
     a: &Actor,
     dt_s: f32,
     bounds: &Bounds,
-    joint_part: &[usize],
+    (joint_part, legs): (&[usize], &[bool]),
     root: usize,
 ) -> Result<f32, String> {
     for (j, q) in c.local_rotations().iter().enumerate() {
@@ -287,7 +303,8 @@ fn check(
         .cursors
         .iter()
         .zip(c.cursors())
-        .map(|(b, n)| (b.blending() || n.blending(), jumped(b, n, df_max)))
+        .enumerate()
+        .map(|(p, (b, n))| (a.blending[p] || c.part_blending(p), jumped(b, n, df_max)))
         .collect();
     let mut worst = 0.0_f32;
     let transform = c.root_transform();
@@ -299,7 +316,7 @@ fn check(
         } else {
             angle(a.rotations[j], c.local_rotations()[j])
         };
-        let limit = bounds.turn(j, dt_s, blending, jump);
+        let limit = bounds.turn(j, dt_s, blending, jump, legs[j]);
         worst = worst.max(turned / limit);
         if turned > limit {
             return Err(format!(
@@ -337,6 +354,14 @@ fn storm_of_characters_stays_sane_and_flat() {
     let joint_part: Vec<usize> =
         (0..motion.skeleton().len()).map(|j| graphs.segmentation.part_of(j)).collect();
     eprintln!("storm: bounds {bounds:?}");
+    // The joints foot locking may turn: every leg's hip and what hangs below it.
+    let mut legs = vec![false; joint_part.len()];
+    let feet = bpmg_core::contact::Feet::find(motion.skeleton(), &graphs.segmentation).unwrap();
+    for leg in feet.legs() {
+        for &j in &leg.subtree {
+            legs[j] = true;
+        }
+    }
     // Leaf joints the generator never turns have ω = 0 and must then not turn at all.
     assert!(bounds.omega.iter().all(|w| w.is_finite() && *w >= 0.0) && bounds.omega.iter().any(|w| *w > 0.0));
     assert!(bounds.blend_min.is_finite() && bounds.speed > 0.0);
@@ -366,6 +391,7 @@ fn storm_of_characters_stays_sane_and_flat() {
             root_rotation: Quat::IDENTITY,
             root_position: Vec3::ZERO,
             cursors: c.cursors().to_vec(),
+            blending: vec![false; c.cursors().len()],
             requests: 0,
             served: 0,
             worst: 0.0,
@@ -412,7 +438,7 @@ fn storm_of_characters_stays_sane_and_flat() {
             .zip(dt.par_iter())
             .enumerate()
             .find_map_any(|(k, ((c, a), &dt_s))| {
-                let r = check(c, a, dt_s, &bounds, &joint_part, root);
+                let r = check(c, a, dt_s, &bounds, (&joint_part, &legs), root);
                 a.remember(c);
                 match r {
                     Ok(worst) => {

@@ -7,6 +7,7 @@ use glam::{Affine3A, Quat, Vec3};
 use super::Event;
 use super::blend::Ground;
 use super::cursor::{Crossfade, PartCursor, Stage};
+use super::footlock::FootLocks;
 use super::inertia::{Inertia, PartClock, angular_velocity, carry_rotation, exp_rotation, log_rotation};
 use super::sample::{Bracket, PartSample};
 use crate::clip::slerp_short;
@@ -69,6 +70,12 @@ pub struct CharacterConfig {
     /// the ramp's shape costs no time, so plans keep their timing (default 8; 0: at once, the
     /// paper's model). See `PartCursor::instant_rate`.
     pub rate_ramp_frames: f32,
+    /// Whether planted feet stay where they were planted (default true): contacts are detected
+    /// from the clips when the character is made ([`crate::contact`]), and while the part that
+    /// holds a foot plays a planted frame, two-bone IK keeps its ankle at the place it touched
+    /// down; the lock releases over a few frames when the foot lifts. A skeleton without
+    /// recognisable legs runs without locking (with one warning).
+    pub foot_lock: bool,
 }
 
 impl Default for CharacterConfig {
@@ -79,6 +86,7 @@ impl Default for CharacterConfig {
             blend: BlendMode::default(),
             halflife_s: 0.1,
             rate_ramp_frames: 8.0,
+            foot_lock: true,
         }
     }
 }
@@ -158,6 +166,8 @@ struct Shared {
     part_joints: Vec<Vec<u32>>,
     /// Per joint: its parent, or `NO_PARENT` (placed by the character's ground transform).
     parents: Vec<u32>,
+    /// The legs and the clips' foot contacts, when foot locking is on and the skeleton has legs.
+    feet: Option<(crate::contact::Feet, crate::contact::Contacts)>,
 }
 
 const NO_PARENT: u32 = u32::MAX;
@@ -189,6 +199,8 @@ pub struct Character {
     samples: Vec<PartSample>,
     /// The offsets of inertialized blending (unused with [`BlendMode::Crossfade`]).
     inertia: Inertia,
+    /// Per leg: where its foot is locked.
+    locks: FootLocks,
 }
 
 const _: () = {
@@ -304,7 +316,26 @@ impl Character {
             .ok_or_else(|| CharacterError::NoStart { behaviour: start_behaviour.to_owned() })?;
         let parts = graphs.graphs.len();
         let fps = graphs.config.fps;
-        let shared = Arc::new(Shared { run_end, loops, root_part, part_joints, parents });
+        let feet = if config.foot_lock {
+            match crate::contact::Feet::find(motion.skeleton(), seg) {
+                Ok(feet) => {
+                    let contacts = crate::contact::Contacts::detect(
+                        &motion,
+                        &feet,
+                        &crate::contact::ContactConfig::default(),
+                    );
+                    Some((feet, contacts))
+                }
+                Err(e) => {
+                    tracing::warn!("foot locking is off: {e}");
+                    None
+                }
+            }
+        } else {
+            None
+        };
+        let legs = feet.as_ref().map_or(0, |(f, _)| f.len());
+        let shared = Arc::new(Shared { run_end, loops, root_part, part_joints, parents, feet });
         let rest_offsets: Vec<Vec3> = motion.skeleton().joints().iter().map(|j| j.offset).collect();
         let mut ch = Self {
             graphs,
@@ -335,6 +366,7 @@ impl Character {
             search_cursors: Vec::with_capacity(parts),
             samples: vec![PartSample::default(); parts],
             inertia: Inertia::new(n, parts, config.halflife_s),
+            locks: FootLocks::new(legs),
         };
         ch.pose();
         Ok(ch)
@@ -353,6 +385,7 @@ impl Character {
         self.plan_active = false;
         self.loop_blocked = false;
         self.inertia.clear();
+        self.locks.clear();
         self.pose();
         Ok(())
     }
@@ -424,6 +457,7 @@ impl Character {
             tracing::warn!(dt_s, "Character::tick: dt must be a finite number ≥ 0; treated as 0");
             0.0
         };
+        self.locks.advance(dt * self.fps);
         let mut frames = f64::from(dt) * f64::from(self.fps);
         // Sub-steps of at most half the loop margin, so loops are planned in time at any dt.
         let max_step = (f64::from(self.config.loop_margin_frames) * 0.5).max(1.0);
@@ -799,6 +833,17 @@ impl Character {
                 p => self.model[p as usize],
             };
             self.model[j] = parent * local;
+        }
+        if let Some((feet, contacts)) = &shared.feet {
+            self.locks.apply(
+                motion.skeleton(),
+                feet,
+                contacts,
+                &self.cursors,
+                &mut self.local_rotations,
+                &self.local_translations,
+                &mut self.model,
+            );
         }
     }
 

@@ -35,11 +35,6 @@
 //! `apply` touches only the leg's own joints (`leg.subtree`), so legs can be solved one after
 //! the other on the same pose.
 
-#![cfg_attr(
-    not(test),
-    expect(dead_code, reason = "foot locking in the runtime (issue 11) is the caller, integrated next")
-)]
-
 use glam::{Affine3A, Mat3, Quat, Vec3};
 
 use crate::skeleton::Skeleton;

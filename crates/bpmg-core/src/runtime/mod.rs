@@ -20,6 +20,7 @@ mod blend;
 mod character;
 mod crowd;
 mod cursor;
+mod footlock;
 pub(crate) mod ik;
 mod inertia;
 mod sample;

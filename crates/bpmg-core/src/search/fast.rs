@@ -113,6 +113,11 @@ pub struct Planner {
     retained: usize,
 }
 
+/// Nodes each depth bucket of the BFS keeps room for between searches (a level of a search
+/// on the CMU clips or the generated set holds well under this; a larger one grows its bucket
+/// for its own duration).
+const LEVEL_ROOM: usize = 256;
+
 /// Bounds of [`Planner::retained_options`]: at least this many options per part…
 const RETAINED_MIN: usize = 1024;
 /// …and at most this many (20 bytes each), however large the graphs.
@@ -139,7 +144,11 @@ impl Clone for Planner {
             dsum: self.dsum.clone(),
             via: self.via.clone(),
             queue: with_capacity_of(&self.queue),
-            levels: self.levels.clone(),
+            levels: {
+                let mut l = Levels::with_room(self.tables.dwell, LEVEL_ROOM);
+                l.reset(self.tables.dwell);
+                l
+            },
             bucket: self.bucket.iter().map(with_capacity_of).collect(),
             raw: with_capacity_of(&self.raw),
             entry_stamp: self.entry_stamp.clone(),
@@ -228,6 +237,7 @@ impl Planner {
         self.bucket = graphs.graphs.iter().map(|g| Vec::with_capacity(g.node_count() + 2)).collect();
         self.lmin = (0..parts).map(|_| Vec::with_capacity(super::MAX_HORIZON as usize + 1)).collect();
         self.queue = Vec::with_capacity(max_nodes);
+        self.levels = Levels::with_room(dwell, LEVEL_ROOM);
         self.opts = (0..parts).map(|_| Vec::with_capacity(self.retained)).collect();
         self.stay = vec![None; parts];
         self.bits = vec![[0; BITS]; parts];
@@ -339,6 +349,7 @@ impl Planner {
         };
         trim(&mut self.raw);
         self.opts.iter_mut().for_each(trim);
+        self.levels.trim(LEVEL_ROOM);
         r
     }
 

@@ -110,6 +110,22 @@ pub(crate) struct Levels {
 }
 
 impl Levels {
+    /// Buckets for edges of at most `dwell` frames, each with room for `room` nodes.
+    pub(crate) fn with_room(dwell: u32, room: usize) -> Self {
+        Self { ring: (0..=dwell).map(|_| Vec::with_capacity(room)).collect(), pending: 0 }
+    }
+
+    /// Gives back what a large search grew beyond `room` nodes per bucket (the buckets are
+    /// empty between searches), so a planner's heap does not creep up.
+    pub(crate) fn trim(&mut self, room: usize) {
+        for b in &mut self.ring {
+            if b.capacity() > room {
+                b.clear();
+                b.shrink_to(room);
+            }
+        }
+    }
+
     /// Empties the buckets, for edges of at most `dwell` frames.
     pub(crate) fn reset(&mut self, dwell: u32) {
         self.ring.resize_with(dwell as usize + 1, Vec::new);
