@@ -1,5 +1,10 @@
 //! Character-ticks per second for 1, 100 and 10,000 characters on the 31-joint CMU skeleton,
 //! forward kinematics included. Target (issue 4): ≥ 1,000,000 character-ticks/s on 2 cores.
+//!
+//! Two configurations in one run: `tick` is the default (inertialized blending, rate ramps,
+//! foot locking with two-bone IK, a dwell between jumps); `tick_paper` the runtime as it was
+//! before them (the paper's crossfade, rates that step, no foot locking, no dwell) — the
+//! before/after of the transition-quality work on the same machine and build.
 
 #![allow(clippy::unwrap_used)]
 
@@ -7,13 +12,27 @@ mod common;
 
 use std::sync::Arc;
 
-use bpmg_core::runtime::{Character, CharacterConfig, Crowd};
+use bpmg_core::runtime::{BlendMode, Character, CharacterConfig, Crowd};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
 fn bench(c: &mut Criterion) {
     let Some((set, bpmg, _)) = common::cmu() else { return };
-    let proto = Character::new(Arc::new(bpmg), Arc::new(set), CharacterConfig::default(), "walk").unwrap();
-    let mut group = c.benchmark_group("tick");
+    let (set, bpmg) = (Arc::new(set), Arc::new(bpmg));
+    let mut paper = CharacterConfig {
+        blend: BlendMode::Crossfade,
+        rate_ramp_frames: 0.0,
+        foot_lock: false,
+        ..CharacterConfig::default()
+    };
+    paper.search.min_dwell = Some(1);
+    for (name, config) in [("tick", CharacterConfig::default()), ("tick_paper", paper)] {
+        let proto = Character::new(Arc::clone(&bpmg), Arc::clone(&set), config, "walk").unwrap();
+        run(c, name, &proto);
+    }
+}
+
+fn run(c: &mut Criterion, name: &str, proto: &Character) {
+    let mut group = c.benchmark_group(name);
     for n in [1usize, 100, 10_000] {
         let mut crowd = Crowd::new((0..n).map(|_| proto.clone()).collect());
         // Spread the crowd over phases and behaviours, and warm it up (loops, crossfades).
