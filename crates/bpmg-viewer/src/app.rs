@@ -211,7 +211,8 @@ impl ViewerApp {
                 let drivers = built.drivers;
                 self.state.threshold = built.threshold;
                 let root = built.data.set.skeleton().root();
-                let sim = Sim::new(vec![drivers.make(Method::Smg), drivers.make(Method::Bpmg)], root);
+                let mut sim = Sim::new(vec![drivers.make(Method::Smg), drivers.make(Method::Bpmg)], root);
+                sim.set_blend(self.state.blend);
                 self.world = Some(World {
                     joint_parts: drivers.joint_parts(),
                     data: built.data,
@@ -350,9 +351,22 @@ impl ViewerApp {
                 Key::Plus | Key::Equals => self.state.change_speed(true),
                 Key::Minus => self.state.change_speed(false),
                 Key::M => self.state.mode = self.state.mode.next(),
+                Key::B => self.toggle_blend(),
                 Key::R => self.reset(),
                 _ => {}
             }
+        }
+    }
+
+    /// Switches between inertialized blending and the paper's crossfade (`B`).
+    pub fn toggle_blend(&mut self) {
+        use bpmg_core::runtime::BlendMode;
+        self.state.blend = match self.state.blend {
+            BlendMode::Crossfade => BlendMode::Inertialize,
+            _ => BlendMode::Crossfade,
+        };
+        if let Some(world) = &mut self.world {
+            world.sim.set_blend(self.state.blend);
         }
     }
 

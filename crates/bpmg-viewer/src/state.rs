@@ -53,6 +53,8 @@ pub struct ViewState {
     pub speed_index: usize,
     /// Candidate threshold of the graphs, fraction of rest height.
     pub threshold: f32,
+    /// How the characters blend their jumps (`B` toggles).
+    pub blend: bpmg_core::runtime::BlendMode,
     /// The camera.
     pub camera: OrbitCamera,
 }
@@ -64,6 +66,7 @@ impl Default for ViewState {
             paused: false,
             speed_index: 4,
             threshold: DEFAULT_THRESHOLD,
+            blend: bpmg_core::runtime::BlendMode::default(),
             camera: OrbitCamera::default(),
         }
     }

@@ -1,6 +1,6 @@
 //! `bpmg eval`: the paper's Table 1 (TBF, response, per-part response, connectivity per
 //! threshold and method) and Table 2 (behaviour-to-behaviour LM and response), the comparison
-//! on the requests both methods serve, the smoothness table, and optionally the search
+//! on the requests both methods serve, the motion-quality table (per method and blend mode), and optionally the search
 //! variants; as text, JSON, CSV and a chart.
 
 mod plot;
@@ -10,6 +10,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use bpmg_core::metrics::{EvalConfig, Method, choose_thresholds, evaluate_sweep};
+use bpmg_core::runtime::CharacterConfig;
 use bpmg_core::search::SearchConfig;
 use bpmg_core::{BuildConfig, MotionSet, Segmentation};
 
@@ -67,6 +68,16 @@ pub struct EvalArgs {
     /// Frame rate the clips are resampled to (the paper uses 60).
     #[arg(long, default_value_t = 60.0)]
     pub fps: f32,
+    /// Fewest frames between two jumps of a part on a transition path (default: the blend
+    /// window; 1: no price on a jump, the paper's search).
+    #[arg(long)]
+    pub dwell: Option<u32>,
+    /// Half-life of the inertialization spring in seconds (quality table).
+    #[arg(long, default_value_t = 0.1)]
+    pub halflife: f32,
+    /// Frames over which playback-rate changes ramp (quality table; 0: at once).
+    #[arg(long, default_value_t = 8.0)]
+    pub rate_ramp: f32,
     /// Measure smoothness on every N-th request frame (1: all).
     #[arg(long, default_value_t = 1)]
     pub smoothness_stride: usize,
@@ -114,6 +125,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
             min_rate: args.min_rate,
             max_rate: args.max_rate,
             horizon: args.horizon,
+            min_dwell: args.dwell,
             ..SearchConfig::default()
         },
         methods: args.method.methods(),
@@ -139,7 +151,22 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let sweep = evaluate_sweep(&set, &segmentation, &config, &thresholds).context("evaluating")?;
     let mut out = report::Report::new(&data, &set, &config, points, sweep);
     if !args.no_smoothness {
-        out.measure_smoothness(&set, &segmentation, args.smoothness_stride)?;
+        anyhow::ensure!(
+            args.halflife.is_finite() && args.halflife > 0.0,
+            "--halflife {} must be a positive number of seconds",
+            args.halflife
+        );
+        anyhow::ensure!(
+            args.rate_ramp.is_finite() && args.rate_ramp >= 0.0,
+            "--rate-ramp {} must be a number of frames ≥ 0",
+            args.rate_ramp
+        );
+        let character = CharacterConfig {
+            halflife_s: args.halflife,
+            rate_ramp_frames: args.rate_ramp,
+            ..CharacterConfig::default()
+        };
+        out.measure_smoothness(&set, &segmentation, args.smoothness_stride, character)?;
     }
     if args.variants {
         out.measure_variants(&set, &segmentation)?;

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use anyhow::{Context as _, bail};
 use bpmg_core::graph::auto::{ThresholdRange, build_connected};
 use bpmg_core::graph::{BuildConfig, build};
-use bpmg_core::runtime::{Character, CharacterConfig, parse_script};
+use bpmg_core::runtime::{BlendMode, Character, CharacterConfig, parse_script};
 use bpmg_core::{Clip, MotionSet, Segmentation};
 use glam::{Quat, Vec3};
 
@@ -46,6 +46,21 @@ pub struct SynthArgs {
     /// Output file: `.bvh` or `.glb`.
     #[arg(short = 'o', long)]
     pub output: PathBuf,
+    /// How jumps are blended: `inertialize` (default) or `crossfade` (the paper's).
+    #[arg(long, default_value = "inertialize", value_parser = parse_blend)]
+    pub blend: BlendMode,
+    /// Half-life of the inertialization spring, seconds.
+    #[arg(long, default_value_t = 0.1)]
+    pub halflife: f32,
+    /// Fewest frames between two jumps of a part on a transition path (default: the blend
+    /// window; 1: no price on a jump).
+    #[arg(long)]
+    pub dwell: Option<u32>,
+}
+
+/// Parses `--blend`.
+pub fn parse_blend(s: &str) -> Result<BlendMode, String> {
+    BlendMode::from_key(s).ok_or_else(|| format!("`{s}` is not a blend mode (crossfade, inertialize)"))
 }
 
 /// Runs `bpmg synth`.
@@ -96,9 +111,14 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
     };
     eprintln!("threshold {:.3} ({} graph(s))", graphs.config.threshold, graphs.graphs.len());
     let skeleton = set.skeleton().clone();
-    let mut character =
-        Character::new(Arc::new(graphs), Arc::new(set), CharacterConfig::default(), &script[0].0)
-            .context("placing the character")?;
+    if !(args.halflife.is_finite() && args.halflife > 0.0) {
+        bail!("--halflife {} must be a positive number of seconds", args.halflife);
+    }
+    let mut config =
+        CharacterConfig { blend: args.blend, halflife_s: args.halflife, ..CharacterConfig::default() };
+    config.search.min_dwell = args.dwell;
+    let mut character = Character::new(Arc::new(graphs), Arc::new(set), config, &script[0].0)
+        .context("placing the character")?;
     let clip = render(&mut character, &script, args.duration)?;
     match ext.as_deref() {
         Some("glb") => bpmg_core::io::gltf::write_glb_file(&args.output, &skeleton, &clip)?,

@@ -146,6 +146,8 @@ pub trait Driver: Send {
     fn parts(&self) -> Vec<PartView>;
     /// A copy, for the step-back history.
     fn boxed_clone(&self) -> Box<dyn Driver>;
+    /// Switches how later jumps are blended (a blend under way ends at once).
+    fn set_blend(&mut self, blend: bpmg_core::runtime::BlendMode);
 }
 
 /// One character in the scene.
@@ -280,6 +282,13 @@ impl Sim {
     pub fn request(&mut self, behaviour: usize) {
         for actor in &mut self.actors {
             actor.last_outcome = Some(actor.driver.request(behaviour));
+        }
+    }
+
+    /// Switches every character (and the state a reset returns to) to `blend`.
+    pub fn set_blend(&mut self, blend: bpmg_core::runtime::BlendMode) {
+        for actor in self.actors.iter_mut().chain(self.initial.iter_mut()) {
+            actor.driver.set_blend(blend);
         }
     }
 

@@ -131,6 +131,10 @@ impl Driver for RuntimeDriver {
         }
     }
 
+    fn set_blend(&mut self, blend: bpmg_core::runtime::BlendMode) {
+        self.character.set_blend(blend);
+    }
+
     fn tick(&mut self, dt_s: f32) {
         self.character.tick(dt_s);
         self.since_request = self.since_request.saturating_add(1);
@@ -154,7 +158,7 @@ impl Driver for RuntimeDriver {
             .map(|(p, c)| {
                 let info = graphs.clips.get(c.clip as usize);
                 let activity = match c.stage {
-                    Stage::Idle if c.blending() => {
+                    Stage::Idle if self.character.part_blending(p) => {
                         PartActivity::Transition { frames_left: 0, blending: true }
                     }
                     Stage::Idle => PartActivity::Playing,
@@ -166,9 +170,10 @@ impl Driver for RuntimeDriver {
                             .map_or(0.0, |pp| pp.origin_frame as f32);
                         PartActivity::Waiting { frames_left: (origin - c.frame).max(0.0).ceil() as u32 }
                     }
-                    Stage::OnPath { .. } | Stage::Staying | Stage::InTarget => {
-                        PartActivity::Transition { frames_left: left, blending: c.blending() }
-                    }
+                    Stage::OnPath { .. } | Stage::Staying | Stage::InTarget => PartActivity::Transition {
+                        frames_left: left,
+                        blending: self.character.part_blending(p),
+                    },
                 };
                 PartView {
                     name: graphs

@@ -147,6 +147,16 @@ fn side_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
         }
     }
     ui.separator();
+    ui.heading("Blending");
+    let mut inertialize = app.state.blend == bpmg_core::runtime::BlendMode::Inertialize;
+    if ui
+        .checkbox(&mut inertialize, "inertialize (B)")
+        .on_hover_text("on: jumps decay with a spring (default); off: the paper's crossfade")
+        .changed()
+    {
+        app.toggle_blend();
+    }
+    ui.separator();
     ui.heading("Graphs");
     let mut threshold = app.state.threshold;
     let slider = ui.add(egui::Slider::new(&mut threshold, 0.01..=0.5).text("threshold (× rest height)"));

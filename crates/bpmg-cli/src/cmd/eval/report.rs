@@ -10,7 +10,7 @@ use bpmg_core::metrics::{
     ThresholdResult, build_methods, common_summaries, evaluate_sweep, lowest_fully_connected,
     measure_smoothness,
 };
-use bpmg_core::runtime::CharacterConfig;
+use bpmg_core::runtime::{BlendMode, CharacterConfig};
 use bpmg_core::search::SearchConfig;
 use bpmg_core::{BuildConfig, MotionSet, Segmentation};
 use serde_json::{Value, json};
@@ -34,8 +34,10 @@ pub struct Report {
     points: Option<ConnectivityPoints>,
     /// Table 1's rows, per threshold.
     pub sweep: Vec<ThresholdResult>,
-    smoothness: Vec<(Method, f32, Smoothness)>,
+    smoothness: Vec<(Method, BlendMode, f32, Smoothness)>,
     smoothness_config: SmoothnessConfig,
+    /// The character configuration the smoothness runs used (its blend mode varies).
+    character: CharacterConfig,
     variants: Vec<Variant>,
 }
 
@@ -77,6 +79,7 @@ impl Report {
             sweep,
             smoothness: Vec::new(),
             smoothness_config: SmoothnessConfig::default(),
+            character: CharacterConfig::default(),
             variants: Vec::new(),
         }
     }
@@ -90,24 +93,34 @@ impl Report {
             .collect()
     }
 
-    /// Plays every request at each method's Table 2 threshold on the runtime character.
+    /// Plays every request at each method's Table 2 threshold on the runtime character, once
+    /// per blend mode, with `character`'s other settings (its search is the eval's).
     pub fn measure_smoothness(
         &mut self,
         set: &MotionSet,
         segmentation: &Segmentation,
         stride: usize,
+        character: CharacterConfig,
     ) -> anyhow::Result<()> {
         self.smoothness_config =
             SmoothnessConfig { frame_stride: stride.max(1), ..SmoothnessConfig::default() };
+        self.character = CharacterConfig { search: self.config.search, ..character };
         let motion = Arc::new(set.clone());
         for (m, t) in self.table2_thresholds() {
             let build = BuildConfig { threshold: t, ..self.config.build.clone() };
-            let graphs = build_methods(set, segmentation, &build, &[m])?.pop().context("no graph built")?;
-            let character = CharacterConfig { search: self.config.search, ..CharacterConfig::default() };
-            let s =
-                measure_smoothness(Arc::new(graphs), Arc::clone(&motion), character, &self.smoothness_config)
-                    .with_context(|| format!("measuring the smoothness of {}", m.key()))?;
-            self.smoothness.push((m, t, s));
+            let graphs =
+                Arc::new(build_methods(set, segmentation, &build, &[m])?.pop().context("no graph built")?);
+            for blend in [BlendMode::Crossfade, BlendMode::Inertialize] {
+                let character = CharacterConfig { blend, ..self.character };
+                let s = measure_smoothness(
+                    Arc::clone(&graphs),
+                    Arc::clone(&motion),
+                    character,
+                    &self.smoothness_config,
+                )
+                .with_context(|| format!("measuring the smoothness of {} ({})", m.key(), blend.key()))?;
+                self.smoothness.push((m, blend, t, s));
+            }
         }
         Ok(())
     }
@@ -260,36 +273,8 @@ impl Report {
                 s.push('\n');
             }
         }
-        if !self.smoothness.is_empty() {
-            let _ = writeln!(
-                s,
-                "\nSmoothness (Table 2 thresholds): per transition window vs the source clip over the same frames\n{:<11} {:>9} {:>11} {:>23} {:>23} {:>21} {:>21}",
-                "method",
-                "threshold",
-                "transitions",
-                "max accel h/s² mean",
-                "p95 (source mean/p95)",
-                "skating h/s mean",
-                "p95 (source)"
-            );
-            for (m, t, sm) in &self.smoothness {
-                let (a, k) = (&sm.max_acceleration, &sm.skating);
-                let _ = writeln!(
-                    s,
-                    "{:<11} {:>9.3} {:>11} {:>23.1} {:>10.1} ({:.1}/{:.1}) {:>21.3} {:>10.3} ({:.3}/{:.3})",
-                    m.key(),
-                    t,
-                    sm.samples.len(),
-                    a.transition.mean,
-                    a.transition.p95,
-                    a.source.mean,
-                    a.source.p95,
-                    k.transition.mean,
-                    k.transition.p95,
-                    k.source.mean,
-                    k.source.p95
-                );
-            }
+        if let Some((_, _, _, first)) = self.smoothness.first() {
+            self.quality_text(&mut s, first);
         }
         if !self.variants.is_empty() {
             let _ = writeln!(s, "\nSearch variants: TBF / response (connected) at fixed thresholds");
@@ -408,18 +393,38 @@ impl Report {
             "units".into(),
             json!({"max_acceleration": "rest heights per s²", "skating": "rest heights per s"}),
         );
-        for (m, t, sm) in &self.smoothness {
-            smoothness.insert(
-                m.key().into(),
-                json!({
-                    "threshold": thr(*t),
-                    "transitions": sm.samples.len(),
-                    "unreachable": sm.unreachable,
-                    "max_acceleration": sm.max_acceleration,
-                    "skating": sm.skating,
-                    "feet": sm.feet.joints,
-                }),
-            );
+        let mut quality = serde_json::Map::new();
+        quality.insert(
+            "units".into(),
+            json!({"acceleration": "rest heights per s²", "jerk": "rest heights per s³", "skate": "rest heights per s",
+                   "pops": "joint-frames moving more than pop_factor × the joint's fastest one-frame step in any source clip"}),
+        );
+        quality.insert(
+            "character".into(),
+            json!({
+                "halflife_s": self.character.halflife_s,
+                "rate_ramp_frames": self.character.rate_ramp_frames,
+                "min_dwell": self.character.search.min_dwell,
+            }),
+        );
+        if let Some((_, _, _, first)) = self.smoothness.first() {
+            quality.insert("source".into(), json!(first.source_quality.clips));
+        }
+        for (m, blend, t, sm) in &self.smoothness {
+            let entry = json!({
+                "threshold": thr(*t),
+                "transitions": sm.samples.len(),
+                "unreachable": sm.unreachable,
+                "max_acceleration": sm.max_acceleration,
+                "skating": sm.skating,
+                "feet": sm.feet.joints,
+            });
+            if *blend == BlendMode::default() {
+                smoothness.insert(m.key().into(), entry.clone());
+            }
+            let q = quality.entry(m.key()).or_insert_with(|| json!({}));
+            q[blend.key()] =
+                json!({"threshold": thr(*t), "transitions": sm.samples.len(), "quality": sm.quality});
         }
         let variants: Vec<Value> = self
             .variants
@@ -453,8 +458,62 @@ impl Report {
             "table2": table2,
             "table2_same_threshold": same,
             "smoothness": smoothness,
+            "quality": quality,
             "variants": variants,
         })
+    }
+
+    /// The motion-quality table: per method and blend mode, every Table 1 request played on
+    /// the character, all joints and frames of the transition windows pooled, beside the
+    /// source clips.
+    fn quality_text(&self, s: &mut String, first: &Smoothness) {
+        let src = &first.source_quality;
+        let _ = writeln!(
+            s,
+            "\nMotion quality (Table 2 thresholds; every request's window, all joints and frames; half-life {} s, dwell {}, rate ramp {} frames)\n{:<24} {:>11} {:>9} {:>10} {:>13} {:>9} {:>6}",
+            self.character.halflife_s,
+            self.character.search.min_dwell.map_or_else(|| "= blend window".to_owned(), |d| d.to_string()),
+            self.character.rate_ramp_frames,
+            "",
+            "transitions",
+            "acc p99",
+            "acc p99.9",
+            "jerk p99",
+            "skate",
+            "pops"
+        );
+        let range = |f: &dyn Fn(&bpmg_core::metrics::Quality) -> f32, prec: usize| {
+            format!("{:.p$}–{:.p$}", src.smallest(f), src.largest(f), p = prec)
+        };
+        let _ = writeln!(
+            s,
+            "{:<24} {:>11} {:>9} {:>10} {:>13} {:>9.3} {:>6}",
+            format!("source clips ({})", src.clips.len()),
+            "",
+            range(&|q| q.acc_p99, 0),
+            range(&|q| q.acc_p999, 0),
+            range(&|q| q.jerk_p99, 0),
+            src.mean_skate().unwrap_or(0.0),
+            0
+        );
+        for (m, blend, t, sm) in &self.smoothness {
+            let q = &sm.quality;
+            let _ = writeln!(
+                s,
+                "{:<24} {:>11} {:>9.1} {:>10.1} {:>13.0} {:>9.3} {:>6}",
+                format!("{} @{:.3} {}", m.key(), t, blend.key()),
+                sm.samples.len(),
+                q.acc_p99,
+                q.acc_p999,
+                q.jerk_p99,
+                q.skate.unwrap_or(0.0),
+                q.pops
+            );
+        }
+        let _ = writeln!(
+            s,
+            "units: rest heights/s², /s³, /s; pops: joint-frames moving more than 1.5× the joint's fastest source step"
+        );
     }
 
     /// Table 1 as CSV (one row per threshold and method; per-part responses as columns).
