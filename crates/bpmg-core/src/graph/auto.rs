@@ -25,6 +25,58 @@ impl Default for ThresholdRange {
     }
 }
 
+impl ThresholdRange {
+    /// The default range with its top raised to the data's [`distance_bound`] where that lies
+    /// above 1.0, so that data whose behaviours connect only at large thresholds still finds
+    /// them, while the search never looks past the point where no threshold adds a candidate.
+    #[must_use]
+    pub fn for_data(set: &MotionSet, segmentation: &Segmentation, config: &BuildConfig) -> Self {
+        let range = Self::default();
+        let bound = distance_bound(set, segmentation, config);
+        let top = (bound / range.step).ceil() * range.step;
+        Self { max: range.max.max(top), ..range }
+    }
+}
+
+/// An upper bound of every window distance of `set` under `segmentation` (a fraction of rest
+/// height, as thresholds are): a threshold above it cannot add a candidate, so it is the data's
+/// own cap for any threshold search.
+///
+/// The window distance is the root mean square over the window of feature differences, so it
+/// is at most the largest feature difference, which is at most twice the largest distance of a
+/// frame's features from their mean (the triangle inequality), taken over every part and over
+/// the whole body (whose candidates a build adds to every part graph). The clips must be at
+/// `config.fps`, as for a build. 0 for a set without feature values.
+#[must_use]
+pub fn distance_bound(set: &MotionSet, segmentation: &Segmentation, config: &BuildConfig) -> f32 {
+    let mut bound = 0.0_f64;
+    let mut features = crate::features::compute(set, segmentation, config);
+    if !segmentation.is_whole_body() {
+        features.extend(crate::features::compute(set, &Segmentation::whole_body(set.skeleton()), config));
+    }
+    for part in features {
+        let dim = part.dim();
+        let rows = part.total_frames();
+        if dim == 0 || rows == 0 {
+            continue;
+        }
+        let mut mean = vec![0.0_f64; dim];
+        for row in part.values().chunks_exact(dim) {
+            for (m, v) in mean.iter_mut().zip(row) {
+                *m += f64::from(*v);
+            }
+        }
+        mean.iter_mut().for_each(|m| *m /= rows as f64);
+        let radius = part
+            .values()
+            .chunks_exact(dim)
+            .map(|row| row.iter().zip(&mean).map(|(v, m)| (f64::from(*v) - m).powi(2)).sum::<f64>().sqrt())
+            .fold(0.0, f64::max);
+        bound = bound.max(2.0 * radius);
+    }
+    bound as f32
+}
+
 /// The graphs at the lowest multiple of `range.step` in `[range.min, range.max]` at which every
 /// behaviour of `set` is connected (in the largest component of every part graph), with that
 /// threshold in the returned config; `None` when even `range.max` does not connect them all.
@@ -104,6 +156,27 @@ mod tests {
         .unwrap();
         assert!(none.is_none(), "a tiny threshold connects nothing");
         let bad = ThresholdRange { step: 0.0, ..range };
+        // The bound: no window distance of the data is above it (checked against the direct
+        // f64 distance on a sample of frame pairs), and the data range reaches it.
+        let whole = Segmentation::whole_body(set.skeleton());
+        let bound = distance_bound(&set, &whole, &config);
+        let features = crate::features::compute(&set, &whole, &config);
+        let f = &features[0];
+        let w = config.window;
+        let mut largest = 0.0_f64;
+        for a in 0..f.clip_count() {
+            for b in 0..f.clip_count() {
+                for i in (0..=f.clip_frames(a) - w).step_by(7) {
+                    for j in (0..=f.clip_frames(b) - w).step_by(5) {
+                        largest = largest.max(f.window_distance(a, i, b, j, w));
+                    }
+                }
+            }
+        }
+        assert!(largest > 0.0 && largest <= f64::from(bound), "largest {largest}, bound {bound}");
+        assert!(f64::from(bound) < 4.0 * largest, "a useful bound: {bound} vs {largest}");
+        let r = ThresholdRange::for_data(&set, &whole, &config);
+        assert!(r.max >= 1.0 && r.max >= bound && r.max < bound.max(1.0) + r.step + 1e-6, "{r:?}");
         assert!(build_connected(&set, &Segmentation::whole_body(set.skeleton()), &config, bad).is_err());
     }
 }

@@ -229,15 +229,29 @@ pub struct ConnectivityPoints {
     /// Lowest threshold at which BPMG (with the whole-body union) connects two behaviours: the
     /// first transitions between behaviours.
     pub first_transitions: Option<f32>,
-    /// Lowest threshold at which each method connects every behaviour (`None` below 1.0).
+    /// Lowest threshold at which each method connects every behaviour (`None` when no
+    /// threshold up to the data's [`distance_bound`](crate::graph::auto::distance_bound) does).
     pub all_connected: Vec<(Method, Option<f32>)>,
 }
 
-/// The largest threshold [`connectivity_points`] tries.
+/// The threshold [`connectivity_points`] tries first: bisection runs below it when it connects,
+/// and only above it (up to the data's distance bound) when it does not, so data that connects
+/// below 1.0 is searched exactly as before the bound existed.
 pub const MAX_SCAN_THRESHOLD: f32 = 1.0;
 
-/// The lowest threshold on the `0.001` grid in `(0, MAX_SCAN_THRESHOLD]` at which `method`
-/// connects at least `behaviours` behaviours. Bisection: it relies on connectivity growing with
+/// The data's cap on thresholds, in thousandths: [`MAX_SCAN_THRESHOLD`] or, when higher, the
+/// [`distance_bound`](crate::graph::auto::distance_bound) of the set (above it no threshold adds
+/// a candidate).
+fn scan_cap_milli(set: &MotionSet, segmentation: &Segmentation, base: &BuildConfig) -> u32 {
+    let bound = crate::graph::auto::distance_bound(set, segmentation, base);
+    let first = (MAX_SCAN_THRESHOLD * 1000.0) as u32;
+    // A bound of NaN or infinity (no feature values) leaves the first cap.
+    if bound.is_finite() { first.max((f64::from(bound) * 1000.0).ceil() as u32) } else { first }
+}
+
+/// The lowest threshold on the `0.001` grid in `(0, cap]` at which `method` connects at least
+/// `behaviours` behaviours, where the cap is [`MAX_SCAN_THRESHOLD`] or, when that does not
+/// connect them, the data's distance bound. Bisection: it relies on connectivity growing with
 /// the threshold. A larger threshold only adds candidates (the local minima do not depend on
 /// it), so the largest component can only grow; the count of behaviours in it could in
 /// principle drop when another component becomes the largest, which bisection would not see.
@@ -256,12 +270,17 @@ pub fn lowest_threshold_connecting(
         let g = build_methods(set, segmentation, &c, &[method])?;
         Ok(g.first().is_some_and(|g| g.connected_behaviours().len() >= behaviours))
     };
-    let hi_milli = (MAX_SCAN_THRESHOLD * 1000.0) as u32;
-    if !connected(hi_milli)? {
-        return Ok(None);
-    }
+    let first_milli = (MAX_SCAN_THRESHOLD * 1000.0) as u32;
     // Invariant: connected(hi), !connected(lo) (lo = 0 is "no candidates at all").
-    let (mut lo, mut hi) = (0u32, hi_milli);
+    let (mut lo, mut hi) = if connected(first_milli)? {
+        (0u32, first_milli)
+    } else {
+        let cap = scan_cap_milli(set, segmentation, base);
+        if cap <= first_milli || !connected(cap)? {
+            return Ok(None);
+        }
+        (first_milli, cap)
+    };
     while hi - lo > 1 {
         let mid = lo + (hi - lo) / 2;
         if connected(mid)? {
@@ -298,7 +317,8 @@ pub fn connectivity_points(
 /// behaviour, plus each method's exact full-connectivity point, so both methods' full
 /// connectivity shows in Table 1. Values are rounded to `0.001`.
 ///
-/// When SMG never connects every behaviour below [`MAX_SCAN_THRESHOLD`], the sweep ends there.
+/// When SMG never connects every behaviour, the sweep ends at the data's cap (the larger of
+/// [`MAX_SCAN_THRESHOLD`] and the distance bound).
 ///
 /// # Errors
 /// A [`BuildError`] from a build.
@@ -311,7 +331,8 @@ pub fn choose_thresholds(
     let points = connectivity_points(set, segmentation, base, &Method::ALL)?;
     let start = points.first_transitions.unwrap_or(0.01);
     let smg_all = points.all_connected.iter().find(|(m, _)| *m == Method::Smg).and_then(|(_, t)| *t);
-    let end = smg_all.map_or(MAX_SCAN_THRESHOLD, |t| (t * 1.15).min(MAX_SCAN_THRESHOLD)).max(start);
+    let cap = scan_cap_milli(set, segmentation, base) as f32 / 1000.0;
+    let end = smg_all.map_or(cap, |t| (t * 1.15).min(cap)).max(start);
     let count = count.max(2);
     let mut milli: Vec<u32> = (0..count)
         .map(|k| {
