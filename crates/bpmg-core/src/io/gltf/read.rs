@@ -37,10 +37,21 @@ pub(super) fn parse(
     let buffers = accessor::load_buffers(root, blob, base_dir, path)?;
     super::tips::add_leaf_end_sites(root, &buffers, &nodes.joint_of_node, &mut nodes.joints, path);
     let mut animations = Vec::with_capacity(root.animations.len());
+    let mut ignored = Ignored::default();
     for (index, animation) in root.animations.iter().enumerate() {
-        if let Some(sampled) = read_animation(root, &buffers, &nodes, index, animation, path)? {
+        if let Some(sampled) = read_animation(root, &buffers, &nodes, index, animation, path, &mut ignored)? {
             animations.push(sampled);
         }
+    }
+    // One line per file: Blender writes a scale channel for every bone of every action.
+    if ignored.scale + ignored.weights > 0 {
+        tracing::warn!(
+            file = %path.display(),
+            "ignoring {} animation channel(s) the skeleton model has no place for: {} scale, {} morph-target weights",
+            ignored.scale + ignored.weights,
+            ignored.scale,
+            ignored.weights
+        );
     }
     let skeleton_error = |source| LoadError::Skeleton { path: path.to_owned(), source };
     let first = Skeleton::new(nodes.joints.clone(), 0).map_err(skeleton_error)?;
@@ -263,6 +274,15 @@ struct Channel {
     values: Vec<f32>,
 }
 
+/// Animation channels of a file that were skipped, counted for one warning per file.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(super) struct Ignored {
+    /// Scale channels.
+    pub(super) scale: usize,
+    /// Morph-target weight channels.
+    pub(super) weights: usize,
+}
+
 fn read_animation(
     root: &json::Root,
     buffers: &[Vec<u8>],
@@ -270,6 +290,7 @@ fn read_animation(
     index: usize,
     animation: &json::Animation,
     path: &Path,
+    ignored: &mut Ignored,
 ) -> Result<Option<Sampled>, LoadError> {
     let label = match &animation.name {
         Some(name) => format!("animation {index} (`{name}`)"),
@@ -303,8 +324,12 @@ fn read_animation(
         let rotation = match property {
             Property::Rotation => true,
             Property::Translation => false,
-            Property::Scale | Property::MorphTargetWeights => {
-                tracing::warn!(file = %path.display(), animation = %label, channel = c, ?property, "ignoring a channel the skeleton model has no place for");
+            Property::Scale => {
+                ignored.scale += 1;
+                continue;
+            }
+            Property::MorphTargetWeights => {
+                ignored.weights += 1;
                 continue;
             }
         };
