@@ -294,6 +294,23 @@ impl Clip {
         }
     }
 
+    /// Puts `transform` in front of the motion root's local transform in every frame: its
+    /// rotation becomes `transform.rotation * rotation` and its translation
+    /// `transform * translation`, so the whole body below the root moves by `transform` as seen
+    /// from the root's parent. Used to turn a Z-up file into Y-up.
+    ///
+    /// # Panics
+    /// If `root >= self.joint_count()`.
+    pub fn transform_root_motion(&mut self, root: usize, transform: glam::Affine3A) {
+        assert!(root < self.joint_count, "root out of range");
+        let (_, rotation, _) = transform.to_scale_rotation_translation();
+        for f in 0..self.frames {
+            let q = &mut self.rotations[f * self.joint_count + root];
+            *q = (rotation * *q).normalize();
+            self.root_translation[f] = transform.transform_point3(self.root_translation[f]);
+        }
+    }
+
     /// A copy holding frames `range` only.
     ///
     /// # Panics

@@ -64,6 +64,7 @@ pub mod parts;
 pub mod runtime;
 pub mod search;
 pub mod skeleton;
+pub mod stance;
 #[doc(hidden)]
 pub mod testing;
 
@@ -72,4 +73,4 @@ pub use error::{ClipError, LoadError, SkeletonError};
 pub use graph::{BuildConfig, GraphSet, PartGraph, Transition};
 pub use motion::{Loaded, MotionSet};
 pub use parts::{Part, Segmentation};
-pub use skeleton::{Joint, Skeleton};
+pub use skeleton::{Joint, RestInfo, RestSource, Skeleton};

@@ -9,7 +9,8 @@ use serde::Deserialize;
 use crate::clip::Clip;
 use crate::error::LoadError;
 use crate::io;
-use crate::skeleton::Skeleton;
+use crate::skeleton::{RestSource, Skeleton};
+use crate::stance::UpAxis;
 
 /// The manifest file name looked for in a data folder.
 pub const MANIFEST_FILE: &str = "behaviours.toml";
@@ -47,6 +48,8 @@ pub struct Loaded {
 /// reference = "walk.bvh"            # optional: whose skeleton the set uses
 /// order = ["walk", "run"]            # optional: behaviour order (keys 1–9 in the viewer)
 /// exclude = ["warmup.bvh"]           # optional: files to skip
+/// up = "z"                          # optional: the axis the bodies stand along (x, y, z,
+///                                    # -x, -y, -z); default: found from the poses
 /// [clips]                            # optional: file (or "file.glb#Animation") -> behaviour
 /// "16_15_walk.bvh" = "walk"
 /// ```
@@ -64,6 +67,9 @@ pub struct Manifest {
     /// Behaviour of each file (or `file#animation` for glTF files with several animations).
     #[serde(default)]
     pub clips: BTreeMap<String, String>,
+    /// The axis the bodies of the files stand along; they are turned to Y-up at load. Without
+    /// it the axis is found from the poses ([`crate::stance::UpEvidence`]).
+    pub up: Option<UpAxis>,
 }
 
 impl Manifest {
@@ -114,6 +120,7 @@ impl MotionSet {
         }
         let sources = clips.iter().map(|c| PathBuf::from(&c.name)).collect();
         let behaviours = behaviour_order(&clips, &[]);
+        let skeleton = crate::stance::measure_rest(skeleton, &clips);
         Ok(Self { skeleton, clips, sources, behaviours })
     }
 
@@ -162,7 +169,7 @@ impl MotionSet {
         }
         let reference =
             manifest.reference.as_ref().and_then(|r| files.iter().position(|p| &file_name(p) == r));
-        let mut loaded = Self::load_files_with_reference(&files, reference)?;
+        let mut loaded = Self::load_files_with(&files, reference, manifest.up)?;
         for (clip, source) in loaded.set.clips.iter_mut().zip(&loaded.set.sources) {
             let file = file_name(source);
             let anim_key = clip.name.split_once('#').map(|(_, a)| format!("{file}#{a}"));
@@ -190,6 +197,18 @@ impl MotionSet {
         files: &[PathBuf],
         reference: Option<usize>,
     ) -> Result<Loaded, LoadError> {
+        Self::load_files_with(files, reference, None)
+    }
+
+    /// As [`load_files_with_reference`](Self::load_files_with_reference), with the up axis of
+    /// the files given (`Some`) or found from their poses (`None`). A set whose bodies stand
+    /// along another axis than +Y is turned to Y-up ([`crate::stance::convert_to_y_up`]) with
+    /// one warning for the set saying so.
+    pub fn load_files_with(
+        files: &[PathBuf],
+        reference: Option<usize>,
+        up: Option<UpAxis>,
+    ) -> Result<Loaded, LoadError> {
         let mut read = Vec::with_capacity(files.len());
         for path in files {
             let (skeleton, clips) = read_motion_file(path)?;
@@ -197,6 +216,34 @@ impl MotionSet {
         }
         if read.is_empty() {
             return Err(LoadError::NoClips { path: PathBuf::from(".") });
+        }
+        let mut warnings = Vec::new();
+        let (up, how) = match up {
+            Some(up) => (up, "as the manifest's `up` says"),
+            None => {
+                let mut evidence = crate::stance::UpEvidence::default();
+                for (_, skeleton, clips) in &read {
+                    evidence.add(skeleton, clips);
+                }
+                (evidence.up().unwrap_or(UpAxis::Y), "found from the poses: head above feet")
+            }
+        };
+        if up != UpAxis::Y {
+            for (path, skeleton, clips) in &mut read {
+                *skeleton = crate::stance::convert_to_y_up(skeleton, clips, up)
+                    .map_err(|source| LoadError::Skeleton { path: (*path).clone(), source })?;
+            }
+            let message = format!(
+                "the bodies stand along {} ({how}): turned to Y-up for all {} file(s)",
+                up.name(),
+                read.len()
+            );
+            tracing::warn!(path = %read[0].0.display(), "{message}");
+            warnings.push(LoadWarning { path: read[0].0.clone(), message });
+        }
+        for (_, skeleton, clips) in &mut read {
+            // Each file's own standing height and leg length (for the retarget ratio below).
+            *skeleton = crate::stance::measure_rest(skeleton.clone(), clips);
         }
         for (path, skeleton, _) in &read[1..] {
             if let Some(detail) = read[0].1.topology_difference(skeleton) {
@@ -226,14 +273,20 @@ impl MotionSet {
         let ref_path = read[reference].0.clone();
         let mut clips = Vec::new();
         let mut sources = Vec::new();
-        let mut warnings = Vec::new();
         for (path, skeleton, file_clips) in read {
             let retarget = !same_bones(&ref_skel, &skeleton);
-            let scale = ref_skel.leg_length() / skeleton.leg_length();
+            let scale = crate::stance::retarget_scale(&ref_skel, &skeleton);
             if retarget {
                 let message = format!(
-                    "same joints as {} but other bone lengths: rotations kept, root motion scaled by {scale:.3} (ratio of leg lengths)",
-                    ref_path.display()
+                    "same joints as {} but other bone lengths: rotations kept, root motion scaled by {scale:.3} (ratio of leg lengths{})",
+                    ref_path.display(),
+                    if ref_skel.rest_info().source == RestSource::ZeroPose
+                        && skeleton.rest_info().source == RestSource::ZeroPose
+                    {
+                        ""
+                    } else {
+                        " from bone lengths, as the zero poses do not stand"
+                    }
                 );
                 tracing::warn!(path = %path.display(), "{message}");
                 warnings.push(LoadWarning { path: path.clone(), message });
@@ -247,6 +300,9 @@ impl MotionSet {
             }
         }
         let behaviours = behaviour_order(&clips, &[]);
+        // One standing height for the whole set, measured over every clip on the reference
+        // skeleton, so that thresholds mean the same for every clip.
+        let ref_skel = crate::stance::measure_rest(ref_skel, &clips);
         Ok(Loaded { set: Self { skeleton: ref_skel, clips, sources, behaviours }, warnings })
     }
 

@@ -38,6 +38,34 @@ fn identity() -> Quat {
     Quat::IDENTITY
 }
 
+/// How a skeleton's rest height (and leg length) was found.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RestSource {
+    /// From the zero-rotation (rest) pose: the skeleton stands in it (BVH files such as CMU's,
+    /// glTF bind poses), or no poses were measured.
+    #[default]
+    ZeroPose,
+    /// Measured from the poses of the clips (see [`crate::stance`]), because the zero-rotation
+    /// pose is not a standing one (bones along their local X axes, a lying bind pose).
+    Poses,
+}
+
+/// What is known about a skeleton's rest height: the height thresholds are fractions of, how it
+/// was found, and both measurements.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RestInfo {
+    /// Where [`Skeleton::rest_height`] comes from.
+    pub source: RestSource,
+    /// Height of the zero-rotation pose (lowest to highest point along +Y, end sites included,
+    /// joints above the motion root left out), in file units.
+    pub zero_pose_height: f32,
+    /// The standing height measured from poses (median over frames), when poses were measured.
+    pub pose_height: Option<f32>,
+    /// How many frames the pose measurement used (0 when none).
+    pub pose_frames: usize,
+}
+
 /// A joint hierarchy in topological order (every parent before its children).
 ///
 /// Invariants, checked by [`Skeleton::new`]: at least one joint; joint 0 is the only one without
@@ -52,6 +80,14 @@ pub struct Skeleton {
     root: usize,
     rest_height: f32,
     leg_length: f32,
+    #[serde(default = "RestInfo::unknown")]
+    rest_info: RestInfo,
+}
+
+impl RestInfo {
+    fn unknown() -> Self {
+        Self { source: RestSource::ZeroPose, zero_pose_height: 0.0, pose_height: None, pose_frames: 0 }
+    }
 }
 
 impl Skeleton {
@@ -89,17 +125,68 @@ impl Skeleton {
                 return Err(SkeletonError::NonFinite { joint: joint.name.clone() });
             }
         }
-        let mut skeleton = Self { joints, root, rest_height: 1.0, leg_length: 1.0 };
+        let mut skeleton =
+            Self { joints, root, rest_height: 1.0, leg_length: 1.0, rest_info: RestInfo::unknown() };
         let (rest_height, leg_length) = skeleton.measure_rest();
         if !(rest_height.is_finite() && rest_height > 0.0) {
             return Err(SkeletonError::DegenerateRest);
         }
         skeleton.rest_height = rest_height;
         skeleton.leg_length = if leg_length > 1e-6 * rest_height { leg_length } else { rest_height };
+        skeleton.rest_info.zero_pose_height = rest_height;
         Ok(skeleton)
     }
 
-    /// Rest height and leg length from the rest pose (identity rotations).
+    /// The same skeleton with the rest height and leg length measured from poses
+    /// ([`crate::stance::measure_rest`] decides when): `pose_height` becomes the rest height and
+    /// `pose_leg_length` the leg length when `source` is [`RestSource::Poses`]; with
+    /// [`RestSource::ZeroPose`] the zero-pose values stay and the pose measurement is only
+    /// recorded.
+    ///
+    /// # Errors
+    /// [`SkeletonError::DegenerateRest`] when a value to be used is not positive and finite.
+    pub fn with_pose_rest(
+        mut self,
+        source: RestSource,
+        pose_height: f32,
+        pose_leg_length: f32,
+        pose_frames: usize,
+    ) -> Result<Self, SkeletonError> {
+        let (height, leg_length) = match source {
+            RestSource::Poses => (pose_height, pose_leg_length),
+            RestSource::ZeroPose => self.measure_rest(),
+        };
+        if !(height.is_finite() && height > 0.0) {
+            return Err(SkeletonError::DegenerateRest);
+        }
+        self.rest_height = height;
+        self.leg_length =
+            if leg_length.is_finite() && leg_length > 1e-6 * height { leg_length } else { height };
+        self.rest_info.source = source;
+        self.rest_info.pose_height = pose_height.is_finite().then_some(pose_height);
+        self.rest_info.pose_frames = pose_frames;
+        Ok(self)
+    }
+
+    /// How the rest height was found, and both measurements.
+    #[inline]
+    #[must_use]
+    pub fn rest_info(&self) -> RestInfo {
+        self.rest_info
+    }
+
+    /// Whether joint `index` lies strictly above the motion root: a file's static root (a
+    /// `ROOT` at the room origin above a moving `Hips`). Such joints do not move with the body:
+    /// they are kept for I/O (files round-trip) but are no part of any body part's features,
+    /// of the standing height, or of the bones a viewer draws.
+    #[inline]
+    #[must_use]
+    pub fn is_above_root(&self, index: usize) -> bool {
+        index != self.root && self.is_ancestor(index, self.root)
+    }
+
+    /// Rest height and leg length from the rest pose (identity rotations), without the joints
+    /// above the motion root (a static file root at the room origin is not body).
     fn measure_rest(&self) -> (f32, f32) {
         let positions = self.rest_positions_with_end_sites();
         let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
@@ -166,15 +253,19 @@ impl Skeleton {
         self.root
     }
 
-    /// Height of the rest pose (lowest to highest point, end sites included), in file units.
-    /// Distances and thresholds are expressed as fractions of it.
+    /// The standing height, in file units; distances and thresholds are fractions of it. It is
+    /// the height of the zero-rotation pose (lowest to highest point, end sites included,
+    /// joints above the motion root left out) unless a motion set measured it from the poses
+    /// of its clips because that pose is not a standing one ([`rest_info`](Self::rest_info)
+    /// says which).
     #[inline]
     #[must_use]
     pub fn rest_height(&self) -> f32 {
         self.rest_height
     }
 
-    /// Height of the motion root above the lowest rest-pose point, in file units. Used to scale
+    /// Height of the motion root above the lowest point, in file units, from the same pose
+    /// (zero-rotation or measured) as [`rest_height`](Self::rest_height). Used to scale
     /// the root motion of a clip recorded on a skeleton with other bone lengths.
     #[inline]
     #[must_use]
@@ -227,10 +318,15 @@ impl Skeleton {
         self.rest_model_transforms().iter().map(|m| Vec3::from(m.translation)).collect()
     }
 
+    /// Rest-pose points of the body: joints from the motion root down, and their end sites.
     fn rest_positions_with_end_sites(&self) -> Vec<Vec3> {
         let transforms = self.rest_model_transforms();
-        let mut all: Vec<Vec3> = transforms.iter().map(|m| Vec3::from(m.translation)).collect();
-        for (m, joint) in transforms.iter().zip(&self.joints) {
+        let mut all = Vec::with_capacity(self.len());
+        for (j, (m, joint)) in transforms.iter().zip(&self.joints).enumerate() {
+            if self.is_above_root(j) {
+                continue;
+            }
+            all.push(Vec3::from(m.translation));
             all.extend(joint.end_sites.iter().map(|e| m.transform_point3(*e)));
         }
         all

@@ -1,4 +1,4 @@
-//! Support for tests, benches and examples that read the shared CMU clips.
+//! Support for tests, benches and examples that read the shared CMU and Bandai clips.
 //!
 //! The clips live outside the repository (`../shared/mocap`). [`mocap_dir`] finds them through
 //! the environment variable `BPMG_MOCAP_DIR` (default `../shared/mocap` relative to the
@@ -45,6 +45,20 @@ pub fn cmu_dir() -> Option<PathBuf> {
     }
     assert!(!ci, "CMU clips not found at {}", dir.display());
     eprintln!("notice: CMU clips not found at {}; skipping", dir.display());
+    None
+}
+
+/// The Bandai Namco clips folder (`<mocap>/bandai`: 6 channels per joint, a static room root
+/// above a moving `Hips`, bones along local X), or `None` as for [`mocap_dir`].
+#[must_use]
+pub fn bandai_dir() -> Option<PathBuf> {
+    let dir = mocap_dir()?.join("bandai");
+    let ci = std::env::var("CI").is_ok_and(|v| v == "true" || v == "1");
+    if dir.is_dir() {
+        return Some(dir);
+    }
+    assert!(!ci, "Bandai clips not found at {}", dir.display());
+    eprintln!("notice: Bandai clips not found at {}; skipping", dir.display());
     None
 }
 

@@ -28,7 +28,19 @@ struct JointJson {
 struct SkeletonJson {
     joints: Vec<JointJson>,
     motion_root: usize,
+    /// The height thresholds are fractions of.
     rest_height: f32,
+    /// How it was found: `zero_pose` (the skeleton stands in its zero-rotation pose) or
+    /// `poses` (measured from the clips' poses).
+    rest_height_source: bpmg_core::RestSource,
+    /// Height of the zero-rotation pose.
+    zero_pose_height: f32,
+    /// Standing height measured from the poses (median over frames), if measured.
+    pose_height: Option<f32>,
+    /// Frames the pose measurement used.
+    pose_frames: usize,
+    /// Joints above the motion root (a static file root): not body, kept for I/O.
+    above_root: Vec<usize>,
 }
 
 #[derive(Debug, Serialize)]
@@ -120,7 +132,19 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
     }
     let info = InfoJson {
         behaviours,
-        skeleton: SkeletonJson { joints, motion_root: skeleton.root(), rest_height: skeleton.rest_height() },
+        skeleton: {
+            let rest = skeleton.rest_info();
+            SkeletonJson {
+                joints,
+                motion_root: skeleton.root(),
+                rest_height: skeleton.rest_height(),
+                rest_height_source: rest.source,
+                zero_pose_height: rest.zero_pose_height,
+                pose_height: rest.pose_height,
+                pose_frames: rest.pose_frames,
+                above_root: (0..skeleton.len()).filter(|&j| skeleton.is_above_root(j)).collect(),
+            }
+        },
         clips,
     };
     if args.json {
@@ -139,6 +163,23 @@ fn print_tables(info: &InfoJson) {
         s.joints[s.motion_root].name,
         s.rest_height
     );
+    let measured = s.pose_height.map_or_else(
+        || "no poses measured".to_owned(),
+        |h| format!("the poses measure {h:.3} (median head-to-foot height over {} frames)", s.pose_frames),
+    );
+    match s.rest_height_source {
+        bpmg_core::RestSource::ZeroPose => println!(
+            "  rest height from the zero-rotation pose, which stands ({measured}); thresholds are fractions of it"
+        ),
+        bpmg_core::RestSource::Poses => println!(
+            "  rest height measured from the poses: {measured}; the zero-rotation pose is {:.3} tall and does not stand; thresholds are fractions of it",
+            s.zero_pose_height
+        ),
+    }
+    if !s.above_root.is_empty() {
+        let names: Vec<&str> = s.above_root.iter().map(|&j| s.joints[j].name.as_str()).collect();
+        println!("  above the motion root (static, not body; kept in files): {}", names.join(", "));
+    }
     let width = s.joints.iter().map(|j| j.name.len()).max().unwrap_or(4).max(5);
     println!("  {:>3}  {:<width$}  {:<width$}  part", "#", "joint", "parent");
     for (i, j) in s.joints.iter().enumerate() {

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::skeleton::Skeleton;
 
 mod config;
-mod names;
+pub(crate) mod names;
 
 pub use config::{PartConfig, SegmentationConfig};
 
@@ -313,8 +313,10 @@ impl Segmentation {
     }
 }
 
-/// Joints worth using as features: not fingers or thumbs (no real data in CMU captures), and not
-/// sitting on their parent (a zero offset duplicates the parent's position).
+/// Joints worth using as features: not fingers or thumbs (no real data in CMU captures), not
+/// sitting on their parent (a zero offset duplicates the parent's position), and not above the
+/// motion root (a static file root at the room origin: its place relative to the hips is where
+/// the clip was captured, not a pose).
 #[must_use]
 pub fn default_feature_joints(skeleton: &Skeleton, joints: &[usize]) -> Vec<usize> {
     let eps = 1e-4 * skeleton.rest_height();
@@ -328,7 +330,7 @@ pub fn default_feature_joints(skeleton: &Skeleton, joints: &[usize]) -> Vec<usiz
                 .iter()
                 .any(|k| lower.contains(k));
             let on_parent = joint.parent.is_some() && joint.offset.length() <= eps;
-            !is_digit && !on_parent
+            !is_digit && !on_parent && !skeleton.is_above_root(j)
         })
         .collect()
 }
