@@ -9,7 +9,6 @@ use bpmg_core::graph::auto::{ThresholdRange, build_connected};
 use bpmg_core::graph::{BuildConfig, build};
 use bpmg_core::runtime::{Character, CharacterConfig, parse_script};
 use bpmg_core::{Clip, MotionSet, Segmentation};
-use glam::{Quat, Vec3};
 
 /// Frame rate of the synthesised motion (the graphs' rate).
 const FPS: f32 = 60.0;
@@ -82,12 +81,12 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
         }
         None => {
             let config = BuildConfig { fps: FPS, ..BuildConfig::default() };
-            let range = ThresholdRange::default();
+            let range = ThresholdRange::for_data(&set, &segmentation, &config);
             build_connected(&set, &segmentation, &config, range)
                 .context("building the graphs")?
                 .with_context(|| {
                     format!(
-                        "no threshold up to {} connects every behaviour of {}; pass --threshold",
+                        "no threshold up to {:.3} (the data's distance bound) connects every behaviour of {}; pass --threshold",
                         range.max,
                         data.display()
                     )
@@ -108,15 +107,14 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Plays the script on `character` and records one frame per 1/60 s: joint 0's world rotation,
-/// the other joints' local rotations, and the motion root's translation in its parent's frame.
+/// Plays the script on `character` and records one frame per 1/60 s with
+/// [`Recorder`](bpmg_core::io::record::Recorder): local rotations, and the motion root's world
+/// transform seen from its parent's fixed frame (the ground alignment folded in), so the
+/// exported world trajectory is the character's on every skeleton layout.
 pub fn render(character: &mut Character, script: &[(String, f32)], duration_s: f32) -> anyhow::Result<Clip> {
     let skeleton = character.motion().skeleton().clone();
-    let n = skeleton.len();
-    let root = skeleton.root();
     let frames = (duration_s * FPS).round() as usize + 1;
-    let mut rotations = Vec::with_capacity(frames * n);
-    let mut root_translation = Vec::with_capacity(frames);
+    let mut recorder = bpmg_core::io::record::Recorder::new(&skeleton, FPS);
     let mut next = 0;
     for k in 0..frames {
         let t = k as f32 / FPS;
@@ -131,23 +129,7 @@ pub fn render(character: &mut Character, script: &[(String, f32)], duration_s: f
         if k > 0 {
             character.tick(1.0 / FPS);
         }
-        let model = character.model_transforms();
-        for j in 0..n {
-            let q = if j == 0 {
-                let (_, r, _) = model[0].to_scale_rotation_translation();
-                r.normalize()
-            } else {
-                character.local_rotations()[j]
-            };
-            rotations.push(q);
-        }
-        let world: Vec3 = model[root].translation.into();
-        let local = match skeleton.parent(root) {
-            Some(p) => model[p].inverse().transform_point3(world),
-            None => world,
-        };
-        root_translation.push(local);
+        recorder.push(character);
     }
-    debug_assert!(rotations.iter().all(|q: &Quat| q.is_finite()));
-    Ok(Clip::new("synth", "synth", FPS, n, root_translation, rotations, vec![])?)
+    Ok(recorder.finish("synth")?)
 }

@@ -1,7 +1,9 @@
-//! Reading and writing motion files: BVH ([`bvh`]) and glTF 2.0 ([`gltf`]).
+//! Reading and writing motion files: BVH ([`bvh`]) and glTF 2.0 ([`gltf`]), and recording a
+//! playing character for export ([`record`]).
 
 pub mod bvh;
 pub mod gltf;
+pub mod record;
 
 use std::path::Path;
 
