@@ -1,7 +1,9 @@
 //! The paper's claims (Tables 1 and 2) as properties of our run on the real CMU clips, not as
 //! copied numbers: BPMG connects all four behaviours at a lower threshold than SMG; wherever
 //! both connect them all, BPMG's mean response is at most half of SMG's and its TBF is lower.
-//! Plus the runtime cross-check of the smoothness measurement.
+//! The same claims on the Bandai Namco clips (another studio's skeleton layout), where both
+//! methods must also connect at thresholds in the CMU range. Plus the runtime cross-check of
+//! the smoothness measurement.
 //!
 //! The sweep is the one `bpmg eval` chooses from the data (first transitions between behaviours
 //! to 15% past SMG's full connectivity, plus each method's full-connectivity point).
@@ -23,18 +25,44 @@ fn cmu_set() -> Option<MotionSet> {
     Some(set)
 }
 
+/// The Bandai Namco clips (another studio's layout: static room root, bones along X, 30 fps).
+fn bandai_set() -> Option<MotionSet> {
+    let dir = bpmg_core::testing::bandai_dir()?;
+    let set = MotionSet::load_dir(&dir).expect("Bandai clips load").set.resampled(60.0);
+    assert_eq!(set.behaviours().len(), 3, "walk, run, slow walk");
+    Some(set)
+}
+
 #[test]
 fn bpmg_connects_sooner_responds_faster_and_transitions_quicker_than_smg() {
     let Some(set) = cmu_set() else { return };
-    let seg = Segmentation::paper(set.skeleton()).expect("CMU names");
+    check_claims(&set);
+}
+
+/// On another studio's layout the same claims hold, and both methods connect every behaviour
+/// at thresholds in the range the CMU clips need (fractions of the standing height).
+#[test]
+fn the_claims_hold_on_the_bandai_clips_at_cmu_like_thresholds() {
+    let Some(set) = bandai_set() else { return };
+    let (smg_all, bpmg_all) = check_claims(&set);
+    for (method, t) in [("SMG", smg_all), ("BPMG", bpmg_all)] {
+        assert!((0.1..=0.5).contains(&t), "{method} connects every Bandai behaviour at {t}, outside 0.1–0.5");
+    }
+}
+
+/// Checks the paper's claims on `set`; returns where SMG and BPMG connect every behaviour.
+fn check_claims(set: &MotionSet) -> (f32, f32) {
+    let set = set.clone();
+    let seg = Segmentation::paper(set.skeleton()).expect("named parts");
     let config = EvalConfig { methods: vec![Method::Smg, Method::Bpmg], ..EvalConfig::default() };
     let points = connectivity_points(&set, &seg, &config.build, &config.methods).expect("builds");
     let all = |m: Method| points.all_connected.iter().find(|(x, _)| *x == m).and_then(|(_, t)| *t);
     let (smg_all, bpmg_all) = (all(Method::Smg), all(Method::Bpmg));
     eprintln!("full connectivity: SMG at {smg_all:?}, BPMG at {bpmg_all:?}");
-    let bpmg_all = bpmg_all.expect("BPMG connects all four behaviours below threshold 1");
-    let smg_all = smg_all.expect("SMG connects all four behaviours below threshold 1");
+    let bpmg_all = bpmg_all.expect("BPMG connects every behaviour below the data's bound");
+    let smg_all = smg_all.expect("SMG connects every behaviour below the data's bound");
     assert!(bpmg_all < smg_all, "BPMG connects all behaviours at {bpmg_all}, SMG at {smg_all}: not lower");
+    let behaviours = set.behaviours().len();
 
     let (thresholds, _) = choose_thresholds(&set, &seg, &config.build, 6).expect("builds");
     assert!(thresholds.contains(&smg_all) && thresholds.len() >= 6, "{thresholds:?}");
@@ -55,7 +83,7 @@ fn bpmg_connects_sooner_responds_faster_and_transitions_quicker_than_smg() {
             b.served,
             b.unreachable
         );
-        if s.connected < 4 || b.connected < 4 {
+        if s.connected < behaviours || b.connected < behaviours {
             continue;
         }
         checked += 1;
@@ -78,6 +106,7 @@ fn bpmg_connects_sooner_responds_faster_and_transitions_quicker_than_smg() {
         assert_eq!(cs.served, cb.served);
     }
     assert!(checked > 0, "no threshold of the sweep connects every behaviour for both methods");
+    (smg_all, bpmg_all)
 }
 
 #[test]

@@ -29,7 +29,18 @@ fn cmu_folder_loads_four_behaviours_and_retargets_subject_8() {
     assert!(loaded.warnings[0].path.ends_with("long_step_walk.bvh"));
     assert!(loaded.warnings[0].message.contains("bone lengths"), "{}", loaded.warnings[0].message);
     let (walk_skeleton, _) = bpmg_core::io::bvh::read_file(&cmu.join("walk.bvh")).unwrap();
-    assert_eq!(set.skeleton(), &walk_skeleton);
+    same_standing_skeleton(set.skeleton(), &walk_skeleton);
+}
+
+/// `set` is the skeleton `file` read from a file: same joints and motion root, and (CMU stands in
+/// its zero pose) the same zero-pose rest height and leg length; the set also recorded what its
+/// poses measure.
+fn same_standing_skeleton(set: &bpmg_core::Skeleton, file: &bpmg_core::Skeleton) {
+    assert_eq!(set.joints(), file.joints());
+    assert_eq!(set.root(), file.root());
+    assert_eq!(set.rest_info().source, bpmg_core::RestSource::ZeroPose, "{:?}", set.rest_info());
+    assert_eq!((set.rest_height(), set.leg_length()), (file.rest_height(), file.leg_length()));
+    assert!(set.rest_info().pose_height.is_some_and(|h| (h - set.rest_height()).abs() < 0.2 * h));
 }
 
 #[test]
@@ -53,7 +64,7 @@ fn manifest_relabels_orders_and_picks_the_reference() {
     assert_eq!(loaded.warnings.len(), 3, "{:?}", loaded.warnings);
     assert!(loaded.warnings.iter().all(|w| !w.path.ends_with("long_step_walk.bvh")));
     let (s8, _) = bpmg_core::io::bvh::read_file(&dir.join("long_step_walk.bvh")).unwrap();
-    assert_eq!(loaded.set.skeleton(), &s8);
+    same_standing_skeleton(loaded.set.skeleton(), &s8);
     // Root motion is scaled by the leg-length ratio (subject 8's legs are shorter).
     let (s16, run) = bpmg_core::io::bvh::read_file(&dir.join("run.bvh")).unwrap();
     let scaled = loaded.set.clips().iter().find(|c| c.name == "run").unwrap();
