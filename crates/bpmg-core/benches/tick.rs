@@ -24,7 +24,7 @@ fn bench(c: &mut Criterion) {
         foot_lock: false,
         ..CharacterConfig::default()
     };
-    paper.search.min_dwell = Some(1);
+    paper.loop_time_window = None;
     for (name, config) in [("tick", CharacterConfig::default()), ("tick_paper", paper)] {
         let proto = Character::new(Arc::clone(&bpmg), Arc::clone(&set), config, "walk").unwrap();
         run(c, name, &proto);

@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! cargo run --release -p bpmg-core --example quality -- [--data DIR] [--seconds S] [--seed N]
-//!     [--dwell FRAMES] [--halflife S] [--ramp FRAMES] [--interval MIN MAX] [--threshold T] [--json]
+//!     [--dwell FRAMES] [--halflife S] [--ramp FRAMES] [--interval MIN MAX] [--loop-window W] [--no-foot-lock] [--threshold T] [--json]
 //! ```
 //!
 //! `--data` defaults to the CMU clips (`BPMG_MOCAP_DIR`/cmu). Each method is built at the lowest
@@ -31,9 +31,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--data" => data = Some(PathBuf::from(value()?)),
             "--seconds" => seq.seconds = value()?.parse()?,
             "--seed" => seq.seed = value()?.parse()?,
-            "--dwell" => character.search.min_dwell = Some(value()?.parse()?),
+            "--dwell" => character.search.min_dwell = value()?.parse()?,
             "--halflife" => character.halflife_s = value()?.parse()?,
             "--ramp" => character.rate_ramp_frames = value()?.parse()?,
+            "--loop-window" => character.loop_time_window = Some(value()?.parse()?),
+            "--loop-window-search" => character.loop_time_window = None,
+            "--no-foot-lock" => character.foot_lock = false,
             "--interval" => {
                 seq.min_interval_s = value()?.parse()?;
                 seq.max_interval_s = value()?.parse()?;

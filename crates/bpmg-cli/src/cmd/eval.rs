@@ -68,10 +68,14 @@ pub struct EvalArgs {
     /// Frame rate the clips are resampled to (the paper uses 60).
     #[arg(long, default_value_t = 60.0)]
     pub fps: f32,
-    /// Fewest frames between two jumps of a part on a transition path (default: the blend
-    /// window; 1: no price on a jump, the paper's search).
-    #[arg(long)]
-    pub dwell: Option<u32>,
+    /// Fewest frames between two jumps of a part on a transition path (1: no dwell, the
+    /// paper's search; the blend window, 10, is the value to try).
+    #[arg(long, default_value_t = 1)]
+    pub dwell: u32,
+    /// Time window of loop plans in the quality table, frames (0: a loop's parts leave and
+    /// arrive together).
+    #[arg(long, default_value_t = 0)]
+    pub loop_window: u32,
     /// Half-life of the inertialization spring in seconds (quality table).
     #[arg(long, default_value_t = 0.1)]
     pub halflife: f32,
@@ -164,6 +168,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         let character = CharacterConfig {
             halflife_s: args.halflife,
             rate_ramp_frames: args.rate_ramp,
+            loop_time_window: Some(args.loop_window),
             ..CharacterConfig::default()
         };
         out.measure_smoothness(&set, &segmentation, args.smoothness_stride, character)?;

@@ -51,10 +51,13 @@ pub struct SynthArgs {
     /// Half-life of the inertialization spring, seconds.
     #[arg(long, default_value_t = 0.1)]
     pub halflife: f32,
-    /// Fewest frames between two jumps of a part on a transition path (default: the blend
-    /// window; 1: no price on a jump).
-    #[arg(long)]
-    pub dwell: Option<u32>,
+    /// Fewest frames between two jumps of a part on a transition path (1: no dwell; the blend
+    /// window, 10, is the value to try).
+    #[arg(long, default_value_t = 1)]
+    pub dwell: u32,
+    /// Time window of loop plans, frames (0: a loop's parts leave and arrive together).
+    #[arg(long, default_value_t = 0)]
+    pub loop_window: u32,
 }
 
 /// Parses `--blend`.
@@ -116,6 +119,7 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
     let mut config =
         CharacterConfig { blend: args.blend, halflife_s: args.halflife, ..CharacterConfig::default() };
     config.search.min_dwell = args.dwell;
+    config.loop_time_window = Some(args.loop_window);
     let mut character = Character::new(Arc::new(graphs), Arc::new(set), config, &script[0].0)
         .context("placing the character")?;
     let clip = render(&mut character, &script, args.duration)?;

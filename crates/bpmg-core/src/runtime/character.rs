@@ -59,6 +59,14 @@ pub struct CharacterConfig {
     /// When the body is this many frames (or fewer) from the end of a part's run, the character
     /// plans a transition into its own behaviour (a loop). Default 30 (0.5 s at 60 fps).
     pub loop_margin_frames: u32,
+    /// The time window of loop plans (transitions into the behaviour the character is in), when
+    /// it differs from the search's: `Some(0)` makes the parts of a loop leave and arrive
+    /// together, as a whole-body loop does, falling back to the search's window where no such
+    /// loop exists. Default `Some(0)`: measured on the CMU clips (60 s of seeded requests, BPMG,
+    /// three seeds) it lowers the acceleration p99 from 63 / 63 / 53 to 52 / 52 / 48 rest
+    /// heights/s², for 1–3 frames more transition time; idle looping becomes as smooth as
+    /// SMG's (54 → 37). `None` plans loops with the search's window.
+    pub loop_time_window: Option<u32>,
     /// How jumps are blended (default [`BlendMode::Inertialize`]).
     pub blend: BlendMode,
     /// Half-life of the inertialization spring in seconds (default 0.1). The spring's damping is
@@ -83,6 +91,7 @@ impl Default for CharacterConfig {
         Self {
             search: SearchConfig::default(),
             loop_margin_frames: 30,
+            loop_time_window: Some(0),
             blend: BlendMode::default(),
             halflife_s: 0.1,
             rate_ramp_frames: 8.0,
@@ -300,7 +309,11 @@ impl Character {
                     let cursors = vec![(c, f); graphs.graphs.len()];
                     let mut plan = TransitionPlan::default();
                     let b = info.behaviour_index as usize;
-                    if planner.plan_into(&graphs, &cursors, b, &loop_cfg, &mut plan).is_ok() {
+                    let tight = config.loop_time_window.map(|w| SearchConfig { time_window: w, ..loop_cfg });
+                    let found = tight
+                        .is_some_and(|t| planner.plan_into(&graphs, &cursors, b, &t, &mut plan).is_ok())
+                        || planner.plan_into(&graphs, &cursors, b, &loop_cfg, &mut plan).is_ok();
+                    if found {
                         loops[g0.node(c, f)] = Some(plan);
                     }
                 }
@@ -513,6 +526,10 @@ impl Character {
         }
         // Parts out of step (after an emergency jump): plan on demand.
         let loop_cfg = SearchConfig { allow_stay: false, ..self.config.search };
+        let tight = self.config.loop_time_window.map(|w| SearchConfig { time_window: w, ..loop_cfg });
+        if tight.is_some_and(|t| self.plan_from_cursors(self.behaviour, t, true).is_ok()) {
+            return;
+        }
         if self.plan_from_cursors(self.behaviour, loop_cfg, true).is_err() {
             self.loop_blocked = true;
         }

@@ -200,7 +200,7 @@ impl Planner {
     #[must_use]
     pub fn new(graphs: &GraphSet) -> Self {
         let mut p = Self::default();
-        p.prepare(graphs, SearchConfig::default().dwell(graphs));
+        p.prepare(graphs, SearchConfig::default().dwell());
         p
     }
 
@@ -209,7 +209,7 @@ impl Planner {
     #[cfg(test)]
     pub(crate) fn without_profiles(graphs: &GraphSet) -> Self {
         let mut p = Self::new(graphs);
-        p.tables = Tables::with_budget(graphs, SearchConfig::default().dwell(graphs), 0, 0);
+        p.tables = Tables::with_budget(graphs, SearchConfig::default().dwell(), 0, 0);
         p
     }
 
@@ -361,7 +361,7 @@ impl Planner {
         config: &SearchConfig,
     ) -> Result<PlanCost, SearchError> {
         check_inputs(graphs, cursors, target, config)?;
-        self.prepare(graphs, config.dwell(graphs));
+        self.prepare(graphs, config.dwell());
         self.scale.prepare(config);
         // A lower bound of T from the reach tables: each part's earliest possible arrival. A part
         // with no way into the behaviour within the horizon makes the request unreachable at once.

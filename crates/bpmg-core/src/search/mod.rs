@@ -30,7 +30,8 @@
 //!
 //! **Dwell.** A jump cuts short the blend of the jump before it, so a path that hops from clip
 //! to clip every frame or two — which the fewest-edges rule alone favours — looks rough however
-//! it is blended. With a dwell `D` ([`SearchConfig::min_dwell`], default the blend window), a
+//! it is blended. With a dwell `D` ([`SearchConfig::min_dwell`]; the blend window is the value to
+//! try, 1 — no dwell — the default, for the reasons below), a
 //! transition that does not end its path must be followed by at least `D − 1` successor edges
 //! of the clip it enters before the path takes another transition: such a transition lands on
 //! `(b, j + D)` at the cost of `D` edges (the `D − 1` frames must lie on one run of the part's
@@ -92,21 +93,14 @@ pub struct SearchConfig {
     /// The fewest frames between two jumps of a part on one path (the *dwell*): a transition
     /// that does not end the path is followed by at least `dwell − 1` successor frames before
     /// the next one, so its blend has time to play out instead of being cut by the next jump.
-    /// `None` (the default) is the graphs' blend window; `Some(1)` (or 0) puts no price on a
-    /// jump, the paper's model. See the module docs.
-    pub min_dwell: Option<u32>,
+    /// 1 (the default; 0 means the same) puts no price on a jump, the paper's model; the blend
+    /// window is the value to try. See the module docs for what it costs.
+    pub min_dwell: u32,
 }
 
 impl Default for SearchConfig {
     fn default() -> Self {
-        Self {
-            time_window: 20,
-            min_rate: 0.5,
-            max_rate: 1.0,
-            horizon: 180,
-            allow_stay: true,
-            min_dwell: None,
-        }
+        Self { time_window: 20, min_rate: 0.5, max_rate: 1.0, horizon: 180, allow_stay: true, min_dwell: 1 }
     }
 }
 
@@ -126,11 +120,11 @@ impl SearchConfig {
         Ok(())
     }
 
-    /// The dwell in frames for `graphs` (at least 1; see [`min_dwell`](Self::min_dwell)).
+    /// The dwell in frames (at least 1; see [`min_dwell`](Self::min_dwell)).
     #[inline]
     #[must_use]
-    pub fn dwell(&self, graphs: &GraphSet) -> u32 {
-        self.min_dwell.unwrap_or(graphs.config.window as u32).clamp(1, MAX_HORIZON)
+    pub fn dwell(&self) -> u32 {
+        self.min_dwell.clamp(1, MAX_HORIZON)
     }
 
     /// Fewest frames a path of `l` edges can take (`⌈l / max_rate⌉`).
@@ -312,7 +306,7 @@ impl TransitionPlan {
                 return Err(format!("part {name}: origin frame mismatch"));
             }
             let mut edges = 0u32;
-            let dwell = config.dwell(graphs);
+            let dwell = config.dwell();
             for (k, t) in pp.path.iter().enumerate() {
                 if t.from_clip as usize != clip || t.from_frame < frame {
                     return Err(format!("part {name}: path is not connected"));

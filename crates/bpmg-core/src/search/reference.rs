@@ -36,7 +36,7 @@ pub fn plan_reference(
         .zip(cursors)
         .map(|(g, &cur)| {
             let mut by_clip: BTreeMap<usize, Vec<RefOpt>> = BTreeMap::new();
-            for ((c, j, w), (l, dist)) in options(g, cur, &is_target, config, config.dwell(graphs)) {
+            for ((c, j, w), (l, dist)) in options(g, cur, &is_target, config, config.dwell()) {
                 by_clip.entry(c).or_default().push(RefOpt { w, j, l, dist, stay_from: None });
             }
             if config.allow_stay && is_target(cur.0) {

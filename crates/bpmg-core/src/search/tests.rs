@@ -13,9 +13,9 @@ fn graph_set(clips: &[(u32, u32)], behaviours: usize, edges: &[Vec<(u32, u32, u3
     })
 }
 
-/// The paper's model (no dwell), which the hand-made cases below spell out.
+/// The paper's model (no dwell, the default), which the hand-made cases below spell out.
 fn cfg(window: u32, horizon: u32) -> SearchConfig {
-    SearchConfig { time_window: window, horizon, min_dwell: Some(1), ..SearchConfig::default() }
+    SearchConfig { time_window: window, horizon, min_dwell: 1, ..SearchConfig::default() }
 }
 
 #[test]
@@ -178,7 +178,7 @@ proptest! {
         horizon in 4u32..40,
         max_rate in prop_oneof![Just(1.0f32), Just(1.5f32)],
         stay in any::<bool>(),
-        min_dwell in prop_oneof![Just(None), Just(Some(1)), Just(Some(3))],
+        min_dwell in prop_oneof![Just(0u32), Just(1), Just(3), Just(10)],
         seed in any::<u64>(),
     ) {
         let c = SearchConfig { time_window: window, horizon, min_rate: 0.5, max_rate, allow_stay: stay, min_dwell };
@@ -255,7 +255,7 @@ proptest! {
         horizon in 4u32..40,
         max_rate in prop_oneof![Just(1.0f32), Just(1.5f32)],
         stay in any::<bool>(),
-        min_dwell in prop_oneof![Just(None), Just(Some(1)), Just(Some(4))],
+        min_dwell in prop_oneof![Just(1u32), Just(4), Just(10)],
     ) {
         let c = SearchConfig { time_window: window, horizon, min_rate: 0.5, max_rate, allow_stay: stay, min_dwell };
         let parts = gs.graphs.len();
@@ -324,13 +324,13 @@ fn dwell_spaces_the_jumps_of_a_path() {
         3,
         &[vec![(0, 3, 1, 4), (1, 4, 2, 6), (1, 12, 2, 9), (2, 20, 0, 1)]],
     );
-    let hop = SearchConfig { min_dwell: Some(1), horizon: 60, ..SearchConfig::default() };
+    let hop = SearchConfig { min_dwell: 1, horizon: 60, ..SearchConfig::default() };
     let p = plan(&gs, &[(0, 0)], 1, &hop).unwrap();
     p.check(&gs, &hop).unwrap();
     let path = &p.parts[0].path;
     assert_eq!((path.len(), path[1].from_frame), (2, 4), "{path:?}");
     for d in [2u32, 5, 9] {
-        let c = SearchConfig { min_dwell: Some(d), ..hop };
+        let c = SearchConfig { min_dwell: d, ..hop };
         let p = plan(&gs, &[(0, 0)], 1, &c).unwrap();
         p.check(&gs, &c).unwrap();
         let path = &p.parts[0].path;
@@ -341,7 +341,7 @@ fn dwell_spaces_the_jumps_of_a_path() {
         assert!(hopping.check(&gs, &c).is_err());
     }
     // A dwell longer than clip 1's run after frame 4 (to frame 29): no way in.
-    let c = SearchConfig { min_dwell: Some(27), ..hop };
+    let c = SearchConfig { min_dwell: 27, ..hop };
     assert!(plan(&gs, &[(0, 0)], 1, &c).is_err());
     assert!(plan_reference(&gs, &[(0, 0)], 1, &c).is_err());
 }

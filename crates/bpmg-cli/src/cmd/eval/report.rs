@@ -405,6 +405,7 @@ impl Report {
                 "halflife_s": self.character.halflife_s,
                 "rate_ramp_frames": self.character.rate_ramp_frames,
                 "min_dwell": self.character.search.min_dwell,
+                "loop_time_window": self.character.loop_time_window,
             }),
         );
         if let Some((_, _, _, first)) = self.smoothness.first() {
@@ -472,7 +473,7 @@ impl Report {
             s,
             "\nMotion quality (Table 2 thresholds; every request's window, all joints and frames; half-life {} s, dwell {}, rate ramp {} frames)\n{:<24} {:>11} {:>9} {:>10} {:>13} {:>9} {:>6}",
             self.character.halflife_s,
-            self.character.search.min_dwell.map_or_else(|| "= blend window".to_owned(), |d| d.to_string()),
+            self.character.search.min_dwell,
             self.character.rate_ramp_frames,
             "",
             "transitions",
