@@ -282,7 +282,8 @@ impl SequenceConfig {
         let mut last = start;
         loop {
             t += lo + (hi - lo) * rng.unit();
-            if !(t < self.seconds) {
+            // NaN seconds end the sequence too.
+            if t.partial_cmp(&self.seconds) != Some(std::cmp::Ordering::Less) {
                 break;
             }
             let others: Vec<usize> = behaviours.iter().copied().filter(|&b| b != last).collect();
