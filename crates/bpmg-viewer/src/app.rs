@@ -76,6 +76,8 @@ pub struct World {
     pub joint_parts: Vec<&'static str>,
     /// Threshold of the graphs.
     pub threshold: f32,
+    /// The threshold slider's top, from the data.
+    pub threshold_max: f32,
 }
 
 /// Frame timing for the FPS readout.
@@ -217,6 +219,7 @@ impl ViewerApp {
                     data: built.data,
                     sim,
                     threshold: built.threshold,
+                    threshold_max: built.threshold_max,
                 });
                 self.last_request = None;
                 self.next_script = 0;

@@ -126,8 +126,13 @@ impl Figure {
         let ball_radius = 0.042;
         let world: Vec<Vec3> = transforms.iter().map(|m| self.world(Vec3::from(m.translation))).collect();
         for (j, joint) in skeleton.joints().iter().enumerate() {
+            // A static file root above the motion root (at the room origin) is not body: no
+            // ball for it and no bone from it to the hips.
+            if skeleton.is_above_root(j) {
+                continue;
+            }
             let (Some(&p), Some(&colour)) = (world.get(j), self.joint_colours.get(j)) else { continue };
-            if let Some(parent) = joint.parent
+            if let Some(parent) = joint.parent.filter(|&q| !skeleton.is_above_root(q))
                 && let Some(&a) = world.get(parent)
                 && (a - p).length() > 1e-3
             {
@@ -188,5 +193,30 @@ mod tests {
             assert_eq!(part_from_name(name), Some(part), "{name}");
         }
         assert_eq!(part_from_name("Bone007"), None);
+    }
+
+    #[test]
+    fn a_static_room_root_is_not_drawn() {
+        use bpmg_core::Joint;
+        // A room root at the origin, the hips 5 m away with a spine and a leg.
+        let skeleton = Skeleton::new(
+            vec![
+                Joint::new("joint_Root", None, Vec3::ZERO),
+                Joint::new("Hips", Some(0), Vec3::new(500.0, 90.0, 0.0)),
+                Joint::new("Spine", Some(1), Vec3::new(0.0, 40.0, 0.0)),
+                Joint::new("LeftUpLeg", Some(1), Vec3::new(0.0, -90.0, 0.0)),
+            ],
+            1,
+        )
+        .unwrap();
+        let figure = Figure::new(&skeleton, &["lower_body"; 4], Vec3::ZERO);
+        let transforms = skeleton.rest_model_transforms();
+        let (mut bones, mut balls) = (Vec::new(), Vec::new());
+        figure.push_pose(&skeleton, &transforms, &mut bones, &mut balls);
+        let room = figure.world(Vec3::ZERO);
+        assert_eq!(bones.len(), 2, "hips to spine and to the leg only");
+        assert!(bones.iter().all(|b| (b.a - room).length() > 1e-3 && (b.b - room).length() > 1e-3));
+        assert_eq!(balls.len(), 3);
+        assert!(balls.iter().all(|b| (b.centre - room).length() > 1e-3));
     }
 }

@@ -6,6 +6,8 @@ use std::sync::{Arc, Mutex, mpsc};
 
 use crate::data::{self, Data};
 use crate::sim::drivers::Drivers;
+use bpmg_core::graph::auto::ThresholdRange;
+
 use crate::state::DEFAULT_THRESHOLD;
 
 /// What a job needs: a folder to load (or the built-in demo), or data already loaded.
@@ -28,6 +30,9 @@ pub struct Built {
     pub drivers: Drivers,
     /// The threshold the graphs were built at.
     pub threshold: f32,
+    /// The slider's top: the data's distance bound (no threshold above it adds a transition),
+    /// at least 0.5.
+    pub threshold_max: f32,
 }
 
 /// Progress shared with the worker thread.
@@ -110,28 +115,39 @@ fn run(source: Source, threshold: Option<f32>, progress: &Progress) -> Result<Bu
         }),
         Source::Loaded(data) => data,
     };
+    let range = threshold_range(&data.set);
     let threshold = match threshold {
         Some(t) => t,
         None => {
             progress.set(0.05, "choosing the threshold");
-            connecting_threshold(&data.set)
+            connecting_threshold(&data.set, range)
         }
     };
     progress.set(0.1, "building graphs");
     let drivers = Drivers::build(data.clone(), threshold, &|f, stage| progress.set(0.1 + 0.9 * f, stage))?;
     progress.set(1.0, "done");
-    Ok(Built { data, drivers, threshold })
+    Ok(Built { data, drivers, threshold, threshold_max: range.max.max(SLIDER_MIN_TOP) })
 }
 
 /// The lowest threshold at which the whole-body (SMG) graph connects every behaviour — BPMG's
 /// part graphs, which also take the whole-body candidates, connect by then too. Falls back to
-/// [`DEFAULT_THRESHOLD`] when none up to 1.0 does.
-fn connecting_threshold(set: &bpmg_core::MotionSet) -> f32 {
-    use bpmg_core::graph::auto::{ThresholdRange, build_connected};
+/// [`DEFAULT_THRESHOLD`] when none up to the data's distance bound does.
+fn connecting_threshold(set: &bpmg_core::MotionSet, range: ThresholdRange) -> f32 {
+    use bpmg_core::graph::auto::build_connected;
     let config = bpmg_core::BuildConfig::default();
     let whole = bpmg_core::Segmentation::whole_body(set.skeleton());
-    match build_connected(set, &whole, &config, ThresholdRange::default()) {
+    match build_connected(set, &whole, &config, range) {
         Ok(Some(graphs)) => graphs.config.threshold,
         Ok(None) | Err(_) => DEFAULT_THRESHOLD,
     }
+}
+
+/// The slider's top is never below this (a set whose distances are all small still gets room).
+const SLIDER_MIN_TOP: f32 = 0.5;
+
+/// The threshold search range for `set`: up to its distance bound (whole body, whose
+/// distances are the largest).
+fn threshold_range(set: &bpmg_core::MotionSet) -> ThresholdRange {
+    let whole = bpmg_core::Segmentation::whole_body(set.skeleton());
+    ThresholdRange::for_data(set, &whole, &bpmg_core::BuildConfig::default())
 }

@@ -149,7 +149,9 @@ fn side_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     ui.separator();
     ui.heading("Graphs");
     let mut threshold = app.state.threshold;
-    let slider = ui.add(egui::Slider::new(&mut threshold, 0.01..=0.5).text("threshold (× rest height)"));
+    // The top comes from the data (its distance bound); 0.5 until the first build reports it.
+    let top = app.world.as_ref().map_or(0.5, |w| w.threshold_max);
+    let slider = ui.add(egui::Slider::new(&mut threshold, 0.01..=top).text("threshold (× rest height)"));
     app.state.threshold = threshold;
     if slider.drag_stopped() || (slider.changed() && !slider.dragged()) {
         app.rebuild();
