@@ -203,3 +203,79 @@ fn synth_rejects_an_unknown_behaviour_listing_the_known_ones() {
     assert!(err.contains("`fly`") && err.contains("long_step_walk") && err.contains("slow_walk"), "{err}");
     assert!(!out.exists(), "nothing written on error");
 }
+
+#[test]
+fn info_reports_how_the_rest_height_was_found() {
+    if let Some(bandai) = bpmg_core::testing::bandai_dir() {
+        let v = info_json(&bandai);
+        let s = &v["skeleton"];
+        assert_eq!(s["rest_height_source"], "poses", "{s}");
+        let h = s["rest_height"].as_f64().unwrap();
+        // The README: about 130 cm from toes to head joint in their poses.
+        assert!((120.0..145.0).contains(&h), "{h}");
+        assert_eq!(s["pose_height"].as_f64().unwrap(), h);
+        assert!(s["zero_pose_height"].as_f64().unwrap() < 0.5 * h);
+        assert_eq!(s["motion_root"], 1);
+        assert_eq!(s["above_root"], serde_json::json!([0]));
+        let out = bpmg(&["info", bandai.to_str().unwrap()]);
+        let text = stdout(&out);
+        assert!(text.contains("measured from the poses") && text.contains("joint_Root"), "{text}");
+    }
+    if let Some(cmu) = bpmg_core::testing::cmu_dir() {
+        let v = info_json(&cmu);
+        let s = &v["skeleton"];
+        assert_eq!(s["rest_height_source"], "zero_pose", "{s}");
+        assert_eq!(s["rest_height"], s["zero_pose_height"]);
+        assert_eq!(s["above_root"], serde_json::json!([]));
+    }
+}
+
+/// `bytes` (a GLB) with its JSON chunk replaced by `json`.
+fn repack_glb(bytes: &[u8], json: &serde_json::Value) -> Vec<u8> {
+    let u32_at = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().expect("4 bytes")) as usize;
+    let json_len = u32_at(12);
+    let bin = &bytes[20 + json_len..];
+    let mut text = serde_json::to_vec(json).expect("JSON");
+    while !text.len().is_multiple_of(4) {
+        text.push(b' ');
+    }
+    let total = 12 + 8 + text.len() + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&text);
+    out.extend_from_slice(bin);
+    out
+}
+
+#[test]
+fn scale_channels_give_one_warning_per_file_with_their_count() {
+    let dir = scratch("scale-channels");
+    let glb = dir.join("blender.glb");
+    let out = bpmg(&["synth", "--script", "walk@0", "--duration", "1", "-o", glb.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let bytes = std::fs::read(&glb).unwrap();
+    let json_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let mut json: serde_json::Value = serde_json::from_slice(&bytes[20..20 + json_len]).unwrap();
+    // Blender writes a scale channel for every bone: add one per rotation channel.
+    let channels = json["animations"][0]["channels"].as_array().unwrap().clone();
+    let rotations: Vec<serde_json::Value> =
+        channels.iter().filter(|c| c["target"]["path"] == "rotation").cloned().collect();
+    for c in &rotations {
+        let mut s = c.clone();
+        s["target"]["path"] = "scale".into();
+        json["animations"][0]["channels"].as_array_mut().unwrap().push(s);
+    }
+    std::fs::write(&glb, repack_glb(&bytes, &json)).unwrap();
+    let out = bpmg(&["info", glb.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let err = stderr(&out);
+    let lines: Vec<&str> = err.lines().filter(|l| l.contains("ignoring")).collect();
+    assert_eq!(lines.len(), 1, "one warning for the file: {err}");
+    let n = rotations.len();
+    assert!(n > 10 && lines[0].contains(&format!("ignoring {n} animation channel(s)")), "{}", lines[0]);
+    assert!(lines[0].contains(&format!("{n} scale")) && lines[0].contains("blender.glb"), "{}", lines[0]);
+}
