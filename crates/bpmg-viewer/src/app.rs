@@ -31,6 +31,8 @@ pub struct Config {
     pub threshold: Option<f32>,
     /// Initial view mode.
     pub mode: ViewMode,
+    /// How the characters blend their jumps at start (`B` toggles).
+    pub blend: bpmg_core::runtime::BlendMode,
 }
 
 impl Default for Config {
@@ -40,6 +42,7 @@ impl Default for Config {
             script: Vec::new(),
             threshold: None,
             mode: ViewMode::Bpmg,
+            blend: bpmg_core::runtime::BlendMode::default(),
         }
     }
 }
@@ -145,6 +148,7 @@ impl ViewerApp {
         };
         let state = ViewState {
             mode: config.mode,
+            blend: config.blend,
             threshold: config.threshold.unwrap_or(crate::state::DEFAULT_THRESHOLD),
             ..ViewState::default()
         };

@@ -37,6 +37,9 @@ struct Args {
     /// methods connect every behaviour of the data.
     #[arg(long)]
     threshold: Option<f32>,
+    /// How jumps are blended: inertialize (default) or crossfade (the paper's).
+    #[arg(long, default_value = "inertialize")]
+    blend: String,
 }
 
 fn parse_size(text: &str) -> Result<[u32; 2]> {
@@ -78,6 +81,8 @@ fn main() -> Result<()> {
         script: parse_script(&args.script).context("--script")?,
         threshold: args.threshold,
         mode,
+        blend: bpmg_core::runtime::BlendMode::from_key(&args.blend)
+            .with_context(|| format!("--blend `{}`: expected inertialize or crossfade", args.blend))?,
     };
     if let Some(out) = args.screenshot {
         let shot = Shot { size: parse_size(&args.size)?, at_s: args.at.max(0.0) };

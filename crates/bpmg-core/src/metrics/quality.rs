@@ -15,6 +15,8 @@
 //! - **pops**: joint-samples where a joint moves farther in one frame than
 //!   [`QualityConfig::pop_factor`] times the farthest it moves in one frame in any source clip.
 //!
+//! Joints above the motion root (a static file root) are left out ([`Feet::ignored`]).
+//!
 //! [`SourceQuality::of`] measures every source clip the same way (its own root motion), so each
 //! statistic can be read beside the source's; [`measure_sequence`] plays a long seeded sequence
 //! of behaviour requests on the runtime character and measures what it shows.
@@ -98,22 +100,23 @@ impl Accumulator {
         let n = positions.len() / joints;
         let at = |t: usize, j: usize| positions[t * joints + j];
         let unit = 1.0 / feet.rest_height.max(f32::MIN_POSITIVE);
+        let body = |j: &usize| !feet.ignored.contains(j);
         self.samples += n as u64;
         for t in 1..n.saturating_sub(1) {
-            for j in 0..joints {
+            for j in (0..joints).filter(body) {
                 let a = at(t + 1, j) - 2.0 * at(t, j) + at(t - 1, j);
                 self.acc.push(a.length() * fps * fps * unit);
             }
         }
         for t in 1..n.saturating_sub(2) {
-            for j in 0..joints {
+            for j in (0..joints).filter(body) {
                 let k = at(t + 2, j) - 3.0 * at(t + 1, j) + 3.0 * at(t, j) - at(t - 1, j);
                 self.jerk.push(k.length() * fps * fps * fps * unit);
             }
         }
         if let Some(max_step) = max_step {
             for t in 1..n {
-                for (j, &m) in max_step.iter().enumerate().take(joints) {
+                for (j, &m) in max_step.iter().enumerate().take(joints).filter(|(j, _)| body(j)) {
                     if (at(t, j) - at(t - 1, j)).length() * unit > config.pop_factor * m {
                         self.pops += 1;
                     }
@@ -402,7 +405,7 @@ mod tests {
     use super::*;
 
     fn feet() -> Feet {
-        Feet { joints: vec![], ground: vec![], rest_height: 2.0 }
+        Feet { joints: vec![], ground: vec![], rest_height: 2.0, ignored: vec![] }
     }
 
     #[test]

@@ -87,19 +87,41 @@ pub struct Feet {
     pub ground: Vec<f32>,
     /// The skeleton's rest height (file units), the unit of every statistic.
     pub rest_height: f32,
+    /// Joints left out of every statistic: those above the motion root (a static file root at
+    /// the room origin is no body; the runtime carries it with the ground alignment).
+    #[serde(default)]
+    pub ignored: Vec<usize>,
 }
 
 impl Feet {
-    /// Finds the feet of `set`'s skeleton (the joints within [`FOOT_REST_BAND`] of the lowest
-    /// rest joint) and their ground levels (5th percentile of height over every source frame).
+    /// Finds the feet of `set`'s skeleton — the ankles and toes of its legs
+    /// ([`crate::contact::Feet::find`], from the skeleton's shape, so a zero-rotation pose that
+    /// does not stand is no obstacle), or where no legs are found the joints within
+    /// [`FOOT_REST_BAND`] of the lowest rest joint — and their ground levels (5th percentile of
+    /// height over every source frame).
     #[must_use]
     pub fn of(set: &MotionSet) -> Self {
         let skeleton = set.skeleton();
         let rest = skeleton.rest_model_positions();
         let rest_height = skeleton.rest_height();
-        let lowest = rest.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
-        let joints: Vec<usize> =
-            (0..rest.len()).filter(|&j| rest[j].y <= lowest + FOOT_REST_BAND * rest_height).collect();
+        let root = skeleton.root();
+        let mut above = vec![false; skeleton.len()];
+        let mut p = skeleton.parent(root);
+        while let Some(j) = p {
+            above[j] = true;
+            p = skeleton.parent(j);
+        }
+        let ignored: Vec<usize> = (0..skeleton.len()).filter(|&j| above[j]).collect();
+        let legs = crate::contact::Feet::find(skeleton, &crate::parts::Segmentation::whole_body(skeleton));
+        let mut joints: Vec<usize> = match legs {
+            Ok(feet) => feet.legs().iter().flat_map(|l| std::iter::once(l.ankle).chain(l.toe)).collect(),
+            Err(_) => {
+                let lowest = rest.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+                (0..rest.len()).filter(|&j| rest[j].y <= lowest + FOOT_REST_BAND * rest_height).collect()
+            }
+        };
+        joints.sort_unstable();
+        joints.dedup();
         let mut heights = vec![Vec::new(); joints.len()];
         let mut positions = vec![Vec3::ZERO; skeleton.len()];
         for clip in set.clips() {
@@ -111,7 +133,7 @@ impl Feet {
             }
         }
         let ground = heights.iter_mut().map(|h| percentile(h, 0.05).unwrap_or(0.0)).collect();
-        Self { joints, ground, rest_height }
+        Self { joints, ground, rest_height, ignored }
     }
 }
 
@@ -141,7 +163,7 @@ pub fn window_stats(
     let unit = 1.0 / feet.rest_height.max(f32::MIN_POSITIVE);
     let mut max_acc = 0.0f32;
     for t in 1..n.saturating_sub(1) {
-        for j in 0..joints {
+        for j in (0..joints).filter(|j| !feet.ignored.contains(j)) {
             let a = (at(t + 1, j) - 2.0 * at(t, j) + at(t - 1, j)).length() * fps * fps * unit;
             max_acc = max_acc.max(a);
         }
@@ -411,7 +433,7 @@ mod tests {
     use super::*;
 
     fn feet(joints: Vec<usize>, ground: Vec<f32>) -> Feet {
-        Feet { joints, ground, rest_height: 2.0 }
+        Feet { joints, ground, rest_height: 2.0, ignored: vec![] }
     }
 
     /// The measurement does not depend on how rayon splits the requests: one thread and two

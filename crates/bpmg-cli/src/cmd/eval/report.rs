@@ -471,7 +471,7 @@ impl Report {
         let src = &first.source_quality;
         let _ = writeln!(
             s,
-            "\nMotion quality (Table 2 thresholds; every request's window, all joints and frames; half-life {} s, dwell {}, rate ramp {} frames)\n{:<24} {:>11} {:>9} {:>10} {:>13} {:>9} {:>6}",
+            "\nMotion quality (Table 2 thresholds; every request's window, all joints and frames; half-life {} s, dwell {}, rate ramp {} frames)\n{:<30} {:>11} {:>9} {:>10} {:>13} {:>9} {:>6}",
             self.character.halflife_s,
             self.character.search.min_dwell,
             self.character.rate_ramp_frames,
@@ -488,7 +488,7 @@ impl Report {
         };
         let _ = writeln!(
             s,
-            "{:<24} {:>11} {:>9} {:>10} {:>13} {:>9.3} {:>6}",
+            "{:<30} {:>11} {:>9} {:>10} {:>13} {:>9.3} {:>6}",
             format!("source clips ({})", src.clips.len()),
             "",
             range(&|q| q.acc_p99, 0),
@@ -501,7 +501,7 @@ impl Report {
             let q = &sm.quality;
             let _ = writeln!(
                 s,
-                "{:<24} {:>11} {:>9.1} {:>10.1} {:>13.0} {:>9.3} {:>6}",
+                "{:<30} {:>11} {:>9.1} {:>10.1} {:>13.0} {:>9.3} {:>6}",
                 format!("{} @{:.3} {}", m.key(), t, blend.key()),
                 sm.samples.len(),
                 q.acc_p99,
