@@ -641,9 +641,11 @@ impl Character {
     fn play(&mut self, p: usize, tau: &mut f32, frames: f32) -> bool {
         let c = self.cursors[p];
         let frames = frames.max(0.0);
-        let need = c.time_for(frames);
+        // Most calls end inside the stage: then the move is one evaluation, and only a boundary
+        // crossed while a rate ramps needs the inverse (a bisection).
+        let ahead = c.frames_in(*tau);
         let (moved, spent, reached) =
-            if *tau < need { (c.frames_in(*tau), *tau, false) } else { (frames, need, true) };
+            if ahead < frames { (ahead, *tau, false) } else { (frames, c.time_for(frames).min(*tau), true) };
         self.move_by(p, moved);
         self.cursors[p].advance_ramp(spent);
         self.spend(p, spent);

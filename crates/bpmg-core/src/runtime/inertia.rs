@@ -43,11 +43,22 @@ pub(crate) fn decay(x0: Vec3, v0: Vec3, y: f32, t: f32) -> (Vec3, Vec3) {
     (e * (x0 + j * t), e * (v0 - (y * t) * j))
 }
 
-/// The rotation of a scaled axis (angle × unit axis).
+/// The rotation of a scaled axis (angle × unit axis). Offsets are mostly small, and the pose
+/// evaluates one per joint and tick, so below one radian the half-angle's cosine and sine come
+/// from their Taylor series (to the 7th power: within 1e-6 of [`Quat::from_scaled_axis`], the
+/// reference a test compares with) instead of a square root and a `sin_cos`.
 #[inline]
 #[must_use]
 pub(crate) fn exp_rotation(x: Vec3) -> Quat {
-    Quat::from_scaled_axis(x)
+    let t2 = x.length_squared();
+    if t2 >= 1.0 {
+        return Quat::from_scaled_axis(x);
+    }
+    let h2 = 0.25 * t2; // (θ/2)²
+    let w = 1.0 - h2 * (0.5 - h2 * (1.0 / 24.0 - h2 * (1.0 / 720.0)));
+    // sin(θ/2) / θ
+    let s = 0.5 * (1.0 - h2 * (1.0 / 6.0 - h2 * (1.0 / 120.0 - h2 * (1.0 / 5040.0))));
+    Quat::from_xyzw(x.x * s, x.y * s, x.z * s, w)
 }
 
 /// The scaled axis of a rotation, along the shorter arc (angle in `[0, π]`).
@@ -258,6 +269,21 @@ mod tests {
         let angle = angle.min(std::f32::consts::TAU - angle);
         assert!(angle < 1e-4, "pose steps by {angle} rad");
         assert!((v1 + we - shown_w).length() < 1e-4, "velocity steps");
+    }
+
+    #[test]
+    fn the_fast_exponential_matches_the_reference() {
+        let mut worst = 0.0f32;
+        for k in 0..2000 {
+            let f = k as f32;
+            let dir = Vec3::new((f * 0.37).sin(), (f * 0.71).cos(), (f * 1.13).sin() + 0.2);
+            let x = dir.normalize_or_zero() * (k % 400) as f32 * (2.5 / 400.0);
+            let (fast, slow) = (exp_rotation(x), Quat::from_scaled_axis(x));
+            worst = worst.max((fast - slow).length());
+            assert!((fast.length() - 1.0).abs() < 1e-6, "{x}");
+        }
+        assert!(worst < 1e-6, "largest difference {worst}");
+        assert_eq!(exp_rotation(Vec3::ZERO), Quat::IDENTITY);
     }
 
     #[test]
