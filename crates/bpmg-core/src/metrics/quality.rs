@@ -26,7 +26,7 @@ use std::sync::Arc;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use super::smoothness::{Feet, clip_positions};
+use super::smoothness::{Feet, clip_positions, skating};
 use crate::generate::rng::SplitMix64;
 use crate::graph::GraphSet;
 use crate::motion::MotionSet;
@@ -123,24 +123,10 @@ impl Accumulator {
                 }
             }
         }
-        for t in 0..n {
-            let (lo, hi) = (t.saturating_sub(1), (t + 1).min(n.saturating_sub(1)));
-            if hi == lo {
-                continue;
-            }
-            let span = (hi - lo) as f32 / fps;
-            for (&j, &ground) in feet.joints.iter().zip(&feet.ground) {
-                if j >= joints {
-                    continue;
-                }
-                let v = (at(hi, j) - at(lo, j)) / span * unit;
-                let height = (at(t, j).y - ground) * unit;
-                if height <= config.contact_height && v.length() <= config.contact_speed {
-                    self.skate_sum += f64::from(glam::Vec2::new(v.x, v.z).length());
-                    self.contacts += 1;
-                }
-            }
-        }
+        let (sum, contacts) =
+            skating(positions, joints, fps, feet, (config.contact_height, config.contact_speed));
+        self.skate_sum += sum;
+        self.contacts += contacts;
     }
 
     /// Adds everything `other` pooled.

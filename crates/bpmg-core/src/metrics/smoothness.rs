@@ -168,29 +168,54 @@ pub fn window_stats(
             max_acc = max_acc.max(a);
         }
     }
-    let (mut sum, mut contacts) = (0.0f64, 0u32);
-    for t in 0..n {
-        // Central differences inside, one-sided at the ends.
-        let (lo, hi) = (t.saturating_sub(1), (t + 1).min(n.saturating_sub(1)));
-        if hi == lo {
-            continue;
-        }
-        let span = (hi - lo) as f32 / fps;
-        for (&j, &ground) in feet.joints.iter().zip(&feet.ground) {
-            let v = (at(hi, j) - at(lo, j)) / span * unit;
-            let height = (at(t, j).y - ground) * unit;
-            if height <= config.contact_height && v.length() <= config.contact_speed {
-                sum += f64::from(v.truncate_y().length());
-                contacts += 1;
-            }
-        }
-    }
+    let (sum, contacts) =
+        skating(positions, joints, fps, feet, (config.contact_height, config.contact_speed));
+    let contacts = contacts as u32;
     WindowStats {
         max_acceleration: max_acc,
         skating: (contacts > 0).then(|| (sum / f64::from(contacts)) as f32),
         contact_samples: contacts,
         samples: n as u32,
     }
+}
+
+/// The summed horizontal speed of the feet over the samples where they are in contact (at most
+/// `contact.0` rest heights above their ground level and slower than `contact.1` rest heights
+/// per second; speeds by central differences inside, one-sided at the ends), and how many foot
+/// samples that is. `positions` as for [`window_stats`].
+pub(crate) fn skating(
+    positions: &[Vec3],
+    joints: usize,
+    fps: f32,
+    feet: &Feet,
+    (contact_height, contact_speed): (f32, f32),
+) -> (f64, u64) {
+    if joints == 0 {
+        return (0.0, 0);
+    }
+    let n = positions.len() / joints;
+    let at = |t: usize, j: usize| positions[t * joints + j];
+    let unit = 1.0 / feet.rest_height.max(f32::MIN_POSITIVE);
+    let (mut sum, mut contacts) = (0.0f64, 0u64);
+    for t in 0..n {
+        let (lo, hi) = (t.saturating_sub(1), (t + 1).min(n.saturating_sub(1)));
+        if hi == lo {
+            continue;
+        }
+        let span = (hi - lo) as f32 / fps;
+        for (&j, &ground) in feet.joints.iter().zip(&feet.ground) {
+            if j >= joints {
+                continue;
+            }
+            let v = (at(hi, j) - at(lo, j)) / span * unit;
+            let height = (at(t, j).y - ground) * unit;
+            if height <= contact_height && v.length() <= contact_speed {
+                sum += f64::from(v.truncate_y().length());
+                contacts += 1;
+            }
+        }
+    }
+    (sum, contacts)
 }
 
 trait TruncateY {
