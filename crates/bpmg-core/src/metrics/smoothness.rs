@@ -352,13 +352,13 @@ pub fn measure_smoothness(
     let start = graphs.connected_behaviours().first().copied().ok_or(SmoothnessError::NothingConnected)?;
     let base =
         Character::new(Arc::clone(&graphs), Arc::clone(&motion), character, &graphs.behaviours[start])?;
-    let feet = Feet::of(&motion);
     let quality_config = QualityConfig {
         contact_height: config.contact_height,
         contact_speed: config.contact_speed,
         ..QualityConfig::default()
     };
     let source_quality = SourceQuality::of(&motion, &quality_config);
+    let feet = source_quality.feet.clone();
     let max_step = &source_quality.max_step;
     let skeleton = motion.skeleton();
     let joints = skeleton.len();

@@ -300,7 +300,6 @@ impl Character {
         // The loop plans, computed once for every whole-body state near a run end.
         let margin = config.loop_margin_frames;
         let mut planner = Planner::new(&graphs);
-        let loop_cfg = SearchConfig { allow_stay: false, ..config.search };
         let g0 = &graphs.graphs[0];
         let mut loops = vec![None; g0.node_count()];
         for (c, info) in graphs.clips.iter().enumerate() {
@@ -309,11 +308,9 @@ impl Character {
                     let cursors = vec![(c, f); graphs.graphs.len()];
                     let mut plan = TransitionPlan::default();
                     let b = info.behaviour_index as usize;
-                    let tight = config.loop_time_window.map(|w| SearchConfig { time_window: w, ..loop_cfg });
-                    let found = tight
-                        .is_some_and(|t| planner.plan_into(&graphs, &cursors, b, &t, &mut plan).is_ok())
-                        || planner.plan_into(&graphs, &cursors, b, &loop_cfg, &mut plan).is_ok();
-                    if found {
+                    if loop_searches(&config)
+                        .any(|c| planner.plan_into(&graphs, &cursors, b, &c, &mut plan).is_ok())
+                    {
                         loops[g0.node(c, f)] = Some(plan);
                     }
                 }
@@ -525,12 +522,8 @@ impl Character {
             return;
         }
         // Parts out of step (after an emergency jump): plan on demand.
-        let loop_cfg = SearchConfig { allow_stay: false, ..self.config.search };
-        let tight = self.config.loop_time_window.map(|w| SearchConfig { time_window: w, ..loop_cfg });
-        if tight.is_some_and(|t| self.plan_from_cursors(self.behaviour, t, true).is_ok()) {
-            return;
-        }
-        if self.plan_from_cursors(self.behaviour, loop_cfg, true).is_err() {
+        let config = self.config;
+        if !loop_searches(&config).any(|c| self.plan_from_cursors(self.behaviour, c, true).is_ok()) {
             self.loop_blocked = true;
         }
     }
@@ -798,25 +791,21 @@ impl Character {
         }
         for (p, (s, joints)) in self.samples.iter().zip(&shared.part_joints).enumerate() {
             let clip = &clips[s.clip as usize];
-            match s.fade {
-                None if self.inertia.clocks[p].active => {
-                    // x(t) = e^(−y t) (x0 + (v0 + y x0) t), with the exponential once per part.
-                    let (y, t) = (self.inertia.y, self.inertia.clocks[p].elapsed_s);
-                    let e = (-y * t).exp();
+            match (s.fade, self.inertia.part_decay(p)) {
+                (None, Some(d)) => {
                     for &j in joints {
                         let j = j as usize;
-                        let (x0, v0) = (self.inertia.rot_x0[j], self.inertia.rot_v0[j]);
-                        let x = e * (x0 + (v0 + y * x0) * t);
+                        let x = d.offset(self.inertia.rot_x0[j], self.inertia.rot_v0[j]);
                         self.local_rotations[j] = exp_rotation(x) * s.frames.rotation(clip, j);
                     }
                 }
-                None => {
+                (None, None) => {
                     for &j in joints {
                         let j = j as usize;
                         self.local_rotations[j] = s.frames.rotation(clip, j);
                     }
                 }
-                Some((src_clip, src, w)) => {
+                (Some((src_clip, src, w)), _) => {
                     let src_clip = &clips[src_clip as usize];
                     for &j in joints {
                         let j = j as usize;
@@ -966,6 +955,13 @@ impl Character {
         self.cursors.get(part).is_some_and(|c| c.fade.is_some())
             || self.inertia.clocks.get(part).is_some_and(|c| c.active)
     }
+}
+
+/// The searches a loop plan tries, in order: with the loop's own time window, when one is set,
+/// then with the search's (no part may stay: a loop leaves its run).
+fn loop_searches(config: &CharacterConfig) -> impl Iterator<Item = SearchConfig> {
+    let base = SearchConfig { allow_stay: false, ..config.search };
+    config.loop_time_window.map(|w| SearchConfig { time_window: w, ..base }).into_iter().chain([base])
 }
 
 /// Transitions every part's path has room for. Paths are a few transitions long; a longer one

@@ -67,6 +67,14 @@ pub(crate) struct RateRamp {
     pub(crate) length: f32,
 }
 
+impl RateRamp {
+    /// The slowest the cursor plays while ramping towards `to`: a tenth of the smaller rate.
+    #[inline]
+    fn floor(&self, to: f32) -> f32 {
+        0.1 * self.from.min(to)
+    }
+}
+
 /// The ramp shape `g` (see [`RateRamp`]).
 #[inline]
 fn ramp_shape(u: f32) -> f32 {
@@ -110,8 +118,7 @@ impl PartCursor {
             None => self.rate,
             Some(r) => {
                 let u = (r.elapsed / r.length).clamp(0.0, 1.0);
-                let floor = 0.1 * r.from.min(self.rate);
-                (self.rate + (r.from - self.rate) * ramp_shape(u)).max(floor)
+                (self.rate + (r.from - self.rate) * ramp_shape(u)).max(r.floor(self.rate))
             }
         }
     }
@@ -138,7 +145,7 @@ impl PartCursor {
                 let (u0, u1) = (r.elapsed / r.length, (r.elapsed + in_ramp) / r.length);
                 let shaped = (r.from - self.rate) * r.length * (ramp_integral(u1) - ramp_integral(u0));
                 // The floor on the rate only matters for extreme rate pairs; keep moving forward.
-                (dt * self.rate + shaped).max(0.1 * r.from.min(self.rate) * dt)
+                (dt * self.rate + shaped).max(r.floor(self.rate) * dt)
             }
         }
     }

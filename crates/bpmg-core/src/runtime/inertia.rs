@@ -34,13 +34,41 @@ pub(crate) fn damping(halflife_s: f32) -> f32 {
     2.0 * std::f32::consts::LN_2 / h
 }
 
+/// The spring `t` seconds after a jump, with its exponential taken once, for evaluating the
+/// offsets of every joint of a part at that instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Decay {
+    y: f32,
+    t: f32,
+    e: f32,
+}
+
+impl Decay {
+    /// The spring of damping `y`, `t` seconds after its start.
+    #[inline]
+    pub(crate) fn at(y: f32, t: f32) -> Self {
+        Self { y, t, e: (-y * t).exp() }
+    }
+
+    /// The offset that started as `(x0, v0)`.
+    #[inline]
+    pub(crate) fn offset(&self, x0: Vec3, v0: Vec3) -> Vec3 {
+        self.e * (x0 + (v0 + self.y * x0) * self.t)
+    }
+
+    /// The offset's velocity.
+    #[inline]
+    pub(crate) fn velocity(&self, x0: Vec3, v0: Vec3) -> Vec3 {
+        self.e * (v0 - (self.y * self.t) * (v0 + self.y * x0))
+    }
+}
+
 /// Offset and velocity `t` seconds after starting from `(x0, v0)` with damping `y`.
 #[inline]
 #[must_use]
 pub(crate) fn decay(x0: Vec3, v0: Vec3, y: f32, t: f32) -> (Vec3, Vec3) {
-    let j = v0 + y * x0;
-    let e = (-y * t).exp();
-    (e * (x0 + j * t), e * (v0 - (y * t) * j))
+    let d = Decay::at(y, t);
+    (d.offset(x0, v0), d.velocity(x0, v0))
 }
 
 /// The rotation of a scaled axis (angle × unit axis). Offsets are mostly small, and the pose
@@ -158,6 +186,13 @@ impl Inertia {
                 c.active = false;
             }
         }
+    }
+
+    /// Part `p`'s spring now, while its offsets count.
+    #[inline]
+    pub(crate) fn part_decay(&self, p: usize) -> Option<Decay> {
+        let c = self.clocks[p];
+        c.active.then(|| Decay::at(self.y, c.elapsed_s))
     }
 
     /// Joint `j`'s rotation offset and angular velocity now (part `p`'s clock).

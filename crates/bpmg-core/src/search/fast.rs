@@ -144,11 +144,7 @@ impl Clone for Planner {
             dsum: self.dsum.clone(),
             via: self.via.clone(),
             queue: with_capacity_of(&self.queue),
-            levels: {
-                let mut l = Levels::with_room(self.tables.dwell, LEVEL_ROOM);
-                l.reset(self.tables.dwell);
-                l
-            },
+            levels: Levels::with_room(self.tables.dwell, LEVEL_ROOM),
             bucket: self.bucket.iter().map(with_capacity_of).collect(),
             raw: with_capacity_of(&self.raw),
             entry_stamp: self.entry_stamp.clone(),

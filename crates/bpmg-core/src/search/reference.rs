@@ -36,7 +36,7 @@ pub fn plan_reference(
         .zip(cursors)
         .map(|(g, &cur)| {
             let mut by_clip: BTreeMap<usize, Vec<RefOpt>> = BTreeMap::new();
-            for ((c, j, w), (l, dist)) in options(g, cur, &is_target, config, config.dwell()) {
+            for ((c, j, w), (l, dist)) in options(g, cur, &is_target, config) {
                 by_clip.entry(c).or_default().push(RefOpt { w, j, l, dist, stay_from: None });
             }
             if config.allow_stay && is_target(cur.0) {
@@ -72,8 +72,8 @@ fn options(
     (clip, frame): (usize, u32),
     is_target: &dyn Fn(usize) -> bool,
     config: &SearchConfig,
-    dwell: u32,
 ) -> BTreeMap<(usize, u32, u32), (u32, f32)> {
+    let dwell = config.dwell();
     let mut out: BTreeMap<(usize, u32, u32), (u32, f32)> = BTreeMap::new();
     let mut record = |key: (usize, u32, u32), l: u32, d: f32| {
         let e = out.entry(key).or_insert((l, d));
@@ -108,6 +108,10 @@ fn options(
             }
         }
         for k in 1..l_max {
+            // No walk left: every later layer is empty too.
+            if layers[k as usize..].iter().all(Option::is_none) {
+                break;
+            }
             let Some(layer) = layers[k as usize].take() else { continue };
             for (x, &d) in layer.iter().enumerate() {
                 if !d.is_finite() {
