@@ -18,7 +18,7 @@ use bpmg_core::runtime::CharacterConfig;
 use bpmg_core::{BuildConfig, MotionSet, Segmentation};
 
 fn cmu_set() -> Option<MotionSet> {
-    let dir = bpmg_core::testing::cmu_dir()?;
+    let dir = bpmg_testing::cmu_dir()?;
     let mut set = MotionSet::load_dir(&dir).expect("CMU clips load").set.resampled(60.0);
     set.set_behaviour_order(&["walk", "run", "long_step_walk", "slow_walk"].map(String::from));
     assert_eq!(set.behaviours().len(), 4, "the four behaviours of the paper");
@@ -27,7 +27,7 @@ fn cmu_set() -> Option<MotionSet> {
 
 /// The Bandai Namco clips (another studio's layout: static room root, bones along X, 30 fps).
 fn bandai_set() -> Option<MotionSet> {
-    let dir = bpmg_core::testing::bandai_dir()?;
+    let dir = bpmg_testing::bandai_dir()?;
     let set = MotionSet::load_dir(&dir).expect("Bandai clips load").set.resampled(60.0);
     assert_eq!(set.behaviours().len(), 3, "walk, run, slow walk");
     Some(set)

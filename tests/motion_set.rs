@@ -3,7 +3,8 @@
 
 use std::path::Path;
 
-use bpmg_core::{LoadError, MotionSet, testing};
+use bpmg_core::{LoadError, MotionSet};
+use bpmg_testing as testing;
 
 /// A fresh folder for one test, removed when the test passes.
 fn scratch(name: &str) -> testing::ScratchDir {

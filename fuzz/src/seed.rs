@@ -13,7 +13,8 @@ use std::path::{Path, PathBuf};
 use bpmg_core::generate::{GenerateConfig, generate_locomotion};
 use bpmg_core::graph::file::HEADER_LEN;
 use bpmg_core::graph::{BuildConfig, build};
-use bpmg_core::{Segmentation, io, testing};
+use bpmg_core::{Segmentation, io};
+use bpmg_testing as testing;
 use serde_json::Value;
 
 /// Motion lines kept in a cut BVH seed.

@@ -8,12 +8,12 @@ fn bpmg(args: &[&str]) -> Output {
 }
 
 fn workspace() -> PathBuf {
-    bpmg_core::testing::workspace_root()
+    bpmg_testing::workspace_root()
 }
 
 /// A fresh folder for one test, removed when the test passes.
-fn scratch(name: &str) -> bpmg_core::testing::ScratchDir {
-    bpmg_core::testing::ScratchDir::new(&format!("cli-{name}"))
+fn scratch(name: &str) -> bpmg_testing::ScratchDir {
+    bpmg_testing::ScratchDir::new(&format!("cli-{name}"))
 }
 
 fn stdout(o: &Output) -> String {
@@ -32,7 +32,7 @@ fn info_json(path: &Path) -> serde_json::Value {
 
 #[test]
 fn info_on_the_cmu_folder_lists_joints_with_parts_and_clips_as_stored() {
-    let Some(cmu) = bpmg_core::testing::cmu_dir() else { return };
+    let Some(cmu) = bpmg_testing::cmu_dir() else { return };
     let v = info_json(&cmu);
     let joints = v["skeleton"]["joints"].as_array().unwrap();
     assert_eq!(joints.len(), 31);
@@ -206,7 +206,7 @@ fn synth_rejects_an_unknown_behaviour_listing_the_known_ones() {
 
 #[test]
 fn info_reports_how_the_rest_height_was_found() {
-    if let Some(bandai) = bpmg_core::testing::bandai_dir() {
+    if let Some(bandai) = bpmg_testing::bandai_dir() {
         let v = info_json(&bandai);
         let s = &v["skeleton"];
         assert_eq!(s["rest_height_source"], "poses", "{s}");
@@ -221,7 +221,7 @@ fn info_reports_how_the_rest_height_was_found() {
         let text = stdout(&out);
         assert!(text.contains("measured from the poses") && text.contains("joint_Root"), "{text}");
     }
-    if let Some(cmu) = bpmg_core::testing::cmu_dir() {
+    if let Some(cmu) = bpmg_testing::cmu_dir() {
         let v = info_json(&cmu);
         let s = &v["skeleton"];
         assert_eq!(s["rest_height_source"], "zero_pose", "{s}");

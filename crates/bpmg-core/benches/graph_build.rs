@@ -11,7 +11,7 @@ use bpmg_core::{MotionSet, Segmentation};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn graph_build(c: &mut Criterion) {
-    let Some(dir) = bpmg_core::testing::cmu_dir() else { return };
+    let Some(dir) = bpmg_testing::cmu_dir() else { return };
     let set = MotionSet::load_dir(&dir).expect("CMU clips load").set.resampled(60.0);
     let segmentation = Segmentation::paper(set.skeleton()).expect("CMU names");
     let config = BuildConfig::default();

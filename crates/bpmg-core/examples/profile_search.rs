@@ -23,7 +23,7 @@ fn graphs() -> Result<(GraphSet, GraphSet), Box<dyn std::error::Error>> {
     if pb.exists() && ps.exists() {
         return Ok((GraphSet::load_file(&pb)?, GraphSet::load_file(&ps)?));
     }
-    let dir = bpmg_core::testing::cmu_dir().ok_or("the CMU clips are needed")?;
+    let dir = bpmg_testing::cmu_dir().ok_or("the CMU clips are needed")?;
     let set = MotionSet::load_dir(&dir)?.set.resampled(60.0);
     let seg = Segmentation::paper(set.skeleton())?;
     let at = |t: f32| BuildConfig { threshold: t, ..BuildConfig::default() };

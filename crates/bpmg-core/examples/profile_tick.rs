@@ -29,7 +29,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let n: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(100);
     let ticks: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(100);
-    let dir = bpmg_core::testing::cmu_dir().ok_or("the CMU clips are needed")?;
+    let dir = bpmg_testing::cmu_dir().ok_or("the CMU clips are needed")?;
     let set = MotionSet::load_dir(&dir)?.set.resampled(60.0);
     let cache = std::env::temp_dir().join("bpmg_profile_bpmg.bpmg");
     let bpmg = if cache.exists() {

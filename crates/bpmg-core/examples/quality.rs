@@ -48,7 +48,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let data = match data {
         Some(d) => d,
-        None => bpmg_core::testing::cmu_dir().ok_or("no CMU clips; pass --data DIR")?,
+        None => bpmg_testing::cmu_dir().ok_or("no CMU clips; pass --data DIR")?,
     };
     let set = Arc::new(MotionSet::load_dir(&data)?.set.resampled(60.0));
     let qc = QualityConfig::default();

@@ -54,7 +54,7 @@ fn enlarge(set: &MotionSet, frames: usize) -> MotionSet {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let Some(dir) = bpmg_core::testing::cmu_dir() else { return };
+    let Some(dir) = bpmg_testing::cmu_dir() else { return };
     let set = MotionSet::load_dir(&dir).expect("CMU clips load").set.resampled(60.0);
     let set = match arg::<usize>(&args, "--frames") {
         Some(n) => enlarge(&set, n),

@@ -784,7 +784,7 @@ mod tests {
 
     #[test]
     fn finds_the_bandai_and_cmu_file_legs() {
-        let Some(dir) = crate::testing::mocap_dir() else { return };
+        let Some(dir) = bpmg_testing::mocap_dir() else { return };
         for (set, file, want) in [
             ("bandai", "walk.bvh", "UpperLeg_L LowerLeg_L Foot_L Toes_L"),
             ("cmu", "walk.bvh", "LeftUpLeg LeftLeg LeftFoot LeftToeBase"),
@@ -937,13 +937,13 @@ mod tests {
 
     #[test]
     fn cmu_feet_alternate() {
-        let Some(dir) = crate::testing::cmu_dir() else { return };
+        let Some(dir) = bpmg_testing::cmu_dir() else { return };
         check_alternation(&dir, 0.15);
     }
 
     #[test]
     fn bandai_feet_alternate() {
-        let Some(dir) = crate::testing::mocap_dir().map(|d| d.join("bandai")) else { return };
+        let Some(dir) = bpmg_testing::mocap_dir().map(|d| d.join("bandai")) else { return };
         if !dir.is_dir() {
             eprintln!("notice: {} absent; skipping", dir.display());
             return;
@@ -993,8 +993,8 @@ mod tests {
     #[ignore = "prints a survey of thresholds; run by hand"]
     fn survey() {
         let feet = cmu_like_feet();
-        let cmu = crate::testing::cmu_dir().map(|d| MotionSet::load_dir(&d).unwrap().set.resampled(60.0));
-        let bandai = crate::testing::mocap_dir()
+        let cmu = bpmg_testing::cmu_dir().map(|d| MotionSet::load_dir(&d).unwrap().set.resampled(60.0));
+        let bandai = bpmg_testing::mocap_dir()
             .map(|d| d.join("bandai"))
             .filter(|d| d.is_dir())
             .map(|d| MotionSet::load_dir(&d).unwrap().set.resampled(60.0));

@@ -66,8 +66,6 @@ pub mod runtime;
 pub mod search;
 pub mod skeleton;
 pub mod stance;
-#[doc(hidden)]
-pub mod testing;
 
 pub use clip::Clip;
 pub use error::{ClipError, LoadError, SkeletonError};

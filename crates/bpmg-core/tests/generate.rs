@@ -234,7 +234,7 @@ fn four_named_behaviours_on_the_cmu_skeleton() {
         assert_eq!(skeleton.joint(skeleton.find(name).expect("joint")).end_sites.len(), 1, "{name}");
     }
     // The CMU hierarchy, checked against the real file where it is available.
-    if let Some(dir) = bpmg_core::testing::cmu_dir() {
+    if let Some(dir) = bpmg_testing::cmu_dir() {
         let (cmu, _) = bpmg_core::io::bvh::read_file(&dir.join("walk.bvh")).expect("walk.bvh");
         assert_eq!(skeleton.topology_difference(&cmu), None);
         for (a, b) in skeleton.joints().iter().zip(cmu.joints()) {

@@ -47,7 +47,7 @@ fn gltf_message(result: Result<(Skeleton, Vec<Clip>), LoadError>) -> String {
 
 #[test]
 fn fox_has_24_joints_and_three_clips_as_long_as_its_keys() {
-    let Some(dir) = bpmg_core::testing::assets_src_dir() else {
+    let Some(dir) = bpmg_testing::assets_src_dir() else {
         eprintln!("notice: ../shared/assets-src not found; skipping");
         return;
     };
@@ -96,7 +96,7 @@ fn fox_has_24_joints_and_three_clips_as_long_as_its_keys() {
 
 #[test]
 fn simple_skin_rotation_matches_hand_computed_slerp() {
-    let Some(dir) = bpmg_core::testing::assets_src_dir() else {
+    let Some(dir) = bpmg_testing::assets_src_dir() else {
         eprintln!("notice: ../shared/assets-src not found; skipping");
         return;
     };
@@ -319,14 +319,14 @@ fn written_file_has_a_skin_with_inverse_bind_matrices_and_a_bounded_skinned_mesh
 
 #[test]
 fn external_buffers_are_read_relative_to_the_base_folder() {
-    let Some(dir) = bpmg_core::testing::assets_src_dir() else {
+    let Some(dir) = bpmg_testing::assets_src_dir() else {
         eprintln!("notice: ../shared/assets-src not found; skipping");
         return;
     };
     // SimpleSkin with its data: URIs moved to .bin files beside the .gltf.
     let mut json: Value =
         serde_json::from_slice(&std::fs::read(dir.join("SimpleSkin.gltf")).unwrap()).unwrap();
-    let out = bpmg_core::testing::ScratchDir::new("gltf-external");
+    let out = bpmg_testing::ScratchDir::new("gltf-external");
     for (i, buffer) in json["buffers"].as_array_mut().unwrap().iter_mut().enumerate() {
         let uri = buffer["uri"].as_str().unwrap();
         let data = decode_base64(uri.split_once(',').unwrap().1);
@@ -361,7 +361,7 @@ fn decode_base64(text: &str) -> Vec<u8> {
 }
 
 fn simple_skin_json() -> Option<Value> {
-    let dir = bpmg_core::testing::assets_src_dir()?;
+    let dir = bpmg_testing::assets_src_dir()?;
     Some(serde_json::from_slice(&std::fs::read(dir.join("SimpleSkin.gltf")).unwrap()).unwrap())
 }
 
@@ -499,7 +499,7 @@ fn random_corruption_never_panics() {
 
 /// A CMU clip when the BVH reader can read it, else the hand-made sample.
 fn validator_motion() -> (Skeleton, Clip, String) {
-    if let Some(cmu) = bpmg_core::testing::cmu_dir() {
+    if let Some(cmu) = bpmg_testing::cmu_dir() {
         match bpmg_core::io::bvh::read_file(&cmu.join("walk.bvh")) {
             Ok((skeleton, clip)) => {
                 let clip = clip.slice(0..clip.frames().min(240));
@@ -516,7 +516,7 @@ fn validator_motion() -> (Skeleton, Clip, String) {
 
 #[test]
 fn khronos_validator_reports_no_errors_on_a_written_file() {
-    let tool = bpmg_core::testing::workspace_root().join("tools").join("gltf-validate");
+    let tool = bpmg_testing::workspace_root().join("tools").join("gltf-validate");
     if !tool.join("node_modules").is_dir() {
         assert!(
             !ci(),
@@ -527,7 +527,7 @@ fn khronos_validator_reports_no_errors_on_a_written_file() {
     }
     let mut motions = vec![validator_motion()];
     // The fox: rest rotations on every joint and bone tips from its mesh.
-    if let Some(dir) = bpmg_core::testing::assets_src_dir() {
+    if let Some(dir) = bpmg_testing::assets_src_dir() {
         let (skeleton, clips) = read_file(&dir.join("Fox.glb")).unwrap();
         motions.push((skeleton, clips[1].clone(), "Fox walk".into()));
     }

@@ -265,7 +265,7 @@ fn graph_files_round_trip_and_bad_files_are_errors() {
 
 /// The CMU clips at 60 fps with the paper's segmentation, or `None` when the data is absent.
 fn cmu() -> Option<(MotionSet, Segmentation)> {
-    let dir = bpmg_core::testing::cmu_dir()?;
+    let dir = bpmg_testing::cmu_dir()?;
     let set = MotionSet::load_dir(&dir).expect("CMU clips load").set.resampled(60.0);
     let seg = Segmentation::paper(set.skeleton()).expect("paper segmentation of CMU names");
     Some((set, seg))

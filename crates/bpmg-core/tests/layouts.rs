@@ -20,7 +20,7 @@ use std::sync::Arc;
 use bpmg_core::graph::auto::{ThresholdRange, build_connected};
 use bpmg_core::io::record::Recorder;
 use bpmg_core::runtime::{Character, CharacterConfig};
-use bpmg_core::testing::ScratchDir;
+use bpmg_testing::ScratchDir;
 use bpmg_core::{BuildConfig, Clip, MotionSet, RestSource, Segmentation, Skeleton};
 use glam::{Affine3A, Vec3};
 
@@ -315,7 +315,7 @@ fn hand_written_layout_exports_the_world_trajectory_exactly() {
 
 #[test]
 fn bandai_clips_measure_their_height_and_export_exactly() {
-    let Some(dir) = bpmg_core::testing::bandai_dir() else { return };
+    let Some(dir) = bpmg_testing::bandai_dir() else { return };
     let set = MotionSet::load_dir(&dir).expect("the Bandai clips load").set;
     let s = set.skeleton();
     assert_eq!(s.joint(s.root()).name, "Hips");
@@ -331,7 +331,7 @@ fn bandai_clips_measure_their_height_and_export_exactly() {
 
 #[test]
 fn cmu_clips_keep_their_height_and_export_exactly() {
-    let Some(dir) = bpmg_core::testing::cmu_dir() else { return };
+    let Some(dir) = bpmg_testing::cmu_dir() else { return };
     let set = MotionSet::load_dir(&dir).expect("the CMU clips load").set;
     let s = set.skeleton();
     let rest = s.rest_info();
@@ -419,7 +419,7 @@ fn hand_written_z_up_files_are_turned_to_y_up() {
 
 #[test]
 fn cmu_clips_turned_z_up_by_code_load_as_the_originals() {
-    let Some(cmu) = bpmg_core::testing::cmu_dir() else { return };
+    let Some(cmu) = bpmg_testing::cmu_dir() else { return };
     let set = MotionSet::load_dir(&cmu).unwrap().set;
     let dir = ScratchDir::new("cmu-z-up");
     check_z_up(&set, &dir);

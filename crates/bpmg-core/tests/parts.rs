@@ -155,7 +155,7 @@ fn cmu_hand_built_splits_into_the_paper_parts() {
 
 #[test]
 fn cmu_walk_file_splits_into_the_paper_parts() {
-    let Some(dir) = bpmg_core::testing::cmu_dir() else { return };
+    let Some(dir) = bpmg_testing::cmu_dir() else { return };
     for file in ["walk.bvh", "run.bvh", "long_step_walk.bvh", "slow_walk.bvh"] {
         let (skeleton, _) = bpmg_core::io::bvh::read_file(&dir.join(file)).expect("CMU file reads");
         check_cmu(&skeleton);
@@ -452,8 +452,8 @@ fn overlap_names_both_parts() {
 }
 
 /// A fresh folder for one test, removed when the test passes.
-fn temp_dir(name: &str) -> bpmg_core::testing::ScratchDir {
-    bpmg_core::testing::ScratchDir::new(&format!("parts-{name}"))
+fn temp_dir(name: &str) -> bpmg_testing::ScratchDir {
+    bpmg_testing::ScratchDir::new(&format!("parts-{name}"))
 }
 
 #[test]

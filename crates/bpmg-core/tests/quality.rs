@@ -20,7 +20,7 @@ fn connected(set: &MotionSet, seg: &Segmentation) -> Arc<GraphSet> {
 
 #[test]
 fn bpmg_moves_like_its_sources_on_the_cmu_clips() {
-    let Some(dir) = bpmg_core::testing::cmu_dir() else { return };
+    let Some(dir) = bpmg_testing::cmu_dir() else { return };
     let set = Arc::new(MotionSet::load_dir(&dir).unwrap().set.resampled(60.0));
     let bpmg = connected(&set, &Segmentation::paper(set.skeleton()).unwrap());
     let smg = connected(&set, &Segmentation::whole_body(set.skeleton()));

@@ -20,7 +20,7 @@ use bpmg_core::runtime::parse_script;
 const HANG: Duration = Duration::from_secs(20);
 
 fn dir(target: &str) -> PathBuf {
-    bpmg_core::testing::workspace_root().join("tests/regressions").join(target)
+    bpmg_testing::workspace_root().join("tests/regressions").join(target)
 }
 
 /// Runs every file of `tests/regressions/<target>/` (except README.md) through `read`, which

@@ -9,7 +9,7 @@ use bpmg_core::search::{Planner, SearchConfig, TransitionPlan};
 use bpmg_core::{BuildConfig, GraphSet, MotionSet, Segmentation};
 
 fn cmu_graphs(threshold: f32) -> Option<(GraphSet, GraphSet)> {
-    let dir = bpmg_core::testing::cmu_dir()?;
+    let dir = bpmg_testing::cmu_dir()?;
     let set = MotionSet::load_dir(&dir).unwrap().set.resampled(60.0);
     let seg = Segmentation::paper(set.skeleton()).unwrap();
     let config = BuildConfig { threshold, ..BuildConfig::default() };

@@ -241,8 +241,8 @@ fn figure_columns(harness: &mut Harness<'static, ViewerApp>) -> usize {
 }
 
 /// A fresh folder under the system temp dir, removed when the test passes.
-fn temp_folder(name: &str) -> bpmg_core::testing::ScratchDir {
-    bpmg_core::testing::ScratchDir::new(&format!("viewer-{name}"))
+fn temp_folder(name: &str) -> bpmg_testing::ScratchDir {
+    bpmg_testing::ScratchDir::new(&format!("viewer-{name}"))
 }
 
 fn loaded_app(dir: std::path::PathBuf) -> ViewerApp {

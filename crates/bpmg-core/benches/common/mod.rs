@@ -13,7 +13,7 @@ pub const SMG_THRESHOLD: f32 = 0.165;
 /// `(motion, bpmg, smg)` on the CMU clips, each graph set at its own threshold; `None` (with a
 /// notice) when the clips are absent.
 pub fn cmu() -> Option<(MotionSet, GraphSet, GraphSet)> {
-    let dir = bpmg_core::testing::cmu_dir()?;
+    let dir = bpmg_testing::cmu_dir()?;
     let set = MotionSet::load_dir(&dir).unwrap().set.resampled(60.0);
     let seg = Segmentation::paper(set.skeleton()).unwrap();
     let at = |t: f32| BuildConfig { threshold: t, ..BuildConfig::default() };

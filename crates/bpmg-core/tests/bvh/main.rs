@@ -16,7 +16,7 @@ mod malformed;
 // Helpers
 
 fn cmu_files() -> Vec<PathBuf> {
-    let Some(dir) = bpmg_core::testing::cmu_dir() else { return Vec::new() };
+    let Some(dir) = bpmg_testing::cmu_dir() else { return Vec::new() };
     let mut files = Vec::new();
     for d in [dir.clone(), dir.join("extra")] {
         for entry in std::fs::read_dir(&d).unwrap() {
@@ -172,7 +172,7 @@ fn cmu_round_trip_keeps_skeleton_and_poses() {
 
 #[test]
 fn write_file_then_read_file() {
-    let Some(dir) = bpmg_core::testing::cmu_dir() else { return };
+    let Some(dir) = bpmg_testing::cmu_dir() else { return };
     let (s1, c1) = bvh::read_file(&dir.join("run.bvh")).unwrap();
     let out = std::env::temp_dir().join(format!("bpmg-bvh-test-{}", std::process::id()));
     std::fs::create_dir_all(&out).unwrap();

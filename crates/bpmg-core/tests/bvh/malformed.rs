@@ -474,7 +474,7 @@ mod random {
 
 #[test]
 fn regression_files_fail_as_expected() {
-    let dir = bpmg_core::testing::workspace_root().join("tests/regressions/bvh");
+    let dir = bpmg_testing::workspace_root().join("tests/regressions/bvh");
     let expected: Vec<(&str, K, usize, usize)> = vec![
         ("truncated_hierarchy.bvh", K::UnexpectedEof { expected: "JOINT, End Site or }" }, 10, 1),
         ("nan_offset.bvh", K::NonFinite { text: "NaN".into() }, 8, 12),

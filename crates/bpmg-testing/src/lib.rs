@@ -1,4 +1,6 @@
-//! Support for tests, benches and examples that read the shared CMU and Bandai clips.
+//! Support shared by the tests, benches and examples of every bpmg crate (the one place for
+//! test helpers that need no bpmg type): finding the shared CMU and Bandai clips, scratch
+//! folders, comparisons.
 //!
 //! The clips live outside the repository (`../shared/mocap`). [`mocap_dir`] finds them through
 //! the environment variable `BPMG_MOCAP_DIR` (default `../shared/mocap` relative to the
@@ -15,6 +17,12 @@ pub const MOCAP_ENV: &str = "BPMG_MOCAP_DIR";
 pub fn workspace_root() -> PathBuf {
     let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     here.parent().and_then(|p| p.parent()).map_or(here.clone(), PathBuf::from)
+}
+
+/// Relative difference `|a − b| / max(|a|, |b|, 1e-12)`.
+#[must_use]
+pub fn relative_difference(a: f64, b: f64) -> f64 {
+    (a - b).abs() / a.abs().max(b.abs()).max(1e-12)
 }
 
 /// The mocap folder, or `None` (with a notice on stderr) when it is absent outside CI.
