@@ -17,7 +17,7 @@ use libfuzzer_sys::fuzz_target;
 mod graph_wrap;
 
 fn exercise(set: &GraphSet) {
-    for g in &set.graphs {
+    for g in set.parts() {
         for c in 0..g.clip_count() {
             for f in 0..g.clip_frames(c) {
                 let n = g.node(c, f);

@@ -17,7 +17,7 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 /// `payload` as a file with a valid header and checksum (skeleton hash taken from the payload
 /// when it decodes, so that the header and payload agree).
 pub fn wrap(payload: &[u8]) -> Vec<u8> {
-    let hash = postcard::from_bytes::<GraphSet>(payload).map_or(0, |s| s.skeleton_hash);
+    let hash = postcard::from_bytes::<GraphSet>(payload).map_or(0, |s| s.skeleton_hash());
     let mut out = Vec::with_capacity(payload.len() + 36);
     out.extend_from_slice(&MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());

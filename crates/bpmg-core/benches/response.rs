@@ -29,7 +29,7 @@ fn bench(c: &mut Criterion) {
         let (mean_r, mean_t) = (resp as f64 / f64::from(n.max(1)), time as f64 / f64::from(n.max(1)));
         println!(
             "response {name} (threshold {}): {n} of {} requests served, mean response {mean_r:.2} frames, mean T {mean_t:.2} frames",
-            gs.config.threshold,
+            gs.config().threshold,
             requests.len()
         );
         c.bench_function(&format!("response/{name}"), |bench| bench.iter(|| run(&mut planner)));

@@ -18,7 +18,7 @@ fn bench(c: &mut Criterion) {
         let mut planner = Planner::new(gs);
         let mut plan = TransitionPlan::default();
         let mut times = Vec::with_capacity(requests.len());
-        let mut cursors = vec![(0, 0); gs.graphs.len()];
+        let mut cursors = vec![(0, 0); gs.parts().len()];
         for _ in 0..2 {
             times.clear();
             for &(clip, f, b) in &requests {

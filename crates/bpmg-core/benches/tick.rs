@@ -36,7 +36,7 @@ fn run(c: &mut Criterion, name: &str, proto: &Character) {
     for n in [1usize, 100, 10_000] {
         let mut crowd = Crowd::new((0..n).map(|_| proto.clone()).collect());
         // Spread the crowd over phases and behaviours, and warm it up (loops, crossfades).
-        let behaviours = proto.graphs().behaviours.clone();
+        let behaviours = proto.graphs().behaviours().to_vec();
         for (k, ch) in crowd.characters.iter_mut().enumerate() {
             ch.tick((k % 97) as f32 / 60.0);
             let _ = ch.request(&behaviours[k % behaviours.len()]);

@@ -33,13 +33,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some(graphs) => graphs,
         None => build(&motion, &parts, &config, &|_| {})?,
     };
-    println!("threshold {:.3}", graphs.config.threshold);
+    println!("threshold {:.3}", graphs.config().threshold);
     let graphs = Arc::new(graphs);
     let motion = Arc::new(motion);
-    println!("behaviours: {}", graphs.behaviours.join(", "));
+    println!("behaviours: {}", graphs.behaviours().join(", "));
 
     // 3. Characters are caller-owned; clones share the graphs and the motion.
-    let first = graphs.behaviours[0].clone();
+    let first = graphs.behaviours()[0].clone();
     let hero = Character::new(Arc::clone(&graphs), Arc::clone(&motion), CharacterConfig::default(), &first)?;
     let mut crowd = Crowd::new(vec![hero.clone(); 4]);
     let mut hero = hero;
@@ -52,7 +52,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let dt = if (t * 10.0) as i32 % 2 == 0 { 1.0 / 144.0 } else { 1.0 / 30.0 };
         t += dt;
         if t >= next_switch {
-            let target = &graphs.behaviours[k % graphs.behaviours.len()];
+            let target = &graphs.behaviours()[k % graphs.behaviours().len()];
             match hero.request(target) {
                 Ok(plan) => println!(
                     "{t:5.2} s: request {target}: response {} frames, transition {} frames",
@@ -67,13 +67,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for event in hero.tick(dt) {
             match event {
                 Event::PartStarted { part } => {
-                    println!("{t:5.2} s: {} starts", graphs.segmentation.parts()[*part as usize].name)
+                    println!("{t:5.2} s: {} starts", graphs.segmentation().parts()[*part as usize].name)
                 }
                 Event::PartFinished { part } => {
-                    println!("{t:5.2} s: {} is in", graphs.segmentation.parts()[*part as usize].name)
+                    println!("{t:5.2} s: {} is in", graphs.segmentation().parts()[*part as usize].name)
                 }
                 Event::Arrived { behaviour } => {
-                    println!("{t:5.2} s: now {}", graphs.behaviours[*behaviour as usize])
+                    println!("{t:5.2} s: now {}", graphs.behaviours()[*behaviour as usize])
                 }
             }
         }

@@ -40,7 +40,7 @@ fn run_requests(gs: &GraphSet, requests: &[(usize, u32, usize)]) -> (Vec<f64>, u
     let config = SearchConfig::default();
     let mut planner = Planner::new(gs);
     let mut plan = TransitionPlan::default();
-    let mut cursors = vec![(0, 0); gs.graphs.len()];
+    let mut cursors = vec![(0, 0); gs.parts().len()];
     let mut times = Vec::with_capacity(requests.len());
     let mut sum = 0u64;
     for &(clip, f, b) in requests {
@@ -67,7 +67,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let stride: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(1).max(1);
     let (bpmg, smg) = graphs()?;
     for (name, gs) in [("bpmg", &bpmg), ("smg", &smg)] {
-        for g in &gs.graphs {
+        for g in gs.parts() {
             let kept = g.in_component().iter().filter(|&&k| k).count();
             println!(
                 "{name} part {}: {} nodes ({kept} kept), {} transitions",
@@ -77,10 +77,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             );
         }
         let mut requests = Vec::new();
-        for (c, info) in gs.clips.iter().enumerate() {
+        for (c, info) in gs.clips().iter().enumerate() {
             for f in (0..info.frames).step_by(stride) {
-                if gs.graphs.iter().all(|g| g.contains(c, f)) {
-                    for b in (0..gs.behaviours.len()).filter(|&b| b != info.behaviour_index as usize) {
+                if gs.parts().iter().all(|g| g.contains(c, f)) {
+                    for b in (0..gs.behaviours().len()).filter(|&b| b != info.behaviour_index as usize) {
                         requests.push((c, f, b));
                     }
                 }

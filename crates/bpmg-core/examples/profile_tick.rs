@@ -42,7 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         bpmg
     };
     let proto = Character::new(Arc::new(bpmg), Arc::new(set), CharacterConfig::default(), "walk")?;
-    let behaviours = proto.graphs().behaviours.clone();
+    let behaviours = proto.graphs().behaviours().to_vec();
     let mut chars: Vec<Character> = (0..n).map(|_| proto.clone()).collect();
     for (k, ch) in chars.iter_mut().enumerate() {
         ch.tick((k % 97) as f32 / 60.0);

@@ -83,14 +83,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if json {
                 println!(
                     "{}",
-                    serde_json::json!({"method": name, "blend": blend.key(), "threshold": graphs.config.threshold,
+                    serde_json::json!({"method": name, "blend": blend.key(), "threshold": graphs.config().threshold,
                         "requests": m.requests, "failed": m.failed, "mean_response": m.mean_response,
                         "mean_time": m.mean_time, "quality": q})
                 );
             } else {
                 println!(
                     "{:<34} acc p99 {:>13.1} p99.9 {:>13.1} jerk p99 {:>15.0} skate {:.3}  pops {:>5}  T {:.1} resp {:.1} ({} req, {} failed)",
-                    format!("{name} @{:.3} {}", graphs.config.threshold, blend.key()),
+                    format!("{name} @{:.3} {}", graphs.config().threshold, blend.key()),
                     q.acc_p99,
                     q.acc_p999,
                     q.jerk_p99,

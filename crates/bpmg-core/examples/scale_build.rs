@@ -108,10 +108,10 @@ fn main() {
         println!(
             "reference build: {:.3} s (same graphs: {})",
             t.elapsed().as_secs_f64(),
-            rb.graphs
+            rb.parts()
                 .iter()
-                .zip(&bpmg.graphs)
-                .chain(rs.graphs.iter().zip(&smg.graphs))
+                .zip(bpmg.parts())
+                .chain(rs.parts().iter().zip(smg.parts()))
                 .all(|(a, b)| a.in_component() == b.in_component()
                     && a.transitions().len() == b.transitions().len())
         );

@@ -176,9 +176,9 @@ fn synthetic_build_prunes_and_reports() {
     let progress = progress.into_inner().expect("lock");
     assert!(progress.iter().all(|p| p.done <= p.total));
     assert!(!progress.is_empty());
-    assert_eq!(bpmg.graphs.len(), 2);
-    assert_eq!(smg.graphs.len(), 1);
-    for g in bpmg.graphs.iter().chain(&smg.graphs) {
+    assert_eq!(bpmg.parts().len(), 2);
+    assert_eq!(smg.parts().len(), 1);
+    for g in bpmg.parts().iter().chain(smg.parts()) {
         let st = &g.stats;
         assert_eq!(st.frames_total, 360);
         assert_eq!(st.frames_kept, g.in_component().iter().filter(|&&k| k).count());
@@ -201,17 +201,17 @@ fn synthetic_build_prunes_and_reports() {
         }
     }
     // The parts took the whole-body candidates; SMG has only its own.
-    assert!(bpmg.graphs.iter().any(|g| g.stats.candidates_whole_body > 0));
-    assert!(smg.graphs[0].transitions().iter().all(|t| t.source == CandidateSource::Part));
+    assert!(bpmg.parts().iter().any(|g| g.stats.candidates_whole_body > 0));
+    assert!(smg.parts()[0].transitions().iter().all(|t| t.source == CandidateSource::Part));
     // The union makes every part at least as connected as SMG at this threshold.
-    for g in &bpmg.graphs {
-        assert!(g.stats.frames_kept >= smg.graphs[0].stats.frames_kept.min(1));
+    for g in bpmg.parts() {
+        assert!(g.stats.frames_kept >= smg.parts()[0].stats.frames_kept.min(1));
     }
     // Without the union, no whole-body edges.
     let pure = BuildConfig { include_whole_body: false, ..config };
     let p = build(&set, &seg, &pure, &|_| {}).expect("build");
-    assert!(p.graphs.iter().all(|g| g.stats.candidates_whole_body == 0));
-    assert!(p.graphs.iter().flat_map(|g| g.transitions()).all(|t| t.source == CandidateSource::Part));
+    assert!(p.parts().iter().all(|g| g.stats.candidates_whole_body == 0));
+    assert!(p.parts().iter().flat_map(|g| g.transitions()).all(|t| t.source == CandidateSource::Part));
     assert!(bpmg.stats_table().contains("lower_body"));
 }
 
@@ -298,7 +298,8 @@ fn cmu_fast_build_matches_reference() {
         let fast = build_pair_with(&set, &seg, &config, Backend::Tiled, &|_| {}).expect("fast build");
         let slow =
             build_pair_with(&set, &seg, &config, Backend::Reference, &|_| {}).expect("reference build");
-        for (x, y) in fast.0.graphs.iter().zip(&slow.0.graphs).chain(fast.1.graphs.iter().zip(&slow.1.graphs))
+        for (x, y) in
+            fast.0.parts().iter().zip(slow.0.parts()).chain(fast.1.parts().iter().zip(slow.1.parts()))
         {
             assert_eq!(x.in_component(), y.in_component(), "part {}", x.part);
             assert_eq!(x.transitions().len(), y.transitions().len(), "part {}", x.part);

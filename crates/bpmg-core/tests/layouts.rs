@@ -20,8 +20,8 @@ use std::sync::Arc;
 use bpmg_core::graph::auto::{ThresholdRange, build_connected};
 use bpmg_core::io::record::Recorder;
 use bpmg_core::runtime::{Character, CharacterConfig};
-use bpmg_testing::ScratchDir;
 use bpmg_core::{BuildConfig, Clip, MotionSet, RestSource, Segmentation, Skeleton};
+use bpmg_testing::ScratchDir;
 use glam::{Affine3A, Vec3};
 
 const CHANNELS: &str = "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation";

@@ -39,13 +39,13 @@ fn bpmg_moves_like_its_sources_on_the_cmu_clips() {
         "sources: acc p99 ≤ {acc:.1}, jerk p99 ≤ {jerk:.0}, skate {skate:.3}\n\
          BPMG @{:.3}: {:?} (T {:.1}, response {:.1}, {} of {} failed)\n\
          SMG  @{:.3}: {:?} (T {:.1}, response {:.1}, {} of {} failed)",
-        bpmg.config.threshold,
+        bpmg.config().threshold,
         b.quality,
         b.mean_time,
         b.mean_response,
         b.failed,
         b.requests,
-        smg.config.threshold,
+        smg.config().threshold,
         s.quality,
         s.mean_time,
         s.mean_response,

@@ -6,7 +6,9 @@ mod support;
 
 use std::sync::Arc;
 
+use bpmg_core::graph::ClipInfo;
 use bpmg_core::runtime::{Character, CharacterConfig, Crowd, Event, RequestError};
+use bpmg_core::{Clip, GraphSet, MotionSet};
 use glam::Vec3;
 use proptest::prelude::*;
 
@@ -31,12 +33,33 @@ fn assert_sane(c: &Character) {
 #[test]
 fn rejects_mismatched_data_and_unknown_behaviours() {
     let (g, m) = support::toy(4);
-    let mut other = (*g).clone();
-    other.skeleton_hash ^= 1;
-    assert!(Character::new(Arc::new(other), Arc::clone(&m), CharacterConfig::default(), "walk").is_err());
-    let mut other = (*g).clone();
-    other.clips[1].frames -= 1;
-    assert!(Character::new(Arc::new(other), Arc::clone(&m), CharacterConfig::default(), "walk").is_err());
+    // A consistent graph set for another skeleton.
+    let rehash = |hash: u64, clips: Vec<ClipInfo>| {
+        GraphSet::new(
+            g.config().clone(),
+            g.segmentation().clone(),
+            hash,
+            clips,
+            g.behaviours().to_vec(),
+            g.parts().to_vec(),
+        )
+    };
+    let other = rehash(g.skeleton_hash() ^ 1, g.clips().to_vec()).unwrap();
+    let e = Character::new(Arc::new(other), Arc::clone(&m), CharacterConfig::default(), "walk").unwrap_err();
+    assert!(e.to_string().contains("skeleton differs"), "{e}");
+    // Clip metadata that disagrees with the graphs is refused when the set is assembled…
+    let mut clips = g.clips().to_vec();
+    clips[1].frames -= 1;
+    let e = rehash(g.skeleton_hash(), clips).unwrap_err();
+    assert!(e.to_string().contains("part `lower_body`"), "{e}");
+    // …and a motion set with other clips than the graphs' is refused by the character.
+    let shorter = {
+        let clips: Vec<Clip> = m.clips().iter().map(|c| c.slice(0..c.frames() - 1)).collect();
+        MotionSet::new(m.skeleton().clone(), clips).unwrap()
+    };
+    let e =
+        Character::new(Arc::clone(&g), Arc::new(shorter), CharacterConfig::default(), "walk").unwrap_err();
+    assert!(e.to_string().contains("frames"), "{e}");
     let e = Character::new(Arc::clone(&g), Arc::clone(&m), CharacterConfig::default(), "swim").unwrap_err();
     assert!(e.to_string().contains("walk, run"), "{e}");
     let mut c = Character::new(g, m, CharacterConfig::default(), "walk").unwrap();

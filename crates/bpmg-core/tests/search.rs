@@ -30,14 +30,14 @@ fn fast_matches_reference_on_cmu() {
         let mut planner = Planner::new(gs);
         let mut plan = TransitionPlan::default();
         let (mut served, mut total) = (0, 0);
-        for (clip, info) in gs.clips.iter().enumerate() {
+        for (clip, info) in gs.clips().iter().enumerate() {
             // Every `STRIDE`-th request frame: the reference is exhaustive and slow.
             for f in (0..info.frames).step_by(STRIDE) {
-                if !gs.graphs.iter().all(|g| g.contains(clip, f)) {
+                if !gs.parts().iter().all(|g| g.contains(clip, f)) {
                     continue;
                 }
-                let cursors = vec![(clip, f); gs.graphs.len()];
-                for target in (0..gs.behaviours.len()).filter(|&b| b != info.behaviour_index as usize) {
+                let cursors = vec![(clip, f); gs.parts().len()];
+                for target in (0..gs.behaviours().len()).filter(|&b| b != info.behaviour_index as usize) {
                     total += 1;
                     let fast = planner.plan_into(gs, &cursors, target, &config, &mut plan);
                     let slow = plan_reference(gs, &cursors, target, &config);
@@ -59,7 +59,7 @@ fn fast_matches_reference_on_cmu() {
                 }
             }
         }
-        eprintln!("{} parts: {served} of {total} requests served ({:?})", gs.graphs.len(), t0.elapsed());
+        eprintln!("{} parts: {served} of {total} requests served ({:?})", gs.parts().len(), t0.elapsed());
         assert!(served > 0, "the data set must exercise the search");
     }
 }

@@ -183,12 +183,12 @@ impl Bounds {
         let mut jump = vec![0.0_f32; n];
         let (mut jump_height, mut blend_min, mut blend_max) = (0.0_f32, f32::INFINITY, 0.0_f32);
         let clips = motion.clips();
-        for (p, g) in graphs.graphs.iter().enumerate() {
+        for (p, g) in graphs.parts().iter().enumerate() {
             for t in g.transitions() {
                 let (a, b) = (&clips[t.from_clip as usize], &clips[t.to_clip as usize]);
                 let fa = (t.from_frame as usize + 1).min(a.frames() - 1);
                 let fb = t.to_frame as usize;
-                for &j in &graphs.segmentation.parts()[p].joints {
+                for &j in &graphs.segmentation().parts()[p].joints {
                     let (qa, qb) = (a.rotations(fa)[j], b.rotations(fb)[j]);
                     let d = if j == root {
                         angle(heading(qa).inverse() * qa, heading(qb).inverse() * qb)
@@ -197,7 +197,7 @@ impl Bounds {
                     };
                     jump[j] = jump[j].max(d);
                 }
-                if graphs.segmentation.part_of(root) == p {
+                if graphs.segmentation().part_of(root) == p {
                     jump_height =
                         jump_height.max((a.root_translation(fa).y - b.root_translation(fb).y).abs());
                 }
@@ -207,7 +207,7 @@ impl Bounds {
                 }
             }
         }
-        let fps = graphs.config.fps;
+        let fps = graphs.config().fps;
         let ramp_overshoot = 0.52 * (config.search.max_rate.max(1.0) - config.search.min_rate).max(0.0);
         let max_rate = config.search.max_rate.max(1.0) + ramp_overshoot;
         Self { fps, max_rate, omega, jump, speed, jump_height, blend_min, blend_max: blend_max.max(1.0) }
@@ -349,14 +349,14 @@ fn storm_of_characters_stays_sane_and_flat() {
     let (graphs, motion) = data();
     let config = CharacterConfig::default();
     let bounds = Bounds::new(&graphs, &motion, &config);
-    let behaviours = graphs.behaviours.clone();
+    let behaviours = graphs.behaviours().to_vec();
     let root = motion.skeleton().root();
     let joint_part: Vec<usize> =
-        (0..motion.skeleton().len()).map(|j| graphs.segmentation.part_of(j)).collect();
+        (0..motion.skeleton().len()).map(|j| graphs.segmentation().part_of(j)).collect();
     eprintln!("storm: bounds {bounds:?}");
     // The joints foot locking may turn: every leg's hip and what hangs below it.
     let mut legs = vec![false; joint_part.len()];
-    let feet = bpmg_core::contact::Feet::find(motion.skeleton(), &graphs.segmentation).unwrap();
+    let feet = bpmg_core::contact::Feet::find(motion.skeleton(), &graphs.segmentation()).unwrap();
     for leg in feet.legs() {
         for &j in &leg.subtree {
             legs[j] = true;
@@ -371,11 +371,11 @@ fn storm_of_characters_stays_sane_and_flat() {
     // Spread the crowd over every frame that all parts keep, in every behaviour.
     let first = Character::new(Arc::clone(&graphs), Arc::clone(&motion), config, &behaviours[0]).unwrap();
     let starts: Vec<(usize, u32)> = graphs
-        .clips
+        .clips()
         .iter()
         .enumerate()
         .flat_map(|(c, info)| (0..info.frames).map(move |f| (c, f)))
-        .filter(|&(c, f)| graphs.graphs.iter().all(|g| g.contains(c, f)))
+        .filter(|&(c, f)| graphs.parts().iter().all(|g| g.contains(c, f)))
         .collect();
     assert!(!starts.is_empty());
     let mut seed = Rng(0x5704_4d00);

@@ -137,7 +137,7 @@ fn connecting_threshold(set: &bpmg_core::MotionSet, range: ThresholdRange) -> f3
     let config = bpmg_core::BuildConfig::default();
     let whole = bpmg_core::Segmentation::whole_body(set.skeleton());
     match build_connected(set, &whole, &config, range) {
-        Ok(Some(graphs)) => graphs.config.threshold,
+        Ok(Some(graphs)) => graphs.config().threshold,
         Ok(None) | Err(_) => DEFAULT_THRESHOLD,
     }
 }

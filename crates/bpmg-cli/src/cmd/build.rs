@@ -153,8 +153,13 @@ pub fn run(args: &BuildArgs) -> anyhow::Result<()> {
 pub fn print_graph_file_info(path: &Path) -> anyhow::Result<()> {
     let graphs =
         GraphSet::load_file(path).with_context(|| format!("reading graph file {}", path.display()))?;
-    println!("{}: {} graph(s), skeleton {:#018x}", path.display(), graphs.graphs.len(), graphs.skeleton_hash);
-    let parts: Vec<&str> = graphs.graphs.iter().map(|g| g.part.as_str()).collect();
+    println!(
+        "{}: {} graph(s), skeleton {:#018x}",
+        path.display(),
+        graphs.parts().len(),
+        graphs.skeleton_hash()
+    );
+    let parts: Vec<&str> = graphs.parts().iter().map(|g| g.part.as_str()).collect();
     println!("parts: {}", parts.join(", "));
     print!("{}", graphs.stats_table());
     Ok(())

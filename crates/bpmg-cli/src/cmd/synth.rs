@@ -111,7 +111,7 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
                 })?
         }
     };
-    eprintln!("threshold {:.3} ({} graph(s))", graphs.config.threshold, graphs.graphs.len());
+    eprintln!("threshold {:.3} ({} graph(s))", graphs.config().threshold, graphs.parts().len());
     let skeleton = set.skeleton().clone();
     if !(args.halflife.is_finite() && args.halflife > 0.0) {
         bail!("--halflife {} must be a positive number of seconds", args.halflife);

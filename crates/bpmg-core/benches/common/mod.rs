@@ -26,10 +26,10 @@ pub fn cmu() -> Option<(MotionSet, GraphSet, GraphSet)> {
 /// graph, targets other than the clip's own behaviour.
 pub fn requests(gs: &GraphSet) -> Vec<(usize, u32, usize)> {
     let mut out = Vec::new();
-    for (c, info) in gs.clips.iter().enumerate() {
+    for (c, info) in gs.clips().iter().enumerate() {
         for f in 0..info.frames {
-            if gs.graphs.iter().all(|g| g.contains(c, f)) {
-                for b in (0..gs.behaviours.len()).filter(|&b| b != info.behaviour_index as usize) {
+            if gs.parts().iter().all(|g| g.contains(c, f)) {
+                for b in (0..gs.behaviours().len()).filter(|&b| b != info.behaviour_index as usize) {
                     out.push((c, f, b));
                 }
             }

@@ -281,13 +281,15 @@ fn run(
 
     let clips = clip_infos(set);
     let behaviours = set.behaviours().len();
-    let make = |segmentation: &Segmentation, graphs| GraphSet {
-        config: config.clone(),
-        segmentation: segmentation.clone(),
-        skeleton_hash: set.skeleton().structure_hash(),
-        clips: clips.clone(),
-        behaviours: set.behaviours().to_vec(),
-        graphs,
+    let make = |segmentation: &Segmentation, graphs| {
+        GraphSet::assemble(
+            config.clone(),
+            segmentation.clone(),
+            set.skeleton().structure_hash(),
+            clips.clone(),
+            set.behaviours().to_vec(),
+            graphs,
+        )
     };
     let smg = match (want_smg, &whole_features, &whole_candidates) {
         (true, Some(f), Some(c)) => {

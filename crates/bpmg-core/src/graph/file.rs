@@ -270,7 +270,8 @@ impl GraphSet {
                 "the header's skeleton hash differs from the payload's".into(),
             ));
         }
-        set.check_shape()?;
+        // A crafted file with a valid checksum must not make the accessors panic.
+        set.check_shape().map_err(GraphFileError::Decode)?;
         Ok(set)
     }
 
@@ -299,25 +300,5 @@ impl GraphSet {
         } else {
             Err(GraphFileError::SkeletonMismatch { file: self.skeleton_hash, expected })
         }
-    }
-
-    /// Checks the invariants the accessors of [`super::PartGraph`] rely on, so that a crafted
-    /// file with a valid checksum cannot make them panic.
-    fn check_shape(&self) -> Result<(), GraphFileError> {
-        let bad = |what: String| Err(GraphFileError::Decode(what));
-        if self.graphs.len() != self.segmentation.len() {
-            return bad(format!("{} graphs for {} parts", self.graphs.len(), self.segmentation.len()));
-        }
-        for g in &self.graphs {
-            // The graph's own checks first: `clip_count` subtracts one from the length of the
-            // clip offsets, which a crafted file may leave empty (found by fuzzing).
-            if let Err(what) = g.check_shape(&self.clips) {
-                return bad(format!("part `{}`: {what}", g.part));
-            }
-        }
-        if self.clips.iter().any(|c| c.behaviour_index as usize >= self.behaviours.len()) {
-            return bad("a clip's behaviour index is out of range".into());
-        }
-        Ok(())
     }
 }

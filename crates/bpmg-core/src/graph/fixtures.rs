@@ -59,11 +59,11 @@ pub(crate) fn graph_set(
             PartGraph::new(format!("p{k}"), &frames, in_component, t, PartStats::default())
         })
         .collect();
-    GraphSet {
-        config: BuildConfig::default(),
+    GraphSet::assemble(
+        BuildConfig::default(),
         segmentation,
-        skeleton_hash: skeleton.structure_hash(),
-        clips: clips
+        skeleton.structure_hash(),
+        clips
             .iter()
             .enumerate()
             .map(|(c, &(b, f))| ClipInfo {
@@ -73,7 +73,7 @@ pub(crate) fn graph_set(
                 frames: f,
             })
             .collect(),
-        behaviours: (0..behaviours).map(|b| format!("b{b}")).collect(),
+        (0..behaviours).map(|b| format!("b{b}")).collect(),
         graphs,
-    }
+    )
 }

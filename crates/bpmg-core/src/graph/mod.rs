@@ -305,31 +305,169 @@ impl Default for BuildConfig {
     }
 }
 
-/// The graphs of every part of one segmentation, built from one motion set.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// Identity of a [`GraphSet`]: stamped when a set is built, assembled or loaded, kept by its
+/// clones (a set cannot change after it is made, so a clone is the same set). Planners use it
+/// to know that their tables belong to the set they are given.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct GraphId(u64);
+
+impl GraphId {
+    /// A new identity, different from every other of this process.
+    fn fresh() -> Self {
+        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+        Self(NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed))
+    }
+}
+
+impl Default for GraphId {
+    fn default() -> Self {
+        Self::fresh()
+    }
+}
+
+/// A graph set whose parts do not fit together (see [`GraphSet::new`]).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("inconsistent graph set: {what}")]
+pub struct ShapeError {
+    /// What does not fit.
+    pub what: String,
+}
+
+/// The graphs of every part of one segmentation, built from one motion set: the runtime form.
+///
+/// Opaque, as ozz-animation's runtime animation is: it is made by the builder
+/// ([`build::build`] and friends), by the file loader ([`GraphSet::load`]), or from hand-made
+/// parts through [`GraphSet::new`], which checks that they fit together. It cannot change
+/// afterwards, so the searches and the runtime rely on its shape without re-checking it.
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct GraphSet {
-    /// The parameters it was built with.
-    pub config: BuildConfig,
-    /// The segmentation (one part per graph, in the same order).
-    pub segmentation: Segmentation,
-    /// [`crate::Skeleton::structure_hash`] of the skeleton it was built for.
-    pub skeleton_hash: u64,
-    /// The clips (at [`BuildConfig::fps`]), in motion-set order.
-    pub clips: Vec<ClipInfo>,
-    /// Behaviour labels in display order.
-    pub behaviours: Vec<String>,
-    /// One graph per part.
-    pub graphs: Vec<PartGraph>,
+    config: BuildConfig,
+    segmentation: Segmentation,
+    skeleton_hash: u64,
+    clips: Vec<ClipInfo>,
+    behaviours: Vec<String>,
+    parts: Vec<PartGraph>,
+    #[serde(skip)]
+    id: GraphId,
+}
+
+/// Equal content; the identity is not compared (a loaded set equals the one saved).
+impl PartialEq for GraphSet {
+    fn eq(&self, other: &Self) -> bool {
+        self.config == other.config
+            && self.segmentation == other.segmentation
+            && self.skeleton_hash == other.skeleton_hash
+            && self.clips == other.clips
+            && self.behaviours == other.behaviours
+            && self.parts == other.parts
+    }
 }
 
 impl GraphSet {
+    /// Assembles a graph set from its parts (for hand-made graphs; the builder and the loader
+    /// make the others): `parts` holds one graph per part of `segmentation`, each over exactly
+    /// `clips`, and every clip's behaviour index points into `behaviours`.
+    pub fn new(
+        config: BuildConfig,
+        segmentation: Segmentation,
+        skeleton_hash: u64,
+        clips: Vec<ClipInfo>,
+        behaviours: Vec<String>,
+        parts: Vec<PartGraph>,
+    ) -> Result<Self, ShapeError> {
+        let set = Self::assemble(config, segmentation, skeleton_hash, clips, behaviours, parts);
+        set.check_shape().map_err(|what| ShapeError { what })?;
+        Ok(set)
+    }
+
+    /// A set from parts the builder made (consistent by construction).
+    pub(crate) fn assemble(
+        config: BuildConfig,
+        segmentation: Segmentation,
+        skeleton_hash: u64,
+        clips: Vec<ClipInfo>,
+        behaviours: Vec<String>,
+        parts: Vec<PartGraph>,
+    ) -> Self {
+        Self { config, segmentation, skeleton_hash, clips, behaviours, parts, id: GraphId::fresh() }
+    }
+
+    /// Checks the invariants the accessors of [`PartGraph`] and the searches rely on.
+    pub(crate) fn check_shape(&self) -> Result<(), String> {
+        if self.parts.len() != self.segmentation.len() {
+            return Err(format!("{} graphs for {} parts", self.parts.len(), self.segmentation.len()));
+        }
+        for g in &self.parts {
+            // The graph's own checks first: `clip_count` subtracts one from the length of the
+            // clip offsets, which a crafted file may leave empty (found by fuzzing).
+            if let Err(what) = g.check_shape(&self.clips) {
+                return Err(format!("part `{}`: {what}", g.part));
+            }
+        }
+        if self.clips.iter().any(|c| c.behaviour_index as usize >= self.behaviours.len()) {
+            return Err("a clip's behaviour index is out of range".into());
+        }
+        Ok(())
+    }
+
+    /// The parameters it was built with.
+    #[must_use]
+    pub fn config(&self) -> &BuildConfig {
+        &self.config
+    }
+
+    /// The segmentation (one part per graph, in the same order).
+    #[must_use]
+    pub fn segmentation(&self) -> &Segmentation {
+        &self.segmentation
+    }
+
+    /// [`crate::Skeleton::structure_hash`] of the skeleton it was built for.
+    #[must_use]
+    pub fn skeleton_hash(&self) -> u64 {
+        self.skeleton_hash
+    }
+
+    /// The clips (at [`BuildConfig::fps`]), in motion-set order.
+    #[must_use]
+    pub fn clips(&self) -> &[ClipInfo] {
+        &self.clips
+    }
+
+    /// Behaviour labels in display order.
+    #[must_use]
+    pub fn behaviours(&self) -> &[String] {
+        &self.behaviours
+    }
+
+    /// One graph per part, in segmentation order.
+    #[must_use]
+    pub fn parts(&self) -> &[PartGraph] {
+        &self.parts
+    }
+
+    /// The graph of part `p`.
+    ///
+    /// # Panics
+    /// If `p` is not below [`parts`](Self::parts)`().len()`.
+    #[must_use]
+    pub fn part(&self, p: usize) -> &PartGraph {
+        &self.parts[p]
+    }
+
+    /// This set's identity (kept by clones; a loaded or newly built set gets a new one).
+    #[must_use]
+    pub fn id(&self) -> GraphId {
+        self.id
+    }
+
     /// Behaviours whose frames lie in the component of every part graph (the connectivity of
     /// `DESIGN.md`), as indices into [`behaviours`](Self::behaviours).
     #[must_use]
     pub fn connected_behaviours(&self) -> Vec<usize> {
         (0..self.behaviours.len())
             .filter(|&b| {
-                self.graphs.iter().all(|g| {
+                self.parts.iter().all(|g| {
                     self.clips.iter().enumerate().any(|(c, info)| {
                         info.behaviour_index as usize == b && (0..info.frames).any(|f| g.contains(c, f))
                     })

@@ -74,7 +74,7 @@ impl GraphSet {
             self.config.fps,
             self.clips.len(),
             self.clips.iter().map(|c| c.frames as usize).sum::<usize>(),
-            if self.config.include_whole_body && self.graphs.len() > 1 { "on" } else { "off" },
+            if self.config.include_whole_body && self.parts.len() > 1 { "on" } else { "off" },
         );
         let _ = write!(
             s,
@@ -85,7 +85,7 @@ impl GraphSet {
             let _ = write!(s, " {:>10}", truncate(b, 10));
         }
         s.push('\n');
-        for g in &self.graphs {
+        for g in &self.parts {
             let st = &g.stats;
             let _ = write!(
                 s,
@@ -102,7 +102,7 @@ impl GraphSet {
             }
             s.push('\n');
         }
-        for g in &self.graphs {
+        for g in &self.parts {
             let _ = writeln!(s, "transitions of {} (from \\ to):", g.part);
             let _ = write!(s, "  {:<12}", "");
             for b in &self.behaviours {

@@ -335,7 +335,7 @@ pub fn measure_sequence(
     sequence: &SequenceConfig,
     quality: &QualityConfig,
 ) -> Result<SequenceQuality, QualityError> {
-    let fps = graphs.config.fps;
+    let fps = graphs.config().fps;
     let ticks = (sequence.seconds * fps).floor();
     if !(ticks.is_finite()
         && ticks >= 2.0
@@ -346,7 +346,8 @@ pub fn measure_sequence(
     }
     let connected = graphs.connected_behaviours();
     let start = connected.first().copied().ok_or(QualityError::NothingConnected)?;
-    let mut ch = Character::new(Arc::clone(&graphs), Arc::clone(&motion), config, &graphs.behaviours[start])?;
+    let mut ch =
+        Character::new(Arc::clone(&graphs), Arc::clone(&motion), config, &graphs.behaviours()[start])?;
     let requests = sequence.requests(&connected, start);
     let source = SourceQuality::of(&motion, quality);
     let joints = motion.skeleton().len();
@@ -357,7 +358,7 @@ pub fn measure_sequence(
     for k in 1..=ticks as usize {
         let t = k as f32 / fps;
         while next < requests.len() && requests[next].0 <= t {
-            match ch.request(&graphs.behaviours[requests[next].1]) {
+            match ch.request(&graphs.behaviours()[requests[next].1]) {
                 Ok(plan) => {
                     served += 1;
                     response += f64::from(plan.response);

@@ -351,7 +351,7 @@ pub fn measure_smoothness(
     }
     let start = graphs.connected_behaviours().first().copied().ok_or(SmoothnessError::NothingConnected)?;
     let base =
-        Character::new(Arc::clone(&graphs), Arc::clone(&motion), character, &graphs.behaviours[start])?;
+        Character::new(Arc::clone(&graphs), Arc::clone(&motion), character, &graphs.behaviours()[start])?;
     let quality_config = QualityConfig {
         contact_height: config.contact_height,
         contact_speed: config.contact_speed,
@@ -362,14 +362,14 @@ pub fn measure_smoothness(
     let max_step = &source_quality.max_step;
     let skeleton = motion.skeleton();
     let joints = skeleton.len();
-    let fps = graphs.config.fps;
-    let blend = graphs.config.window as u32;
+    let fps = graphs.config().fps;
+    let blend = graphs.config().window as u32;
     let frames: Vec<(usize, u32)> = graphs
-        .clips
+        .clips()
         .iter()
         .enumerate()
         .flat_map(|(c, info)| (0..info.frames).map(move |f| (c, f)))
-        .filter(|&(c, f)| graphs.graphs.iter().all(|g| g.contains(c, f)))
+        .filter(|&(c, f)| graphs.parts().iter().all(|g| g.contains(c, f)))
         .filter(|&(_, f)| (f as usize).is_multiple_of(config.frame_stride))
         .collect();
     let per_frame: Vec<(usize, Vec<TransitionSample>, Accumulator)> = frames
@@ -377,11 +377,11 @@ pub fn measure_smoothness(
         .map_init(
             || (base.clone(), Vec::<Vec3>::new(), vec![Vec3::ZERO; joints]),
             |(ch, window, scratch), &(clip, frame)| {
-                let from = graphs.clips[clip].behaviour_index as usize;
+                let from = graphs.clips()[clip].behaviour_index as usize;
                 let mut unreachable = 0;
                 let mut out = Vec::new();
                 let mut pooled = Accumulator::default();
-                for target in (0..graphs.behaviours.len()).filter(|&t| t != from) {
+                for target in (0..graphs.behaviours().len()).filter(|&t| t != from) {
                     // Every measurement starts from the same character (placement included), so
                     // the results do not depend on which requests a rayon split ran before:
                     // `warp` keeps the world placement, whose size sets the f32 rounding of
@@ -392,7 +392,7 @@ pub fn measure_smoothness(
                         unreachable += 1;
                         continue;
                     }
-                    let Ok(plan) = ch.request(&graphs.behaviours[target]) else {
+                    let Ok(plan) = ch.request(&graphs.behaviours()[target]) else {
                         unreachable += 1;
                         continue;
                     };

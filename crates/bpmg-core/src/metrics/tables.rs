@@ -65,7 +65,7 @@ pub struct Requests {
 
 /// Whether `(clip, frame)` is in the component of every part graph.
 fn is_request_frame(graphs: &GraphSet, clip: usize, frame: u32) -> bool {
-    graphs.graphs.iter().all(|g| g.contains(clip, frame))
+    graphs.parts().iter().all(|g| g.contains(clip, frame))
 }
 
 fn served_of(plan: &TransitionPlan) -> Served {
@@ -81,7 +81,7 @@ fn served_of(plan: &TransitionPlan) -> Served {
 pub fn evaluate_requests(graphs: &GraphSet, search: &SearchConfig) -> Result<Requests, SearchError> {
     search.validate()?;
     let frames = request_frames(graphs);
-    let behaviours = graphs.behaviours.len() as u32;
+    let behaviours = graphs.behaviours().len() as u32;
     // The tables once; rayon calls `map_init`'s init once per split of the work, which may be
     // far more often than once per thread, so each split gets a clone (sharing the tables).
     let proto = Planner::new(graphs);
@@ -90,11 +90,11 @@ pub fn evaluate_requests(graphs: &GraphSet, search: &SearchConfig) -> Result<Req
         .map_init(
             || (proto.clone(), TransitionPlan::default()),
             |(planner, out), &(clip, frame)| {
-                let from = graphs.clips[clip].behaviour_index;
+                let from = graphs.clips()[clip].behaviour_index;
                 (0..behaviours)
                     .filter(|&t| t != from)
                     .map(|target| {
-                        let cursors = vec![(clip, frame); graphs.graphs.len()];
+                        let cursors = vec![(clip, frame); graphs.parts().len()];
                         let served = planner
                             .plan_into(graphs, &cursors, target as usize, search, out)
                             .ok()
@@ -120,12 +120,12 @@ pub fn evaluate_requests_reference(
     search.validate()?;
     let mut requests = Vec::new();
     for (clip, frame) in request_frames(graphs) {
-        let from = graphs.clips[clip].behaviour_index;
-        for target in 0..graphs.behaviours.len() as u32 {
+        let from = graphs.clips()[clip].behaviour_index;
+        for target in 0..graphs.behaviours().len() as u32 {
             if target == from {
                 continue;
             }
-            let cursors = vec![(clip, frame); graphs.graphs.len()];
+            let cursors = vec![(clip, frame); graphs.parts().len()];
             let served = match plan(graphs, &cursors, target as usize, search) {
                 Ok(p) => Some(served_of(&p)),
                 Err(SearchError::Unreachable { .. }) => None,
@@ -140,7 +140,7 @@ pub fn evaluate_requests_reference(
 /// Request frames in `(clip, frame)` order.
 fn request_frames(graphs: &GraphSet) -> Vec<(usize, u32)> {
     graphs
-        .clips
+        .clips()
         .iter()
         .enumerate()
         .flat_map(|(c, info)| (0..info.frames).map(move |f| (c, f)))
@@ -149,11 +149,11 @@ fn request_frames(graphs: &GraphSet) -> Vec<(usize, u32)> {
 }
 
 fn assemble(graphs: &GraphSet, requests: Vec<Request>) -> Requests {
-    let nb = graphs.behaviours.len();
+    let nb = graphs.behaviours().len();
     let mut behaviour_frames = vec![0usize; nb];
     let mut behaviour_request_frames = vec![0usize; nb];
     let mut outside_frames = 0;
-    for (c, info) in graphs.clips.iter().enumerate() {
+    for (c, info) in graphs.clips().iter().enumerate() {
         let b = info.behaviour_index as usize;
         for f in 0..info.frames {
             let inside = is_request_frame(graphs, c, f);
@@ -165,8 +165,8 @@ fn assemble(graphs: &GraphSet, requests: Vec<Request>) -> Requests {
         }
     }
     Requests {
-        behaviours: graphs.behaviours.clone(),
-        parts: graphs.graphs.iter().map(|g| g.part.clone()).collect(),
+        behaviours: graphs.behaviours().to_vec(),
+        parts: graphs.parts().iter().map(|g| g.part.clone()).collect(),
         connected: graphs.connected_behaviours(),
         behaviour_frames,
         behaviour_request_frames,

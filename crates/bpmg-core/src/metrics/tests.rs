@@ -1,7 +1,7 @@
 #![allow(clippy::unwrap_used)]
 
 use super::*;
-use crate::graph::{PartGraph, PartStats, fixtures};
+use crate::graph::fixtures;
 
 /// [`fixtures::graph_set`] with every transition at distance 0.01.
 fn graph_set(
@@ -100,19 +100,9 @@ fn the_search_configuration_reaches_the_metrics() {
 fn unconnected_target_is_counted_not_averaged() {
     // A third behaviour whose clip has no transitions at all: every request toward it is
     // unreachable and counted as such; the means do not change.
-    let g = graph_set(&[(0, 10), (1, 10), (2, 10)], 3, &[vec![(0, 5, 1, 3), (1, 5, 0, 3)]], &[]);
-    let mut g = g;
     // Behaviour 2's clip is outside the component, as pruning would leave it.
-    let frames = [10, 10, 10];
-    let mut inside = vec![true; 30];
-    inside[20..].fill(false);
-    g.graphs[0] = PartGraph::new(
-        "p0".into(),
-        &frames,
-        inside,
-        g.graphs[0].transitions().to_vec(),
-        PartStats::default(),
-    );
+    let outside: Vec<(u32, u32)> = (0..10).map(|f| (2, f)).collect();
+    let g = graph_set(&[(0, 10), (1, 10), (2, 10)], 3, &[vec![(0, 5, 1, 3), (1, 5, 0, 3)]], &[outside]);
     let s = evaluate_requests(&g, &SearchConfig::default()).unwrap().summary();
     assert_eq!(s.connected, 2);
     assert_eq!(s.outside_frames, 10);

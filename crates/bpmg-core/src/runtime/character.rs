@@ -218,19 +218,20 @@ const _: () = {
 };
 
 /// Checks that `graphs` were built from `motion` (clip names and frames, frame rate, skeleton).
+/// The graph set's own shape (one graph per part, over its clips) holds by construction.
 pub(crate) fn check_match(graphs: &GraphSet, motion: &MotionSet) -> Result<(), CharacterError> {
     let bad = |what: String| Err(CharacterError::Mismatch { what });
-    if graphs.skeleton_hash != motion.skeleton().structure_hash() {
+    if graphs.skeleton_hash() != motion.skeleton().structure_hash() {
         return bad("the skeleton differs (structure hash)".into());
     }
-    if graphs.clips.len() != motion.clips().len() {
+    if graphs.clips().len() != motion.clips().len() {
         return bad(format!(
             "{} clips in the graphs, {} in the motion set",
-            graphs.clips.len(),
+            graphs.clips().len(),
             motion.clips().len()
         ));
     }
-    for (info, clip) in graphs.clips.iter().zip(motion.clips()) {
+    for (info, clip) in graphs.clips().iter().zip(motion.clips()) {
         if info.name != clip.name || info.frames as usize != clip.frames() {
             return bad(format!(
                 "clip `{}` ({} frames) in the graphs, `{}` ({} frames) in the motion set",
@@ -240,24 +241,20 @@ pub(crate) fn check_match(graphs: &GraphSet, motion: &MotionSet) -> Result<(), C
                 clip.frames()
             ));
         }
-        if (clip.fps() - graphs.config.fps).abs() > 1e-3 * graphs.config.fps {
+        if (clip.fps() - graphs.config().fps).abs() > 1e-3 * graphs.config().fps {
             return bad(format!(
                 "clip `{}` is at {} fps, the graphs at {}",
                 clip.name,
                 clip.fps(),
-                graphs.config.fps
+                graphs.config().fps
             ));
         }
     }
-    let seg = &graphs.segmentation;
+    let seg = &graphs.segmentation();
     let joints: usize = seg.parts().iter().map(|p| p.joints.len()).sum();
     let n = motion.skeleton().len();
     if seg.is_empty() || joints != n || seg.parts().iter().flat_map(|p| &p.joints).any(|&j| j >= n) {
         return bad("the segmentation does not cover the skeleton".into());
-    }
-    if graphs.graphs.len() != seg.len() || graphs.graphs.iter().any(|g| g.clip_count() != graphs.clips.len())
-    {
-        return bad("one graph per part over every clip is needed".into());
     }
     Ok(())
 }
@@ -277,11 +274,11 @@ impl Character {
         let behaviour =
             graphs.behaviour_index(start_behaviour).ok_or_else(|| CharacterError::UnknownBehaviour {
                 name: start_behaviour.to_owned(),
-                known: graphs.behaviours.clone(),
+                known: graphs.behaviours().to_vec(),
             })?;
-        let run_end: Vec<Vec<u32>> = graphs.graphs.iter().map(crate::search::run_ends).collect();
+        let run_end: Vec<Vec<u32>> = graphs.parts().iter().map(crate::search::run_ends).collect();
         let n = motion.skeleton().len();
-        let seg = &graphs.segmentation;
+        let seg = &graphs.segmentation();
         let joint_part: Vec<u16> = (0..n).map(|j| seg.part_of(j) as u16).collect();
         let root_part = seg.part_of(motion.skeleton().root());
         let mut part_joints = vec![Vec::new(); seg.len()];
@@ -291,8 +288,8 @@ impl Character {
         let parents =
             motion.skeleton().joints().iter().map(|j| j.parent.map_or(NO_PARENT, |p| p as u32)).collect();
         let remaining = |c: usize, f: u32| -> Option<u32> {
-            let g0 = &graphs.graphs[0];
-            if !graphs.graphs.iter().all(|g| g.contains(c, f)) {
+            let g0 = &graphs.parts()[0];
+            if !graphs.parts().iter().all(|g| g.contains(c, f)) {
                 return None;
             }
             run_end.iter().map(|r| r[g0.node(c, f)] - f).min()
@@ -300,12 +297,12 @@ impl Character {
         // The loop plans, computed once for every whole-body state near a run end.
         let margin = config.loop_margin_frames;
         let mut planner = Planner::new(&graphs);
-        let g0 = &graphs.graphs[0];
+        let g0 = &graphs.parts()[0];
         let mut loops = vec![None; g0.node_count()];
-        for (c, info) in graphs.clips.iter().enumerate() {
+        for (c, info) in graphs.clips().iter().enumerate() {
             for f in 0..info.frames {
                 if remaining(c, f).is_some_and(|r| r < margin) {
-                    let cursors = vec![(c, f); graphs.graphs.len()];
+                    let cursors = vec![(c, f); graphs.parts().len()];
                     let mut plan = TransitionPlan::default();
                     let b = info.behaviour_index as usize;
                     if loop_searches(&config)
@@ -317,15 +314,15 @@ impl Character {
             }
         }
         let start = graphs
-            .clips
+            .clips()
             .iter()
             .enumerate()
             .filter(|(_, i)| i.behaviour_index as usize == behaviour)
             .flat_map(|(c, i)| (0..i.frames).filter_map(move |f| Some((c, f, remaining(c, f)?))))
             .max_by_key(|&(_, _, r)| r)
             .ok_or_else(|| CharacterError::NoStart { behaviour: start_behaviour.to_owned() })?;
-        let parts = graphs.graphs.len();
-        let fps = graphs.config.fps;
+        let parts = graphs.parts().len();
+        let fps = graphs.config().fps;
         let feet = if config.foot_lock {
             match crate::contact::Feet::find(motion.skeleton(), seg) {
                 Ok(feet) => {
@@ -385,10 +382,10 @@ impl Character {
     /// Moves every part to frame `frame` of clip `clip` (ending any plan), e.g. to spread a
     /// crowd over the clips.
     pub fn warp(&mut self, clip: usize, frame: u32) -> Result<(), CharacterError> {
-        if !self.graphs.graphs.iter().all(|g| g.contains(clip, frame)) {
+        if !self.graphs.parts().iter().all(|g| g.contains(clip, frame)) {
             return Err(CharacterError::NoStart { behaviour: format!("clip {clip} frame {frame}") });
         }
-        self.behaviour = self.graphs.clips[clip].behaviour_index as usize;
+        self.behaviour = self.graphs.clips()[clip].behaviour_index as usize;
         for c in &mut self.cursors {
             *c = PartCursor::new(clip as u32, frame as f32);
         }
@@ -406,7 +403,7 @@ impl Character {
         let graphs = Arc::clone(&self.graphs);
         let target = graphs.behaviour_index(behaviour).ok_or_else(|| RequestError::UnknownBehaviour {
             name: behaviour.to_owned(),
-            known: graphs.behaviours.clone(),
+            known: graphs.behaviours().to_vec(),
         })?;
         self.plan_from_cursors(target, self.config.search, false)
             .map_err(|source| RequestError::Unreachable { behaviour: behaviour.to_owned(), source })?;
@@ -495,7 +492,7 @@ impl Character {
         if self.plan_active || self.loop_blocked {
             return;
         }
-        let g0 = &self.graphs.graphs[0];
+        let g0 = &self.graphs.parts()[0];
         let remaining = self
             .cursors
             .iter()
@@ -601,7 +598,7 @@ impl Character {
                 Stage::Idle | Stage::InTarget => {
                     // Past the run's end there is no successor: take the best transition from the
                     // run's last frame (in an SCC one exists). Loops normally start long before.
-                    let g = &self.graphs.graphs[p];
+                    let g = &self.graphs.parts()[p];
                     let (clip, f) = cur.node();
                     let end =
                         if f < g.clip_frames(clip) { self.shared.run_end[p][g.node(clip, f)] } else { f };
@@ -659,9 +656,10 @@ impl Character {
     /// The transition from `(clip, frame)` a part takes when it runs out of frames: into its
     /// own behaviour if possible, then the smallest distance.
     fn emergency_transition(&self, p: usize, clip: usize, frame: u32) -> Option<Transition> {
-        let b = self.graphs.clips[clip].behaviour_index;
-        let key = |t: &&Transition| (self.graphs.clips[t.to_clip as usize].behaviour_index != b, t.distance);
-        self.graphs.graphs[p]
+        let b = self.graphs.clips()[clip].behaviour_index;
+        let key =
+            |t: &&Transition| (self.graphs.clips()[t.to_clip as usize].behaviour_index != b, t.distance);
+        self.graphs.parts()[p]
             .transitions_from(clip, frame)
             .iter()
             .min_by(|x, y| key(x).partial_cmp(&key(y)).unwrap_or(std::cmp::Ordering::Equal))
@@ -901,7 +899,7 @@ impl Character {
     /// The behaviour the character is in (the previous one until a transition arrives).
     #[must_use]
     pub fn behaviour(&self) -> &str {
-        &self.graphs.behaviours[self.behaviour]
+        &self.graphs.behaviours()[self.behaviour]
     }
 
     /// Index of [`behaviour`](Self::behaviour).

@@ -215,9 +215,9 @@ impl Planner {
         if self.tables.matches(graphs) && self.tables.dwell == dwell {
             return;
         }
-        let parts = graphs.graphs.len();
+        let parts = graphs.parts().len();
         self.tables = Tables::new(graphs, dwell);
-        let max_nodes = graphs.graphs.iter().map(PartGraph::node_count).max().unwrap_or(0);
+        let max_nodes = graphs.parts().iter().map(PartGraph::node_count).max().unwrap_or(0);
         self.stamp = vec![0; max_nodes];
         self.generation = 0;
         self.depth = vec![0; max_nodes];
@@ -230,7 +230,7 @@ impl Planner {
         // find at most 350 options per part, 99 % at most 3,037, the largest 4,108.
         self.retained = (2 * max_nodes).clamp(RETAINED_MIN, RETAINED_MAX);
         self.raw = Vec::with_capacity(self.retained);
-        self.bucket = graphs.graphs.iter().map(|g| Vec::with_capacity(g.node_count() + 2)).collect();
+        self.bucket = graphs.parts().iter().map(|g| Vec::with_capacity(g.node_count() + 2)).collect();
         self.lmin = (0..parts).map(|_| Vec::with_capacity(super::MAX_HORIZON as usize + 1)).collect();
         self.queue = Vec::with_capacity(max_nodes);
         self.levels = Levels::with_room(dwell, LEVEL_ROOM);
@@ -258,8 +258,8 @@ impl Planner {
         out.sync_frame = cost.sync_frame;
         out.time = cost.time;
         out.response = cost.response;
-        out.parts.resize_with(graphs.graphs.len(), PartPlan::default);
-        for p in 0..graphs.graphs.len() {
+        out.parts.resize_with(graphs.parts().len(), PartPlan::default);
+        for p in 0..graphs.parts().len() {
             let choice = self.best_choice[p];
             let (clip, frame) = cursors[p];
             let pp = &mut out.parts[p];
@@ -283,7 +283,7 @@ impl Planner {
                     pp.length = o.l;
                     pp.end_frame = o.j;
                     pp.distance = o.dist;
-                    self.reconstruct(&graphs.graphs[p], p, cursors[p], o, target_behaviour, &mut pp.path);
+                    self.reconstruct(&graphs.parts()[p], p, cursors[p], o, target_behaviour, &mut pp.path);
                 }
             }
             pp.scaled_length = cost.time - pp.wait - (cost.sync_frame - pp.end_frame);
@@ -313,7 +313,7 @@ impl Planner {
     ) -> Result<PlanCost, SearchError> {
         let mut cursors = std::mem::take(&mut self.cursors);
         cursors.clear();
-        cursors.resize(graphs.graphs.len(), (clip, frame));
+        cursors.resize(graphs.parts().len(), (clip, frame));
         let r = self.search(graphs, &cursors, target_behaviour, config);
         self.cursors = cursors;
         r
@@ -362,7 +362,7 @@ impl Planner {
         // A lower bound of T from the reach tables: each part's earliest possible arrival. A part
         // with no way into the behaviour within the horizon makes the request unreachable at once.
         let mut lb = 0u32;
-        for p in 0..graphs.graphs.len() {
+        for p in 0..graphs.parts().len() {
             match self.departure_bounds(graphs, p, cursors[p], target, config) {
                 Some(e) => lb = lb.max(e),
                 None => return Err(unreachable(graphs, target, config)),
@@ -400,11 +400,11 @@ impl Planner {
         config: &SearchConfig,
     ) -> Option<u32> {
         let tab = &self.tables.parts[p];
-        let g = &graphs.graphs[p];
+        let g = &graphs.parts()[p];
         let reach = &tab.reach[target];
         let lmin = &mut self.lmin[p];
         lmin.clear();
-        let stays = config.allow_stay && graphs.clips[clip].behaviour_index as usize == target;
+        let stays = config.allow_stay && graphs.clips()[clip].behaviour_index as usize == target;
         let mut best = if stays { Some(0) } else { None };
         let mut n = g.node(clip, frame);
         let mut w = 0u32;
@@ -445,7 +445,7 @@ impl Planner {
         target: usize,
         config: &SearchConfig,
     ) -> Option<PlanCost> {
-        let is_target = |clip: u32| graphs.clips[clip as usize].behaviour_index as usize == target;
+        let is_target = |clip: u32| graphs.clips()[clip as usize].behaviour_index as usize == target;
         // The time window on departures: every part waits at least its first feasible departure
         // (0 if it may stay) and at most its last, so all waits lie in [max first − Wt, min last + Wt].
         let (mut w_lo, mut w_hi) = (0u32, u32::MAX);
@@ -466,7 +466,7 @@ impl Planner {
             w_lo = w_lo.max(first.saturating_sub(config.time_window));
             w_hi = w_hi.min(last.saturating_add(config.time_window));
         }
-        for (p, g) in graphs.graphs.iter().enumerate() {
+        for (p, g) in graphs.parts().iter().enumerate() {
             let (clip, frame) = cursors[p];
             self.stay[p] = (config.allow_stay && is_target(clip as u32)).then_some((clip as u32, frame));
             let mut raw = std::mem::take(&mut self.raw);
@@ -496,7 +496,7 @@ impl Planner {
             self.raw = raw;
         }
         let mut best: Option<PlanCost> = None;
-        for (c, info) in graphs.clips.iter().enumerate() {
+        for (c, info) in graphs.clips().iter().enumerate() {
             if info.behaviour_index as usize == target {
                 self.sweep_clip(graphs, c as u32, config, &mut best);
             }
@@ -730,8 +730,8 @@ impl Planner {
 
     /// Finds the best plan into clip `c`, updating `best`.
     fn sweep_clip(&mut self, graphs: &GraphSet, c: u32, config: &SearchConfig, best: &mut Option<PlanCost>) {
-        let parts = graphs.graphs.len();
-        let frames = graphs.clips[c as usize].frames;
+        let parts = graphs.parts().len();
+        let frames = graphs.clips()[c as usize].frames;
         let (h, wt) = (config.horizon, config.time_window);
         if parts > 64 {
             return;
@@ -741,7 +741,7 @@ impl Planner {
         // the end of the staying run).
         let (mut s_lo, mut s_hi) = (0u32, frames.saturating_sub(1));
         for p in 0..parts {
-            let g = &graphs.graphs[p];
+            let g = &graphs.parts()[p];
             let b = &self.bucket[p];
             let (lo, hi) =
                 (b[g.node(c as usize, 0)] as usize, b[g.node(c as usize, frames - 1) + 1] as usize);
@@ -765,7 +765,7 @@ impl Planner {
             let mut lb_all = 0u32;
             let mut feasible = true;
             for p in 0..parts {
-                let g = &graphs.graphs[p];
+                let g = &graphs.parts()[p];
                 let run_end = &self.tables.parts[p].run_end;
                 let o = &self.opts[p][self.cands(g, p, c, s, wt)];
                 let mut lb = u32::MAX;
@@ -794,7 +794,7 @@ impl Planner {
             // increasing order (a bit set of waits).
             let mut waits = [0u64; BITS];
             for p in 0..parts {
-                let g = &graphs.graphs[p];
+                let g = &graphs.parts()[p];
                 for x in &self.opts[p][self.cands(g, p, c, s, wt)] {
                     waits[x.w as usize / 64] |= 1 << (x.w % 64);
                 }
@@ -828,17 +828,17 @@ impl Planner {
         best: &mut Option<PlanCost>,
     ) {
         let (h, wt) = (config.horizon, config.time_window);
-        let parts = graphs.graphs.len();
+        let parts = graphs.parts().len();
         let stay_ok = |p: usize, this: &Self| -> Option<u32> {
             let (sc, f) = this.stay[p]?;
             (sc == c
                 && f <= s
                 && w0 == 0
-                && this.tables.parts[p].run_end[graphs.graphs[p].node(c as usize, f)] >= s)
+                && this.tables.parts[p].run_end[graphs.parts()[p].node(c as usize, f)] >= s)
                 .then_some(f)
         };
         for p in 0..parts {
-            let g = &graphs.graphs[p];
+            let g = &graphs.parts()[p];
             let run_end = &self.tables.parts[p].run_end;
             let mut bits = [0u64; BITS];
             for x in &self.opts[p][self.cands(g, p, c, s, wt)] {
@@ -870,7 +870,7 @@ impl Planner {
         self.choice.clear();
         let (mut resp, mut total_w, mut dist) = (u32::MAX, 0u32, 0.0f32);
         for p in 0..parts {
-            let g = &graphs.graphs[p];
+            let g = &graphs.parts()[p];
             let run_end = &self.tables.parts[p].run_end;
             let mut pick: Option<(u32, f32, Choice)> = None;
             if let Some(f) = stay_ok(p, self) {

@@ -282,15 +282,15 @@ impl TransitionPlan {
     /// each part's component, the lengths and rates add up to `T` for every part, the windows
     /// hold, and the response is the earliest wait. Returns the first violation as a sentence.
     pub fn check(&self, graphs: &GraphSet, config: &SearchConfig) -> Result<(), String> {
-        if self.parts.len() != graphs.graphs.len() {
-            return Err(format!("{} part plans for {} parts", self.parts.len(), graphs.graphs.len()));
+        if self.parts.len() != graphs.parts().len() {
+            return Err(format!("{} part plans for {} parts", self.parts.len(), graphs.parts().len()));
         }
         let (c, s) = (self.target_clip as usize, self.sync_frame);
-        if graphs.clips.get(c).map(|i| i.behaviour_index) != Some(self.target_behaviour) {
+        if graphs.clips().get(c).map(|i| i.behaviour_index) != Some(self.target_behaviour) {
             return Err("target clip is not of the target behaviour".into());
         }
         for pp in &self.parts {
-            let g = &graphs.graphs[pp.part as usize];
+            let g = &graphs.parts()[pp.part as usize];
             let name = &g.part;
             if pp.wait + pp.scaled_length + (s - pp.end_frame.min(s)) != self.time || pp.end_frame > s {
                 return Err(format!("part {name} does not reach frame {s} at T = {}", self.time));
@@ -438,16 +438,16 @@ pub(crate) fn check_inputs(
     config: &SearchConfig,
 ) -> Result<(), SearchError> {
     config.validate()?;
-    if cursors.len() != graphs.graphs.len() {
-        return Err(SearchError::PartCount { expected: graphs.graphs.len(), got: cursors.len() });
+    if cursors.len() != graphs.parts().len() {
+        return Err(SearchError::PartCount { expected: graphs.parts().len(), got: cursors.len() });
     }
-    if target_behaviour >= graphs.behaviours.len() {
+    if target_behaviour >= graphs.behaviours().len() {
         return Err(SearchError::UnknownBehaviour {
             index: target_behaviour,
-            count: graphs.behaviours.len(),
+            count: graphs.behaviours().len(),
         });
     }
-    for (g, &(clip, frame)) in graphs.graphs.iter().zip(cursors) {
+    for (g, &(clip, frame)) in graphs.parts().iter().zip(cursors) {
         if !g.contains(clip, frame) {
             return Err(SearchError::NotInGraph { part: g.part.clone(), clip, frame });
         }
@@ -458,7 +458,7 @@ pub(crate) fn check_inputs(
 /// The unreachable error for `target_behaviour`.
 pub(crate) fn unreachable(graphs: &GraphSet, target_behaviour: usize, config: &SearchConfig) -> SearchError {
     SearchError::Unreachable {
-        behaviour: graphs.behaviours[target_behaviour].clone(),
+        behaviour: graphs.behaviours()[target_behaviour].clone(),
         horizon: config.horizon,
     }
 }

@@ -28,10 +28,10 @@ pub fn plan_reference(
     config: &SearchConfig,
 ) -> Result<PlanCost, SearchError> {
     check_inputs(graphs, cursors, target_behaviour, config)?;
-    let is_target = |c: usize| graphs.clips[c].behaviour_index as usize == target_behaviour;
+    let is_target = |c: usize| graphs.clips()[c].behaviour_index as usize == target_behaviour;
     // Per part: target clip → options.
     let per_part: Vec<BTreeMap<usize, Vec<RefOpt>>> = graphs
-        .graphs
+        .parts()
         .iter()
         .zip(cursors)
         .map(|(g, &cur)| {
@@ -52,7 +52,7 @@ pub fn plan_reference(
         })
         .collect();
     let mut best: Option<PlanCost> = None;
-    for c in (0..graphs.clips.len()).filter(|&c| is_target(c)) {
+    for c in (0..graphs.clips().len()).filter(|&c| is_target(c)) {
         let lists: Vec<&[RefOpt]> = match per_part.iter().map(|m| m.get(&c).map(Vec::as_slice)).collect() {
             Some(l) => l,
             None => continue,
@@ -179,7 +179,7 @@ fn combine(
 }
 
 fn leaf(graphs: &GraphSet, c: usize, config: &SearchConfig, chosen: &[RefOpt], best: &mut Option<PlanCost>) {
-    let frames = graphs.clips[c].frames;
+    let frames = graphs.clips()[c].frames;
     let s_min = chosen.iter().map(|x| x.stay_from.unwrap_or(x.j)).max().unwrap_or(0);
     for s in s_min..frames {
         let mut lo = 0u32;
@@ -187,7 +187,7 @@ fn leaf(graphs: &GraphSet, c: usize, config: &SearchConfig, chosen: &[RefOpt], b
         let mut ok = true;
         let (mut jmin, mut jmax) = (s, s);
         for (p, x) in chosen.iter().enumerate() {
-            let g = &graphs.graphs[p];
+            let g = &graphs.parts()[p];
             let (tlo, thi) = match x.stay_from {
                 Some(f) => {
                     ok &= run_ok(g, c, f, s);

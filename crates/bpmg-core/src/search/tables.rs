@@ -7,7 +7,7 @@
 
 use std::sync::Arc;
 
-use crate::graph::{GraphSet, PartGraph};
+use crate::graph::{GraphId, GraphSet, PartGraph};
 
 use super::MAX_HORIZON;
 
@@ -92,8 +92,8 @@ pub(crate) const NO_LANDING: u32 = u32::MAX;
 /// The tables of every part, with the identity of the graph set they were made for.
 #[derive(Debug)]
 pub(crate) struct Tables {
-    key: Vec<(usize, usize, usize)>,
-    behaviours: usize,
+    /// The graph set the tables were made for.
+    graph: Option<GraphId>,
     /// The dwell the landings and profiles were made for.
     pub(crate) dwell: u32,
     pub(crate) parts: Vec<PartTables>,
@@ -171,7 +171,7 @@ impl Levels {
 impl Tables {
     /// Empty tables that match no graph set with parts.
     pub(crate) fn empty() -> Arc<Self> {
-        Arc::new(Self { key: Vec::new(), behaviours: usize::MAX, dwell: 0, parts: Vec::new() })
+        Arc::new(Self { graph: None, dwell: 0, parts: Vec::new() })
     }
 
     /// Builds the tables of `graphs`.
@@ -187,33 +187,22 @@ impl Tables {
         entries_max: usize,
         visits_max: usize,
     ) -> Arc<Self> {
-        let behaviour_of: Vec<u32> = graphs.clips.iter().map(|c| c.behaviour_index).collect();
+        let behaviour_of: Vec<u32> = graphs.clips().iter().map(|c| c.behaviour_index).collect();
         let budget = (entries_max, visits_max);
         let dwell = dwell.max(1);
         let parts = graphs
-            .graphs
+            .parts()
             .iter()
-            .map(|g| part_tables(g, &behaviour_of, graphs.behaviours.len(), dwell, budget))
+            .map(|g| part_tables(g, &behaviour_of, graphs.behaviours().len(), dwell, budget))
             .collect();
-        Arc::new(Self { key: key(graphs), behaviours: graphs.behaviours.len(), dwell, parts })
+        Arc::new(Self { graph: Some(graphs.id()), dwell, parts })
     }
 
-    /// Whether the tables were made for `graphs`. Graph sets are immutable once built; a planner
-    /// notices another set by its part count, node and edge counts and the address of its edges
-    /// (a clone of a set at another address only costs a rebuild).
+    /// Whether the tables were made for `graphs` (by its identity: a graph set cannot change
+    /// once made, and a clone keeps the identity of its original).
     pub(crate) fn matches(&self, graphs: &GraphSet) -> bool {
-        self.behaviours == graphs.behaviours.len()
-            && self.key.len() == graphs.graphs.len()
-            && self.key.iter().zip(&graphs.graphs).all(|(&k, g)| k == part_key(g))
+        self.graph == Some(graphs.id())
     }
-}
-
-fn part_key(g: &PartGraph) -> (usize, usize, usize) {
-    (g.node_count(), g.transitions().len(), g.transitions().as_ptr() as usize)
-}
-
-fn key(graphs: &GraphSet) -> Vec<(usize, usize, usize)> {
-    graphs.graphs.iter().map(part_key).collect()
 }
 
 fn part_tables(

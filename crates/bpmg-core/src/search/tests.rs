@@ -182,10 +182,10 @@ proptest! {
         seed in any::<u64>(),
     ) {
         let c = SearchConfig { time_window: window, horizon, min_rate: 0.5, max_rate, allow_stay: stay, min_dwell };
-        let parts = gs.graphs.len();
-        for (clip, info) in gs.clips.iter().enumerate() {
+        let parts = gs.parts().len();
+        for (clip, info) in gs.clips().iter().enumerate() {
             for f in 0..info.frames {
-                for target in 0..gs.behaviours.len() {
+                for target in 0..gs.behaviours().len() {
                     let cursors = vec![(clip, f); parts];
                     prop_assert!(agree(&gs, &cursors, target, &c).is_ok(), "{}", agree(&gs, &cursors, target, &c).unwrap_err());
                 }
@@ -195,10 +195,10 @@ proptest! {
         for _ in 0..20 {
             let cursors: Vec<(usize, u32)> = (0..parts).map(|_| {
                 x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                let clip = (x >> 33) as usize % gs.clips.len();
-                (clip, (x >> 13) as u32 % gs.clips[clip].frames)
+                let clip = (x >> 33) as usize % gs.clips().len();
+                (clip, (x >> 13) as u32 % gs.clips()[clip].frames)
             }).collect();
-            let target = (x >> 50) as usize % gs.behaviours.len();
+            let target = (x >> 50) as usize % gs.behaviours().len();
             prop_assert!(agree(&gs, &cursors, target, &c).is_ok(), "{}", agree(&gs, &cursors, target, &c).unwrap_err());
         }
     }
@@ -258,14 +258,14 @@ proptest! {
         min_dwell in prop_oneof![Just(1u32), Just(4), Just(10)],
     ) {
         let c = SearchConfig { time_window: window, horizon, min_rate: 0.5, max_rate, allow_stay: stay, min_dwell };
-        let parts = gs.graphs.len();
+        let parts = gs.parts().len();
         let mut no_profiles = Planner::without_profiles(&gs);
         let mut reused = Planner::new(&gs);
-        for (clip, info) in gs.clips.iter().enumerate() {
+        for (clip, info) in gs.clips().iter().enumerate() {
             for f in 0..info.frames {
-                for target in 0..gs.behaviours.len() {
+                for target in 0..gs.behaviours().len() {
                     let cursors = vec![(clip, f); parts];
-                    if !gs.graphs.iter().all(|g| g.contains(clip, f)) {
+                    if !gs.parts().iter().all(|g| g.contains(clip, f)) {
                         continue;
                     }
                     let r = agree_with(&mut no_profiles, &gs, &cursors, target, &c);

@@ -115,14 +115,15 @@ pub fn graphs(motion: &MotionSet, parts: usize) -> GraphSet {
             frames: FRAMES,
         })
         .collect();
-    GraphSet {
-        config: BuildConfig { fps: 60.0, window: 8, ..BuildConfig::default() },
-        segmentation: seg,
-        skeleton_hash: skel.structure_hash(),
+    GraphSet::new(
+        BuildConfig { fps: 60.0, window: 8, ..BuildConfig::default() },
+        seg,
+        skel.structure_hash(),
         clips,
-        behaviours: vec!["walk".into(), "run".into()],
+        vec!["walk".into(), "run".into()],
         graphs,
-    }
+    )
+    .unwrap()
 }
 
 pub fn toy(parts: usize) -> (Arc<GraphSet>, Arc<MotionSet>) {

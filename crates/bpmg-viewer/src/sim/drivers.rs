@@ -40,7 +40,7 @@ fn fraction(p: BuildProgress) -> (f32, &'static str) {
 fn character(graphs: GraphSet, motion: &Arc<MotionSet>, what: &str) -> Result<Character, String> {
     let graphs = Arc::new(graphs);
     let mut last = String::from("no behaviours");
-    for b in graphs.behaviours.clone() {
+    for b in graphs.behaviours().to_vec() {
         match Character::new(graphs.clone(), motion.clone(), CharacterConfig::default(), &b) {
             Ok(c) => return Ok(c),
             Err(e) => last = e.to_string(),

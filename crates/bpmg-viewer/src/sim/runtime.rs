@@ -31,7 +31,7 @@ impl RuntimeDriver {
     fn clip_name(&self, clip: u32) -> String {
         self.character
             .graphs()
-            .clips
+            .clips()
             .get(clip as usize)
             .map_or_else(|| format!("clip {clip}"), |c| c.name.clone())
     }
@@ -109,7 +109,7 @@ impl Driver for RuntimeDriver {
             transition_frames: None,
             refused: Some(why),
         };
-        let Some(name) = self.character.graphs().behaviours.get(behaviour).cloned() else {
+        let Some(name) = self.character.graphs().behaviours().get(behaviour).cloned() else {
             return refused(format!("no behaviour #{behaviour}"));
         };
         match self.character.request(&name) {
@@ -156,7 +156,7 @@ impl Driver for RuntimeDriver {
             .iter()
             .enumerate()
             .map(|(p, c)| {
-                let info = graphs.clips.get(c.clip as usize);
+                let info = graphs.clips().get(c.clip as usize);
                 let activity = match c.stage {
                     Stage::Idle if self.character.part_blending(p) => {
                         PartActivity::Transition { frames_left: 0, blending: true }
@@ -177,7 +177,7 @@ impl Driver for RuntimeDriver {
                 };
                 PartView {
                     name: graphs
-                        .segmentation
+                        .segmentation()
                         .parts()
                         .get(p)
                         .map_or_else(|| format!("part {p}"), |x| x.name.clone()),
