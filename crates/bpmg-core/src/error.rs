@@ -6,6 +6,7 @@ use thiserror::Error;
 
 /// A skeleton that violates the invariants of [`crate::Skeleton`].
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum SkeletonError {
     /// No joints at all.
     #[error("the skeleton has no joints")]
@@ -56,6 +57,7 @@ pub enum SkeletonError {
 
 /// A clip whose buffers do not fit together.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum ClipError {
     /// The frame rate is zero, negative or not finite.
     #[error("clip `{clip}`: frame rate {fps} is not a positive finite number")]
@@ -93,6 +95,7 @@ pub enum ClipError {
 
 /// Everything that can go wrong while reading motion data from disk.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum LoadError {
     /// The file or folder could not be read.
     #[error("{}: {source}", path.display())]

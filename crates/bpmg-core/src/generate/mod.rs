@@ -68,6 +68,7 @@ impl Default for GenerateConfig {
 
 /// A configuration the generator cannot honour.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum GenerateError {
     /// `cycles` is 0 or above [`MAX_CYCLES`].
     #[error("cycles must be between 1 and {MAX_CYCLES}, got {cycles}")]

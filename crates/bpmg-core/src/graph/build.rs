@@ -16,6 +16,7 @@ use crate::parts::{Anchor, Segmentation};
 
 /// A configuration or input the builder cannot work with.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum BuildError {
     /// The threshold is zero, negative or not finite.
     #[error("threshold {0} is not a positive finite number (it is a fraction of rest height, e.g. 0.1)")]

@@ -31,6 +31,7 @@ pub const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 
 /// Why a graph file could not be written or read.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum GraphFileError {
     /// The file could not be read or written.
     #[error("{}: {source}", path.display())]

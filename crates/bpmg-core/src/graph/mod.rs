@@ -328,6 +328,7 @@ impl Default for GraphId {
 /// A graph set whose parts do not fit together (see [`GraphSet::new`]).
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("inconsistent graph set: {what}")]
+#[non_exhaustive]
 pub struct ShapeError {
     /// What does not fit.
     pub what: String,

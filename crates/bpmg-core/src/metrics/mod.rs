@@ -82,6 +82,7 @@ impl Method {
 
 /// An evaluation that could not run.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum EvalError {
     /// A graph could not be built at a threshold.
     #[error("building the graphs at threshold {threshold}: {source}")]

@@ -321,6 +321,7 @@ pub struct Smoothness {
 
 /// Why smoothness could not be measured.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum SmoothnessError {
     /// The character could not be made from the graphs and motion.
     #[error(transparent)]

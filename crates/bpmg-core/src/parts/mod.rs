@@ -61,6 +61,7 @@ pub struct Segmentation {
 
 /// A segmentation that does not cover the skeleton.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum SegmentationError {
     /// The name heuristic could not place these joints.
     #[error("could not assign these joints to a body part: {}", joints.join(", "))]

@@ -102,6 +102,7 @@ impl Default for CharacterConfig {
 
 /// A character that cannot be made from the given data.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum CharacterError {
     /// The graphs were not built from this motion set.
     #[error("the graph set does not belong to the motion set: {what}")]
@@ -123,10 +124,22 @@ pub enum CharacterError {
         /// The behaviour.
         behaviour: String,
     },
+    /// The search parameters of the configuration are invalid.
+    #[error("invalid character configuration: {0}")]
+    BadConfig(#[source] SearchError),
+    /// [`Character::warp`] to a frame that is not in every part's graph.
+    #[error("frame {frame} of clip {clip} is not in every part's graph")]
+    NotInGraph {
+        /// The clip index.
+        clip: usize,
+        /// The frame.
+        frame: u32,
+    },
 }
 
 /// A request the character could not serve; it keeps playing what it played.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum RequestError {
     /// No behaviour has this name.
     #[error("unknown behaviour `{name}`; known behaviours: {}", known.join(", "))]
@@ -181,6 +194,42 @@ struct Shared {
 
 const NO_PARENT: u32 = u32::MAX;
 
+/// Whether the character follows a plan, and which.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum PlanState {
+    /// Playing its behaviour's runs; a loop is planned as the body nears a run's end.
+    Free,
+    /// Playing its behaviour, but no loop leaves from where the parts are; it stays so until a
+    /// part takes an emergency transition or a request starts a plan.
+    LoopBlocked,
+    /// Following the character's plan buffer, `elapsed` frames of time after it started.
+    Following {
+        /// Requested, or a loop into the behaviour the character is in.
+        kind: PlanKind,
+        /// Frames of time since the plan started.
+        elapsed: f32,
+    },
+}
+
+/// Why a plan was made.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum PlanKind {
+    /// A behaviour request: its parts' starts and arrival are reported as events.
+    Request,
+    /// A loop, silent.
+    Loop,
+}
+
+/// The longest tick: a larger `dt` is taken as this many seconds, with a warning (at 60 fps it
+/// is 36,000 frames, 2,400 sub-steps of half the default loop margin).
+pub const MAX_TICK_S: f32 = 600.0;
+
+/// Stage boundaries one part may cross in one sub-step before the rest of the step is dropped
+/// with a warning. A sub-step is at most half the loop margin long and a path a few
+/// transitions, so valid data crosses far fewer; only a graph whose runs are empty (every
+/// emergency transition landing at a run's end) could reach it.
+const MAX_BOUNDARIES: u32 = 256;
+
 /// A character driven by a graph set. Caller-owned; `Send + Sync`; cloning shares the graphs,
 /// the motion and the precomputed loop plans.
 #[derive(Clone, Debug)]
@@ -190,11 +239,10 @@ pub struct Character {
     shared: Arc<Shared>,
     config: CharacterConfig,
     planner: Option<Box<Planner>>,
+    /// The plan buffer (reused, so following plans does not allocate); `state` says whether it
+    /// is being followed.
     plan: TransitionPlan,
-    plan_active: bool,
-    plan_is_loop: bool,
-    plan_elapsed: f32,
-    loop_blocked: bool,
+    state: PlanState,
     behaviour: usize,
     cursors: Vec<PartCursor>,
     ground: Ground,
@@ -270,7 +318,7 @@ impl Character {
         start_behaviour: &str,
     ) -> Result<Self, CharacterError> {
         check_match(&graphs, &motion)?;
-        config.search.validate().map_err(|e| CharacterError::Mismatch { what: e.to_string() })?;
+        config.search.validate().map_err(CharacterError::BadConfig)?;
         let behaviour =
             graphs.behaviour_index(start_behaviour).ok_or_else(|| CharacterError::UnknownBehaviour {
                 name: start_behaviour.to_owned(),
@@ -357,10 +405,7 @@ impl Character {
                     .collect(),
                 ..TransitionPlan::default()
             },
-            plan_active: false,
-            plan_is_loop: false,
-            plan_elapsed: 0.0,
-            loop_blocked: false,
+            state: PlanState::Free,
             behaviour,
             cursors: vec![PartCursor::new(start.0 as u32, start.1 as f32); parts],
             ground: Ground::IDENTITY,
@@ -383,14 +428,13 @@ impl Character {
     /// crowd over the clips.
     pub fn warp(&mut self, clip: usize, frame: u32) -> Result<(), CharacterError> {
         if !self.graphs.parts().iter().all(|g| g.contains(clip, frame)) {
-            return Err(CharacterError::NoStart { behaviour: format!("clip {clip} frame {frame}") });
+            return Err(CharacterError::NotInGraph { clip, frame });
         }
         self.behaviour = self.graphs.clips()[clip].behaviour_index as usize;
         for c in &mut self.cursors {
             *c = PartCursor::new(clip as u32, frame as f32);
         }
-        self.plan_active = false;
-        self.loop_blocked = false;
+        self.state = PlanState::Free;
         self.inertia.clear();
         self.locks.clear();
         self.pose();
@@ -405,7 +449,7 @@ impl Character {
             name: behaviour.to_owned(),
             known: graphs.behaviours().to_vec(),
         })?;
-        self.plan_from_cursors(target, self.config.search, false)
+        self.plan_from_cursors(target, self.config.search, PlanKind::Request)
             .map_err(|source| RequestError::Unreachable { behaviour: behaviour.to_owned(), source })?;
         let p = &self.plan;
         Ok(PlanSummary {
@@ -421,7 +465,7 @@ impl Character {
         &mut self,
         target: usize,
         config: SearchConfig,
-        is_loop: bool,
+        kind: PlanKind,
     ) -> Result<(), SearchError> {
         let graphs = Arc::clone(&self.graphs);
         self.search_cursors.clear();
@@ -432,15 +476,13 @@ impl Character {
         let r = planner.plan_into(&graphs, &self.search_cursors, target, &config, &mut plan);
         self.plan = plan;
         r?;
-        self.start_plan(is_loop);
+        self.start_plan(kind);
         Ok(())
     }
 
     /// Puts every cursor on its part of `self.plan`.
-    fn start_plan(&mut self, is_loop: bool) {
-        self.plan_active = true;
-        self.plan_is_loop = is_loop;
-        self.plan_elapsed = 0.0;
+    fn start_plan(&mut self, kind: PlanKind) {
+        self.state = PlanState::Following { kind, elapsed: 0.0 };
         let ramp = self.config.rate_ramp_frames;
         for (c, pp) in self.cursors.iter_mut().zip(&self.plan.parts) {
             if pp.stays {
@@ -454,34 +496,38 @@ impl Character {
     }
 
     /// Advances the character by `dt_s` seconds and returns this tick's events. Any `dt_s ≥ 0`
-    /// works (large steps are sub-stepped); a negative or non-finite `dt_s` is treated as 0 with
-    /// a warning. Does not allocate after the first ticks.
+    /// works (large steps are sub-stepped); a negative or non-finite `dt_s` is treated as 0, and
+    /// one above [`MAX_TICK_S`] as that, with a warning. Does not allocate after the first
+    /// ticks.
     pub fn tick(&mut self, dt_s: f32) -> &[Event] {
         self.events.clear();
-        let dt = if dt_s.is_finite() && dt_s >= 0.0 {
-            dt_s
-        } else {
+        let dt = if !(dt_s.is_finite() && dt_s >= 0.0) {
             tracing::warn!(dt_s, "Character::tick: dt must be a finite number ≥ 0; treated as 0");
             0.0
+        } else if dt_s > MAX_TICK_S {
+            tracing::warn!(dt_s, "Character::tick: dt above {MAX_TICK_S} s; treated as {MAX_TICK_S} s");
+            MAX_TICK_S
+        } else {
+            dt_s
         };
         self.locks.advance(dt * self.fps);
         let mut frames = f64::from(dt) * f64::from(self.fps);
         // Sub-steps of at most half the loop margin, so loops are planned in time at any dt.
         let max_step = (f64::from(self.config.loop_margin_frames) * 0.5).max(1.0);
-        let mut steps = 0;
         loop {
             self.maybe_loop();
             self.check_arrival();
-            if frames <= 0.0 || steps >= 100_000 {
+            if frames <= 0.0 {
                 break;
             }
             let step = frames.min(max_step);
             for p in 0..self.cursors.len() {
                 self.advance_part(p, step as f32);
             }
-            self.plan_elapsed += step as f32;
+            if let PlanState::Following { elapsed, .. } = &mut self.state {
+                *elapsed += step as f32;
+            }
             frames -= step;
-            steps += 1;
         }
         self.pose();
         &self.events
@@ -489,7 +535,7 @@ impl Character {
 
     /// Starts a loop plan when the body nears the end of a run and no plan is active.
     fn maybe_loop(&mut self) {
-        if self.plan_active || self.loop_blocked {
+        if self.state != PlanState::Free {
             return;
         }
         let g0 = &self.graphs.parts()[0];
@@ -514,37 +560,38 @@ impl Character {
                 cc == pp.start_clip as usize && cf <= pp.origin_frame
             })
         {
-            copy_plan(&mut self.plan, plan);
-            self.start_plan(true);
+            normalise_path_room(&mut self.plan);
+            self.plan.clone_from(plan);
+            self.start_plan(PlanKind::Loop);
             return;
         }
         // Parts out of step (after an emergency jump): plan on demand.
         let config = self.config;
-        if !loop_searches(&config).any(|c| self.plan_from_cursors(self.behaviour, c, true).is_ok()) {
-            self.loop_blocked = true;
+        if !loop_searches(&config).any(|c| self.plan_from_cursors(self.behaviour, c, PlanKind::Loop).is_ok())
+        {
+            self.state = PlanState::LoopBlocked;
         }
     }
 
     fn check_arrival(&mut self) {
-        if !self.plan_active {
+        let PlanState::Following { kind, elapsed } = self.state else {
             return;
-        }
+        };
         let (c, s) = (self.plan.target_clip, self.plan.sync_frame as f32);
         let arrived =
             self.cursors.iter().all(|k| k.stage == Stage::InTarget && k.clip == c && k.frame >= s - 1e-3);
         // A plan that overran its time by far (float drift, a part forced off its path) ends
         // anyway, so the character never gets stuck in a plan.
-        let overdue = self.plan_elapsed > self.plan.time as f32 + 2.0 * self.config.search.horizon as f32;
+        let overdue = elapsed > self.plan.time as f32 + 2.0 * self.config.search.horizon as f32;
         if arrived || overdue {
-            self.plan_active = false;
-            self.loop_blocked = false;
+            self.state = PlanState::Free;
             self.behaviour = self.plan.target_behaviour as usize;
             let ramp = self.config.rate_ramp_frames;
             for k in &mut self.cursors {
                 k.stage = Stage::Idle;
                 k.set_rate(1.0, ramp);
             }
-            if !self.plan_is_loop {
+            if kind == PlanKind::Request {
                 self.events.push(Event::Arrived { behaviour: self.behaviour as u16 });
             }
         }
@@ -553,9 +600,16 @@ impl Character {
     /// Moves part `p` on by `tau` frames of time, through its plan's boundaries.
     fn advance_part(&mut self, p: usize, mut tau: f32) {
         let ramp = self.config.rate_ramp_frames;
-        let mut guard = 0;
-        while tau > 1e-6 && guard < 256 {
-            guard += 1;
+        let mut boundaries = 0;
+        while tau > 1e-6 {
+            if boundaries == MAX_BOUNDARIES {
+                tracing::warn!(
+                    part = p,
+                    "{MAX_BOUNDARIES} stage boundaries in one sub-step; the rest of it is dropped"
+                );
+                break;
+            }
+            boundaries += 1;
             let cur = self.cursors[p];
             match cur.stage {
                 Stage::Waiting => {
@@ -566,7 +620,7 @@ impl Character {
                         let c = &mut self.cursors[p];
                         c.stage = Stage::OnPath { step: 0 };
                         c.set_rate(rate, ramp);
-                        if !self.plan_is_loop {
+                        if self.announces() {
                             self.events.push(Event::PartStarted { part: p as u16 });
                         }
                         continue;
@@ -606,7 +660,9 @@ impl Character {
                         match self.emergency_transition(p, clip, end) {
                             Some(t) => {
                                 self.jump(p, &t);
-                                self.loop_blocked = false;
+                                if self.state == PlanState::LoopBlocked {
+                                    self.state = PlanState::Free;
+                                }
                             }
                             None => {
                                 tracing::warn!(
@@ -648,9 +704,15 @@ impl Character {
         let c = &mut self.cursors[p];
         c.stage = Stage::InTarget;
         c.set_rate(1.0, ramp);
-        if !self.plan_is_loop {
+        if self.announces() {
             self.events.push(Event::PartFinished { part: p as u16 });
         }
+    }
+
+    /// Whether the plan being followed reports its progress as events (a requested one does,
+    /// a loop does not).
+    fn announces(&self) -> bool {
+        matches!(self.state, PlanState::Following { kind: PlanKind::Request, .. })
     }
 
     /// The transition from `(clip, frame)` a part takes when it runs out of frames: into its
@@ -893,7 +955,7 @@ impl Character {
     /// The plan being followed, if a requested transition is under way (loops are not shown).
     #[must_use]
     pub fn plan(&self) -> Option<&TransitionPlan> {
-        (self.plan_active && !self.plan_is_loop).then_some(&self.plan)
+        self.announces().then_some(&self.plan)
     }
 
     /// The behaviour the character is in (the previous one until a transition arrives).
@@ -977,30 +1039,5 @@ fn normalise_path_room(plan: &mut TransitionPlan) {
         } else {
             pp.path.reserve_exact(PATH_ROOM - pp.path.len());
         }
-    }
-}
-
-/// Copies `src` into `dst` reusing `dst`'s buffers (no allocation once they are big enough).
-fn copy_plan(dst: &mut TransitionPlan, src: &TransitionPlan) {
-    normalise_path_room(dst);
-    dst.target_behaviour = src.target_behaviour;
-    dst.target_clip = src.target_clip;
-    dst.sync_frame = src.sync_frame;
-    dst.time = src.time;
-    dst.response = src.response;
-    dst.parts.resize_with(src.parts.len(), PartPlan::default);
-    for (d, s) in dst.parts.iter_mut().zip(&src.parts) {
-        d.path.clear();
-        d.path.extend_from_slice(&s.path);
-        d.part = s.part;
-        d.start_clip = s.start_clip;
-        d.start_frame = s.start_frame;
-        d.wait = s.wait;
-        d.origin_frame = s.origin_frame;
-        d.length = s.length;
-        d.scaled_length = s.scaled_length;
-        d.end_frame = s.end_frame;
-        d.distance = s.distance;
-        d.stays = s.stays;
     }
 }

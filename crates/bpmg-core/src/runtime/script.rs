@@ -2,6 +2,7 @@
 
 /// A malformed script. Positions are zero-based byte offsets into the script.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ScriptError {
     /// The script has no entries.
     #[error("the script is empty; write requests like `walk@0,run@1.5`")]

@@ -156,6 +156,7 @@ impl SearchConfig {
 
 /// Why no plan was made.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum SearchError {
     /// The configuration is out of range.
     #[error("invalid search configuration: {reason}")]
@@ -199,10 +200,10 @@ pub enum SearchError {
     },
 }
 
-/// One part's share of a [`TransitionPlan`].
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+/// One part's share of a [`TransitionPlan`]. `clone_from` reuses the path's buffer.
+#[derive(Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PartPlan {
-    /// Part index (into [`GraphSet::graphs`]).
+    /// Part index (into [`GraphSet::parts`]).
     pub part: u32,
     /// Clip the part was playing at the request.
     pub start_clip: u32,
@@ -227,6 +228,18 @@ pub struct PartPlan {
     pub stays: bool,
 }
 
+impl Clone for PartPlan {
+    fn clone(&self) -> Self {
+        Self { path: self.path.clone(), ..*self }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        let mut path = std::mem::take(&mut self.path);
+        path.clone_from(&source.path);
+        *self = Self { path, ..*source };
+    }
+}
+
 impl PartPlan {
     /// Playback rate of the path, `l_p / l'_p` (1 for an empty path).
     #[must_use]
@@ -242,7 +255,9 @@ impl PartPlan {
 }
 
 /// The result of a search: every part's path into the target clip and the shared timing.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+/// `clone_from` reuses the buffers of the parts and their paths (no allocation once they are
+/// large enough), as a runtime copying precomputed plans needs.
+#[derive(Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct TransitionPlan {
     /// Target behaviour index.
     pub target_behaviour: u32,
@@ -256,6 +271,18 @@ pub struct TransitionPlan {
     pub response: u32,
     /// One entry per part, in part order.
     pub parts: Vec<PartPlan>,
+}
+
+impl Clone for TransitionPlan {
+    fn clone(&self) -> Self {
+        Self { parts: self.parts.clone(), ..*self }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        let mut parts = std::mem::take(&mut self.parts);
+        parts.clone_from(&source.parts);
+        *self = Self { parts, ..*source };
+    }
 }
 
 impl TransitionPlan {

@@ -345,3 +345,35 @@ fn dwell_spaces_the_jumps_of_a_path() {
     assert!(plan(&gs, &[(0, 0)], 1, &c).is_err());
     assert!(plan_reference(&gs, &[(0, 0)], 1, &c).is_err());
 }
+
+#[test]
+fn plan_clone_from_reuses_the_buffers() {
+    let t = Transition {
+        from_clip: 0,
+        from_frame: 3,
+        to_clip: 1,
+        to_frame: 4,
+        distance: 0.5,
+        blend_frames: 10,
+        source: crate::graph::CandidateSource::Part,
+    };
+    let part =
+        |k: u32| PartPlan { part: k, path: vec![t; k as usize + 1], length: 7 + k, ..PartPlan::default() };
+    let src = TransitionPlan {
+        target_clip: 1,
+        time: 12,
+        parts: (0..3).map(part).collect(),
+        ..TransitionPlan::default()
+    };
+    let mut dst = TransitionPlan {
+        parts: (0..3).map(|_| PartPlan { path: Vec::with_capacity(32), ..PartPlan::default() }).collect(),
+        ..TransitionPlan::default()
+    };
+    let buffers: Vec<*const Transition> = dst.parts.iter().map(|p| p.path.as_ptr()).collect();
+    let parts = dst.parts.as_ptr();
+    dst.clone_from(&src);
+    assert_eq!(dst, src);
+    assert_eq!(dst.parts.as_ptr(), parts);
+    assert_eq!(dst.parts.iter().map(|p| p.path.as_ptr()).collect::<Vec<_>>(), buffers);
+    assert_eq!(src.clone(), src);
+}

@@ -47,6 +47,7 @@ pub use write::{to_string, write, write_file};
 
 /// What is wrong in a BVH file. [`LoadError::Bvh`] adds the file, line and column.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum BvhErrorKind {
     /// A word or brace that does not belong where it stands.
     #[error("expected {expected}, found `{found}`")]
