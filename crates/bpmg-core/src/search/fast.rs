@@ -64,22 +64,31 @@ fn first_common(bits: &[Bits]) -> Option<u32> {
     None
 }
 
-/// Reusable scratch for the fast search. Create one per thread (or per character) and plan many
-/// requests with it.
+/// The fast search: the immutable tables of one graph set (adjacency, run ends, reach bounds,
+/// arrival profiles; shared by clones through an `Arc`) and the scratch of one search. Create
+/// one per thread (or per character) and plan many requests with it.
 ///
 /// Its memory is fixed when it is made for a graph set: buffers of one entry per node, and
 /// option lists of [`retained_options`](Self::retained_options) entries per part. A search that
 /// finds more options than that grows a list for its own duration and gives the excess back
 /// when it returns, so a planner's heap does not creep up with the rare large request, and the
-/// common request does not allocate. Clones keep the capacities of the original.
-#[derive(Debug)]
+/// common request does not allocate. A clone shares the tables and gets fresh scratch of the
+/// same size (scratch holds nothing between searches).
+#[derive(Debug, Default)]
 pub struct Planner {
+    /// Immutable tables of the graph set, shared by clones.
+    tables: Arc<Tables>,
+    /// Everything one search writes.
+    scratch: Scratch,
+}
+
+/// The buffers of one search, sized for one graph set's tables.
+#[derive(Debug, Default)]
+struct Scratch {
     /// Per part: the options toward the current target behaviour, sorted by (clip, j, w).
     opts: Vec<Vec<Opt>>,
     /// Per part: the frame it may stay at, when its clip is of the target behaviour.
     stay: Vec<Option<(u32, u32)>>,
-    /// Immutable tables of the graph set (adjacency, run ends, reach bounds), shared by clones.
-    tables: Arc<Tables>,
     /// The time-scaling functions of the current playback rates, tabulated.
     scale: Scale,
     /// Per part, per departure wait `w` on its current run: the fewest edges of any path from
@@ -123,72 +132,13 @@ const RETAINED_MIN: usize = 1024;
 /// …and at most this many (20 bytes each), however large the graphs.
 const RETAINED_MAX: usize = 16 * 1024;
 
-/// A copy of `v` with the same capacity (`Vec::clone` keeps only the length).
-fn with_capacity_of<T: Clone>(v: &Vec<T>) -> Vec<T> {
-    let mut out = Vec::with_capacity(v.capacity());
-    out.extend_from_slice(v);
-    out
-}
-
 impl Clone for Planner {
     fn clone(&self) -> Self {
-        Self {
-            opts: self.opts.iter().map(with_capacity_of).collect(),
-            stay: self.stay.clone(),
-            tables: Arc::clone(&self.tables),
-            scale: self.scale.clone(),
-            lmin: self.lmin.iter().map(with_capacity_of).collect(),
-            stamp: self.stamp.clone(),
-            generation: self.generation,
-            depth: self.depth.clone(),
-            dsum: self.dsum.clone(),
-            via: self.via.clone(),
-            queue: with_capacity_of(&self.queue),
-            levels: Levels::with_room(self.tables.dwell, LEVEL_ROOM),
-            bucket: self.bucket.iter().map(with_capacity_of).collect(),
-            raw: with_capacity_of(&self.raw),
-            entry_stamp: self.entry_stamp.clone(),
-            entry_at: self.entry_at.clone(),
-            entry_gen: self.entry_gen,
-            bits: self.bits.clone(),
-            cursors: with_capacity_of(&self.cursors),
-            choice: with_capacity_of(&self.choice),
-            best_choice: with_capacity_of(&self.best_choice),
-            retained: self.retained,
-        }
+        Self { tables: Arc::clone(&self.tables), scratch: Scratch::for_tables(&self.tables) }
     }
 }
 
 const NO_EDGE: u32 = u32::MAX;
-
-impl Default for Planner {
-    fn default() -> Self {
-        Self {
-            opts: Vec::new(),
-            stay: Vec::new(),
-            tables: Tables::empty(),
-            scale: Scale::default(),
-            lmin: Vec::new(),
-            stamp: Vec::new(),
-            generation: 0,
-            depth: Vec::new(),
-            dsum: Vec::new(),
-            via: Vec::new(),
-            queue: Vec::new(),
-            levels: Levels::default(),
-            bucket: Vec::new(),
-            raw: Vec::new(),
-            entry_stamp: Vec::new(),
-            entry_at: Vec::new(),
-            entry_gen: 0,
-            bits: Vec::new(),
-            cursors: Vec::new(),
-            choice: Vec::new(),
-            best_choice: Vec::new(),
-            retained: 0,
-        }
-    }
-}
 
 impl Planner {
     /// Scratch and tables for `graphs`. Building the tables costs about one search per part and
@@ -215,31 +165,8 @@ impl Planner {
         if self.tables.matches(graphs) && self.tables.dwell == dwell {
             return;
         }
-        let parts = graphs.parts().len();
         self.tables = Tables::new(graphs, dwell);
-        let max_nodes = graphs.parts().iter().map(PartGraph::node_count).max().unwrap_or(0);
-        self.stamp = vec![0; max_nodes];
-        self.generation = 0;
-        self.depth = vec![0; max_nodes];
-        self.dsum = vec![0.0; max_nodes];
-        self.via = vec![NO_EDGE; max_nodes];
-        self.entry_stamp = vec![0; max_nodes];
-        self.entry_at = vec![0; max_nodes];
-        self.entry_gen = 0;
-        // Measured on the generated locomotion set (1,578 nodes per part): half of all requests
-        // find at most 350 options per part, 99 % at most 3,037, the largest 4,108.
-        self.retained = (2 * max_nodes).clamp(RETAINED_MIN, RETAINED_MAX);
-        self.raw = Vec::with_capacity(self.retained);
-        self.bucket = graphs.parts().iter().map(|g| Vec::with_capacity(g.node_count() + 2)).collect();
-        self.lmin = (0..parts).map(|_| Vec::with_capacity(super::MAX_HORIZON as usize + 1)).collect();
-        self.queue = Vec::with_capacity(max_nodes);
-        self.levels = Levels::with_room(dwell, LEVEL_ROOM);
-        self.opts = (0..parts).map(|_| Vec::with_capacity(self.retained)).collect();
-        self.stay = vec![None; parts];
-        self.bits = vec![[0; BITS]; parts];
-        self.cursors = Vec::with_capacity(parts);
-        self.choice = Vec::with_capacity(parts);
-        self.best_choice = Vec::with_capacity(parts);
+        self.scratch = Scratch::for_tables(&self.tables);
     }
 
     /// Plans from the parts' cursors into `out` (its buffers are reused, so a warmed-up planner
@@ -253,6 +180,7 @@ impl Planner {
         out: &mut TransitionPlan,
     ) -> Result<PlanCost, SearchError> {
         let cost = self.search(graphs, cursors, target_behaviour, config)?;
+        let Self { tables, scratch } = self;
         out.target_behaviour = target_behaviour as u32;
         out.target_clip = cost.target_clip;
         out.sync_frame = cost.sync_frame;
@@ -260,7 +188,7 @@ impl Planner {
         out.response = cost.response;
         out.parts.resize_with(graphs.parts().len(), PartPlan::default);
         for p in 0..graphs.parts().len() {
-            let choice = self.best_choice[p];
+            let choice = scratch.best_choice[p];
             let (clip, frame) = cursors[p];
             let pp = &mut out.parts[p];
             pp.part = p as u32;
@@ -283,7 +211,15 @@ impl Planner {
                     pp.length = o.l;
                     pp.end_frame = o.j;
                     pp.distance = o.dist;
-                    self.reconstruct(&graphs.parts()[p], p, cursors[p], o, target_behaviour, &mut pp.path);
+                    scratch.reconstruct(
+                        tables,
+                        &graphs.parts()[p],
+                        p,
+                        cursors[p],
+                        o,
+                        target_behaviour,
+                        &mut pp.path,
+                    );
                 }
             }
             pp.scaled_length = cost.time - pp.wait - (cost.sync_frame - pp.end_frame);
@@ -291,18 +227,8 @@ impl Planner {
         Ok(cost)
     }
 
-    /// The cost of the best plan without building it.
-    pub fn evaluate(
-        &mut self,
-        graphs: &GraphSet,
-        cursors: &[(usize, u32)],
-        target_behaviour: usize,
-        config: &SearchConfig,
-    ) -> Result<PlanCost, SearchError> {
-        self.search(graphs, cursors, target_behaviour, config)
-    }
-
-    /// The cost of a whole-body request (every part at `(clip, frame)`).
+    /// The cost of a whole-body request (every part at `(clip, frame)`), without building the
+    /// plan: the cheap entry point for evaluations (TBF, response, LM).
     pub fn evaluate_whole_body(
         &mut self,
         graphs: &GraphSet,
@@ -311,11 +237,11 @@ impl Planner {
         target_behaviour: usize,
         config: &SearchConfig,
     ) -> Result<PlanCost, SearchError> {
-        let mut cursors = std::mem::take(&mut self.cursors);
+        let mut cursors = std::mem::take(&mut self.scratch.cursors);
         cursors.clear();
         cursors.resize(graphs.parts().len(), (clip, frame));
         let r = self.search(graphs, &cursors, target_behaviour, config);
-        self.cursors = cursors;
+        self.scratch.cursors = cursors;
         r
     }
 
@@ -323,7 +249,7 @@ impl Planner {
     /// largest part graph, within 1,024..=16,384.
     #[must_use]
     pub fn retained_options(&self) -> usize {
-        self.retained
+        self.scratch.retained
     }
 
     fn search(
@@ -333,7 +259,55 @@ impl Planner {
         target: usize,
         config: &SearchConfig,
     ) -> Result<PlanCost, SearchError> {
-        let r = self.search_untrimmed(graphs, cursors, target, config);
+        check_inputs(graphs, cursors, target, config)?;
+        self.prepare(graphs, config.dwell());
+        self.scratch.search(&self.tables, graphs, cursors, target, config)
+    }
+}
+
+impl Scratch {
+    /// Buffers for searches over the graph set of `tables`.
+    fn for_tables(tables: &Tables) -> Self {
+        let parts = tables.parts.len();
+        let nodes = |t: &PartTables| t.succ.len();
+        let max_nodes = tables.parts.iter().map(nodes).max().unwrap_or(0);
+        // Measured on the generated locomotion set (1,578 nodes per part): half of all requests
+        // find at most 350 options per part, 99 % at most 3,037, the largest 4,108.
+        let retained = (2 * max_nodes).clamp(RETAINED_MIN, RETAINED_MAX);
+        Self {
+            opts: (0..parts).map(|_| Vec::with_capacity(retained)).collect(),
+            stay: vec![None; parts],
+            scale: Scale::default(),
+            lmin: (0..parts).map(|_| Vec::with_capacity(super::MAX_HORIZON as usize + 1)).collect(),
+            stamp: vec![0; max_nodes],
+            generation: 0,
+            depth: vec![0; max_nodes],
+            dsum: vec![0.0; max_nodes],
+            via: vec![NO_EDGE; max_nodes],
+            queue: Vec::with_capacity(max_nodes),
+            levels: Levels::with_room(tables.dwell, LEVEL_ROOM),
+            bucket: tables.parts.iter().map(|t| Vec::with_capacity(nodes(t) + 2)).collect(),
+            raw: Vec::with_capacity(retained),
+            entry_stamp: vec![0; max_nodes],
+            entry_at: vec![0; max_nodes],
+            entry_gen: 0,
+            bits: vec![[0; BITS]; parts],
+            cursors: Vec::with_capacity(parts),
+            choice: Vec::with_capacity(parts),
+            best_choice: Vec::with_capacity(parts),
+            retained,
+        }
+    }
+
+    fn search(
+        &mut self,
+        tables: &Tables,
+        graphs: &GraphSet,
+        cursors: &[(usize, u32)],
+        target: usize,
+        config: &SearchConfig,
+    ) -> Result<PlanCost, SearchError> {
+        let r = self.search_untrimmed(tables, graphs, cursors, target, config);
         // Give back what a large search grew beyond the retained room (the lists' contents are
         // not needed once the search has returned).
         let keep = self.retained;
@@ -351,19 +325,18 @@ impl Planner {
 
     fn search_untrimmed(
         &mut self,
+        tables: &Tables,
         graphs: &GraphSet,
         cursors: &[(usize, u32)],
         target: usize,
         config: &SearchConfig,
     ) -> Result<PlanCost, SearchError> {
-        check_inputs(graphs, cursors, target, config)?;
-        self.prepare(graphs, config.dwell());
         self.scale.prepare(config);
         // A lower bound of T from the reach tables: each part's earliest possible arrival. A part
         // with no way into the behaviour within the horizon makes the request unreachable at once.
         let mut lb = 0u32;
         for p in 0..graphs.parts().len() {
-            match self.departure_bounds(graphs, p, cursors[p], target, config) {
+            match self.departure_bounds(tables, graphs, p, cursors[p], target, config) {
                 Some(e) => lb = lb.max(e),
                 None => return Err(unreachable(graphs, target, config)),
             }
@@ -377,7 +350,7 @@ impl Planner {
         let mut h = lb.max(config.horizon.min(16));
         loop {
             let bounded = SearchConfig { horizon: h, ..*config };
-            if let Some(best) = self.search_bounded(graphs, cursors, target, &bounded) {
+            if let Some(best) = self.search_bounded(tables, graphs, cursors, target, &bounded) {
                 return Ok(best);
             }
             if h >= config.horizon {
@@ -393,13 +366,14 @@ impl Planner {
     /// behaviour within the horizon.
     fn departure_bounds(
         &mut self,
+        tables: &Tables,
         graphs: &GraphSet,
         p: usize,
         (clip, frame): (usize, u32),
         target: usize,
         config: &SearchConfig,
     ) -> Option<u32> {
-        let tab = &self.tables.parts[p];
+        let tab = &tables.parts[p];
         let g = &graphs.parts()[p];
         let reach = &tab.reach[target];
         let lmin = &mut self.lmin[p];
@@ -440,6 +414,7 @@ impl Planner {
 
     fn search_bounded(
         &mut self,
+        tables: &Tables,
         graphs: &GraphSet,
         cursors: &[(usize, u32)],
         target: usize,
@@ -471,7 +446,7 @@ impl Planner {
             self.stay[p] = (config.allow_stay && is_target(clip as u32)).then_some((clip as u32, frame));
             let mut raw = std::mem::take(&mut self.raw);
             raw.clear();
-            self.collect_options(g, p, cursors[p], target, (w_lo, w_hi), config, &mut raw);
+            self.collect_options(&tables.parts[p], g, p, cursors[p], target, (w_lo, w_hi), config, &mut raw);
             // Counting sort by end node (stable: waits stay increasing within a node), so the
             // options of any end-frame range of a clip are one slice.
             let nodes = g.node_count();
@@ -498,7 +473,7 @@ impl Planner {
         let mut best: Option<PlanCost> = None;
         for (c, info) in graphs.clips().iter().enumerate() {
             if info.behaviour_index as usize == target {
-                self.sweep_clip(graphs, c as u32, config, &mut best);
+                self.sweep_clip(tables, graphs, c as u32, config, &mut best);
             }
         }
         best
@@ -510,6 +485,7 @@ impl Planner {
     #[allow(clippy::too_many_arguments)]
     fn collect_options(
         &mut self,
+        tab: &PartTables,
         g: &PartGraph,
         p: usize,
         (clip, frame): (usize, u32),
@@ -518,8 +494,6 @@ impl Planner {
         config: &SearchConfig,
         opts: &mut Vec<Opt>,
     ) {
-        let tables = Arc::clone(&self.tables);
-        let tab = &tables.parts[p];
         let trans = g.transitions();
         let n0 = g.node(clip, frame);
         let last = (self.lmin[p].len() as u32).min(w_hi.saturating_add(1));
@@ -665,6 +639,7 @@ impl Planner {
     #[allow(clippy::too_many_arguments)]
     fn reconstruct(
         &mut self,
+        tables: &Tables,
         g: &PartGraph,
         p: usize,
         (clip, frame): (usize, u32),
@@ -672,7 +647,6 @@ impl Planner {
         target: usize,
         path: &mut Vec<Transition>,
     ) {
-        let tables = Arc::clone(&self.tables);
         let tab = &tables.parts[p];
         let trans = g.transitions();
         let start = g.node(clip, frame + o.w);
@@ -729,7 +703,14 @@ impl Planner {
     }
 
     /// Finds the best plan into clip `c`, updating `best`.
-    fn sweep_clip(&mut self, graphs: &GraphSet, c: u32, config: &SearchConfig, best: &mut Option<PlanCost>) {
+    fn sweep_clip(
+        &mut self,
+        tables: &Tables,
+        graphs: &GraphSet,
+        c: u32,
+        config: &SearchConfig,
+        best: &mut Option<PlanCost>,
+    ) {
         let parts = graphs.parts().len();
         let frames = graphs.clips()[c as usize].frames;
         let (h, wt) = (config.horizon, config.time_window);
@@ -750,7 +731,7 @@ impl Planner {
             if let Some((sc, f)) = self.stay[p]
                 && sc == c
             {
-                let end = self.tables.parts[p].run_end[g.node(c as usize, f)];
+                let end = tables.parts[p].run_end[g.node(c as usize, f)];
                 range = Some(range.map_or((f, end), |(a, z)| (a.min(f), z.max(end))));
             }
             let Some((a, z)) = range else {
@@ -766,7 +747,7 @@ impl Planner {
             let mut feasible = true;
             for p in 0..parts {
                 let g = &graphs.parts()[p];
-                let run_end = &self.tables.parts[p].run_end;
+                let run_end = &tables.parts[p].run_end;
                 let o = &self.opts[p][self.cands(g, p, c, s, wt)];
                 let mut lb = u32::MAX;
                 for x in o {
@@ -811,7 +792,7 @@ impl Planner {
                     if best.is_some_and(|b| w0 >= b.time) {
                         break 'boxes;
                     }
-                    self.try_box(graphs, c, s, w0, config, best);
+                    self.try_box(tables, graphs, c, s, w0, config, best);
                 }
             }
         }
@@ -820,6 +801,7 @@ impl Planner {
     /// Tries the box "waits in `[w0, w0 + Wt]`, end frames in `[s − Wt, s]`, sync at `s`".
     fn try_box(
         &mut self,
+        tables: &Tables,
         graphs: &GraphSet,
         c: u32,
         s: u32,
@@ -834,12 +816,12 @@ impl Planner {
             (sc == c
                 && f <= s
                 && w0 == 0
-                && this.tables.parts[p].run_end[graphs.parts()[p].node(c as usize, f)] >= s)
+                && tables.parts[p].run_end[graphs.parts()[p].node(c as usize, f)] >= s)
                 .then_some(f)
         };
         for p in 0..parts {
             let g = &graphs.parts()[p];
-            let run_end = &self.tables.parts[p].run_end;
+            let run_end = &tables.parts[p].run_end;
             let mut bits = [0u64; BITS];
             for x in &self.opts[p][self.cands(g, p, c, s, wt)] {
                 if x.w >= w0 && x.w <= w0 + wt && run_end[g.node(c as usize, x.j)] >= s {
@@ -871,7 +853,7 @@ impl Planner {
         let (mut resp, mut total_w, mut dist) = (u32::MAX, 0u32, 0.0f32);
         for p in 0..parts {
             let g = &graphs.parts()[p];
-            let run_end = &self.tables.parts[p].run_end;
+            let run_end = &tables.parts[p].run_end;
             let mut pick: Option<(u32, f32, Choice)> = None;
             if let Some(f) = stay_ok(p, self) {
                 let l = s - f;

@@ -444,19 +444,6 @@ pub fn plan(
     Ok(out)
 }
 
-/// The cost of a whole-body request: every part at `(clip, frame)`, toward `target_behaviour`.
-/// The cheap entry point for evaluations (TBF, response, LM): no paths are reconstructed.
-pub fn evaluate_whole_body(
-    planner: &mut Planner,
-    graphs: &GraphSet,
-    clip: usize,
-    frame: u32,
-    target_behaviour: usize,
-    config: &SearchConfig,
-) -> Result<PlanCost, SearchError> {
-    planner.evaluate_whole_body(graphs, clip, frame, target_behaviour, config)
-}
-
 /// Validates the inputs shared by both implementations.
 pub(crate) fn check_inputs(
     graphs: &GraphSet,

@@ -89,8 +89,9 @@ impl PartTables {
 /// A transition after which no path can go on within the dwell (see [`PartTables::land`]).
 pub(crate) const NO_LANDING: u32 = u32::MAX;
 
-/// The tables of every part, with the identity of the graph set they were made for.
-#[derive(Debug)]
+/// The tables of every part, with the identity of the graph set they were made for (the default
+/// is empty and matches no graph set).
+#[derive(Debug, Default)]
 pub(crate) struct Tables {
     /// The graph set the tables were made for.
     graph: Option<GraphId>,
@@ -169,11 +170,6 @@ impl Levels {
 }
 
 impl Tables {
-    /// Empty tables that match no graph set with parts.
-    pub(crate) fn empty() -> Arc<Self> {
-        Arc::new(Self { graph: None, dwell: 0, parts: Vec::new() })
-    }
-
     /// Builds the tables of `graphs`.
     pub(crate) fn new(graphs: &GraphSet, dwell: u32) -> Arc<Self> {
         Self::with_budget(graphs, dwell, PROFILE_ENTRIES_MAX, PROFILE_VISITS_MAX)
