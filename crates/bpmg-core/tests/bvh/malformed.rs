@@ -43,22 +43,40 @@ fn first_lines(lines: usize) -> String {
     BASE.lines().take(lines).map(|l| format!("{l}\n")).collect()
 }
 
-/// Checks that `bytes` fails with exactly `kind` at `line` (and `column` when given).
-fn check(name: &str, bytes: &[u8], kind: K, line: usize, column: Option<usize>) {
+/// Whether `bytes` fails with exactly `kind` at `line` (and `column` when given): `Err` says how
+/// it differs.
+fn verdict(name: &str, bytes: &[u8], kind: K, line: usize, column: Option<usize>) -> Result<(), String> {
     let path = Path::new("broken.bvh");
     match bvh::parse(bytes, path) {
         Err(LoadError::Bvh { path: p, line: l, column: c, kind: k }) => {
-            assert_eq!(p, path, "{name}");
-            assert_eq!(k, kind, "{name}");
-            assert_eq!(l, line, "{name}: line");
-            if let Some(column) = column {
-                assert_eq!(c, column, "{name}: column");
+            let mut wrong = Vec::new();
+            if p != path {
+                wrong.push(format!("path {} (expected {})", p.display(), path.display()));
+            }
+            if k != kind {
+                wrong.push(format!("kind {k:?} (expected {kind:?})"));
+            }
+            if l != line {
+                wrong.push(format!("line {l} (expected {line})"));
+            }
+            if column.is_some_and(|column| c != column) {
+                wrong.push(format!("column {c} (expected {column:?})"));
             }
             let message = LoadError::Bvh { path: p, line: l, column: c, kind: k }.to_string();
-            assert!(message.starts_with(&format!("broken.bvh:{l}:{c}: ")), "{name}: {message}");
+            if !message.starts_with(&format!("broken.bvh:{l}:{c}: ")) {
+                wrong.push(format!("message `{message}`"));
+            }
+            if wrong.is_empty() { Ok(()) } else { Err(format!("{name}: {}", wrong.join(", "))) }
         }
-        Err(other) => panic!("{name}: expected a BVH error, got {other}"),
-        Ok(_) => panic!("{name}: parsed"),
+        Err(other) => Err(format!("{name}: expected a BVH error, got {other}")),
+        Ok(_) => Err(format!("{name}: parsed")),
+    }
+}
+
+/// Asserts that `bytes` fails with exactly `kind` at `line` (and `column` when given).
+fn check(name: &str, bytes: &[u8], kind: K, line: usize, column: Option<usize>) {
+    if let Err(e) = verdict(name, bytes, kind, line, column) {
+        panic!("{e}");
     }
 }
 
@@ -331,19 +349,31 @@ fn malformed_files_fail_with_kind_and_line() {
             Some(1),
         ),
     ];
+    // Every case runs, and every failure is reported, not only the first.
     let mut names = std::collections::HashSet::new();
+    let mut failures = Vec::new();
     for (name, bytes, kind, line, column) in cases {
-        assert!(names.insert(name), "case names are distinct");
-        if name == "not UTF-8" {
+        if !names.insert(name) {
+            failures.push(format!("{name}: the case name is used twice"));
+        }
+        let result = if name == "not UTF-8" {
             // A Latin-1 byte in a joint name: real invalid UTF-8, not a replacement character.
             let mut bytes = BASE.as_bytes().to_vec();
             let at = BASE.find("Spine").unwrap() + 2;
             bytes[at] = 0xff;
-            check(name, &bytes, kind, 6, Some(10));
-            continue;
-        }
-        check(name, &bytes, kind, line, column);
+            verdict(name, &bytes, kind, 6, Some(10))
+        } else {
+            verdict(name, &bytes, kind, line, column)
+        };
+        failures.extend(result.err());
     }
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases failed:\n{}",
+        failures.len(),
+        names.len(),
+        failures.join("\n")
+    );
     assert!(names.len() >= 20);
 }
 
