@@ -6,7 +6,7 @@
 use std::path::Path;
 
 use bpmg_core::error::LoadError;
-use bpmg_core::motion::Manifest;
+use bpmg_core::io::Manifest;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

@@ -70,6 +70,7 @@ pub mod stance;
 pub use clip::Clip;
 pub use error::{ClipError, LoadError, SkeletonError};
 pub use graph::{BuildConfig, GraphSet, PartGraph, Transition};
-pub use motion::{Loaded, MotionSet};
+pub use io::Loaded;
+pub use motion::MotionSet;
 pub use parts::{Part, Segmentation};
 pub use skeleton::{Joint, RestInfo, RestSource, Skeleton};

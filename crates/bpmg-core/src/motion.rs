@@ -1,110 +1,19 @@
-//! A motion set: one reference skeleton and many behaviour-labelled clips, loaded from a folder
-//! of BVH/glTF files with an optional `behaviours.toml` manifest.
+//! A motion set: one reference skeleton and many behaviour-labelled clips. Reading them from
+//! files and folders is [`crate::io::folder`]'s work (`MotionSet::load_dir` and friends live
+//! there): the model knows no file format.
 
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-
-use serde::Deserialize;
+use std::path::PathBuf;
 
 use crate::clip::Clip;
-use crate::error::LoadError;
-use crate::io;
-use crate::skeleton::{RestSource, Skeleton};
-use crate::stance::UpAxis;
-
-/// The manifest file name looked for in a data folder.
-pub const MANIFEST_FILE: &str = "behaviours.toml";
+use crate::skeleton::Skeleton;
 
 /// One skeleton and the clips that play on it.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MotionSet {
-    skeleton: Skeleton,
-    clips: Vec<Clip>,
-    sources: Vec<PathBuf>,
-    behaviours: Vec<String>,
-}
-
-/// Something worth telling the user about a load that still succeeded.
-#[derive(Clone, Debug, PartialEq)]
-pub struct LoadWarning {
-    /// The file concerned.
-    pub path: PathBuf,
-    /// What happened, as a sentence.
-    pub message: String,
-}
-
-/// A loaded set with the warnings produced on the way.
-#[derive(Clone, Debug)]
-pub struct Loaded {
-    /// The motion set.
-    pub set: MotionSet,
-    /// Retargeted clips and similar notices (also logged with `tracing::warn!`).
-    pub warnings: Vec<LoadWarning>,
-}
-
-/// The contents of `behaviours.toml`.
-///
-/// ```toml
-/// reference = "walk.bvh"            # optional: whose skeleton the set uses
-/// order = ["walk", "run"]            # optional: behaviour order (keys 1–9 in the viewer)
-/// exclude = ["warmup.bvh"]           # optional: files to skip
-/// up = "z"                          # optional: the axis the bodies stand along (x, y, z,
-///                                    # -x, -y, -z); default: found from the poses
-/// [clips]                            # optional: file (or "file.glb#Animation") -> behaviour
-/// "16_15_walk.bvh" = "walk"
-/// ```
-#[derive(Clone, Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Manifest {
-    /// File whose skeleton becomes the set's reference skeleton.
-    pub reference: Option<String>,
-    /// Behaviour order; behaviours not listed follow in order of appearance.
-    #[serde(default)]
-    pub order: Vec<String>,
-    /// Files in the folder to leave out.
-    #[serde(default)]
-    pub exclude: Vec<String>,
-    /// Behaviour of each file (or `file#animation` for glTF files with several animations).
-    #[serde(default)]
-    pub clips: BTreeMap<String, String>,
-    /// The axis the bodies of the files stand along; they are turned to Y-up at load. Without
-    /// it the axis is found from the poses ([`crate::stance::UpEvidence`]).
-    pub up: Option<UpAxis>,
-}
-
-impl Manifest {
-    /// Parses a manifest, with errors naming `path` and the line.
-    pub fn parse(text: &str, path: &Path) -> Result<Self, LoadError> {
-        toml::from_str(text).map_err(|e| {
-            let line = e.span().map_or(0, |s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-            LoadError::Manifest { path: path.to_owned(), line, message: e.message().to_owned() }
-        })
-    }
-
-    fn line_of(text: &str, needle: &str) -> usize {
-        text.lines().position(|l| l.contains(needle)).map_or(0, |i| i + 1)
-    }
-}
-
-/// Motion file kinds recognised by extension.
-fn is_motion_file(path: &Path) -> bool {
-    matches!(
-        path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
-        Some("bvh" | "gltf" | "glb")
-    )
-}
-
-/// Reads one motion file into its skeleton and clips (one for BVH, one per animation for glTF).
-/// Behaviours are the file stem (BVH) or the animation name (glTF).
-pub fn read_motion_file(path: &Path) -> Result<(Skeleton, Vec<Clip>), LoadError> {
-    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
-        Some("bvh") => io::bvh::read_file(path).map(|(s, c)| (s, vec![c])),
-        Some("gltf" | "glb") => io::gltf::read_file(path),
-        _ => Err(LoadError::Io {
-            path: path.to_owned(),
-            source: std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a .bvh, .gltf or .glb file"),
-        }),
-    }
+    pub(crate) skeleton: Skeleton,
+    pub(crate) clips: Vec<Clip>,
+    pub(crate) sources: Vec<PathBuf>,
+    pub(crate) behaviours: Vec<String>,
 }
 
 impl MotionSet {
@@ -122,188 +31,6 @@ impl MotionSet {
         let behaviours = behaviour_order(&clips, &[]);
         let skeleton = crate::stance::measure_rest(skeleton, &clips);
         Ok(Self { skeleton, clips, sources, behaviours })
-    }
-
-    /// Loads every `.bvh`, `.gltf` and `.glb` file directly inside `dir` (not recursively), in
-    /// file-name order, labelled by `behaviours.toml` if present, else by file stem.
-    pub fn load_dir(dir: &Path) -> Result<Loaded, LoadError> {
-        let io_err = |source| LoadError::Io { path: dir.to_owned(), source };
-        let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-            .map_err(io_err)?
-            .filter_map(Result::ok)
-            .map(|e| e.path())
-            .filter(|p| p.is_file() && is_motion_file(p))
-            .collect();
-        files.sort();
-        let manifest_path = dir.join(MANIFEST_FILE);
-        let (manifest, manifest_text) = if manifest_path.is_file() {
-            let bytes = io::read_bytes(&manifest_path)?;
-            let text = String::from_utf8(bytes).map_err(|e| LoadError::Manifest {
-                path: manifest_path.clone(),
-                line: 0,
-                message: format!("not UTF-8: {e}"),
-            })?;
-            (Manifest::parse(&text, &manifest_path)?, text)
-        } else {
-            (Manifest::default(), String::new())
-        };
-        let file_name = |p: &Path| p.file_name().and_then(|n| n.to_str()).unwrap_or_default().to_owned();
-        let mentioned = manifest
-            .reference
-            .iter()
-            .chain(&manifest.exclude)
-            .chain(manifest.clips.keys())
-            .map(|k| k.split('#').next().unwrap_or(k));
-        for name in mentioned {
-            if !dir.join(name).is_file() {
-                return Err(LoadError::Manifest {
-                    path: manifest_path.clone(),
-                    line: Manifest::line_of(&manifest_text, name),
-                    message: format!("`{name}` is not a file in {}", dir.display()),
-                });
-            }
-        }
-        files.retain(|p| !manifest.exclude.contains(&file_name(p)));
-        if files.is_empty() {
-            return Err(LoadError::NoClips { path: dir.to_owned() });
-        }
-        let reference =
-            manifest.reference.as_ref().and_then(|r| files.iter().position(|p| &file_name(p) == r));
-        let mut loaded = Self::load_files_with(&files, reference, manifest.up)?;
-        for (clip, source) in loaded.set.clips.iter_mut().zip(&loaded.set.sources) {
-            let file = file_name(source);
-            let anim_key = clip.name.split_once('#').map(|(_, a)| format!("{file}#{a}"));
-            if let Some(b) =
-                anim_key.and_then(|k| manifest.clips.get(&k)).or_else(|| manifest.clips.get(&file))
-            {
-                clip.behaviour = b.clone();
-            }
-        }
-        loaded.set.behaviours = behaviour_order(&loaded.set.clips, &manifest.order);
-        Ok(loaded)
-    }
-
-    /// Loads the given files into one set. The reference skeleton is the one shared (same bone
-    /// lengths) by the most files, the earliest file winning ties; a file with the same topology
-    /// but other bone lengths is put on it (root motion scaled by the ratio of leg lengths) with
-    /// a warning naming the file; another topology is an error naming both files.
-    pub fn load_files(files: &[PathBuf]) -> Result<Loaded, LoadError> {
-        Self::load_files_with_reference(files, None)
-    }
-
-    /// As [`load_files`](Self::load_files), with the reference skeleton taken from
-    /// `files[reference]` when given.
-    pub fn load_files_with_reference(
-        files: &[PathBuf],
-        reference: Option<usize>,
-    ) -> Result<Loaded, LoadError> {
-        Self::load_files_with(files, reference, None)
-    }
-
-    /// As [`load_files_with_reference`](Self::load_files_with_reference), with the up axis of
-    /// the files given (`Some`) or found from their poses (`None`). A set whose bodies stand
-    /// along another axis than +Y is turned to Y-up ([`crate::stance::convert_to_y_up`]) with
-    /// one warning for the set saying so.
-    pub fn load_files_with(
-        files: &[PathBuf],
-        reference: Option<usize>,
-        up: Option<UpAxis>,
-    ) -> Result<Loaded, LoadError> {
-        let mut read = Vec::with_capacity(files.len());
-        for path in files {
-            let (skeleton, clips) = read_motion_file(path)?;
-            read.push((path, skeleton, clips));
-        }
-        if read.is_empty() {
-            return Err(LoadError::NoClips { path: PathBuf::from(".") });
-        }
-        let mut warnings = Vec::new();
-        let (up, how) = match up {
-            Some(up) => (up, "as the manifest's `up` says"),
-            None => {
-                let mut evidence = crate::stance::UpEvidence::default();
-                for (_, skeleton, clips) in &read {
-                    evidence.add(skeleton, clips);
-                }
-                (evidence.up().unwrap_or(UpAxis::Y), "found from the poses: head above feet")
-            }
-        };
-        if up != UpAxis::Y {
-            for (path, skeleton, clips) in &mut read {
-                *skeleton = crate::stance::convert_to_y_up(skeleton, clips, up)
-                    .map_err(|source| LoadError::Skeleton { path: (*path).clone(), source })?;
-            }
-            let message = format!(
-                "the bodies stand along {} ({how}): turned to Y-up for all {} file(s)",
-                up.name(),
-                read.len()
-            );
-            tracing::warn!(path = %read[0].0.display(), "{message}");
-            warnings.push(LoadWarning { path: read[0].0.clone(), message });
-        }
-        for (_, skeleton, clips) in &mut read {
-            // Each file's own standing height and leg length (for the retarget ratio below).
-            *skeleton = crate::stance::measure_rest(skeleton.clone(), clips);
-        }
-        for (path, skeleton, _) in &read[1..] {
-            if let Some(detail) = read[0].1.topology_difference(skeleton) {
-                return Err(LoadError::Topology {
-                    reference: read[0].0.clone(),
-                    other: (*path).clone(),
-                    detail,
-                });
-            }
-        }
-        let same_bones = |a: &Skeleton, b: &Skeleton| {
-            a.root() == b.root()
-                && a.joints()
-                    .iter()
-                    .zip(b.joints())
-                    .all(|(x, y)| (x.offset - y.offset).length() <= 1e-4 * a.rest_height())
-        };
-        let reference = reference.filter(|&r| r < read.len()).unwrap_or_else(|| {
-            let votes: Vec<usize> = read
-                .iter()
-                .map(|(_, s, _)| read.iter().filter(|(_, t, _)| same_bones(s, t)).count())
-                .collect();
-            let best = votes.iter().copied().max().unwrap_or(0);
-            votes.iter().position(|&v| v == best).unwrap_or(0)
-        });
-        let ref_skel = read[reference].1.clone();
-        let ref_path = read[reference].0.clone();
-        let mut clips = Vec::new();
-        let mut sources = Vec::new();
-        for (path, skeleton, file_clips) in read {
-            let retarget = !same_bones(&ref_skel, &skeleton);
-            let scale = crate::stance::retarget_scale(&ref_skel, &skeleton);
-            if retarget {
-                let message = format!(
-                    "same joints as {} but other bone lengths: rotations kept, root motion scaled by {scale:.3} (ratio of leg lengths{})",
-                    ref_path.display(),
-                    if ref_skel.rest_info().source == RestSource::ZeroPose
-                        && skeleton.rest_info().source == RestSource::ZeroPose
-                    {
-                        ""
-                    } else {
-                        " from bone lengths, as the zero poses do not stand"
-                    }
-                );
-                tracing::warn!(path = %path.display(), "{message}");
-                warnings.push(LoadWarning { path: path.clone(), message });
-            }
-            for mut clip in file_clips {
-                if retarget {
-                    clip.scale_translations(scale);
-                }
-                sources.push(path.clone());
-                clips.push(clip);
-            }
-        }
-        let behaviours = behaviour_order(&clips, &[]);
-        // One standing height for the whole set, measured over every clip on the reference
-        // skeleton, so that thresholds mean the same for every clip.
-        let ref_skel = crate::stance::measure_rest(ref_skel, &clips);
-        Ok(Loaded { set: Self { skeleton: ref_skel, clips, sources, behaviours }, warnings })
     }
 
     /// The reference skeleton.
@@ -364,7 +91,7 @@ impl MotionSet {
     }
 }
 
-fn behaviour_order(clips: &[Clip], order: &[String]) -> Vec<String> {
+pub(crate) fn behaviour_order(clips: &[Clip], order: &[String]) -> Vec<String> {
     let mut out: Vec<String> =
         order.iter().filter(|b| clips.iter().any(|c| &c.behaviour == *b)).cloned().collect();
     for c in clips {

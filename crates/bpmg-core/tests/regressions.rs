@@ -12,7 +12,7 @@ use std::sync::mpsc;
 use std::time::Duration;
 
 use bpmg_core::GraphSet;
-use bpmg_core::motion::Manifest;
+use bpmg_core::io::Manifest;
 use bpmg_core::runtime::parse_script;
 
 /// A reader that takes more than this on a file of a few kilobytes is hung, whatever the

@@ -42,7 +42,7 @@ pub fn run(args: &GenerateArgs) -> anyhow::Result<()> {
         order.len(),
         order.join(", ")
     );
-    let manifest_path = args.out.join(bpmg_core::motion::MANIFEST_FILE);
+    let manifest_path = args.out.join(bpmg_core::io::MANIFEST_FILE);
     std::fs::write(&manifest_path, manifest)
         .with_context(|| format!("writing {}", manifest_path.display()))?;
     Ok(())

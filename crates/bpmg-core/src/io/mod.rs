@@ -1,9 +1,12 @@
-//! Reading and writing motion files: BVH ([`bvh`]) and glTF 2.0 ([`gltf`]), and recording a
-//! playing character for export ([`record`]).
+//! Reading and writing motion files: BVH ([`bvh`]) and glTF 2.0 ([`gltf`]), folders of them
+//! with their manifest ([`folder`]), and recording a playing character for export ([`record`]).
 
 pub mod bvh;
+pub mod folder;
 pub mod gltf;
 pub mod record;
+
+pub use folder::{LoadWarning, Loaded, MANIFEST_FILE, Manifest, read_motion_file};
 
 use std::path::Path;
 

@@ -26,7 +26,9 @@ mod inertia;
 mod sample;
 mod script;
 
-pub use character::{BlendMode, Character, CharacterConfig, CharacterError, PlanSummary, RequestError};
+pub use character::{
+    BlendMode, Character, CharacterConfig, CharacterError, MAX_TICK_S, PlanSummary, RequestError,
+};
 pub use crowd::Crowd;
 pub use cursor::{PartCursor, Stage};
 pub use script::{ScriptError, parse_script};
