@@ -633,3 +633,37 @@ fn whole_body_holds_every_joint() {
     assert_eq!(seg.parts()[0].joints.len(), 31);
     assert!(!seg.parts()[0].feature_joints.is_empty());
 }
+
+#[test]
+fn guessed_parts_place_what_the_names_say_where_the_split_fails() {
+    use bpmg_core::parts::{LEFT_ARM, LOWER_BODY, RIGHT_ARM, TRUNK};
+    // No left arm and a bone the names do not place: `paper` refuses, the guess still colours.
+    let skeleton = Skeleton::new(
+        vec![
+            Joint::new("Hips", None, Vec3::new(0.0, 1.0, 0.0)),
+            Joint::new("LeftUpLeg", Some(0), Vec3::new(0.1, -0.05, 0.0)),
+            Joint::new("LeftLeg", Some(1), Vec3::new(0.0, -0.45, 0.0)),
+            Joint::new("Spine", Some(0), Vec3::new(0.0, 0.2, 0.0)),
+            Joint::new("Head", Some(3), Vec3::new(0.0, 0.4, 0.0)),
+            Joint::new("RightArm", Some(3), Vec3::new(-0.2, 0.3, 0.0)),
+            Joint::new("RightHand", Some(5), Vec3::new(-0.25, 0.0, 0.0)),
+            Joint::new("Bone007", Some(0), Vec3::new(0.0, 0.0, 0.2)),
+        ],
+        0,
+    )
+    .unwrap();
+    assert!(Segmentation::paper(&skeleton).is_err());
+    let guess = Segmentation::guess_parts(&skeleton);
+    let want = [
+        Some(LOWER_BODY),
+        Some(LOWER_BODY),
+        Some(LOWER_BODY),
+        Some(TRUNK),
+        Some(TRUNK),
+        Some(RIGHT_ARM),
+        Some(RIGHT_ARM),
+        None,
+    ];
+    assert_eq!(guess, want);
+    assert!(!guess.contains(&Some(LEFT_ARM)));
+}

@@ -30,62 +30,6 @@ pub fn part_colour(part: &str) -> [f32; 3] {
     }
 }
 
-/// Guesses a joint's part from its name (CMU BVH and ASF, Mixamo and similar naming). Used
-/// only for colouring; joints it cannot place are drawn as trunk.
-#[must_use]
-pub fn guess_part(skeleton: &Skeleton, joint: usize) -> &'static str {
-    // The root and everything above it move with the pelvis.
-    if skeleton.is_ancestor(joint, skeleton.root()) {
-        return bpmg_core::parts::LOWER_BODY;
-    }
-    let mut j = Some(joint);
-    while let Some(i) = j {
-        if let Some(part) = part_from_name(&skeleton.joint(i).name) {
-            return part;
-        }
-        j = skeleton.parent(i);
-    }
-    bpmg_core::parts::TRUNK
-}
-
-fn part_from_name(name: &str) -> Option<&'static str> {
-    let lower = name.to_ascii_lowercase();
-    let lower = lower.rsplit(':').next().unwrap_or(&lower);
-    const ARM: [&str; 10] =
-        ["shoulder", "clavicle", "arm", "humerus", "radius", "wrist", "hand", "elbow", "finger", "thumb"];
-    const LEG: [&str; 8] = ["leg", "hip", "femur", "tibia", "foot", "toe", "knee", "ankle"];
-    const TRUNK: [&str; 6] = ["spine", "chest", "neck", "head", "thorax", "back"];
-    let has = |words: &[&str]| words.iter().any(|w| lower.contains(w));
-    let (left, right) = side(lower);
-    if has(&ARM) {
-        if left {
-            return Some(bpmg_core::parts::LEFT_ARM);
-        }
-        if right {
-            return Some(bpmg_core::parts::RIGHT_ARM);
-        }
-    }
-    if has(&LEG) {
-        return Some(bpmg_core::parts::LOWER_BODY);
-    }
-    if has(&TRUNK) {
-        return Some(bpmg_core::parts::TRUNK);
-    }
-    None
-}
-
-/// (left, right) from `Left…`, `…_L`, `l…` (ASF: `lhumerus`) and similar.
-fn side(lower: &str) -> (bool, bool) {
-    let left =
-        lower.contains("left") || lower.ends_with("_l") || lower.ends_with(".l") || lower.starts_with('l');
-    let right =
-        lower.contains("right") || lower.ends_with("_r") || lower.ends_with(".r") || lower.starts_with('r');
-    match (left, right) {
-        (true, true) => (lower.contains("left"), lower.contains("right")),
-        other => other,
-    }
-}
-
 /// How one character is drawn.
 #[derive(Clone, Debug)]
 pub struct Figure {
@@ -175,25 +119,6 @@ impl Figure {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn guesses_cmu_and_asf_names() {
-        for (name, part) in [
-            ("LeftUpLeg", "lower_body"),
-            ("RightFoot", "lower_body"),
-            ("Spine1", "trunk"),
-            ("Head", "trunk"),
-            ("LeftShoulder", "left_arm"),
-            ("RightForeArm", "right_arm"),
-            ("RThumb", "right_arm"),
-            ("lhumerus", "left_arm"),
-            ("rradius", "right_arm"),
-            ("mixamorig:LeftHand", "left_arm"),
-        ] {
-            assert_eq!(part_from_name(name), Some(part), "{name}");
-        }
-        assert_eq!(part_from_name("Bone007"), None);
-    }
 
     #[test]
     fn a_static_room_root_is_not_drawn() {

@@ -5,6 +5,7 @@
 
 mod plot;
 mod report;
+mod schema;
 
 use std::path::PathBuf;
 

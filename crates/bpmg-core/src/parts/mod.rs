@@ -261,6 +261,24 @@ impl Segmentation {
         )
     }
 
+    /// Each joint's paper part as the name heuristic of [`paper`](Self::paper) places it
+    /// ([`LOWER_BODY`], [`TRUNK`], [`RIGHT_ARM`], [`LEFT_ARM`]), `None` where it cannot: for
+    /// showing the parts of a skeleton that cannot be split (a viewer colouring its joints).
+    #[must_use]
+    pub fn guess_parts(skeleton: &Skeleton) -> Vec<Option<&'static str>> {
+        use names::{Region, Side};
+        names::regions(skeleton)
+            .into_iter()
+            .map(|r| match r {
+                Region::Root | Region::Leg => Some(LOWER_BODY),
+                Region::Trunk => Some(TRUNK),
+                Region::Arm(Side::Right) => Some(RIGHT_ARM),
+                Region::Arm(Side::Left) => Some(LEFT_ARM),
+                Region::Unplaced => None,
+            })
+            .collect()
+    }
+
     /// One part holding every joint, anchored on the ground frame: the standard motion graph.
     #[must_use]
     pub fn whole_body(skeleton: &Skeleton) -> Self {

@@ -247,6 +247,20 @@ impl PartPlan {
         if self.scaled_length == 0 { 1.0 } else { self.length as f32 / self.scaled_length as f32 }
     }
 
+    /// When each transition of the path is taken, beside it: the frames of time after the
+    /// request at which its edge starts — the wait, then the edges before it (transitions and
+    /// the successor frames between them) played at the path's rate.
+    pub fn transition_times(&self) -> impl Iterator<Item = (f32, &Transition)> + '_ {
+        let frame_time = if self.length > 0 { self.scaled_length as f32 / self.length as f32 } else { 1.0 };
+        let mut edges = 0u32;
+        self.path.iter().enumerate().map(move |(k, t)| {
+            if k > 0 {
+                edges += 1 + t.from_frame.saturating_sub(self.path[k - 1].to_frame);
+            }
+            (self.wait as f32 + edges as f32 * frame_time, t)
+        })
+    }
+
     /// Frame of the target clip this part is at when `T` frames have passed.
     #[must_use]
     pub fn arrival_offset(&self) -> u32 {

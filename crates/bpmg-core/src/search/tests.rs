@@ -377,3 +377,27 @@ fn plan_clone_from_reuses_the_buffers() {
     assert_eq!(dst.parts.iter().map(|p| p.path.as_ptr()).collect::<Vec<_>>(), buffers);
     assert_eq!(src.clone(), src);
 }
+
+#[test]
+fn transition_times_follow_the_wait_and_the_rate() {
+    let edge = |from: (u32, u32), to: (u32, u32)| Transition {
+        from_clip: from.0,
+        from_frame: from.1,
+        to_clip: to.0,
+        to_frame: to.1,
+        distance: 0.1,
+        blend_frames: 10,
+        source: crate::graph::CandidateSource::Part,
+    };
+    // Wait 4, walk → jog at once, 6 successor frames, jog → run: 8 edges played over 16 frames.
+    let p = PartPlan {
+        wait: 4,
+        path: vec![edge((0, 9), (2, 30)), edge((2, 36), (1, 12))],
+        length: 8,
+        scaled_length: 16,
+        ..PartPlan::default()
+    };
+    let times: Vec<(f32, u32)> = p.transition_times().map(|(t, e)| (t, e.to_clip)).collect();
+    assert_eq!(times, [(4.0, 2), (18.0, 1)]);
+    assert_eq!(PartPlan::default().transition_times().count(), 0);
+}

@@ -88,7 +88,11 @@ impl Drivers {
                 let whole = Segmentation::whole_body(skeleton);
                 let smg = build(&data.set, &whole, &config, &report)
                     .map_err(|e| format!("{}: {e}", data.dir.display()))?;
-                let parts = (0..skeleton.len()).map(|j| crate::figure::guess_part(skeleton, j)).collect();
+                // Colours only: the core's name heuristic, joints it cannot place drawn as trunk.
+                let parts = Segmentation::guess_parts(skeleton)
+                    .into_iter()
+                    .map(|p| p.unwrap_or(bpmg_core::parts::TRUNK))
+                    .collect();
                 (smg.clone(), smg, parts)
             }
         };

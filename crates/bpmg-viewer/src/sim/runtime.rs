@@ -66,17 +66,12 @@ pub fn part_timeline(
             end: path_end,
             kind: SegmentKind::Path,
         });
-        // Each jump starts a blend window; the path is played at `rate`, so path frames take
-        // 1/rate display frames.
-        let scale = if part.length > 0 { part.scaled_length as f32 / part.length as f32 } else { 1.0 };
-        let mut offset = 0u32;
-        for (k, t) in part.path.iter().enumerate() {
-            if k > 0 {
-                let prev = &part.path[k - 1];
-                offset += 1 + t.from_frame.saturating_sub(prev.to_frame);
-            }
-            let start = path_start + (offset as f32 * scale).round() as u32;
-            let end = start + ((f32::from(t.blend_frames) * scale).round() as u32).max(1);
+        // Each jump starts a blend window, as long in display frames as its blend at the
+        // path's rate.
+        let frame_time = if part.length > 0 { part.scaled_length as f32 / part.length as f32 } else { 1.0 };
+        for (at, t) in part.transition_times() {
+            let start = at.round() as u32;
+            let end = start + ((f32::from(t.blend_frames) * frame_time).round() as u32).max(1);
             segments.push(Segment { clip: clip_name(t.to_clip), start, end, kind: SegmentKind::Blend });
         }
         if path_end < plan.time {

@@ -4,16 +4,15 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use super::schema;
 use anyhow::Context;
 use bpmg_core::metrics::{
-    BehaviourMatrix, ConnectivityPoints, DatasetSummary, EvalConfig, Method, Smoothness, SmoothnessConfig,
-    ThresholdResult, build_methods, common_summaries, evaluate_sweep, lowest_fully_connected,
-    measure_smoothness,
+    BehaviourMatrix, ConnectivityPoints, EvalConfig, Method, Smoothness, SmoothnessConfig, ThresholdResult,
+    build_methods, common_summaries, evaluate_sweep, lowest_fully_connected, measure_smoothness,
 };
 use bpmg_core::runtime::{BlendMode, CharacterConfig};
 use bpmg_core::search::SearchConfig;
 use bpmg_core::{BuildConfig, MotionSet, Segmentation};
-use serde_json::{Value, json};
 
 const LOWEST: &str = "each method's lowest threshold connecting every behaviour";
 const SAME: &str = "the lowest threshold at which every method connects every behaviour";
@@ -43,22 +42,6 @@ pub struct Report {
 
 fn f(x: Option<f64>) -> String {
     x.map_or_else(|| "—".to_owned(), |v| format!("{v:.2}"))
-}
-
-/// A threshold as JSON: f32 printed as f64 shows noise digits (0.11699999868869781).
-fn thr(t: f32) -> Value {
-    json!((f64::from(t) * 1e4).round() / 1e4)
-}
-
-fn summary_json(s: &DatasetSummary) -> Value {
-    json!({
-        "tbf": s.tbf,
-        "response": s.response,
-        "response_by_part": s.response_by_part.iter().map(|(k, v)| (k.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
-        "requests": s.requests,
-        "served": s.served,
-        "unreachable": s.unreachable,
-    })
 }
 
 impl Report {
@@ -335,23 +318,14 @@ impl Report {
             .collect()
     }
 
-    /// The JSON document (the shape, plus details).
-    pub fn json(&self) -> Value {
-        let table1: Vec<Value> = self
+    /// The JSON document (its schema is [`schema::Document`]).
+    pub fn json(&self) -> schema::Document<'_> {
+        use schema::{Table1Row, threshold as thr};
+        let table1 = self
             .sweep
             .iter()
             .flat_map(|row| {
-                row.methods.iter().map(move |m| {
-                    let sm = &m.summary;
-                    let mut v = summary_json(sm);
-                    v["method"] = json!(m.method.key());
-                    v["threshold"] = thr(row.threshold);
-                    v["connected"] = json!(sm.connected);
-                    v["connected_behaviours"] = json!(sm.connected_behaviours);
-                    v["unreachable_unconnected_target"] = json!(sm.unreachable_unconnected_target);
-                    v["outside_frames"] = json!(sm.outside_frames);
-                    v
-                })
+                row.methods.iter().map(move |m| Table1Row::new(m.method.key(), row.threshold, &m.summary))
             })
             .collect();
         let mut common = Vec::new();
@@ -359,109 +333,107 @@ impl Report {
             for (a, b) in self.common_pairs() {
                 if let (Some(ra), Some(rb)) = (row.get(a), row.get(b)) {
                     let (sa, sb) = common_summaries(&ra.requests, &rb.requests);
-                    common.push(json!({
-                        "threshold": thr(row.threshold),
-                        "methods": [a.key(), b.key()],
-                        "requests": sa.served,
-                        a.key(): summary_json(&sa),
-                        b.key(): summary_json(&sb),
-                    }));
+                    common.push(schema::CommonRow {
+                        threshold: thr(row.threshold),
+                        methods: [a.key(), b.key()],
+                        requests: sa.served,
+                        summaries: [(a.key(), (&sa).into()), (b.key(), (&sb).into())].into(),
+                    });
                 }
             }
         }
-        let mut table2 = serde_json::Map::new();
-        let mut same = serde_json::Map::new();
-        for (label, m, t, mat) in self.table2_entries() {
-            let v = json!({
-                "threshold": thr(t),
-                "behaviours": mat.behaviours,
-                "lm": mat.lm,
-                "response": mat.response,
-                "served": mat.served,
-                "unreachable": mat.unreachable,
-            });
+        let mut table2 = std::collections::BTreeMap::new();
+        let mut same = schema::SameThreshold::default();
+        for (label, m, t, matrix) in self.table2_entries() {
+            let entry = schema::Table2Entry { threshold: thr(t), matrix };
             if label == LOWEST {
-                table2.insert(m.key().into(), v);
+                table2.insert(m.key(), entry);
             } else {
-                same.insert("threshold".into(), thr(t));
-                same.insert(m.key().into(), v);
+                same.threshold = Some(thr(t));
+                same.methods.insert(m.key(), entry);
             }
         }
-        let mut smoothness = serde_json::Map::new();
-        smoothness.insert("config".into(), json!(self.smoothness_config));
-        smoothness.insert(
-            "units".into(),
-            json!({"max_acceleration": "rest heights per s²", "skating": "rest heights per s"}),
-        );
-        let mut quality = serde_json::Map::new();
-        quality.insert(
-            "units".into(),
-            json!({"acceleration": "rest heights per s²", "jerk": "rest heights per s³", "skate": "rest heights per s",
-                   "pops": "joint-frames moving more than pop_factor × the joint's fastest one-frame step in any source clip"}),
-        );
-        quality.insert(
-            "character".into(),
-            json!({
-                "halflife_s": self.character.halflife_s,
-                "rate_ramp_frames": self.character.rate_ramp_frames,
-                "min_dwell": self.character.search.min_dwell,
-                "loop_time_window": self.character.loop_time_window,
-            }),
-        );
-        if let Some((_, _, _, first)) = self.smoothness.first() {
-            quality.insert("source".into(), json!(first.source_quality.clips));
-        }
+        let mut smoothness = schema::SmoothnessSection {
+            config: &self.smoothness_config,
+            units: schema::SmoothnessUnits::default(),
+            methods: std::collections::BTreeMap::new(),
+        };
+        let mut quality = schema::QualitySection {
+            units: schema::QualityUnits::default(),
+            character: schema::CharacterEntry {
+                halflife_s: self.character.halflife_s,
+                rate_ramp_frames: self.character.rate_ramp_frames,
+                min_dwell: self.character.search.min_dwell,
+                loop_time_window: self.character.loop_time_window,
+            },
+            source: self.smoothness.first().map(|(_, _, _, first)| first.source_quality.clips.as_slice()),
+            methods: std::collections::BTreeMap::new(),
+        };
         for (m, blend, t, sm) in &self.smoothness {
-            let entry = json!({
-                "threshold": thr(*t),
-                "transitions": sm.samples.len(),
-                "unreachable": sm.unreachable,
-                "max_acceleration": sm.max_acceleration,
-                "skating": sm.skating,
-                "feet": sm.feet.joints,
-            });
             if *blend == BlendMode::default() {
-                smoothness.insert(m.key().into(), entry.clone());
+                smoothness.methods.insert(
+                    m.key(),
+                    schema::SmoothnessEntry {
+                        threshold: thr(*t),
+                        transitions: sm.samples.len(),
+                        unreachable: sm.unreachable,
+                        max_acceleration: &sm.max_acceleration,
+                        skating: &sm.skating,
+                        feet: &sm.feet.joints,
+                    },
+                );
             }
-            let q = quality.entry(m.key()).or_insert_with(|| json!({}));
-            q[blend.key()] =
-                json!({"threshold": thr(*t), "transitions": sm.samples.len(), "quality": sm.quality});
+            quality.methods.entry(m.key()).or_default().insert(
+                blend.key(),
+                schema::QualityEntry {
+                    threshold: thr(*t),
+                    transitions: sm.samples.len(),
+                    quality: &sm.quality,
+                },
+            );
         }
-        let variants: Vec<Value> = self
+        let variants = self
             .variants
             .iter()
             .flat_map(|v| {
                 v.rows.iter().flat_map(move |row| {
-                    row.methods.iter().map(move |m| {
-                        let mut x = summary_json(&m.summary);
-                        x["variant"] = json!(v.name);
-                        x["method"] = json!(m.method.key());
-                        x["threshold"] = thr(row.threshold);
-                        x["connected"] = json!(m.summary.connected);
-                        x["window"] = json!(v.config.build.window);
-                        x["search"] = json!(v.config.search);
-                        x
+                    row.methods.iter().map(move |m| schema::VariantRow {
+                        summary: (&m.summary).into(),
+                        variant: &v.name,
+                        method: m.method.key(),
+                        threshold: thr(row.threshold),
+                        connected: m.summary.connected,
+                        window: v.config.build.window,
+                        search: &v.config.search,
                     })
                 })
             })
             .collect();
-        json!({
-            "data": self.data.display().to_string(),
-            "fps": self.fps,
-            "clips": self.clips.iter().map(|(n, b, f)| json!({"name": n, "behaviour": b, "frames": f})).collect::<Vec<_>>(),
-            "config": {"build": self.config.build, "search": self.config.search},
-            "connectivity": self.points.as_ref().map(|p| json!({
-                "first_transitions": p.first_transitions.map(thr),
-                "all_connected": p.all_connected.iter().map(|(m, t)| (m.key().to_owned(), json!(t.map(thr)))).collect::<serde_json::Map<_, _>>(),
-            })),
-            "table1": table1,
-            "common": common,
-            "table2": table2,
-            "table2_same_threshold": same,
-            "smoothness": smoothness,
-            "quality": quality,
-            "variants": variants,
-        })
+        schema::Document {
+            data: self.data.display().to_string(),
+            fps: self.fps,
+            clips: self
+                .clips
+                .iter()
+                .map(|(name, behaviour, frames)| schema::ClipEntry { name, behaviour, frames: *frames })
+                .collect(),
+            config: schema::ConfigEntry { build: &self.config.build, search: &self.config.search },
+            connectivity: self.points.as_ref().map(|p| schema::Connectivity {
+                first_transitions: p.first_transitions.map(thr),
+                all_connected: p
+                    .all_connected
+                    .iter()
+                    .map(|(m, t)| (m.key().to_owned(), t.map(thr)))
+                    .collect(),
+            }),
+            table1,
+            common,
+            table2,
+            table2_same_threshold: same,
+            smoothness,
+            quality,
+            variants,
+        }
     }
 
     /// The motion-quality table: per method and blend mode, every Table 1 request played on
