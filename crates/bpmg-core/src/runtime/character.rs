@@ -192,6 +192,99 @@ struct Shared {
     feet: Option<(crate::contact::Feet, crate::contact::Contacts)>,
 }
 
+impl Shared {
+    /// The tables of a character on `graphs` and `motion`: run ends, part joints, the loop plans
+    /// (planned with `planner`) and, when foot locking is on, the legs and their contacts.
+    fn new(graphs: &GraphSet, motion: &MotionSet, config: &CharacterConfig, planner: &mut Planner) -> Self {
+        let skeleton = motion.skeleton();
+        let seg = graphs.segmentation();
+        let mut part_joints = vec![Vec::new(); seg.len()];
+        for j in 0..skeleton.len() {
+            part_joints[seg.part_of(j)].push(j as u32);
+        }
+        let parents = skeleton.joints().iter().map(|j| j.parent.map_or(NO_PARENT, |p| p as u32)).collect();
+        let mut shared = Self {
+            run_end: graphs.parts().iter().map(crate::search::run_ends).collect(),
+            loops: Vec::new(),
+            root_part: seg.part_of(skeleton.root()),
+            part_joints,
+            parents,
+            feet: config.foot_lock.then(|| feet(motion, seg)).flatten(),
+        };
+        shared.loops = shared.loop_plans(graphs, config, planner);
+        shared
+    }
+
+    /// Frames until the first part reaches the end of its run, for a whole-body state
+    /// `(clip, frame)` in every part's graph (`None` outside one).
+    fn remaining(&self, graphs: &GraphSet, clip: usize, frame: u32) -> Option<u32> {
+        if !graphs.parts().iter().all(|g| g.contains(clip, frame)) {
+            return None;
+        }
+        let node = graphs.part(0).node(clip, frame);
+        self.run_end.iter().map(|r| r[node] - frame).min()
+    }
+
+    /// The loop plans, computed once for every whole-body state within the loop margin of a
+    /// run end: per node, the plan into the node's own behaviour, if one exists.
+    fn loop_plans(
+        &self,
+        graphs: &GraphSet,
+        config: &CharacterConfig,
+        planner: &mut Planner,
+    ) -> Vec<Option<TransitionPlan>> {
+        let g0 = graphs.part(0);
+        let mut loops = vec![None; g0.node_count()];
+        for (c, info) in graphs.clips().iter().enumerate() {
+            for f in 0..info.frames {
+                if self.remaining(graphs, c, f).is_some_and(|r| r < config.loop_margin_frames) {
+                    let cursors = vec![(c, f); graphs.parts().len()];
+                    let mut plan = TransitionPlan::default();
+                    let b = info.behaviour_index as usize;
+                    if loop_searches(config)
+                        .any(|s| planner.plan_into(graphs, &cursors, b, &s, &mut plan).is_ok())
+                    {
+                        loops[g0.node(c, f)] = Some(plan);
+                    }
+                }
+            }
+        }
+        loops
+    }
+
+    /// Where a character starting in `behaviour` begins: the whole-body state of its clips
+    /// furthest from a run end.
+    fn start_frame(&self, graphs: &GraphSet, behaviour: usize) -> Option<(usize, u32)> {
+        graphs
+            .clips()
+            .iter()
+            .enumerate()
+            .filter(|(_, i)| i.behaviour_index as usize == behaviour)
+            .flat_map(|(c, i)| (0..i.frames).filter_map(move |f| Some((c, f, self.remaining(graphs, c, f)?))))
+            .max_by_key(|&(_, _, r)| r)
+            .map(|(c, f, _)| (c, f))
+    }
+}
+
+/// The legs of `motion`'s skeleton and its clips' foot contacts, or `None` (with a warning)
+/// when the skeleton has no recognisable legs.
+fn feet(
+    motion: &MotionSet,
+    seg: &crate::parts::Segmentation,
+) -> Option<(crate::contact::Feet, crate::contact::Contacts)> {
+    match crate::contact::Feet::find(motion.skeleton(), seg) {
+        Ok(feet) => {
+            let contacts =
+                crate::contact::Contacts::detect(motion, &feet, &crate::contact::ContactConfig::default());
+            Some((feet, contacts))
+        }
+        Err(e) => {
+            tracing::warn!("foot locking is off: {e}");
+            None
+        }
+    }
+}
+
 const NO_PARENT: u32 = u32::MAX;
 
 /// Whether the character follows a plan, and which.
@@ -324,73 +417,14 @@ impl Character {
                 name: start_behaviour.to_owned(),
                 known: graphs.behaviours().to_vec(),
             })?;
-        let run_end: Vec<Vec<u32>> = graphs.parts().iter().map(crate::search::run_ends).collect();
-        let n = motion.skeleton().len();
-        let seg = &graphs.segmentation();
-        let joint_part: Vec<u16> = (0..n).map(|j| seg.part_of(j) as u16).collect();
-        let root_part = seg.part_of(motion.skeleton().root());
-        let mut part_joints = vec![Vec::new(); seg.len()];
-        for (j, &p) in joint_part.iter().enumerate() {
-            part_joints[p as usize].push(j as u32);
-        }
-        let parents =
-            motion.skeleton().joints().iter().map(|j| j.parent.map_or(NO_PARENT, |p| p as u32)).collect();
-        let remaining = |c: usize, f: u32| -> Option<u32> {
-            let g0 = &graphs.parts()[0];
-            if !graphs.parts().iter().all(|g| g.contains(c, f)) {
-                return None;
-            }
-            run_end.iter().map(|r| r[g0.node(c, f)] - f).min()
-        };
-        // The loop plans, computed once for every whole-body state near a run end.
-        let margin = config.loop_margin_frames;
         let mut planner = Planner::new(&graphs);
-        let g0 = &graphs.parts()[0];
-        let mut loops = vec![None; g0.node_count()];
-        for (c, info) in graphs.clips().iter().enumerate() {
-            for f in 0..info.frames {
-                if remaining(c, f).is_some_and(|r| r < margin) {
-                    let cursors = vec![(c, f); graphs.parts().len()];
-                    let mut plan = TransitionPlan::default();
-                    let b = info.behaviour_index as usize;
-                    if loop_searches(&config)
-                        .any(|c| planner.plan_into(&graphs, &cursors, b, &c, &mut plan).is_ok())
-                    {
-                        loops[g0.node(c, f)] = Some(plan);
-                    }
-                }
-            }
-        }
-        let start = graphs
-            .clips()
-            .iter()
-            .enumerate()
-            .filter(|(_, i)| i.behaviour_index as usize == behaviour)
-            .flat_map(|(c, i)| (0..i.frames).filter_map(move |f| Some((c, f, remaining(c, f)?))))
-            .max_by_key(|&(_, _, r)| r)
+        let shared = Shared::new(&graphs, &motion, &config, &mut planner);
+        let (start_clip, start_frame) = shared
+            .start_frame(&graphs, behaviour)
             .ok_or_else(|| CharacterError::NoStart { behaviour: start_behaviour.to_owned() })?;
-        let parts = graphs.parts().len();
-        let fps = graphs.config().fps;
-        let feet = if config.foot_lock {
-            match crate::contact::Feet::find(motion.skeleton(), seg) {
-                Ok(feet) => {
-                    let contacts = crate::contact::Contacts::detect(
-                        &motion,
-                        &feet,
-                        &crate::contact::ContactConfig::default(),
-                    );
-                    Some((feet, contacts))
-                }
-                Err(e) => {
-                    tracing::warn!("foot locking is off: {e}");
-                    None
-                }
-            }
-        } else {
-            None
-        };
-        let legs = feet.as_ref().map_or(0, |(f, _)| f.len());
-        let shared = Arc::new(Shared { run_end, loops, root_part, part_joints, parents, feet });
+        let (n, parts, fps) = (motion.skeleton().len(), graphs.parts().len(), graphs.config().fps);
+        let legs = shared.feet.as_ref().map_or(0, |(f, _)| f.len());
+        let shared = Arc::new(shared);
         let rest_offsets: Vec<Vec3> = motion.skeleton().joints().iter().map(|j| j.offset).collect();
         let mut ch = Self {
             graphs,
@@ -407,7 +441,7 @@ impl Character {
             },
             state: PlanState::Free,
             behaviour,
-            cursors: vec![PartCursor::new(start.0 as u32, start.1 as f32); parts],
+            cursors: vec![PartCursor::new(start_clip as u32, start_frame as f32); parts],
             ground: Ground::IDENTITY,
             fps,
             local_rotations: vec![Quat::IDENTITY; n],
@@ -597,9 +631,9 @@ impl Character {
         }
     }
 
-    /// Moves part `p` on by `tau` frames of time, through its plan's boundaries.
+    /// Moves part `p` on by `tau` frames of time, through its plan's boundaries: each step
+    /// plays the part's stage until its time runs out or the stage ends.
     fn advance_part(&mut self, p: usize, mut tau: f32) {
-        let ramp = self.config.rate_ramp_frames;
         let mut boundaries = 0;
         while tau > 1e-6 {
             if boundaries == MAX_BOUNDARIES {
@@ -610,73 +644,80 @@ impl Character {
                 break;
             }
             boundaries += 1;
-            let cur = self.cursors[p];
-            match cur.stage {
-                Stage::Waiting => {
-                    let pp = &self.plan.parts[p];
-                    let need = pp.origin_frame as f32 - cur.frame;
-                    if need <= 0.0 {
-                        let rate = pp.rate();
-                        let c = &mut self.cursors[p];
-                        c.stage = Stage::OnPath { step: 0 };
-                        c.set_rate(rate, ramp);
-                        if self.announces() {
-                            self.events.push(Event::PartStarted { part: p as u16 });
-                        }
-                        continue;
-                    }
-                    self.play(p, &mut tau, need);
+            match self.cursors[p].stage {
+                Stage::Waiting => self.play_wait(p, &mut tau),
+                Stage::OnPath { step } => self.play_path(p, step, &mut tau),
+                Stage::Staying => self.play_stay(p, &mut tau),
+                Stage::Idle | Stage::InTarget => self.play_run(p, &mut tau),
+            }
+        }
+    }
+
+    /// Waiting for the path's origin frame; reaching it starts the path.
+    fn play_wait(&mut self, p: usize, tau: &mut f32) {
+        let pp = &self.plan.parts[p];
+        let need = pp.origin_frame as f32 - self.cursors[p].frame;
+        if need > 0.0 {
+            self.play(p, tau, need);
+            return;
+        }
+        let rate = pp.rate();
+        let c = &mut self.cursors[p];
+        c.stage = Stage::OnPath { step: 0 };
+        c.set_rate(rate, self.config.rate_ramp_frames);
+        if self.announces() {
+            self.events.push(Event::PartStarted { part: p as u16 });
+        }
+    }
+
+    /// On the path, before its transition `step`: plays up to the transition's source frame,
+    /// then jumps; the last jump ends the path.
+    fn play_path(&mut self, p: usize, step: u16, tau: &mut f32) {
+        let pp = &self.plan.parts[p];
+        let Some(&t) = pp.path.get(step as usize) else {
+            self.finish_path(p);
+            return;
+        };
+        let last = step as usize + 1 == pp.path.len();
+        if self.play(p, tau, t.from_frame as f32 + 1.0 - self.cursors[p].frame) {
+            self.jump(p, &t);
+            self.cursors[p].stage = Stage::OnPath { step: step + 1 };
+            if last {
+                self.finish_path(p);
+            }
+        }
+    }
+
+    /// Staying in the target clip (time-scaled) until the synchronisation frame.
+    fn play_stay(&mut self, p: usize, tau: &mut f32) {
+        if self.play(p, tau, self.plan.sync_frame as f32 - self.cursors[p].frame) {
+            let c = &mut self.cursors[p];
+            c.stage = Stage::InTarget;
+            c.set_rate(1.0, self.config.rate_ramp_frames);
+        }
+    }
+
+    /// Playing a run with no plan for this part. Past the run's end there is no successor: the
+    /// part takes the best transition from the run's last frame (in an SCC one exists). Loops
+    /// normally start long before.
+    fn play_run(&mut self, p: usize, tau: &mut f32) {
+        let g = self.graphs.part(p);
+        let (clip, f) = self.cursors[p].node();
+        let end = if f < g.clip_frames(clip) { self.shared.run_end[p][g.node(clip, f)] } else { f };
+        if !self.play(p, tau, end as f32 + 1.0 - self.cursors[p].frame) {
+            return;
+        }
+        match self.emergency_transition(p, clip, end) {
+            Some(t) => {
+                self.jump(p, &t);
+                if self.state == PlanState::LoopBlocked {
+                    self.state = PlanState::Free;
                 }
-                Stage::OnPath { step } => {
-                    let pp = &self.plan.parts[p];
-                    let Some(&t) = pp.path.get(step as usize) else {
-                        self.finish_path(p);
-                        continue;
-                    };
-                    let last = step as usize + 1 == pp.path.len();
-                    if self.play(p, &mut tau, t.from_frame as f32 + 1.0 - cur.frame) {
-                        self.jump(p, &t);
-                        self.cursors[p].stage = Stage::OnPath { step: step + 1 };
-                        if last {
-                            self.finish_path(p);
-                        }
-                    }
-                }
-                Stage::Staying => {
-                    if self.play(p, &mut tau, self.plan.sync_frame as f32 - cur.frame) {
-                        let c = &mut self.cursors[p];
-                        c.stage = Stage::InTarget;
-                        c.set_rate(1.0, ramp);
-                    }
-                }
-                Stage::Idle | Stage::InTarget => {
-                    // Past the run's end there is no successor: take the best transition from the
-                    // run's last frame (in an SCC one exists). Loops normally start long before.
-                    let g = &self.graphs.parts()[p];
-                    let (clip, f) = cur.node();
-                    let end =
-                        if f < g.clip_frames(clip) { self.shared.run_end[p][g.node(clip, f)] } else { f };
-                    if self.play(p, &mut tau, end as f32 + 1.0 - cur.frame) {
-                        match self.emergency_transition(p, clip, end) {
-                            Some(t) => {
-                                self.jump(p, &t);
-                                if self.state == PlanState::LoopBlocked {
-                                    self.state = PlanState::Free;
-                                }
-                            }
-                            None => {
-                                tracing::warn!(
-                                    part = p,
-                                    clip,
-                                    frame = end,
-                                    "no edge leaves this frame; holding it"
-                                );
-                                self.cursors[p].frame = end as f32;
-                                tau = 0.0;
-                            }
-                        }
-                    }
-                }
+            }
+            None => {
+                tracing::warn!(part = p, clip, frame = end, "no edge leaves this frame; holding it");
+                self.cursors[p].frame = end as f32;
+                *tau = 0.0;
             }
         }
     }
