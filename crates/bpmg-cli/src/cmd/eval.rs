@@ -3,6 +3,7 @@
 //! on the requests both methods serve, the motion-quality table (per method and blend mode), and optionally the search
 //! variants; as text, JSON, CSV and a chart.
 
+mod measure;
 mod plot;
 mod report;
 mod schema;
@@ -10,7 +11,7 @@ mod schema;
 use std::path::PathBuf;
 
 use anyhow::Context;
-use bpmg_core::metrics::{EvalConfig, Method, choose_thresholds, evaluate_sweep};
+use bpmg_core::metrics::{EvalConfig, Method, SmoothnessConfig, choose_thresholds, evaluate_sweep};
 use bpmg_core::runtime::CharacterConfig;
 use bpmg_core::search::SearchConfig;
 use bpmg_core::{BuildConfig, MotionSet, Segmentation};
@@ -167,15 +168,21 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
             args.rate_ramp
         );
         let character = CharacterConfig {
+            search: config.search,
             halflife_s: args.halflife,
             rate_ramp_frames: args.rate_ramp,
             loop_time_window: Some(args.loop_window),
             ..CharacterConfig::default()
         };
-        out.measure_smoothness(&set, &segmentation, args.smoothness_stride, character)?;
+        let smoothness =
+            SmoothnessConfig { frame_stride: args.smoothness_stride.max(1), ..SmoothnessConfig::default() };
+        let thresholds = out.table2_thresholds();
+        let runs = measure::smoothness(&set, &segmentation, &config, &thresholds, &smoothness, &character)?;
+        out.set_smoothness(smoothness, character, runs);
     }
     if args.variants {
-        out.measure_variants(&set, &segmentation)?;
+        let thresholds: Vec<f32> = out.table2_thresholds().iter().map(|&(_, t)| t).collect();
+        out.set_variants(measure::variants(&set, &segmentation, &config, &thresholds)?);
     }
     eprintln!("done in {:.1} s", started.elapsed().as_secs_f64());
     print!("{}", out.text());

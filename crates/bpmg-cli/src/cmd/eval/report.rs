@@ -1,28 +1,33 @@
-//! The results of `bpmg eval` and their text, JSON and CSV forms.
+//! The results of `bpmg eval` and their text, JSON ([`super::schema`]) and CSV forms. The
+//! measuring is [`super::measure`]'s.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
-use super::schema;
-use anyhow::Context;
+use bpmg_core::MotionSet;
 use bpmg_core::metrics::{
     BehaviourMatrix, ConnectivityPoints, EvalConfig, Method, Smoothness, SmoothnessConfig, ThresholdResult,
-    build_methods, common_summaries, evaluate_sweep, lowest_fully_connected, measure_smoothness,
+    common_summaries, lowest_fully_connected,
 };
 use bpmg_core::runtime::{BlendMode, CharacterConfig};
-use bpmg_core::search::SearchConfig;
-use bpmg_core::{BuildConfig, MotionSet, Segmentation};
+
+use super::schema;
 
 const LOWEST: &str = "each method's lowest threshold connecting every behaviour";
 const SAME: &str = "the lowest threshold at which every method connects every behaviour";
 
 /// One search or build variant measured at fixed thresholds.
 pub struct Variant {
-    name: String,
-    config: EvalConfig,
-    rows: Vec<ThresholdResult>,
+    /// Its name in the tables.
+    pub name: String,
+    /// Its parameters.
+    pub config: EvalConfig,
+    /// Its rows, per threshold.
+    pub rows: Vec<ThresholdResult>,
 }
+
+/// One smoothness run: a method at its threshold with one blend mode.
+pub type SmoothnessRun = (Method, BlendMode, f32, Smoothness);
 
 /// Everything `bpmg eval` measured.
 pub struct Report {
@@ -33,7 +38,7 @@ pub struct Report {
     points: Option<ConnectivityPoints>,
     /// Table 1's rows, per threshold.
     pub sweep: Vec<ThresholdResult>,
-    smoothness: Vec<(Method, BlendMode, f32, Smoothness)>,
+    smoothness: Vec<SmoothnessRun>,
     smoothness_config: SmoothnessConfig,
     /// The character configuration the smoothness runs used (its blend mode varies).
     character: CharacterConfig,
@@ -68,7 +73,7 @@ impl Report {
     }
 
     /// The Table 2 threshold of each method: the lowest of the sweep connecting every behaviour.
-    fn table2_thresholds(&self) -> Vec<(Method, f32)> {
+    pub fn table2_thresholds(&self) -> Vec<(Method, f32)> {
         self.config
             .methods
             .iter()
@@ -76,62 +81,22 @@ impl Report {
             .collect()
     }
 
-    /// Plays every request at each method's Table 2 threshold on the runtime character, once
-    /// per blend mode, with `character`'s other settings (its search is the eval's).
-    pub fn measure_smoothness(
+    /// Adds the smoothness and quality measured with `config`, on characters set up as
+    /// `character` (see [`super::measure::smoothness`]).
+    pub fn set_smoothness(
         &mut self,
-        set: &MotionSet,
-        segmentation: &Segmentation,
-        stride: usize,
+        config: SmoothnessConfig,
         character: CharacterConfig,
-    ) -> anyhow::Result<()> {
-        self.smoothness_config =
-            SmoothnessConfig { frame_stride: stride.max(1), ..SmoothnessConfig::default() };
-        self.character = CharacterConfig { search: self.config.search, ..character };
-        let motion = Arc::new(set.clone());
-        for (m, t) in self.table2_thresholds() {
-            let build = BuildConfig { threshold: t, ..self.config.build.clone() };
-            let graphs =
-                Arc::new(build_methods(set, segmentation, &build, &[m])?.pop().context("no graph built")?);
-            for blend in [BlendMode::Crossfade, BlendMode::Inertialize] {
-                let character = CharacterConfig { blend, ..self.character };
-                let s = measure_smoothness(
-                    Arc::clone(&graphs),
-                    Arc::clone(&motion),
-                    character,
-                    &self.smoothness_config,
-                )
-                .with_context(|| format!("measuring the smoothness of {} ({})", m.key(), blend.key()))?;
-                self.smoothness.push((m, blend, t, s));
-            }
-        }
-        Ok(())
+        runs: Vec<SmoothnessRun>,
+    ) {
+        self.smoothness_config = config;
+        self.character = character;
+        self.smoothness = runs;
     }
 
-    /// The search variants DESIGN.md names, at each method's Table 2 threshold and SMG's.
-    pub fn measure_variants(&mut self, set: &MotionSet, segmentation: &Segmentation) -> anyhow::Result<()> {
-        let mut thresholds: Vec<f32> = self.table2_thresholds().iter().map(|&(_, t)| t).collect();
-        thresholds.sort_by(f32::total_cmp);
-        thresholds.dedup();
-        let base = self.config.clone();
-        let search = |s: SearchConfig| EvalConfig { search: s, ..base.clone() };
-        let window =
-            |w: usize| EvalConfig { build: BuildConfig { window: w, ..base.build.clone() }, ..base.clone() };
-        let list: Vec<(String, EvalConfig)> = vec![
-            ("base".into(), base.clone()),
-            ("max_rate 1.5".into(), search(SearchConfig { max_rate: 1.5, ..base.search })),
-            ("Wt 10".into(), search(SearchConfig { time_window: 10, ..base.search })),
-            ("Wt 40".into(), search(SearchConfig { time_window: 40, ..base.search })),
-            ("W 5".into(), window(5)),
-            ("W 20".into(), window(20)),
-        ];
-        for (name, config) in list {
-            eprintln!("variant {name}");
-            let rows = evaluate_sweep(set, segmentation, &config, &thresholds)
-                .with_context(|| format!("variant {name}"))?;
-            self.variants.push(Variant { name, config, rows });
-        }
-        Ok(())
+    /// Adds the variants measured (see [`super::measure::variants`]).
+    pub fn set_variants(&mut self, variants: Vec<Variant>) {
+        self.variants = variants;
     }
 
     fn part_names(&self) -> Vec<String> {
@@ -146,7 +111,19 @@ impl Report {
     /// The tables as text.
     pub fn text(&self) -> String {
         let mut s = String::new();
-        let parts = self.part_names();
+        self.header_text(&mut s);
+        self.table1_text(&mut s);
+        self.common_text(&mut s);
+        self.table2_text(&mut s);
+        if let Some((_, _, _, first)) = self.smoothness.first() {
+            self.quality_text(&mut s, first);
+        }
+        self.variants_text(&mut s);
+        s
+    }
+
+    /// The data, the parameters and where connectivity begins.
+    fn header_text(&self, s: &mut String) {
         let _ = writeln!(
             s,
             "data: {} ({} clips at {} fps) · W {} · Wt {} · rates [{}, {}] · horizon {}",
@@ -166,6 +143,11 @@ impl Report {
             }
             s.push('\n');
         }
+    }
+
+    /// Table 1: per threshold and method, TBF, response (overall and per part), connectivity.
+    fn table1_text(&self, s: &mut String) {
+        let parts = self.part_names();
         let _ = writeln!(
             s,
             "\nTable 1: TBF and response (frames at {} fps); per-part responses; connected behaviours",
@@ -203,6 +185,10 @@ impl Report {
                 );
             }
         }
+    }
+
+    /// TBF and response of method pairs on the requests both serve.
+    fn common_text(&self, s: &mut String) {
         let _ = writeln!(s, "\nCommon requests (both methods serve them): TBF / response");
         for row in &self.sweep {
             for (a, b) in self.common_pairs() {
@@ -223,6 +209,10 @@ impl Report {
                 }
             }
         }
+    }
+
+    /// Table 2's matrices (see [`table2_entries`](Self::table2_entries)).
+    fn table2_text(&self, s: &mut String) {
         for &m in &self.config.methods {
             if lowest_fully_connected(&self.sweep, m).is_none() {
                 let _ = writeln!(
@@ -256,30 +246,31 @@ impl Report {
                 s.push('\n');
             }
         }
-        if let Some((_, _, _, first)) = self.smoothness.first() {
-            self.quality_text(&mut s, first);
+    }
+
+    /// The search and build variants at fixed thresholds.
+    fn variants_text(&self, s: &mut String) {
+        if self.variants.is_empty() {
+            return;
         }
-        if !self.variants.is_empty() {
-            let _ = writeln!(s, "\nSearch variants: TBF / response (connected) at fixed thresholds");
-            for v in &self.variants {
-                for row in &v.rows {
-                    let _ = write!(s, "{:<13} {:>7.3}", v.name, row.threshold);
-                    for m in &row.methods {
-                        let sm = &m.summary;
-                        let _ = write!(
-                            s,
-                            "  {:<10} {:>6} / {:<5} ({})",
-                            m.method.key(),
-                            f(sm.tbf),
-                            f(sm.response),
-                            sm.connected
-                        );
-                    }
-                    s.push('\n');
+        let _ = writeln!(s, "\nSearch variants: TBF / response (connected) at fixed thresholds");
+        for v in &self.variants {
+            for row in &v.rows {
+                let _ = write!(s, "{:<13} {:>7.3}", v.name, row.threshold);
+                for m in &row.methods {
+                    let sm = &m.summary;
+                    let _ = write!(
+                        s,
+                        "  {:<10} {:>6} / {:<5} ({})",
+                        m.method.key(),
+                        f(sm.tbf),
+                        f(sm.response),
+                        sm.connected
+                    );
                 }
+                s.push('\n');
             }
         }
-        s
     }
 
     /// Table 2's matrices: each method at its own lowest fully connecting threshold (the

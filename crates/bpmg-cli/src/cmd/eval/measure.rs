@@ -1,0 +1,71 @@
+//! The measurements `bpmg eval` makes beyond the sweep: smoothness and quality on the runtime
+//! character, and the search and build variants. They return data; [`super::report`] formats it.
+
+use std::sync::Arc;
+
+use anyhow::Context;
+use bpmg_core::metrics::{
+    EvalConfig, Method, SmoothnessConfig, build_methods, evaluate_sweep, measure_smoothness,
+};
+use bpmg_core::runtime::{BlendMode, CharacterConfig};
+use bpmg_core::search::SearchConfig;
+use bpmg_core::{BuildConfig, MotionSet, Segmentation};
+
+use super::report::{SmoothnessRun, Variant};
+
+/// Plays every request at each method's threshold (`thresholds`, Table 2's) on the runtime
+/// character, once per blend mode, with `character`'s settings (its search is `eval`'s).
+pub fn smoothness(
+    set: &MotionSet,
+    segmentation: &Segmentation,
+    eval: &EvalConfig,
+    thresholds: &[(Method, f32)],
+    config: &SmoothnessConfig,
+    character: &CharacterConfig,
+) -> anyhow::Result<Vec<SmoothnessRun>> {
+    let motion = Arc::new(set.clone());
+    let mut runs = Vec::new();
+    for &(m, t) in thresholds {
+        let build = BuildConfig { threshold: t, ..eval.build.clone() };
+        let graphs =
+            Arc::new(build_methods(set, segmentation, &build, &[m])?.pop().context("no graph built")?);
+        for blend in [BlendMode::Crossfade, BlendMode::Inertialize] {
+            let character = CharacterConfig { blend, ..*character };
+            let s = measure_smoothness(Arc::clone(&graphs), Arc::clone(&motion), character, config)
+                .with_context(|| format!("measuring the smoothness of {} ({})", m.key(), blend.key()))?;
+            runs.push((m, blend, t, s));
+        }
+    }
+    Ok(runs)
+}
+
+/// The search variants DESIGN.md names, at each of `thresholds` (deduplicated).
+pub fn variants(
+    set: &MotionSet,
+    segmentation: &Segmentation,
+    base: &EvalConfig,
+    thresholds: &[f32],
+) -> anyhow::Result<Vec<Variant>> {
+    let mut thresholds = thresholds.to_vec();
+    thresholds.sort_by(f32::total_cmp);
+    thresholds.dedup();
+    let search = |s: SearchConfig| EvalConfig { search: s, ..base.clone() };
+    let window =
+        |w: usize| EvalConfig { build: BuildConfig { window: w, ..base.build.clone() }, ..base.clone() };
+    let list: Vec<(String, EvalConfig)> = vec![
+        ("base".into(), base.clone()),
+        ("max_rate 1.5".into(), search(SearchConfig { max_rate: 1.5, ..base.search })),
+        ("Wt 10".into(), search(SearchConfig { time_window: 10, ..base.search })),
+        ("Wt 40".into(), search(SearchConfig { time_window: 40, ..base.search })),
+        ("W 5".into(), window(5)),
+        ("W 20".into(), window(20)),
+    ];
+    let mut out = Vec::with_capacity(list.len());
+    for (name, config) in list {
+        eprintln!("variant {name}");
+        let rows = evaluate_sweep(set, segmentation, &config, &thresholds)
+            .with_context(|| format!("variant {name}"))?;
+        out.push(Variant { name, config, rows });
+    }
+    Ok(out)
+}
