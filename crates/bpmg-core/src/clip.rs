@@ -218,6 +218,9 @@ impl Clip {
     }
 
     /// The motion root's rotation at a continuous frame position (clamped), interpolated.
+    ///
+    /// # Panics
+    /// If `root` is not below [`joint_count`](Self::joint_count).
     #[must_use]
     pub fn sample_root_rotation(&self, root: usize, frame: f32) -> Quat {
         let (f0, f1, t) = self.bracket(frame);

@@ -166,13 +166,20 @@ impl PartGraph {
     }
 
     /// Frames of clip `clip`.
+    ///
+    /// # Panics
+    /// If `clip` is not below [`clip_count`](Self::clip_count).
     #[inline]
     #[must_use]
     pub fn clip_frames(&self, clip: usize) -> u32 {
         self.clip_offsets[clip + 1] - self.clip_offsets[clip]
     }
 
-    /// Node index of `(clip, frame)`.
+    /// Node index of `(clip, frame)` (not checked against the clip's frames: see
+    /// [`contains`](Self::contains)).
+    ///
+    /// # Panics
+    /// If `clip` is not below [`clip_count`](Self::clip_count).
     #[inline]
     #[must_use]
     pub fn node(&self, clip: usize, frame: u32) -> usize {
@@ -180,6 +187,9 @@ impl PartGraph {
     }
 
     /// `(clip, frame)` of a node index.
+    ///
+    /// # Panics
+    /// If `node` is not below [`node_count`](Self::node_count).
     #[must_use]
     pub fn node_clip_frame(&self, node: usize) -> (usize, u32) {
         let clip = self.clip_offsets.partition_point(|&o| o as usize <= node) - 1;
