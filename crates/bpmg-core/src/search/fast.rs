@@ -799,6 +799,7 @@ impl Scratch {
     }
 
     /// Tries the box "waits in `[w0, w0 + Wt]`, end frames in `[s − Wt, s]`, sync at `s`".
+    #[allow(clippy::too_many_arguments)]
     fn try_box(
         &mut self,
         tables: &Tables,
@@ -811,30 +812,15 @@ impl Scratch {
     ) {
         let (h, wt) = (config.horizon, config.time_window);
         let parts = graphs.parts().len();
-        let stay_ok = |p: usize, this: &Self| -> Option<u32> {
-            let (sc, f) = this.stay[p]?;
-            (sc == c
-                && f <= s
-                && w0 == 0
-                && tables.parts[p].run_end[graphs.parts()[p].node(c as usize, f)] >= s)
-                .then_some(f)
-        };
+        // The transition times each part can arrive at `s` with, as bits.
         for p in 0..parts {
             let g = &graphs.parts()[p];
-            let run_end = &tables.parts[p].run_end;
             let mut bits = [0u64; BITS];
-            for x in &self.opts[p][self.cands(g, p, c, s, wt)] {
-                if x.w >= w0 && x.w <= w0 + wt && run_end[g.node(c as usize, x.j)] >= s {
-                    let tlo = x.w + self.scale.min_scaled(x.l) + s - x.j;
-                    let thi = (x.w + self.scale.max_scaled(x.l) + s - x.j).min(h);
-                    if tlo <= thi {
-                        set_range(&mut bits, tlo, thi);
-                    }
-                }
-            }
-            if let Some(f) = stay_ok(p, self) {
-                let l = s - f;
-                let (tlo, thi) = (self.scale.min_scaled(l), self.scale.max_scaled(l).min(h));
+            let stay = self.stay_times(tables, g, p, c, s, w0).map(|(_, lo, hi)| (lo, hi));
+            for (tlo, thi) in
+                self.box_options(tables, g, p, c, s, w0, wt).map(|(_, lo, hi)| (lo, hi)).chain(stay)
+            {
+                let thi = thi.min(h);
                 if tlo <= thi {
                     set_range(&mut bits, tlo, thi);
                 }
@@ -853,21 +839,16 @@ impl Scratch {
         let (mut resp, mut total_w, mut dist) = (u32::MAX, 0u32, 0.0f32);
         for p in 0..parts {
             let g = &graphs.parts()[p];
-            let run_end = &tables.parts[p].run_end;
             let mut pick: Option<(u32, f32, Choice)> = None;
-            if let Some(f) = stay_ok(p, self) {
-                let l = s - f;
-                if self.scale.min_scaled(l) <= t && t <= self.scale.max_scaled(l) {
-                    pick = Some((0, 0.0, Choice::Stay(f)));
-                }
+            if let Some((f, tlo, thi)) = self.stay_times(tables, g, p, c, s, w0)
+                && tlo <= t
+                && t <= thi
+            {
+                pick = Some((0, 0.0, Choice::Stay(f)));
             }
-            for x in &self.opts[p][self.cands(g, p, c, s, wt)] {
-                if x.w >= w0 && x.w <= w0 + wt && run_end[g.node(c as usize, x.j)] >= s {
-                    let tlo = x.w + self.scale.min_scaled(x.l) + s - x.j;
-                    let thi = x.w + self.scale.max_scaled(x.l) + s - x.j;
-                    if tlo <= t && t <= thi && pick.is_none_or(|(pw, pd, _)| (x.w, x.dist) < (pw, pd)) {
-                        pick = Some((x.w, x.dist, Choice::Move(*x)));
-                    }
+            for (x, tlo, thi) in self.box_options(tables, g, p, c, s, w0, wt) {
+                if tlo <= t && t <= thi && pick.is_none_or(|(pw, pd, _)| (x.w, x.dist) < (pw, pd)) {
+                    pick = Some((x.w, x.dist, Choice::Move(*x)));
                 }
             }
             let Some((pw, pd, ch)) = pick else {
@@ -890,5 +871,48 @@ impl Scratch {
             *best = Some(cost);
             std::mem::swap(&mut self.best_choice, &mut self.choice);
         }
+    }
+
+    /// The options of part `p` in the box (waits in `[w0, w0 + Wt]`, end frames in
+    /// `[s − Wt, s]` on a run that reaches `s`), each with the range of transition times at
+    /// which it arrives at `s` (not clamped to the horizon).
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn box_options<'a>(
+        &'a self,
+        tables: &'a Tables,
+        g: &'a PartGraph,
+        p: usize,
+        c: u32,
+        s: u32,
+        w0: u32,
+        wt: u32,
+    ) -> impl Iterator<Item = (&'a Opt, u32, u32)> + 'a {
+        let run_end = &tables.parts[p].run_end;
+        self.opts[p][self.cands(g, p, c, s, wt)]
+            .iter()
+            .filter(move |x| x.w >= w0 && x.w <= w0 + wt && run_end[g.node(c as usize, x.j)] >= s)
+            .map(move |x| {
+                let tlo = x.w + self.scale.min_scaled(x.l) + s - x.j;
+                let thi = x.w + self.scale.max_scaled(x.l) + s - x.j;
+                (x, tlo, thi)
+            })
+    }
+
+    /// Whether part `p` may stay in clip `c` until `s` in a box starting at wait `w0` (only the
+    /// first box: staying waits nothing): the frame it stays from and its range of times.
+    #[inline]
+    fn stay_times(
+        &self,
+        tables: &Tables,
+        g: &PartGraph,
+        p: usize,
+        c: u32,
+        s: u32,
+        w0: u32,
+    ) -> Option<(u32, u32, u32)> {
+        let (sc, f) = self.stay[p]?;
+        let ok = sc == c && f <= s && w0 == 0 && tables.parts[p].run_end[g.node(c as usize, f)] >= s;
+        ok.then(|| (f, self.scale.min_scaled(s - f), self.scale.max_scaled(s - f)))
     }
 }
