@@ -283,6 +283,96 @@ pub(super) struct Ignored {
     pub(super) weights: usize,
 }
 
+/// Reads channel `c` of an animation: the time of its last key and its key count (every
+/// channel counts towards the clip's length and sampling budget), and the channel itself unless
+/// it is one the skeleton does not take (scale, morph weights, a node outside the skeleton).
+#[allow(clippy::too_many_arguments)]
+fn read_channel(
+    root: &json::Root,
+    buffers: &[Vec<u8>],
+    nodes: &Nodes,
+    animation: &json::Animation,
+    (c, channel): (usize, &json::animation::Channel),
+    label: &str,
+    path: &Path,
+    ignored: &mut Ignored,
+) -> Result<((f32, usize), Option<Channel>), LoadError> {
+    let err = |m: String| gltf_error(path, format!("{label}: {m}"));
+    let s = channel.sampler.value();
+    let sampler =
+        animation.samplers.get(s).ok_or_else(|| err(format!("channel {c} names missing sampler {s}")))?;
+    let (Checked::Valid(interpolation), Checked::Valid(property)) =
+        (sampler.interpolation, channel.target.path)
+    else {
+        return Err(err(format!("channel {c} has an unknown interpolation or target path")));
+    };
+    let (times, _) =
+        accessor::read_f32(root, buffers, sampler.input.value(), &[Type::Scalar], &[ComponentType::F32])
+            .map_err(|m| err(format!("channel {c} input: {m}")))?;
+    let Some(&last) = times.last() else {
+        return Err(err(format!("channel {c} has no keys")));
+    };
+    if times.iter().any(|t| !t.is_finite()) || times.windows(2).any(|w| w[1] < w[0]) {
+        return Err(err(format!("channel {c}: key times are not finite and increasing")));
+    }
+    let span = (last, times.len());
+    let node = channel.target.node.value();
+    let rotation = match property {
+        Property::Rotation => true,
+        Property::Translation => false,
+        Property::Scale => {
+            ignored.scale += 1;
+            return Ok((span, None));
+        }
+        Property::MorphTargetWeights => {
+            ignored.weights += 1;
+            return Ok((span, None));
+        }
+    };
+    let Some(joint) = nodes.joint_of_node.get(node).copied().flatten() else {
+        tracing::debug!(file = %path.display(), animation = %label, channel = c, node, "channel on a node outside the skeleton");
+        return Ok((span, None));
+    };
+    let step = match interpolation {
+        Interpolation::Linear => false,
+        Interpolation::Step => true,
+        Interpolation::CubicSpline => {
+            return Err(err(format!(
+                "channel {c} uses CUBICSPLINE interpolation, which is not supported (export with LINEAR or STEP)"
+            )));
+        }
+    };
+    let (ty, comps): (Type, &[ComponentType]) = if rotation {
+        (
+            Type::Vec4,
+            &[
+                ComponentType::F32,
+                ComponentType::I8,
+                ComponentType::U8,
+                ComponentType::I16,
+                ComponentType::U16,
+            ],
+        )
+    } else {
+        (Type::Vec3, &[ComponentType::F32])
+    };
+    let (values, n) = accessor::read_f32(root, buffers, sampler.output.value(), &[ty], comps)
+        .map_err(|m| err(format!("channel {c} output: {m}")))?;
+    if values.len() != times.len() * n {
+        return Err(err(format!(
+            "channel {c} has {} key times but {} output values",
+            times.len(),
+            values.len() / n
+        )));
+    }
+    if values.iter().any(|v| !v.is_finite())
+        || (rotation && values.chunks_exact(4).any(|q| Quat::from_slice(q).length() < 1e-6))
+    {
+        return Err(err(format!("channel {c} has a non-finite value or a zero-length rotation")));
+    }
+    Ok((span, Some(Channel { joint, rotation, step, times, values })))
+}
+
 fn read_animation(
     root: &json::Root,
     buffers: &[Vec<u8>],
@@ -301,84 +391,16 @@ fn read_animation(
     let mut end_s = 0.0f32;
     let mut max_keys = 0usize;
     for (c, channel) in animation.channels.iter().enumerate() {
-        let s = channel.sampler.value();
-        let sampler =
-            animation.samplers.get(s).ok_or_else(|| err(format!("channel {c} names missing sampler {s}")))?;
-        let (Checked::Valid(interpolation), Checked::Valid(property)) =
-            (sampler.interpolation, channel.target.path)
-        else {
-            return Err(err(format!("channel {c} has an unknown interpolation or target path")));
-        };
-        let (times, _) =
-            accessor::read_f32(root, buffers, sampler.input.value(), &[Type::Scalar], &[ComponentType::F32])
-                .map_err(|m| err(format!("channel {c} input: {m}")))?;
-        let Some(&last) = times.last() else {
-            return Err(err(format!("channel {c} has no keys")));
-        };
-        if times.iter().any(|t| !t.is_finite()) || times.windows(2).any(|w| w[1] < w[0]) {
-            return Err(err(format!("channel {c}: key times are not finite and increasing")));
-        }
+        let ((last, keys), read) =
+            read_channel(root, buffers, nodes, animation, (c, channel), &label, path, ignored)?;
         end_s = end_s.max(last);
-        max_keys = max_keys.max(times.len());
-        let node = channel.target.node.value();
-        let rotation = match property {
-            Property::Rotation => true,
-            Property::Translation => false,
-            Property::Scale => {
-                ignored.scale += 1;
-                continue;
-            }
-            Property::MorphTargetWeights => {
-                ignored.weights += 1;
-                continue;
-            }
-        };
-        let Some(joint) = nodes.joint_of_node.get(node).copied().flatten() else {
-            tracing::debug!(file = %path.display(), animation = %label, channel = c, node, "channel on a node outside the skeleton");
-            continue;
-        };
-        let step = match interpolation {
-            Interpolation::Linear => false,
-            Interpolation::Step => true,
-            Interpolation::CubicSpline => {
-                return Err(err(format!(
-                    "channel {c} uses CUBICSPLINE interpolation, which is not supported (export with LINEAR or STEP)"
-                )));
-            }
-        };
-        let (ty, comps): (Type, &[ComponentType]) = if rotation {
-            (
-                Type::Vec4,
-                &[
-                    ComponentType::F32,
-                    ComponentType::I8,
-                    ComponentType::U8,
-                    ComponentType::I16,
-                    ComponentType::U16,
-                ],
-            )
-        } else {
-            (Type::Vec3, &[ComponentType::F32])
-        };
-        let (values, n) = accessor::read_f32(root, buffers, sampler.output.value(), &[ty], comps)
-            .map_err(|m| err(format!("channel {c} output: {m}")))?;
-        if values.len() != times.len() * n {
-            return Err(err(format!(
-                "channel {c} has {} key times but {} output values",
-                times.len(),
-                values.len() / n
-            )));
-        }
-        if values.iter().any(|v| !v.is_finite())
-            || (rotation && values.chunks_exact(4).any(|q| Quat::from_slice(q).length() < 1e-6))
-        {
-            return Err(err(format!("channel {c} has a non-finite value or a zero-length rotation")));
-        }
-        if channels.iter().any(|k| k.joint == joint && k.rotation == rotation) {
+        max_keys = max_keys.max(keys);
+        let Some(channel) = read else { continue };
+        if channels.iter().any(|k| k.joint == channel.joint && k.rotation == channel.rotation) {
             tracing::warn!(file = %path.display(), animation = %label, channel = c, "a second channel for the same joint and path replaces the first");
-            channels.retain(|k| !(k.joint == joint && k.rotation == rotation));
+            channels.retain(|k| !(k.joint == channel.joint && k.rotation == channel.rotation));
         }
-        channels.push(Channel { joint, rotation, step, times, values });
+        channels.push(channel);
     }
     if channels.is_empty() {
         tracing::warn!(file = %path.display(), animation = %label, "no rotation or translation channel on the skeleton; skipped");
@@ -400,12 +422,26 @@ fn read_animation(
             "lasts {end_s} s with at most {max_keys} keys per channel: sampling it at {SAMPLE_FPS} fps needs {frames} frames, more than the limit of {budget} ({MAX_GLTF_FRAMES_PER_KEY} per key)"
         )));
     }
+    let (rotations, translations) = sample_channels(nodes, &channels, frames);
+    Ok(Some(Sampled { index, name: animation.name.clone(), frames, joints, rotations, translations }))
+}
+
+/// Samples `channels` at [`SAMPLE_FPS`] for `frames` frames: every joint's rotation per frame
+/// (the rest rotation where no channel drives it) and, per joint, its translations if a channel
+/// drives them.
+#[allow(clippy::type_complexity)]
+fn sample_channels(
+    nodes: &Nodes,
+    channels: &[Channel],
+    frames: usize,
+) -> (Vec<Quat>, Vec<Option<Vec<Vec3>>>) {
+    let joints = nodes.joints.len();
     let mut rotations = Vec::with_capacity(frames * joints);
     for _ in 0..frames {
         rotations.extend(nodes.joints.iter().map(|j| j.rest_rotation));
     }
     let mut translations = vec![None; joints];
-    for channel in &channels {
+    for channel in channels {
         if channel.rotation {
             for f in 0..frames {
                 rotations[f * joints + channel.joint] = channel.rotation_at(f as f32 / SAMPLE_FPS);
@@ -415,7 +451,7 @@ fn read_animation(
                 Some((0..frames).map(|f| channel.translation_at(f as f32 / SAMPLE_FPS)).collect());
         }
     }
-    Ok(Some(Sampled { index, name: animation.name.clone(), frames, joints, rotations, translations }))
+    (rotations, translations)
 }
 
 impl Channel {
