@@ -186,7 +186,7 @@ impl MotionSet {
         reference: Option<usize>,
         up: Option<UpAxis>,
     ) -> Result<Loaded, LoadError> {
-        let mut read = Vec::with_capacity(files.len());
+        let mut read: Read<'_> = Vec::with_capacity(files.len());
         for path in files {
             let (skeleton, clips) = read_motion_file(path)?;
             read.push((path, skeleton, clips));
@@ -195,29 +195,7 @@ impl MotionSet {
             return Err(LoadError::NoClips { path: PathBuf::from(".") });
         }
         let mut warnings = Vec::new();
-        let (up, how) = match up {
-            Some(up) => (up, "as the manifest's `up` says"),
-            None => {
-                let mut evidence = crate::stance::UpEvidence::default();
-                for (_, skeleton, clips) in &read {
-                    evidence.add(skeleton, clips);
-                }
-                (evidence.up().unwrap_or(UpAxis::Y), "found from the poses: head above feet")
-            }
-        };
-        if up != UpAxis::Y {
-            for (path, skeleton, clips) in &mut read {
-                *skeleton = crate::stance::convert_to_y_up(skeleton, clips, up)
-                    .map_err(|source| LoadError::Skeleton { path: (*path).clone(), source })?;
-            }
-            let message = format!(
-                "the bodies stand along {} ({how}): turned to Y-up for all {} file(s)",
-                up.name(),
-                read.len()
-            );
-            tracing::warn!(path = %read[0].0.display(), "{message}");
-            warnings.push(LoadWarning { path: read[0].0.clone(), message });
-        }
+        warnings.extend(turn_to_y_up(&mut read, up)?);
         for (_, skeleton, clips) in &mut read {
             // Each file's own standing height and leg length (for the retarget ratio below).
             *skeleton = crate::stance::measure_rest(skeleton.clone(), clips);
@@ -231,21 +209,7 @@ impl MotionSet {
                 });
             }
         }
-        let same_bones = |a: &Skeleton, b: &Skeleton| {
-            a.root() == b.root()
-                && a.joints()
-                    .iter()
-                    .zip(b.joints())
-                    .all(|(x, y)| (x.offset - y.offset).length() <= 1e-4 * a.rest_height())
-        };
-        let reference = reference.filter(|&r| r < read.len()).unwrap_or_else(|| {
-            let votes: Vec<usize> = read
-                .iter()
-                .map(|(_, s, _)| read.iter().filter(|(_, t, _)| same_bones(s, t)).count())
-                .collect();
-            let best = votes.iter().copied().max().unwrap_or(0);
-            votes.iter().position(|&v| v == best).unwrap_or(0)
-        });
+        let reference = reference.filter(|&r| r < read.len()).unwrap_or_else(|| most_shared_bones(&read));
         let ref_skel = read[reference].1.clone();
         let ref_path = read[reference].0.clone();
         let mut clips = Vec::new();
@@ -282,4 +246,53 @@ impl MotionSet {
         let ref_skel = crate::stance::measure_rest(ref_skel, &clips);
         Ok(Loaded { set: MotionSet { skeleton: ref_skel, clips, sources, behaviours }, warnings })
     }
+}
+
+/// The files read: path, skeleton, clips.
+type Read<'a> = Vec<(&'a PathBuf, Skeleton, Vec<Clip>)>;
+
+/// Turns every file of `read` to Y-up when their bodies stand along another axis (`up`, or
+/// found from their poses), returning the one warning that says so.
+fn turn_to_y_up(read: &mut Read<'_>, up: Option<UpAxis>) -> Result<Option<LoadWarning>, LoadError> {
+    let (up, how) = match up {
+        Some(up) => (up, "as the manifest's `up` says"),
+        None => {
+            let mut evidence = crate::stance::UpEvidence::default();
+            for (_, skeleton, clips) in read.iter() {
+                evidence.add(skeleton, clips);
+            }
+            (evidence.up().unwrap_or(UpAxis::Y), "found from the poses: head above feet")
+        }
+    };
+    if up != UpAxis::Y {
+        for (path, skeleton, clips) in read.iter_mut() {
+            *skeleton = crate::stance::convert_to_y_up(skeleton, clips, up)
+                .map_err(|source| LoadError::Skeleton { path: (*path).clone(), source })?;
+        }
+        let message = format!(
+            "the bodies stand along {} ({how}): turned to Y-up for all {} file(s)",
+            up.name(),
+            read.len()
+        );
+        tracing::warn!(path = %read[0].0.display(), "{message}");
+        return Ok(Some(LoadWarning { path: read[0].0.clone(), message }));
+    }
+    Ok(None)
+}
+
+/// Whether two skeletons have the same root and bone lengths (to 1e-4 of the first's height).
+fn same_bones(a: &Skeleton, b: &Skeleton) -> bool {
+    a.root() == b.root()
+        && a.joints()
+            .iter()
+            .zip(b.joints())
+            .all(|(x, y)| (x.offset - y.offset).length() <= 1e-4 * a.rest_height())
+}
+
+/// The file whose skeleton the most files share (same bone lengths), the earliest on ties.
+fn most_shared_bones(read: &Read<'_>) -> usize {
+    let votes: Vec<usize> =
+        read.iter().map(|(_, s, _)| read.iter().filter(|(_, t, _)| same_bones(s, t)).count()).collect();
+    let best = votes.iter().copied().max().unwrap_or(0);
+    votes.iter().position(|&v| v == best).unwrap_or(0)
 }
