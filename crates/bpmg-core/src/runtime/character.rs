@@ -13,7 +13,8 @@ use super::sample::{Bracket, PartSample};
 use crate::clip::slerp_short;
 use crate::graph::{GraphSet, Transition};
 use crate::motion::MotionSet;
-use crate::search::{PartPlan, Planner, SearchConfig, SearchError, TransitionPlan};
+use crate::search::tables::Tables;
+use crate::search::{PartPlan, Scratch, SearchConfig, SearchError, TransitionPlan};
 
 /// How a part's pose continues across a jump to another clip.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -178,6 +179,8 @@ pub struct PlanSummary {
 /// Tables shared by every clone of a character.
 #[derive(Debug)]
 struct Shared {
+    /// The search tables of the graph set, for the character's dwell.
+    tables: Arc<Tables>,
     /// Per part, per node: the last frame of the successor run the node lies on.
     run_end: Vec<Vec<u32>>,
     /// Per node (whole-body state): the loop plan into the node's own behaviour, for nodes
@@ -194,8 +197,8 @@ struct Shared {
 
 impl Shared {
     /// The tables of a character on `graphs` and `motion`: run ends, part joints, the loop plans
-    /// (planned with `planner`) and, when foot locking is on, the legs and their contacts.
-    fn new(graphs: &GraphSet, motion: &MotionSet, config: &CharacterConfig, planner: &mut Planner) -> Self {
+    /// (planned with `scratch`) and, when foot locking is on, the legs and their contacts.
+    fn new(graphs: &GraphSet, motion: &MotionSet, config: &CharacterConfig, scratch: &mut Scratch) -> Self {
         let skeleton = motion.skeleton();
         let seg = graphs.segmentation();
         let mut part_joints = vec![Vec::new(); seg.len()];
@@ -204,6 +207,7 @@ impl Shared {
         }
         let parents = skeleton.joints().iter().map(|j| j.parent.map_or(NO_PARENT, |p| p as u32)).collect();
         let mut shared = Self {
+            tables: Tables::new(graphs, config.search.dwell()),
             run_end: graphs.parts().iter().map(crate::search::run_ends).collect(),
             loops: Vec::new(),
             root_part: seg.part_of(skeleton.root()),
@@ -211,7 +215,7 @@ impl Shared {
             parents,
             feet: config.foot_lock.then(|| feet(motion, seg)).flatten(),
         };
-        shared.loops = shared.loop_plans(graphs, config, planner);
+        shared.loops = shared.loop_plans(graphs, config, scratch);
         shared
     }
 
@@ -231,7 +235,7 @@ impl Shared {
         &self,
         graphs: &GraphSet,
         config: &CharacterConfig,
-        planner: &mut Planner,
+        scratch: &mut Scratch,
     ) -> Vec<Option<TransitionPlan>> {
         let g0 = graphs.part(0);
         let mut loops = vec![None; g0.node_count()];
@@ -242,7 +246,7 @@ impl Shared {
                     let mut plan = TransitionPlan::default();
                     let b = info.behaviour_index as usize;
                     if loop_searches(config)
-                        .any(|s| planner.plan_into(graphs, &cursors, b, &s, &mut plan).is_ok())
+                        .any(|s| scratch.plan_into(&self.tables, graphs, &cursors, b, &s, &mut plan).is_ok())
                     {
                         loops[g0.node(c, f)] = Some(plan);
                     }
@@ -331,7 +335,9 @@ pub struct Character {
     motion: Arc<MotionSet>,
     shared: Arc<Shared>,
     config: CharacterConfig,
-    planner: Option<Box<Planner>>,
+    /// The character's own search scratch, for requests and loops made without a lent one
+    /// ([`release_scratch`](Self::release_scratch) drops it; the next such plan makes one).
+    scratch: Option<Box<Scratch>>,
     /// The plan buffer (reused, so following plans does not allocate); `state` says whether it
     /// is being followed.
     plan: TransitionPlan,
@@ -417,8 +423,8 @@ impl Character {
                 name: start_behaviour.to_owned(),
                 known: graphs.behaviours().to_vec(),
             })?;
-        let mut planner = Planner::new(&graphs);
-        let shared = Shared::new(&graphs, &motion, &config, &mut planner);
+        let mut scratch = Box::<Scratch>::default();
+        let shared = Shared::new(&graphs, &motion, &config, &mut scratch);
         let (start_clip, start_frame) = shared
             .start_frame(&graphs, behaviour)
             .ok_or_else(|| CharacterError::NoStart { behaviour: start_behaviour.to_owned() })?;
@@ -431,7 +437,7 @@ impl Character {
             motion,
             shared,
             config,
-            planner: Some(Box::new(planner)),
+            scratch: Some(scratch),
             // Room for long paths, so following plans does not allocate after warm-up.
             plan: TransitionPlan {
                 parts: (0..parts)
@@ -478,12 +484,30 @@ impl Character {
     /// Plans a transition to `behaviour` from the parts' current cursors (replanning if a
     /// transition is under way). On an error nothing changes.
     pub fn request(&mut self, behaviour: &str) -> Result<PlanSummary, RequestError> {
+        self.request_inner(behaviour, None)
+    }
+
+    /// [`request`](Self::request), searching with `scratch` (a crowd's, shared by its
+    /// characters) instead of the character's own.
+    pub fn request_with(
+        &mut self,
+        behaviour: &str,
+        scratch: &mut Scratch,
+    ) -> Result<PlanSummary, RequestError> {
+        self.request_inner(behaviour, Some(scratch))
+    }
+
+    fn request_inner(
+        &mut self,
+        behaviour: &str,
+        lent: Option<&mut Scratch>,
+    ) -> Result<PlanSummary, RequestError> {
         let graphs = Arc::clone(&self.graphs);
         let target = graphs.behaviour_index(behaviour).ok_or_else(|| RequestError::UnknownBehaviour {
             name: behaviour.to_owned(),
             known: graphs.behaviours().to_vec(),
         })?;
-        self.plan_from_cursors(target, self.config.search, PlanKind::Request)
+        self.plan_from_cursors(lent, target, self.config.search, PlanKind::Request)
             .map_err(|source| RequestError::Unreachable { behaviour: behaviour.to_owned(), source })?;
         let p = &self.plan;
         Ok(PlanSummary {
@@ -495,20 +519,37 @@ impl Character {
         })
     }
 
+    /// Plans from the cursors into the plan buffer with the lent scratch, or the character's
+    /// own (made if it has none).
     fn plan_from_cursors(
         &mut self,
+        lent: Option<&mut Scratch>,
         target: usize,
         config: SearchConfig,
         kind: PlanKind,
     ) -> Result<(), SearchError> {
-        let graphs = Arc::clone(&self.graphs);
         self.search_cursors.clear();
         self.search_cursors.extend(self.cursors.iter().map(PartCursor::node));
-        let planner = self.planner.get_or_insert_with(|| Box::new(Planner::new(&graphs)));
+        crate::search::check_inputs(&self.graphs, &self.search_cursors, target, &config)?;
+        let mut own: Option<Box<Scratch>> = None;
+        let scratch: &mut Scratch = match lent {
+            Some(s) => s,
+            None => own.insert(self.scratch.take().unwrap_or_default()),
+        };
         let mut plan = std::mem::take(&mut self.plan);
         normalise_path_room(&mut plan);
-        let r = planner.plan_into(&graphs, &self.search_cursors, target, &config, &mut plan);
+        let r = scratch.plan_into(
+            &self.shared.tables,
+            &self.graphs,
+            &self.search_cursors,
+            target,
+            &config,
+            &mut plan,
+        );
         self.plan = plan;
+        if own.is_some() {
+            self.scratch = own;
+        }
         r?;
         self.start_plan(kind);
         Ok(())
@@ -534,6 +575,24 @@ impl Character {
     /// one above [`MAX_TICK_S`] as that, with a warning. Does not allocate after the first
     /// ticks.
     pub fn tick(&mut self, dt_s: f32) -> &[Event] {
+        self.tick_inner(dt_s, None)
+    }
+
+    /// [`tick`](Self::tick), planning any loop it needs with `scratch` (a crowd's) instead of
+    /// the character's own.
+    pub fn tick_with(&mut self, dt_s: f32, scratch: &mut Scratch) -> &[Event] {
+        self.tick_inner(dt_s, Some(scratch))
+    }
+
+    /// Drops the character's own search scratch (about 250 bytes per node of its largest part
+    /// graph), for characters that are ticked and requested with a lent one
+    /// ([`tick_with`](Self::tick_with), [`request_with`](Self::request_with), a
+    /// [`Crowd`](super::Crowd)). A plan made without a lent scratch afterwards makes a new one.
+    pub fn release_scratch(&mut self) {
+        self.scratch = None;
+    }
+
+    fn tick_inner(&mut self, dt_s: f32, mut lent: Option<&mut Scratch>) -> &[Event] {
         self.events.clear();
         let dt = if !(dt_s.is_finite() && dt_s >= 0.0) {
             tracing::warn!(dt_s, "Character::tick: dt must be a finite number ≥ 0; treated as 0");
@@ -549,7 +608,7 @@ impl Character {
         // Sub-steps of at most half the loop margin, so loops are planned in time at any dt.
         let max_step = (f64::from(self.config.loop_margin_frames) * 0.5).max(1.0);
         loop {
-            self.maybe_loop();
+            self.maybe_loop(lent.as_deref_mut());
             self.check_arrival();
             if frames <= 0.0 {
                 break;
@@ -568,7 +627,7 @@ impl Character {
     }
 
     /// Starts a loop plan when the body nears the end of a run and no plan is active.
-    fn maybe_loop(&mut self) {
+    fn maybe_loop(&mut self, mut lent: Option<&mut Scratch>) {
         if self.state != PlanState::Free {
             return;
         }
@@ -601,7 +660,8 @@ impl Character {
         }
         // Parts out of step (after an emergency jump): plan on demand.
         let config = self.config;
-        if !loop_searches(&config).any(|c| self.plan_from_cursors(self.behaviour, c, PlanKind::Loop).is_ok())
+        if !loop_searches(&config)
+            .any(|c| self.plan_from_cursors(lent.as_deref_mut(), self.behaviour, c, PlanKind::Loop).is_ok())
         {
             self.state = PlanState::LoopBlocked;
         }

@@ -1,46 +1,89 @@
-//! Many characters ticked in parallel.
+//! Many characters ticked in parallel, sharing search scratch.
 
 use rayon::prelude::*;
 
-use super::Character;
+use super::{Character, PlanSummary, RequestError};
+use crate::search::Scratch;
 
 /// Fewest characters ticked per rayon task: a tick takes about a microsecond, so smaller tasks
 /// would cost more in scheduling than they save; a crowd this small ticks on the calling thread.
 pub(crate) const CHUNK_MIN: usize = 16;
 
-/// Characters per task: a few tasks per thread (for load balance), at least [`CHUNK_MIN`].
+/// Tasks per rayon thread (for load balance).
+const TASKS_PER_THREAD: usize = 4;
+
+/// Characters per task: a few tasks per thread, at least [`CHUNK_MIN`].
 fn chunk_len(n: usize) -> usize {
-    n.div_ceil(4 * rayon::current_num_threads().max(1)).max(CHUNK_MIN)
+    n.div_ceil(TASKS_PER_THREAD * rayon::current_num_threads().max(1)).max(CHUNK_MIN)
+}
+
+/// Scratch for `tasks` parallel tasks from `pool` (grown once; a later, smaller tick reuses it).
+fn lend(pool: &mut Vec<Scratch>, tasks: usize) -> &mut [Scratch] {
+    if pool.len() < tasks {
+        pool.resize_with(tasks, Scratch::new);
+    }
+    &mut pool[..tasks]
 }
 
 /// A group of characters ticked together on the rayon thread pool. Each character is
 /// independent; their events are read per character after the tick.
+///
+/// The crowd owns the search scratch its characters plan with — one per parallel task, at most
+/// four per rayon thread however many characters there are — and drops the characters' own
+/// ([`Character::release_scratch`]), so a character in a crowd holds only its own state (a few
+/// KiB). Plan requests through [`request`](Self::request) to use the crowd's scratch.
 #[derive(Debug, Default)]
 pub struct Crowd {
-    /// The characters, in the caller's order.
+    /// The characters, in the caller's order. A character pushed here keeps its own scratch
+    /// until [`Crowd::new`] or [`release_scratch`](Character::release_scratch) drops it; the
+    /// crowd's ticks use the crowd's scratch either way.
     pub characters: Vec<Character>,
+    /// One scratch per task of the last parallel tick, then reused.
+    scratch: Vec<Scratch>,
 }
 
 impl Crowd {
-    /// A crowd of the given characters.
+    /// A crowd of the given characters (their own scratch is dropped).
     #[must_use]
-    pub fn new(characters: Vec<Character>) -> Self {
-        Self { characters }
+    pub fn new(mut characters: Vec<Character>) -> Self {
+        for c in &mut characters {
+            c.release_scratch();
+        }
+        Self { characters, scratch: Vec::new() }
+    }
+
+    /// Asks character `k` for `behaviour` with the crowd's scratch (see [`Character::request`]).
+    ///
+    /// # Panics
+    /// If `k` is not below `characters.len()`.
+    pub fn request(&mut self, k: usize, behaviour: &str) -> Result<PlanSummary, RequestError> {
+        let scratch = &mut lend(&mut self.scratch, 1)[0];
+        self.characters[k].request_with(behaviour, scratch)
+    }
+
+    /// The scratch buffers the crowd holds: their count, and their heap bytes together. Both are
+    /// bounded by the thread count, not by the number of characters.
+    #[must_use]
+    pub fn scratch_usage(&self) -> (usize, usize) {
+        (self.scratch.len(), self.scratch.iter().map(Scratch::heap_bytes).sum())
     }
 
     /// Ticks every character by `dt_s` in parallel (small crowds on the calling thread, larger
     /// ones in chunks of 16 or more characters per task).
     pub fn tick(&mut self, dt_s: f32) {
-        if self.characters.len() <= CHUNK_MIN {
+        let n = self.characters.len();
+        if n <= CHUNK_MIN {
+            let scratch = &mut lend(&mut self.scratch, 1)[0];
             for c in &mut self.characters {
-                c.tick(dt_s);
+                c.tick_with(dt_s, scratch);
             }
             return;
         }
-        let chunk = chunk_len(self.characters.len());
-        self.characters.par_chunks_mut(chunk).for_each(|cs| {
+        let chunk = chunk_len(n);
+        let scratch = lend(&mut self.scratch, n.div_ceil(chunk));
+        self.characters.par_chunks_mut(chunk).zip(scratch.par_iter_mut()).for_each(|(cs, s)| {
             for c in cs {
-                c.tick(dt_s);
+                c.tick_with(dt_s, s);
             }
         });
     }
@@ -51,17 +94,24 @@ impl Crowd {
     /// If `dt_s.len() != self.characters.len()`.
     pub fn tick_each(&mut self, dt_s: &[f32]) {
         assert_eq!(dt_s.len(), self.characters.len(), "one dt per character");
-        if self.characters.len() <= CHUNK_MIN {
+        let n = self.characters.len();
+        if n <= CHUNK_MIN {
+            let scratch = &mut lend(&mut self.scratch, 1)[0];
             for (c, &dt) in self.characters.iter_mut().zip(dt_s) {
-                c.tick(dt);
+                c.tick_with(dt, scratch);
             }
             return;
         }
-        let chunk = chunk_len(self.characters.len());
-        self.characters.par_chunks_mut(chunk).zip(dt_s.par_chunks(chunk)).for_each(|(cs, dts)| {
-            for (c, &dt) in cs.iter_mut().zip(dts) {
-                c.tick(dt);
-            }
-        });
+        let chunk = chunk_len(n);
+        let scratch = lend(&mut self.scratch, n.div_ceil(chunk));
+        self.characters
+            .par_chunks_mut(chunk)
+            .zip(dt_s.par_chunks(chunk))
+            .zip(scratch.par_iter_mut())
+            .for_each(|((cs, dts), s)| {
+                for (c, &dt) in cs.iter_mut().zip(dts) {
+                    c.tick_with(dt, s);
+                }
+            });
     }
 }

@@ -82,9 +82,14 @@ pub struct Planner {
     scratch: Scratch,
 }
 
-/// The buffers of one search, sized for one graph set's tables.
+/// The buffers a search writes: what each request needs beside a graph set's immutable tables.
+/// A [`Planner`] owns one; a crowd of characters shares one per worker thread (see
+/// [`crate::runtime::Crowd`] and [`crate::runtime::Character::tick_with`]), so that a
+/// character holds none of its own. It fits itself to the graph set it is used with on its
+/// first search there (allocating then: buffers of one entry per node), and does not allocate
+/// afterwards; a clone has the same size and empty contents (nothing is kept between searches).
 #[derive(Debug, Default)]
-struct Scratch {
+pub struct Scratch {
     /// Per part: the options toward the current target behaviour, sorted by (clip, j, w).
     opts: Vec<Vec<Opt>>,
     /// Per part: the frame it may stay at, when its clip is of the target behaviour.
@@ -120,6 +125,41 @@ struct Scratch {
     best_choice: Vec<Choice>,
     /// Capacity `raw` and every `opts[p]` keep between searches.
     retained: usize,
+    /// The shape the buffers were made for: nodes per part graph, and the dwell.
+    nodes: Vec<usize>,
+    dwell: u32,
+}
+
+impl Clone for Scratch {
+    fn clone(&self) -> Self {
+        if self.nodes.is_empty() { Self::default() } else { Self::for_shape(self.nodes.clone(), self.dwell) }
+    }
+}
+
+impl Scratch {
+    /// Empty scratch; it fits itself to a graph set on its first search there.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Bytes of heap the buffers hold (their capacities), for memory reports.
+    #[must_use]
+    pub fn heap_bytes(&self) -> usize {
+        use std::mem::size_of;
+        let vv = |v: &Vec<Vec<Opt>>| v.iter().map(|x| x.capacity() * size_of::<Opt>()).sum::<usize>();
+        vv(&self.opts)
+            + self.stay.capacity() * size_of::<Option<(u32, u32)>>()
+            + self.lmin.iter().map(|x| x.capacity() * 4).sum::<usize>()
+            + (self.stamp.capacity() + self.depth.capacity() + self.via.capacity() + self.queue.capacity())
+                * 4
+            + self.dsum.capacity() * 4
+            + self.bucket.iter().map(|x| x.capacity() * 4).sum::<usize>()
+            + self.raw.capacity() * size_of::<Opt>()
+            + (self.entry_stamp.capacity() + self.entry_at.capacity()) * 4
+            + self.bits.capacity() * size_of::<Bits>()
+            + self.levels.heap_bytes()
+    }
 }
 
 /// Nodes each depth bucket of the BFS keeps room for between searches (a level of a search
@@ -134,7 +174,7 @@ const RETAINED_MAX: usize = 16 * 1024;
 
 impl Clone for Planner {
     fn clone(&self) -> Self {
-        Self { tables: Arc::clone(&self.tables), scratch: Scratch::for_tables(&self.tables) }
+        Self { tables: Arc::clone(&self.tables), scratch: self.scratch.clone() }
     }
 }
 
@@ -166,7 +206,6 @@ impl Planner {
             return;
         }
         self.tables = Tables::new(graphs, dwell);
-        self.scratch = Scratch::for_tables(&self.tables);
     }
 
     /// Plans from the parts' cursors into `out` (its buffers are reused, so a warmed-up planner
@@ -179,52 +218,9 @@ impl Planner {
         config: &SearchConfig,
         out: &mut TransitionPlan,
     ) -> Result<PlanCost, SearchError> {
-        let cost = self.search(graphs, cursors, target_behaviour, config)?;
-        let Self { tables, scratch } = self;
-        out.target_behaviour = target_behaviour as u32;
-        out.target_clip = cost.target_clip;
-        out.sync_frame = cost.sync_frame;
-        out.time = cost.time;
-        out.response = cost.response;
-        out.parts.resize_with(graphs.parts().len(), PartPlan::default);
-        for p in 0..graphs.parts().len() {
-            let choice = scratch.best_choice[p];
-            let (clip, frame) = cursors[p];
-            let pp = &mut out.parts[p];
-            pp.part = p as u32;
-            pp.start_clip = clip as u32;
-            pp.start_frame = frame;
-            pp.path.clear();
-            match choice {
-                Choice::Stay(f) => {
-                    pp.stays = true;
-                    pp.wait = 0;
-                    pp.origin_frame = f;
-                    pp.length = cost.sync_frame - f;
-                    pp.end_frame = cost.sync_frame;
-                    pp.distance = 0.0;
-                }
-                Choice::Move(o) => {
-                    pp.stays = false;
-                    pp.wait = o.w;
-                    pp.origin_frame = frame + o.w;
-                    pp.length = o.l;
-                    pp.end_frame = o.j;
-                    pp.distance = o.dist;
-                    scratch.reconstruct(
-                        tables,
-                        &graphs.parts()[p],
-                        p,
-                        cursors[p],
-                        o,
-                        target_behaviour,
-                        &mut pp.path,
-                    );
-                }
-            }
-            pp.scaled_length = cost.time - pp.wait - (cost.sync_frame - pp.end_frame);
-        }
-        Ok(cost)
+        check_inputs(graphs, cursors, target_behaviour, config)?;
+        self.prepare(graphs, config.dwell());
+        self.scratch.plan_into(&self.tables, graphs, cursors, target_behaviour, config, out)
     }
 
     /// The cost of a whole-body request (every part at `(clip, frame)`), without building the
@@ -261,16 +257,95 @@ impl Planner {
     ) -> Result<PlanCost, SearchError> {
         check_inputs(graphs, cursors, target, config)?;
         self.prepare(graphs, config.dwell());
+        self.scratch.fit(&self.tables);
         self.scratch.search(&self.tables, graphs, cursors, target, config)
     }
 }
 
 impl Scratch {
-    /// Buffers for searches over the graph set of `tables`.
+    /// Plans with `tables` (made for `graphs`, with the dwell of `config`) into `out`; the
+    /// inputs are checked by the caller.
+    pub(crate) fn plan_into(
+        &mut self,
+        tables: &Tables,
+        graphs: &GraphSet,
+        cursors: &[(usize, u32)],
+        target_behaviour: usize,
+        config: &SearchConfig,
+        out: &mut TransitionPlan,
+    ) -> Result<PlanCost, SearchError> {
+        debug_assert!(tables.matches(graphs) && tables.dwell == config.dwell().max(1));
+        self.fit(tables);
+        let cost = self.search(tables, graphs, cursors, target_behaviour, config)?;
+        out.target_behaviour = target_behaviour as u32;
+        out.target_clip = cost.target_clip;
+        out.sync_frame = cost.sync_frame;
+        out.time = cost.time;
+        out.response = cost.response;
+        out.parts.resize_with(graphs.parts().len(), PartPlan::default);
+        for p in 0..graphs.parts().len() {
+            let choice = self.best_choice[p];
+            let (clip, frame) = cursors[p];
+            let pp = &mut out.parts[p];
+            pp.part = p as u32;
+            pp.start_clip = clip as u32;
+            pp.start_frame = frame;
+            pp.path.clear();
+            match choice {
+                Choice::Stay(f) => {
+                    pp.stays = true;
+                    pp.wait = 0;
+                    pp.origin_frame = f;
+                    pp.length = cost.sync_frame - f;
+                    pp.end_frame = cost.sync_frame;
+                    pp.distance = 0.0;
+                }
+                Choice::Move(o) => {
+                    pp.stays = false;
+                    pp.wait = o.w;
+                    pp.origin_frame = frame + o.w;
+                    pp.length = o.l;
+                    pp.end_frame = o.j;
+                    pp.distance = o.dist;
+                    self.reconstruct(
+                        tables,
+                        &graphs.parts()[p],
+                        p,
+                        cursors[p],
+                        o,
+                        target_behaviour,
+                        &mut pp.path,
+                    );
+                }
+            }
+            pp.scaled_length = cost.time - pp.wait - (cost.sync_frame - pp.end_frame);
+        }
+        Ok(cost)
+    }
+
+    /// Makes the buffers fit `tables` (allocating only when they were made for other tables).
+    fn fit(&mut self, tables: &Tables) {
+        if !self.fits(tables) {
+            *self = Self::for_tables(tables);
+        }
+    }
+
+    /// Whether the buffers were made for tables of the same shape as `tables`.
+    fn fits(&self, tables: &Tables) -> bool {
+        self.dwell == tables.dwell
+            && self.nodes.len() == tables.parts.len()
+            && self.nodes.iter().zip(&tables.parts).all(|(&n, t)| n == t.succ.len())
+    }
+    /// Buffers for searches with `tables`.
     fn for_tables(tables: &Tables) -> Self {
-        let parts = tables.parts.len();
-        let nodes = |t: &PartTables| t.succ.len();
-        let max_nodes = tables.parts.iter().map(nodes).max().unwrap_or(0);
+        let nodes: Vec<usize> = tables.parts.iter().map(|t| t.succ.len()).collect();
+        Self::for_shape(nodes, tables.dwell)
+    }
+
+    /// Buffers for searches over part graphs of `nodes` nodes each, with paths of `dwell`.
+    fn for_shape(nodes: Vec<usize>, dwell: u32) -> Self {
+        let parts = nodes.len();
+        let max_nodes = nodes.iter().copied().max().unwrap_or(0);
         // Measured on the generated locomotion set (1,578 nodes per part): half of all requests
         // find at most 350 options per part, 99 % at most 3,037, the largest 4,108.
         let retained = (2 * max_nodes).clamp(RETAINED_MIN, RETAINED_MAX);
@@ -285,8 +360,8 @@ impl Scratch {
             dsum: vec![0.0; max_nodes],
             via: vec![NO_EDGE; max_nodes],
             queue: Vec::with_capacity(max_nodes),
-            levels: Levels::with_room(tables.dwell, LEVEL_ROOM),
-            bucket: tables.parts.iter().map(|t| Vec::with_capacity(nodes(t) + 2)).collect(),
+            levels: Levels::with_room(dwell, LEVEL_ROOM),
+            bucket: nodes.iter().map(|&n| Vec::with_capacity(n + 2)).collect(),
             raw: Vec::with_capacity(retained),
             entry_stamp: vec![0; max_nodes],
             entry_at: vec![0; max_nodes],
@@ -296,6 +371,8 @@ impl Scratch {
             choice: Vec::with_capacity(parts),
             best_choice: Vec::with_capacity(parts),
             retained,
+            nodes,
+            dwell,
         }
     }
 

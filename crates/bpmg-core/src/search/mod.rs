@@ -59,13 +59,13 @@
 
 mod fast;
 pub mod reference;
-mod tables;
+pub(crate) mod tables;
 
 use serde::{Deserialize, Serialize};
 
 use crate::graph::{GraphSet, Transition};
 
-pub use fast::Planner;
+pub use fast::{Planner, Scratch};
 pub(crate) use tables::run_ends;
 
 /// The largest [`SearchConfig::horizon`] accepted (the fast search keeps feasible times in a

@@ -116,6 +116,12 @@ impl Levels {
         Self { ring: (0..=dwell).map(|_| Vec::with_capacity(room)).collect(), pending: 0 }
     }
 
+    /// Bytes of heap the buckets hold.
+    pub(crate) fn heap_bytes(&self) -> usize {
+        self.ring.capacity() * std::mem::size_of::<Vec<u32>>()
+            + self.ring.iter().map(|b| b.capacity() * 4).sum::<usize>()
+    }
+
     /// Gives back what a large search grew beyond `room` nodes per bucket (the buckets are
     /// empty between searches), so a planner's heap does not creep up.
     pub(crate) fn trim(&mut self, room: usize) {
