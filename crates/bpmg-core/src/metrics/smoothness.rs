@@ -39,6 +39,7 @@ use super::quality::{Accumulator, Quality, QualityConfig, SourceQuality};
 use crate::graph::GraphSet;
 use crate::motion::MotionSet;
 use crate::runtime::{Character, CharacterConfig, CharacterError};
+use crate::search::Scratch;
 use crate::skeleton::Skeleton;
 
 /// Joints whose rest height is within this many rest heights of the lowest joint are feet.
@@ -376,8 +377,8 @@ pub fn measure_smoothness(
     let per_frame: Vec<(usize, Vec<TransitionSample>, Accumulator)> = frames
         .par_iter()
         .map_init(
-            || (base.clone(), Vec::<Vec3>::new(), vec![Vec3::ZERO; joints]),
-            |(ch, window, scratch), &(clip, frame)| {
+            || (base.clone(), Vec::<Vec3>::new(), vec![Vec3::ZERO; joints], Scratch::new()),
+            |(ch, window, scratch, search), &(clip, frame)| {
                 let from = graphs.clips()[clip].behaviour_index as usize;
                 let mut unreachable = 0;
                 let mut out = Vec::new();
@@ -393,7 +394,7 @@ pub fn measure_smoothness(
                         unreachable += 1;
                         continue;
                     }
-                    let Ok(plan) = ch.request(&graphs.behaviours()[target]) else {
+                    let Ok(plan) = ch.request_with(&graphs.behaviours()[target], search) else {
                         unreachable += 1;
                         continue;
                     };

@@ -291,6 +291,17 @@ fn feet(
 
 const NO_PARENT: u32 = u32::MAX;
 
+/// A character's own search scratch. A clone starts without one (it holds nothing between
+/// searches, and a crowd of clones lends its own), so cloning a character costs only its state.
+#[derive(Debug, Default)]
+struct OwnScratch(Option<Box<Scratch>>);
+
+impl Clone for OwnScratch {
+    fn clone(&self) -> Self {
+        Self(None)
+    }
+}
+
 /// Whether the character follows a plan, and which.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum PlanState {
@@ -328,7 +339,9 @@ pub const MAX_TICK_S: f32 = 600.0;
 const MAX_BOUNDARIES: u32 = 256;
 
 /// A character driven by a graph set. Caller-owned; `Send + Sync`; cloning shares the graphs,
-/// the motion and the precomputed loop plans.
+/// the motion, the search tables and the precomputed loop plans, and copies only the
+/// character's own state (a few KiB): a clone has no search scratch until its first plan makes
+/// one, or is lent one ([`tick_with`](Self::tick_with), [`Crowd`](super::Crowd)).
 #[derive(Clone, Debug)]
 pub struct Character {
     graphs: Arc<GraphSet>,
@@ -337,7 +350,7 @@ pub struct Character {
     config: CharacterConfig,
     /// The character's own search scratch, for requests and loops made without a lent one
     /// ([`release_scratch`](Self::release_scratch) drops it; the next such plan makes one).
-    scratch: Option<Box<Scratch>>,
+    scratch: OwnScratch,
     /// The plan buffer (reused, so following plans does not allocate); `state` says whether it
     /// is being followed.
     plan: TransitionPlan,
@@ -437,7 +450,7 @@ impl Character {
             motion,
             shared,
             config,
-            scratch: Some(scratch),
+            scratch: OwnScratch(Some(scratch)),
             // Room for long paths, so following plans does not allocate after warm-up.
             plan: TransitionPlan {
                 parts: (0..parts)
@@ -534,7 +547,7 @@ impl Character {
         let mut own: Option<Box<Scratch>> = None;
         let scratch: &mut Scratch = match lent {
             Some(s) => s,
-            None => own.insert(self.scratch.take().unwrap_or_default()),
+            None => own.insert(self.scratch.0.take().unwrap_or_default()),
         };
         let mut plan = std::mem::take(&mut self.plan);
         normalise_path_room(&mut plan);
@@ -548,7 +561,7 @@ impl Character {
         );
         self.plan = plan;
         if own.is_some() {
-            self.scratch = own;
+            self.scratch.0 = own;
         }
         r?;
         self.start_plan(kind);
@@ -589,7 +602,7 @@ impl Character {
     /// ([`tick_with`](Self::tick_with), [`request_with`](Self::request_with), a
     /// [`Crowd`](super::Crowd)). A plan made without a lent scratch afterwards makes a new one.
     pub fn release_scratch(&mut self) {
-        self.scratch = None;
+        self.scratch.0 = None;
     }
 
     fn tick_inner(&mut self, dt_s: f32, mut lent: Option<&mut Scratch>) -> &[Event] {

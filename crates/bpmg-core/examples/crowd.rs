@@ -1,0 +1,183 @@
+//! Ticks a crowd of characters at 60 Hz with seeded random behaviour requests and prints one
+//! JSON line: characters, character-ticks per second, heap bytes per character after warm-up,
+//! the crowd's scratch, peak RSS, and the plan latency a request costs (p50, p99).
+//!
+//! ```text
+//! cargo run --release -p bpmg-core --example crowd -- [--data DIR] [--characters N]
+//!     [--seconds S] [--seed N] [--request-rate P] [--method bpmg|smg] [--threads T]
+//! ```
+//!
+//! `--data` defaults to the CMU clips (`BPMG_MOCAP_DIR`/cmu); `--request-rate` is the chance per
+//! character and tick of a request (default 0.05, 5 % of ticks). The graphs are built at the
+//! lowest threshold connecting every behaviour. The first second is warm-up: heap and speed are
+//! measured over the rest. Heap is counted by this example's own global allocator.
+
+// A counting global allocator needs `unsafe impl GlobalAlloc`; it forwards to the system's.
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicIsize, Ordering};
+use std::time::Instant;
+
+use bpmg_core::graph::BuildConfig;
+use bpmg_core::graph::auto::{ThresholdRange, build_connected};
+use bpmg_core::runtime::{Character, CharacterConfig, Crowd};
+use bpmg_core::{MotionSet, Segmentation};
+
+struct Counting;
+
+/// Heap bytes allocated and not yet freed.
+static LIVE: AtomicIsize = AtomicIsize::new(0);
+
+// SAFETY: every call forwards unchanged to `System`, which upholds the `GlobalAlloc` contract.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        LIVE.fetch_add(layout.size() as isize, Ordering::Relaxed);
+        // SAFETY: same layout, forwarded.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        LIVE.fetch_sub(layout.size() as isize, Ordering::Relaxed);
+        // SAFETY: `ptr` came from `System.alloc` with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        LIVE.fetch_add(new_size as isize - layout.size() as isize, Ordering::Relaxed);
+        // SAFETY: forwarded with the caller's guarantees.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Peak resident set size in bytes (Linux `VmHWM`), if the system says.
+fn peak_rss() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// xorshift64*: a small seeded generator (no dependency).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+
+    /// Uniform in [0, 1).
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return 0.0;
+    }
+    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let (mut data, mut characters, mut seconds, mut seed) = (None::<PathBuf>, 1000usize, 10.0f64, 1u64);
+    let (mut rate, mut method, mut threads) = (0.05f64, "bpmg".to_owned(), None::<usize>);
+    while let Some(a) = args.next() {
+        let mut value = || args.next().ok_or_else(|| format!("{a} needs a value"));
+        match a.as_str() {
+            "--data" => data = Some(PathBuf::from(value()?)),
+            "--characters" => characters = value()?.parse()?,
+            "--seconds" => seconds = value()?.parse()?,
+            "--seed" => seed = value()?.parse()?,
+            "--request-rate" => rate = value()?.parse()?,
+            "--method" => method = value()?,
+            "--threads" => threads = Some(value()?.parse()?),
+            other => return Err(format!("unknown argument {other}").into()),
+        }
+    }
+    if let Some(t) = threads {
+        rayon::ThreadPoolBuilder::new().num_threads(t).build_global()?;
+    }
+    let data = match data {
+        Some(d) => d,
+        None => bpmg_testing::cmu_dir().ok_or("no CMU clips; pass --data DIR")?,
+    };
+    let motion = Arc::new(MotionSet::load_dir(&data)?.set.resampled(60.0));
+    let seg = match method.as_str() {
+        "bpmg" => Segmentation::paper(motion.skeleton())?,
+        "smg" => Segmentation::whole_body(motion.skeleton()),
+        other => return Err(format!("--method {other}: bpmg or smg").into()),
+    };
+    let graphs = build_connected(&motion, &seg, &BuildConfig::default(), ThresholdRange::default())?
+        .ok_or("no threshold connects every behaviour")?;
+    let threshold = graphs.config().threshold;
+    let behaviours = graphs.behaviours().to_vec();
+    let hero = Character::new(Arc::new(graphs), motion, CharacterConfig::default(), &behaviours[0])?;
+
+    let live_before = LIVE.load(Ordering::Relaxed);
+    let mut crowd = Crowd::new(vec![hero.clone(); characters]);
+    drop(hero);
+    // Spread the crowd over the clips, as a game would.
+    let clips = crowd.characters[0].graphs().clips().len();
+    let mut rng = Rng(seed.max(1));
+    for c in &mut crowd.characters {
+        let clip = (rng.next() % clips as u64) as usize;
+        let frames = c.graphs().clips()[clip].frames;
+        let _ = c.warp(clip, (rng.next() % u64::from(frames.max(1))) as u32);
+    }
+    let ticks = (seconds * 60.0).round() as usize;
+    let warm_up = 60.min(ticks / 2);
+    let mut latencies = Vec::new();
+    let (mut failed, mut measured_ticks) = (0usize, 0usize);
+    let mut tick_time = 0.0f64;
+    let mut heap_after_warm_up = 0isize;
+    for t in 0..ticks {
+        if t == warm_up {
+            heap_after_warm_up = LIVE.load(Ordering::Relaxed) - live_before;
+        }
+        for k in 0..characters {
+            if rng.unit() < rate {
+                let b = &behaviours[(rng.next() % behaviours.len() as u64) as usize];
+                let started = Instant::now();
+                let r = crowd.request(k, b);
+                if t >= warm_up {
+                    latencies.push(started.elapsed().as_secs_f64() * 1e6);
+                }
+                failed += usize::from(r.is_err());
+            }
+        }
+        let started = Instant::now();
+        crowd.tick(1.0 / 60.0);
+        if t >= warm_up {
+            tick_time += started.elapsed().as_secs_f64();
+            measured_ticks += 1;
+        }
+    }
+    let heap_end = LIVE.load(Ordering::Relaxed) - live_before;
+    let (scratch_count, scratch_bytes) = crowd.scratch_usage();
+    latencies.sort_by(f64::total_cmp);
+    let per_character =
+        |heap: isize| (heap.max(0) as usize).saturating_sub(scratch_bytes) / characters.max(1);
+    println!(
+        "{{\"method\":\"{method}\",\"threshold\":{threshold},\"characters\":{characters},\"threads\":{},\"seconds\":{seconds},\
+\"ticks_per_second\":{:.0},\"heap_bytes_per_character\":{},\"heap_bytes_per_character_at_warm_up\":{},\
+\"scratch_buffers\":{scratch_count},\"scratch_bytes\":{scratch_bytes},\"peak_rss_bytes\":{},\"requests\":{},\"failed_requests\":{failed},\
+\"plan_latency_us_p50\":{:.1},\"plan_latency_us_p99\":{:.1}}}",
+        rayon::current_num_threads(),
+        (measured_ticks * characters) as f64 / tick_time.max(1e-9),
+        per_character(heap_end),
+        per_character(heap_after_warm_up),
+        peak_rss().map_or_else(|| "null".to_owned(), |b| b.to_string()),
+        latencies.len(),
+        percentile(&latencies, 0.5),
+        percentile(&latencies, 0.99),
+    );
+    Ok(())
+}
