@@ -1,5 +1,10 @@
-//! Character-ticks per second for 1, 100 and 10,000 characters on the 31-joint CMU skeleton,
-//! forward kinematics included. Target (issue 4): ≥ 1,000,000 character-ticks/s on 2 cores.
+//! Character-ticks per second for 1, 100, 10,000 and 100,000 characters on the 31-joint CMU
+//! skeleton, forward kinematics included. Target (issue 4): ≥ 1,000,000 character-ticks/s on 2
+//! cores.
+//!
+//! `floor` is what any animation runtime must do per character and tick, in the same run and
+//! parallel split: sample one clip at a fractional frame and run forward kinematics for every
+//! joint. Issue 15 asks `tick` (b) to cost at most 1.5× the floor (a) for 10,000 characters.
 //!
 //! Two configurations in one run: `tick` is the default (inertialized blending, rate ramps,
 //! foot locking with two-bone IK, a dwell between jumps); `tick_paper` the runtime as it was
@@ -12,8 +17,14 @@ mod common;
 
 use std::sync::Arc;
 
+use bpmg_core::MotionSet;
 use bpmg_core::runtime::{BlendMode, Character, CharacterConfig, Crowd};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use glam::{Affine3A, Quat, Vec3};
+use rayon::prelude::*;
+
+/// Crowd sizes measured.
+const SIZES: [usize; 4] = [1, 100, 10_000, 100_000];
 
 fn bench(c: &mut Criterion) {
     let Some((set, bpmg, _)) = common::cmu() else { return };
@@ -25,6 +36,7 @@ fn bench(c: &mut Criterion) {
         ..CharacterConfig::default()
     };
     paper.loop_time_window = None;
+    floor(c, &set);
     for (name, config) in [("tick", CharacterConfig::default()), ("tick_paper", paper)] {
         let proto = Character::new(Arc::clone(&bpmg), Arc::clone(&set), config, "walk").unwrap();
         run(c, name, &proto);
@@ -33,19 +45,63 @@ fn bench(c: &mut Criterion) {
 
 fn run(c: &mut Criterion, name: &str, proto: &Character) {
     let mut group = c.benchmark_group(name);
-    for n in [1usize, 100, 10_000] {
+    for n in SIZES {
         let mut crowd = Crowd::new((0..n).map(|_| proto.clone()).collect());
         // Spread the crowd over phases and behaviours, and warm it up (loops, crossfades).
         let behaviours = proto.graphs().behaviours().to_vec();
-        for (k, ch) in crowd.characters.iter_mut().enumerate() {
-            ch.tick((k % 97) as f32 / 60.0);
-            let _ = ch.request(&behaviours[k % behaviours.len()]);
+        for k in 0..n {
+            crowd.characters[k].tick((k % 97) as f32 / 60.0);
+            let _ = crowd.request(k, &behaviours[k % behaviours.len()]);
         }
         for _ in 0..120 {
             crowd.tick(1.0 / 60.0);
         }
         group.throughput(Throughput::Elements(n as u64));
         group.bench_function(format!("{n}_characters"), |b| b.iter(|| crowd.tick(1.0 / 60.0)));
+    }
+    group.finish();
+}
+
+/// One character of the floor: a clip, a frame position and the pose buffers.
+struct Sampler {
+    clip: usize,
+    frame: f32,
+    rotations: Vec<Quat>,
+    translations: Vec<Vec3>,
+    model: Vec<Affine3A>,
+}
+
+/// The floor: per character, sample its clip at a fractional frame and run FK, in the same
+/// parallel split as `Crowd::tick` (chunks of at least 16 characters, four per thread).
+fn floor(c: &mut Criterion, set: &MotionSet) {
+    let skeleton = set.skeleton();
+    let clips = set.clips();
+    let n_joints = skeleton.len();
+    let mut group = c.benchmark_group("floor");
+    for n in SIZES {
+        let mut samplers: Vec<Sampler> = (0..n)
+            .map(|k| Sampler {
+                clip: k % clips.len(),
+                frame: (k % 89) as f32 + 0.37,
+                rotations: vec![Quat::IDENTITY; n_joints],
+                translations: skeleton.rest_translations(),
+                model: vec![Affine3A::IDENTITY; n_joints],
+            })
+            .collect();
+        let chunk = n.div_ceil(4 * rayon::current_num_threads().max(1)).max(16);
+        group.throughput(Throughput::Elements(n as u64));
+        group.bench_function(format!("{n}_characters"), |b| {
+            b.iter(|| {
+                samplers.par_chunks_mut(chunk).for_each(|ss| {
+                    for s in ss {
+                        let clip = &clips[s.clip];
+                        s.frame = (s.frame + 1.0) % (clip.frames() - 1) as f32;
+                        clip.sample(skeleton, s.frame, &mut s.rotations, &mut s.translations);
+                        skeleton.local_to_model(&s.rotations, &s.translations, &mut s.model);
+                    }
+                });
+            });
+        });
     }
     group.finish();
 }
