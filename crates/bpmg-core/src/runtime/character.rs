@@ -87,6 +87,20 @@ pub struct CharacterConfig {
     pub foot_lock: bool,
 }
 
+impl CharacterConfig {
+    /// Frames a jump's blend visibly lasts at `fps`, for timelines: with
+    /// [`BlendMode::Crossfade`] the transition's window (`blend_frames`); with
+    /// [`BlendMode::Inertialize`] the time a resting offset takes to fall to 5 % of its size
+    /// (about 3.4 half-lives), whatever the window.
+    #[must_use]
+    pub fn visible_blend_frames(&self, blend_frames: u16, fps: f32) -> f32 {
+        match self.blend {
+            BlendMode::Crossfade => f32::from(blend_frames),
+            BlendMode::Inertialize => super::inertia::settle_time(self.halflife_s, 0.05) * fps,
+        }
+    }
+}
+
 impl Default for CharacterConfig {
     fn default() -> Self {
         Self {

@@ -34,6 +34,19 @@ pub(crate) fn damping(halflife_s: f32) -> f32 {
     2.0 * std::f32::consts::LN_2 / h
 }
 
+/// Seconds after which an offset that starts at rest (no velocity) has decayed to `fraction`
+/// of its size under the spring of `halflife_s`: the `t` with `(1 + y t) e^(−y t) = fraction`,
+/// found by bisection (the left side falls monotonically from 1).
+pub(crate) fn settle_time(halflife_s: f32, fraction: f32) -> f32 {
+    let left = |u: f32| (1.0 + u) * (-u).exp();
+    let (mut lo, mut hi) = (0.0f32, 64.0f32);
+    for _ in 0..48 {
+        let mid = 0.5 * (lo + hi);
+        if left(mid) > fraction { lo = mid } else { hi = mid }
+    }
+    0.5 * (lo + hi) / damping(halflife_s)
+}
+
 /// The spring `t` seconds after a jump, with its exponential taken once, for evaluating the
 /// offsets of every joint of a part at that instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -219,6 +232,18 @@ impl Inertia {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn settle_time_is_where_the_resting_offset_reaches_the_fraction() {
+        for h in [0.05f32, 0.1, 0.3] {
+            let t = settle_time(h, 0.05);
+            let (x, _) = decay(Vec3::X, Vec3::ZERO, damping(h), t);
+            assert!((x.x - 0.05).abs() < 1e-4, "h {h}: {}", x.x);
+            // About 3.4 half-lives, and later for a smaller fraction.
+            assert!((t / h - 3.42).abs() < 0.05, "{}", t / h);
+            assert!(settle_time(h, 0.01) > t);
+        }
+    }
 
     #[test]
     fn the_spring_decays_below_one_percent_in_seven_halflives_without_overshoot() {

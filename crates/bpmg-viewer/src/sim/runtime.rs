@@ -43,6 +43,7 @@ pub fn part_timeline(
     plan: &TransitionPlan,
     part: &PartPlan,
     clip_name: &dyn Fn(u32) -> String,
+    blend_frames: &dyn Fn(u16) -> f32,
 ) -> PartTimeline {
     let mut segments = Vec::new();
     let target = clip_name(plan.target_clip);
@@ -66,12 +67,12 @@ pub fn part_timeline(
             end: path_end,
             kind: SegmentKind::Path,
         });
-        // Each jump starts a blend window, as long in display frames as its blend at the
-        // path's rate.
+        // Each jump starts a blend window, as long in display frames as its blend (the
+        // crossfade's window, or the inertialization's visible decay) at the path's rate.
         let frame_time = if part.length > 0 { part.scaled_length as f32 / part.length as f32 } else { 1.0 };
         for (at, t) in part.transition_times() {
             let start = at.round() as u32;
-            let end = start + ((f32::from(t.blend_frames) * frame_time).round() as u32).max(1);
+            let end = start + ((blend_frames(t.blend_frames) * frame_time).round() as u32).max(1);
             segments.push(Segment { clip: clip_name(t.to_clip), start, end, kind: SegmentKind::Blend });
         }
         if path_end < plan.time {
@@ -113,7 +114,10 @@ impl Driver for RuntimeDriver {
                 self.plan_time = summary.time;
                 if let Some(plan) = self.character.plan() {
                     let name = |c: u32| self.clip_name(c);
-                    self.timelines = Some(plan.parts.iter().map(|p| part_timeline(plan, p, &name)).collect());
+                    let (config, fps) = (*self.character.config(), self.character.graphs().config().fps);
+                    let blend = |w: u16| config.visible_blend_frames(w, fps);
+                    self.timelines =
+                        Some(plan.parts.iter().map(|p| part_timeline(plan, p, &name, &blend)).collect());
                 }
                 RequestOutcome {
                     behaviour,
@@ -240,7 +244,7 @@ mod tests {
             response: 4,
             parts: vec![p.clone()],
         };
-        let t = part_timeline(&plan, &p, &names);
+        let t = part_timeline(&plan, &p, &names, &|w| f32::from(w));
         assert_eq!(t.sync_frame, Some(24));
         let kinds: Vec<SegmentKind> = t.segments.iter().map(|s| s.kind).collect();
         use SegmentKind::*;
@@ -268,7 +272,7 @@ mod tests {
             response: 0,
             parts: vec![],
         };
-        let t = part_timeline(&plan, &p, &names);
+        let t = part_timeline(&plan, &p, &names, &|w| f32::from(w));
         assert_eq!(t.segments.len(), 2);
         assert_eq!(
             (t.segments[0].kind, t.segments[0].start, t.segments[0].end),
