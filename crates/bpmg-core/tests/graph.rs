@@ -1,14 +1,16 @@
 //! Graph building through the public API: candidate detection on a synthetic case with known
-//! minima, fast path against the reference on real CMU clips, pruning, connectivity over
-//! thresholds, serialisation and the errors for bad configs and bad files.
+//! minima, fast path against the reference (distances and compaction) on real CMU clips and
+//! generated data, compaction and pruning, connectivity over thresholds, serialisation and the
+//! errors for bad configs and bad files.
 
 use bpmg_core::distance::{Prepared, reference, window_distance_grid};
 use bpmg_core::features::{self, PartFeatures};
+use bpmg_core::generate::{GenerateConfig, generate_locomotion};
 use bpmg_core::graph::candidates::{self, Candidate, CandidateParams, TILE};
 use bpmg_core::graph::file::{FORMAT_VERSION, HEADER_LEN};
 use bpmg_core::graph::{
-    Backend, BuildConfig, BuildError, CandidateSource, GraphFileError, GraphSet, build, build_pair,
-    build_pair_with,
+    Backend, BuildConfig, BuildError, CandidateSource, GraphFileError, GraphSet, PartGraph, build,
+    build_pair, build_pair_with,
 };
 use bpmg_core::parts::{Anchor, Part};
 use bpmg_core::{Clip, Joint, MotionSet, Segmentation, Skeleton};
@@ -243,6 +245,24 @@ fn graph_files_round_trip_and_bad_files_are_errors() {
     assert!(
         matches!(GraphSet::load(&version), Err(GraphFileError::Version { found, .. }) if found == FORMAT_VERSION + 1)
     );
+    // A file of the previous format (a real one, written by the version-1 builder): refused
+    // before its payload is decoded, with both versions named.
+    let old = std::fs::read(
+        bpmg_core::testing::workspace_root().join("tests/regressions/graph_file/version_1_smg.bpmg"),
+    )
+    .expect("the version-1 file");
+    let e = GraphSet::load(&old).expect_err("an old file");
+    assert!(matches!(e, GraphFileError::Version { found: 1, expected: FORMAT_VERSION }), "{e:?}");
+    let message = e.to_string();
+    assert!(
+        message.contains("version 1") && message.contains(&format!("version {FORMAT_VERSION}")),
+        "{message}"
+    );
+    // The round trip keeps every field, the per-graph blend length and distance step included.
+    for (x, y) in back.graphs.iter().zip(&g.graphs) {
+        assert_eq!((x.blend_frames(), x.distance_step()), (y.blend_frames(), y.distance_step()));
+        assert!(x.transitions().iter().all(|t| t.blend_frames == x.blend_frames()));
+    }
     for len in [0, 4, 8, HEADER_LEN - 1, HEADER_LEN, bytes.len() / 2, bytes.len() - 1] {
         assert!(
             matches!(GraphSet::load(&bytes[..len]), Err(GraphFileError::Truncated { .. })),
@@ -290,26 +310,180 @@ fn cmu_fast_distances_match_reference() {
     }
 }
 
+/// The tiled build (which compacts each clip's transitions as soon as they are complete, in
+/// two rounds for the reverse ones) against the reference build (whole grids, then the
+/// brute-force compaction filter [`compact_reference`] over the whole unpruned edge list, then
+/// the component): the same graphs, the same statistics, for compaction on (the defaults), off,
+/// and tight. Returns the summed transitions compaction dropped per configuration.
+fn check_fast_build_matches_reference(set: &MotionSet, seg: &Segmentation, thresholds: &[f32]) -> Vec<usize> {
+    let configs = [
+        BuildConfig::default(),
+        BuildConfig::default().uncompacted(),
+        BuildConfig { max_per_target: 1, max_per_node: 2, ..BuildConfig::default() },
+    ];
+    let mut dropped = vec![0; configs.len()];
+    for &threshold in thresholds {
+        for (k, base) in configs.iter().enumerate() {
+            let config = BuildConfig { threshold, ..base.clone() };
+            let fast = build_pair_with(set, seg, &config, Backend::Tiled, &|_| {}).expect("fast build");
+            let slow =
+                build_pair_with(set, seg, &config, Backend::Reference, &|_| {}).expect("reference build");
+            let pairs =
+                fast.0.graphs.iter().zip(&slow.0.graphs).chain(fast.1.graphs.iter().zip(&slow.1.graphs));
+            for (x, y) in pairs {
+                let at = format!("part {} at {threshold}, {config:?}", x.part);
+                assert_eq!(x.in_component(), y.in_component(), "{at}");
+                assert_eq!(x.transitions().len(), y.transitions().len(), "{at}");
+                for (s, t) in x.transitions().iter().zip(y.transitions()) {
+                    assert_eq!(
+                        (s.from_clip, s.from_frame, s.to_clip, s.to_frame, s.source),
+                        (t.from_clip, t.from_frame, t.to_clip, t.to_frame, t.source),
+                        "{at}"
+                    );
+                    assert!((s.distance - t.distance).abs() < 1e-4, "{at}");
+                }
+                assert_eq!(x.stats, y.stats, "{at}");
+                dropped[k] += x.stats.pruned_per_target + x.stats.pruned_per_node;
+            }
+        }
+    }
+    assert_eq!(dropped[1], 0, "compaction off drops nothing");
+    assert!(dropped[2] > dropped[0], "tight limits drop more: {dropped:?}");
+    dropped
+}
+
 #[test]
 fn cmu_fast_build_matches_reference() {
     let Some((set, seg)) = cmu() else { return };
-    for threshold in [0.05, 0.15] {
-        let config = BuildConfig { threshold, ..BuildConfig::default() };
-        let fast = build_pair_with(&set, &seg, &config, Backend::Tiled, &|_| {}).expect("fast build");
-        let slow =
-            build_pair_with(&set, &seg, &config, Backend::Reference, &|_| {}).expect("reference build");
-        for (x, y) in fast.0.graphs.iter().zip(&slow.0.graphs).chain(fast.1.graphs.iter().zip(&slow.1.graphs))
-        {
-            assert_eq!(x.in_component(), y.in_component(), "part {}", x.part);
-            assert_eq!(x.transitions().len(), y.transitions().len(), "part {}", x.part);
-            for (s, t) in x.transitions().iter().zip(y.transitions()) {
-                assert_eq!(
-                    (s.from_clip, s.from_frame, s.to_clip, s.to_frame, s.source),
-                    (t.from_clip, t.from_frame, t.to_clip, t.to_frame, t.source)
-                );
-                assert!((s.distance - t.distance).abs() < 1e-4);
+    let dropped = check_fast_build_matches_reference(&set, &seg, &[0.05, 0.15, 0.3]);
+    assert!(dropped[0] > 0, "the default limits drop transitions on the CMU clips: {dropped:?}");
+}
+
+#[test]
+fn generated_fast_build_matches_reference() {
+    let set =
+        generate_locomotion(&GenerateConfig { cycles: 2, ..GenerateConfig::default() }).expect("generate");
+    let seg = Segmentation::paper(set.skeleton()).expect("paper segmentation");
+    check_fast_build_matches_reference(&set, &seg, &[0.1, 0.3]);
+}
+
+/// Every node of `g`'s component reaches every other one over the stored edges (successors
+/// and transitions, what a runtime can follow), and no stored edge leaves the component.
+fn assert_strongly_connected(g: &PartGraph, at: &str) {
+    let nodes = g.node_count();
+    let mut edges: Vec<(usize, usize)> = Vec::new();
+    for n in 0..nodes {
+        let (c, f) = g.node_clip_frame(n);
+        if g.has_successor(c, f) {
+            edges.push((n, n + 1));
+        }
+        for t in g.transitions_from(c, f) {
+            assert!(
+                g.contains(c, f) && g.contains(t.to_clip as usize, t.to_frame),
+                "{at}: an edge leaves the component"
+            );
+            edges.push((n, g.node(t.to_clip as usize, t.to_frame)));
+        }
+    }
+    let mut forward: Vec<Vec<usize>> = vec![Vec::new(); nodes];
+    let mut backward: Vec<Vec<usize>> = vec![Vec::new(); nodes];
+    for &(a, b) in &edges {
+        forward[a].push(b);
+        backward[b].push(a);
+    }
+    let Some(start) = g.in_component().iter().position(|&k| k) else { return };
+    for adjacency in [&forward, &backward] {
+        let mut seen = vec![false; nodes];
+        let mut stack = vec![start];
+        seen[start] = true;
+        while let Some(n) = stack.pop() {
+            for &m in &adjacency[n] {
+                if !seen[m] {
+                    seen[m] = true;
+                    stack.push(m);
+                }
             }
-            assert_eq!(x.stats, y.stats);
+        }
+        assert_eq!(seen, g.in_component(), "{at}: the component is not what the stored edges connect");
+    }
+}
+
+/// After compaction the component is computed on what was kept, so every kept node can reach
+/// every other; the parts keep the whole-body transitions (BPMG can do what SMG does);
+/// compaction keeps the limits; and the graphs shrink.
+#[test]
+fn cmu_compacted_graphs_are_strongly_connected_and_keep_the_whole_body_transitions() {
+    let Some((set, seg)) = cmu() else { return };
+    for (threshold, max_per_target, max_per_node) in [(0.3, 1, 2), (0.3, 4, 10), (0.2, 1, 1)] {
+        let config = BuildConfig { threshold, max_per_target, max_per_node, ..BuildConfig::default() };
+        let (bpmg, smg) = build_pair(&set, &seg, &config, &|_| {}).expect("build");
+        let (full_bpmg, full_smg) =
+            build_pair(&set, &seg, &config.clone().uncompacted(), &|_| {}).expect("build");
+        let at = |g: &PartGraph| format!("{} at {threshold}, limits {max_per_target}/{max_per_node}", g.part);
+        for g in bpmg.graphs.iter().chain(&smg.graphs) {
+            assert_strongly_connected(g, &at(g));
+        }
+        for (g, full) in
+            bpmg.graphs.iter().chain(&smg.graphs).zip(full_bpmg.graphs.iter().chain(&full_smg.graphs))
+        {
+            assert!(g.transitions().len() <= full.transitions().len(), "{}", at(g));
+            if max_per_node <= 3 {
+                // Tight limits drop something from every graph.
+                assert!(
+                    g.stats.pruned_per_target + g.stats.pruned_per_node > 0,
+                    "{}: nothing dropped",
+                    at(g)
+                );
+                assert!(g.transitions().len() < full.transitions().len(), "{}", at(g));
+            }
+        }
+        // The limits, on graphs without whole-body transitions (which count against none): per
+        // node `max_per_node` and at most one more per other behaviour; per node and target clip
+        // `max_per_target`, more than W frames apart.
+        let pure = build(&set, &seg, &BuildConfig { include_whole_body: false, ..config.clone() }, &|_| {})
+            .expect("build");
+        let behaviours = bpmg.behaviours.len();
+        for g in pure.graphs.iter().chain(&smg.graphs) {
+            assert_strongly_connected(g, &at(g));
+            for node in 0..g.node_count() {
+                let (c, f) = g.node_clip_frame(node);
+                let row = g.transitions_from(c, f);
+                assert!(row.len() < max_per_node + behaviours, "{}: node {node}", at(g));
+                for clip in 0..set.clips().len() as u32 {
+                    let into: Vec<u32> =
+                        row.iter().filter(|t| t.to_clip == clip).map(|t| t.to_frame).collect();
+                    assert!(into.len() <= max_per_target, "{}: node {node}", at(g));
+                    for (k, x) in into.iter().enumerate() {
+                        assert!(
+                            into[..k].iter().all(|y| y.abs_diff(*x) > config.window as u32),
+                            "{}: node {node}",
+                            at(g)
+                        );
+                    }
+                }
+            }
+        }
+        // Every SMG transition whose ends lie in a part's component is in that part's graph.
+        for g in &bpmg.graphs {
+            for t in smg.graphs[0].transitions() {
+                if g.contains(t.from_clip as usize, t.from_frame)
+                    && g.contains(t.to_clip as usize, t.to_frame)
+                {
+                    let same =
+                        |u: &&bpmg_core::Transition| (u.to_clip, u.to_frame) == (t.to_clip, t.to_frame);
+                    assert!(
+                        g.transitions_from(t.from_clip as usize, t.from_frame).iter().any(|u| same(&u)),
+                        "{}: lost the whole-body transition {t:?}",
+                        at(g)
+                    );
+                }
+            }
+        }
+        // The file holds the compacted graphs exactly.
+        for graphs in [&bpmg, &smg] {
+            let mut bytes = Vec::new();
+            graphs.save(&mut bytes).expect("save");
+            assert_eq!(&GraphSet::load(&bytes).expect("load"), graphs);
         }
     }
 }

@@ -78,11 +78,13 @@ fn graph_file_regressions_fail_cleanly() {
     check(
         "graph_file",
         &[
-            ("empty_clip_offsets.bpmg", "clip offsets do not match the clips"),
+            // Version-1 files: refused for their version (see the folder's README).
+            ("empty_clip_offsets.bpmg", "format version 1; this build reads version 2"),
             ("garbage_payload.bpmg", "payload does not decode"),
             ("huge_payload_length.bpmg", "truncated"),
             ("other_version.bpmg", "format version 7"),
             ("truncated_header.bpmg", "truncated"),
+            ("version_1_smg.bpmg", "format version 1; this build reads version 2"),
         ],
         |bytes, _| GraphSet::load(bytes).err().map(|e| e.to_string()),
     );

@@ -1,12 +1,18 @@
 //! The graph builder: features → candidates → transition edges (with the whole-body union) →
-//! pruning to the largest strongly connected component, for every part of a segmentation.
+//! compaction ([`super::compact`]) → pruning to the largest strongly connected component of
+//! what compaction kept, for every part of a segmentation.
 //!
 //! The clips of the motion set must already be at [`BuildConfig::fps`] (call
 //! [`MotionSet::resampled`] first): the graph's frames are the set's frames, so a runtime that
 //! plays the same set sees the same frame numbers. A set at another rate is an error, not a
 //! silent resample.
 
-use super::candidates::{self, Candidate, CandidateParams};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+
+use super::candidates::{self, Candidate, CandidateParams, RowScanner};
+use super::compact::{Compaction, Dropped, Edge, compact_edges, compact_reference};
 use super::scc::{Csr, largest_component};
 use super::stats::part_stats;
 use super::{BuildConfig, CandidateSource, ClipInfo, GraphSet, PartGraph, Transition};
@@ -251,8 +257,13 @@ fn run(
         threshold: config.threshold,
         radius: config.effective_radius(),
     };
-    // Parts are scanned one after the other (each one's tiles in parallel) and assembled at
-    // once, so that only one part's candidates are in memory besides the whole-body ones.
+    let rule = Compaction::of(config);
+    let clips = clip_infos(set);
+    let layout = Layout::new(&clips);
+    // Parts are scanned one after the other (each one's tiles in parallel), a first clip at a
+    // time, and every clip's transitions are compacted as soon as they are complete, so a
+    // build holds one part's compacted transitions (and a few clips' raw ones) besides the
+    // whole-body ones.
     let mut order: Vec<&PartFeatures> = whole_features.iter().collect();
     order.extend(&part_features);
     let units: Vec<usize> = match backend {
@@ -260,26 +271,45 @@ fn run(
         Backend::Reference => vec![1; order.len()],
     };
     let total_units: usize = units.iter().sum();
-    let scan = |k: usize| -> Vec<Candidate> {
-        let before: usize = units[..k].iter().sum();
-        let report = |done: usize, _| {
-            progress(BuildProgress { stage: BuildStage::Distances, done: before + done, total: total_units });
-        };
-        let found = match backend {
-            Backend::Tiled => candidates::find(&[order[k]], &params, &report),
-            Backend::Reference => {
-                let out = candidates::find_reference(&[order[k]], &params);
-                report(1, 1);
-                out
+    let done = AtomicUsize::new(0);
+    let tile_done = || {
+        let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+        progress(BuildProgress {
+            stage: BuildStage::Distances,
+            done: d.min(total_units),
+            total: total_units,
+        });
+    };
+    let scan = |k: usize, forced: &[Transition]| -> Assembled {
+        let f = order[k];
+        let window = config.window as u16;
+        match backend {
+            Backend::Tiled => {
+                let scanner = RowScanner::new(f, &params);
+                let mut forced: Vec<Edge> = forced.iter().map(|t| layout.edge(t)).collect();
+                forced.sort_unstable_by_key(|e| (e.from, e.to));
+                stream(&|a| scanner.row(a, &tile_done), &forced, &layout, &rule, window)
             }
-        };
-        found.into_iter().next().unwrap_or_default()
+            Backend::Reference => {
+                let found = candidates::find_reference(&[f], &params).remove(0);
+                tile_done();
+                let own: Vec<Transition> = found
+                    .iter()
+                    .flat_map(|c| transitions_of(c, c.distance, config.window, CandidateSource::Part))
+                    .collect();
+                let (transitions, dropped) = compact_reference(&own, forced, &clips, &rule);
+                let forced_added =
+                    transitions.iter().filter(|t| t.source == CandidateSource::WholeBody).count();
+                Assembled { transitions, own_found: own.len(), forced_added, dropped }
+            }
+        }
     };
     progress(BuildProgress { stage: BuildStage::Distances, done: 0, total: total_units });
-    let whole_candidates = whole_features.as_ref().map(|_| scan(0));
+    // The whole-body graph's compacted transitions (before its component is taken): SMG's
+    // edges, and the ones every part graph takes when `union` is on.
+    let whole_scan = whole_features.as_ref().map(|_| scan(0, &[]));
     let first_part = usize::from(whole_features.is_some());
 
-    let clips = clip_infos(set);
     let behaviours = set.behaviours().len();
     let make = |segmentation: &Segmentation, graphs| GraphSet {
         config: config.clone(),
@@ -289,17 +319,22 @@ fn run(
         behaviours: set.behaviours().to_vec(),
         graphs,
     };
-    let smg = match (want_smg, &whole_features, &whole_candidates) {
-        (true, Some(f), Some(c)) => {
-            Some(make(&whole, vec![assemble(f, c, None, &clips, behaviours, config.window)]))
+    let (smg, whole_transitions) = match (want_smg, &whole_features, whole_scan) {
+        (true, Some(f), Some(a)) => {
+            let kept = if union { a.transitions.clone() } else { Vec::new() };
+            (Some(make(&whole, vec![finish(&f.part, &clips, behaviours, &layout, a)])), kept)
         }
-        _ => None,
+        (_, _, Some(a)) => (None, a.transitions),
+        _ => (None, Vec::new()),
     };
-    let union_list = if union { whole_candidates.as_deref() } else { None };
+    let union_list: &[Transition] = if union { &whole_transitions } else { &[] };
     let graphs: Vec<PartGraph> = part_features
         .iter()
         .enumerate()
-        .map(|(p, f)| assemble(f, &scan(first_part + p), union_list, &clips, behaviours, config.window))
+        .map(|(p, f)| {
+            let forced = with_part_distance(f, union_list, config.window);
+            finish(&f.part, &clips, behaviours, &layout, scan(first_part + p, &forced))
+        })
         .collect();
     let graph_count = segmentation.len() + usize::from(want_smg);
     progress(BuildProgress { stage: BuildStage::Graphs, done: graph_count, total: graph_count });
@@ -315,6 +350,179 @@ fn clip_infos(set: &MotionSet) -> Vec<ClipInfo> {
             // A motion set lists every behaviour of its clips, so the lookup always succeeds.
             behaviour_index: set.behaviour_index(&c.behaviour).unwrap_or(0) as u32,
             frames: c.frames() as u32,
+        })
+        .collect()
+}
+
+/// Node numbering of the clips: node `(clip, frame)` is `offsets[clip] + frame`.
+struct Layout {
+    clip_frames: Vec<u32>,
+    /// The behaviour index of every clip.
+    behaviour_of: Vec<u32>,
+    offsets: Vec<u32>,
+    /// The clip of every node.
+    clip_of: Vec<u32>,
+}
+
+impl Layout {
+    fn new(clips: &[ClipInfo]) -> Self {
+        let clip_frames: Vec<u32> = clips.iter().map(|c| c.frames).collect();
+        let mut offsets = Vec::with_capacity(clip_frames.len() + 1);
+        offsets.push(0u32);
+        for &n in &clip_frames {
+            offsets.push(offsets[offsets.len() - 1] + n);
+        }
+        let clip_of = (0..clip_frames.len() as u32)
+            .flat_map(|c| std::iter::repeat_n(c, clip_frames[c as usize] as usize))
+            .collect();
+        let behaviour_of = clips.iter().map(|c| c.behaviour_index).collect();
+        Self { clip_frames, behaviour_of, offsets, clip_of }
+    }
+
+    #[inline]
+    fn node(&self, clip: u32, frame: u32) -> u32 {
+        self.offsets[clip as usize] + frame
+    }
+
+    fn edge(&self, t: &Transition) -> Edge {
+        Edge {
+            from: self.node(t.from_clip, t.from_frame),
+            to: self.node(t.to_clip, t.to_frame),
+            distance: t.distance,
+        }
+    }
+
+    fn transition(&self, e: &Edge, blend_frames: u16, source: CandidateSource) -> Transition {
+        let (fc, tc) = (self.clip_of[e.from as usize], self.clip_of[e.to as usize]);
+        Transition {
+            from_clip: fc,
+            from_frame: e.from - self.offsets[fc as usize],
+            to_clip: tc,
+            to_frame: e.to - self.offsets[tc as usize],
+            distance: e.distance,
+            blend_frames,
+            source,
+        }
+    }
+}
+
+/// One graph's compacted transitions (before its component is taken) and what compaction did.
+struct Assembled {
+    /// Sorted by source node, then target node.
+    transitions: Vec<Transition>,
+    /// Own transitions found (two per candidate).
+    own_found: usize,
+    /// Forced (whole-body) transitions added that were not own ones.
+    forced_added: usize,
+    dropped: Dropped,
+}
+
+/// The fast path's assembly: `rows(a)` gives the candidates whose first clip is `a`. Clip
+/// `a`'s own transitions are those of its rows (`a, i → b, j + 1`, and within `a` both
+/// directions) and the reverse ones of earlier rows (`b, j → a, i + 1` for `b < a`, kept in
+/// `later[a]` meanwhile); once row `a` is scanned, they are complete and are compacted with
+/// the forced ones. `later[b]` only holds transitions into finished clips, so it is compacted
+/// whenever it has doubled, which bounds it by what compaction keeps.
+fn stream(
+    rows: &dyn Fn(usize) -> Vec<Candidate>,
+    forced: &[Edge],
+    layout: &Layout,
+    rule: &Compaction,
+    blend_frames: u16,
+) -> Assembled {
+    let clips = layout.clip_frames.len();
+    let forced_of = |c: usize| {
+        let (lo, hi) = (layout.offsets[c], layout.offsets[c + 1]);
+        &forced[forced.partition_point(|e| e.from < lo)..forced.partition_point(|e| e.from < hi)]
+    };
+    let mut later: Vec<Vec<Edge>> = vec![Vec::new(); clips];
+    let mut floor = vec![0usize; clips];
+    let mut out =
+        Assembled { transitions: Vec::new(), own_found: 0, forced_added: 0, dropped: Dropped::default() };
+    for a in 0..clips {
+        let found = rows(a);
+        out.own_found += 2 * found.len();
+        let mut own = std::mem::take(&mut later[a]);
+        for c in &found {
+            own.push(Edge {
+                from: layout.node(c.a, c.i),
+                to: layout.node(c.b, c.j + 1),
+                distance: c.distance,
+            });
+            let back =
+                Edge { from: layout.node(c.b, c.j), to: layout.node(c.a, c.i + 1), distance: c.distance };
+            if c.b as usize == a {
+                own.push(back);
+            } else {
+                later[c.b as usize].push(back);
+            }
+        }
+        drop(found);
+        if !rule.is_off() {
+            for b in a + 1..clips {
+                if later[b].len() > 2 * floor[b] + 4096 {
+                    let raw = std::mem::take(&mut later[b]);
+                    later[b] = compact_edges(
+                        raw,
+                        forced_of(b),
+                        &layout.clip_of,
+                        &layout.behaviour_of,
+                        rule,
+                        false,
+                        &mut out.dropped,
+                    )
+                    .own;
+                    floor[b] = later[b].len();
+                }
+            }
+        }
+        let kept = compact_edges(
+            own,
+            forced_of(a),
+            &layout.clip_of,
+            &layout.behaviour_of,
+            rule,
+            true,
+            &mut out.dropped,
+        );
+        out.forced_added += kept.forced.len();
+        let (mut o, mut f) = (kept.own.iter().peekable(), kept.forced.iter().peekable());
+        // Merge both sorted lists, so the output stays sorted by (from, to).
+        out.transitions.reserve(kept.own.len() + kept.forced.len());
+        loop {
+            let take_own = match (o.peek(), f.peek()) {
+                (Some(x), Some(y)) => (x.from, x.to) < (y.from, y.to),
+                (Some(_), None) => true,
+                (None, Some(_)) => false,
+                (None, None) => break,
+            };
+            let (e, source) = if take_own {
+                (o.next(), CandidateSource::Part)
+            } else {
+                (f.next(), CandidateSource::WholeBody)
+            };
+            if let Some(e) = e {
+                out.transitions.push(layout.transition(e, blend_frames, source));
+            }
+        }
+    }
+    out
+}
+
+/// `whole` (whole-body transitions) with this part's own window distance at each pair.
+fn with_part_distance(f: &PartFeatures, whole: &[Transition], window: usize) -> Vec<Transition> {
+    whole
+        .par_iter()
+        .map(|t| {
+            // The pair of a transition `a, i → b, j + 1` is `(a, i; b, j)`.
+            let d = f.window_distance(
+                t.from_clip as usize,
+                t.from_frame as usize,
+                t.to_clip as usize,
+                t.to_frame as usize - 1,
+                window,
+            ) as f32;
+            Transition { distance: d, source: CandidateSource::WholeBody, ..*t }
         })
         .collect()
 }
@@ -344,59 +552,27 @@ fn transitions_of(c: &Candidate, distance: f32, window: usize, source: Candidate
     ]
 }
 
-/// One part's graph: its own candidates, plus the whole-body ones it does not have already
-/// (recorded with this part's own distance at that pair), pruned to the largest SCC.
-fn assemble(
-    f: &PartFeatures,
-    own: &[Candidate],
-    whole: Option<&[Candidate]>,
-    clips: &[ClipInfo],
-    behaviours: usize,
-    window: usize,
-) -> PartGraph {
-    // The whole-body candidates this part does not have already (`own` is sorted by key).
-    let extra: Vec<&Candidate> = whole
-        .unwrap_or_default()
-        .iter()
-        .filter(|c| own.binary_search_by_key(&c.key(), Candidate::key).is_err())
-        .collect();
-    // Sized once: dense data has millions of transitions, and growing by doubling would hold
-    // the old and the new buffer at once.
-    let mut transitions: Vec<Transition> = Vec::with_capacity(2 * (own.len() + extra.len()));
-    for c in own {
-        transitions.extend(transitions_of(c, c.distance, window, CandidateSource::Part));
-    }
-    let candidates_part = transitions.len();
-    for c in extra {
-        let d = f.window_distance(c.a as usize, c.i as usize, c.b as usize, c.j as usize, window) as f32;
-        transitions.extend(transitions_of(c, d, window, CandidateSource::WholeBody));
-    }
-    let candidates_whole_body = transitions.len() - candidates_part;
-
-    let clip_frames: Vec<u32> = clips.iter().map(|c| c.frames).collect();
-    let mut offsets = Vec::with_capacity(clip_frames.len() + 1);
-    offsets.push(0u32);
-    for &n in &clip_frames {
-        offsets.push(offsets[offsets.len() - 1] + n);
-    }
-    let nodes = offsets[offsets.len() - 1] as usize;
-    let node = |c: u32, frame: u32| offsets[c as usize] + frame;
+/// One graph from its compacted transitions: pruned to the largest strongly connected
+/// component of what compaction kept (so the component is what the runtime can use), with
+/// its statistics.
+fn finish(part: &str, clips: &[ClipInfo], behaviours: usize, layout: &Layout, a: Assembled) -> PartGraph {
+    let transitions = a.transitions;
+    let nodes = layout.clip_of.len();
     let edges = || {
-        let successors = clip_frames.iter().enumerate().flat_map(move |(c, &n)| {
-            (0..n.saturating_sub(1)).map(move |frame| (node(c as u32, frame), node(c as u32, frame + 1)))
+        let successors = layout.clip_frames.iter().enumerate().flat_map(move |(c, &n)| {
+            (0..n.saturating_sub(1))
+                .map(move |frame| (layout.node(c as u32, frame), layout.node(c as u32, frame + 1)))
         });
-        successors
-            .chain(transitions.iter().map(|t| (node(t.from_clip, t.from_frame), node(t.to_clip, t.to_frame))))
+        successors.chain(
+            transitions
+                .iter()
+                .map(|t| (layout.node(t.from_clip, t.from_frame), layout.node(t.to_clip, t.to_frame))),
+        )
     };
     let in_component = largest_component(&Csr::from_edge_fn(nodes, edges));
-    let stats = part_stats(
-        &f.part,
-        clips,
-        behaviours,
-        &in_component,
-        &transitions,
-        candidates_part,
-        candidates_whole_body,
-    );
-    PartGraph::new(f.part.clone(), &clip_frames, in_component, transitions, stats)
+    let mut stats =
+        part_stats(part, clips, behaviours, &in_component, &transitions, a.own_found, a.forced_added);
+    stats.pruned_per_target = a.dropped.per_target;
+    stats.pruned_per_node = a.dropped.per_node;
+    PartGraph::new(part.to_owned(), &layout.clip_frames, in_component, transitions, stats)
 }

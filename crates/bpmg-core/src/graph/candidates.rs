@@ -207,8 +207,21 @@ pub(crate) fn find_with(
     let isa = if isa.available() { isa } else { Isa::Baseline };
     let prepared: Vec<Prepared> = features.par_iter().map(|f| Prepared::new(f)).collect();
     let tasks = plan(features, params);
-    let total = tasks.len();
     let done = AtomicUsize::new(0);
+    let report = |_: usize| progress(done.fetch_add(1, Ordering::Relaxed) + 1, tasks.len());
+    gather(features, &prepared, &tasks, params, isa, &report)
+}
+
+/// Scans the tiles of `tasks` in parallel and returns one sorted list per part.
+/// `tile_done(part)` is called after each tile.
+fn gather(
+    features: &[&PartFeatures],
+    prepared: &[Prepared],
+    tasks: &[Task],
+    params: &CandidateParams,
+    isa: Isa,
+    tile_done: &(dyn Fn(usize) + Sync),
+) -> Vec<Vec<Candidate>> {
     // Each rayon split gathers its tiles' candidates per part; the splits are then joined into
     // one exactly sized list per part. Dense data (long periodic clips) has millions of
     // candidates, so the build holds them once plus the splits' lists, never a list per tile.
@@ -228,7 +241,7 @@ pub(crate) fn find_with(
                     list,
                     isa,
                 );
-                progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                tile_done(task.part);
                 (scratch, lists)
             },
         )
@@ -247,6 +260,55 @@ pub(crate) fn find_with(
             list
         })
         .collect()
+}
+
+/// One part's candidates, a first clip at a time: [`row`](Self::row)`(a)` scans the tiles of
+/// the clip pairs `(a, b ≥ a)` in parallel and returns their candidates, sorted by key. The
+/// builder compacts each clip's transitions as soon as they are complete, so a dense part
+/// never holds all its candidates at once. The rows together give exactly [`find`]'s list.
+#[derive(Debug)]
+pub struct RowScanner<'f> {
+    features: &'f PartFeatures,
+    prepared: Prepared,
+    params: CandidateParams,
+    /// The tiles of each first clip.
+    rows: Vec<Vec<Task>>,
+    isa: Isa,
+}
+
+impl<'f> RowScanner<'f> {
+    /// Prepares `features` (centred values and norms) and plans its tiles.
+    #[must_use]
+    pub fn new(features: &'f PartFeatures, params: &CandidateParams) -> Self {
+        let mut rows = vec![Vec::new(); features.clip_count()];
+        for task in plan(&[features], params) {
+            rows[task.a].push(task);
+        }
+        Self { features, prepared: Prepared::new(features), params: *params, rows, isa: Isa::best() }
+    }
+
+    /// Tiles over every row (the `total` of the progress a build reports).
+    #[must_use]
+    pub fn tiles(&self) -> usize {
+        self.rows.iter().map(Vec::len).sum()
+    }
+
+    /// The candidates whose first clip is `a` (`a < clip count`), sorted by key.
+    /// `tile_done()` is called after each tile.
+    #[must_use]
+    pub fn row(&self, a: usize, tile_done: &(dyn Fn() + Sync)) -> Vec<Candidate> {
+        let report = |_: usize| tile_done();
+        gather(
+            &[self.features],
+            std::slice::from_ref(&self.prepared),
+            &self.rows[a],
+            &self.params,
+            self.isa,
+            &report,
+        )
+        .pop()
+        .unwrap_or_default()
+    }
 }
 
 /// Appends one tile's candidates to `out`, through the loops compiled for `isa`, which the

@@ -14,6 +14,7 @@ use crate::parts::Segmentation;
 pub mod auto;
 pub mod build;
 pub mod candidates;
+pub mod compact;
 pub mod file;
 #[cfg(test)]
 pub(crate) mod fixtures;
@@ -69,7 +70,15 @@ pub struct PartStats {
     pub candidates_part: usize,
     /// Candidates taken from the whole-body distance (0 when the union is off).
     pub candidates_whole_body: usize,
-    /// Transition edges kept after pruning (both ends in the component).
+    /// Own transitions dropped by compaction's per-target rule (at most
+    /// [`BuildConfig::max_per_target`] per node and target clip, no near copies; see
+    /// [`compact`]).
+    #[serde(default)]
+    pub pruned_per_target: usize,
+    /// Own transitions dropped by compaction's per-node limit ([`BuildConfig::max_per_node`]).
+    #[serde(default)]
+    pub pruned_per_node: usize,
+    /// Transition edges kept after compaction and pruning to the component (both ends in it).
     pub transitions_kept: usize,
     /// Kept transition edges by behaviour pair: `[from][to]`, indices into
     /// [`GraphSet::behaviours`].
@@ -96,8 +105,12 @@ pub struct ClipInfo {
 ///
 /// Node `(clip, frame)` has index `clip_offsets[clip] + frame`. Transitions are stored sorted by
 /// source node, with `out_start[node]..out_start[node + 1]` indexing a node's outgoing ones
-/// (compressed sparse rows). Only edges with both ends in the component are stored.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// (compressed sparse rows). Only edges with both ends in the component are stored. Every
+/// transition of a graph blends over the same [`blend_frames`](Self::blend_frames), and its
+/// distance is a multiple of [`distance_step`](Self::distance_step) below 65536 steps: the graph
+/// file stores it in 16 bits, and the graph in memory holds the same value, so a saved and
+/// loaded graph plans exactly as the built one.
+#[derive(Clone, Debug, PartialEq)]
 pub struct PartGraph {
     /// Part name.
     pub part: String,
@@ -105,18 +118,45 @@ pub struct PartGraph {
     in_component: Vec<bool>,
     transitions: Vec<Transition>,
     out_start: Vec<u32>,
+    blend_frames: u16,
+    distance_step: f32,
     /// Build statistics.
     pub stats: PartStats,
+}
+
+/// Quantisation of a graph's distances: the finest power-of-two step at which the largest one
+/// fits 16 bits (at least 2^-24 rest heights).
+fn distance_step(transitions: &[Transition]) -> f32 {
+    let largest = transitions.iter().map(|t| clean_distance(t.distance)).fold(0.0f32, f32::max);
+    let mut step = 2.0f32.powi(-24);
+    while largest / step > f32::from(u16::MAX) && step < f32::MAX / 2.0 {
+        step *= 2.0;
+    }
+    step
+}
+
+/// A distance as the graph keeps it before quantisation: NaN and negative values as 0,
+/// infinity as the largest finite value.
+#[inline]
+fn clean_distance(d: f32) -> f32 {
+    if d.is_nan() || d < 0.0 { 0.0 } else { d.min(f32::MAX) }
+}
+
+/// `distance` in steps of `step` (rounded, at most 65535).
+#[inline]
+pub(crate) fn quantise(distance: f32, step: f32) -> u16 {
+    (clean_distance(distance) / step).round().min(f32::from(u16::MAX)) as u16
 }
 
 impl PartGraph {
     /// Assembles a graph from its parts. `clip_frames[c]` is the frame count of clip `c`;
     /// `in_component[node]` marks the kept nodes; `transitions` may be in any order and may hold
-    /// edges outside the component, which are dropped.
+    /// edges outside the component, which are dropped. Distances are rounded to the graph's
+    /// [`distance_step`](Self::distance_step) (NaN and negative ones to 0).
     ///
     /// # Panics
-    /// If `in_component` does not have one entry per frame of every clip, or an edge points
-    /// outside the clips.
+    /// If `in_component` does not have one entry per frame of every clip, an edge points
+    /// outside the clips, or the transitions do not all have the same `blend_frames`.
     #[must_use]
     pub fn new(
         part: String,
@@ -138,6 +178,12 @@ impl PartGraph {
             in_component[node(t.from_clip, t.from_frame)] && in_component[node(t.to_clip, t.to_frame)]
         });
         transitions.shrink_to_fit();
+        let blend_frames = transitions.first().map_or(0, |t| t.blend_frames);
+        assert!(transitions.iter().all(|t| t.blend_frames == blend_frames), "one blend length per graph");
+        let distance_step = distance_step(&transitions);
+        for t in &mut transitions {
+            t.distance = f32::from(quantise(t.distance, distance_step)) * distance_step;
+        }
         // Unstable: no extra buffer for large graphs (a stable sort would need one as large as
         // the edges); the order is still deterministic.
         transitions.sort_unstable_by_key(|t| (node(t.from_clip, t.from_frame), node(t.to_clip, t.to_frame)));
@@ -148,7 +194,22 @@ impl PartGraph {
         for n in 0..total as usize {
             out_start[n + 1] += out_start[n];
         }
-        Self { part, clip_offsets, in_component, transitions, out_start, stats }
+        Self { part, clip_offsets, in_component, transitions, out_start, blend_frames, distance_step, stats }
+    }
+
+    /// Frames every transition of this graph blends over (0 for a graph without transitions).
+    #[inline]
+    #[must_use]
+    pub fn blend_frames(&self) -> u16 {
+        self.blend_frames
+    }
+
+    /// The step of the graph's distances (a power of two, in fractions of rest height): every
+    /// transition's distance is a multiple of it, below 65536 steps.
+    #[inline]
+    #[must_use]
+    pub fn distance_step(&self) -> f32 {
+        self.distance_step
     }
 
     /// Number of clips.
@@ -289,6 +350,28 @@ pub struct BuildConfig {
     /// `W / 2` (at least 1); see [`candidates`].
     #[serde(default)]
     pub minimum_radius: Option<usize>,
+    /// Compaction: own transitions kept per source node and target clip, the closest first and
+    /// no two landing within W frames of each other (0: no limit). See [`compact`].
+    #[serde(default = "default_max_per_target")]
+    pub max_per_target: usize,
+    /// Compaction: own transitions kept per source node after the per-target rule, the closest
+    /// first (0: no limit). Whole-body transitions a part graph takes count against neither
+    /// limit. Both at 0 turn compaction off ([`BuildConfig::uncompacted`]).
+    #[serde(default = "default_max_per_node")]
+    pub max_per_node: usize,
+}
+
+/// [`BuildConfig::max_per_target`] by default.
+pub const DEFAULT_MAX_PER_TARGET: usize = 4;
+/// [`BuildConfig::max_per_node`] by default.
+pub const DEFAULT_MAX_PER_NODE: usize = 10;
+
+fn default_max_per_target() -> usize {
+    DEFAULT_MAX_PER_TARGET
+}
+
+fn default_max_per_node() -> usize {
+    DEFAULT_MAX_PER_NODE
 }
 
 impl Default for BuildConfig {
@@ -301,7 +384,18 @@ impl Default for BuildConfig {
             yaw_rate_weight_s: 0.1,
             include_whole_body: true,
             minimum_radius: None,
+            max_per_target: DEFAULT_MAX_PER_TARGET,
+            max_per_node: DEFAULT_MAX_PER_NODE,
         }
+    }
+}
+
+impl BuildConfig {
+    /// The same configuration with compaction off: every transition candidate is kept (both
+    /// limits 0), as before compaction existed; for measuring what it costs.
+    #[must_use]
+    pub fn uncompacted(self) -> Self {
+        Self { max_per_target: 0, max_per_node: 0, ..self }
     }
 }
 

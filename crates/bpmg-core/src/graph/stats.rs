@@ -49,6 +49,9 @@ pub(crate) fn part_stats(
         frames_kept: in_component.iter().filter(|&&k| k).count(),
         candidates_part,
         candidates_whole_body,
+        // Set by the builder, which knows what compaction dropped.
+        pruned_per_target: 0,
+        pruned_per_node: 0,
         transitions_kept: kept,
         transitions_by_behaviour: by_behaviour,
         behaviour_fraction_kept: frames_in
@@ -60,8 +63,9 @@ pub(crate) fn part_stats(
 }
 
 impl GraphSet {
-    /// The statistics as a plain-text table: one row per part (frames kept and cut, candidates
-    /// own and whole-body, transitions kept, fraction of each behaviour's frames kept), then the
+    /// The statistics as a plain-text table: one row per part (frames kept and cut, candidate
+    /// transitions own and whole-body, own transitions compaction dropped per target clip and
+    /// per node, transitions kept, fraction of each behaviour's frames kept), then the
     /// transitions per behaviour pair of every part, then the connected behaviours.
     #[must_use]
     pub fn stats_table(&self) -> String {
@@ -76,10 +80,24 @@ impl GraphSet {
             self.clips.iter().map(|c| c.frames as usize).sum::<usize>(),
             if self.config.include_whole_body && self.graphs.len() > 1 { "on" } else { "off" },
         );
+        let limit = |n: usize| if n == 0 { "no limit".to_owned() } else { n.to_string() };
+        let _ = writeln!(
+            s,
+            "compaction: {}",
+            if self.config.max_per_target == 0 && self.config.max_per_node == 0 {
+                "off".to_owned()
+            } else {
+                format!(
+                    "{} per node and target clip, {} per node",
+                    limit(self.config.max_per_target),
+                    limit(self.config.max_per_node)
+                )
+            }
+        );
         let _ = write!(
             s,
-            "{:<12} {:>8} {:>8} {:>10} {:>10} {:>8}",
-            "part", "kept", "cut", "cand.own", "cand.wb", "edges"
+            "{:<12} {:>8} {:>8} {:>10} {:>10} {:>10} {:>10} {:>10}",
+            "part", "kept", "cut", "cand.own", "cand.wb", "prun.tgt", "prun.node", "edges"
         );
         for b in &self.behaviours {
             let _ = write!(s, " {:>10}", truncate(b, 10));
@@ -89,12 +107,14 @@ impl GraphSet {
             let st = &g.stats;
             let _ = write!(
                 s,
-                "{:<12} {:>8} {:>8} {:>10} {:>10} {:>8}",
+                "{:<12} {:>8} {:>8} {:>10} {:>10} {:>10} {:>10} {:>10}",
                 truncate(&st.part, 12),
                 st.frames_kept,
                 st.frames_total - st.frames_kept,
                 st.candidates_part,
                 st.candidates_whole_body,
+                st.pruned_per_target,
+                st.pruned_per_node,
                 st.transitions_kept
             );
             for f in &st.behaviour_fraction_kept {
