@@ -279,3 +279,62 @@ fn scale_channels_give_one_warning_per_file_with_their_count() {
     assert!(n > 10 && lines[0].contains(&format!("ignoring {n} animation channel(s)")), "{}", lines[0]);
     assert!(lines[0].contains(&format!("{n} scale")) && lines[0].contains("blender.glb"), "{}", lines[0]);
 }
+
+/// The number in the `edges` column of `part`'s row of a statistics table.
+fn edges_of(table: &str, part: &str) -> usize {
+    let row = table.lines().find(|l| l.starts_with(part)).unwrap_or_else(|| panic!("no row {part}: {table}"));
+    row.split_whitespace().nth(7).and_then(|n| n.parse().ok()).expect("an edge count in the eighth column")
+}
+
+#[test]
+fn build_reports_compaction_and_file_sizes_and_info_reads_them_back() {
+    let dir = scratch("build");
+    let out_file = dir.join("g.bpmg");
+    let out = &out_file;
+    let o = bpmg(&["build", "--method", "both", "--threshold", "0.3", "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("compaction: 4 per node and target clip, 10 per node"), "{text}");
+    assert!(text.contains("prun.tgt") && text.contains("prun.node"), "{text}");
+    for path in [out_file.clone(), dir.join("g.smg.bpmg")] {
+        let size = std::fs::metadata(&path).unwrap().len();
+        assert!(text.contains(&format!("wrote {}: {size} bytes", path.display())), "{text}");
+    }
+    let info = bpmg(&["info", out.to_str().unwrap()]);
+    assert!(info.status.success(), "{}", stderr(&info));
+    let shown = stdout(&info);
+    let size = std::fs::metadata(&out_file).unwrap().len();
+    assert!(shown.contains(&format!("{size} bytes")), "{shown}");
+    // The same table as the build printed for BPMG.
+    let bpmg_table = text.split("== SMG ==").next().unwrap();
+    for part in ["lower_body", "trunk", "right_arm", "left_arm"] {
+        assert_eq!(edges_of(&shown, part), edges_of(bpmg_table, part), "{part}");
+    }
+    // Without compaction: more edges and a larger file.
+    let full = dir.join("full.bpmg");
+    let o = bpmg(&[
+        "build",
+        "--method",
+        "bpmg",
+        "--threshold",
+        "0.3",
+        "--no-compaction",
+        "-o",
+        full.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let full_text = stdout(&o);
+    assert!(full_text.contains("compaction: off"), "{full_text}");
+    assert!(edges_of(&full_text, "trunk") > edges_of(bpmg_table, "trunk"), "{full_text}");
+    assert!(std::fs::metadata(&full).unwrap().len() > size);
+}
+
+#[test]
+fn an_old_graph_file_is_refused_naming_the_file_and_both_versions() {
+    let old = workspace().join("tests/regressions/graph_file/version_1_smg.bpmg");
+    let o = bpmg(&["info", old.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(err.contains("version_1_smg.bpmg"), "{err}");
+    assert!(err.contains("format version 1; this build reads version 2"), "{err}");
+}

@@ -42,6 +42,16 @@ pub struct BuildArgs {
     /// graphs).
     #[arg(long)]
     pub no_whole_body: bool,
+    /// Compaction: own transitions kept per node and target clip (0: no limit).
+    #[arg(long, default_value_t = BuildConfig::default().max_per_target)]
+    pub max_per_target: usize,
+    /// Compaction: own transitions kept per node (0: no limit).
+    #[arg(long, default_value_t = BuildConfig::default().max_per_node)]
+    pub max_per_node: usize,
+    /// Keep every transition candidate (both compaction limits off), to measure what
+    /// compaction saves.
+    #[arg(long)]
+    pub no_compaction: bool,
     /// Output graph file. With `--method both`, the SMG graphs go to the same name with
     /// `.smg` before the extension (`graphs.bpmg` → `graphs.smg.bpmg`).
     #[arg(short, long)]
@@ -67,12 +77,17 @@ fn smg_path(path: &Path) -> PathBuf {
 
 /// Runs `bpmg build`.
 pub fn run(args: &BuildArgs) -> anyhow::Result<()> {
-    let config = BuildConfig {
+    let mut config = BuildConfig {
         threshold: args.threshold,
         window: args.window,
         include_whole_body: !args.no_whole_body,
+        max_per_target: args.max_per_target,
+        max_per_node: args.max_per_node,
         ..BuildConfig::default()
     };
+    if args.no_compaction {
+        config = config.uncompacted();
+    }
     config.validate().context("invalid build parameters")?;
     let data = args.data.clone().unwrap_or_else(super::default_data_dir);
     let loaded =
@@ -143,17 +158,33 @@ pub fn run(args: &BuildArgs) -> anyhow::Result<()> {
             (None, None) => {}
         }
         for path in written {
-            eprintln!("wrote {}", path.display());
+            let size = std::fs::metadata(&path).with_context(|| format!("reading {}", path.display()))?.len();
+            println!("wrote {}: {}", path.display(), file_size(size));
         }
     }
     Ok(())
 }
 
+/// A byte count for people: bytes and MB (10^6 bytes).
+fn file_size(bytes: u64) -> String {
+    format!("{bytes} bytes ({:.2} MB)", bytes as f64 / 1e6)
+}
+
 /// `bpmg info FILE.bpmg`: the header and statistics of a saved graph file.
 pub fn print_graph_file_info(path: &Path) -> anyhow::Result<()> {
+    let started = Instant::now();
     let graphs =
         GraphSet::load_file(path).with_context(|| format!("reading graph file {}", path.display()))?;
-    println!("{}: {} graph(s), skeleton {:#018x}", path.display(), graphs.graphs.len(), graphs.skeleton_hash);
+    let load_s = started.elapsed().as_secs_f64();
+    let size = std::fs::metadata(path).with_context(|| format!("reading {}", path.display()))?.len();
+    println!(
+        "{}: {} graph(s), skeleton {:#018x}, {}, loaded in {:.3} s",
+        path.display(),
+        graphs.graphs.len(),
+        graphs.skeleton_hash,
+        file_size(size),
+        load_s
+    );
     let parts: Vec<&str> = graphs.graphs.iter().map(|g| g.part.as_str()).collect();
     println!("parts: {}", parts.join(", "));
     print!("{}", graphs.stats_table());
