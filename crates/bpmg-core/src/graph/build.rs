@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use rayon::prelude::*;
 
 use super::candidates::{self, Candidate, CandidateParams, RowScanner};
-use super::compact::{Compaction, Dropped, Edge, compact_edges, compact_reference};
+use super::compact::{Compacted, Compaction, Dropped, Edge, compact_edges, compact_reference};
 use super::scc::{Csr, largest_component};
 use super::stats::part_stats;
 use super::{BuildConfig, CandidateSource, ClipInfo, GraphSet, PartGraph, Transition};
@@ -199,7 +199,7 @@ pub fn build_with(
     progress: &(dyn Fn(BuildProgress) + Sync),
 ) -> Result<GraphSet, BuildError> {
     let union = config.include_whole_body && !segmentation.is_whole_body();
-    let (graphs, _) = run(set, segmentation, config, backend, union, false, progress)?;
+    let (graphs, _) = run(set, segmentation, config, backend, union, false, Tuning::default(), progress)?;
     Ok(graphs)
 }
 
@@ -222,7 +222,16 @@ pub fn build_pair_with(
     backend: Backend,
     progress: &(dyn Fn(BuildProgress) + Sync),
 ) -> Result<(GraphSet, GraphSet), BuildError> {
-    let (bpmg, smg) = run(set, segmentation, config, backend, config.include_whole_body, true, progress)?;
+    let (bpmg, smg) = run(
+        set,
+        segmentation,
+        config,
+        backend,
+        config.include_whole_body,
+        true,
+        Tuning::default(),
+        progress,
+    )?;
     // `run` always returns the whole-body set when asked for it; the fallback is unreachable
     // but keeps this path free of panics.
     let smg = match smg {
@@ -232,8 +241,27 @@ pub fn build_pair_with(
     Ok((bpmg, smg))
 }
 
+/// How the fast path batches its work; the results do not depend on it (tested with tiny
+/// values, which exercise every batch boundary and early compaction).
+#[derive(Clone, Copy, Debug)]
+struct Tuning {
+    /// Tiles scanned between two compactions (about 1,000 candidates per tile on dense data):
+    /// enough work to keep every core busy between two batches.
+    batch_tiles: usize,
+    /// Transitions a clip's waiting list may grow by beyond twice its last compacted size
+    /// before it is compacted again.
+    slack: usize,
+}
+
+impl Default for Tuning {
+    fn default() -> Self {
+        Self { batch_tiles: 2048, slack: 4096 }
+    }
+}
+
 /// The shared pipeline. `union`: give the parts the whole-body candidates; `want_smg`: also
 /// return the whole-body graph set.
+#[allow(clippy::too_many_arguments)]
 fn run(
     set: &MotionSet,
     segmentation: &Segmentation,
@@ -241,6 +269,7 @@ fn run(
     backend: Backend,
     union: bool,
     want_smg: bool,
+    tuning: Tuning,
     progress: &(dyn Fn(BuildProgress) + Sync),
 ) -> Result<(GraphSet, Option<GraphSet>), BuildError> {
     config.validate_for(set, segmentation)?;
@@ -288,7 +317,19 @@ fn run(
                 let scanner = RowScanner::new(f, &params);
                 let mut forced: Vec<Edge> = forced.iter().map(|t| layout.edge(t)).collect();
                 forced.sort_unstable_by_key(|e| (e.from, e.to));
-                stream(&|a| scanner.row(a, &tile_done), &forced, &layout, &rule, window)
+                // First clips in batches of about `tuning.batch_tiles` tiles.
+                let mut batches = Vec::new();
+                let mut start = 0;
+                let mut tiles = 0;
+                for a in 0..f.clip_count() {
+                    tiles += scanner.row_tiles(a);
+                    if tiles >= tuning.batch_tiles || a + 1 == f.clip_count() {
+                        batches.push(start..a + 1);
+                        (start, tiles) = (a + 1, 0);
+                    }
+                }
+                let rows = |clips| scanner.rows(clips, &tile_done);
+                stream(&rows, &batches, &forced, &layout, &rule, window, tuning.slack)
             }
             Backend::Reference => {
                 let found = candidates::find_reference(&[f], &params).remove(0);
@@ -417,96 +458,117 @@ struct Assembled {
     dropped: Dropped,
 }
 
-/// The fast path's assembly: `rows(a)` gives the candidates whose first clip is `a`. Clip
-/// `a`'s own transitions are those of its rows (`a, i → b, j + 1`, and within `a` both
-/// directions) and the reverse ones of earlier rows (`b, j → a, i + 1` for `b < a`, kept in
-/// `later[a]` meanwhile); once row `a` is scanned, they are complete and are compacted with
-/// the forced ones. `later[b]` only holds transitions into finished clips, so it is compacted
-/// whenever it has doubled, which bounds it by what compaction keeps.
+/// The fast path's assembly: `rows(a0..a1)` gives the candidates whose first clip lies in
+/// `a0..a1`, for the consecutive `batches` of clips. Clip `a`'s own transitions are those of
+/// its rows (`a, i → b, j + 1`, and within `a` both directions) and the reverse ones of earlier
+/// rows (`b, j → a, i + 1` for `b < a`); they wait in `pending[a]`. Once the rows of a batch
+/// are scanned, the transitions of its clips are complete and are compacted (in parallel)
+/// with the forced ones. `pending[b]` of a later clip only holds transitions into finished
+/// clips, so it is compacted whenever it has doubled (plus `slack`), which bounds it by what
+/// compaction keeps.
 fn stream(
-    rows: &dyn Fn(usize) -> Vec<Candidate>,
+    rows: &(dyn Fn(std::ops::Range<usize>) -> Vec<Candidate> + Sync),
+    batches: &[std::ops::Range<usize>],
     forced: &[Edge],
     layout: &Layout,
     rule: &Compaction,
     blend_frames: u16,
+    slack: usize,
 ) -> Assembled {
     let clips = layout.clip_frames.len();
     let forced_of = |c: usize| {
         let (lo, hi) = (layout.offsets[c], layout.offsets[c + 1]);
         &forced[forced.partition_point(|e| e.from < lo)..forced.partition_point(|e| e.from < hi)]
     };
-    let mut later: Vec<Vec<Edge>> = vec![Vec::new(); clips];
+    let compact = |own: Vec<Edge>, c: usize, add_forced: bool| {
+        let mut dropped = Dropped::default();
+        let kept = compact_edges(
+            own,
+            forced_of(c),
+            &layout.clip_of,
+            &layout.behaviour_of,
+            rule,
+            add_forced,
+            &mut dropped,
+        );
+        (kept, dropped)
+    };
+    let mut pending: Vec<Vec<Edge>> = vec![Vec::new(); clips];
     let mut floor = vec![0usize; clips];
     let mut out =
         Assembled { transitions: Vec::new(), own_found: 0, forced_added: 0, dropped: Dropped::default() };
-    for a in 0..clips {
-        let found = rows(a);
+    let add = |total: &mut Dropped, d: Dropped| {
+        total.per_target += d.per_target;
+        total.per_node += d.per_node;
+    };
+    for batch in batches {
+        let found = rows(batch.clone());
         out.own_found += 2 * found.len();
-        let mut own = std::mem::take(&mut later[a]);
         for c in &found {
-            own.push(Edge {
+            let (a, b) = (c.a as usize, c.b as usize);
+            pending[a].push(Edge {
                 from: layout.node(c.a, c.i),
                 to: layout.node(c.b, c.j + 1),
                 distance: c.distance,
             });
-            let back =
-                Edge { from: layout.node(c.b, c.j), to: layout.node(c.a, c.i + 1), distance: c.distance };
-            if c.b as usize == a {
-                own.push(back);
-            } else {
-                later[c.b as usize].push(back);
-            }
+            pending[b].push(Edge {
+                from: layout.node(c.b, c.j),
+                to: layout.node(c.a, c.i + 1),
+                distance: c.distance,
+            });
         }
         drop(found);
-        if !rule.is_off() {
-            for b in a + 1..clips {
-                if later[b].len() > 2 * floor[b] + 4096 {
-                    let raw = std::mem::take(&mut later[b]);
-                    later[b] = compact_edges(
-                        raw,
-                        forced_of(b),
-                        &layout.clip_of,
-                        &layout.behaviour_of,
-                        rule,
-                        false,
-                        &mut out.dropped,
-                    )
-                    .own;
-                    floor[b] = later[b].len();
-                }
-            }
+        let complete: Vec<(usize, Vec<Edge>)> =
+            batch.clone().map(|a| (a, std::mem::take(&mut pending[a]))).collect();
+        let kept: Vec<(Compacted, Dropped)> =
+            complete.into_par_iter().map(|(a, own)| compact(own, a, true)).collect();
+        for (kept, dropped) in kept {
+            add(&mut out.dropped, dropped);
+            out.forced_added += kept.forced.len();
+            merge_into(&mut out.transitions, &kept, layout, blend_frames);
         }
-        let kept = compact_edges(
-            own,
-            forced_of(a),
-            &layout.clip_of,
-            &layout.behaviour_of,
-            rule,
-            true,
-            &mut out.dropped,
-        );
-        out.forced_added += kept.forced.len();
-        let (mut o, mut f) = (kept.own.iter().peekable(), kept.forced.iter().peekable());
-        // Merge both sorted lists, so the output stays sorted by (from, to).
-        out.transitions.reserve(kept.own.len() + kept.forced.len());
-        loop {
-            let take_own = match (o.peek(), f.peek()) {
-                (Some(x), Some(y)) => (x.from, x.to) < (y.from, y.to),
-                (Some(_), None) => true,
-                (None, Some(_)) => false,
-                (None, None) => break,
-            };
-            let (e, source) = if take_own {
-                (o.next(), CandidateSource::Part)
-            } else {
-                (f.next(), CandidateSource::WholeBody)
-            };
-            if let Some(e) = e {
-                out.transitions.push(layout.transition(e, blend_frames, source));
-            }
+        if !rule.is_off() {
+            let shrunk = pending[batch.end..]
+                .par_iter_mut()
+                .zip(&mut floor[batch.end..])
+                .enumerate()
+                .map(|(k, (list, floor))| {
+                    if list.len() <= 2 * *floor + slack {
+                        return Dropped::default();
+                    }
+                    let (kept, dropped) = compact(std::mem::take(list), batch.end + k, false);
+                    *list = kept.own;
+                    *floor = list.len();
+                    dropped
+                })
+                .reduce(Dropped::default, |x, y| Dropped {
+                    per_target: x.per_target + y.per_target,
+                    per_node: x.per_node + y.per_node,
+                });
+            add(&mut out.dropped, shrunk);
         }
     }
     out
+}
+
+/// Appends a compacted clip's own and forced edges to `out`, merged so that it stays sorted by
+/// (from, to).
+fn merge_into(out: &mut Vec<Transition>, kept: &Compacted, layout: &Layout, blend_frames: u16) {
+    let (mut o, mut f) = (kept.own.iter().peekable(), kept.forced.iter().peekable());
+    out.reserve(kept.own.len() + kept.forced.len());
+    loop {
+        let take_own = match (o.peek(), f.peek()) {
+            (Some(x), Some(y)) => (x.from, x.to) < (y.from, y.to),
+            (Some(_), None) => true,
+            (None, Some(_)) => false,
+            (None, None) => break,
+        };
+        let (e, source) =
+            if take_own { (o.next(), CandidateSource::Part) } else { (f.next(), CandidateSource::WholeBody) };
+        if let Some(e) = e {
+            out.push(layout.transition(e, blend_frames, source));
+        }
+    }
 }
 
 /// `whole` (whole-body transitions) with this part's own window distance at each pair.
@@ -575,4 +637,48 @@ fn finish(part: &str, clips: &[ClipInfo], behaviours: usize, layout: &Layout, a:
     stats.pruned_per_target = a.dropped.per_target;
     stats.pruned_per_node = a.dropped.per_node;
     PartGraph::new(part.to_owned(), &layout.clip_frames, in_component, transitions, stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate::{GenerateConfig, generate_locomotion};
+
+    /// The fast path with one clip per batch and a compaction of every waiting list after
+    /// every batch gives exactly the reference build (whole edge lists, brute-force filter), and
+    /// so does the default batching.
+    #[test]
+    fn batching_does_not_change_the_graphs() {
+        let generated =
+            generate_locomotion(&GenerateConfig { cycles: 2, ..GenerateConfig::default() }).unwrap();
+        let cmu = crate::testing::cmu_dir().map(|dir| MotionSet::load_dir(&dir).unwrap().set.resampled(60.0));
+        let tiny = Tuning { batch_tiles: 1, slack: 0 };
+        for set in std::iter::once(generated).chain(cmu) {
+            let seg = Segmentation::paper(set.skeleton()).unwrap();
+            for (k, config) in [
+                BuildConfig { threshold: 0.3, ..BuildConfig::default() },
+                BuildConfig { threshold: 0.3, max_per_target: 1, max_per_node: 2, ..BuildConfig::default() },
+                BuildConfig { threshold: 0.2, max_per_target: 2, max_per_node: 0, ..BuildConfig::default() },
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                let at =
+                    |backend, tuning| run(&set, &seg, &config, backend, true, true, tuning, &|_| {}).unwrap();
+                let (slow_bpmg, slow_smg) = at(Backend::Reference, Tuning::default());
+                for tuning in [tiny, Tuning::default()] {
+                    let (bpmg, smg) = at(Backend::Tiled, tuning);
+                    assert_eq!(bpmg, slow_bpmg, "{config:?}, {tuning:?}");
+                    assert_eq!(smg, slow_smg, "{config:?}, {tuning:?}");
+                }
+                let dropped: usize = slow_bpmg
+                    .graphs
+                    .iter()
+                    .map(|g| g.stats.pruned_per_target + g.stats.pruned_per_node)
+                    .sum();
+                // The tight limits drop transitions (the defaults may not, on small data).
+                assert!(k == 0 || dropped > 0, "{config:?} drops transitions");
+            }
+        }
+    }
 }

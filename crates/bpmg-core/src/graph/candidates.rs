@@ -262,10 +262,11 @@ fn gather(
         .collect()
 }
 
-/// One part's candidates, a first clip at a time: [`row`](Self::row)`(a)` scans the tiles of
-/// the clip pairs `(a, b ≥ a)` in parallel and returns their candidates, sorted by key. The
-/// builder compacts each clip's transitions as soon as they are complete, so a dense part
-/// never holds all its candidates at once. The rows together give exactly [`find`]'s list.
+/// One part's candidates, a few first clips at a time: [`rows`](Self::rows)`(a0..a1)` scans
+/// the tiles of the clip pairs `(a, b ≥ a)` for `a` in `a0..a1` in parallel and returns their
+/// candidates, sorted by key. The builder compacts each clip's transitions as soon as they
+/// are complete, so a dense part never holds all its candidates at once. The rows together
+/// give exactly [`find`]'s list.
 #[derive(Debug)]
 pub struct RowScanner<'f> {
     features: &'f PartFeatures,
@@ -287,21 +288,28 @@ impl<'f> RowScanner<'f> {
         Self { features, prepared: Prepared::new(features), params: *params, rows, isa: Isa::best() }
     }
 
+    /// Tiles of the rows of first clip `a` (`a < clip count`).
+    #[must_use]
+    pub fn row_tiles(&self, a: usize) -> usize {
+        self.rows[a].len()
+    }
+
     /// Tiles over every row (the `total` of the progress a build reports).
     #[must_use]
     pub fn tiles(&self) -> usize {
         self.rows.iter().map(Vec::len).sum()
     }
 
-    /// The candidates whose first clip is `a` (`a < clip count`), sorted by key.
-    /// `tile_done()` is called after each tile.
+    /// The candidates whose first clip lies in `clips` (within the clip count), sorted by
+    /// key. `tile_done()` is called after each tile.
     #[must_use]
-    pub fn row(&self, a: usize, tile_done: &(dyn Fn() + Sync)) -> Vec<Candidate> {
+    pub fn rows(&self, clips: std::ops::Range<usize>, tile_done: &(dyn Fn() + Sync)) -> Vec<Candidate> {
+        let tasks: Vec<Task> = self.rows[clips].iter().flatten().copied().collect();
         let report = |_: usize| tile_done();
         gather(
             &[self.features],
             std::slice::from_ref(&self.prepared),
-            &self.rows[a],
+            &tasks,
             &self.params,
             self.isa,
             &report,
