@@ -207,8 +207,21 @@ pub(crate) fn find_with(
     let isa = if isa.available() { isa } else { Isa::Baseline };
     let prepared: Vec<Prepared> = features.par_iter().map(|f| Prepared::new(f)).collect();
     let tasks = plan(features, params);
-    let total = tasks.len();
     let done = AtomicUsize::new(0);
+    let report = |_: usize| progress(done.fetch_add(1, Ordering::Relaxed) + 1, tasks.len());
+    gather(features, &prepared, &tasks, params, isa, &report)
+}
+
+/// Scans the tiles of `tasks` in parallel and returns one sorted list per part.
+/// `tile_done(part)` is called after each tile.
+fn gather(
+    features: &[&PartFeatures],
+    prepared: &[Prepared],
+    tasks: &[Task],
+    params: &CandidateParams,
+    isa: Isa,
+    tile_done: &(dyn Fn(usize) + Sync),
+) -> Vec<Vec<Candidate>> {
     // Each rayon split gathers its tiles' candidates per part; the splits are then joined into
     // one exactly sized list per part. Dense data (long periodic clips) has millions of
     // candidates, so the build holds them once plus the splits' lists, never a list per tile.
@@ -228,7 +241,7 @@ pub(crate) fn find_with(
                     list,
                     isa,
                 );
-                progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                tile_done(task.part);
                 (scratch, lists)
             },
         )
@@ -247,6 +260,63 @@ pub(crate) fn find_with(
             list
         })
         .collect()
+}
+
+/// One part's candidates, a few first clips at a time: [`rows`](Self::rows)`(a0..a1)` scans
+/// the tiles of the clip pairs `(a, b ≥ a)` for `a` in `a0..a1` in parallel and returns their
+/// candidates, sorted by key. The builder compacts each clip's transitions as soon as they
+/// are complete, so a dense part never holds all its candidates at once. The rows together
+/// give exactly [`find`]'s list.
+#[derive(Debug)]
+pub struct RowScanner<'f> {
+    features: &'f PartFeatures,
+    prepared: Prepared,
+    params: CandidateParams,
+    /// The tiles of each first clip.
+    rows: Vec<Vec<Task>>,
+    isa: Isa,
+}
+
+impl<'f> RowScanner<'f> {
+    /// Prepares `features` (centred values and norms) and plans its tiles.
+    #[must_use]
+    pub fn new(features: &'f PartFeatures, params: &CandidateParams) -> Self {
+        let mut rows = vec![Vec::new(); features.clip_count()];
+        for task in plan(&[features], params) {
+            rows[task.a].push(task);
+        }
+        Self { features, prepared: Prepared::new(features), params: *params, rows, isa: Isa::best() }
+    }
+
+    /// Tiles of the rows of first clip `a` (`a < clip count`).
+    #[must_use]
+    pub fn row_tiles(&self, a: usize) -> usize {
+        self.rows[a].len()
+    }
+
+    /// Tiles over every row (the `total` of the progress a build reports).
+    #[must_use]
+    pub fn tiles(&self) -> usize {
+        self.rows.iter().map(Vec::len).sum()
+    }
+
+    /// The candidates whose first clip lies in `clips` (within the clip count), sorted by
+    /// key. `tile_done()` is called after each tile.
+    #[must_use]
+    pub fn rows(&self, clips: std::ops::Range<usize>, tile_done: &(dyn Fn() + Sync)) -> Vec<Candidate> {
+        let tasks: Vec<Task> = self.rows[clips].iter().flatten().copied().collect();
+        let report = |_: usize| tile_done();
+        gather(
+            &[self.features],
+            std::slice::from_ref(&self.prepared),
+            &tasks,
+            &self.params,
+            self.isa,
+            &report,
+        )
+        .pop()
+        .unwrap_or_default()
+    }
 }
 
 /// Appends one tile's candidates to `out`, through the loops compiled for `isa`, which the
