@@ -71,25 +71,11 @@ impl Prepared {
         Self { dim, clip_offsets, values, norms }
     }
 
-    /// Values per frame.
-    #[inline]
-    #[must_use]
-    pub fn dim(&self) -> usize {
-        self.dim
-    }
-
     /// Frames of clip `clip`.
     #[inline]
     #[must_use]
     pub fn clip_frames(&self, clip: usize) -> usize {
         self.clip_offsets[clip + 1] - self.clip_offsets[clip]
-    }
-
-    /// Number of clips.
-    #[inline]
-    #[must_use]
-    pub fn clip_count(&self) -> usize {
-        self.clip_offsets.len() - 1
     }
 }
 
@@ -278,6 +264,7 @@ fn gemm_abt(a: &[f32], m: usize, k: usize, b: &[f32], n: usize, alpha: f32, c: &
 /// The window distances `D(a, i; b, j)` of every pair of window starts of clips `a` and `b`
 /// through the fast path, row-major `window_count(a) × window_count(b)`. Memory is O(N²) in
 /// the output: for tests and tools, not for the build (which never holds a whole grid).
+#[cfg(test)]
 #[must_use]
 pub fn window_distance_grid(f: &Prepared, a: usize, b: usize, window: usize, tile: usize) -> Vec<f32> {
     let (ma, mb) = (window_count(f.clip_frames(a), window), window_count(f.clip_frames(b), window));
@@ -323,6 +310,7 @@ pub mod reference {
     }
 
     /// The window distances of every pair of window starts, `sqrt(S / W)`.
+    #[cfg(test)]
     #[must_use]
     pub fn window_distance_grid(f: &PartFeatures, a: usize, b: usize, window: usize) -> Vec<f64> {
         window_sums_grid(f, a, b, window).into_iter().map(|s| (s / window as f64).sqrt()).collect()

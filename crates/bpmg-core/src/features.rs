@@ -40,6 +40,7 @@ pub struct PartFeatures {
 impl PartFeatures {
     /// Features from rows computed elsewhere (tests, custom features): `clip_frames[c]` rows of
     /// `dim` values for each clip, concatenated. `None` when `values` has another length.
+    #[cfg(test)]
     #[must_use]
     pub fn from_rows(
         part: impl Into<String>,
@@ -103,13 +104,6 @@ impl PartFeatures {
     #[must_use]
     pub fn values(&self) -> &[f32] {
         &self.values
-    }
-
-    /// The rows of clip `clip` (`clip_frames(clip) × dim` values).
-    #[inline]
-    #[must_use]
-    pub fn clip(&self, clip: usize) -> &[f32] {
-        &self.values[self.clip_offsets[clip] * self.dim..self.clip_offsets[clip + 1] * self.dim]
     }
 
     /// The row of one frame.

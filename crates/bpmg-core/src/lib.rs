@@ -52,9 +52,9 @@
 
 pub mod clip;
 pub mod contact;
-pub mod distance;
+pub(crate) mod distance;
 pub mod error;
-pub mod features;
+pub(crate) mod features;
 pub mod generate;
 pub mod graph;
 pub mod io;

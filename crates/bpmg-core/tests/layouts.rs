@@ -139,22 +139,6 @@ fn hand_written_layout_loads_with_measured_height_and_hips_root() {
     }
 }
 
-#[test]
-fn where_a_clip_was_captured_does_not_change_its_features() {
-    let dir = ScratchDir::new("layout-room");
-    std::fs::write(dir.join("a.bvh"), walk_bvh(40, 120.0, 25.0, Vec3::ZERO)).unwrap();
-    std::fs::write(dir.join("b.bvh"), walk_bvh(40, 120.0, 25.0, Vec3::new(400.0, 0.0, -700.0))).unwrap();
-    let set = MotionSet::load_dir(&dir).unwrap().set.resampled(60.0);
-    let config = BuildConfig::default();
-    for seg in [Segmentation::paper(set.skeleton()).unwrap(), Segmentation::whole_body(set.skeleton())] {
-        for part in bpmg_core::features::compute(&set, &seg, &config) {
-            let (a, b) = (part.clip(0), part.clip(1));
-            let worst = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0_f32, f32::max);
-            assert!(worst < 1e-4, "{}: features differ by {worst} between two places in the room", part.part);
-        }
-    }
-}
-
 /// World transforms of every joint of `clip` at `frame` on `skeleton`.
 fn world(skeleton: &Skeleton, clip: &Clip, frame: usize) -> Vec<Affine3A> {
     let mut t = vec![Vec3::ZERO; skeleton.len()];

@@ -356,7 +356,7 @@ fn storm_of_characters_stays_sane_and_flat() {
     eprintln!("storm: bounds {bounds:?}");
     // The joints foot locking may turn: every leg's hip and what hangs below it.
     let mut legs = vec![false; joint_part.len()];
-    let feet = bpmg_core::contact::Feet::find(motion.skeleton(), &graphs.segmentation()).unwrap();
+    let feet = bpmg_core::contact::Feet::find(motion.skeleton(), graphs.segmentation()).unwrap();
     for leg in feet.legs() {
         for &j in &leg.subtree {
             legs[j] = true;

@@ -20,6 +20,7 @@
 //! `a = b` only `j ≥ i + W`); every candidate found gives two transitions, `a,i → b,j+1` and
 //! `b,j → a,i+1`.
 
+#[cfg(test)]
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
@@ -155,6 +156,7 @@ pub fn tile_count(features: &[&PartFeatures], params: &CandidateParams) -> usize
 /// (rayon), each tile with a halo of `radius` cells so that minima at tile borders see their
 /// whole neighbourhood. `progress(done, total)` is called after each tile. Result: one sorted
 /// list per part.
+#[cfg(test)]
 #[must_use]
 pub fn find(
     features: &[&PartFeatures],
@@ -198,6 +200,7 @@ impl Isa {
 
 /// [`find`] through the loops compiled for `isa` (which must be [`available`](Isa::available);
 /// an unavailable one falls back to the baseline).
+#[cfg(test)]
 pub(crate) fn find_with(
     features: &[&PartFeatures],
     params: &CandidateParams,
@@ -292,12 +295,6 @@ impl<'f> RowScanner<'f> {
     #[must_use]
     pub fn row_tiles(&self, a: usize) -> usize {
         self.rows[a].len()
-    }
-
-    /// Tiles over every row (the `total` of the progress a build reports).
-    #[must_use]
-    pub fn tiles(&self) -> usize {
-        self.rows.iter().map(Vec::len).sum()
     }
 
     /// The candidates whose first clip lies in `clips` (within the clip count), sorted by

@@ -28,7 +28,7 @@
 //! | `targets` | per transition, its target node: the first of a row as the zigzag difference from the source node, the others as the difference from the previous target (rows are sorted by target) |
 //! | `distances` | per transition, two bytes: the distance in steps, little-endian |
 //! | `whole_body` | one bit per transition: taken from the whole-body graph |
-//! | `stats` | [`PartStats`](super::PartStats) |
+//! | `stats` | [`PartStats`] |
 //!
 //! Integers are postcard varints, so a target costs 1–3 bytes and a row length one. Loading
 //! decodes the payload once, checks every field against the others (lengths, nodes in range)

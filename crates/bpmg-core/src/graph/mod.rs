@@ -13,12 +13,14 @@ use crate::parts::Segmentation;
 
 pub mod auto;
 pub mod build;
-pub mod candidates;
+pub(crate) mod candidates;
 pub mod compact;
 pub mod file;
 #[cfg(test)]
 pub(crate) mod fixtures;
-pub mod scc;
+#[cfg(test)]
+mod internal_tests;
+pub(crate) mod scc;
 pub mod stats;
 
 pub use build::{
@@ -357,7 +359,7 @@ pub struct BuildConfig {
     pub include_whole_body: bool,
     /// Radius `r` of the local-minimum test on the window distance: a candidate is the smallest
     /// cell of its `(2r + 1) × (2r + 1)` neighbourhood of `(i, j)`. `None` (the default) means
-    /// `W / 2` (at least 1); see [`candidates`].
+    /// `W / 2` (at least 1) (the candidate search of the build).
     #[serde(default)]
     pub minimum_radius: Option<usize>,
     /// Compaction: own transitions kept per source node and target clip, the closest first and

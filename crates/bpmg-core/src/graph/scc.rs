@@ -16,6 +16,7 @@ impl Csr {
     ///
     /// # Panics
     /// If an edge names a node `>= nodes`.
+    #[cfg(test)]
     #[must_use]
     pub fn from_edges(nodes: usize, edges: &[(u32, u32)]) -> Self {
         Self::from_edge_fn(nodes, || edges.iter().copied())
