@@ -13,12 +13,34 @@ pub const SMG_THRESHOLD: f32 = 0.165;
 /// `(motion, bpmg, smg)` on the CMU clips, each graph set at its own threshold; `None` (with a
 /// notice) when the clips are absent.
 pub fn cmu() -> Option<(MotionSet, GraphSet, GraphSet)> {
+    cmu_with(&BuildConfig::default())
+}
+
+/// [`cmu`] with the other build parameters of `base` (e.g. compaction off).
+pub fn cmu_with(base: &BuildConfig) -> Option<(MotionSet, GraphSet, GraphSet)> {
     let dir = bpmg_core::testing::cmu_dir()?;
     let set = MotionSet::load_dir(&dir).unwrap().set.resampled(60.0);
     let seg = Segmentation::paper(set.skeleton()).unwrap();
-    let at = |t: f32| BuildConfig { threshold: t, ..BuildConfig::default() };
+    let at = |t: f32| BuildConfig { threshold: t, ..base.clone() };
     let (bpmg, _) = build_pair(&set, &seg, &at(BPMG_THRESHOLD), &|_| {}).unwrap();
     let (_, smg) = build_pair(&set, &seg, &at(SMG_THRESHOLD), &|_| {}).unwrap();
+    Some((set, bpmg, smg))
+}
+
+/// Where each method connects every Bandai behaviour (docs/evaluation.md).
+pub const BANDAI_BPMG_THRESHOLD: f32 = 0.291;
+/// SMG's threshold on the Bandai clips.
+pub const BANDAI_SMG_THRESHOLD: f32 = 0.437;
+
+/// `(motion, bpmg, smg)` on the Bandai clips at their connecting thresholds, with the other
+/// build parameters of `base`; `None` (with a notice) when the clips are absent.
+pub fn bandai_with(base: &BuildConfig) -> Option<(MotionSet, GraphSet, GraphSet)> {
+    let dir = bpmg_core::testing::bandai_dir()?;
+    let set = MotionSet::load_dir(&dir).unwrap().set.resampled(60.0);
+    let seg = Segmentation::paper(set.skeleton()).unwrap();
+    let at = |t: f32| BuildConfig { threshold: t, ..base.clone() };
+    let (bpmg, _) = build_pair(&set, &seg, &at(BANDAI_BPMG_THRESHOLD), &|_| {}).unwrap();
+    let (_, smg) = build_pair(&set, &seg, &at(BANDAI_SMG_THRESHOLD), &|_| {}).unwrap();
     Some((set, bpmg, smg))
 }
 
