@@ -245,8 +245,10 @@ pub fn build_pair_with(
 /// values, which exercise every batch boundary and early compaction).
 #[derive(Clone, Copy, Debug)]
 struct Tuning {
-    /// Tiles scanned between two compactions (about 1,000 candidates per tile on dense data):
-    /// enough work to keep every core busy between two batches.
+    /// Tiles scanned between two compactions: enough work to keep every core busy between
+    /// two batches (each batch ends in a barrier), few enough candidates to hold at once (the
+    /// trunk of 100,000 frames of walking has about 70 per tile, so a batch holds about
+    /// 1.2 million, 24 MB).
     batch_tiles: usize,
     /// Transitions a clip's waiting list may grow by beyond twice its last compacted size
     /// before it is compacted again.
@@ -255,7 +257,7 @@ struct Tuning {
 
 impl Default for Tuning {
     fn default() -> Self {
-        Self { batch_tiles: 2048, slack: 4096 }
+        Self { batch_tiles: 16384, slack: 4096 }
     }
 }
 
