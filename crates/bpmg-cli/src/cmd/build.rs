@@ -42,16 +42,9 @@ pub struct BuildArgs {
     /// graphs).
     #[arg(long)]
     pub no_whole_body: bool,
-    /// Compaction: own transitions kept per node and target clip (0: no limit).
-    #[arg(long, default_value_t = BuildConfig::default().max_per_target)]
-    pub max_per_target: usize,
-    /// Compaction: own transitions kept per node (0: no limit).
-    #[arg(long, default_value_t = BuildConfig::default().max_per_node)]
-    pub max_per_node: usize,
-    /// Keep every transition candidate (both compaction limits off), to measure what
-    /// compaction saves.
-    #[arg(long)]
-    pub no_compaction: bool,
+    /// Compaction limits.
+    #[command(flatten)]
+    pub compaction: super::CompactionArgs,
     /// Output graph file. With `--method both`, the SMG graphs go to the same name with
     /// `.smg` before the extension (`graphs.bpmg` → `graphs.smg.bpmg`).
     #[arg(short, long)]
@@ -77,17 +70,12 @@ fn smg_path(path: &Path) -> PathBuf {
 
 /// Runs `bpmg build`.
 pub fn run(args: &BuildArgs) -> anyhow::Result<()> {
-    let mut config = BuildConfig {
+    let config = args.compaction.apply(BuildConfig {
         threshold: args.threshold,
         window: args.window,
         include_whole_body: !args.no_whole_body,
-        max_per_target: args.max_per_target,
-        max_per_node: args.max_per_node,
         ..BuildConfig::default()
-    };
-    if args.no_compaction {
-        config = config.uncompacted();
-    }
+    });
     config.validate().context("invalid build parameters")?;
     let data = args.data.clone().unwrap_or_else(super::default_data_dir);
     let loaded =

@@ -55,16 +55,9 @@ pub struct EvalArgs {
     /// Blend window W in frames (also the window of the frame distance).
     #[arg(long, default_value_t = 10)]
     pub window: usize,
-    /// Compaction: own transitions kept per node and target clip (0: no limit).
-    #[arg(long, default_value_t = BuildConfig::default().max_per_target)]
-    pub max_per_target: usize,
-    /// Compaction: own transitions kept per node (0: no limit).
-    #[arg(long, default_value_t = BuildConfig::default().max_per_node)]
-    pub max_per_node: usize,
-    /// Keep every transition candidate (both compaction limits off), to measure what
-    /// compaction changes.
-    #[arg(long)]
-    pub no_compaction: bool,
+    /// Compaction limits.
+    #[command(flatten)]
+    pub compaction: super::CompactionArgs,
     /// Time window Wt of the search, in frames.
     #[arg(long, default_value_t = 20)]
     pub time_window: u32,
@@ -134,16 +127,8 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let segmentation = Segmentation::paper(set.skeleton()).with_context(|| {
         format!("splitting the skeleton of {} into the paper's four parts", data.display())
     })?;
-    let mut build = BuildConfig {
-        window: args.window,
-        fps: args.fps,
-        max_per_target: args.max_per_target,
-        max_per_node: args.max_per_node,
-        ..BuildConfig::default()
-    };
-    if args.no_compaction {
-        build = build.uncompacted();
-    }
+    let build =
+        args.compaction.apply(BuildConfig { window: args.window, fps: args.fps, ..BuildConfig::default() });
     let config = EvalConfig {
         build,
         search: SearchConfig {
