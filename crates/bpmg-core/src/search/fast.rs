@@ -185,9 +185,7 @@ impl Planner {
     /// behaviour; clones share them.
     #[must_use]
     pub fn new(graphs: &GraphSet) -> Self {
-        let mut p = Self::default();
-        p.prepare(graphs, SearchConfig::default().dwell());
-        p
+        Self { tables: Tables::new(graphs, SearchConfig::default().dwell()), scratch: Scratch::default() }
     }
 
     /// A planner that keeps no arrival profiles, so every departure runs its BFS (the path
@@ -199,13 +197,22 @@ impl Planner {
         p
     }
 
-    /// Makes the tables for `graphs` and paths with `dwell` (a planner asked for another dwell
-    /// than its tables were made for rebuilds them: keep one planner per configuration).
-    fn prepare(&mut self, graphs: &GraphSet, dwell: u32) {
-        if self.tables.matches(graphs) && self.tables.dwell == dwell {
-            return;
+    /// Checks a request's inputs and makes the tables for `graphs` and the config's dwell (a
+    /// planner asked for another dwell than its tables were made for rebuilds them: keep one
+    /// planner per configuration).
+    fn prepare(
+        &mut self,
+        graphs: &GraphSet,
+        cursors: &[(usize, u32)],
+        target: usize,
+        config: &SearchConfig,
+    ) -> Result<(), SearchError> {
+        check_inputs(graphs, cursors, target, config)?;
+        let dwell = config.dwell();
+        if !(self.tables.matches(graphs) && self.tables.dwell == dwell) {
+            self.tables = Tables::new(graphs, dwell);
         }
-        self.tables = Tables::new(graphs, dwell);
+        Ok(())
     }
 
     /// Plans from the parts' cursors into `out` (its buffers are reused, so a warmed-up planner
@@ -218,8 +225,7 @@ impl Planner {
         config: &SearchConfig,
         out: &mut TransitionPlan,
     ) -> Result<PlanCost, SearchError> {
-        check_inputs(graphs, cursors, target_behaviour, config)?;
-        self.prepare(graphs, config.dwell());
+        self.prepare(graphs, cursors, target_behaviour, config)?;
         self.scratch.plan_into(&self.tables, graphs, cursors, target_behaviour, config, out)
     }
 
@@ -255,8 +261,7 @@ impl Planner {
         target: usize,
         config: &SearchConfig,
     ) -> Result<PlanCost, SearchError> {
-        check_inputs(graphs, cursors, target, config)?;
-        self.prepare(graphs, config.dwell());
+        self.prepare(graphs, cursors, target, config)?;
         self.scratch.fit(&self.tables);
         self.scratch.search(&self.tables, graphs, cursors, target, config)
     }
