@@ -10,15 +10,10 @@
 //! `--data` defaults to the CMU clips (`BPMG_MOCAP_DIR`/cmu); `--request-rate` is the chance per
 //! character and tick of a request (default 0.05, 5 % of ticks). The graphs are built at the
 //! lowest threshold connecting every behaviour. The first second is warm-up: heap and speed are
-//! measured over the rest. Heap is counted by this example's own global allocator.
+//! measured over the rest. Heap is counted by `bpmg_testing::alloc::Counting`.
 
-// A counting global allocator needs `unsafe impl GlobalAlloc`; it forwards to the system's.
-#![allow(unsafe_code)]
-
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicIsize, Ordering};
 use std::time::Instant;
 
 use bpmg_core::graph::BuildConfig;
@@ -26,32 +21,8 @@ use bpmg_core::graph::auto::{ThresholdRange, build_connected};
 use bpmg_core::runtime::{Character, CharacterConfig, Crowd};
 use bpmg_core::{MotionSet, Segmentation};
 
-struct Counting;
-
-/// Heap bytes allocated and not yet freed.
-static LIVE: AtomicIsize = AtomicIsize::new(0);
-
-// SAFETY: every call forwards unchanged to `System`, which upholds the `GlobalAlloc` contract.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        LIVE.fetch_add(layout.size() as isize, Ordering::Relaxed);
-        // SAFETY: same layout, forwarded.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        LIVE.fetch_sub(layout.size() as isize, Ordering::Relaxed);
-        // SAFETY: `ptr` came from `System.alloc` with this layout.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        LIVE.fetch_add(new_size as isize - layout.size() as isize, Ordering::Relaxed);
-        // SAFETY: forwarded with the caller's guarantees.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: bpmg_testing::alloc::Counting = bpmg_testing::alloc::Counting;
 
 /// Peak resident set size in bytes (Linux `VmHWM`), if the system says.
 fn peak_rss() -> Option<u64> {
@@ -121,7 +92,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let behaviours = graphs.behaviours().to_vec();
     let hero = Character::new(Arc::new(graphs), motion, CharacterConfig::default(), &behaviours[0])?;
 
-    let live_before = LIVE.load(Ordering::Relaxed);
+    let live_before = bpmg_testing::alloc::live_bytes();
     let mut crowd = Crowd::new(vec![hero.clone(); characters]);
     drop(hero);
     // Spread the crowd over the clips, as a game would.
@@ -137,10 +108,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut latencies = Vec::new();
     let (mut failed, mut measured_ticks) = (0usize, 0usize);
     let mut tick_time = 0.0f64;
-    let mut heap_after_warm_up = 0isize;
+    let mut heap_after_warm_up = 0i64;
     for t in 0..ticks {
         if t == warm_up {
-            heap_after_warm_up = LIVE.load(Ordering::Relaxed) - live_before;
+            heap_after_warm_up = bpmg_testing::alloc::live_bytes() - live_before;
         }
         for k in 0..characters {
             if rng.unit() < rate {
@@ -160,11 +131,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             measured_ticks += 1;
         }
     }
-    let heap_end = LIVE.load(Ordering::Relaxed) - live_before;
+    let heap_end = bpmg_testing::alloc::live_bytes() - live_before;
     let (scratch_count, scratch_bytes) = crowd.scratch_usage();
     latencies.sort_by(f64::total_cmp);
-    let per_character =
-        |heap: isize| (heap.max(0) as usize).saturating_sub(scratch_bytes) / characters.max(1);
+    let per_character = |heap: i64| (heap.max(0) as usize).saturating_sub(scratch_bytes) / characters.max(1);
     println!(
         "{{\"method\":\"{method}\",\"threshold\":{threshold},\"characters\":{characters},\"threads\":{},\"seconds\":{seconds},\
 \"ticks_per_second\":{:.0},\"heap_bytes_per_character\":{},\"heap_bytes_per_character_at_warm_up\":{},\

@@ -2,44 +2,17 @@
 //! only): after warm-up (requests, transitions, loops), a character of a `Crowd` holds only its
 //! own state, and the crowd's search scratch does not grow with the number of characters.
 
-// A global allocator needs `unsafe impl GlobalAlloc`; it only forwards to the system allocator.
-#![allow(unsafe_code, clippy::unwrap_used)]
+#![allow(clippy::unwrap_used)]
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicIsize, Ordering};
 
 use bpmg_core::generate::{GenerateConfig, generate_locomotion};
 use bpmg_core::graph::auto::{ThresholdRange, build_connected};
 use bpmg_core::runtime::{Character, CharacterConfig, Crowd};
 use bpmg_core::{BuildConfig, MotionSet, Segmentation};
 
-struct Counting;
-
-/// Bytes allocated and not yet freed, over the whole test binary.
-static LIVE: AtomicIsize = AtomicIsize::new(0);
-
-// SAFETY: every call forwards unchanged to `System`, which upholds the `GlobalAlloc` contract.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        LIVE.fetch_add(layout.size() as isize, Ordering::Relaxed);
-        // SAFETY: same layout, forwarded.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        LIVE.fetch_sub(layout.size() as isize, Ordering::Relaxed);
-        // SAFETY: `ptr` came from `System.alloc` with this layout.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        LIVE.fetch_add(new_size as isize - layout.size() as isize, Ordering::Relaxed);
-        // SAFETY: forwarded with the caller's guarantees.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: bpmg_testing::alloc::Counting = bpmg_testing::alloc::Counting;
 
 /// The heap limit per character after warm-up (issue #15).
 const LIMIT: usize = 16 * 1024;
@@ -48,7 +21,7 @@ const LIMIT: usize = 16 * 1024;
 /// seeded requests and 10 s of ticks; and the crowd's scratch buffers (count, bytes).
 fn per_character(hero: &Character, n: usize) -> (usize, (usize, usize)) {
     let behaviours: Vec<String> = hero.graphs().behaviours().to_vec();
-    let before = LIVE.load(Ordering::Relaxed);
+    let before = bpmg_testing::alloc::live_bytes();
     let mut crowd = Crowd::new(vec![hero.clone(); n]);
     let mut seed = 0x9E37_79B9_7F4A_7C15u64;
     for tick in 0..600 {
@@ -63,7 +36,7 @@ fn per_character(hero: &Character, n: usize) -> (usize, (usize, usize)) {
         }
         crowd.tick(1.0 / 60.0);
     }
-    let live = (LIVE.load(Ordering::Relaxed) - before).max(0) as usize;
+    let live = (bpmg_testing::alloc::live_bytes() - before).max(0) as usize;
     let (count, scratch) = crowd.scratch_usage();
     assert!(crowd.characters.iter().all(|c| c.model_transforms().iter().all(|m| m.is_finite())));
     drop(crowd);

@@ -19,19 +19,16 @@
 //!   thread pool's queues, the occasional on-demand loop plan that needs more room);
 //! - a character holds at most [`BYTES_PER_CHARACTER`] of heap.
 
-// A counting global allocator needs `unsafe impl GlobalAlloc`; it only forwards to the system
-// allocator and counts, and lives in this test binary alone.
-#![allow(unsafe_code, clippy::unwrap_used)]
+#![allow(clippy::unwrap_used)]
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicI64, AtomicU64, Ordering};
 use std::time::Instant;
 
 use bpmg_core::generate::{GenerateConfig, generate_locomotion};
 use bpmg_core::graph::{BuildConfig, GraphSet, build};
 use bpmg_core::runtime::{Character, CharacterConfig, Crowd, PartCursor, Stage};
 use bpmg_core::{MotionSet, Segmentation};
+use bpmg_testing::alloc;
 use glam::{Quat, Vec3};
 use rayon::prelude::*;
 
@@ -61,38 +58,8 @@ const IK_TURN: f32 = 0.02;
 /// Absolute tolerance of an angle (rad) or a distance (m) measured in f32.
 const EPS: f32 = 2e-3;
 
-struct Counting;
-
-static LIVE: AtomicI64 = AtomicI64::new(0);
-static ALLOCS: AtomicU64 = AtomicU64::new(0);
-/// Blocks allocated and not freed (a `realloc` moves a block, it does not add one).
-static BLOCKS: AtomicI64 = AtomicI64::new(0);
-
-// SAFETY: every call forwards to `System` with the same arguments; the counters are atomics.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        BLOCKS.fetch_add(1, Ordering::Relaxed);
-        LIVE.fetch_add(layout.size() as i64, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        BLOCKS.fetch_sub(1, Ordering::Relaxed);
-        LIVE.fetch_sub(layout.size() as i64, Ordering::Relaxed);
-        // SAFETY: `ptr` was allocated by `System` with `layout` (every allocation goes there).
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        LIVE.fetch_add(new_size as i64 - layout.size() as i64, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: bpmg_testing::alloc::Counting = bpmg_testing::alloc::Counting;
 
 /// SplitMix64: a small seeded generator, one per character so the run does not depend on how
 /// rayon splits the work.
@@ -367,7 +334,7 @@ fn storm_of_characters_stays_sane_and_flat() {
     assert!(bounds.blend_min.is_finite() && bounds.speed > 0.0);
 
     // The heap before the crowd: the data, the shared tables and the first character.
-    let live_at_start = LIVE.load(Ordering::Relaxed);
+    let live_at_start = alloc::live_bytes();
     // Spread the crowd over every frame that all parts keep, in every behaviour.
     let first = Character::new(Arc::clone(&graphs), Arc::clone(&motion), config, &behaviours[0]).unwrap();
     let starts: Vec<(usize, u32)> = graphs
@@ -424,11 +391,11 @@ fn storm_of_characters_stays_sane_and_flat() {
         for d in &mut dt {
             *d = (dt_rng.unit() * f64::from(MAX_DT_S)) as f32;
         }
-        let (allocs_before, live_before) = (ALLOCS.load(Ordering::Relaxed), LIVE.load(Ordering::Relaxed));
+        let (allocs_before, live_before) = (alloc::allocations(), alloc::live_bytes());
         crowd.tick_each(&dt);
         if tick >= WARM_UP_TICKS {
-            tick_allocs += ALLOCS.load(Ordering::Relaxed) - allocs_before;
-            tick_bytes += LIVE.load(Ordering::Relaxed) - live_before;
+            tick_allocs += alloc::allocations() - allocs_before;
+            tick_bytes += alloc::live_bytes() - live_before;
             tick_phases += 1;
         }
         let failure = crowd
@@ -451,7 +418,7 @@ fn storm_of_characters_stays_sane_and_flat() {
         if let Some(e) = failure {
             panic!("{e}");
         }
-        let (live, blocks) = (LIVE.load(Ordering::Relaxed), BLOCKS.load(Ordering::Relaxed));
+        let (live, blocks) = (alloc::live_bytes(), alloc::live_blocks());
         if tick == WARM_UP_TICKS {
             (live_after_warm_up, blocks_after_warm_up) = (live, blocks);
         }

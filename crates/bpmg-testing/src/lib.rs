@@ -1,6 +1,6 @@
 //! Support shared by the tests, benches and examples of every bpmg crate (the one place for
 //! test helpers that need no bpmg type): finding the shared CMU and Bandai clips, scratch
-//! folders, comparisons.
+//! folders, a counting allocator.
 //!
 //! The clips live outside the repository (`../shared/mocap`). [`mocap_dir`] finds them through
 //! the environment variable `BPMG_MOCAP_DIR` (default `../shared/mocap` relative to the
@@ -19,10 +19,16 @@ pub fn workspace_root() -> PathBuf {
     here.parent().and_then(|p| p.parent()).map_or(here.clone(), PathBuf::from)
 }
 
-/// Relative difference `|a − b| / max(|a|, |b|, 1e-12)`.
-#[must_use]
-pub fn relative_difference(a: f64, b: f64) -> f64 {
-    (a - b).abs() / a.abs().max(b.abs()).max(1e-12)
+/// `dir` when it is a folder; else `None` with a notice on stderr, or a panic under `CI=true`
+/// (CI must run the data tests). `what` names the data, `hint` follows the path.
+fn present(dir: PathBuf, what: &str, hint: &str) -> Option<PathBuf> {
+    if dir.is_dir() {
+        return Some(dir);
+    }
+    let ci = std::env::var("CI").is_ok_and(|v| v == "true" || v == "1");
+    assert!(!ci, "{what} not found at {}{hint}; CI must run the data tests", dir.display());
+    eprintln!("notice: {what} not found at {}{hint}; skipping", dir.display());
+    None
 }
 
 /// The mocap folder, or `None` (with a notice on stderr) when it is absent outside CI.
@@ -34,40 +40,26 @@ pub fn mocap_dir() -> Option<PathBuf> {
     let dir = std::env::var_os(MOCAP_ENV)
         .map(PathBuf::from)
         .unwrap_or_else(|| workspace_root().join("..").join("shared").join("mocap"));
-    if dir.is_dir() {
-        return Some(dir);
-    }
-    let ci = std::env::var("CI").is_ok_and(|v| v == "true" || v == "1");
-    assert!(!ci, "mocap data not found at {} (set {MOCAP_ENV}); CI must run the data tests", dir.display());
-    eprintln!("notice: mocap data not found at {} (set {MOCAP_ENV}); skipping", dir.display());
-    None
+    present(dir, "mocap data", &format!(" (set {MOCAP_ENV})"))
 }
 
 /// The CMU clips folder (`<mocap>/cmu`), or `None` as for [`mocap_dir`].
+///
+/// # Panics
+/// When the folder is absent and `CI=true`.
 #[must_use]
 pub fn cmu_dir() -> Option<PathBuf> {
-    let dir = mocap_dir()?.join("cmu");
-    let ci = std::env::var("CI").is_ok_and(|v| v == "true" || v == "1");
-    if dir.is_dir() {
-        return Some(dir);
-    }
-    assert!(!ci, "CMU clips not found at {}", dir.display());
-    eprintln!("notice: CMU clips not found at {}; skipping", dir.display());
-    None
+    present(mocap_dir()?.join("cmu"), "CMU clips", "")
 }
 
 /// The Bandai Namco clips folder (`<mocap>/bandai`: 6 channels per joint, a static room root
 /// above a moving `Hips`, bones along local X), or `None` as for [`mocap_dir`].
+///
+/// # Panics
+/// When the folder is absent and `CI=true`.
 #[must_use]
 pub fn bandai_dir() -> Option<PathBuf> {
-    let dir = mocap_dir()?.join("bandai");
-    let ci = std::env::var("CI").is_ok_and(|v| v == "true" || v == "1");
-    if dir.is_dir() {
-        return Some(dir);
-    }
-    assert!(!ci, "Bandai clips not found at {}", dir.display());
-    eprintln!("notice: Bandai clips not found at {}; skipping", dir.display());
-    None
+    present(mocap_dir()?.join("bandai"), "Bandai clips", "")
 }
 
 /// `../shared/assets-src` (glTF samples), or `None` as for [`mocap_dir`].
@@ -121,6 +113,66 @@ impl Drop for ScratchDir {
             eprintln!("kept the scratch folder of the failing test: {}", self.path.display());
         } else {
             let _ = std::fs::remove_dir_all(&self.path);
+        }
+    }
+}
+
+/// A counting global allocator for test and example binaries that measure heap use: it
+/// forwards every call to the system allocator and counts allocations, live bytes and live
+/// blocks. A binary installs it with
+/// `#[global_allocator] static GLOBAL: bpmg_testing::alloc::Counting = bpmg_testing::alloc::Counting;`
+/// and reads the counters before and after the code it measures.
+#[allow(unsafe_code)] // `GlobalAlloc` is an unsafe trait; the impl only forwards and counts.
+pub mod alloc {
+    use std::alloc::{GlobalAlloc, Layout, System};
+    use std::sync::atomic::{AtomicI64, AtomicU64, Ordering};
+
+    /// The allocator (see the module).
+    #[derive(Debug)]
+    pub struct Counting;
+
+    static LIVE: AtomicI64 = AtomicI64::new(0);
+    static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+    static BLOCKS: AtomicI64 = AtomicI64::new(0);
+
+    /// Allocations and reallocations so far, over the whole process.
+    #[must_use]
+    pub fn allocations() -> u64 {
+        ALLOCATIONS.load(Ordering::Relaxed)
+    }
+
+    /// Bytes allocated and not yet freed.
+    #[must_use]
+    pub fn live_bytes() -> i64 {
+        LIVE.load(Ordering::Relaxed)
+    }
+
+    /// Blocks allocated and not yet freed (a `realloc` moves a block, it does not add one).
+    #[must_use]
+    pub fn live_blocks() -> i64 {
+        BLOCKS.load(Ordering::Relaxed)
+    }
+
+    // SAFETY: every call forwards to `System` with the same arguments; the counters are atomics.
+    unsafe impl GlobalAlloc for Counting {
+        unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+            BLOCKS.fetch_add(1, Ordering::Relaxed);
+            LIVE.fetch_add(layout.size() as i64, Ordering::Relaxed);
+            // SAFETY: same contract as the caller's.
+            unsafe { System.alloc(layout) }
+        }
+        unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+            BLOCKS.fetch_sub(1, Ordering::Relaxed);
+            LIVE.fetch_sub(layout.size() as i64, Ordering::Relaxed);
+            // SAFETY: `ptr` was allocated by `System` with `layout` (every allocation goes there).
+            unsafe { System.dealloc(ptr, layout) }
+        }
+        unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+            LIVE.fetch_add(new_size as i64 - layout.size() as i64, Ordering::Relaxed);
+            // SAFETY: same contract as the caller's.
+            unsafe { System.realloc(ptr, layout, new_size) }
         }
     }
 }
