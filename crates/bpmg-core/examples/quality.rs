@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! cargo run --release -p bpmg-core --example quality -- [--data DIR] [--seconds S] [--seed N]
-//!     [--dwell FRAMES] [--halflife S] [--ramp FRAMES] [--interval MIN MAX] [--loop-window W] [--no-foot-lock] [--threshold T] [--json]
+//!     [--dwell FRAMES] [--halflife S] [--ramp FRAMES] [--interval MIN MAX] [--loop-window W] [--no-foot-lock] [--no-seams] [--phase-lock LIMIT] [--min-rate R] [--window W] [--threshold T] [--json]
 //! ```
 //!
 //! `--data` defaults to the CMU clips (`BPMG_MOCAP_DIR`/cmu). Each method is built at the lowest
@@ -37,6 +37,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--loop-window" => character.loop_time_window = Some(value()?.parse()?),
             "--loop-window-search" => character.loop_time_window = None,
             "--no-foot-lock" => character.foot_lock = false,
+            "--no-seams" => character.ground_seams = false,
+            "--phase-lock" => character.phase_lock = value()?.parse()?,
+            "--min-rate" => character.search.min_rate = value()?.parse()?,
+            "--window" => character.search.time_window = value()?.parse()?,
             "--interval" => {
                 seq.min_interval_s = value()?.parse()?;
                 seq.max_interval_s = value()?.parse()?;

@@ -328,6 +328,11 @@ pub struct Contacts {
     feet: usize,
     /// Per clip, one byte per frame: bit `f` set when foot `f` is planted.
     clips: Vec<Vec<u8>>,
+    /// Per clip, one byte per frame and foot (frame-major): how much foot `f` rolls about its
+    /// toe rather than its ankle, 0 to 255 — while the toe is planted, the share of the ankle's
+    /// in the squared horizontal speeds of ankle and toe (the still one is the pivot).
+    #[serde(default)]
+    toe_pivots: Vec<Vec<u8>>,
 }
 
 /// The joints contact detection watches: each leg's ankle and toe.
@@ -357,7 +362,7 @@ impl Contacts {
             .map(|clip| {
                 let frames = clip.frames();
                 if clip.joint_count() != n {
-                    return vec![0; frames];
+                    return (vec![0; frames], vec![0; frames]);
                 }
                 // World positions of the watched joints, frame-major, two per leg.
                 let mut watched = vec![Vec3::ZERO; frames * legs.len() * 2];
@@ -398,26 +403,35 @@ impl Contacts {
                 }
                 let dt = 1.0 / clip.fps();
                 let mut raw = vec![0u8; frames];
-                for (f, bits) in raw.iter_mut().enumerate() {
+                let mut pivots = vec![0u8; frames * legs.len()];
+                for f in 0..frames {
                     for l in 0..legs.len() {
-                        let planted = [Watch::Ankle, Watch::Toe].into_iter().any(|w| {
+                        let [(ankle, va), (toe, vt)] = [Watch::Ankle, Watch::Toe].map(|w| {
                             let p = slot(f, l, w);
                             let (a, b) =
                                 (slot(f.saturating_sub(1), l, w), slot((f + 1).min(frames - 1), l, w));
                             let span = ((f + 1).min(frames - 1) - f.saturating_sub(1)) as f32 * dt;
                             let speed = if span > 0.0 { horizontal(b - a) / span } else { 0.0 };
-                            (p.y - grounds[f][w as usize]) < config.height * scale
-                                && speed < config.speed * scale
+                            let planted = (p.y - grounds[f][w as usize]) < config.height * scale
+                                && speed < config.speed * scale;
+                            (planted, speed)
                         });
-                        if planted {
-                            *bits |= 1 << l;
+                        if ankle || toe {
+                            raw[f] |= 1 << l;
+                        }
+                        if toe && va.is_finite() && vt.is_finite() {
+                            let (a2, t2) = (va * va, vt * vt);
+                            let share = if a2 + t2 > 0.0 { a2 / (a2 + t2) } else { 0.0 };
+                            pivots[f * legs.len() + l] = (share * 255.0).round() as u8;
                         }
                     }
                 }
-                median_filter(&raw, legs.len(), config.filter_half_window(clip.fps()))
+                let half = config.filter_half_window(clip.fps());
+                (median_filter(&raw, legs.len(), half), pivots)
             })
-            .collect();
-        Self { feet: legs.len(), clips }
+            .collect::<Vec<_>>();
+        let (clips, toe_pivots) = clips.into_iter().unzip();
+        Self { feet: legs.len(), clips, toe_pivots }
     }
 
     /// Number of feet.
@@ -454,11 +468,36 @@ impl Contacts {
         foot < MAX_FEET && self.mask(clip, frame) & (1 << foot) != 0
     }
 
+    /// How much foot `foot` rolls about its toe rather than its ankle in frame `frame` of clip
+    /// `clip`, 0 to 1: 0 while the toe is not planted; while it is, the ankle's share of the
+    /// squared horizontal speeds of ankle and toe, so a toe that stays while the heel lifts is
+    /// near 1 and a flat foot near ½ (0 out of range).
+    #[inline]
+    #[must_use]
+    pub fn toe_pivot(&self, clip: usize, frame: usize, foot: usize) -> f32 {
+        let k = frame * self.feet + foot;
+        let b =
+            if foot < self.feet { self.toe_pivots.get(clip).and_then(|c| c.get(k)).copied() } else { None };
+        f32::from(b.unwrap_or(0)) / 255.0
+    }
+
+    /// [`toe_pivot`](Self::toe_pivot) at a continuous frame position, interpolated as
+    /// [`planted_weight`](Self::planted_weight) is.
+    #[must_use]
+    pub fn toe_pivot_weight(&self, clip: usize, frame: f32, foot: usize) -> f32 {
+        self.weight(clip, frame, |f| self.toe_pivot(clip, f, foot))
+    }
+
     /// How planted foot `foot` is at a continuous frame position (clamped to the clip): the
     /// contact of the two frames around it interpolated linearly, 0 to 1. A runtime that samples
     /// clips between frames can blend a lock in and out with it.
     #[must_use]
     pub fn planted_weight(&self, clip: usize, frame: f32, foot: usize) -> f32 {
+        self.weight(clip, frame, |f| if self.is_planted(clip, f, foot) { 1.0 } else { 0.0 })
+    }
+
+    /// A per-frame flag of clip `clip` interpolated linearly at a continuous frame position.
+    fn weight(&self, clip: usize, frame: f32, value: impl Fn(usize) -> f32) -> f32 {
         let frames = self.frames(clip);
         if frames == 0 {
             return 0.0;
@@ -468,8 +507,7 @@ impl Contacts {
         let f0 = f.floor() as usize;
         let f1 = (f0 + 1).min(frames - 1);
         let t = f - f0 as f32;
-        let w = |i| if self.is_planted(clip, i, foot) { 1.0 } else { 0.0 };
-        w(f0) * (1.0 - t) + w(f1) * t
+        value(f0) * (1.0 - t) + value(f1) * t
     }
 
     /// Fraction of clip `clip`'s frames in which foot `foot` is planted.
@@ -842,6 +880,46 @@ mod tests {
                 );
                 assert!(share >= 0.95, "{behaviour} at {fps} fps: {share}");
             }
+        }
+    }
+
+    #[test]
+    fn the_toe_becomes_the_pivot_as_the_heel_lifts() {
+        let feet = cmu_like_feet();
+        for behaviour in ["walk", "run", "slow_walk"] {
+            let (motion, phases) = generated(behaviour, 60.0);
+            let contacts = Contacts::detect(&motion, &feet, &ContactConfig::default());
+            let frames = contacts.frames(0);
+            assert!((0..frames).all(|f| (0.0..=1.0).contains(&contacts.toe_pivot(0, f, 0))));
+            assert_eq!(contacts.toe_pivot(0, frames, 0), 0.0, "out of range");
+            assert_eq!(contacts.toe_pivot(0, 0, 5), 0.0, "out of range");
+            // Over each stance of the left foot, the first third rolls about the heel (or is
+            // flat) and the last third about the toe.
+            let (mut early, mut late) = ((0.0f32, 0), (0.0f32, 0));
+            let mut f = 0;
+            while f < frames {
+                if !phases[f][0] {
+                    f += 1;
+                    continue;
+                }
+                let start = f;
+                while f < frames && phases[f][0] {
+                    f += 1;
+                }
+                let (len, third) = (f - start, (f - start) / 3);
+                if start == 0 || f == frames || len < 6 {
+                    continue; // a stance cut by the clip's ends
+                }
+                for k in start..start + third {
+                    early = (early.0 + contacts.toe_pivot(0, k, 0), early.1 + 1);
+                }
+                for k in f - third..f {
+                    late = (late.0 + contacts.toe_pivot(0, k, 0), late.1 + 1);
+                }
+            }
+            let (early, late) = (early.0 / early.1.max(1) as f32, late.0 / late.1.max(1) as f32);
+            eprintln!("{behaviour}: toe pivot {early:.2} early in stance, {late:.2} late");
+            assert!(late > 0.6 && late > early + 0.2, "{behaviour}: early {early}, late {late}");
         }
     }
 

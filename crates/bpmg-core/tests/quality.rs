@@ -55,24 +55,55 @@ fn bpmg_moves_like_its_sources_on_the_cmu_clips() {
     assert!(b.requests >= 30 && b.failed * 10 <= b.requests, "most requests are served");
     let q = &b.quality;
     assert!(q.acc_p99 <= 1.2 * acc, "BPMG acc p99 {} > 1.2 × the sources' {acc}", q.acc_p99);
-    // The target of the transition-quality work is BPMG ≤ SMG here; not met yet (BPMG 52,
-    // SMG 39 at the time of writing: BPMG's parts run out of phase while they transition).
-    // Hold the ground gained: no more than 1.6× SMG's (it was 3.3× with the crossfade).
-    assert!(
-        q.acc_p99 <= 1.6 * s.quality.acc_p99,
-        "BPMG acc p99 {} > 1.6 × SMG's {}",
-        q.acc_p99,
-        s.quality.acc_p99
-    );
+    // No rougher than SMG with the same blending (35.1 against 38.9 at the time of writing:
+    // phase locking and ground-relative seams; 52 before them, 3.3× SMG with the crossfade).
+    assert!(q.acc_p99 <= s.quality.acc_p99, "BPMG acc p99 {} > SMG's {}", q.acc_p99, s.quality.acc_p99);
     assert!(q.jerk_p99 <= 1.5 * jerk, "BPMG jerk p99 {} > 1.5 × the sources' {jerk}", q.jerk_p99);
     let k = q.skate.unwrap();
     assert!(k <= 1.1 * skate, "BPMG foot skate {k} > the sources' {skate} + 10 %");
-    // The target is zero pops. This sequence has one frame with 3 (neck, head, right arm): the
-    // CMU run clip turns its hips 0.11 and 0.14 rad in frames 82–84 (five times its usual
-    // step; the lower back turns back and so steadies the head), and there the trunk plays 1.5
-    // frames ahead of the lower body, so the two turns no longer cancel. The crossfade had 211.
-    assert!(q.pops <= 3, "BPMG pops {} joint-frames", q.pops);
+    // Never a pop. The CMU run clip turns its hips 0.11 and 0.14 rad in frames 82–84 (five
+    // times its usual step) and the lower back turns back, steadying the head: with the trunk
+    // a frame and a half out of step with the lower body, or in another clip, the two turns no
+    // longer cancel (3 pops before phase locking and seams; the crossfade had 211).
+    assert_eq!(q.pops, 0, "BPMG pops");
     // BPMG keeps its speed: it answers in well under half of SMG's response.
+    assert!(
+        b.mean_response <= 0.5 * s.mean_response,
+        "response {} vs SMG {}",
+        b.mean_response,
+        s.mean_response
+    );
+}
+
+#[test]
+fn bpmg_moves_like_its_sources_on_the_generated_set() {
+    let set = Arc::new(
+        bpmg_core::generate::generate_locomotion(&bpmg_core::generate::GenerateConfig::default()).unwrap(),
+    );
+    let bpmg = connected(&set, &Segmentation::paper(set.skeleton()).unwrap());
+    let smg = connected(&set, &Segmentation::whole_body(set.skeleton()));
+    let seq = SequenceConfig { seconds: 60.0, seed: 1, ..SequenceConfig::default() };
+    let qc = QualityConfig::default();
+    let run = |g: &Arc<GraphSet>| {
+        measure_sequence(Arc::clone(g), Arc::clone(&set), CharacterConfig::default(), &seq, &qc).unwrap()
+    };
+    let (b, s) = (run(&bpmg), run(&smg));
+    let src = &b.source;
+    let (acc, jerk) = (src.largest(|q| q.acc_p99), src.largest(|q| q.jerk_p99));
+    let skate = src.mean_skate().unwrap();
+    eprintln!(
+        "sources: acc p99 ≤ {acc:.1}, jerk p99 ≤ {jerk:.0}, skate {skate:.3}\nBPMG: {:?}\nSMG: {:?}",
+        b.quality, s.quality
+    );
+    let q = &b.quality;
+    assert!(q.acc_p99 <= 1.2 * acc, "BPMG acc p99 {} > 1.2 × the sources' {acc}", q.acc_p99);
+    assert!(q.acc_p99 <= s.quality.acc_p99, "BPMG acc p99 {} > SMG's {}", q.acc_p99, s.quality.acc_p99);
+    assert!(q.jerk_p99 <= 1.5 * jerk, "BPMG jerk p99 {} > 1.5 × the sources' {jerk}", q.jerk_p99);
+    assert_eq!(q.pops, 0, "BPMG pops");
+    // The target is the sources' skate + 10 %; not met (0.024 against 0.019 at the time of
+    // writing, from 0.034 before the lock rolled the foot about its toe). Hold the ground.
+    let k = q.skate.unwrap();
+    assert!(k <= 1.4 * skate, "BPMG foot skate {k} > 1.4 × the sources' {skate}");
     assert!(
         b.mean_response <= 0.5 * s.mean_response,
         "response {} vs SMG {}",

@@ -98,6 +98,51 @@ fn heading(q: Quat) -> Quat {
     Quat::from_rotation_y(yaw)
 }
 
+/// `q` without its twist about the up axis (the runtime's seams take the heading off this way).
+fn without_heading(q: Quat) -> Quat {
+    let t = Quat::from_xyzw(0.0, q.y, 0.0, q.w);
+    if t.length_squared() < 1e-12 { q } else { t.normalize().conjugate() * q }
+}
+
+/// A joint whose parent lies in another part (a *seam*): the runtime gives it the rotation it has
+/// relative to the ground (its chain from the top, the heading taken off at the motion root) in
+/// its own part's clip, so that rotation, not its local one, moves as its clips do.
+#[derive(Debug)]
+struct Seam {
+    /// The joints from the top down to and including the motion root.
+    top: Vec<usize>,
+    /// The joints below the motion root down to the seam's parent.
+    below: Vec<usize>,
+}
+
+impl Seam {
+    /// The seams of the skeleton under the graphs' segmentation, per joint.
+    fn all(graphs: &GraphSet, motion: &MotionSet) -> Vec<Option<Seam>> {
+        let (skel, seg) = (motion.skeleton(), graphs.segmentation());
+        (0..skel.len())
+            .map(|j| {
+                let parent = skel.parent(j).filter(|&p| seg.part_of(p) != seg.part_of(j))?;
+                let mut chain = vec![];
+                let mut k = Some(parent);
+                while let Some(a) = k {
+                    chain.push(a);
+                    k = skel.parent(a);
+                }
+                chain.reverse();
+                let split = chain.iter().position(|&k| k == skel.root()).map_or(0, |i| i + 1);
+                Some(Seam { top: chain[..split].to_vec(), below: chain[split..].to_vec() })
+            })
+            .collect()
+    }
+
+    /// Joint `j`'s ground-relative rotation in a pose of local rotations `q`.
+    fn rotation(&self, q: &[Quat], j: usize) -> Quat {
+        let top = self.top.iter().fold(Quat::IDENTITY, |r, &k| r * q[k]);
+        let top = if self.top.is_empty() { top } else { without_heading(top) };
+        self.below.iter().fold(top, |r, &k| r * q[k]) * q[j]
+    }
+}
+
 /// Per-tick motion bounds derived from the clips and graphs. With `Δf = dt · fps · max_rate`
 /// frames played in a tick, joint `j` may turn by at most
 ///
@@ -119,7 +164,9 @@ fn heading(q: Quat) -> Quat {
 /// a ramped rate change overshoots (up to 0.512 × the change, between `min_rate` and 1).
 /// "Crossfades" include inertialization: its offset moves by at most `(1 + 1/e)|v0| +
 /// y|x0|/e` per second, within the crossfade bound for the default half-life. A leg held by
-/// foot locking may turn a little more than its clips: [`IK_TURN`] per frame.
+/// foot locking may turn a little more than its clips: [`IK_TURN`] per frame. For a seam joint
+/// ([`Seam`]) the rotation bounded is its ground-relative one, from the clips' ground-relative
+/// rotations.
 #[derive(Debug)]
 struct Bounds {
     fps: f32,
@@ -133,16 +180,17 @@ struct Bounds {
 }
 
 impl Bounds {
-    fn new(graphs: &GraphSet, motion: &MotionSet, config: &CharacterConfig) -> Self {
+    fn new(graphs: &GraphSet, motion: &MotionSet, config: &CharacterConfig, seams: &[Option<Seam>]) -> Self {
         let skel = motion.skeleton();
         let (n, root) = (skel.len(), skel.root());
         let mut omega = vec![0.0_f32; n];
         let mut speed = 0.0_f32;
+        let rotation = |q: &[Quat], j: usize| seams[j].as_ref().map_or(q[j], |s| s.rotation(q, j));
         for clip in motion.clips() {
             for f in 1..clip.frames() {
                 let (a, b) = (clip.rotations(f - 1), clip.rotations(f));
-                for j in 0..n {
-                    omega[j] = omega[j].max(angle(a[j], b[j]));
+                for (j, w) in omega.iter_mut().enumerate() {
+                    *w = w.max(angle(rotation(a, j), rotation(b, j)));
                 }
                 speed = speed.max((clip.root_translation(f) - clip.root_translation(f - 1)).length());
             }
@@ -156,7 +204,7 @@ impl Bounds {
                 let fa = (t.from_frame as usize + 1).min(a.frames() - 1);
                 let fb = t.to_frame as usize;
                 for &j in &graphs.segmentation().parts()[p].joints {
-                    let (qa, qb) = (a.rotations(fa)[j], b.rotations(fb)[j]);
+                    let (qa, qb) = (rotation(a.rotations(fa), j), rotation(b.rotations(fb), j));
                     let d = if j == root {
                         angle(heading(qa).inverse() * qa, heading(qb).inverse() * qb)
                     } else {
@@ -176,7 +224,8 @@ impl Bounds {
         }
         let fps = graphs.config().fps;
         let ramp_overshoot = 0.52 * (config.search.max_rate.max(1.0) - config.search.min_rate).max(0.0);
-        let max_rate = config.search.max_rate.max(1.0) + ramp_overshoot;
+        // Phase locking plays a free part up to `phase_lock` faster.
+        let max_rate = config.search.max_rate.max(1.0) + ramp_overshoot + config.phase_lock;
         Self { fps, max_rate, omega, jump, speed, jump_height, blend_min, blend_max: blend_max.max(1.0) }
     }
 
@@ -252,7 +301,7 @@ fn check(
     a: &Actor,
     dt_s: f32,
     bounds: &Bounds,
-    (joint_part, legs): (&[usize], &[bool]),
+    (joint_part, legs, seams): (&[usize], &[bool], &[Option<Seam>]),
     root: usize,
 ) -> Result<f32, String> {
     for (j, q) in c.local_rotations().iter().enumerate() {
@@ -280,6 +329,8 @@ fn check(
         let (blending, jump) = parts[joint_part[j]];
         let turned = if j == root {
             angle(a.root_rotation, root_rotation)
+        } else if let Some(seam) = &seams[j] {
+            angle(seam.rotation(&a.rotations, j), seam.rotation(c.local_rotations(), j))
         } else {
             angle(a.rotations[j], c.local_rotations()[j])
         };
@@ -315,7 +366,8 @@ fn storm_of_characters_stays_sane_and_flat() {
     let start = Instant::now();
     let (graphs, motion) = data();
     let config = CharacterConfig::default();
-    let bounds = Bounds::new(&graphs, &motion, &config);
+    let seams = Seam::all(&graphs, &motion);
+    let bounds = Bounds::new(&graphs, &motion, &config, &seams);
     let behaviours = graphs.behaviours().to_vec();
     let root = motion.skeleton().root();
     let joint_part: Vec<usize> =
@@ -405,7 +457,7 @@ fn storm_of_characters_stays_sane_and_flat() {
             .zip(dt.par_iter())
             .enumerate()
             .find_map_any(|(k, ((c, a), &dt_s))| {
-                let r = check(c, a, dt_s, &bounds, (&joint_part, &legs), root);
+                let r = check(c, a, dt_s, &bounds, (&joint_part, &legs, &seams), root);
                 a.remember(c);
                 match r {
                     Ok(worst) => {

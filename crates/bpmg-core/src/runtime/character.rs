@@ -7,9 +7,10 @@ use glam::{Affine3A, Quat, Vec3};
 use super::Event;
 use super::blend::Ground;
 use super::cursor::{Crossfade, PartCursor, Stage};
-use super::footlock::FootLocks;
+use super::footlock::{FootLocks, Legs};
 use super::inertia::{Inertia, PartClock, angular_velocity, carry_rotation, exp_rotation, log_rotation};
 use super::sample::{Bracket, PartSample};
+use super::seam::Seam;
 use crate::clip::slerp_short;
 use crate::graph::{GraphSet, Transition};
 use crate::motion::MotionSet;
@@ -85,6 +86,25 @@ pub struct CharacterConfig {
     /// down; the lock releases over a few frames when the foot lifts. A skeleton without
     /// recognisable legs runs without locking (with one warning).
     pub foot_lock: bool,
+    /// How much faster or slower than its rate a part may play to catch up with the root's
+    /// part, when both play the same clip outside a plan (default 0.05: 5 %; 0: off). Plans
+    /// start parts from whole frames and rate ramps end a fraction of a frame off, so without it
+    /// parts drift out of step over many transitions, and a trunk a frame and a half ahead of
+    /// the hips shows every hips rotation the source corrects in the same frame as a jolt of the
+    /// upper body (pops), and loops must be planned on demand instead of taken from the table.
+    /// The lag closes by a fifth per frame, up to this limit, so the speed changes smoothly.
+    /// Measured on the CMU clips (60 s of seeded requests, BPMG, seeds 1–3): acc p99 48.8 /
+    /// 50.7 / 52.9 rest heights/s² and 10 / 9 / 5 pops without it, 42.7 / 44.3 / 43.5 and no
+    /// pops with it.
+    pub phase_lock: f32,
+    /// Whether each part's top joint takes its rotation relative to the ground from its own
+    /// clip, keeping only the heading of the parts above it (default true; see
+    /// [`seam`](super::seam) for what it changes), rather than composing its local rotation
+    /// under whatever the parts above play. Used with [`BlendMode::Inertialize`]; the paper's
+    /// crossfade composes local rotations. Measured on the CMU clips (60 s of seeded requests,
+    /// BPMG, seeds 1–3): acc p99 42.1 / 43.6 / 42.6 rest heights/s² and jerk p99 3,549 / 3,835 / 3,701 /s³
+    /// without, 35.1 / 35.4 / 35.9 and 2,591 / 2,680 / 2,831 with (SMG: 38.9 / 39.0 / 40.5).
+    pub ground_seams: bool,
 }
 
 impl CharacterConfig {
@@ -111,6 +131,8 @@ impl Default for CharacterConfig {
             halflife_s: 0.1,
             rate_ramp_frames: 8.0,
             foot_lock: true,
+            phase_lock: 0.05,
+            ground_seams: true,
         }
     }
 }
@@ -191,7 +213,7 @@ pub struct PlanSummary {
 }
 
 /// Tables shared by every clone of a character.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 struct Shared {
     /// The search tables of the graph set, for the character's dwell.
     tables: Arc<Tables>,
@@ -205,8 +227,12 @@ struct Shared {
     part_joints: Vec<Vec<u32>>,
     /// Per joint: its parent, or `NO_PARENT` (placed by the character's ground transform).
     parents: Vec<u32>,
+    /// The joints whose parent lies in another part, in skeleton order.
+    seams: Vec<Seam>,
+    /// Per joint: its index in `seams`, or `NO_PARENT`.
+    seam_of: Vec<u32>,
     /// The legs and the clips' foot contacts, when foot locking is on and the skeleton has legs.
-    feet: Option<(crate::contact::Feet, crate::contact::Contacts)>,
+    feet: Option<Legs>,
 }
 
 impl Shared {
@@ -220,6 +246,7 @@ impl Shared {
             part_joints[seg.part_of(j)].push(j as u32);
         }
         let parents = skeleton.joints().iter().map(|j| j.parent.map_or(NO_PARENT, |p| p as u32)).collect();
+        let seams = super::seam::seams(skeleton, seg);
         let mut shared = Self {
             tables: Tables::new(graphs, config.search.dwell()),
             run_end: graphs.parts().iter().map(crate::search::run_ends).collect(),
@@ -227,6 +254,14 @@ impl Shared {
             root_part: seg.part_of(skeleton.root()),
             part_joints,
             parents,
+            seam_of: {
+                let mut of = vec![NO_PARENT; skeleton.len()];
+                for (i, s) in seams.iter().enumerate() {
+                    of[s.joint as usize] = i as u32;
+                }
+                of
+            },
+            seams,
             feet: config.foot_lock.then(|| feet(motion, seg)).flatten(),
         };
         shared.loops = shared.loop_plans(graphs, config, scratch);
@@ -255,7 +290,9 @@ impl Shared {
         let mut loops = vec![None; g0.node_count()];
         for (c, info) in graphs.clips().iter().enumerate() {
             for f in 0..info.frames {
-                if self.remaining(graphs, c, f).is_some_and(|r| r < config.loop_margin_frames) {
+                // Inclusive: the body triggers a loop once a part's fractional frame is within the
+                // margin, which its whole frame may not yet be.
+                if self.remaining(graphs, c, f).is_some_and(|r| r <= config.loop_margin_frames) {
                     let cursors = vec![(c, f); graphs.parts().len()];
                     let mut plan = TransitionPlan::default();
                     let b = info.behaviour_index as usize;
@@ -286,15 +323,12 @@ impl Shared {
 
 /// The legs of `motion`'s skeleton and its clips' foot contacts, or `None` (with a warning)
 /// when the skeleton has no recognisable legs.
-fn feet(
-    motion: &MotionSet,
-    seg: &crate::parts::Segmentation,
-) -> Option<(crate::contact::Feet, crate::contact::Contacts)> {
+fn feet(motion: &MotionSet, seg: &crate::parts::Segmentation) -> Option<Legs> {
     match crate::contact::Feet::find(motion.skeleton(), seg) {
         Ok(feet) => {
-            let contacts =
-                crate::contact::Contacts::detect(motion, &feet, &crate::contact::ContactConfig::default());
-            Some((feet, contacts))
+            let config = crate::contact::ContactConfig::default();
+            let contacts = crate::contact::Contacts::detect(motion, &feet, &config);
+            Some(Legs::new(motion.skeleton(), feet, contacts))
         }
         Err(e) => {
             tracing::warn!("foot locking is off: {e}");
@@ -304,6 +338,15 @@ fn feet(
 }
 
 const NO_PARENT: u32 = u32::MAX;
+
+/// Largest lag (frames) [`Character::phase_lock`] corrects.
+const MAX_PHASE_LAG: f32 = 8.0;
+
+/// How fast [`Character::phase_lock`] closes a lag: this fraction of it per frame (a time
+/// constant of 5 frames), up to [`CharacterConfig::phase_lock`]. Measured on the CMU clips (60 s
+/// of seeded requests, BPMG, seeds 1–3, limit 0.05): 0.1 left 2 / 0 / 0 pops, 0.2 none (acc p99
+/// 42.7 / 44.3 / 43.5), 0.3 none (40.1 / 44.2 / 43.6) for a longer response on seed 1.
+const PHASE_LOCK_GAIN: f32 = 0.2;
 
 /// A character's own search scratch. A clone starts without one (it holds nothing between
 /// searches, and a crowd of clones lends its own), so cloning a character costs only its state.
@@ -456,7 +499,7 @@ impl Character {
             .start_frame(&graphs, behaviour)
             .ok_or_else(|| CharacterError::NoStart { behaviour: start_behaviour.to_owned() })?;
         let (n, parts, fps) = (motion.skeleton().len(), graphs.parts().len(), graphs.config().fps);
-        let legs = shared.feet.as_ref().map_or(0, |(f, _)| f.len());
+        let legs = shared.feet.as_ref().map_or(0, Legs::len);
         let shared = Arc::new(shared);
         let rest_offsets: Vec<Vec3> = motion.skeleton().joints().iter().map(|j| j.offset).collect();
         let mut ch = Self {
@@ -644,6 +687,7 @@ impl Character {
             for p in 0..self.cursors.len() {
                 self.advance_part(p, step as f32);
             }
+            self.phase_lock(step as f32);
             if let PlanState::Following { elapsed, .. } = &mut self.state {
                 *elapsed += step as f32;
             }
@@ -651,6 +695,37 @@ impl Character {
         }
         self.pose();
         &self.events
+    }
+
+    /// Whether part top joints take ground-relative rotations ([`CharacterConfig::ground_seams`]).
+    #[inline]
+    fn seams_on(&self) -> bool {
+        self.config.ground_seams && self.config.blend == BlendMode::Inertialize
+    }
+
+    /// Pulls every part that plays the root's part's clip outside a plan toward that part's
+    /// frame over `frames` frames of time ([`CharacterConfig::phase_lock`]).
+    fn phase_lock(&mut self, frames: f32) {
+        let limit = self.config.phase_lock;
+        let root_part = self.shared.root_part;
+        let root = self.cursors[root_part];
+        let free = |c: &PartCursor| matches!(c.stage, Stage::Idle | Stage::InTarget) && c.fade.is_none();
+        if !(limit > 0.0 && free(&root)) {
+            return;
+        }
+        for p in 0..self.cursors.len() {
+            let c = &self.cursors[p];
+            if p == root_part || c.clip != root.clip || !free(c) {
+                continue;
+            }
+            let lag = root.frame - c.frame;
+            // A part a cycle away is not out of step but elsewhere; leave it to the plans.
+            if lag == 0.0 || lag.abs() > MAX_PHASE_LAG {
+                continue;
+            }
+            let step = ((PHASE_LOCK_GAIN * lag).clamp(-limit, limit) * frames).clamp(-lag.abs(), lag.abs());
+            self.move_by(p, step);
+        }
     }
 
     /// Starts a loop plan when the body nears the end of a run and no plan is active.
@@ -923,15 +998,28 @@ impl Character {
         let (sf, df) = (t.from_frame as usize + 1, t.to_frame as usize);
         let (s0, s1) = (sf.saturating_sub(1), sf.min(src.frames() - 1));
         let (d0, d1) = (df.min(dst.frames() - 1), (df + 1).min(dst.frames() - 1));
-        let dt = 1.0 / self.fps;
+        // A time-scaled part moves through its clips at its rate: so do the velocities it shows,
+        // before and after the jump (the rate carries through it).
+        let dt = 1.0 / (self.fps * self.cursors[p].instant_rate().max(1e-3));
         let is_root_part = p == shared.root_part;
         // The root's rotation is shown under the old heading; express it under the new one.
         let turn = Quat::from_rotation_y(old_ground.yaw - self.ground.yaw);
+        let seams = self.seams_on();
         for &j in &shared.part_joints[p] {
             let j = j as usize;
             let (x, v) = self.inertia.rotation(p, j);
-            let (qs0, qs) = (src.rotations(s0)[j], src.rotations(s1)[j]);
-            let (qd, qd1) = (dst.rotations(d0)[j], dst.rotations(d1)[j]);
+            let seam = shared.seams.get(shared.seam_of[j] as usize).filter(|_| seams);
+            let ((qs0, qs), (qd, qd1)) = match seam {
+                // A seam's offsets live in its ground-relative space (see `seam`).
+                Some(seam) => (
+                    (seam.at_frame(src, s0), seam.at_frame(src, s1)),
+                    (seam.at_frame(dst, d0), seam.at_frame(dst, d1)),
+                ),
+                None => (
+                    (src.rotations(s0)[j], src.rotations(s1)[j]),
+                    (dst.rotations(d0)[j], dst.rotations(d1)[j]),
+                ),
+            };
             let ws = if s1 > s0 { angular_velocity(qs0, qs, dt) } else { glam::Vec3::ZERO };
             let wd = if d1 > d0 { angular_velocity(qd, qd1, dt) } else { glam::Vec3::ZERO };
             let (x0, v0) = if is_root_part && j == root {
@@ -1009,6 +1097,18 @@ impl Character {
                 }
             }
         }
+        if self.seams_on() {
+            for seam in &shared.seams {
+                let (p, j) = (seam.part as usize, seam.joint as usize);
+                let s = &self.samples[p];
+                let mut r = seam.sampled(&clips[s.clip as usize], &s.frames);
+                if let Some(d) = self.inertia.part_decay(p) {
+                    r = exp_rotation(d.offset(self.inertia.rot_x0[j], self.inertia.rot_v0[j])) * r;
+                }
+                // Earlier seams are already final, so `shown_above` sees what the pose shows.
+                self.local_rotations[j] = seam.shown_above(&self.local_rotations).conjugate() * r;
+            }
+        }
         let cur = &self.cursors[shared.root_part];
         let mut pos = clips[cur.clip as usize].sample_root_translation(cur.frame);
         if let Some(f) = &cur.fade {
@@ -1030,11 +1130,11 @@ impl Character {
             };
             self.model[j] = parent * local;
         }
-        if let Some((feet, contacts)) = &shared.feet {
+        if let Some(legs) = &shared.feet {
             self.locks.apply(
                 motion.skeleton(),
-                feet,
-                contacts,
+                legs,
+                self.ground.rotation(),
                 &self.cursors,
                 &mut self.local_rotations,
                 &self.local_translations,
@@ -1167,5 +1267,121 @@ fn normalise_path_room(plan: &mut TransitionPlan) {
         } else {
             pp.path.reserve_exact(PATH_ROOM - pp.path.len());
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+    use crate::generate::{GenerateConfig, generate_locomotion};
+    use crate::graph::{BuildConfig, build};
+    use crate::parts::Segmentation;
+
+    fn character(config: CharacterConfig) -> Character {
+        let motion = generate_locomotion(&GenerateConfig::default()).unwrap();
+        let seg = Segmentation::paper(motion.skeleton()).unwrap();
+        let graphs = build(&motion, &seg, &BuildConfig::default(), &|_| {}).unwrap();
+        let walk = graphs.behaviours()[0].clone();
+        Character::new(Arc::new(graphs), Arc::new(motion), config, &walk).unwrap()
+    }
+
+    /// The largest lag of a part behind (or ahead of) the root's part, frames.
+    fn lag(c: &Character) -> f32 {
+        let root = c.cursors[c.shared.root_part].frame;
+        c.cursors.iter().map(|k| (k.frame - root).abs()).fold(0.0, f32::max)
+    }
+
+    #[test]
+    fn phase_locking_brings_parts_back_in_step_smoothly() {
+        let mut c = character(CharacterConfig::default());
+        let root = c.shared.root_part;
+        let other = (root + 1) % c.cursors.len();
+        c.warp(0, 20).unwrap();
+        c.cursors[other].frame -= 1.5;
+        let (mut last, limit) = (lag(&c), c.config.phase_lock);
+        for _ in 0..60 {
+            let before = c.cursors[other].frame;
+            let root_before = c.cursors[root].frame;
+            c.tick(1.0 / 60.0);
+            let free = |k: &PartCursor| matches!(k.stage, Stage::Idle | Stage::InTarget);
+            if !c.cursors.iter().all(free) || c.cursors[other].clip != c.cursors[root].clip {
+                break;
+            }
+            // The part never plays more than `phase_lock` faster or slower than the root's.
+            let (moved, root_moved) = (c.cursors[other].frame - before, c.cursors[root].frame - root_before);
+            assert!((moved - root_moved).abs() <= limit + 1e-4, "{moved} vs {root_moved}");
+            let now = lag(&c);
+            assert!(now <= last + 1e-4, "the lag grew: {last} → {now}");
+            last = now;
+        }
+        assert!(last < 0.05, "lag after a second: {last}");
+        // Off: the lag stays.
+        let mut c = character(CharacterConfig { phase_lock: 0.0, ..CharacterConfig::default() });
+        c.warp(0, 20).unwrap();
+        c.cursors[other].frame -= 1.5;
+        c.tick(1.0 / 60.0);
+        assert!((lag(&c) - 1.5).abs() < 1e-3, "{}", lag(&c));
+    }
+
+    #[test]
+    fn the_fast_leg_rigs_pose_as_the_reference_ik_does() {
+        let mut fast = character(CharacterConfig::default());
+        let mut reference = fast.clone();
+        let mut shared = (*reference.shared).clone();
+        shared.feet = shared.feet.map(Legs::without_rigs);
+        reference.shared = Arc::new(shared);
+        let behaviours = fast.graphs.behaviours().to_vec();
+        for k in 0..600 {
+            if k % 90 == 45 {
+                let b = &behaviours[(k / 90) % behaviours.len()];
+                assert_eq!(fast.request(b).is_ok(), reference.request(b).is_ok());
+            }
+            fast.tick(1.0 / 60.0);
+            reference.tick(1.0 / 60.0);
+            for (a, b) in fast.model_transforms().iter().zip(reference.model_transforms()) {
+                let d = (Vec3::from(a.translation) - Vec3::from(b.translation)).length();
+                assert!(d < 1e-3, "tick {k}: {d}");
+            }
+        }
+    }
+
+    #[test]
+    fn seams_change_nothing_while_every_part_plays_the_same_frame() {
+        let mut on = character(CharacterConfig::default());
+        let mut off = character(CharacterConfig { ground_seams: false, ..CharacterConfig::default() });
+        assert!(!on.shared.seams.is_empty());
+        for _ in 0..30 {
+            on.tick(1.0 / 60.0);
+            off.tick(1.0 / 60.0);
+        }
+        assert_eq!(on.cursors, off.cursors);
+        for (a, b) in on.local_rotations().iter().zip(off.local_rotations()) {
+            assert!(a.dot(*b).abs() > 1.0 - 1e-6, "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn a_seam_keeps_its_own_clips_rotation_over_another_part() {
+        let mut c = character(CharacterConfig::default());
+        let clips = c.motion.clips().len();
+        assert!(clips >= 2);
+        let seam = c.shared.seams[0].clone();
+        let (p, j) = (seam.part as usize, seam.joint as usize);
+        // The seam's part plays another clip than the parts above it.
+        let other = (c.cursors[p].clip as usize + 1) % clips;
+        c.cursors[p].clip = other as u32;
+        c.cursors[p].frame = 10.0;
+        c.pose();
+        let motion = Arc::clone(&c.motion);
+        let clip = &motion.clips()[other];
+        let want = seam.at_frame(clip, 10);
+        let shown = seam.shown_above(c.local_rotations()) * c.local_rotations()[j];
+        assert!(want.dot(shown).abs() > 1.0 - 1e-5, "{want} vs {shown}");
+        // Composed from local rotations instead, the joint keeps the clip's local rotation.
+        c.config.ground_seams = false;
+        c.pose();
+        assert!(c.local_rotations()[j].dot(clip.rotations(10)[j]).abs() > 1.0 - 1e-6);
     }
 }

@@ -15,7 +15,7 @@ use glam::{Affine3A, Quat, Vec3};
 
 use super::blend::smoothstep;
 use super::cursor::PartCursor;
-use super::ik::{self, Chain, TwoBoneConfig};
+use super::ik::{self, Chain, Rig, RigPose, TwoBoneConfig};
 use crate::contact::{Contacts, Feet};
 use crate::skeleton::Skeleton;
 
@@ -33,6 +33,37 @@ pub(crate) const RELEASE_FRAMES: f32 = 20.0;
 /// skate 0.049, 0.051, 0.060 rest heights/s; the sources' 0.068).
 pub(crate) const MAX_DRIFT: f32 = 0.05;
 
+/// The legs of a skeleton, their clips' contacts and, per leg, its [`Rig`] for the fast IK
+/// (`None` for a leg that goes through the reference [`ik::apply`]). Shared by every character on
+/// the same data.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Legs {
+    pub(crate) feet: Feet,
+    pub(crate) contacts: Contacts,
+    rigs: Vec<Option<Rig>>,
+}
+
+impl Legs {
+    /// The legs `feet` of `skeleton` with their contacts.
+    pub(crate) fn new(skeleton: &Skeleton, feet: Feet, contacts: Contacts) -> Self {
+        let rigs = feet.legs().iter().map(|leg| Rig::new(skeleton, Chain::from(leg))).collect();
+        Self { feet, contacts, rigs }
+    }
+
+    /// How many legs there are.
+    pub(crate) fn len(&self) -> usize {
+        self.feet.len()
+    }
+
+    /// Drops the fast rigs, so every leg goes through the reference [`ik::apply`] (for tests
+    /// that compare the two).
+    #[cfg(test)]
+    pub(crate) fn without_rigs(mut self) -> Self {
+        self.rigs.fill(None);
+        self
+    }
+}
+
 /// One leg's lock.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Lock {
@@ -41,10 +72,27 @@ struct Lock {
     target: Vec3,
     /// How far the lock is engaged, 0 to 1 (rises while locked, falls while released).
     level: f32,
+    /// The animated ankle and toe (world space) of the last pose, when there was one.
+    last: Option<(Vec3, Vec3)>,
+    /// The pole the IK bent the knee toward last, while the lock is engaged.
+    pole: Option<Vec3>,
 }
 
 impl Lock {
-    const FREE: Self = Self { locked: false, target: Vec3::ZERO, level: 0.0 };
+    const FREE: Self = Self { locked: false, target: Vec3::ZERO, level: 0.0, last: None, pole: None };
+
+    /// Rolls the held ankle with the foot while the clip rolls it about its toe (the toe
+    /// planted, the heel lifting; `pivot` how much, from the contacts): the ankle then moves as
+    /// it turns about the toe in the animation, up and forward as the heel lifts, so the toe
+    /// stays planted — never faster than the animated ankle moves. Holding the ankle alone makes
+    /// the toe slide as the foot rolls: on the generated gaits the toes slid 0.03–0.05 rest
+    /// heights/s held that way; in the sources they stay within 0.005.
+    fn roll(&mut self, ankle: Vec3, toe: Vec3, pivot: f32) {
+        let Some((last_ankle, last_toe)) = self.last else { return };
+        let step = (pivot * ((ankle - toe) - (last_ankle - last_toe)))
+            .clamp_length_max((ankle - last_ankle).length());
+        self.target += step;
+    }
 
     /// The weight of the IK's rotations now.
     fn weight(&self) -> f32 {
@@ -81,23 +129,33 @@ impl FootLocks {
     }
 
     /// Locks, releases and solves every leg on the pose just computed (`model` in world
-    /// space), writing the corrected local rotations and model transforms of the legs.
+    /// space, hanging from a transform whose rotation is `world`), writing the corrected local
+    /// rotations and model transforms of the legs.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn apply(
         &mut self,
         skeleton: &Skeleton,
-        feet: &Feet,
-        contacts: &Contacts,
+        legs: &Legs,
+        world: Quat,
         cursors: &[PartCursor],
         local_rotations: &mut [Quat],
         local_translations: &[Vec3],
         model: &mut [Affine3A],
     ) {
-        for (i, (leg, lock)) in feet.legs().iter().zip(&mut self.locks).enumerate() {
+        for (i, ((leg, rig), lock)) in
+            legs.feet.legs().iter().zip(&legs.rigs).zip(&mut self.locks).enumerate()
+        {
             let Some(cur) = cursors.get(leg.part.unwrap_or(0)) else { continue };
             let Some(ankle_m) = model.get(leg.ankle) else { continue };
             let anim = Vec3::from(ankle_m.translation);
-            let planted = contacts.planted_weight(cur.clip as usize, cur.frame, i) >= 0.5;
+            let toe = leg.toe.and_then(|t| model.get(t)).map(|m| Vec3::from(m.translation));
+            if lock.level > 0.0
+                && let Some(toe) = toe
+            {
+                lock.roll(anim, toe, legs.contacts.toe_pivot_weight(cur.clip as usize, cur.frame, i));
+            }
+            lock.last = toe.map(|t| (anim, t));
+            let planted = legs.contacts.planted_weight(cur.clip as usize, cur.frame, i) >= 0.5;
             if planted && !lock.locked {
                 // Touch-down: hold the foot here — or, while the last lock still lets go, where
                 // that lock holds it, so the IK's weight goes on from where it is.
@@ -110,6 +168,7 @@ impl FootLocks {
             }
             let w = lock.weight();
             if w <= 0.0 {
+                lock.pole = None;
                 continue;
             }
             let reach = MAX_DRIFT * (leg.thigh + leg.shin);
@@ -117,16 +176,39 @@ impl FootLocks {
             if off.length() > reach {
                 lock.target = anim + off * (reach / off.length());
             }
-            let foot = Quat::from_mat3a(&ankle_m.matrix3).normalize();
-            let forward = leg
-                .toe
-                .and_then(|t| model.get(t))
-                .map_or(foot * Vec3::Z, |m| Vec3::from(m.translation) - anim);
+            // The leg's model rotations: composed from the local ones (fast), or read back out
+            // of the matrices (the reference).
+            let before = rig.as_ref().map(|r| RigPose::of(r, world, local_rotations));
+            let foot =
+                before.as_ref().map_or_else(|| Quat::from_mat3a(&ankle_m.matrix3).normalize(), RigPose::foot);
+            // The foot's heading, level: a rolled foot points down along a leg stretched behind
+            // the body, where its own direction would leave the knee's bend plane undefined.
+            let forward = toe.map_or(foot * Vec3::Z, |t| t - anim) * Vec3::new(1.0, 0.0, 1.0);
             let chain = Chain::from(leg);
-            let mut s = ik::solve_pose(model, chain, lock.target, forward, TwoBoneConfig::default());
-            s.hip = Quat::IDENTITY.slerp(s.hip, w);
-            s.knee = Quat::IDENTITY.slerp(s.knee, w);
-            ik::apply(skeleton, chain, &s, Some(foot), local_rotations, local_translations, model);
+            let at = |j: usize| model.get(j).map(|m| Vec3::from(m.translation));
+            let (Some(hip), Some(knee)) = (at(leg.hip), at(leg.knee)) else { continue };
+            // Hinge memory: a clip whose knee passes through straight (a little behind the
+            // hip–ankle line, then in front) turns the bend direction round in one frame; the
+            // lock goes on bending the knee the way it did, or the leg's bend plane would flip
+            // about the leg (a knee pop).
+            let mut pole = ik::leg_pole(hip, knee, anim, forward);
+            if let Some(last) = lock.pole
+                && pole.dot(last) < 0.0
+            {
+                pole = last;
+            }
+            lock.pole = Some(pole);
+            let mut s = ik::solve(hip, knee, anim, lock.target, pole, TwoBoneConfig::default());
+            if w < 1.0 {
+                s.hip = Quat::IDENTITY.slerp(s.hip, w);
+                s.knee = Quat::IDENTITY.slerp(s.knee, w);
+            }
+            match (rig, &before) {
+                (Some(rig), Some(before)) => {
+                    ik::apply_rig(rig, before, &s, Some(foot), local_rotations, local_translations, model);
+                }
+                _ => ik::apply(skeleton, chain, &s, Some(foot), local_rotations, local_translations, model),
+            }
         }
     }
 }

@@ -249,6 +249,7 @@ fn solve_one_bone(hip: Vec3, knee: Vec3, ankle: Vec3, target: Vec3, l1: f32, l2:
 /// [`solve`] on a posed skeleton: positions read from `model`, the pole from the pose
 /// ([`leg_pole`] with `forward`). Returns the identity when an index is out of range.
 #[must_use]
+#[cfg(test)]
 pub(crate) fn solve_pose(
     model: &[Affine3A],
     chain: Chain<'_>,
@@ -305,6 +306,156 @@ pub(crate) fn apply(
             local_rotations[j] = (rotation_of(&parent).inverse() * q).normalize();
         }
         model[j] = parent * Affine3A::from_rotation_translation(local_rotations[j], local_translations[j]);
+    }
+}
+
+/// Subtree joints a [`Rig`] handles without falling back to [`apply`].
+pub(crate) const RIG_MAX_JOINTS: usize = 16;
+
+/// Where a [`Rig`] joint's parent is.
+const ABOVE: u32 = u32::MAX;
+
+/// What [`apply_rig`] writes into a rig joint's local rotation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Role {
+    Hip,
+    Knee,
+    Ankle,
+    Other,
+}
+
+/// One joint of a [`Rig`]'s subtree.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct RigJoint {
+    joint: u32,
+    /// The parent's index in the rig's subtree, or [`ABOVE`] for the hip (whose parent lies above
+    /// the leg, or is the world).
+    parent: u32,
+    role: Role,
+}
+
+/// A leg prepared for [`apply_rig`], the fast form of [`apply`]: the joints from the skeleton's
+/// root down to the hip's parent, whose local rotations compose the model rotation above the
+/// leg, and the leg's subtree with each joint's parent inside it. With them the model rotations
+/// the solution needs come from quaternion products instead of being read back out of the model
+/// matrices.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Rig {
+    /// Root first, down to the hip's parent.
+    above: Vec<u32>,
+    /// The hip's parent joint.
+    hip_parent: u32,
+    joints: Vec<RigJoint>,
+}
+
+impl Rig {
+    /// The rig of `chain` on `skeleton`, or `None` when the chain's indices are out of range,
+    /// its subtree is not `hip` and joints below it in skeleton order, the hip is the root, or it
+    /// has more than [`RIG_MAX_JOINTS`] joints (such legs go through [`apply`]).
+    pub(crate) fn new(skeleton: &Skeleton, chain: Chain<'_>) -> Option<Self> {
+        let n = skeleton.len();
+        if chain.subtree.first() != Some(&chain.hip)
+            || chain.subtree.len() > RIG_MAX_JOINTS
+            || chain.subtree.iter().any(|&j| j >= n)
+            || chain.knee >= n
+            || chain.ankle >= n
+        {
+            return None;
+        }
+        let mut above = Vec::new();
+        let mut j = skeleton.parent(chain.hip);
+        while let Some(a) = j {
+            above.push(a as u32);
+            j = skeleton.parent(a);
+        }
+        above.reverse();
+        // A hip at the root hangs from the world, not from a joint: [`apply`] handles it.
+        let hip_parent = *above.last()?;
+        let mut joints = Vec::with_capacity(chain.subtree.len());
+        for (i, &j) in chain.subtree.iter().enumerate() {
+            let parent = if i == 0 {
+                ABOVE
+            } else {
+                let p = skeleton.parent(j)?;
+                chain.subtree[..i].iter().position(|&s| s == p)? as u32
+            };
+            let role = match j {
+                _ if j == chain.hip => Role::Hip,
+                _ if j == chain.knee => Role::Knee,
+                _ if j == chain.ankle => Role::Ankle,
+                _ => Role::Other,
+            };
+            joints.push(RigJoint { joint: j as u32, parent, role });
+        }
+        let has = |r: Role| joints.iter().any(|rj| rj.role == r);
+        (has(Role::Knee) && has(Role::Ankle)).then_some(Self { above, hip_parent, joints })
+    }
+}
+
+/// The model rotations of a [`Rig`]'s leg on a pose: above the hip, and of each subtree joint.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RigPose {
+    above: Quat,
+    joints: [Quat; RIG_MAX_JOINTS],
+    ankle: usize,
+}
+
+impl RigPose {
+    /// The leg's model rotations from the local rotations, the world's rotation first (the
+    /// rotation part of the transform the pose's root hangs from).
+    #[must_use]
+    pub(crate) fn of(rig: &Rig, world: Quat, local_rotations: &[Quat]) -> Self {
+        let above = rig.above.iter().fold(world, |q, &a| q * local_rotations[a as usize]);
+        let mut joints = [Quat::IDENTITY; RIG_MAX_JOINTS];
+        let mut ankle = 0;
+        for (i, rj) in rig.joints.iter().enumerate() {
+            let parent = if rj.parent == ABOVE { above } else { joints[rj.parent as usize] };
+            joints[i] = parent * local_rotations[rj.joint as usize];
+            if rj.role == Role::Ankle {
+                ankle = i;
+            }
+        }
+        Self { above, joints, ankle }
+    }
+
+    /// The foot's (ankle joint's) model rotation.
+    #[must_use]
+    pub(crate) fn foot(&self) -> Quat {
+        self.joints[self.ankle]
+    }
+}
+
+/// [`apply`] for a [`Rig`], with the model rotations of the pose the solution was computed from
+/// (`before`, from [`RigPose::of`] on the same local rotations): writes the same local rotations
+/// and model transforms, up to rounding, without reading rotations back out of matrices.
+pub(crate) fn apply_rig(
+    rig: &Rig,
+    before: &RigPose,
+    solution: &TwoBone,
+    ankle_rotation: Option<Quat>,
+    local_rotations: &mut [Quat],
+    local_translations: &[Vec3],
+    model: &mut [Affine3A],
+) {
+    let mut after = [Quat::IDENTITY; RIG_MAX_JOINTS];
+    for (i, rj) in rig.joints.iter().enumerate() {
+        let j = rj.joint as usize;
+        let (parent_q, parent_m) = if rj.parent == ABOVE {
+            (before.above, model[rig.hip_parent as usize])
+        } else {
+            (after[rj.parent as usize], model[rig.joints[rj.parent as usize].joint as usize])
+        };
+        let wanted = match rj.role {
+            Role::Hip => Some(solution.hip * before.joints[i]),
+            Role::Knee => Some(solution.knee * solution.hip * before.joints[i]),
+            Role::Ankle => ankle_rotation,
+            Role::Other => None,
+        };
+        if let Some(q) = wanted.filter(|q| q.is_finite()) {
+            local_rotations[j] = (parent_q.conjugate() * q.normalize()).normalize();
+        }
+        after[i] = parent_q * local_rotations[j];
+        model[j] = parent_m * Affine3A::from_rotation_translation(local_rotations[j], local_translations[j]);
     }
 }
 
@@ -576,5 +727,68 @@ mod tests {
         let s = solve_pose(&model, bad, Vec3::ONE, Vec3::Z, TwoBoneConfig::default());
         apply(&skeleton, bad, &s, None, &mut rot, &skeleton.rest_translations(), &mut model);
         assert!(rot.iter().all(|q| *q == Quat::IDENTITY));
+    }
+
+    #[test]
+    fn the_rig_writes_what_the_reference_apply_writes() {
+        // A leg with a twist joint between hip and knee and a toe with an end, under a static
+        // top and the hips, so the rig's chain above the hip and its parents inside the subtree
+        // are both exercised.
+        let joints = vec![
+            Joint::new("Top", None, Vec3::ZERO),
+            Joint::new("Hips", Some(0), Vec3::new(0.0, 9.0, 0.0)),
+            Joint::new("LHipJoint", Some(1), Vec3::new(0.5, -0.3, 0.0)),
+            Joint::new("LeftUpLeg", Some(2), Vec3::new(1.0, -1.0, 0.5)),
+            Joint::new("LeftUpLegTwist", Some(3), Vec3::new(0.2, -3.0, 0.0)),
+            Joint::new("LeftLeg", Some(4), Vec3::new(0.3, -4.0, 0.0)),
+            Joint::new("LeftFoot", Some(5), Vec3::new(0.5, -7.5, 0.0)),
+            Joint::new("LeftToeBase", Some(6), Vec3::new(0.0, -0.6, 2.0)),
+            Joint::new("LeftToeEnd", Some(7), Vec3::new(0.0, 0.0, 0.8)),
+            Joint::new("Spine", Some(1), Vec3::new(0.0, 3.0, 0.0)),
+        ];
+        let n = joints.len();
+        let skeleton = Skeleton::new(joints, 1).unwrap();
+        let subtree = [3, 4, 5, 6, 7, 8];
+        let chain = Chain { hip: 3, knee: 5, ankle: 6, subtree: &subtree };
+        let rig = Rig::new(&skeleton, chain).expect("a rig");
+        let mut rng = Rng::new(17);
+        for case in 0..500 {
+            let rot: Vec<Quat> =
+                (0..n).map(|_| Quat::from_scaled_axis(random_vec(&mut rng, 0.8)).normalize()).collect();
+            let mut tr = skeleton.rest_translations();
+            tr[1] = random_vec(&mut rng, 5.0);
+            let world_rotation = Quat::from_rotation_y(rng.symmetric() * 3.0);
+            let world = Affine3A::from_rotation_translation(world_rotation, random_vec(&mut rng, 4.0));
+            let mut model = vec![Affine3A::IDENTITY; n];
+            skeleton.local_to_model(&rot, &tr, &mut model);
+            for m in &mut model {
+                *m = world * *m;
+            }
+            let target = Vec3::from(model[6].translation) + random_vec(&mut rng, 3.0);
+            let s = solve_pose(&model, chain, target, Vec3::Z, TwoBoneConfig::default());
+            let foot = (case % 3 != 0).then(|| Quat::from_scaled_axis(random_vec(&mut rng, 2.0)).normalize());
+            let before = RigPose::of(&rig, world_rotation, &rot);
+            assert!(before.foot().dot(rotation_of(&model[6])).abs() > 1.0 - 1e-5, "the rig's foot rotation");
+            let (mut rot_ref, mut model_ref) = (rot.clone(), model.clone());
+            apply(&skeleton, chain, &s, foot, &mut rot_ref, &tr, &mut model_ref);
+            let (mut rot_rig, mut model_rig) = (rot.clone(), model.clone());
+            apply_rig(&rig, &before, &s, foot, &mut rot_rig, &tr, &mut model_rig);
+            for j in 0..n {
+                assert!(
+                    rot_ref[j].dot(rot_rig[j]).abs() > 1.0 - 1e-5,
+                    "case {case} joint {j}: {} vs {}",
+                    rot_ref[j],
+                    rot_rig[j]
+                );
+                let d =
+                    (Vec3::from(model_ref[j].translation) - Vec3::from(model_rig[j].translation)).length();
+                assert!(d < 1e-4, "case {case} joint {j}: {d}");
+            }
+        }
+        // Legs the rig does not take: the hip at the top, a subtree not starting at the hip.
+        let root_chain = Chain { hip: 0, knee: 5, ankle: 6, subtree: &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9] };
+        assert!(Rig::new(&skeleton, root_chain).is_none());
+        assert!(Rig::new(&skeleton, Chain { hip: 3, knee: 5, ankle: 6, subtree: &[4, 5, 6] }).is_none());
+        assert!(Rig::new(&skeleton, Chain { hip: 3, knee: 5, ankle: 60, subtree: &subtree }).is_none());
     }
 }

@@ -25,6 +25,7 @@ pub(crate) mod ik;
 mod inertia;
 mod sample;
 mod script;
+pub(crate) mod seam;
 
 pub use character::{
     BlendMode, Character, CharacterConfig, CharacterError, MAX_TICK_S, PlanSummary, RequestError,

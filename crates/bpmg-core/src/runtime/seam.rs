@@ -1,0 +1,201 @@
+//! Where parts meet: the rotation of a part's top joint taken relative to the ground, not to
+//! the joint above it.
+//!
+//! A part's top joint (the *seam*: CMU `LowerBack` under the hips, `LeftShoulder` under the
+//! chest) hangs from a joint of another part. Composed from local rotations, as the paper does,
+//! the part above shows through: when the lower body plays a run and the trunk a walk, the
+//! trunk sways with the run's pelvis plus the walk's own correction for the walk's pelvis, two
+//! motions the source never put together, and a rotation the source corrects in the same frame
+//! (a pelvis glitch, a part a frame out of step) reaches the hands as a jolt. Measured on the CMU
+//! clips, frames where the parts play different clips had an acceleration p99 of 57–67 rest
+//! heights/s², against 35 where they play one clip.
+//!
+//! With seams, a part's top joint takes the rotation it has *relative to its clip's heading* in
+//! its own clip — the product of its chain from the root, the root's heading about the up axis
+//! taken out — and the joints above it keep only their heading over it: its local rotation is
+//! `D⁻¹ · R`, `R` that product in its own clip, `D` the same product over what the pose shows
+//! above it. Where every part plays the same frame of one clip `D = R`'s chain and nothing
+//! changes. Inertialization offsets of a seam joint live in that ground-relative space, so a
+//! jump of the part above does not move the part below and a jump of the seam's own part
+//! blends from the rotation it showed.
+
+use glam::Quat;
+
+use crate::clip::Clip;
+use crate::parts::Segmentation;
+use crate::skeleton::Skeleton;
+
+use super::sample::Bracket;
+
+/// One seam: a joint whose parent belongs to another part.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Seam {
+    /// The joint.
+    pub(crate) joint: u32,
+    /// Its part.
+    pub(crate) part: u32,
+    /// The joints from the skeleton's top down to the joint's parent, top first.
+    chain: Vec<u32>,
+    /// How many joints of `chain`, from the top, down to and including the motion root: their
+    /// product carries the clip's heading (0 when the motion root is not above the seam).
+    heading: usize,
+}
+
+/// The seams of `skeleton` under `seg`, in skeleton order (a seam's chain may hold an earlier
+/// seam, never a later one). The heading is taken off at the motion root
+/// ([`Skeleton::root`]), which need not be the top joint (Bandai's static file root sits above
+/// the hips).
+pub(crate) fn seams(skeleton: &Skeleton, seg: &Segmentation) -> Vec<Seam> {
+    let root = skeleton.root() as u32;
+    (0..skeleton.len())
+        .filter_map(|j| {
+            let parent = skeleton.parent(j)?;
+            if seg.part_of(parent) == seg.part_of(j) {
+                return None;
+            }
+            let mut chain = Vec::new();
+            let mut k = Some(parent);
+            while let Some(a) = k {
+                chain.push(a as u32);
+                k = skeleton.parent(a);
+            }
+            chain.reverse();
+            let heading = chain.iter().position(|&k| k == root).map_or(0, |i| i + 1);
+            Some(Seam { joint: j as u32, part: seg.part_of(j) as u32, chain, heading })
+        })
+        .collect()
+}
+
+/// `q` without its heading: the twist about the up axis (Y) taken off the front, so that
+/// `twist · without_heading(q) = q`.
+#[inline]
+#[must_use]
+pub(crate) fn without_heading(q: Quat) -> Quat {
+    let t = Quat::from_xyzw(0.0, q.y, 0.0, q.w);
+    let l2 = t.length_squared();
+    if l2 < 1e-12 {
+        return q;
+    }
+    (t * l2.sqrt().recip()).conjugate() * q
+}
+
+impl Seam {
+    /// The chain's rotation without the root's heading, from `rotation` per joint.
+    #[inline]
+    fn chain_rotation(&self, rotation: impl Fn(usize) -> Quat) -> Quat {
+        let (top, below) = self.chain.split_at(self.heading);
+        let q = top.iter().fold(Quat::IDENTITY, |q, &k| q * rotation(k as usize));
+        let q = if top.is_empty() { q } else { without_heading(q) };
+        below.iter().fold(q, |q, &k| q * rotation(k as usize))
+    }
+
+    /// The seam joint's ground-relative rotation in `clip` at `bracket`.
+    #[inline]
+    pub(crate) fn sampled(&self, clip: &Clip, bracket: &Bracket) -> Quat {
+        self.chain_rotation(|k| bracket.rotation(clip, k)) * bracket.rotation(clip, self.joint as usize)
+    }
+
+    /// The seam joint's ground-relative rotation at whole frame `frame` of `clip`.
+    #[inline]
+    pub(crate) fn at_frame(&self, clip: &Clip, frame: usize) -> Quat {
+        let r = clip.rotations(frame);
+        self.chain_rotation(|k| r[k]) * r[self.joint as usize]
+    }
+
+    /// The rotation above the seam that a pose shows, without the root's heading.
+    #[inline]
+    pub(crate) fn shown_above(&self, local_rotations: &[Quat]) -> Quat {
+        self.chain_rotation(|k| local_rotations[k])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::{EulerRot, Vec3};
+
+    use super::*;
+
+    #[test]
+    fn heading_comes_off_the_front() {
+        for (yaw, pitch, roll) in [(0.3, 0.2, -0.1), (2.9, -0.4, 0.3), (-1.2, 0.0, 0.0), (0.0, 0.5, 0.2)] {
+            let tilt = Quat::from_euler(EulerRot::YXZ, 0.0, pitch, roll);
+            let q = Quat::from_rotation_y(yaw) * tilt;
+            let rest = without_heading(q);
+            // What is left has no twist about Y, and the heading times it gives q back.
+            let twist = q * rest.conjugate();
+            assert!(twist.x.abs() < 1e-6 && twist.z.abs() < 1e-6, "{twist}");
+            assert!(without_heading(rest).dot(rest).abs() > 1.0 - 1e-6);
+            // Headings alone leave nothing.
+            assert!(without_heading(Quat::from_rotation_y(yaw)).dot(Quat::IDENTITY).abs() > 1.0 - 1e-6);
+        }
+        // Upside down (no twist defined) stays finite.
+        assert!(without_heading(Quat::from_rotation_x(std::f32::consts::PI)).is_finite());
+    }
+
+    #[test]
+    fn seams_are_the_joints_below_another_part() {
+        use crate::skeleton::Joint;
+        let joints = vec![
+            Joint::new("Hips", None, Vec3::ZERO),
+            Joint::new("LeftUpLeg", Some(0), Vec3::X),
+            Joint::new("Spine", Some(0), Vec3::Y),
+            Joint::new("Chest", Some(2), Vec3::Y),
+            Joint::new("LeftArm", Some(3), Vec3::X),
+            Joint::new("LeftHand", Some(4), Vec3::X),
+        ];
+        let skeleton = Skeleton::new(joints, 0).unwrap_or_else(|e| panic!("{e}"));
+        let part = |name: &str, joints: Vec<usize>| crate::parts::Part {
+            name: name.into(),
+            feature_joints: joints.clone(),
+            joints,
+            anchor: crate::parts::Anchor::Root,
+        };
+        let seg = Segmentation::new(
+            &skeleton,
+            vec![part("lower", vec![0, 1]), part("trunk", vec![2, 3]), part("arm", vec![4, 5])],
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let s = seams(&skeleton, &seg);
+        assert_eq!(s.len(), 2);
+        assert_eq!((s[0].joint, s[0].part, s[0].chain.clone(), s[0].heading), (2, 1, vec![0], 1));
+        assert_eq!((s[1].joint, s[1].part, s[1].chain.clone(), s[1].heading), (4, 2, vec![0, 2, 3], 1));
+        // The shown rotation above a seam drops only the root's heading.
+        let mut local = vec![Quat::IDENTITY; 6];
+        local[0] = Quat::from_rotation_y(1.0) * Quat::from_rotation_x(0.2);
+        local[2] = Quat::from_rotation_z(0.3);
+        let above = s[1].shown_above(&local);
+        let want = Quat::from_rotation_x(0.2) * Quat::from_rotation_z(0.3);
+        assert!(above.dot(want).abs() > 1.0 - 1e-6, "{above} vs {want}");
+    }
+
+    #[test]
+    fn heading_comes_off_at_the_motion_root_below_a_static_top() {
+        use crate::skeleton::Joint;
+        // Bandai's layout: a static file root above the moving hips.
+        let joints = vec![
+            Joint::new("joint_Root", None, Vec3::ZERO),
+            Joint::new("Hips", Some(0), Vec3::Y),
+            Joint::new("Spine", Some(1), Vec3::Y),
+        ];
+        let skeleton = Skeleton::new(joints, 1).unwrap_or_else(|e| panic!("{e}"));
+        let part = |name: &str, joints: Vec<usize>| crate::parts::Part {
+            name: name.into(),
+            feature_joints: joints.clone(),
+            joints,
+            anchor: crate::parts::Anchor::Root,
+        };
+        let seg = Segmentation::new(&skeleton, vec![part("lower", vec![0, 1]), part("trunk", vec![2])])
+            .unwrap_or_else(|e| panic!("{e}"));
+        let s = seams(&skeleton, &seg);
+        assert_eq!((s[0].chain.clone(), s[0].heading), (vec![0, 1], 2));
+        // Two poses whose hips differ only in heading (about the model's up axis, under the
+        // static top's rotation) show the same rotation above the seam.
+        let top = Quat::from_rotation_x(-1.0);
+        let hips = Quat::from_rotation_y(0.4) * Quat::from_rotation_x(0.3);
+        let turned = top.conjugate() * Quat::from_rotation_y(-2.0) * top * hips;
+        let a = [top, hips, Quat::IDENTITY];
+        let b = [top, turned, Quat::IDENTITY];
+        let (qa, qb) = (s[0].shown_above(&a), s[0].shown_above(&b));
+        assert!(qa.dot(qb).abs() > 1.0 - 1e-6, "{qa} vs {qb}");
+    }
+}
