@@ -11,8 +11,8 @@
 use std::sync::Arc;
 
 use bpmg_core::metrics::{
-    EvalConfig, Method, SmoothnessConfig, build_methods, choose_thresholds, common_summaries,
-    connectivity_points, evaluate_requests, evaluate_sweep, measure_smoothness,
+    EvalConfig, Method, SmoothnessConfig, choose_thresholds, common_summaries, connectivity_points,
+    evaluate_requests, evaluate_sweep, measure_smoothness,
 };
 use bpmg_core::runtime::CharacterConfig;
 use bpmg_core::{BuildConfig, MotionSet, Segmentation};
@@ -114,7 +114,7 @@ fn smoothness_plays_the_same_plans_as_the_metrics() {
     let Some(set) = cmu_set() else { return };
     let seg = Segmentation::paper(set.skeleton()).expect("CMU names");
     let build = BuildConfig { threshold: 0.2, ..BuildConfig::default() };
-    let graphs = build_methods(&set, &seg, &build, &[Method::Bpmg]).expect("build").remove(0);
+    let graphs = Method::Bpmg.builder(&set, &seg, &build).build().expect("build");
     let search = EvalConfig::default().search;
     let requests = evaluate_requests(&graphs, &search).expect("requests");
     let config = SmoothnessConfig { frame_stride: 16, ..SmoothnessConfig::default() };

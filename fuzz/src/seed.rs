@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 use bpmg_core::generate::{GenerateConfig, generate_locomotion};
 use bpmg_core::graph::file::HEADER_LEN;
-use bpmg_core::graph::{BuildConfig, build};
+use bpmg_core::graph::{BuildConfig, GraphBuilder};
 use bpmg_core::{Segmentation, io};
 use bpmg_testing as testing;
 use serde_json::Value;
@@ -101,7 +101,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut written = 0;
     for (name, seg) in [("paper", seg), ("whole_body", Segmentation::whole_body(set.skeleton()))] {
         let config = BuildConfig { fps: 30.0, window: 5, threshold: 0.2, ..BuildConfig::default() };
-        let graphs = build(&set, &seg, &config, &|_| {})?;
+        let graphs = GraphBuilder::new(&set, &seg).config(config).build()?;
         let mut file = Vec::new();
         graphs.save(&mut file)?;
         let payload = &file[HEADER_LEN..file.len() - 8];

@@ -6,7 +6,7 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use bpmg_core::graph::{Backend, BuildConfig, build_pair_with};
+use bpmg_core::graph::{Backend, GraphBuilder};
 use bpmg_core::{MotionSet, Segmentation};
 use criterion::{Criterion, criterion_group, criterion_main};
 
@@ -14,9 +14,9 @@ fn graph_build(c: &mut Criterion) {
     let Some(dir) = bpmg_testing::cmu_dir() else { return };
     let set = MotionSet::load_dir(&dir).expect("CMU clips load").set.resampled(60.0);
     let segmentation = Segmentation::paper(set.skeleton()).expect("CMU names");
-    let config = BuildConfig::default();
-    let build =
-        |backend| build_pair_with(black_box(&set), &segmentation, &config, backend, &|_| {}).expect("build");
+    let build = |backend| {
+        GraphBuilder::new(black_box(&set), &segmentation).backend(backend).build_with_smg().expect("build")
+    };
     let mut group = c.benchmark_group("graph_build");
     group.sample_size(20).measurement_time(Duration::from_secs(5));
     group.bench_function("cmu_bpmg_smg_tiled", |b| b.iter(|| build(Backend::Tiled)));

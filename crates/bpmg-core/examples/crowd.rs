@@ -16,8 +16,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
-use bpmg_core::graph::BuildConfig;
-use bpmg_core::graph::auto::{ThresholdRange, build_connected};
+use bpmg_core::graph::{GraphBuilder, ThresholdRange};
 use bpmg_core::runtime::{Character, CharacterConfig, Crowd};
 use bpmg_core::{MotionSet, Segmentation};
 
@@ -86,8 +85,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "smg" => Segmentation::whole_body(motion.skeleton()),
         other => return Err(format!("--method {other}: bpmg or smg").into()),
     };
-    let graphs = build_connected(&motion, &seg, &BuildConfig::default(), ThresholdRange::default())?
-        .ok_or("no threshold connects every behaviour")?;
+    let graphs = GraphBuilder::new(&motion, &seg).lowest_connecting(ThresholdRange::default()).build()?;
     let threshold = graphs.config().threshold;
     let behaviours = graphs.behaviours().to_vec();
     let hero = Character::new(Arc::new(graphs), motion, CharacterConfig::default(), &behaviours[0])?;

@@ -10,10 +10,9 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use bpmg_core::graph::auto::{ThresholdRange, build_connected};
-use bpmg_core::graph::build;
+use bpmg_core::graph::{BuildError, GraphBuilder, ThresholdRange};
 use bpmg_core::runtime::{Character, CharacterConfig, Crowd, Event};
-use bpmg_core::{BuildConfig, MotionSet, Segmentation};
+use bpmg_core::{MotionSet, Segmentation};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = std::env::args().nth(1).map_or_else(
@@ -26,12 +25,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     // 2. Build one graph per body part (offline work: save it with `GraphSet::save_file` and
     //    load it at start-up in a shipped game). The threshold is a fraction of rest height;
-    //    `build_connected` picks the lowest one at which every behaviour is reachable.
+    //    `lowest_connecting` picks the lowest one at which every behaviour is reachable (and
+    //    when none is, the default threshold is used).
     let parts = Segmentation::paper(motion.skeleton())?;
-    let config = BuildConfig::default();
-    let graphs = match build_connected(&motion, &parts, &config, ThresholdRange::default())? {
-        Some(graphs) => graphs,
-        None => build(&motion, &parts, &config, &|_| {})?,
+    let builder = GraphBuilder::new(&motion, &parts);
+    let graphs = match builder.clone().lowest_connecting(ThresholdRange::default()).build() {
+        Err(BuildError::NotConnected { .. }) => builder.build()?,
+        built => built?,
     };
     println!("threshold {:.3}", graphs.config().threshold);
     let graphs = Arc::new(graphs);

@@ -12,9 +12,8 @@
 use std::path::Path;
 use std::time::Instant;
 
-use bpmg_core::graph::build::build_pair;
 use bpmg_core::search::{Planner, SearchConfig, TransitionPlan};
-use bpmg_core::{BuildConfig, GraphSet, MotionSet, Segmentation};
+use bpmg_core::{GraphBuilder, GraphSet, MotionSet, Segmentation};
 
 /// The graphs of the benches: BPMG at 0.105, SMG at 0.165, cached on disk.
 fn graphs() -> Result<(GraphSet, GraphSet), Box<dyn std::error::Error>> {
@@ -26,9 +25,8 @@ fn graphs() -> Result<(GraphSet, GraphSet), Box<dyn std::error::Error>> {
     let dir = bpmg_testing::cmu_dir().ok_or("the CMU clips are needed")?;
     let set = MotionSet::load_dir(&dir)?.set.resampled(60.0);
     let seg = Segmentation::paper(set.skeleton())?;
-    let at = |t: f32| BuildConfig { threshold: t, ..BuildConfig::default() };
-    let (bpmg, _) = build_pair(&set, &seg, &at(0.105), &|_| {})?;
-    let (_, smg) = build_pair(&set, &seg, &at(0.165), &|_| {})?;
+    let bpmg = GraphBuilder::new(&set, &seg).threshold(0.105).build()?;
+    let smg = GraphBuilder::whole_body(&set).threshold(0.165).build()?;
     bpmg.save_file(Path::new(&pb))?;
     smg.save_file(Path::new(&ps))?;
     Ok((bpmg, smg))

@@ -10,9 +10,8 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
-use bpmg_core::graph::build::build_pair;
 use bpmg_core::runtime::{Character, CharacterConfig};
-use bpmg_core::{BuildConfig, GraphSet, MotionSet, Segmentation};
+use bpmg_core::{GraphBuilder, GraphSet, MotionSet, Segmentation};
 
 #[inline(never)]
 fn tick_all(chars: &mut [Character], ticks: usize) -> usize {
@@ -36,8 +35,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         GraphSet::load_file(&cache)?
     } else {
         let seg = Segmentation::paper(set.skeleton())?;
-        let (bpmg, _) =
-            build_pair(&set, &seg, &BuildConfig { threshold: 0.105, ..BuildConfig::default() }, &|_| {})?;
+        let bpmg = GraphBuilder::new(&set, &seg).threshold(0.105).build()?;
         bpmg.save_file(Path::new(&cache))?;
         bpmg
     };

@@ -12,8 +12,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use bpmg_core::graph::auto::{ThresholdRange, build_connected};
-use bpmg_core::graph::{BuildConfig, build};
+use bpmg_core::graph::{GraphBuilder, ThresholdRange};
 use bpmg_core::metrics::{QualityConfig, SequenceConfig, SourceQuality, measure_sequence};
 use bpmg_core::runtime::{BlendMode, CharacterConfig};
 use bpmg_core::{MotionSet, Segmentation};
@@ -69,11 +68,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for (name, seg) in
         [("bpmg", Segmentation::paper(set.skeleton())?), ("smg", Segmentation::whole_body(set.skeleton()))]
     {
-        let config = BuildConfig { fps: 60.0, ..BuildConfig::default() };
+        let builder = GraphBuilder::new(&set, &seg);
         let graphs = match threshold {
-            Some(threshold) => build(&set, &seg, &BuildConfig { threshold, ..config }, &|_| {})?,
-            None => build_connected(&set, &seg, &config, ThresholdRange::default())?
-                .ok_or("no threshold connects every behaviour")?,
+            Some(threshold) => builder.threshold(threshold).build()?,
+            None => builder.lowest_connecting(ThresholdRange::default()).build()?,
         };
         let graphs = Arc::new(graphs);
         for blend in [BlendMode::Crossfade, BlendMode::Inertialize] {

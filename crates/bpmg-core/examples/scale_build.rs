@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use bpmg_core::graph::{Backend, BuildConfig, BuildProgress, build_pair_with};
+use bpmg_core::graph::{Backend, BuildConfig, BuildProgress, GraphBuilder};
 use bpmg_core::{Clip, MotionSet, Segmentation};
 use glam::Quat;
 
@@ -77,9 +77,10 @@ fn main() {
         for k in 1..=20 {
             let threshold = 0.02 * k as f32;
             let c = BuildConfig { threshold, ..config.clone() };
-            let (b, s) = build_pair_with(&set, &segmentation, &c, Backend::Tiled, &|_| {}).expect("build");
+            let builder = GraphBuilder::new(&set, &segmentation).config(c.clone());
+            let (b, s) = builder.build_with_smg().expect("build");
             let pure = BuildConfig { include_whole_body: false, ..c };
-            let (p, _) = build_pair_with(&set, &segmentation, &pure, Backend::Tiled, &|_| {}).expect("build");
+            let p = builder.config(pure).build().expect("build");
             println!(
                 "{threshold:9.2}  {:4}  {:3}  {:9}",
                 b.connected_behaviours().len(),
@@ -99,12 +100,12 @@ fn main() {
             *last = Some(p.stage);
         }
     };
-    let (bpmg, smg) = build_pair_with(&set, &segmentation, &config, Backend::Tiled, &stages).expect("build");
+    let builder = GraphBuilder::new(&set, &segmentation).config(config);
+    let (bpmg, smg) = builder.clone().progress(&stages).build_with_smg().expect("build");
     println!("tiled build (BPMG + SMG): {:.3} s", t.elapsed().as_secs_f64());
     if args.iter().any(|a| a == "--reference") {
         let t = Instant::now();
-        let (rb, rs) =
-            build_pair_with(&set, &segmentation, &config, Backend::Reference, &|_| {}).expect("build");
+        let (rb, rs) = builder.backend(Backend::Reference).build_with_smg().expect("build");
         println!(
             "reference build: {:.3} s (same graphs: {})",
             t.elapsed().as_secs_f64(),

@@ -8,7 +8,8 @@
 //!
 //! Data flows one way through the modules: [`skeleton`] and [`clip`] hold the motion,
 //! [`io`] reads and writes it, [`motion`] gathers a folder into a [`MotionSet`], [`parts`]
-//! splits the skeleton into body parts.
+//! splits the skeleton into body parts, and a [`GraphBuilder`] turns them into the immutable
+//! [`GraphSet`] of [`graph`] (the offline step).
 //!
 //! [`search`] plans a transition (the conditioned multi-part search) and [`runtime`] plays it
 //! on a [`runtime::Character`].
@@ -20,16 +21,15 @@
 //!
 //! ```no_run
 //! use std::sync::Arc;
-//! use bpmg_core::graph::auto::{ThresholdRange, build_connected};
+//! use bpmg_core::graph::ThresholdRange;
 //! use bpmg_core::runtime::{Character, CharacterConfig, Event};
-//! use bpmg_core::{BuildConfig, MotionSet, Segmentation};
+//! use bpmg_core::{GraphBuilder, MotionSet, Segmentation};
 //!
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! let motion = MotionSet::load_dir("assets/locomotion".as_ref())?.set.resampled(60.0);
 //! let parts = Segmentation::paper(motion.skeleton())?;
 //! // The lowest threshold (fraction of rest height) at which every behaviour is reachable.
-//! let graphs = build_connected(&motion, &parts, &BuildConfig::default(), ThresholdRange::default())?
-//!     .ok_or("no threshold connects every behaviour")?;
+//! let graphs = GraphBuilder::new(&motion, &parts).lowest_connecting(ThresholdRange::default()).build()?;
 //! let graphs = Arc::new(graphs);
 //! let mut hero = Character::new(graphs, Arc::new(motion), CharacterConfig::default(), "walk")?;
 //! let plan = hero.request("run")?; // response and transition time, in frames
@@ -69,7 +69,7 @@ pub mod stance;
 
 pub use clip::Clip;
 pub use error::{ClipError, LoadError, SkeletonError};
-pub use graph::{BuildConfig, GraphSet, PartGraph, Transition};
+pub use graph::{BuildConfig, GraphBuilder, GraphSet, PartGraph, Transition};
 pub use io::Loaded;
 pub use motion::MotionSet;
 pub use parts::{Part, Segmentation};

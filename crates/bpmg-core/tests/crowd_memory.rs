@@ -7,9 +7,9 @@
 use std::sync::Arc;
 
 use bpmg_core::generate::{GenerateConfig, generate_locomotion};
-use bpmg_core::graph::auto::{ThresholdRange, build_connected};
+use bpmg_core::graph::{GraphBuilder, ThresholdRange};
 use bpmg_core::runtime::{Character, CharacterConfig, Crowd};
-use bpmg_core::{BuildConfig, MotionSet, Segmentation};
+use bpmg_core::{MotionSet, Segmentation};
 
 #[global_allocator]
 static GLOBAL: bpmg_testing::alloc::Counting = bpmg_testing::alloc::Counting;
@@ -46,8 +46,9 @@ fn per_character(hero: &Character, n: usize) -> (usize, (usize, usize)) {
 fn check(name: &str, motion: MotionSet) {
     let motion = Arc::new(motion);
     let seg = Segmentation::paper(motion.skeleton()).unwrap();
-    let graphs = build_connected(&motion, &seg, &BuildConfig::default(), ThresholdRange::default())
-        .unwrap()
+    let graphs = GraphBuilder::new(&motion, &seg)
+        .lowest_connecting(ThresholdRange::default())
+        .build()
         .expect("a threshold connects every behaviour");
     let start = graphs.behaviours()[0].clone();
     let hero = Character::new(Arc::new(graphs), motion, CharacterConfig::default(), &start).unwrap();

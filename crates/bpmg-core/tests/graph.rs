@@ -5,8 +5,7 @@
 use bpmg_core::generate::{GenerateConfig, generate_locomotion};
 use bpmg_core::graph::file::{FORMAT_VERSION, HEADER_LEN};
 use bpmg_core::graph::{
-    Backend, BuildConfig, BuildError, CandidateSource, GraphFileError, GraphSet, PartGraph, build,
-    build_pair, build_pair_with,
+    Backend, BuildConfig, BuildError, CandidateSource, GraphBuilder, GraphFileError, GraphSet, PartGraph,
 };
 use bpmg_core::parts::{Anchor, Part};
 use bpmg_core::{Clip, Joint, MotionSet, Segmentation, Skeleton};
@@ -68,7 +67,7 @@ fn synthetic_set(fps: f32) -> (MotionSet, Segmentation) {
 fn bad_configs_are_typed_errors() {
     let (set, seg) = synthetic_set(60.0);
     let check = |config: BuildConfig, want: fn(&BuildError) -> bool| {
-        let e = build(&set, &seg, &config, &|_| {}).expect_err("bad config");
+        let e = GraphBuilder::new(&set, &seg).config(config).build().expect_err("bad config");
         assert!(want(&e), "{e:?}");
         assert!(!e.to_string().is_empty());
     };
@@ -88,7 +87,7 @@ fn bad_configs_are_typed_errors() {
     });
     check(BuildConfig { minimum_radius: Some(0), ..base.clone() }, |e| matches!(e, BuildError::Radius));
     let empty = MotionSet::new(set.skeleton().clone(), vec![]).expect("empty set");
-    assert!(matches!(build(&empty, &seg, &base, &|_| {}), Err(BuildError::NoClips)));
+    assert!(matches!(GraphBuilder::new(&empty, &seg).config(base.clone()).build(), Err(BuildError::NoClips)));
     // A segmentation for a bigger skeleton.
     let other = Skeleton::new(
         (0..8usize).map(|k| Joint::new(format!("j{k}"), k.checked_sub(1), Vec3::Y)).collect(),
@@ -96,7 +95,10 @@ fn bad_configs_are_typed_errors() {
     )
     .expect("skeleton");
     let big = Segmentation::whole_body(&other);
-    assert!(matches!(build(&set, &big, &base, &|_| {}), Err(BuildError::Segmentation { .. })));
+    assert!(matches!(
+        GraphBuilder::new(&set, &big).config(base).build(),
+        Err(BuildError::Segmentation { .. })
+    ));
 }
 
 #[test]
@@ -104,8 +106,12 @@ fn synthetic_build_prunes_and_reports() {
     let (set, seg) = synthetic_set(60.0);
     let config = BuildConfig { threshold: 0.08, ..BuildConfig::default() };
     let progress = std::sync::Mutex::new(Vec::new());
-    let (bpmg, smg) =
-        build_pair(&set, &seg, &config, &|p| progress.lock().expect("lock").push(p)).expect("build");
+    let report = |p| progress.lock().expect("lock").push(p);
+    let (bpmg, smg) = GraphBuilder::new(&set, &seg)
+        .config(config.clone())
+        .progress(&report)
+        .build_with_smg()
+        .expect("build");
     let progress = progress.into_inner().expect("lock");
     assert!(progress.iter().all(|p| p.done <= p.total));
     assert!(!progress.is_empty());
@@ -142,7 +148,7 @@ fn synthetic_build_prunes_and_reports() {
     }
     // Without the union, no whole-body edges.
     let pure = BuildConfig { include_whole_body: false, ..config };
-    let p = build(&set, &seg, &pure, &|_| {}).expect("build");
+    let p = GraphBuilder::new(&set, &seg).config(pure).build().expect("build");
     assert!(p.parts().iter().all(|g| g.stats.candidates_whole_body == 0));
     assert!(p.parts().iter().flat_map(|g| g.transitions()).all(|t| t.source == CandidateSource::Part));
     assert!(bpmg.stats_table().contains("lower_body"));
@@ -151,8 +157,7 @@ fn synthetic_build_prunes_and_reports() {
 #[test]
 fn graph_files_round_trip_and_bad_files_are_errors() {
     let (set, seg) = synthetic_set(60.0);
-    let g = build(&set, &seg, &BuildConfig { threshold: 0.08, ..BuildConfig::default() }, &|_| {})
-        .expect("build");
+    let g = GraphBuilder::new(&set, &seg).threshold(0.08).build().expect("build");
     let mut bytes = Vec::new();
     g.save(&mut bytes).expect("save");
     assert_eq!(&bytes[..8], b"BPMG\0GRF");
@@ -236,9 +241,9 @@ fn check_fast_build_matches_reference(set: &MotionSet, seg: &Segmentation, thres
     for &threshold in thresholds {
         for (k, base) in configs.iter().enumerate() {
             let config = BuildConfig { threshold, ..base.clone() };
-            let fast = build_pair_with(set, seg, &config, Backend::Tiled, &|_| {}).expect("fast build");
-            let slow =
-                build_pair_with(set, seg, &config, Backend::Reference, &|_| {}).expect("reference build");
+            let builder = GraphBuilder::new(set, seg).config(config.clone());
+            let fast = builder.build_with_smg().expect("fast build");
+            let slow = builder.backend(Backend::Reference).build_with_smg().expect("reference build");
             let pairs =
                 fast.0.parts().iter().zip(slow.0.parts()).chain(fast.1.parts().iter().zip(slow.1.parts()));
             for (x, y) in pairs {
@@ -327,9 +332,12 @@ fn cmu_compacted_graphs_are_strongly_connected_and_keep_the_whole_body_transitio
     let Some((set, seg)) = cmu() else { return };
     for (threshold, max_per_target, max_per_node) in [(0.3, 1, 2), (0.3, 4, 10), (0.2, 1, 1)] {
         let config = BuildConfig { threshold, max_per_target, max_per_node, ..BuildConfig::default() };
-        let (bpmg, smg) = build_pair(&set, &seg, &config, &|_| {}).expect("build");
-        let (full_bpmg, full_smg) =
-            build_pair(&set, &seg, &config.clone().uncompacted(), &|_| {}).expect("build");
+        let (bpmg, smg) =
+            GraphBuilder::new(&set, &seg).config(config.clone()).build_with_smg().expect("build");
+        let (full_bpmg, full_smg) = GraphBuilder::new(&set, &seg)
+            .config(config.clone().uncompacted())
+            .build_with_smg()
+            .expect("build");
         let at = |g: &PartGraph| format!("{} at {threshold}, limits {max_per_target}/{max_per_node}", g.part);
         for g in bpmg.parts().iter().chain(smg.parts()) {
             assert_strongly_connected(g, &at(g));
@@ -351,7 +359,9 @@ fn cmu_compacted_graphs_are_strongly_connected_and_keep_the_whole_body_transitio
         // The limits, on graphs without whole-body transitions (which count against none): per
         // node `max_per_node` and at most one more per other behaviour; per node and target clip
         // `max_per_target`, more than W frames apart.
-        let pure = build(&set, &seg, &BuildConfig { include_whole_body: false, ..config.clone() }, &|_| {})
+        let pure = GraphBuilder::new(&set, &seg)
+            .config(BuildConfig { include_whole_body: false, ..config.clone() })
+            .build()
             .expect("build");
         let behaviours = bpmg.behaviours().len();
         for g in pure.parts().iter().chain(smg.parts()) {
@@ -407,7 +417,7 @@ fn cmu_connectivity_grows_with_threshold() {
     for k in 1..=20 {
         let threshold = 0.02 * k as f32;
         let config = BuildConfig { threshold, ..BuildConfig::default() };
-        let (bpmg, smg) = build_pair(&set, &seg, &config, &|_| {}).expect("build");
+        let (bpmg, smg) = GraphBuilder::new(&set, &seg).config(config).build_with_smg().expect("build");
         let (b, s) = (bpmg.connected_behaviours().len(), smg.connected_behaviours().len());
         assert!(b >= last_bpmg && s >= last_smg, "connectivity fell at threshold {threshold}: {rows:?}");
         (last_bpmg, last_smg) = (b, s);
@@ -441,8 +451,7 @@ impl std::io::Write for FullDisk {
 #[test]
 fn saving_streams_the_payload_and_reports_a_failing_writer() {
     let (set, seg) = synthetic_set(60.0);
-    let g = build(&set, &seg, &BuildConfig { threshold: 0.08, ..BuildConfig::default() }, &|_| {})
-        .expect("build");
+    let g = GraphBuilder::new(&set, &seg).threshold(0.08).build().expect("build");
     let mut bytes = Vec::new();
     g.save(&mut bytes).expect("save");
     // Enough room: the same bytes as into a Vec.

@@ -17,7 +17,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::Arc;
 
-use bpmg_core::graph::auto::{ThresholdRange, build_connected};
+use bpmg_core::graph::{GraphBuilder, ThresholdRange};
 use bpmg_core::io::record::Recorder;
 use bpmg_core::runtime::{Character, CharacterConfig};
 use bpmg_core::{BuildConfig, Clip, MotionSet, RestSource, Segmentation, Skeleton};
@@ -183,7 +183,8 @@ fn check_export(
     };
     let config = BuildConfig { fps: 60.0, ..BuildConfig::default() };
     let range = ThresholdRange::for_data(&set, &seg, &config);
-    let graphs = build_connected(&set, &seg, &config, range).expect("builds").expect("connects");
+    let graphs =
+        GraphBuilder::new(&set, &seg).config(config).lowest_connecting(range).build().expect("connects");
     let source_step = fastest_source_step(&set);
     let set = Arc::new(set);
     let mut character =

@@ -7,15 +7,15 @@
 
 use std::sync::Arc;
 
-use bpmg_core::graph::BuildConfig;
-use bpmg_core::graph::auto::{ThresholdRange, build_connected};
+use bpmg_core::graph::{GraphBuilder, ThresholdRange};
 use bpmg_core::metrics::{QualityConfig, SequenceConfig, measure_sequence};
 use bpmg_core::runtime::{BlendMode, CharacterConfig};
 use bpmg_core::{GraphSet, MotionSet, Segmentation};
 
 fn connected(set: &MotionSet, seg: &Segmentation) -> Arc<GraphSet> {
-    let config = BuildConfig { fps: 60.0, ..BuildConfig::default() };
-    Arc::new(build_connected(set, seg, &config, ThresholdRange::default()).unwrap().expect("connects"))
+    Arc::new(
+        GraphBuilder::new(set, seg).lowest_connecting(ThresholdRange::default()).build().expect("connects"),
+    )
 }
 
 #[test]

@@ -238,11 +238,11 @@ proptest! {
 #[test]
 fn a_failed_request_during_a_transition_changes_nothing() {
     use bpmg_core::generate::{GenerateConfig, generate_locomotion};
-    use bpmg_core::graph::{BuildConfig, build};
+    use bpmg_core::graph::GraphBuilder;
     let motion = generate_locomotion(&GenerateConfig::default()).unwrap();
     let seg = bpmg_core::Segmentation::paper(motion.skeleton()).unwrap();
     // At this threshold `run` is outside the lower body's component: requests for it fail.
-    let graphs = build(&motion, &seg, &BuildConfig::default(), &|_| {}).unwrap();
+    let graphs = GraphBuilder::new(&motion, &seg).build().unwrap();
     let (graphs, motion) = (Arc::new(graphs), Arc::new(motion));
     let mut c = Character::new(Arc::clone(&graphs), motion, CharacterConfig::default(), "walk").unwrap();
     c.tick(0.2);

@@ -3,17 +3,15 @@
 
 #![allow(clippy::unwrap_used)]
 
-use bpmg_core::graph::build::build_pair;
 use bpmg_core::search::reference::plan_reference;
 use bpmg_core::search::{Planner, SearchConfig, TransitionPlan};
-use bpmg_core::{BuildConfig, GraphSet, MotionSet, Segmentation};
+use bpmg_core::{GraphBuilder, GraphSet, MotionSet, Segmentation};
 
 fn cmu_graphs(threshold: f32) -> Option<(GraphSet, GraphSet)> {
     let dir = bpmg_testing::cmu_dir()?;
     let set = MotionSet::load_dir(&dir).unwrap().set.resampled(60.0);
     let seg = Segmentation::paper(set.skeleton()).unwrap();
-    let config = BuildConfig { threshold, ..BuildConfig::default() };
-    Some(build_pair(&set, &seg, &config, &|_| {}).unwrap())
+    Some(GraphBuilder::new(&set, &seg).threshold(threshold).build_with_smg().unwrap())
 }
 
 /// Every request frame of every clip toward every other behaviour, in both graph sets: the fast

@@ -25,7 +25,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use bpmg_core::generate::{GenerateConfig, generate_locomotion};
-use bpmg_core::graph::{BuildConfig, GraphSet, build};
+use bpmg_core::graph::{GraphBuilder, GraphSet};
 use bpmg_core::runtime::{Character, CharacterConfig, Crowd, PartCursor, Stage};
 use bpmg_core::{MotionSet, Segmentation};
 use bpmg_testing::alloc;
@@ -306,7 +306,7 @@ fn check(
 fn data() -> (Arc<GraphSet>, Arc<MotionSet>) {
     let motion = generate_locomotion(&GenerateConfig::default()).unwrap();
     let seg = Segmentation::paper(motion.skeleton()).unwrap();
-    let graphs = build(&motion, &seg, &BuildConfig::default(), &|_| {}).unwrap();
+    let graphs = GraphBuilder::new(&motion, &seg).build().unwrap();
     (Arc::new(graphs), Arc::new(motion))
 }
 

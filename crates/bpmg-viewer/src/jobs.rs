@@ -6,7 +6,7 @@ use std::sync::{Arc, Mutex, mpsc};
 
 use crate::data::{self, Data};
 use crate::sim::drivers::Drivers;
-use bpmg_core::graph::auto::ThresholdRange;
+use bpmg_core::graph::ThresholdRange;
 
 use crate::state::DEFAULT_THRESHOLD;
 
@@ -133,12 +133,9 @@ fn run(source: Source, threshold: Option<f32>, progress: &Progress) -> Result<Bu
 /// part graphs, which also take the whole-body candidates, connect by then too. Falls back to
 /// [`DEFAULT_THRESHOLD`] when none up to the data's distance bound does.
 fn connecting_threshold(set: &bpmg_core::MotionSet, range: ThresholdRange) -> f32 {
-    use bpmg_core::graph::auto::build_connected;
-    let config = bpmg_core::BuildConfig::default();
-    let whole = bpmg_core::Segmentation::whole_body(set.skeleton());
-    match build_connected(set, &whole, &config, range) {
-        Ok(Some(graphs)) => graphs.config().threshold,
-        Ok(None) | Err(_) => DEFAULT_THRESHOLD,
+    match bpmg_core::GraphBuilder::whole_body(set).lowest_connecting(range).build() {
+        Ok(graphs) => graphs.config().threshold,
+        Err(_) => DEFAULT_THRESHOLD,
     }
 }
 

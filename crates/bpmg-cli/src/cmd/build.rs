@@ -7,7 +7,7 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use anyhow::Context as _;
-use bpmg_core::graph::{BuildConfig, BuildProgress, BuildStage, GraphSet, build, build_pair};
+use bpmg_core::graph::{BuildConfig, BuildProgress, BuildStage, GraphBuilder, GraphSet};
 use bpmg_core::{MotionSet, Segmentation};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
@@ -87,6 +87,34 @@ pub fn run(args: &BuildArgs) -> anyhow::Result<()> {
     let segmentation = Segmentation::paper(set.skeleton())
         .with_context(|| format!("splitting the skeleton of {} into body parts", data.display()))?;
 
+    let started = Instant::now();
+    let (bpmg, smg) = build_graphs(&set, &segmentation, &config, args.method)?;
+    eprintln!(
+        "built in {:.2} s ({} clips, {} frames at {} fps)",
+        started.elapsed().as_secs_f64(),
+        set.clips().len(),
+        set.total_frames(),
+        config.fps
+    );
+    for (name, graphs) in [("BPMG", &bpmg), ("SMG", &smg)] {
+        if let Some(g) = graphs {
+            println!("== {name} ==");
+            print!("{}", g.stats_table());
+        }
+    }
+    if let Some(out) = &args.output {
+        save(out, bpmg.as_ref(), smg.as_ref())?;
+    }
+    Ok(())
+}
+
+/// The `(bpmg, smg)` graphs `method` asks for, with a progress bar while they build.
+fn build_graphs(
+    set: &MotionSet,
+    segmentation: &Segmentation,
+    config: &BuildConfig,
+    method: Method,
+) -> anyhow::Result<(Option<GraphSet>, Option<GraphSet>)> {
     let bar = progress_bar();
     let stage = Mutex::new(None::<BuildStage>);
     let report = |p: BuildProgress| {
@@ -105,50 +133,45 @@ pub fn run(args: &BuildArgs) -> anyhow::Result<()> {
         }
         bar.set_position(p.done as u64);
     };
-    let started = Instant::now();
-    let (bpmg, smg) = match args.method {
+    let graphs = match method {
         Method::Both => {
-            let (b, s) = build_pair(&set, &segmentation, &config, &report)?;
+            let builder = GraphBuilder::new(set, segmentation);
+            let (b, s) = builder.config(config.clone()).progress(&report).build_with_smg()?;
             (Some(b), Some(s))
         }
-        Method::Bpmg => (Some(build(&set, &segmentation, &config, &report)?), None),
+        Method::Bpmg => {
+            let builder = GraphBuilder::new(set, segmentation);
+            (Some(builder.config(config.clone()).progress(&report).build()?), None)
+        }
         Method::Smg => {
-            (None, Some(build(&set, &Segmentation::whole_body(set.skeleton()), &config, &report)?))
+            let builder = GraphBuilder::whole_body(set);
+            (None, Some(builder.config(config.clone()).progress(&report).build()?))
         }
     };
     bar.finish_and_clear();
-    eprintln!(
-        "built in {:.2} s ({} clips, {} frames at {} fps)",
-        started.elapsed().as_secs_f64(),
-        set.clips().len(),
-        set.total_frames(),
-        config.fps
-    );
-    for (name, graphs) in [("BPMG", &bpmg), ("SMG", &smg)] {
-        if let Some(g) = graphs {
-            println!("== {name} ==");
-            print!("{}", g.stats_table());
+    Ok(graphs)
+}
+
+/// Saves the built graphs to `out` (SMG next to it when both were built) and says how large
+/// each file is.
+fn save(out: &Path, bpmg: Option<&GraphSet>, smg: Option<&GraphSet>) -> anyhow::Result<()> {
+    let mut written = Vec::new();
+    match (bpmg, smg) {
+        (Some(b), Some(s)) => {
+            let smg_out = smg_path(out);
+            b.save_file(out).with_context(|| format!("writing {}", out.display()))?;
+            s.save_file(&smg_out).with_context(|| format!("writing {}", smg_out.display()))?;
+            written.extend([out.to_path_buf(), smg_out]);
         }
+        (Some(g), None) | (None, Some(g)) => {
+            g.save_file(out).with_context(|| format!("writing {}", out.display()))?;
+            written.push(out.to_path_buf());
+        }
+        (None, None) => {}
     }
-    if let Some(out) = &args.output {
-        let mut written = Vec::new();
-        match (&bpmg, &smg) {
-            (Some(b), Some(s)) => {
-                let smg_out = smg_path(out);
-                b.save_file(out).with_context(|| format!("writing {}", out.display()))?;
-                s.save_file(&smg_out).with_context(|| format!("writing {}", smg_out.display()))?;
-                written.extend([out.clone(), smg_out]);
-            }
-            (Some(g), None) | (None, Some(g)) => {
-                g.save_file(out).with_context(|| format!("writing {}", out.display()))?;
-                written.push(out.clone());
-            }
-            (None, None) => {}
-        }
-        for path in written {
-            let size = std::fs::metadata(&path).with_context(|| format!("reading {}", path.display()))?.len();
-            println!("wrote {}: {}", path.display(), file_size(size));
-        }
+    for path in written {
+        let size = std::fs::metadata(&path).with_context(|| format!("reading {}", path.display()))?.len();
+        println!("wrote {}: {}", path.display(), file_size(size));
     }
     Ok(())
 }

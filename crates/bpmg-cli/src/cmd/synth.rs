@@ -5,8 +5,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use anyhow::{Context as _, bail};
-use bpmg_core::graph::auto::{ThresholdRange, build_connected};
-use bpmg_core::graph::{BuildConfig, build};
+use bpmg_core::graph::{BuildConfig, BuildError, GraphBuilder, ThresholdRange};
 use bpmg_core::runtime::{BlendMode, Character, CharacterConfig, parse_script};
 use bpmg_core::{Clip, MotionSet, Segmentation};
 
@@ -92,24 +91,18 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
         }
         SynthMethod::Smg => Segmentation::whole_body(set.skeleton()),
     };
-    let graphs = match args.threshold {
-        Some(threshold) => {
-            let config = BuildConfig { threshold, fps: FPS, ..BuildConfig::default() };
-            build(&set, &segmentation, &config, &|_| {}).context("building the graphs")?
-        }
-        None => {
-            let config = BuildConfig { fps: FPS, ..BuildConfig::default() };
-            let range = ThresholdRange::for_data(&set, &segmentation, &config);
-            build_connected(&set, &segmentation, &config, range)
-                .context("building the graphs")?
-                .with_context(|| {
-                    format!(
-                        "no threshold up to {:.3} (the data's distance bound) connects every behaviour of {}; pass --threshold",
-                        range.max,
-                        data.display()
-                    )
-                })?
-        }
+    let config = BuildConfig { fps: FPS, ..BuildConfig::default() };
+    let builder = GraphBuilder::new(&set, &segmentation).config(config.clone());
+    let built = match args.threshold {
+        Some(threshold) => builder.threshold(threshold).build(),
+        None => builder.lowest_connecting(ThresholdRange::for_data(&set, &segmentation, &config)).build(),
+    };
+    let graphs = match built {
+        Err(BuildError::NotConnected { max }) => bail!(
+            "no threshold up to {max:.3} (the data's distance bound) connects every behaviour of {}; pass --threshold",
+            data.display()
+        ),
+        built => built.context("building the graphs")?,
     };
     eprintln!("threshold {:.3} ({} graph(s))", graphs.config().threshold, graphs.parts().len());
     let skeleton = set.skeleton().clone();

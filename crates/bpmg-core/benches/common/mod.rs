@@ -2,8 +2,7 @@
 
 #![allow(dead_code, clippy::unwrap_used)]
 
-use bpmg_core::graph::build::build_pair;
-use bpmg_core::{BuildConfig, GraphSet, MotionSet, Segmentation};
+use bpmg_core::{BuildConfig, GraphBuilder, GraphSet, MotionSet, Segmentation};
 
 /// The paper's BPMG and SMG thresholds (Table 2).
 pub const BPMG_THRESHOLD: f32 = 0.105;
@@ -22,8 +21,8 @@ pub fn cmu_with(base: &BuildConfig) -> Option<(MotionSet, GraphSet, GraphSet)> {
     let set = MotionSet::load_dir(&dir).unwrap().set.resampled(60.0);
     let seg = Segmentation::paper(set.skeleton()).unwrap();
     let at = |t: f32| BuildConfig { threshold: t, ..base.clone() };
-    let (bpmg, _) = build_pair(&set, &seg, &at(BPMG_THRESHOLD), &|_| {}).unwrap();
-    let (_, smg) = build_pair(&set, &seg, &at(SMG_THRESHOLD), &|_| {}).unwrap();
+    let bpmg = GraphBuilder::new(&set, &seg).config(at(BPMG_THRESHOLD)).build().unwrap();
+    let smg = GraphBuilder::whole_body(&set).config(at(SMG_THRESHOLD)).build().unwrap();
     Some((set, bpmg, smg))
 }
 
@@ -39,8 +38,8 @@ pub fn bandai_with(base: &BuildConfig) -> Option<(MotionSet, GraphSet, GraphSet)
     let set = MotionSet::load_dir(&dir).unwrap().set.resampled(60.0);
     let seg = Segmentation::paper(set.skeleton()).unwrap();
     let at = |t: f32| BuildConfig { threshold: t, ..base.clone() };
-    let (bpmg, _) = build_pair(&set, &seg, &at(BANDAI_BPMG_THRESHOLD), &|_| {}).unwrap();
-    let (_, smg) = build_pair(&set, &seg, &at(BANDAI_SMG_THRESHOLD), &|_| {}).unwrap();
+    let bpmg = GraphBuilder::new(&set, &seg).config(at(BANDAI_BPMG_THRESHOLD)).build().unwrap();
+    let smg = GraphBuilder::whole_body(&set).config(at(BANDAI_SMG_THRESHOLD)).build().unwrap();
     Some((set, bpmg, smg))
 }
 

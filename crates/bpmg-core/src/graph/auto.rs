@@ -1,10 +1,10 @@
-//! Choosing a threshold from the data: the lowest one at which a segmentation's graphs connect
-//! every behaviour. Thresholds are fractions of rest height, and where behaviours connect depends
+//! Choosing a threshold from the data ([`GraphBuilder::lowest_connecting`](super::GraphBuilder::lowest_connecting)):
+//! the lowest one at which a segmentation's graphs connect every behaviour. Thresholds are fractions of rest height, and where behaviours connect depends
 //! on the data (the CMU clips and the generated set differ), so tools that need "a threshold
 //! that works" ask for this instead of a fixed number.
 
-use super::build::{BuildError, build};
-use super::{BuildConfig, GraphSet};
+use super::BuildConfig;
+use super::build::BuildError;
 use crate::motion::MotionSet;
 use crate::parts::Segmentation;
 
@@ -77,54 +77,51 @@ pub fn distance_bound(set: &MotionSet, segmentation: &Segmentation, config: &Bui
     bound as f32
 }
 
-/// The graphs at the lowest multiple of `range.step` in `[range.min, range.max]` at which every
-/// behaviour of `set` is connected (in the largest component of every part graph), with that
-/// threshold in the returned config; `None` when even `range.max` does not connect them all.
+/// The result of `at` at the lowest multiple of `range.step` in `[range.min, range.max]` for
+/// which `connected` holds ([`GraphBuilder::lowest_connecting`](super::GraphBuilder::lowest_connecting));
+/// [`BuildError::NotConnected`] when it does not hold at `range.max`.
 ///
-/// Connectivity grows with the threshold (more candidates, a component that only grows), so a
-/// bisection needs about log2((max − min) / step) builds.
-pub fn build_connected(
-    set: &MotionSet,
-    segmentation: &Segmentation,
-    config: &BuildConfig,
+/// Bisection: `connected` must not turn false at a larger threshold. Connectivity grows with
+/// the threshold (more candidates, a component that only grows), so about
+/// log2((max − min) / step) calls of `at` find it.
+pub(crate) fn lowest_connecting<T>(
     range: ThresholdRange,
-) -> Result<Option<GraphSet>, BuildError> {
+    at: impl Fn(f32) -> Result<T, BuildError>,
+    connected: impl Fn(&T) -> bool,
+) -> Result<T, BuildError> {
     if !(range.step.is_finite() && range.step > 0.0) {
         return Err(BuildError::Threshold(range.step));
     }
-    let wanted = set.behaviours().len();
-    let at = |k: u32| -> Result<GraphSet, BuildError> {
-        let config = BuildConfig { threshold: k as f32 * range.step, ..config.clone() };
-        build(set, segmentation, &config, &|_| {})
-    };
+    let at = |k: u32| at(k as f32 * range.step);
     let lo = ((range.min / range.step).ceil() as u32).max(1);
     let hi = (range.max / range.step).floor() as u32;
     if hi < lo {
         return Err(BuildError::Threshold(range.max));
     }
     let top = at(hi)?;
-    if top.connected_behaviours().len() < wanted {
-        return Ok(None);
+    if !connected(&top) {
+        return Err(BuildError::NotConnected { max: range.max });
     }
     // Invariant: `hi` connects everything; everything below `lo` is unknown or does not.
     let (mut lo, mut hi, mut best) = (lo, hi, top);
     while lo < hi {
         let mid = lo + (hi - lo) / 2;
-        let graphs = at(mid)?;
-        if graphs.connected_behaviours().len() >= wanted {
+        let built = at(mid)?;
+        if connected(&built) {
             hi = mid;
-            best = graphs;
+            best = built;
         } else {
             lo = mid + 1;
         }
     }
-    Ok(Some(best))
+    Ok(best)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::generate::{GenerateConfig, generate_locomotion};
+    use crate::graph::GraphBuilder;
 
     #[test]
     fn finds_the_lowest_connecting_step_for_both_methods() {
@@ -134,27 +131,48 @@ mod tests {
         for segmentation in
             [Segmentation::paper(set.skeleton()).unwrap(), Segmentation::whole_body(set.skeleton())]
         {
-            let graphs =
-                build_connected(&set, &segmentation, &config, range).unwrap().expect("connects by 0.6");
-            let t = graphs.config.threshold;
+            let graphs = GraphBuilder::new(&set, &segmentation)
+                .config(config.clone())
+                .lowest_connecting(range)
+                .build()
+                .expect("connects by 0.6");
+            let t = graphs.config().threshold;
             assert_eq!(graphs.connected_behaviours().len(), 4, "at {t}");
             // One step lower does not connect everything (or is below the range).
             if t - range.step >= range.min - 1e-6 {
                 let below = BuildConfig { threshold: t - range.step, ..config.clone() };
-                let g = build(&set, &segmentation, &below, &|_| {}).unwrap();
+                let g = GraphBuilder::new(&set, &segmentation).config(below.clone()).build().unwrap();
                 assert!(g.connected_behaviours().len() < 4, "{} connects already", below.threshold);
             }
             let k = t / range.step;
             assert!((k - k.round()).abs() < 1e-3, "a multiple of the step: {t}");
         }
-        let none = build_connected(
-            &set,
-            &Segmentation::whole_body(set.skeleton()),
-            &config,
-            ThresholdRange { min: 0.001, max: 0.002, step: 0.001 },
-        )
-        .unwrap();
-        assert!(none.is_none(), "a tiny threshold connects nothing");
+        // With SMG: the lowest threshold at which both connect; with the whole-body union that
+        // is SMG's own (the part graphs hold every SMG transition), found on SMG alone.
+        let paper = Segmentation::paper(set.skeleton()).unwrap();
+        for include_whole_body in [true, false] {
+            let config = BuildConfig { include_whole_body, ..config.clone() };
+            let (bpmg, smg) = GraphBuilder::new(&set, &paper)
+                .config(config.clone())
+                .lowest_connecting(range)
+                .build_with_smg()
+                .expect("connects by 0.6");
+            let t = smg.config().threshold;
+            assert_eq!(bpmg.config().threshold, t);
+            assert_eq!((bpmg.connected_behaviours().len(), smg.connected_behaviours().len()), (4, 4));
+            let alone =
+                GraphBuilder::whole_body(&set).config(config.clone()).lowest_connecting(range).build();
+            let bpmg_alone = GraphBuilder::new(&set, &paper).config(config).lowest_connecting(range).build();
+            let (alone, bpmg_alone) = (alone.unwrap(), bpmg_alone.unwrap());
+            assert_eq!(t, alone.config().threshold.max(bpmg_alone.config().threshold));
+            if include_whole_body {
+                assert_eq!(smg, alone);
+            }
+        }
+        let none = GraphBuilder::whole_body(&set)
+            .lowest_connecting(ThresholdRange { min: 0.001, max: 0.002, step: 0.001 })
+            .build();
+        assert!(matches!(none, Err(BuildError::NotConnected { .. })), "a tiny threshold connects nothing");
         let bad = ThresholdRange { step: 0.0, ..range };
         // The bound: no window distance of the data is above it (checked against the direct
         // f64 distance on a sample of frame pairs), and the data range reaches it.
@@ -177,6 +195,9 @@ mod tests {
         assert!(f64::from(bound) < 4.0 * largest, "a useful bound: {bound} vs {largest}");
         let r = ThresholdRange::for_data(&set, &whole, &config);
         assert!(r.max >= 1.0 && r.max >= bound && r.max < bound.max(1.0) + r.step + 1e-6, "{r:?}");
-        assert!(build_connected(&set, &Segmentation::whole_body(set.skeleton()), &config, bad).is_err());
+        assert!(matches!(
+            GraphBuilder::whole_body(&set).lowest_connecting(bad).build(),
+            Err(BuildError::Threshold(_))
+        ));
     }
 }

@@ -1,4 +1,4 @@
-//! The graph builder: features → candidates → transition edges (with the whole-body union) →
+//! The build pipeline behind [`GraphBuilder`](super::GraphBuilder): features → candidates → transition edges (with the whole-body union) →
 //! compaction ([`super::compact`]) → pruning to the largest strongly connected component of
 //! what compaction kept, for every part of a segmentation.
 //!
@@ -64,6 +64,13 @@ pub enum BuildError {
         fps: f32,
         /// [`BuildConfig::fps`].
         expected: f32,
+    },
+    /// No threshold up to `max` connects every behaviour (a
+    /// [`GraphBuilder::lowest_connecting`](super::GraphBuilder::lowest_connecting) search).
+    #[error("no threshold up to {max} connects every behaviour")]
+    NotConnected {
+        /// The top of the range searched.
+        max: f32,
     },
     /// The segmentation names a joint the skeleton does not have.
     #[error("part `{part}` names joint {joint}, but the skeleton has {joints} joints")]
@@ -179,73 +186,10 @@ pub struct BuildProgress {
     pub total: usize,
 }
 
-/// Builds one graph per part of `segmentation`. Unless
-/// [`include_whole_body`](BuildConfig::include_whole_body) is off (or the segmentation has one
-/// part), the whole-body distance is scanned too and its candidates join every part's graph.
-pub fn build(
-    set: &MotionSet,
-    segmentation: &Segmentation,
-    config: &BuildConfig,
-    progress: &(dyn Fn(BuildProgress) + Sync),
-) -> Result<GraphSet, BuildError> {
-    build_with(set, segmentation, config, Backend::Tiled, progress)
-}
-
-/// [`build`] with a chosen backend.
-pub fn build_with(
-    set: &MotionSet,
-    segmentation: &Segmentation,
-    config: &BuildConfig,
-    backend: Backend,
-    progress: &(dyn Fn(BuildProgress) + Sync),
-) -> Result<GraphSet, BuildError> {
-    let union = config.include_whole_body && !segmentation.is_whole_body();
-    let (graphs, _) = run(set, segmentation, config, backend, union, false, Tuning::default(), progress)?;
-    Ok(graphs)
-}
-
-/// Builds BPMG (the graphs of `segmentation`) and SMG (the whole-body graph) together,
-/// scanning the whole-body distance once for both. Returns `(bpmg, smg)`.
-pub fn build_pair(
-    set: &MotionSet,
-    segmentation: &Segmentation,
-    config: &BuildConfig,
-    progress: &(dyn Fn(BuildProgress) + Sync),
-) -> Result<(GraphSet, GraphSet), BuildError> {
-    build_pair_with(set, segmentation, config, Backend::Tiled, progress)
-}
-
-/// [`build_pair`] with a chosen backend.
-pub fn build_pair_with(
-    set: &MotionSet,
-    segmentation: &Segmentation,
-    config: &BuildConfig,
-    backend: Backend,
-    progress: &(dyn Fn(BuildProgress) + Sync),
-) -> Result<(GraphSet, GraphSet), BuildError> {
-    let (bpmg, smg) = run(
-        set,
-        segmentation,
-        config,
-        backend,
-        config.include_whole_body,
-        true,
-        Tuning::default(),
-        progress,
-    )?;
-    // `run` always returns the whole-body set when asked for it; the fallback is unreachable
-    // but keeps this path free of panics.
-    let smg = match smg {
-        Some(s) => s,
-        None => build_with(set, &Segmentation::whole_body(set.skeleton()), config, backend, progress)?,
-    };
-    Ok((bpmg, smg))
-}
-
 /// How the fast path batches its work; the results do not depend on it (tested with tiny
 /// values, which exercise every batch boundary and early compaction).
 #[derive(Clone, Copy, Debug)]
-struct Tuning {
+pub(super) struct Tuning {
     /// Tiles scanned between two compactions: enough work to keep every core busy between
     /// two batches (each batch ends in a barrier), few enough candidates to hold at once (the
     /// trunk of 100,000 frames of walking has about 70 per tile, so a batch holds about
@@ -262,99 +206,41 @@ impl Default for Tuning {
     }
 }
 
-/// The shared pipeline. `union`: give the parts the whole-body candidates; `want_smg`: also
-/// return the whole-body graph set.
-#[allow(clippy::too_many_arguments)]
-fn run(
-    set: &MotionSet,
-    segmentation: &Segmentation,
-    config: &BuildConfig,
-    backend: Backend,
-    union: bool,
-    want_smg: bool,
-    tuning: Tuning,
-    progress: &(dyn Fn(BuildProgress) + Sync),
-) -> Result<(GraphSet, Option<GraphSet>), BuildError> {
+/// What [`run`] builds; [`GraphBuilder`](super::GraphBuilder) fills it in.
+pub(super) struct Job<'a> {
+    pub(super) set: &'a MotionSet,
+    pub(super) segmentation: &'a Segmentation,
+    pub(super) config: &'a BuildConfig,
+    pub(super) backend: Backend,
+    /// Give the part graphs the whole-body candidates.
+    pub(super) union: bool,
+    /// Also return the whole-body graph set (SMG).
+    pub(super) want_smg: bool,
+    pub(super) tuning: Tuning,
+    pub(super) progress: &'a (dyn Fn(BuildProgress) + Sync),
+}
+
+/// The pipeline: features, then the whole-body scan (when SMG or the union needs it), then
+/// every part's scan with the whole-body transitions forced in, each graph pruned to its
+/// component. Returns the part graphs and, when [`Job::want_smg`], the whole-body ones.
+pub(super) fn run(job: &Job) -> Result<(GraphSet, Option<GraphSet>), BuildError> {
+    let Job { set, segmentation, config, union, want_smg, progress, .. } = *job;
     config.validate_for(set, segmentation)?;
     let whole = Segmentation::whole_body(set.skeleton());
-    let need_whole = union || want_smg;
-    let feature_parts = segmentation.len() + usize::from(need_whole);
-    progress(BuildProgress { stage: BuildStage::Features, done: 0, total: feature_parts });
-    let part_features = features::compute(set, segmentation, config);
-    let whole_features = need_whole.then(|| features::compute(set, &whole, config).remove(0));
-    progress(BuildProgress { stage: BuildStage::Features, done: feature_parts, total: feature_parts });
-
-    let params = CandidateParams {
-        window: config.window,
-        threshold: config.threshold,
-        radius: config.effective_radius(),
-    };
-    let rule = Compaction::of(config);
+    let (part_features, whole_features) = compute_features(job, &whole);
     let clips = clip_infos(set);
-    let layout = Layout::new(&clips);
     // Parts are scanned one after the other (each one's tiles in parallel), a first clip at a
     // time, and every clip's transitions are compacted as soon as they are complete, so a
     // build holds one part's compacted transitions (and a few clips' raw ones) besides the
     // whole-body ones.
-    let mut order: Vec<&PartFeatures> = whole_features.iter().collect();
-    order.extend(&part_features);
-    let units: Vec<usize> = match backend {
-        Backend::Tiled => order.iter().map(|f| candidates::tile_count(&[f], &params)).collect(),
-        Backend::Reference => vec![1; order.len()],
-    };
-    let total_units: usize = units.iter().sum();
-    let done = AtomicUsize::new(0);
-    let tile_done = || {
-        let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-        progress(BuildProgress {
-            stage: BuildStage::Distances,
-            done: d.min(total_units),
-            total: total_units,
-        });
-    };
-    let scan = |k: usize, forced: &[Transition]| -> Assembled {
-        let f = order[k];
-        let window = config.window as u16;
-        match backend {
-            Backend::Tiled => {
-                let scanner = RowScanner::new(f, &params);
-                let mut forced: Vec<Edge> = forced.iter().map(|t| layout.edge(t)).collect();
-                forced.sort_unstable_by_key(|e| (e.from, e.to));
-                // First clips in batches of about `tuning.batch_tiles` tiles.
-                let mut batches = Vec::new();
-                let mut start = 0;
-                let mut tiles = 0;
-                for a in 0..f.clip_count() {
-                    tiles += scanner.row_tiles(a);
-                    if tiles >= tuning.batch_tiles || a + 1 == f.clip_count() {
-                        batches.push(start..a + 1);
-                        (start, tiles) = (a + 1, 0);
-                    }
-                }
-                let rows = |clips| scanner.rows(clips, &tile_done);
-                stream(&rows, &batches, &forced, &layout, &rule, window, tuning.slack)
-            }
-            Backend::Reference => {
-                let found = candidates::find_reference(&[f], &params).remove(0);
-                tile_done();
-                let own: Vec<Transition> = found
-                    .iter()
-                    .flat_map(|c| transitions_of(c, c.distance, config.window, CandidateSource::Part))
-                    .collect();
-                let (transitions, dropped) = compact_reference(&own, forced, &clips, &rule);
-                let forced_added =
-                    transitions.iter().filter(|t| t.source == CandidateSource::WholeBody).count();
-                Assembled { transitions, own_found: own.len(), forced_added, dropped }
-            }
-        }
-    };
-    progress(BuildProgress { stage: BuildStage::Distances, done: 0, total: total_units });
+    let scanner = Scanner::new(job, &clips, whole_features.iter().chain(&part_features).collect());
     // The whole-body graph's compacted transitions (before its component is taken): SMG's
     // edges, and the ones every part graph takes when `union` is on.
-    let whole_scan = whole_features.as_ref().map(|_| scan(0, &[]));
+    let whole_scan = whole_features.as_ref().map(|_| scanner.scan(0, &[]));
     let first_part = usize::from(whole_features.is_some());
 
     let behaviours = set.behaviours().len();
+    let layout = &scanner.layout;
     let make = |segmentation: &Segmentation, graphs| {
         GraphSet::assemble(
             config.clone(),
@@ -368,7 +254,7 @@ fn run(
     let (smg, whole_transitions) = match (want_smg, &whole_features, whole_scan) {
         (true, Some(f), Some(a)) => {
             let kept = if union { a.transitions.clone() } else { Vec::new() };
-            (Some(make(&whole, vec![finish(&f.part, &clips, behaviours, &layout, a)])), kept)
+            (Some(make(&whole, vec![finish(&f.part, &clips, behaviours, layout, a)])), kept)
         }
         (_, _, Some(a)) => (None, a.transitions),
         _ => (None, Vec::new()),
@@ -379,12 +265,124 @@ fn run(
         .enumerate()
         .map(|(p, f)| {
             let forced = with_part_distance(f, union_list, config.window);
-            finish(&f.part, &clips, behaviours, &layout, scan(first_part + p, &forced))
+            finish(&f.part, &clips, behaviours, layout, scanner.scan(first_part + p, &forced))
         })
         .collect();
     let graph_count = segmentation.len() + usize::from(want_smg);
     progress(BuildProgress { stage: BuildStage::Graphs, done: graph_count, total: graph_count });
     Ok((make(segmentation, graphs), smg))
+}
+
+/// The features of every part of the job's segmentation and, when SMG or the union needs
+/// them, of the whole body (`whole`).
+fn compute_features(job: &Job, whole: &Segmentation) -> (Vec<PartFeatures>, Option<PartFeatures>) {
+    let need_whole = job.union || job.want_smg;
+    let total = job.segmentation.len() + usize::from(need_whole);
+    (job.progress)(BuildProgress { stage: BuildStage::Features, done: 0, total });
+    let part_features = features::compute(job.set, job.segmentation, job.config);
+    let whole_features = need_whole.then(|| features::compute(job.set, whole, job.config).remove(0));
+    (job.progress)(BuildProgress { stage: BuildStage::Features, done: total, total });
+    (part_features, whole_features)
+}
+
+/// Scans the window distances of one feature set after another (`order`: the whole body
+/// first when it is needed, then the parts) and compacts what it finds, counting tiles for
+/// the progress reports.
+struct Scanner<'a> {
+    order: Vec<&'a PartFeatures>,
+    params: CandidateParams,
+    rule: Compaction,
+    clips: &'a [ClipInfo],
+    layout: Layout,
+    backend: Backend,
+    window: usize,
+    tuning: Tuning,
+    progress: &'a (dyn Fn(BuildProgress) + Sync),
+    /// Units (tiles, or feature sets for the reference) scanned so far, of `total`.
+    done: AtomicUsize,
+    total: usize,
+}
+
+impl<'a> Scanner<'a> {
+    /// A scanner for `order`; reports the start of the distance stage.
+    fn new(job: &Job<'a>, clips: &'a [ClipInfo], order: Vec<&'a PartFeatures>) -> Self {
+        let config = job.config;
+        let params = CandidateParams {
+            window: config.window,
+            threshold: config.threshold,
+            radius: config.effective_radius(),
+        };
+        let total = match job.backend {
+            Backend::Tiled => order.iter().map(|f| candidates::tile_count(&[f], &params)).sum(),
+            Backend::Reference => order.len(),
+        };
+        (job.progress)(BuildProgress { stage: BuildStage::Distances, done: 0, total });
+        Self {
+            order,
+            params,
+            rule: Compaction::of(config),
+            clips,
+            layout: Layout::new(clips),
+            backend: job.backend,
+            window: config.window,
+            tuning: job.tuning,
+            progress: job.progress,
+            done: AtomicUsize::new(0),
+            total,
+        }
+    }
+
+    fn unit_done(&self) {
+        let d = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        (self.progress)(BuildProgress {
+            stage: BuildStage::Distances,
+            done: d.min(self.total),
+            total: self.total,
+        });
+    }
+
+    /// The compacted transitions of feature set `k` of the order, with `forced` (whole-body
+    /// transitions at this part's distance) added.
+    fn scan(&self, k: usize, forced: &[Transition]) -> Assembled {
+        match self.backend {
+            Backend::Tiled => self.scan_tiled(self.order[k], forced),
+            Backend::Reference => self.scan_reference(self.order[k], forced),
+        }
+    }
+
+    /// The fast path: the rows of first clips in batches of about `tuning.batch_tiles` tiles,
+    /// streamed into compaction.
+    fn scan_tiled(&self, f: &PartFeatures, forced: &[Transition]) -> Assembled {
+        let scanner = RowScanner::new(f, &self.params);
+        let mut forced: Vec<Edge> = forced.iter().map(|t| self.layout.edge(t)).collect();
+        forced.sort_unstable_by_key(|e| (e.from, e.to));
+        let mut batches = Vec::new();
+        let mut start = 0;
+        let mut tiles = 0;
+        for a in 0..f.clip_count() {
+            tiles += scanner.row_tiles(a);
+            if tiles >= self.tuning.batch_tiles || a + 1 == f.clip_count() {
+                batches.push(start..a + 1);
+                (start, tiles) = (a + 1, 0);
+            }
+        }
+        let unit_done = || self.unit_done();
+        let rows = |clips| scanner.rows(clips, &unit_done);
+        stream(&rows, &batches, &forced, &self.layout, &self.rule, self.window as u16, self.tuning.slack)
+    }
+
+    /// The reference: every candidate of the whole grid, then the brute-force compaction.
+    fn scan_reference(&self, f: &PartFeatures, forced: &[Transition]) -> Assembled {
+        let found = candidates::find_reference(&[f], &self.params).remove(0);
+        self.unit_done();
+        let own: Vec<Transition> = found
+            .iter()
+            .flat_map(|c| transitions_of(c, c.distance, self.window, CandidateSource::Part))
+            .collect();
+        let (transitions, dropped) = compact_reference(&own, forced, self.clips, &self.rule);
+        let forced_added = transitions.iter().filter(|t| t.source == CandidateSource::WholeBody).count();
+        Assembled { transitions, own_found: own.len(), forced_added, dropped }
+    }
 }
 
 fn clip_infos(set: &MotionSet) -> Vec<ClipInfo> {
@@ -668,8 +666,19 @@ mod tests {
             .into_iter()
             .enumerate()
             {
-                let at =
-                    |backend, tuning| run(&set, &seg, &config, backend, true, true, tuning, &|_| {}).unwrap();
+                let at = |backend, tuning| {
+                    let job = Job {
+                        set: &set,
+                        segmentation: &seg,
+                        config: &config,
+                        backend,
+                        union: true,
+                        want_smg: true,
+                        tuning,
+                        progress: &|_| {},
+                    };
+                    run(&job).unwrap()
+                };
                 let (slow_bpmg, slow_smg) = at(Backend::Reference, Tuning::default());
                 for tuning in [tiny, Tuning::default()] {
                     let (bpmg, smg) = at(Backend::Tiled, tuning);

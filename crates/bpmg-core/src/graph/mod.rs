@@ -6,13 +6,18 @@
 //! frame `j + 1` of clip `b`, and the next [`Transition::blend_frames`] frames are blended from
 //! the continuing source `a[i + 1..]` into `b[j + 1..]` while the part already counts as playing
 //! `b`. Both edges cost one frame.
+//!
+//! Graphs are made offline by a [`GraphBuilder`] (method, [`BuildConfig`], threshold or the
+//! lowest connecting one, SMG alongside) and are immutable afterwards: a [`GraphSet`] is the
+//! runtime form the searches and characters share, saved and loaded by [`file`].
 
 use serde::{Deserialize, Serialize};
 
 use crate::parts::Segmentation;
 
-pub mod auto;
-pub mod build;
+mod auto;
+mod build;
+mod builder;
 pub(crate) mod candidates;
 pub mod compact;
 pub mod file;
@@ -23,9 +28,9 @@ mod internal_tests;
 pub(crate) mod scc;
 pub mod stats;
 
-pub use build::{
-    Backend, BuildError, BuildProgress, BuildStage, build, build_pair, build_pair_with, build_with,
-};
+pub use auto::{ThresholdRange, distance_bound};
+pub use build::{Backend, BuildError, BuildProgress, BuildStage};
+pub use builder::GraphBuilder;
 pub use file::GraphFileError;
 
 /// Where a transition candidate came from.
@@ -443,7 +448,7 @@ pub struct ShapeError {
 /// The graphs of every part of one segmentation, built from one motion set: the runtime form.
 ///
 /// Opaque, as ozz-animation's runtime animation is: it is made by the builder
-/// ([`build::build`] and friends), by the file loader ([`GraphSet::load`]), or from hand-made
+/// ([`GraphBuilder`]), by the file loader ([`GraphSet::load`]), or from hand-made
 /// parts through [`GraphSet::new`], which checks that they fit together. It cannot change
 /// afterwards, so the searches and the runtime rely on its shape without re-checking it.
 #[derive(Clone, Debug, Serialize, Deserialize)]

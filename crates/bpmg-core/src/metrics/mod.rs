@@ -33,7 +33,7 @@ mod tables;
 
 use serde::{Deserialize, Serialize};
 
-use crate::graph::{BuildConfig, BuildError, GraphSet, build, build_pair};
+use crate::graph::{BuildConfig, BuildError, GraphBuilder, GraphSet};
 use crate::motion::MotionSet;
 use crate::parts::Segmentation;
 use crate::search::{SearchConfig, SearchError};
@@ -78,6 +78,24 @@ impl Method {
     pub fn from_key(key: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|m| m.key() == key)
     }
+
+    /// A builder of this method's graphs from `config`: SMG over the whole body, the BPMG
+    /// methods over `segmentation` with (`Bpmg`) or without (`BpmgPaper`) the whole-body
+    /// candidates ([`BuildConfig::include_whole_body`] is set here).
+    pub fn builder<'a>(
+        self,
+        set: &'a MotionSet,
+        segmentation: &'a Segmentation,
+        config: &BuildConfig,
+    ) -> GraphBuilder<'a> {
+        let include_whole_body = self != Method::BpmgPaper;
+        let config = BuildConfig { include_whole_body, ..config.clone() };
+        match self {
+            Method::Smg => GraphBuilder::whole_body(set),
+            Method::Bpmg | Method::BpmgPaper => GraphBuilder::new(set, segmentation),
+        }
+        .config(config)
+    }
 }
 
 /// An evaluation that could not run.
@@ -101,13 +119,10 @@ pub enum EvalError {
     NoMethod,
 }
 
-/// Builds the graph set of each method in `methods` at `config.threshold` (the whole-body scan
-/// is shared between SMG and BPMG). `config.include_whole_body` is ignored: each method sets it.
+/// Builds the graph set of each method in `methods` at `config.threshold`, as
+/// [`Method::builder`] does, but with the whole-body scan shared between SMG and BPMG.
 /// Returns the sets in the order of `methods`.
-///
-/// # Errors
-/// A [`BuildError`] for a configuration or motion set the builder rejects.
-pub fn build_methods(
+fn build_methods(
     set: &MotionSet,
     segmentation: &Segmentation,
     config: &BuildConfig,
@@ -115,13 +130,11 @@ pub fn build_methods(
 ) -> Result<Vec<GraphSet>, BuildError> {
     let mut pair: Option<(GraphSet, GraphSet)> = None;
     if methods.iter().any(|m| matches!(m, Method::Smg | Method::Bpmg)) {
-        let union = BuildConfig { include_whole_body: true, ..config.clone() };
-        pair = Some(build_pair(set, segmentation, &union, &|_| {})?);
+        pair = Some(Method::Bpmg.builder(set, segmentation, config).build_with_smg()?);
     }
     let mut paper: Option<GraphSet> = None;
     if methods.contains(&Method::BpmgPaper) {
-        let pure = BuildConfig { include_whole_body: false, ..config.clone() };
-        paper = Some(build(set, segmentation, &pure, &|_| {})?);
+        paper = Some(Method::BpmgPaper.builder(set, segmentation, config).build()?);
     }
     let mut out = Vec::with_capacity(methods.len());
     for m in methods {
@@ -134,7 +147,7 @@ pub fn build_methods(
         // keeps this path free of panics.
         let g = match built {
             Some(g) => g,
-            None => build(set, &Segmentation::whole_body(set.skeleton()), config, &|_| {})?,
+            None => GraphBuilder::whole_body(set).config(config.clone()).build()?,
         };
         out.push(g);
     }
@@ -235,7 +248,7 @@ pub struct ConnectivityPoints {
     /// first transitions between behaviours.
     pub first_transitions: Option<f32>,
     /// Lowest threshold at which each method connects every behaviour (`None` when no
-    /// threshold up to the data's [`distance_bound`](crate::graph::auto::distance_bound) does).
+    /// threshold up to the data's [`distance_bound`](crate::graph::distance_bound) does).
     pub all_connected: Vec<(Method, Option<f32>)>,
 }
 
@@ -245,10 +258,10 @@ pub struct ConnectivityPoints {
 pub const MAX_SCAN_THRESHOLD: f32 = 1.0;
 
 /// The data's cap on thresholds, in thousandths: [`MAX_SCAN_THRESHOLD`] or, when higher, the
-/// [`distance_bound`](crate::graph::auto::distance_bound) of the set (above it no threshold adds
+/// [`distance_bound`](crate::graph::distance_bound) of the set (above it no threshold adds
 /// a candidate).
 fn scan_cap_milli(set: &MotionSet, segmentation: &Segmentation, base: &BuildConfig) -> u32 {
-    let bound = crate::graph::auto::distance_bound(set, segmentation, base);
+    let bound = crate::graph::distance_bound(set, segmentation, base);
     let first = (MAX_SCAN_THRESHOLD * 1000.0) as u32;
     // A bound of NaN or infinity (no feature values) leaves the first cap.
     if bound.is_finite() { first.max((f64::from(bound) * 1000.0).ceil() as u32) } else { first }
@@ -272,8 +285,8 @@ pub fn lowest_threshold_connecting(
 ) -> Result<Option<f32>, BuildError> {
     let connected = |milli: u32| -> Result<bool, BuildError> {
         let c = BuildConfig { threshold: milli as f32 / 1000.0, ..base.clone() };
-        let g = build_methods(set, segmentation, &c, &[method])?;
-        Ok(g.first().is_some_and(|g| g.connected_behaviours().len() >= behaviours))
+        let g = method.builder(set, segmentation, &c).build()?;
+        Ok(g.connected_behaviours().len() >= behaviours)
     };
     let first_milli = (MAX_SCAN_THRESHOLD * 1000.0) as u32;
     // Invariant: connected(hi), !connected(lo) (lo = 0 is "no candidates at all").

@@ -453,12 +453,11 @@ mod tests {
     #[test]
     fn a_generated_sequence_is_measured_beside_its_sources() {
         use crate::generate::{GenerateConfig, generate_locomotion};
-        use crate::graph::{BuildConfig, build};
+        use crate::graph::GraphBuilder;
         use crate::parts::Segmentation;
         let motion = generate_locomotion(&GenerateConfig { cycles: 2, ..GenerateConfig::default() }).unwrap();
         let seg = Segmentation::paper(motion.skeleton()).unwrap();
-        let graphs =
-            build(&motion, &seg, &BuildConfig { threshold: 0.3, ..BuildConfig::default() }, &|_| {}).unwrap();
+        let graphs = GraphBuilder::new(&motion, &seg).threshold(0.3).build().unwrap();
         let seq = SequenceConfig { seconds: 10.0, ..SequenceConfig::default() };
         let m = measure_sequence(
             Arc::new(graphs),

@@ -468,12 +468,11 @@ mod tests {
     #[test]
     fn smoothness_is_the_same_on_any_number_of_threads() {
         use crate::generate::{GenerateConfig, generate_locomotion};
-        use crate::graph::{BuildConfig, build};
+        use crate::graph::GraphBuilder;
         use crate::parts::Segmentation;
         let motion = generate_locomotion(&GenerateConfig { cycles: 2, ..GenerateConfig::default() }).unwrap();
         let seg = Segmentation::paper(motion.skeleton()).unwrap();
-        let graphs =
-            build(&motion, &seg, &BuildConfig { threshold: 0.3, ..BuildConfig::default() }, &|_| {}).unwrap();
+        let graphs = GraphBuilder::new(&motion, &seg).threshold(0.3).build().unwrap();
         let (graphs, motion) = (Arc::new(graphs), Arc::new(motion));
         let config = SmoothnessConfig { frame_stride: 3, ..SmoothnessConfig::default() };
         let on = |threads: usize| {

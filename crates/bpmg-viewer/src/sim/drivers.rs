@@ -3,9 +3,9 @@
 
 use std::sync::Arc;
 
-use bpmg_core::graph::build::{BuildProgress, BuildStage, build, build_pair};
+use bpmg_core::graph::{BuildProgress, BuildStage, GraphBuilder};
 use bpmg_core::runtime::{Character, CharacterConfig};
-use bpmg_core::{BuildConfig, GraphSet, MotionSet, Segmentation};
+use bpmg_core::{GraphSet, MotionSet, Segmentation};
 
 use super::runtime::RuntimeDriver;
 use super::{Driver, Method};
@@ -61,7 +61,6 @@ impl Drivers {
     ) -> Result<Self, String> {
         let skeleton = data.set.skeleton();
         let motion = Arc::new(data.set.clone());
-        let config = BuildConfig { threshold, ..BuildConfig::default() };
         let report = |p: BuildProgress| {
             let (f, stage) = fraction(p);
             progress(f, stage);
@@ -74,7 +73,10 @@ impl Drivers {
             .map_or_else(|| data.dir.display().to_string(), |p| p.display().to_string());
         let (bpmg, smg, joint_parts) = match Segmentation::paper(skeleton) {
             Ok(seg) => {
-                let (bpmg, smg) = build_pair(&data.set, &seg, &config, &report)
+                let (bpmg, smg) = GraphBuilder::new(&data.set, &seg)
+                    .threshold(threshold)
+                    .progress(&report)
+                    .build_with_smg()
                     .map_err(|e| format!("{}: {e}", data.dir.display()))?;
                 let parts = (0..skeleton.len())
                     .map(|j| static_part_name(&seg.parts()[seg.part_of(j)].name))
@@ -85,8 +87,10 @@ impl Drivers {
                 warnings.push(format!(
                     "{source}: the skeleton cannot be split into body parts ({e}); BPMG falls back to the whole-body graph"
                 ));
-                let whole = Segmentation::whole_body(skeleton);
-                let smg = build(&data.set, &whole, &config, &report)
+                let smg = GraphBuilder::whole_body(&data.set)
+                    .threshold(threshold)
+                    .progress(&report)
+                    .build()
                     .map_err(|e| format!("{}: {e}", data.dir.display()))?;
                 // Colours only: the core's name heuristic, joints it cannot place drawn as trunk.
                 let parts = Segmentation::guess_parts(skeleton)

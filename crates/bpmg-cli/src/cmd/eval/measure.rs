@@ -4,9 +4,7 @@
 use std::sync::Arc;
 
 use anyhow::Context;
-use bpmg_core::metrics::{
-    EvalConfig, Method, SmoothnessConfig, build_methods, evaluate_sweep, measure_smoothness,
-};
+use bpmg_core::metrics::{EvalConfig, Method, SmoothnessConfig, evaluate_sweep, measure_smoothness};
 use bpmg_core::runtime::{BlendMode, CharacterConfig};
 use bpmg_core::search::SearchConfig;
 use bpmg_core::{BuildConfig, MotionSet, Segmentation};
@@ -27,8 +25,7 @@ pub fn smoothness(
     let mut runs = Vec::new();
     for &(m, t) in thresholds {
         let build = BuildConfig { threshold: t, ..eval.build.clone() };
-        let graphs =
-            Arc::new(build_methods(set, segmentation, &build, &[m])?.pop().context("no graph built")?);
+        let graphs = Arc::new(m.builder(set, segmentation, &build).build()?);
         for blend in [BlendMode::Crossfade, BlendMode::Inertialize] {
             let character = CharacterConfig { blend, ..*character };
             let s = measure_smoothness(Arc::clone(&graphs), Arc::clone(&motion), character, config)

@@ -1,0 +1,238 @@
+//! [`GraphBuilder`]: the one entry point of the offline build, from a motion set to an immutable
+//! [`GraphSet`] (the runtime form), in the manner of ozz-animation's offline builders.
+
+use std::borrow::Cow;
+
+use super::auto::{ThresholdRange, lowest_connecting};
+use super::build::{Backend, BuildError, BuildProgress, Job, Tuning, run};
+use super::{BuildConfig, GraphSet};
+use crate::motion::MotionSet;
+use crate::parts::Segmentation;
+
+/// How a build picks its threshold.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum ThresholdChoice {
+    /// [`BuildConfig::threshold`] as it is.
+    Fixed,
+    /// The lowest multiple of the range's step at which every behaviour is connected.
+    LowestConnecting(ThresholdRange),
+}
+
+/// Builds the graphs of a motion set: the one way to make a [`GraphSet`] from motion.
+///
+/// The builder starts from the motion and the method, and every other choice has a default:
+///
+/// | choice | set by | default |
+/// | --- | --- | --- |
+/// | method: BPMG (one graph per body part) or SMG (one whole-body graph) | [`new`](Self::new) / [`whole_body`](Self::whole_body) | — |
+/// | build parameters (window, frame rate, feature weights, the whole-body union) | [`config`](Self::config) | [`BuildConfig::default`] |
+/// | compaction | [`BuildConfig::max_per_target`], [`BuildConfig::max_per_node`] ([`BuildConfig::uncompacted`] turns it off) | on (4 per target clip, 10 per frame) |
+/// | threshold | [`threshold`](Self::threshold), or [`lowest_connecting`](Self::lowest_connecting) to find it from the data | [`BuildConfig::threshold`] |
+/// | SMG too, sharing the whole-body distance scan | [`build_with_smg`](Self::build_with_smg) instead of [`build`](Self::build) | — |
+/// | distance implementation | [`backend`](Self::backend) | [`Backend::Tiled`] |
+/// | progress reports | [`progress`](Self::progress) | none |
+///
+/// The clips must be at [`BuildConfig::fps`] ([`MotionSet::resampled`]); the builder checks its
+/// inputs ([`BuildConfig::validate_for`]) and returns a [`BuildError`] for what it cannot use.
+///
+/// ```no_run
+/// use bpmg_core::graph::{GraphBuilder, ThresholdRange};
+/// use bpmg_core::{BuildConfig, MotionSet, Segmentation};
+///
+/// # fn main() -> Result<(), Box<dyn std::error::Error>> {
+/// let motion = MotionSet::load_dir("assets/locomotion".as_ref())?.set.resampled(60.0);
+/// let parts = Segmentation::paper(motion.skeleton())?;
+/// // BPMG at a chosen threshold (a fraction of rest height).
+/// let bpmg = GraphBuilder::new(&motion, &parts).threshold(0.2).build()?;
+/// // BPMG and SMG at once, without compaction (the whole-body scan is shared).
+/// let (bpmg_full, smg_full) = GraphBuilder::new(&motion, &parts)
+///     .config(BuildConfig { threshold: 0.2, ..BuildConfig::default() }.uncompacted())
+///     .build_with_smg()?;
+/// // SMG at the lowest threshold at which every behaviour is reachable.
+/// let smg = GraphBuilder::whole_body(&motion).lowest_connecting(ThresholdRange::default()).build()?;
+/// println!("SMG connects at {}", smg.config().threshold);
+/// # let _ = (bpmg, bpmg_full, smg_full);
+/// # Ok(())
+/// # }
+/// ```
+#[derive(Clone)]
+#[must_use = "a builder does nothing until `build` or `build_with_smg` is called"]
+pub struct GraphBuilder<'a> {
+    motion: &'a MotionSet,
+    segmentation: Cow<'a, Segmentation>,
+    config: BuildConfig,
+    threshold: ThresholdChoice,
+    backend: Backend,
+    progress: Option<&'a (dyn Fn(BuildProgress) + Sync)>,
+}
+
+impl std::fmt::Debug for GraphBuilder<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GraphBuilder")
+            .field("segmentation", &self.segmentation)
+            .field("config", &self.config)
+            .field("threshold", &self.threshold)
+            .field("backend", &self.backend)
+            .field("progress", &self.progress.is_some())
+            .finish_non_exhaustive()
+    }
+}
+
+impl<'a> GraphBuilder<'a> {
+    /// Body part motion graphs: one graph per part of `segmentation` (e.g.
+    /// [`Segmentation::paper`]). With the default [`BuildConfig::include_whole_body`], every part
+    /// graph also takes the whole-body candidates, so BPMG can always do what SMG does.
+    pub fn new(motion: &'a MotionSet, segmentation: &'a Segmentation) -> Self {
+        Self::with_segmentation(motion, Cow::Borrowed(segmentation))
+    }
+
+    /// The standard motion graph: one whole-body graph ([`Segmentation::whole_body`]).
+    pub fn whole_body(motion: &'a MotionSet) -> Self {
+        Self::with_segmentation(motion, Cow::Owned(Segmentation::whole_body(motion.skeleton())))
+    }
+
+    fn with_segmentation(motion: &'a MotionSet, segmentation: Cow<'a, Segmentation>) -> Self {
+        Self {
+            motion,
+            segmentation,
+            config: BuildConfig::default(),
+            threshold: ThresholdChoice::Fixed,
+            backend: Backend::default(),
+            progress: None,
+        }
+    }
+
+    /// The build parameters, threshold included (replacing an earlier
+    /// [`threshold`](Self::threshold)).
+    pub fn config(mut self, config: BuildConfig) -> Self {
+        self.config = config;
+        self
+    }
+
+    /// Builds at `threshold` (a fraction of rest height, > 0), replacing
+    /// [`BuildConfig::threshold`] and an earlier [`lowest_connecting`](Self::lowest_connecting).
+    pub fn threshold(mut self, threshold: f32) -> Self {
+        self.config.threshold = threshold;
+        self.threshold = ThresholdChoice::Fixed;
+        self
+    }
+
+    /// Builds at the lowest multiple of `range.step` in `[range.min, range.max]` at which every
+    /// behaviour of the motion set is connected (in the largest component of every graph the
+    /// build returns, SMG's too with [`build_with_smg`](Self::build_with_smg)); the graph sets
+    /// carry that threshold in their [`GraphSet::config`]. When even `range.max` does not
+    /// connect them, the build fails with [`BuildError::NotConnected`].
+    ///
+    /// Connectivity grows with the threshold (more candidates, a component that only grows), so
+    /// a bisection finds it in about log2((max − min) / step) builds.
+    /// [`ThresholdRange::for_data`] widens the default range to the data's distances.
+    pub fn lowest_connecting(mut self, range: ThresholdRange) -> Self {
+        self.threshold = ThresholdChoice::LowestConnecting(range);
+        self
+    }
+
+    /// The window-distance implementation (the tiled fast path by default; the reference for
+    /// tests and benches). Both give the same graphs.
+    pub fn backend(mut self, backend: Backend) -> Self {
+        self.backend = backend;
+        self
+    }
+
+    /// Reports progress to `progress`, from worker threads (each build of a
+    /// [`lowest_connecting`](Self::lowest_connecting) search reports its own stages).
+    pub fn progress(mut self, progress: &'a (dyn Fn(BuildProgress) + Sync)) -> Self {
+        self.progress = Some(progress);
+        self
+    }
+
+    /// Builds the graphs of the method chosen by [`new`](Self::new) or
+    /// [`whole_body`](Self::whole_body).
+    ///
+    /// # Errors
+    /// A [`BuildError`] for parameters or motion the builder cannot use, or
+    /// [`BuildError::NotConnected`] from a [`lowest_connecting`](Self::lowest_connecting)
+    /// search that finds no threshold.
+    pub fn build(&self) -> Result<GraphSet, BuildError> {
+        match self.threshold {
+            ThresholdChoice::Fixed => self.build_at(&self.config),
+            ThresholdChoice::LowestConnecting(range) => {
+                let wanted = self.motion.behaviours().len();
+                lowest_connecting(
+                    range,
+                    |threshold| self.build_at(&self.at(threshold)),
+                    |graphs| graphs.connected_behaviours().len() >= wanted,
+                )
+            }
+        }
+    }
+
+    /// Builds BPMG (the graphs of the segmentation) and SMG (the whole-body graph) together,
+    /// scanning the whole-body distance once for both. Returns `(bpmg, smg)`.
+    ///
+    /// # Errors
+    /// As [`build`](Self::build).
+    pub fn build_with_smg(&self) -> Result<(GraphSet, GraphSet), BuildError> {
+        match self.threshold {
+            ThresholdChoice::Fixed => self.pair_at(&self.config),
+            // Every part graph holds every SMG transition, so it connects whatever SMG connects:
+            // the search needs only SMG's builds.
+            ThresholdChoice::LowestConnecting(_) if self.config.include_whole_body => {
+                let smg = self.smg().build()?;
+                self.pair_at(smg.config())
+            }
+            ThresholdChoice::LowestConnecting(range) => {
+                let wanted = self.motion.behaviours().len();
+                lowest_connecting(
+                    range,
+                    |threshold| self.pair_at(&self.at(threshold)),
+                    |(bpmg, smg)| {
+                        bpmg.connected_behaviours().len() >= wanted
+                            && smg.connected_behaviours().len() >= wanted
+                    },
+                )
+            }
+        }
+    }
+
+    /// The configuration at `threshold`.
+    fn at(&self, threshold: f32) -> BuildConfig {
+        BuildConfig { threshold, ..self.config.clone() }
+    }
+
+    /// What `run` does for this builder at `config`.
+    fn job<'j>(&'j self, config: &'j BuildConfig, union: bool, want_smg: bool) -> Job<'j> {
+        Job {
+            set: self.motion,
+            segmentation: &self.segmentation,
+            config,
+            backend: self.backend,
+            union,
+            want_smg,
+            tuning: Tuning::default(),
+            progress: self.progress.unwrap_or(&NO_PROGRESS),
+        }
+    }
+
+    fn build_at(&self, config: &BuildConfig) -> Result<GraphSet, BuildError> {
+        let union = config.include_whole_body && !self.segmentation.is_whole_body();
+        Ok(run(&self.job(config, union, false))?.0)
+    }
+
+    fn pair_at(&self, config: &BuildConfig) -> Result<(GraphSet, GraphSet), BuildError> {
+        match run(&self.job(config, config.include_whole_body, true))? {
+            (bpmg, Some(smg)) => Ok((bpmg, smg)),
+            // `run` always returns the whole-body set when asked for it; the fallback is
+            // unreachable but keeps this path free of panics.
+            (bpmg, None) => Ok((bpmg, self.smg().build_at(config)?)),
+        }
+    }
+
+    /// This builder with the whole-body segmentation (SMG).
+    fn smg(&self) -> Self {
+        let whole = Segmentation::whole_body(self.motion.skeleton());
+        Self { segmentation: Cow::Owned(whole), ..self.clone() }
+    }
+}
+
+/// The progress reporter of a builder that was given none.
+static NO_PROGRESS: fn(BuildProgress) = |_| {};
