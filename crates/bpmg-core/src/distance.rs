@@ -136,42 +136,69 @@ pub fn window_sums_tile<'s>(
         sums.resize(nr * nc, 0.0);
     }
     let sums = &mut sums[..nr * nc];
+    let (na, nb) = (&f.norms[fa..fa + ra], &f.norms[fb..fb + rb]);
+    frame_distances(products, &f.values[fa * d..(fa + ra) * d], na, &f.values[fb * d..(fb + rb) * d], nb, d);
+    let tiny = tiny_sum(na, nb, d, window);
+    running_window_sums(sums, nc, products, rb, window, tiny, &mut scratch.has_tiny);
+    // Recompute the near-zero cells exactly (see `tiny_sum`).
+    for (u, row) in sums.chunks_exact_mut(nc).enumerate() {
+        if scratch.has_tiny[u] {
+            recompute_tiny(row, f, fa + u, fb, window, tiny);
+        }
+    }
+    sums
+}
+
+/// `P[i][j] = |x_i − y_j|²` (clamped at 0) for the `ra` frames `xs` (norms `na`) against the
+/// `rb` frames `ys` (norms `nb`), row-major `ra × rb`, through `|x|² + |y|² − 2x·y` (one GEMM).
+#[inline(always)]
+fn frame_distances(products: &mut [f32], xs: &[f32], na: &[f32], ys: &[f32], nb: &[f32], d: usize) {
+    let (ra, rb) = (na.len(), nb.len());
     if d > 0 {
-        gemm_abt(
-            &f.values[fa * d..(fa + ra) * d],
-            ra,
-            d,
-            &f.values[fb * d..(fb + rb) * d],
-            rb,
-            -2.0,
-            products,
-        );
+        gemm_abt(xs, ra, d, ys, rb, -2.0, products);
     } else {
         products.fill(0.0);
     }
-    let (na, nb) = (&f.norms[fa..fa + ra], &f.norms[fb..fb + rb]);
     for (row, &x) in products.chunks_exact_mut(rb).zip(na) {
         for (p, &y) in row.iter_mut().zip(nb) {
             *p = (*p + x + y).max(0.0);
         }
     }
-    let products = &*products;
-    // Near-identical windows lose their distance to f32 cancellation in `|x|² + |y|² − 2x·y`
-    // (an absolute error of a few ulps of |x|², i.e. ~1e-4 in D near 0). Such cells are rare
-    // (the diagonal of a clip with itself, duplicated frames), so they are recomputed exactly
-    // after the running sums. Cells whose true sum could be that small given the rounding
-    // bound of the f32 product (d + 2 roundings of magnitude |x|² + |y|² per frame) are
-    // recomputed too, so that data with large coordinates (far from the column means) still
-    // gets exact near-zero cells.
+}
+
+/// The window sum below which a cell is recomputed exactly.
+///
+/// Near-identical windows lose their distance to f32 cancellation in `|x|² + |y|² − 2x·y`
+/// (an absolute error of a few ulps of |x|², i.e. ~1e-4 in D near 0). Such cells are rare
+/// (the diagonal of a clip with itself, duplicated frames), so they are recomputed exactly
+/// after the running sums. Cells whose true sum could be that small given the rounding
+/// bound of the f32 product (d + 2 roundings of magnitude |x|² + |y|² per frame) are
+/// recomputed too, so that data with large coordinates (far from the column means) still
+/// gets exact near-zero cells.
+#[inline(always)]
+fn tiny_sum(na: &[f32], nb: &[f32], d: usize, window: usize) -> f64 {
     let largest = |n: &[f32]| n.iter().fold(0.0f32, |m, &x| m.max(x));
     let bound =
         f64::from(f32::EPSILON) * (d + 2) as f64 * window as f64 * f64::from(largest(na) + largest(nb));
-    let tiny = NEAR_ZERO_D * NEAR_ZERO_D * window as f64 + bound;
-    // Whether each row has such a cell (an OR reduction, which vectorises where a minimum
-    // would not).
-    let has_tiny = &mut scratch.has_tiny;
+    NEAR_ZERO_D * NEAR_ZERO_D * window as f64 + bound
+}
+
+/// The window sums `sums` (row-major, `nc` columns) of the frame distances `products` (`rb`
+/// columns): every [`REANCHOR_ROWS`]th row directly, the others as running sums along the
+/// diagonals. `has_tiny[u]` says whether row `u` has a sum below `tiny` (an OR reduction,
+/// which vectorises where a minimum would not).
+#[inline(always)]
+fn running_window_sums(
+    sums: &mut [f64],
+    nc: usize,
+    products: &[f32],
+    rb: usize,
+    window: usize,
+    tiny: f64,
+    has_tiny: &mut Vec<bool>,
+) {
     has_tiny.clear();
-    for u in 0..nr {
+    for u in 0..sums.len() / nc {
         if u % REANCHOR_ROWS == 0 {
             // A direct row: add the W shifted product rows (vectorisable slice zips).
             let row = &mut sums[u * nc..(u + 1) * nc];
@@ -204,26 +231,26 @@ pub fn window_sums_tile<'s>(
         }
         has_tiny.push(t != 0);
     }
-    // Recompute the near-zero cells exactly (see `tiny` above).
-    for u in 0..nr {
-        if !has_tiny[u] {
-            continue;
-        }
-        for v in 0..nc {
-            if sums[u * nc + v] < tiny {
-                let mut s = 0.0f64;
-                for k in 0..window {
-                    let (x, y) = ((fa + u + k) * d, (fb + v + k) * d);
-                    for (p, q) in f.values[x..x + d].iter().zip(&f.values[y..y + d]) {
-                        let e = f64::from(*p) - f64::from(*q);
-                        s += e * e;
-                    }
+}
+
+/// Recomputes in f64, straight from the features, the sums below `tiny` of one row: the
+/// windows starting at frame `x0` (an index over all clips) against those at `y0`, `y0 + 1`, ….
+#[inline(always)]
+fn recompute_tiny(row: &mut [f64], f: &Prepared, x0: usize, y0: usize, window: usize, tiny: f64) {
+    let d = f.dim;
+    for (v, sum) in row.iter_mut().enumerate() {
+        if *sum < tiny {
+            let mut s = 0.0f64;
+            for k in 0..window {
+                let (x, y) = ((x0 + k) * d, (y0 + v + k) * d);
+                for (p, q) in f.values[x..x + d].iter().zip(&f.values[y..y + d]) {
+                    let e = f64::from(*p) - f64::from(*q);
+                    s += e * e;
                 }
-                sums[u * nc + v] = s;
             }
+            *sum = s;
         }
     }
-    sums
 }
 
 /// Window distances below this (fractions of rest height) are recomputed directly by
