@@ -793,78 +793,21 @@ impl Scratch {
         config: &SearchConfig,
         best: &mut Option<PlanCost>,
     ) {
-        let parts = graphs.parts().len();
-        let frames = graphs.clips()[c as usize].frames;
         let (h, wt) = (config.horizon, config.time_window);
-        if parts > 64 {
+        if graphs.parts().len() > 64 {
             return;
         }
-        // Sync frames where every part has a candidate: from the latest of the parts' first end
-        // frames (or staying frame) to the earliest of their last end frames plus the window (or
-        // the end of the staying run).
-        let (mut s_lo, mut s_hi) = (0u32, frames.saturating_sub(1));
-        for p in 0..parts {
-            let g = &graphs.parts()[p];
-            let b = &self.bucket[p];
-            let (lo, hi) =
-                (b[g.node(c as usize, 0)] as usize, b[g.node(c as usize, frames - 1) + 1] as usize);
-            let mut range: Option<(u32, u32)> =
-                (lo < hi).then(|| (self.opts[p][lo].j, self.opts[p][hi - 1].j.saturating_add(wt)));
-            if let Some((sc, f)) = self.stay[p]
-                && sc == c
-            {
-                let end = tables.parts[p].run_end[g.node(c as usize, f)];
-                range = Some(range.map_or((f, end), |(a, z)| (a.min(f), z.max(end))));
-            }
-            let Some((a, z)) = range else {
-                return;
-            };
-            s_lo = s_lo.max(a);
-            s_hi = s_hi.min(z);
-        }
+        let Some((s_lo, s_hi)) = self.sync_range(tables, graphs, c, wt) else {
+            return;
+        };
         for s in s_lo..=s_hi {
-            // Per part: the candidate options (j within the window below s, run reaching s) and
-            // the lower bound of T over them.
-            let mut lb_all = 0u32;
-            let mut feasible = true;
-            for p in 0..parts {
-                let g = &graphs.parts()[p];
-                let run_end = &tables.parts[p].run_end;
-                let o = &self.opts[p][self.cands(g, p, c, s, wt)];
-                let mut lb = u32::MAX;
-                for x in o {
-                    if run_end[g.node(c as usize, x.j)] >= s {
-                        lb = lb.min(x.w + self.scale.min_scaled(x.l) + s - x.j);
-                    }
-                }
-                if let Some((sc, f)) = self.stay[p]
-                    && sc == c
-                    && f <= s
-                    && run_end[g.node(c as usize, f)] >= s
-                {
-                    lb = lb.min(self.scale.min_scaled(s - f));
-                }
-                if lb == u32::MAX {
-                    feasible = false;
-                    break;
-                }
-                lb_all = lb_all.max(lb);
-            }
-            if !feasible || lb_all > h || best.is_some_and(|b| lb_all > b.time) {
+            let Some(lb_all) = self.lower_bound(tables, graphs, c, s, wt) else {
+                continue;
+            };
+            if lb_all > h || best.is_some_and(|b| lb_all > b.time) {
                 continue;
             }
-            // Earliest departure of the window: every distinct wait among the candidates, in
-            // increasing order (a bit set of waits).
-            let mut waits = [0u64; BITS];
-            for p in 0..parts {
-                let g = &graphs.parts()[p];
-                for x in &self.opts[p][self.cands(g, p, c, s, wt)] {
-                    waits[x.w as usize / 64] |= 1 << (x.w % 64);
-                }
-                if self.stay[p].is_some_and(|(sc, _)| sc == c) {
-                    waits[0] |= 1;
-                }
-            }
+            let waits = self.waits(graphs, c, s, wt);
             'boxes: for k in 0..BITS {
                 let mut word = waits[k];
                 while word != 0 {
@@ -878,6 +821,81 @@ impl Scratch {
                 }
             }
         }
+    }
+
+    /// Sync frames of clip `c` where every part has a candidate: from the latest of the parts'
+    /// first end frames (or staying frame) to the earliest of their last end frames plus the
+    /// window `wt` (or the end of the staying run). `None` when a part has no candidate.
+    #[inline]
+    fn sync_range(&self, tables: &Tables, graphs: &GraphSet, c: u32, wt: u32) -> Option<(u32, u32)> {
+        let frames = graphs.clips()[c as usize].frames;
+        let (mut s_lo, mut s_hi) = (0u32, frames.saturating_sub(1));
+        for p in 0..graphs.parts().len() {
+            let g = &graphs.parts()[p];
+            let b = &self.bucket[p];
+            let (lo, hi) =
+                (b[g.node(c as usize, 0)] as usize, b[g.node(c as usize, frames - 1) + 1] as usize);
+            let mut range: Option<(u32, u32)> =
+                (lo < hi).then(|| (self.opts[p][lo].j, self.opts[p][hi - 1].j.saturating_add(wt)));
+            if let Some((sc, f)) = self.stay[p]
+                && sc == c
+            {
+                let end = tables.parts[p].run_end[g.node(c as usize, f)];
+                range = Some(range.map_or((f, end), |(a, z)| (a.min(f), z.max(end))));
+            }
+            let (a, z) = range?;
+            s_lo = s_lo.max(a);
+            s_hi = s_hi.min(z);
+        }
+        Some((s_lo, s_hi))
+    }
+
+    /// The lower bound of T at sync frame `s` of clip `c`: per part the smallest over its
+    /// candidate options (end frame within the window below `s`, run reaching `s`) or its
+    /// staying run, the largest over the parts. `None` when a part has no way to be at `s`.
+    #[inline]
+    fn lower_bound(&self, tables: &Tables, graphs: &GraphSet, c: u32, s: u32, wt: u32) -> Option<u32> {
+        let mut lb_all = 0u32;
+        for p in 0..graphs.parts().len() {
+            let g = &graphs.parts()[p];
+            let run_end = &tables.parts[p].run_end;
+            let o = &self.opts[p][self.cands(g, p, c, s, wt)];
+            let mut lb = u32::MAX;
+            for x in o {
+                if run_end[g.node(c as usize, x.j)] >= s {
+                    lb = lb.min(x.w + self.scale.min_scaled(x.l) + s - x.j);
+                }
+            }
+            if let Some((sc, f)) = self.stay[p]
+                && sc == c
+                && f <= s
+                && run_end[g.node(c as usize, f)] >= s
+            {
+                lb = lb.min(self.scale.min_scaled(s - f));
+            }
+            if lb == u32::MAX {
+                return None;
+            }
+            lb_all = lb_all.max(lb);
+        }
+        Some(lb_all)
+    }
+
+    /// The earliest departures of the window at sync frame `s`: every distinct wait among the
+    /// candidates, as a bit set (0 for a part that can stay).
+    #[inline]
+    fn waits(&self, graphs: &GraphSet, c: u32, s: u32, wt: u32) -> [u64; BITS] {
+        let mut waits = [0u64; BITS];
+        for p in 0..graphs.parts().len() {
+            let g = &graphs.parts()[p];
+            for x in &self.opts[p][self.cands(g, p, c, s, wt)] {
+                waits[x.w as usize / 64] |= 1 << (x.w % 64);
+            }
+            if self.stay[p].is_some_and(|(sc, _)| sc == c) {
+                waits[0] |= 1;
+            }
+        }
+        waits
     }
 
     /// Tries the box "waits in `[w0, w0 + Wt]`, end frames in `[s − Wt, s]`, sync at `s`".

@@ -63,7 +63,7 @@ pub(crate) mod tables;
 
 use serde::{Deserialize, Serialize};
 
-use crate::graph::{GraphSet, Transition};
+use crate::graph::{GraphSet, PartGraph, Transition};
 
 pub use fast::{Planner, Scratch};
 pub(crate) use tables::run_ends;
@@ -326,76 +326,12 @@ impl TransitionPlan {
         if self.parts.len() != graphs.parts().len() {
             return Err(format!("{} part plans for {} parts", self.parts.len(), graphs.parts().len()));
         }
-        let (c, s) = (self.target_clip as usize, self.sync_frame);
+        let c = self.target_clip as usize;
         if graphs.clips().get(c).map(|i| i.behaviour_index) != Some(self.target_behaviour) {
             return Err("target clip is not of the target behaviour".into());
         }
         for pp in &self.parts {
-            let g = &graphs.parts()[pp.part as usize];
-            let name = &g.part;
-            if pp.wait + pp.scaled_length + (s - pp.end_frame.min(s)) != self.time || pp.end_frame > s {
-                return Err(format!("part {name} does not reach frame {s} at T = {}", self.time));
-            }
-            let (mut clip, mut frame) = (pp.start_clip as usize, pp.start_frame);
-            for _ in 0..pp.wait {
-                if !g.has_successor(clip, frame) {
-                    return Err(format!("part {name} waits past the end of its run"));
-                }
-                frame += 1;
-            }
-            if frame != pp.origin_frame {
-                return Err(format!("part {name}: origin frame mismatch"));
-            }
-            let mut edges = 0u32;
-            let dwell = config.dwell();
-            for (k, t) in pp.path.iter().enumerate() {
-                if t.from_clip as usize != clip || t.from_frame < frame {
-                    return Err(format!("part {name}: path is not connected"));
-                }
-                if k > 0 && t.from_frame < frame + (dwell - 1) {
-                    return Err(format!(
-                        "part {name}: transition {k} leaves {} frames after the last one lands (dwell {dwell})",
-                        t.from_frame - frame + 1
-                    ));
-                }
-                while frame < t.from_frame {
-                    if !g.has_successor(clip, frame) {
-                        return Err(format!("part {name}: path leaves the component"));
-                    }
-                    frame += 1;
-                    edges += 1;
-                }
-                if !g.transitions_from(clip, frame).contains(t) {
-                    return Err(format!("part {name}: transition is not an edge of its graph"));
-                }
-                clip = t.to_clip as usize;
-                frame = t.to_frame;
-                edges += 1;
-            }
-            if pp.stays {
-                if !pp.path.is_empty() || pp.end_frame != s || clip != c {
-                    return Err(format!("part {name}: a staying part must stay in the target clip"));
-                }
-                edges = s - frame;
-            } else if pp.path.is_empty() || clip != c || frame != pp.end_frame {
-                return Err(format!("part {name}: path does not end at its end frame in the target clip"));
-            }
-            if edges != pp.length {
-                return Err(format!("part {name}: length {} but the path has {edges} edges", pp.length));
-            }
-            for f in frame..s {
-                if !g.has_successor(c, f) {
-                    return Err(format!("part {name}: target clip frames {frame}..{s} leave the component"));
-                }
-            }
-            if pp.length > 0 {
-                let r = f64::from(pp.length) / f64::from(pp.scaled_length.max(1));
-                if r < f64::from(config.min_rate) - 1e-6 || r > f64::from(config.max_rate) + 1e-6 {
-                    return Err(format!("part {name}: rate {r} outside the allowed range"));
-                }
-            } else if pp.scaled_length != 0 {
-                return Err(format!("part {name}: an empty path cannot take time"));
-            }
+            self.check_part(pp, graphs, config)?;
         }
         let span = |v: &mut dyn Iterator<Item = u32>| {
             let v: Vec<u32> = v.collect();
@@ -414,6 +350,88 @@ impl TransitionPlan {
         }
         Ok(())
     }
+
+    /// [`check`](Self::check) for one part's plan: it reaches the sync frame at `T`, its path
+    /// is a walk of the part's graph that ends at its end frame in the target clip (or it stays
+    /// there), its length is the walk's, and its rate is allowed.
+    fn check_part(&self, pp: &PartPlan, graphs: &GraphSet, config: &SearchConfig) -> Result<(), String> {
+        let g = &graphs.parts()[pp.part as usize];
+        let name = &g.part;
+        let (c, s) = (self.target_clip as usize, self.sync_frame);
+        if pp.wait + pp.scaled_length + (s - pp.end_frame.min(s)) != self.time || pp.end_frame > s {
+            return Err(format!("part {name} does not reach frame {s} at T = {}", self.time));
+        }
+        let (clip, frame, mut edges) = walk(g, pp, config.dwell())?;
+        if pp.stays {
+            if !pp.path.is_empty() || pp.end_frame != s || clip != c {
+                return Err(format!("part {name}: a staying part must stay in the target clip"));
+            }
+            edges = s - frame;
+        } else if pp.path.is_empty() || clip != c || frame != pp.end_frame {
+            return Err(format!("part {name}: path does not end at its end frame in the target clip"));
+        }
+        if edges != pp.length {
+            return Err(format!("part {name}: length {} but the path has {edges} edges", pp.length));
+        }
+        for f in frame..s {
+            if !g.has_successor(c, f) {
+                return Err(format!("part {name}: target clip frames {frame}..{s} leave the component"));
+            }
+        }
+        if pp.length > 0 {
+            let r = f64::from(pp.length) / f64::from(pp.scaled_length.max(1));
+            if r < f64::from(config.min_rate) - 1e-6 || r > f64::from(config.max_rate) + 1e-6 {
+                return Err(format!("part {name}: rate {r} outside the allowed range"));
+            }
+        } else if pp.scaled_length != 0 {
+            return Err(format!("part {name}: an empty path cannot take time"));
+        }
+        Ok(())
+    }
+}
+
+/// Walks a part's plan through its graph `g`: the wait along the start clip, then each
+/// transition of the path with the successor frames before it (at least `dwell − 1` after the
+/// previous landing). Returns where the walk ends `(clip, frame)` and its edges, or what is
+/// not an edge of the graph.
+fn walk(g: &PartGraph, pp: &PartPlan, dwell: u32) -> Result<(usize, u32, u32), String> {
+    let name = &g.part;
+    let (mut clip, mut frame) = (pp.start_clip as usize, pp.start_frame);
+    for _ in 0..pp.wait {
+        if !g.has_successor(clip, frame) {
+            return Err(format!("part {name} waits past the end of its run"));
+        }
+        frame += 1;
+    }
+    if frame != pp.origin_frame {
+        return Err(format!("part {name}: origin frame mismatch"));
+    }
+    let mut edges = 0u32;
+    for (k, t) in pp.path.iter().enumerate() {
+        if t.from_clip as usize != clip || t.from_frame < frame {
+            return Err(format!("part {name}: path is not connected"));
+        }
+        if k > 0 && t.from_frame < frame + (dwell - 1) {
+            return Err(format!(
+                "part {name}: transition {k} leaves {} frames after the last one lands (dwell {dwell})",
+                t.from_frame - frame + 1
+            ));
+        }
+        while frame < t.from_frame {
+            if !g.has_successor(clip, frame) {
+                return Err(format!("part {name}: path leaves the component"));
+            }
+            frame += 1;
+            edges += 1;
+        }
+        if !g.transitions_from(clip, frame).contains(t) {
+            return Err(format!("part {name}: transition is not an edge of its graph"));
+        }
+        clip = t.to_clip as usize;
+        frame = t.to_frame;
+        edges += 1;
+    }
+    Ok((clip, frame, edges))
 }
 
 /// The objective values of a plan, in the order the search minimises them.

@@ -7,7 +7,7 @@
 
 use std::sync::Arc;
 
-use crate::graph::{GraphId, GraphSet, PartGraph};
+use crate::graph::{GraphId, GraphSet, PartGraph, Transition};
 
 use super::MAX_HORIZON;
 
@@ -236,29 +236,62 @@ fn part_tables(
         })
         .collect();
     // `transitions()` is sorted by source node, so the rows are prefix sums of the counts.
-    let mut out_start = vec![0u32; nodes + 1];
-    for &n in &from_node {
-        out_start[n as usize + 1] += 1;
+    let out_start = row_starts(nodes, &from_node);
+    let reach = reach_tables(&succ, &from_node, &to_node, &to_behaviour, behaviours);
+    let mut t = PartTables {
+        succ,
+        out_start,
+        to_node,
+        land,
+        from_node,
+        to_behaviour,
+        run_end,
+        reach,
+        behaviours,
+        dwell,
+        prof_start: Vec::new(),
+        prof: Vec::new(),
+        profiled: vec![false; nodes],
+    };
+    profiles(&mut t, g, budget);
+    t
+}
+
+/// Compressed-row starts over `nodes` nodes for edges keyed by `node_of_edge` (the counts per
+/// node, as prefix sums): the edges of node `n` are `starts[n]..starts[n + 1]` once they are
+/// ordered by that node.
+fn row_starts(nodes: usize, node_of_edge: &[u32]) -> Vec<u32> {
+    let mut starts = vec![0u32; nodes + 1];
+    for &n in node_of_edge {
+        starts[n as usize + 1] += 1;
     }
     for n in 0..nodes {
-        out_start[n + 1] += out_start[n];
+        starts[n + 1] += starts[n];
     }
+    starts
+}
+
+/// [`PartTables::reach`]: per behaviour, a reverse breadth-first search from the sources of
+/// the transitions into it, along reversed successor and transition edges, up to
+/// `MAX_HORIZON + 1` edges.
+fn reach_tables(
+    succ: &[bool],
+    from_node: &[u32],
+    to_node: &[u32],
+    to_behaviour: &[u32],
+    behaviours: usize,
+) -> Vec<Vec<u16>> {
+    let nodes = succ.len();
     // Reverse rows: the sources of the transitions entering each node.
-    let mut in_start = vec![0u32; nodes + 1];
-    for &n in &to_node {
-        in_start[n as usize + 1] += 1;
-    }
-    for n in 0..nodes {
-        in_start[n + 1] += in_start[n];
-    }
+    let in_start = row_starts(nodes, to_node);
     let mut fill = in_start.clone();
-    let mut in_from = vec![0u32; trans.len()];
+    let mut in_from = vec![0u32; to_node.len()];
     for (k, &n) in to_node.iter().enumerate() {
         in_from[fill[n as usize] as usize] = from_node[k];
         fill[n as usize] += 1;
     }
     let mut queue = Vec::with_capacity(nodes);
-    let reach = (0..behaviours)
+    (0..behaviours)
         .map(|b| {
             let mut h = vec![UNREACHED; nodes];
             queue.clear();
@@ -291,24 +324,7 @@ fn part_tables(
             }
             h
         })
-        .collect();
-    let mut t = PartTables {
-        succ,
-        out_start,
-        to_node,
-        land,
-        from_node,
-        to_behaviour,
-        run_end,
-        reach,
-        behaviours,
-        dwell,
-        prof_start: Vec::new(),
-        prof: Vec::new(),
-        profiled: vec![false; nodes],
-    };
-    profiles(&mut t, g, budget);
-    t
+        .collect()
 }
 
 /// Most arrivals kept per part (12 bytes each), and most BFS node visits spent building them:
@@ -321,20 +337,10 @@ const PROFILE_VISITS_MAX: usize = 1 << 25;
 /// each, within the budgets.
 fn profiles(t: &mut PartTables, g: &PartGraph, (entries_max, visits_max): (usize, usize)) {
     let nodes = t.succ.len();
-    let trans = g.transitions();
     let b_count = t.behaviours;
     t.prof_start = vec![0; nodes * b_count + 1];
-    let mut depth = vec![u32::MAX; nodes];
-    let mut dsum = vec![0f32; nodes];
-    // Per end node: its arrival in the current BFS (index into `found`), or u32::MAX.
-    let mut found_at = vec![u32::MAX; nodes];
-    let mut found: Vec<Arrival> = Vec::new();
-    // Expanded nodes, in order (to reset `depth` after each search).
-    let mut queue: Vec<u32> = Vec::with_capacity(nodes);
-    let mut levels = Levels::default();
-    let dwell = t.dwell;
+    let mut bfs = ProfileSearch::new(nodes, b_count);
     let mut visits = 0usize;
-    let mut per_b: Vec<Vec<Arrival>> = vec![Vec::new(); b_count];
     for n in 0..nodes {
         let k_at = n * b_count;
         let start = t.prof.len() as u32;
@@ -349,89 +355,135 @@ fn profiles(t: &mut PartTables, g: &PartGraph, (entries_max, visits_max): (usize
         if visits >= visits_max || t.prof.len() >= entries_max {
             continue;
         }
-        // The BFS of the fast search without any bound: shortest depths, then smallest sums.
-        found.clear();
-        queue.clear();
-        let mut enter = |k: usize, l: u32, dist: f32, found: &mut Vec<Arrival>| {
-            let e = t.to_node[k] as usize;
-            match found_at[e] {
-                u32::MAX => {
-                    found_at[e] = found.len() as u32;
-                    found.push(Arrival { edge: k as u32, l, dist });
-                }
-                i => {
-                    let a = &mut found[i as usize];
-                    if l < a.l || (l == a.l && dist < a.dist) {
-                        *a = Arrival { edge: k as u32, l, dist };
-                    }
-                }
-            }
-        };
-        // Shortest depths first (a node's depth only falls until its level is expanded), then
-        // the smallest sums at equal depth.
-        let relax = |m: u32, d: u32, s: f32, depth: &mut [u32], dsum: &mut [f32], levels: &mut Levels| {
-            if m == NO_LANDING {
-                return;
-            }
-            let m = m as usize;
-            if d < depth[m] {
-                depth[m] = d;
-                dsum[m] = s;
-                levels.push(d, m as u32);
-            } else if depth[m] == d && s < dsum[m] {
-                dsum[m] = s;
-            }
-        };
-        levels.reset(dwell);
-        for k in t.out(n) {
-            enter(k, 1, trans[k].distance, &mut found);
-            relax(t.land[k], dwell, trans[k].distance, &mut depth, &mut dsum, &mut levels);
-        }
-        let mut level = 1;
-        while !levels.is_empty() {
-            let bucket = levels.take(level);
-            for &m in &bucket {
-                let m = m as usize;
-                if depth[m] != level {
-                    continue; // scheduled again at a smaller depth, and expanded there
-                }
-                queue.push(m as u32);
-                let s = dsum[m];
-                if t.succ[m] {
-                    relax(m as u32 + 1, level + 1, s, &mut depth, &mut dsum, &mut levels);
-                }
-                for k in t.out(m) {
-                    let sd = s + trans[k].distance;
-                    enter(k, level + 1, sd, &mut found);
-                    relax(t.land[k], level + dwell, sd, &mut depth, &mut dsum, &mut levels);
-                }
-            }
-            levels.restore(level, bucket);
-            level += 1;
-        }
-        visits += queue.len() + 1;
-        for &m in &queue {
-            depth[m as usize] = u32::MAX;
-        }
-        for v in &mut per_b {
-            v.clear();
-        }
-        for a in &found {
-            found_at[t.to_node[a.edge as usize] as usize] = u32::MAX;
-            // A clip labelled with a behaviour index past the list can never be a target.
-            if let Some(v) = per_b.get_mut(t.to_behaviour[a.edge as usize] as usize) {
-                v.push(*a);
-            }
-        }
-        for (b, v) in per_b.iter_mut().enumerate() {
+        visits += bfs.run(t, g.transitions(), n) + 1;
+        for (b, arrivals) in bfs.by_behaviour(t).iter_mut().enumerate() {
             // By length; ties keep the BFS order (stable).
-            v.sort_by_key(|a| a.l);
-            t.prof.extend_from_slice(v);
+            arrivals.sort_by_key(|a| a.l);
+            t.prof.extend_from_slice(arrivals);
             t.prof_start[k_at + b + 1] = t.prof.len() as u32;
         }
         t.profiled[n] = true;
     }
     t.prof.shrink_to_fit();
+}
+
+/// The buffers of the profile BFS, reused for every departure node: the BFS of the fast search
+/// without any bound (shortest depths, then smallest sums), keeping per end node the best
+/// arrival.
+struct ProfileSearch {
+    depth: Vec<u32>,
+    dsum: Vec<f32>,
+    /// Per end node: its arrival in the current BFS (index into `found`), or u32::MAX.
+    found_at: Vec<u32>,
+    found: Vec<Arrival>,
+    /// Expanded nodes, in order (to reset `depth` after each search).
+    queue: Vec<u32>,
+    levels: Levels,
+    per_b: Vec<Vec<Arrival>>,
+}
+
+impl ProfileSearch {
+    fn new(nodes: usize, behaviours: usize) -> Self {
+        Self {
+            depth: vec![u32::MAX; nodes],
+            dsum: vec![0f32; nodes],
+            found_at: vec![u32::MAX; nodes],
+            found: Vec::new(),
+            queue: Vec::with_capacity(nodes),
+            levels: Levels::default(),
+            per_b: vec![Vec::new(); behaviours],
+        }
+    }
+
+    /// The BFS from departure node `n` into `found`; returns the nodes it expanded (and leaves
+    /// `depth` reset for the next one).
+    fn run(&mut self, t: &PartTables, trans: &[Transition], n: usize) -> usize {
+        self.found.clear();
+        self.queue.clear();
+        self.levels.reset(t.dwell);
+        for k in t.out(n) {
+            self.enter(t, k, 1, trans[k].distance);
+            self.relax(t.land[k], t.dwell, trans[k].distance);
+        }
+        let mut level = 1;
+        while !self.levels.is_empty() {
+            let bucket = self.levels.take(level);
+            for &m in &bucket {
+                let m = m as usize;
+                if self.depth[m] != level {
+                    continue; // scheduled again at a smaller depth, and expanded there
+                }
+                self.queue.push(m as u32);
+                let s = self.dsum[m];
+                if t.succ[m] {
+                    self.relax(m as u32 + 1, level + 1, s);
+                }
+                for k in t.out(m) {
+                    let sd = s + trans[k].distance;
+                    self.enter(t, k, level + 1, sd);
+                    self.relax(t.land[k], level + t.dwell, sd);
+                }
+            }
+            self.levels.restore(level, bucket);
+            level += 1;
+        }
+        for &m in &self.queue {
+            self.depth[m as usize] = u32::MAX;
+        }
+        self.queue.len()
+    }
+
+    /// Records reaching the end node of transition `k` with `l` edges and summed distance
+    /// `dist`, where that beats the arrival found so far (fewer edges, then a smaller sum).
+    #[inline]
+    fn enter(&mut self, t: &PartTables, k: usize, l: u32, dist: f32) {
+        let e = t.to_node[k] as usize;
+        match self.found_at[e] {
+            u32::MAX => {
+                self.found_at[e] = self.found.len() as u32;
+                self.found.push(Arrival { edge: k as u32, l, dist });
+            }
+            i => {
+                let a = &mut self.found[i as usize];
+                if l < a.l || (l == a.l && dist < a.dist) {
+                    *a = Arrival { edge: k as u32, l, dist };
+                }
+            }
+        }
+    }
+
+    /// Schedules node `m` at depth `d` with sum `s`: shortest depths first (a node's depth
+    /// only falls until its level is expanded), then the smallest sums at equal depth.
+    #[inline]
+    fn relax(&mut self, m: u32, d: u32, s: f32) {
+        if m == NO_LANDING {
+            return;
+        }
+        let m = m as usize;
+        if d < self.depth[m] {
+            self.depth[m] = d;
+            self.dsum[m] = s;
+            self.levels.push(d, m as u32);
+        } else if self.depth[m] == d && s < self.dsum[m] {
+            self.dsum[m] = s;
+        }
+    }
+
+    /// The arrivals of the last [`run`](Self::run) by target behaviour, in BFS order (and
+    /// `found_at` reset for the next run).
+    fn by_behaviour(&mut self, t: &PartTables) -> &mut [Vec<Arrival>] {
+        for v in &mut self.per_b {
+            v.clear();
+        }
+        for a in &self.found {
+            self.found_at[t.to_node[a.edge as usize] as usize] = u32::MAX;
+            // A clip labelled with a behaviour index past the list can never be a target.
+            if let Some(v) = self.per_b.get_mut(t.to_behaviour[a.edge as usize] as usize) {
+                v.push(*a);
+            }
+        }
+        &mut self.per_b
+    }
 }
 
 /// [`SearchConfig`](super::SearchConfig)'s time-scaling functions tabulated for one pair of
