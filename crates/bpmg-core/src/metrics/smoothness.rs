@@ -361,11 +361,6 @@ pub fn measure_smoothness(
     };
     let source_quality = SourceQuality::of(&motion, &quality_config);
     let feet = source_quality.feet.clone();
-    let max_step = &source_quality.max_step;
-    let skeleton = motion.skeleton();
-    let joints = skeleton.len();
-    let fps = graphs.config().fps;
-    let blend = graphs.config().window as u32;
     let frames: Vec<(usize, u32)> = graphs
         .clips()
         .iter()
@@ -374,59 +369,23 @@ pub fn measure_smoothness(
         .filter(|&(c, f)| graphs.parts().iter().all(|g| g.contains(c, f)))
         .filter(|&(_, f)| (f as usize).is_multiple_of(config.frame_stride))
         .collect();
+    let measure = Measure {
+        graphs: &graphs,
+        motion: &motion,
+        base: &base,
+        feet: &feet,
+        max_step: &source_quality.max_step,
+        quality_config: &quality_config,
+        config,
+        joints: motion.skeleton().len(),
+        fps: graphs.config().fps,
+        blend: graphs.config().window as u32,
+    };
     let per_frame: Vec<(usize, Vec<TransitionSample>, Accumulator)> = frames
         .par_iter()
         .map_init(
-            || (base.clone(), Vec::<Vec3>::new(), vec![Vec3::ZERO; joints], Scratch::new()),
-            |(ch, window, scratch, search), &(clip, frame)| {
-                let from = graphs.clips()[clip].behaviour_index as usize;
-                let mut unreachable = 0;
-                let mut out = Vec::new();
-                let mut pooled = Accumulator::default();
-                for target in (0..graphs.behaviours().len()).filter(|&t| t != from) {
-                    // Every measurement starts from the same character (placement included), so
-                    // the results do not depend on which requests a rayon split ran before:
-                    // `warp` keeps the world placement, whose size sets the f32 rounding of
-                    // the positions the accelerations are taken from.
-                    ch.clone_from(&base);
-                    // The frame is in every part's graph, so the warp succeeds.
-                    if ch.warp(clip, frame).is_err() {
-                        unreachable += 1;
-                        continue;
-                    }
-                    let Ok(plan) = ch.request_with(&graphs.behaviours()[target], search) else {
-                        unreachable += 1;
-                        continue;
-                    };
-                    let ticks = plan.time + blend + 1;
-                    window.clear();
-                    window.extend(ch.model_transforms().iter().map(|m| Vec3::from(m.translation)));
-                    for _ in 0..ticks {
-                        ch.tick(1.0 / fps);
-                        window.extend(ch.model_transforms().iter().map(|m| Vec3::from(m.translation)));
-                    }
-                    let transition = window_stats(window, joints, fps, &feet, config);
-                    pooled.add(window, joints, fps, &feet, Some(max_step), &quality_config);
-                    let source_clip = &motion.clips()[clip];
-                    let last = (frame as usize + ticks as usize).min(source_clip.frames() - 1);
-                    window.clear();
-                    for f in frame as usize..=last {
-                        clip_positions(skeleton, source_clip, f, scratch);
-                        window.extend_from_slice(scratch);
-                    }
-                    let source = window_stats(window, joints, fps, &feet, config);
-                    out.push(TransitionSample {
-                        clip: clip as u32,
-                        frame,
-                        target: target as u32,
-                        time: plan.time,
-                        response: plan.response,
-                        transition,
-                        source,
-                    });
-                }
-                (unreachable, out, pooled)
-            },
+            || Worker::new(&base, measure.joints),
+            |worker, &(clip, frame)| measure.frame(worker, clip, frame),
         )
         .collect();
     let unreachable = per_frame.iter().map(|(u, _, _)| u).sum();
@@ -451,6 +410,114 @@ pub fn measure_smoothness(
         quality: pooled.finish(),
         source_quality,
     })
+}
+
+/// What every request measurement of [`measure_smoothness`] shares.
+struct Measure<'a> {
+    graphs: &'a GraphSet,
+    motion: &'a MotionSet,
+    /// The character every measurement starts from.
+    base: &'a Character,
+    feet: &'a Feet,
+    max_step: &'a [f32],
+    quality_config: &'a QualityConfig,
+    config: &'a SmoothnessConfig,
+    joints: usize,
+    fps: f32,
+    /// Frames a transition blends over.
+    blend: u32,
+}
+
+/// One rayon worker's character and buffers.
+struct Worker {
+    character: Character,
+    /// World joint positions of the frames of a window, frame-major.
+    window: Vec<Vec3>,
+    /// One frame's joint positions.
+    frame: Vec<Vec3>,
+    search: Scratch,
+}
+
+impl Worker {
+    fn new(base: &Character, joints: usize) -> Self {
+        Self {
+            character: base.clone(),
+            window: Vec::new(),
+            frame: vec![Vec3::ZERO; joints],
+            search: Scratch::new(),
+        }
+    }
+}
+
+impl Measure<'_> {
+    /// Every request from `(clip, frame)` to another behaviour: the requests that could not be
+    /// planned, a sample per planned one, and the pooled quality of their windows.
+    fn frame(
+        &self,
+        worker: &mut Worker,
+        clip: usize,
+        frame: u32,
+    ) -> (usize, Vec<TransitionSample>, Accumulator) {
+        let from = self.graphs.clips()[clip].behaviour_index as usize;
+        let mut unreachable = 0;
+        let mut out = Vec::new();
+        let mut pooled = Accumulator::default();
+        for target in (0..self.graphs.behaviours().len()).filter(|&t| t != from) {
+            match self.request(worker, clip, frame, target, &mut pooled) {
+                Some(sample) => out.push(sample),
+                None => unreachable += 1,
+            }
+        }
+        (unreachable, out, pooled)
+    }
+
+    /// Plays the request from `(clip, frame)` to behaviour `target` and measures its window
+    /// (pooled into `pooled` too) against the source clip's; `None` when it cannot be planned.
+    fn request(
+        &self,
+        worker: &mut Worker,
+        clip: usize,
+        frame: u32,
+        target: usize,
+        pooled: &mut Accumulator,
+    ) -> Option<TransitionSample> {
+        let (joints, fps) = (self.joints, self.fps);
+        let Worker { character: ch, window, frame: positions, search } = worker;
+        // Every measurement starts from the same character (placement included), so the
+        // results do not depend on which requests a rayon split ran before: `warp` keeps the
+        // world placement, whose size sets the f32 rounding of the positions the
+        // accelerations are taken from.
+        ch.clone_from(self.base);
+        // The frame is in every part's graph, so the warp succeeds.
+        ch.warp(clip, frame).ok()?;
+        let plan = ch.request_with(&self.graphs.behaviours()[target], search).ok()?;
+        let ticks = plan.time + self.blend + 1;
+        window.clear();
+        window.extend(ch.model_transforms().iter().map(|m| Vec3::from(m.translation)));
+        for _ in 0..ticks {
+            ch.tick(1.0 / fps);
+            window.extend(ch.model_transforms().iter().map(|m| Vec3::from(m.translation)));
+        }
+        let transition = window_stats(window, joints, fps, self.feet, self.config);
+        pooled.add(window, joints, fps, self.feet, Some(self.max_step), self.quality_config);
+        let source_clip = &self.motion.clips()[clip];
+        let last = (frame as usize + ticks as usize).min(source_clip.frames() - 1);
+        window.clear();
+        for f in frame as usize..=last {
+            clip_positions(self.motion.skeleton(), source_clip, f, positions);
+            window.extend_from_slice(positions);
+        }
+        let source = window_stats(window, joints, fps, self.feet, self.config);
+        Some(TransitionSample {
+            clip: clip as u32,
+            frame,
+            target: target as u32,
+            time: plan.time,
+            response: plan.response,
+            transition,
+            source,
+        })
+    }
 }
 
 #[cfg(test)]

@@ -115,20 +115,7 @@ fn skeleton_nodes(root: &json::Root, path: &Path) -> Result<Nodes, LoadError> {
     if root.skins.len() > 1 {
         tracing::info!(file = %path.display(), skins = root.skins.len(), "reading the first skin only");
     }
-    let n = root.nodes.len();
-    let mut parent: Vec<Option<usize>> = vec![None; n];
-    for (i, node) in root.nodes.iter().enumerate() {
-        for child in node.children.iter().flatten() {
-            let c = child.value();
-            if c >= n {
-                return Err(err(format!("{} has child {c}, which does not exist", node_label(root, i))));
-            }
-            if c == i || parent[c].is_some() {
-                return Err(err(format!("{} has more than one parent", node_label(root, c))));
-            }
-            parent[c] = Some(i);
-        }
-    }
+    let parent = node_parents(root, path)?;
     if skin.joints.is_empty() {
         return Err(err("the skin has no joints".into()));
     }
@@ -138,12 +125,55 @@ fn skeleton_nodes(root: &json::Root, path: &Path) -> Result<Nodes, LoadError> {
             skin.joints.len()
         )));
     }
+    let chains = ancestor_chains(root, skin, &parent, path)?;
+    let (top, order) = skeleton_order(root, &chains, path)?;
+    let mut joint_of_node = vec![None; root.nodes.len()];
+    let mut names = HashSet::new();
+    let mut joints = Vec::with_capacity(order.len());
+    for (index, &node) in order.iter().enumerate() {
+        joint_of_node[node] = Some(index);
+        let (offset, rest_rotation) = rest_transform(root, node, path)?;
+        let name = joint_name(root, node, &mut names, path);
+        let parent_joint = if node == top { None } else { parent[node].and_then(|p| joint_of_node[p]) };
+        joints.push(Joint { rest_rotation, ..Joint::new(name, parent_joint, offset) });
+    }
+    Ok(Nodes { joints, joint_of_node })
+}
+
+/// The parent of every node, checking that children exist and have one parent each.
+fn node_parents(root: &json::Root, path: &Path) -> Result<Vec<Option<usize>>, LoadError> {
+    let n = root.nodes.len();
+    let mut parent: Vec<Option<usize>> = vec![None; n];
+    for (i, node) in root.nodes.iter().enumerate() {
+        for child in node.children.iter().flatten() {
+            let c = child.value();
+            if c >= n {
+                let m = format!("{} has child {c}, which does not exist", node_label(root, i));
+                return Err(gltf_error(path, m));
+            }
+            if c == i || parent[c].is_some() {
+                return Err(gltf_error(path, format!("{} has more than one parent", node_label(root, c))));
+            }
+            parent[c] = Some(i);
+        }
+    }
+    Ok(parent)
+}
+
+/// Each joint's ancestors from the top down, ending with the joint itself; checks that the
+/// joints exist, are listed once, and are nested at most [`MAX_DEPTH`] deep.
+fn ancestor_chains(
+    root: &json::Root,
+    skin: &json::Skin,
+    parent: &[Option<usize>],
+    path: &Path,
+) -> Result<Vec<Vec<usize>>, LoadError> {
+    let err = |m: String| gltf_error(path, m);
     let mut seen = HashSet::new();
-    // Each joint's ancestors from the top down, ending with the joint itself.
     let mut chains = Vec::with_capacity(skin.joints.len());
     for joint in &skin.joints {
         let j = joint.value();
-        if j >= n {
+        if j >= parent.len() {
             return Err(err(format!("the skin names node {j}, which does not exist")));
         }
         if !seen.insert(j) {
@@ -165,16 +195,27 @@ fn skeleton_nodes(root: &json::Root, path: &Path) -> Result<Nodes, LoadError> {
         chain.reverse();
         chains.push(chain);
     }
+    Ok(chains)
+}
+
+/// The skeleton's nodes: the lowest common ancestor of the joints (`top`, returned first) and
+/// every node on a chain below it, depth-first (parents first). `chains` is not empty.
+fn skeleton_order(
+    root: &json::Root,
+    chains: &[Vec<usize>],
+    path: &Path,
+) -> Result<(usize, Vec<usize>), LoadError> {
     let mut common = chains[0].clone();
     for chain in &chains[1..] {
         let shared = common.iter().zip(chain).take_while(|(a, b)| a == b).count();
         common.truncate(shared);
     }
     let Some(&top) = common.last() else {
-        return Err(err("the skin's joints lie in separate node trees with no common ancestor".into()));
+        let m = "the skin's joints lie in separate node trees with no common ancestor";
+        return Err(gltf_error(path, m));
     };
-    let mut included = vec![false; n];
-    for chain in &chains {
+    let mut included = vec![false; root.nodes.len()];
+    for chain in chains {
         for &node in &chain[common.len() - 1..] {
             included[node] = true;
         }
@@ -190,35 +231,32 @@ fn skeleton_nodes(root: &json::Root, path: &Path) -> Result<Nodes, LoadError> {
         }
     }
     if order.len() > MAX_JOINTS {
-        return Err(err(format!(
-            "the skeleton has {} joints, more than the limit of {MAX_JOINTS}",
-            order.len()
-        )));
+        return Err(gltf_error(
+            path,
+            format!("the skeleton has {} joints, more than the limit of {MAX_JOINTS}", order.len()),
+        ));
     }
-    let mut joint_of_node = vec![None; n];
-    let mut names = HashSet::new();
-    let mut joints = Vec::with_capacity(order.len());
-    for (index, &node) in order.iter().enumerate() {
-        joint_of_node[node] = Some(index);
-        let (offset, rest_rotation) = rest_transform(root, node, path)?;
-        let base = match root.nodes[node].name.as_deref().map(str::trim) {
-            Some(name) if !name.is_empty() => name.to_owned(),
-            _ => format!("node{node}"),
-        };
-        let mut name = base.clone();
-        let mut k = 2;
-        while names.contains(&name) {
-            name = format!("{base}_{k}");
-            k += 1;
-        }
-        if name != base {
-            tracing::warn!(file = %path.display(), node, "two joints are called `{base}`; renamed one `{name}`");
-        }
-        names.insert(name.clone());
-        let parent_joint = if node == top { None } else { parent[node].and_then(|p| joint_of_node[p]) };
-        joints.push(Joint { rest_rotation, ..Joint::new(name, parent_joint, offset) });
+    Ok((top, order))
+}
+
+/// The joint name of `node`: its own (trimmed) or `node<index>`, with `_2`, `_3`, … added when
+/// an earlier joint (in `names`, which it joins) has it already.
+fn joint_name(root: &json::Root, node: usize, names: &mut HashSet<String>, path: &Path) -> String {
+    let base = match root.nodes[node].name.as_deref().map(str::trim) {
+        Some(name) if !name.is_empty() => name.to_owned(),
+        _ => format!("node{node}"),
+    };
+    let mut name = base.clone();
+    let mut k = 2;
+    while names.contains(&name) {
+        name = format!("{base}_{k}");
+        k += 1;
     }
-    Ok(Nodes { joints, joint_of_node })
+    if name != base {
+        tracing::warn!(file = %path.display(), node, "two joints are called `{base}`; renamed one `{name}`");
+    }
+    names.insert(name.clone());
+    name
 }
 
 /// A node's rest translation and rotation. Scale is not part of the skeleton model, so a
