@@ -74,6 +74,19 @@ fn side_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
             .wrap(),
         );
     }
+    parts_section(app, ui);
+    ui.separator();
+    last_request_section(app, ui);
+    ui.separator();
+    graphs_section(app, ui);
+    errors_section(app, ui);
+    ui.separator();
+    ui.label(RichText::new("drag: orbit · scroll: zoom").weak());
+}
+
+/// What every part of every character plays: behaviour, clip and frame, and whether it waits
+/// or is in a transition.
+fn parts_section(app: &ViewerApp, ui: &mut egui::Ui) {
     ui.heading("Parts");
     if let Some(world) = &app.world {
         let behaviours = world.data.set.behaviours();
@@ -103,7 +116,11 @@ fn side_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
             }
         }
     }
-    ui.separator();
+}
+
+/// The outcome of the last request for each method: response and transition time, or why it
+/// was refused.
+fn last_request_section(app: &ViewerApp, ui: &mut egui::Ui) {
     ui.heading("Last request");
     match &app.last_request {
         None => {
@@ -146,7 +163,11 @@ fn side_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
             }
         }
     }
-    ui.separator();
+}
+
+/// The blend mode and the threshold slider (which rebuilds the graphs), with the build's
+/// progress.
+fn graphs_section(app: &mut ViewerApp, ui: &mut egui::Ui) {
     ui.heading("Blending");
     let mut inertialize = app.state.blend == bpmg_core::runtime::BlendMode::Inertialize;
     if ui
@@ -179,6 +200,10 @@ fn side_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     } else if let Some(world) = &app.world {
         ui.label(format!("built at threshold {:.3}", world.threshold));
     }
+}
+
+/// Errors and warnings, with a button that clears them.
+fn errors_section(app: &mut ViewerApp, ui: &mut egui::Ui) {
     if !app.errors.is_empty() {
         ui.separator();
         ui.heading(RichText::new("Errors and warnings").color(Color32::LIGHT_RED));
@@ -189,6 +214,4 @@ fn side_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
             app.errors.clear();
         }
     }
-    ui.separator();
-    ui.label(RichText::new("drag: orbit · scroll: zoom").weak());
 }
