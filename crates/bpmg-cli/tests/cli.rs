@@ -70,6 +70,22 @@ fn info_on_the_embedded_assets_lists_four_behaviours() {
 }
 
 #[test]
+fn a_closed_stdout_ends_the_tool_quietly() {
+    // `bpmg info … | head -0`: the reader is gone before the first line is written.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_bpmg"))
+        .args(["info", "assets/locomotion"])
+        .current_dir(workspace())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run bpmg");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("wait for bpmg");
+    assert!(out.status.success(), "exit status {:?}: {}", out.status, stderr(&out));
+    assert!(!stderr(&out).contains("panicked"), "no panic message: {}", stderr(&out));
+}
+
+#[test]
 fn a_broken_file_exits_non_zero_with_one_line_naming_file_and_line() {
     let dir = scratch("broken");
     let file = dir.join("broken.bvh");
