@@ -500,33 +500,17 @@ fn stream(
     let mut floor = vec![0usize; clips];
     let mut out =
         Assembled { transitions: Vec::new(), own_found: 0, forced_added: 0, dropped: Dropped::default() };
-    let add = |total: &mut Dropped, d: Dropped| {
-        total.per_target += d.per_target;
-        total.per_node += d.per_node;
-    };
     for batch in batches {
         let found = rows(batch.clone());
         out.own_found += 2 * found.len();
-        for c in &found {
-            let (a, b) = (c.a as usize, c.b as usize);
-            pending[a].push(Edge {
-                from: layout.node(c.a, c.i),
-                to: layout.node(c.b, c.j + 1),
-                distance: c.distance,
-            });
-            pending[b].push(Edge {
-                from: layout.node(c.b, c.j),
-                to: layout.node(c.a, c.i + 1),
-                distance: c.distance,
-            });
-        }
+        push_both_directions(&mut pending, &found, layout);
         drop(found);
         let complete: Vec<(usize, Vec<Edge>)> =
             batch.clone().map(|a| (a, std::mem::take(&mut pending[a]))).collect();
         let kept: Vec<(Compacted, Dropped)> =
             complete.into_par_iter().map(|(a, own)| compact(own, a, true)).collect();
         for (kept, dropped) in kept {
-            add(&mut out.dropped, dropped);
+            out.dropped.add(dropped);
             out.forced_added += kept.forced.len();
             merge_into(&mut out.transitions, &kept, layout, blend_frames);
         }
@@ -544,14 +528,32 @@ fn stream(
                     *floor = list.len();
                     dropped
                 })
-                .reduce(Dropped::default, |x, y| Dropped {
-                    per_target: x.per_target + y.per_target,
-                    per_node: x.per_node + y.per_node,
+                .reduce(Dropped::default, |mut x, y| {
+                    x.add(y);
+                    x
                 });
-            add(&mut out.dropped, shrunk);
+            out.dropped.add(shrunk);
         }
     }
     out
+}
+
+/// Both directed transitions of every candidate, each into the waiting list of its source
+/// clip: `a, i → b, j + 1` into `pending[a]` and `b, j → a, i + 1` into `pending[b]`.
+fn push_both_directions(pending: &mut [Vec<Edge>], found: &[Candidate], layout: &Layout) {
+    for c in found {
+        let (a, b) = (c.a as usize, c.b as usize);
+        pending[a].push(Edge {
+            from: layout.node(c.a, c.i),
+            to: layout.node(c.b, c.j + 1),
+            distance: c.distance,
+        });
+        pending[b].push(Edge {
+            from: layout.node(c.b, c.j),
+            to: layout.node(c.a, c.i + 1),
+            distance: c.distance,
+        });
+    }
 }
 
 /// Appends a compacted clip's own and forced edges to `out`, merged so that it stays sorted by

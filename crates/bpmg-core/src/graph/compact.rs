@@ -72,6 +72,15 @@ pub struct Dropped {
     pub per_node: usize,
 }
 
+impl Dropped {
+    /// Counts `other` in too.
+    #[inline]
+    pub(crate) fn add(&mut self, other: Dropped) {
+        self.per_target += other.per_target;
+        self.per_node += other.per_node;
+    }
+}
+
 /// A directed transition while a graph is built: node indices, the part's window distance.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Edge {
@@ -135,51 +144,17 @@ pub(crate) fn compact_edges(
         let e = s + own[s..].iter().take_while(|x| x.from == node).count();
         let fe = fs + forced[fs..].iter().take_while(|x| x.from == node).count();
         let (mine, pinned) = (&own[s..e], &forced[fs..fe]);
-        let is_pinned = |to: u32| pinned.binary_search_by_key(&to, |f| f.to).is_ok();
-        survivors.clear();
-        let mut g = 0;
-        while g < mine.len() {
-            let clip = clip_of[mine[g].to as usize];
-            let ge = g + mine[g..].iter().take_while(|x| clip_of[x.to as usize] == clip).count();
-            kept_here.clear();
-            kept_here
-                .extend(pinned.iter().filter(|f| clip_of[f.to as usize] == clip).map(|f| (f.to, f.distance)));
-            let mut count = 0;
-            for x in &mine[g..ge] {
-                if is_pinned(x.to) {
-                    out.own.push(*x);
-                    continue;
-                }
-                if rule.max_per_target > 0 {
-                    let near =
-                        kept_here.iter().any(|&(to, d)| to.abs_diff(x.to) <= rule.radius && d <= x.distance);
-                    if count >= rule.max_per_target || near {
-                        dropped.per_target += 1;
-                        continue;
-                    }
-                    kept_here.push((x.to, x.distance));
-                    count += 1;
-                }
-                survivors.push(*x);
-            }
-            g = ge;
-        }
+        per_target(mine, pinned, clip_of, rule, &mut out.own, &mut survivors, &mut kept_here, dropped);
         if rule.max_per_node > 0 && survivors.len() > rule.max_per_node {
-            survivors.sort_unstable_by(Edge::rank);
-            // The first `m`, and the first (closest) into every behaviour.
-            seen.clear();
-            for (k, x) in survivors.iter().enumerate() {
-                let b = behaviour_of[clip_of[x.to as usize] as usize];
-                let first = !seen.contains(&b);
-                if first {
-                    seen.push(b);
-                }
-                if k < rule.max_per_node || first {
-                    out.own.push(*x);
-                } else {
-                    dropped.per_node += 1;
-                }
-            }
+            per_node(
+                &mut survivors,
+                clip_of,
+                behaviour_of,
+                rule.max_per_node,
+                &mut out.own,
+                &mut seen,
+                dropped,
+            );
         } else {
             out.own.extend_from_slice(&survivors);
         }
@@ -190,6 +165,82 @@ pub(crate) fn compact_edges(
     }
     out.own.sort_unstable_by_key(|x| (x.from, x.to));
     out
+}
+
+/// Rule 2 for one source node: its own edges `mine` (grouped by target clip, closest first)
+/// that are forced (in `pinned`) go straight to `kept`; of the others, per target clip, at most
+/// `rule.max_per_target` that land no closer than `rule.radius` to a closer kept (or forced)
+/// one become the `survivors` the per-node limit looks at. `kept_here` is scratch.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn per_target(
+    mine: &[Edge],
+    pinned: &[Edge],
+    clip_of: &[u32],
+    rule: &Compaction,
+    kept: &mut Vec<Edge>,
+    survivors: &mut Vec<Edge>,
+    kept_here: &mut Vec<(u32, f32)>,
+    dropped: &mut Dropped,
+) {
+    let is_pinned = |to: u32| pinned.binary_search_by_key(&to, |f| f.to).is_ok();
+    survivors.clear();
+    let mut g = 0;
+    while g < mine.len() {
+        let clip = clip_of[mine[g].to as usize];
+        let ge = g + mine[g..].iter().take_while(|x| clip_of[x.to as usize] == clip).count();
+        kept_here.clear();
+        kept_here
+            .extend(pinned.iter().filter(|f| clip_of[f.to as usize] == clip).map(|f| (f.to, f.distance)));
+        let mut count = 0;
+        for x in &mine[g..ge] {
+            if is_pinned(x.to) {
+                kept.push(*x);
+                continue;
+            }
+            if rule.max_per_target > 0 {
+                let near =
+                    kept_here.iter().any(|&(to, d)| to.abs_diff(x.to) <= rule.radius && d <= x.distance);
+                if count >= rule.max_per_target || near {
+                    dropped.per_target += 1;
+                    continue;
+                }
+                kept_here.push((x.to, x.distance));
+                count += 1;
+            }
+            survivors.push(*x);
+        }
+        g = ge;
+    }
+}
+
+/// The per-node limit: of one node's `survivors` (more than `max_per_node`), the closest
+/// `max_per_node` and the closest into every behaviour go to `kept`. `seen` is scratch.
+#[inline]
+fn per_node(
+    survivors: &mut [Edge],
+    clip_of: &[u32],
+    behaviour_of: &[u32],
+    max_per_node: usize,
+    kept: &mut Vec<Edge>,
+    seen: &mut Vec<u32>,
+    dropped: &mut Dropped,
+) {
+    survivors.sort_unstable_by(Edge::rank);
+    // The first `m`, and the first (closest) into every behaviour.
+    seen.clear();
+    for (k, x) in survivors.iter().enumerate() {
+        let b = behaviour_of[clip_of[x.to as usize] as usize];
+        let first = !seen.contains(&b);
+        if first {
+            seen.push(b);
+        }
+        if k < max_per_node || first {
+            kept.push(*x);
+        } else {
+            dropped.per_node += 1;
+        }
+    }
 }
 
 /// The rule applied once to a whole edge list, written for clarity rather than speed: per

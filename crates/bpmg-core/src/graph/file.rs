@@ -441,6 +441,37 @@ impl StoredGraph {
     /// Checks every field against the others and expands the rows. Nothing is allocated
     /// beyond what the decoded fields already bound (one entry per node or transition).
     fn expand(self) -> Result<PartGraph, String> {
+        let clip_offsets = self.check_sizes()?;
+        let nodes = self.row_lengths.len();
+        let mut clip_of = Vec::with_capacity(nodes);
+        for (c, &f) in self.clip_frames.iter().enumerate() {
+            clip_of.extend(std::iter::repeat_n(c as u32, f as usize));
+        }
+        let mut transitions = Vec::with_capacity(self.targets.len());
+        let mut out_start = Vec::with_capacity(nodes + 1);
+        out_start.push(0u32);
+        for (n, &len) in self.row_lengths.iter().enumerate() {
+            let first = transitions.len();
+            self.expand_row(n, first..first + len as usize, &clip_of, &clip_offsets, &mut transitions)?;
+            out_start.push(transitions.len() as u32);
+        }
+        let in_component = (0..nodes).map(|n| bit(&self.component, n)).collect();
+        Ok(PartGraph {
+            part: self.part,
+            clip_offsets,
+            in_component,
+            transitions,
+            out_start,
+            blend_frames: self.blend_frames,
+            distance_step: self.distance_step,
+            stats: self.stats,
+        })
+    }
+
+    /// Checks that the fields' lengths fit together (one row per frame, as many targets as the
+    /// rows hold, bit sets and distances to match) and the distance step; returns the clip
+    /// offsets.
+    fn check_sizes(&self) -> Result<Vec<u32>, String> {
         let mut clip_offsets = Vec::with_capacity(self.clip_frames.len() + 1);
         clip_offsets.push(0u32);
         for &f in &self.clip_frames {
@@ -465,62 +496,60 @@ impl StoredGraph {
         if !(self.distance_step.is_finite() && self.distance_step > 0.0) {
             return Err(format!("distance step {} is not a positive number", self.distance_step));
         }
-        let bit = |bytes: &[u8], k: usize| bytes[k / 8] >> (k % 8) & 1 == 1;
-        let mut clip_of = Vec::with_capacity(nodes);
-        for (c, &f) in self.clip_frames.iter().enumerate() {
-            clip_of.extend(std::iter::repeat_n(c as u32, f as usize));
-        }
-        let mut transitions = Vec::with_capacity(edges);
-        let mut out_start = Vec::with_capacity(nodes + 1);
-        out_start.push(0u32);
-        let mut k = 0usize;
-        for (n, &len) in self.row_lengths.iter().enumerate() {
-            let from_clip = clip_of[n];
-            let from_frame = n as u32 - clip_offsets[from_clip as usize];
-            let mut previous: Option<i64> = None;
-            for _ in 0..len {
-                let v = self.targets[k];
-                let to = match previous {
-                    None => n as i64 + unzigzag(v),
-                    Some(p) => p + i64::from(v),
-                };
-                if !(0..nodes as i64).contains(&to) {
-                    return Err(format!(
-                        "a transition of node {n} leads to node {to}, outside the {nodes} nodes"
-                    ));
-                }
-                previous = Some(to);
-                let to_clip = clip_of[to as usize];
-                let q = u16::from_le_bytes([self.distances[2 * k], self.distances[2 * k + 1]]);
-                transitions.push(Transition {
-                    from_clip,
-                    from_frame,
-                    to_clip,
-                    to_frame: to as u32 - clip_offsets[to_clip as usize],
-                    distance: f32::from(q) * self.distance_step,
-                    blend_frames: self.blend_frames,
-                    source: if bit(&self.whole_body, k) {
-                        CandidateSource::WholeBody
-                    } else {
-                        CandidateSource::Part
-                    },
-                });
-                k += 1;
-            }
-            out_start.push(k as u32);
-        }
-        let in_component = (0..nodes).map(|n| bit(&self.component, n)).collect();
-        Ok(PartGraph {
-            part: self.part,
-            clip_offsets,
-            in_component,
-            transitions,
-            out_start,
-            blend_frames: self.blend_frames,
-            distance_step: self.distance_step,
-            stats: self.stats,
-        })
+        Ok(clip_offsets)
     }
+
+    /// Appends the transitions `edges` (indices into the stored fields) of node `n`'s row: the
+    /// first target is stored as a zigzag offset from `n`, each further one as the step from
+    /// the previous target.
+    fn expand_row(
+        &self,
+        n: usize,
+        edges: std::ops::Range<usize>,
+        clip_of: &[u32],
+        clip_offsets: &[u32],
+        out: &mut Vec<Transition>,
+    ) -> Result<(), String> {
+        let nodes = self.row_lengths.len();
+        let from_clip = clip_of[n];
+        let from_frame = n as u32 - clip_offsets[from_clip as usize];
+        let mut previous: Option<i64> = None;
+        for k in edges {
+            let v = self.targets[k];
+            let to = match previous {
+                None => n as i64 + unzigzag(v),
+                Some(p) => p + i64::from(v),
+            };
+            if !(0..nodes as i64).contains(&to) {
+                return Err(format!(
+                    "a transition of node {n} leads to node {to}, outside the {nodes} nodes"
+                ));
+            }
+            previous = Some(to);
+            let to_clip = clip_of[to as usize];
+            let q = u16::from_le_bytes([self.distances[2 * k], self.distances[2 * k + 1]]);
+            out.push(Transition {
+                from_clip,
+                from_frame,
+                to_clip,
+                to_frame: to as u32 - clip_offsets[to_clip as usize],
+                distance: f32::from(q) * self.distance_step,
+                blend_frames: self.blend_frames,
+                source: if bit(&self.whole_body, k) {
+                    CandidateSource::WholeBody
+                } else {
+                    CandidateSource::Part
+                },
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Bit `k` of a little-endian bit set.
+#[inline]
+fn bit(bytes: &[u8], k: usize) -> bool {
+    bytes[k / 8] >> (k % 8) & 1 == 1
 }
 
 impl<'de> Deserialize<'de> for PartGraph {

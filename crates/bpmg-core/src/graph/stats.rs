@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 
-use super::{ClipInfo, GraphSet, PartStats, Transition};
+use super::{ClipInfo, GraphSet, PartGraph, PartStats, Transition};
 
 /// Statistics of one part. `transitions` may include edges outside the component; only those
 /// with both ends in it count as kept. Candidate counts are directed transitions before pruning.
@@ -70,6 +70,25 @@ impl GraphSet {
     #[must_use]
     pub fn stats_table(&self) -> String {
         let mut s = String::new();
+        self.write_header(&mut s);
+        self.write_part_rows(&mut s);
+        for g in &self.parts {
+            self.write_behaviour_pairs(&mut s, g);
+        }
+        let connected = self.connected_behaviours();
+        let names: Vec<&str> = connected.iter().map(|&b| self.behaviours[b].as_str()).collect();
+        let _ = writeln!(
+            s,
+            "connected behaviours: {} of {} ({})",
+            connected.len(),
+            self.behaviours.len(),
+            names.join(", ")
+        );
+        s
+    }
+
+    /// The build parameters: threshold, window, rate, data size, union and compaction.
+    fn write_header(&self, s: &mut String) {
         let _ = writeln!(
             s,
             "threshold {} · window {} frames · {} fps · {} clips · {} frames · whole-body union {}",
@@ -94,6 +113,11 @@ impl GraphSet {
                 )
             }
         );
+    }
+
+    /// One row per part: frames, candidates, compaction's cuts, edges, and the fraction of
+    /// each behaviour's frames kept.
+    fn write_part_rows(&self, s: &mut String) {
         let _ = write!(
             s,
             "{:<12} {:>8} {:>8} {:>10} {:>10} {:>10} {:>10} {:>10}",
@@ -122,32 +146,24 @@ impl GraphSet {
             }
             s.push('\n');
         }
-        for g in &self.parts {
-            let _ = writeln!(s, "transitions of {} (from \\ to):", g.part);
-            let _ = write!(s, "  {:<12}", "");
-            for b in &self.behaviours {
-                let _ = write!(s, " {:>10}", truncate(b, 10));
+    }
+
+    /// Part `g`'s kept transitions per behaviour pair (from \\ to).
+    fn write_behaviour_pairs(&self, s: &mut String, g: &PartGraph) {
+        let _ = writeln!(s, "transitions of {} (from \\ to):", g.part);
+        let _ = write!(s, "  {:<12}", "");
+        for b in &self.behaviours {
+            let _ = write!(s, " {:>10}", truncate(b, 10));
+        }
+        s.push('\n');
+        for (from, row) in g.stats.transitions_by_behaviour.iter().enumerate() {
+            let name = self.behaviours.get(from).map_or("?", String::as_str);
+            let _ = write!(s, "  {:<12}", truncate(name, 12));
+            for n in row {
+                let _ = write!(s, " {n:>10}");
             }
             s.push('\n');
-            for (from, row) in g.stats.transitions_by_behaviour.iter().enumerate() {
-                let name = self.behaviours.get(from).map_or("?", String::as_str);
-                let _ = write!(s, "  {:<12}", truncate(name, 12));
-                for n in row {
-                    let _ = write!(s, " {n:>10}");
-                }
-                s.push('\n');
-            }
         }
-        let connected = self.connected_behaviours();
-        let names: Vec<&str> = connected.iter().map(|&b| self.behaviours[b].as_str()).collect();
-        let _ = writeln!(
-            s,
-            "connected behaviours: {} of {} ({})",
-            connected.len(),
-            self.behaviours.len(),
-            names.join(", ")
-        );
-        s
     }
 }
 
