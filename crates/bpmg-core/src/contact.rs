@@ -337,6 +337,74 @@ enum Watch {
     Toe,
 }
 
+/// World positions of the watched joints of one clip, frame-major, two per leg (NaN for a
+/// leg without a toe).
+struct Watched {
+    positions: Vec<Vec3>,
+    frames: usize,
+    legs: usize,
+}
+
+impl Watched {
+    /// Forward kinematics of every frame of `clip` with its root translation.
+    fn of(skeleton: &crate::Skeleton, clip: &crate::Clip, legs: &[Leg]) -> Self {
+        let (frames, n) = (clip.frames(), skeleton.len());
+        let mut watched = vec![Vec3::ZERO; frames * legs.len() * 2];
+        let mut translations = vec![Vec3::ZERO; n];
+        let mut positions = vec![Vec3::ZERO; n];
+        for f in 0..frames {
+            clip.local_translations(skeleton, f, &mut translations);
+            skeleton.local_to_model_positions(clip.rotations(f), &translations, &mut positions);
+            for (l, leg) in legs.iter().enumerate() {
+                let at = |j: Option<usize>| j.and_then(|j| positions.get(j)).copied();
+                let base = (f * legs.len() + l) * 2;
+                watched[base] = at(Some(leg.ankle)).unwrap_or(Vec3::NAN);
+                watched[base + 1] = at(leg.toe).unwrap_or(Vec3::NAN);
+            }
+        }
+        Self { positions: watched, frames, legs: legs.len() }
+    }
+
+    #[inline]
+    fn at(&self, f: usize, l: usize, w: Watch) -> Vec3 {
+        self.positions[(f * self.legs + l) * 2 + w as usize]
+    }
+
+    /// Horizontal speed of a watched joint at frame `f` (central difference; one-sided at the
+    /// clip's ends), in units per second.
+    fn speed(&self, f: usize, l: usize, w: Watch, fps: f32) -> f32 {
+        let (before, after) = (f.saturating_sub(1), (f + 1).min(self.frames - 1));
+        // Times the frame time, as detection always computed it (the same bits).
+        let span = (after - before) as f32 * (1.0 / fps);
+        if span > 0.0 { horizontal(self.at(after, l, w) - self.at(before, l, w)) / span } else { 0.0 }
+    }
+
+    /// Ground level per frame and kind of joint: the `quantile` of every leg's heights in the
+    /// window of `half` frames either side of the frame (infinite where none is finite).
+    fn ground_levels(&self, half: usize, quantile: f32) -> Vec<[f32; 2]> {
+        let mut heights = Vec::with_capacity((2 * half + 1) * self.legs);
+        let mut grounds = vec![[f32::INFINITY; 2]; self.frames];
+        for (f, ground) in grounds.iter_mut().enumerate() {
+            let window = f.saturating_sub(half)..(f + half + 1).min(self.frames);
+            for w in [Watch::Ankle, Watch::Toe] {
+                heights.clear();
+                heights.extend(
+                    window
+                        .clone()
+                        .flat_map(|i| (0..self.legs).map(move |l| (i, l)))
+                        .map(|(i, l)| self.at(i, l, w).y),
+                );
+                heights.retain(|y| y.is_finite());
+                if !heights.is_empty() {
+                    let k = quantile_index(heights.len(), quantile);
+                    ground[w as usize] = *heights.select_nth_unstable_by(k, f32::total_cmp).1;
+                }
+            }
+        }
+        grounds
+    }
+}
+
 impl Contacts {
     /// Detects contacts in every clip of `motion` (see [`ContactConfig`]): per frame, a foot is
     /// planted when its ankle or its toe is less than `height` above the ground level of that
@@ -355,59 +423,19 @@ impl Contacts {
             .clips()
             .iter()
             .map(|clip| {
-                let frames = clip.frames();
                 if clip.joint_count() != n {
-                    return vec![0; frames];
+                    return vec![0; clip.frames()];
                 }
-                // World positions of the watched joints, frame-major, two per leg.
-                let mut watched = vec![Vec3::ZERO; frames * legs.len() * 2];
-                let mut translations = vec![Vec3::ZERO; n];
-                let mut positions = vec![Vec3::ZERO; n];
-                for f in 0..frames {
-                    clip.local_translations(skeleton, f, &mut translations);
-                    skeleton.local_to_model_positions(clip.rotations(f), &translations, &mut positions);
-                    for (l, leg) in legs.iter().enumerate() {
-                        let at = |j: Option<usize>| j.and_then(|j| positions.get(j)).copied();
-                        let base = (f * legs.len() + l) * 2;
-                        watched[base] = at(Some(leg.ankle)).unwrap_or(Vec3::NAN);
-                        watched[base + 1] = at(leg.toe).unwrap_or(Vec3::NAN);
-                    }
-                }
-                let slot = |f: usize, l: usize, w: Watch| watched[(f * legs.len() + l) * 2 + w as usize];
-                // Ground level per frame and kind of joint: a low quantile of every leg's heights
-                // in the window around the frame.
-                let half = config.ground_half_window(clip.fps());
-                let mut heights = Vec::with_capacity((2 * half + 1) * legs.len());
-                let mut grounds = vec![[f32::INFINITY; 2]; frames];
-                for (f, ground) in grounds.iter_mut().enumerate() {
-                    let window = f.saturating_sub(half)..(f + half + 1).min(frames);
-                    for w in [Watch::Ankle, Watch::Toe] {
-                        heights.clear();
-                        heights.extend(
-                            window
-                                .clone()
-                                .flat_map(|i| (0..legs.len()).map(move |l| (i, l)))
-                                .map(|(i, l)| slot(i, l, w).y),
-                        );
-                        heights.retain(|y| y.is_finite());
-                        if !heights.is_empty() {
-                            let k = quantile_index(heights.len(), config.ground_quantile);
-                            ground[w as usize] = *heights.select_nth_unstable_by(k, f32::total_cmp).1;
-                        }
-                    }
-                }
-                let dt = 1.0 / clip.fps();
-                let mut raw = vec![0u8; frames];
+                let watched = Watched::of(skeleton, clip, legs);
+                let grounds =
+                    watched.ground_levels(config.ground_half_window(clip.fps()), config.ground_quantile);
+                let mut raw = vec![0u8; watched.frames];
                 for (f, bits) in raw.iter_mut().enumerate() {
                     for l in 0..legs.len() {
                         let planted = [Watch::Ankle, Watch::Toe].into_iter().any(|w| {
-                            let p = slot(f, l, w);
-                            let (a, b) =
-                                (slot(f.saturating_sub(1), l, w), slot((f + 1).min(frames - 1), l, w));
-                            let span = ((f + 1).min(frames - 1) - f.saturating_sub(1)) as f32 * dt;
-                            let speed = if span > 0.0 { horizontal(b - a) / span } else { 0.0 };
-                            (p.y - grounds[f][w as usize]) < config.height * scale
-                                && speed < config.speed * scale
+                            let height = watched.at(f, l, w).y - grounds[f][w as usize];
+                            height < config.height * scale
+                                && watched.speed(f, l, w, clip.fps()) < config.speed * scale
                         });
                         if planted {
                             *bits |= 1 << l;

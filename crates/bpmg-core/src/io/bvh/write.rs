@@ -38,9 +38,36 @@ pub fn write(skeleton: &Skeleton, clip: &Clip, out: &mut impl Write) -> io::Resu
         }
     }
     let positioned = |j: usize| j == root || track_of[j].is_some();
+    let mut text = hierarchy(skeleton, &positioned);
+    let _ = write!(text, "MOTION\nFrames: {}\nFrame Time: {}\n", clip.frames(), 1.0 / f64::from(clip.fps()));
+    out.write_all(text.as_bytes())?;
 
     let order = depth_first(skeleton);
-    let mut text = String::with_capacity(64 * n);
+    for frame in 0..clip.frames() {
+        text.clear();
+        let rotations = clip.rotations(frame);
+        for &j in &order {
+            if j == root {
+                push_vec(&mut text, clip.root_translation(frame).to_array());
+            } else if let Some(k) = track_of[j] {
+                push_vec(&mut text, tracks[k].values[frame].to_array());
+            }
+            for angle in to_zyx_degrees(rotations[j]) {
+                text.push(' ');
+                push_number(&mut text, angle);
+            }
+        }
+        text.push('\n');
+        // Each line starts with the space that `push_vec` and the angles put before a value.
+        out.write_all(&text.as_bytes()[1..])?;
+    }
+    Ok(())
+}
+
+/// The `HIERARCHY` section: every joint depth first with its offset and channels (positions
+/// too where `positioned(joint)`), and its end sites.
+fn hierarchy(skeleton: &Skeleton, positioned: &dyn Fn(usize) -> bool) -> String {
+    let mut text = String::with_capacity(64 * skeleton.len());
     text.push_str("HIERARCHY\n");
     // Open(j) writes a joint's head and queues its children and then Close(j), which writes
     // its end sites and closing brace: an explicit stack, so deep chains cost no call stack.
@@ -86,28 +113,7 @@ pub fn write(skeleton: &Skeleton, clip: &Clip, out: &mut impl Write) -> io::Resu
             }
         }
     }
-    let _ = write!(text, "MOTION\nFrames: {}\nFrame Time: {}\n", clip.frames(), 1.0 / f64::from(clip.fps()));
-    out.write_all(text.as_bytes())?;
-
-    for frame in 0..clip.frames() {
-        text.clear();
-        let rotations = clip.rotations(frame);
-        for &j in &order {
-            if j == root {
-                push_vec(&mut text, clip.root_translation(frame).to_array());
-            } else if let Some(k) = track_of[j] {
-                push_vec(&mut text, tracks[k].values[frame].to_array());
-            }
-            for angle in to_zyx_degrees(rotations[j]) {
-                text.push(' ');
-                push_number(&mut text, angle);
-            }
-        }
-        text.push('\n');
-        // Each line starts with the space that `push_vec` and the angles put before a value.
-        out.write_all(&text.as_bytes()[1..])?;
-    }
-    Ok(())
+    text
 }
 
 /// The BVH text of `clip` on `skeleton`.

@@ -344,16 +344,8 @@ fn read_channel(
     else {
         return Err(err(format!("channel {c} has an unknown interpolation or target path")));
     };
-    let (times, _) =
-        accessor::read_f32(root, buffers, sampler.input.value(), &[Type::Scalar], &[ComponentType::F32])
-            .map_err(|m| err(format!("channel {c} input: {m}")))?;
-    let Some(&last) = times.last() else {
-        return Err(err(format!("channel {c} has no keys")));
-    };
-    if times.iter().any(|t| !t.is_finite()) || times.windows(2).any(|w| w[1] < w[0]) {
-        return Err(err(format!("channel {c}: key times are not finite and increasing")));
-    }
-    let span = (last, times.len());
+    let times = read_times(root, buffers, sampler, c, &err)?;
+    let span = (times[times.len() - 1], times.len());
     let node = channel.target.node.value();
     let rotation = match property {
         Property::Rotation => true,
@@ -380,6 +372,41 @@ fn read_channel(
             )));
         }
     };
+    let values = read_values(root, buffers, sampler, rotation, times.len(), c, &err)?;
+    Ok((span, Some(Channel { joint, rotation, step, times, values })))
+}
+
+/// The key times of a sampler: at least one, finite and increasing.
+fn read_times(
+    root: &json::Root,
+    buffers: &[Vec<u8>],
+    sampler: &json::animation::Sampler,
+    c: usize,
+    err: &dyn Fn(String) -> LoadError,
+) -> Result<Vec<f32>, LoadError> {
+    let (times, _) =
+        accessor::read_f32(root, buffers, sampler.input.value(), &[Type::Scalar], &[ComponentType::F32])
+            .map_err(|m| err(format!("channel {c} input: {m}")))?;
+    if times.is_empty() {
+        return Err(err(format!("channel {c} has no keys")));
+    }
+    if times.iter().any(|t| !t.is_finite()) || times.windows(2).any(|w| w[1] < w[0]) {
+        return Err(err(format!("channel {c}: key times are not finite and increasing")));
+    }
+    Ok(times)
+}
+
+/// The key values of a sampler, one per key: rotations (quaternions, float or normalised
+/// integers) or translations, finite, no zero-length rotation.
+fn read_values(
+    root: &json::Root,
+    buffers: &[Vec<u8>],
+    sampler: &json::animation::Sampler,
+    rotation: bool,
+    keys: usize,
+    c: usize,
+    err: &dyn Fn(String) -> LoadError,
+) -> Result<Vec<f32>, LoadError> {
     let (ty, comps): (Type, &[ComponentType]) = if rotation {
         (
             Type::Vec4,
@@ -396,10 +423,10 @@ fn read_channel(
     };
     let (values, n) = accessor::read_f32(root, buffers, sampler.output.value(), &[ty], comps)
         .map_err(|m| err(format!("channel {c} output: {m}")))?;
-    if values.len() != times.len() * n {
+    if values.len() != keys * n {
         return Err(err(format!(
             "channel {c} has {} key times but {} output values",
-            times.len(),
+            keys,
             values.len() / n
         )));
     }
@@ -408,7 +435,7 @@ fn read_channel(
     {
         return Err(err(format!("channel {c} has a non-finite value or a zero-length rotation")));
     }
-    Ok((span, Some(Channel { joint, rotation, step, times, values })))
+    Ok(values)
 }
 
 fn read_animation(

@@ -45,20 +45,7 @@ fn leaf_tips(
     let Some(skin) = root.skins.first() else {
         return Ok(Vec::new());
     };
-    let count = skin.joints.len();
-    // The inverse bind matrix of a joint takes a bind-pose vertex into that joint's own frame,
-    // which is where an end site lives.
-    let inverse_bind: Vec<Mat4> = match skin.inverse_bind_matrices {
-        Some(accessor) => {
-            let (values, _) =
-                read_f32(root, buffers, accessor.value(), &[Type::Mat4], &[ComponentType::F32])?;
-            if values.len() < 16 * count {
-                return Err(format!("{} inverse bind matrices for {count} joints", values.len() / 16));
-            }
-            values.chunks_exact(16).take(count).map(Mat4::from_cols_slice).collect()
-        }
-        None => vec![Mat4::IDENTITY; count],
-    };
+    let inverse_bind = inverse_bind_matrices(root, buffers, skin)?;
     let skeleton_joint: Vec<Option<usize>> =
         skin.joints.iter().map(|n| joint_of_node.get(n.value()).copied().flatten()).collect();
     let mut is_leaf = vec![true; joints.len()];
@@ -76,43 +63,12 @@ fn leaf_tips(
             continue;
         };
         for primitive in &mesh.primitives {
-            let attribute = |s: Semantic| primitive.attributes.get(&Checked::Valid(s)).map(|a| a.value());
-            let (Some(position), Some(influence), Some(weight)) = (
-                attribute(Semantic::Positions),
-                attribute(Semantic::Joints(0)),
-                attribute(Semantic::Weights(0)),
-            ) else {
-                continue;
+            let skin_joints = SkinJoints {
+                skeleton_joint: &skeleton_joint,
+                is_leaf: &is_leaf,
+                inverse_bind: &inverse_bind,
             };
-            let (positions, _) = read_f32(root, buffers, position, &[Type::Vec3], &[ComponentType::F32])?;
-            let (influences, _) =
-                read_f32(root, buffers, influence, &[Type::Vec4], &[ComponentType::U8, ComponentType::U16])?;
-            let (weights, _) = read_f32(
-                root,
-                buffers,
-                weight,
-                &[Type::Vec4],
-                &[ComponentType::F32, ComponentType::U8, ComponentType::U16],
-            )?;
-            let vertices = positions.len() / 3;
-            if influences.len() != 4 * vertices || weights.len() != 4 * vertices {
-                return Err("POSITION, JOINTS_0 and WEIGHTS_0 have different lengths".into());
-            }
-            for v in 0..vertices {
-                let w = &weights[4 * v..4 * v + 4];
-                let strongest = (0..4).fold(0, |best, c| if w[c] > w[best] { c } else { best });
-                let k = influences[4 * v + strongest] as usize;
-                let Some(&Some(joint)) = skeleton_joint.get(k) else {
-                    continue;
-                };
-                if !is_leaf[joint] {
-                    continue;
-                }
-                let local = inverse_bind[k].transform_point3(Vec3::from_slice(&positions[3 * v..3 * v + 3]));
-                if local.is_finite() && tips[joint].is_none_or(|t| local.length() > t.length()) {
-                    tips[joint] = Some(local);
-                }
-            }
+            farthest_vertices(root, buffers, primitive, &skin_joints, &mut tips)?;
         }
     }
     Ok(tips
@@ -120,4 +76,82 @@ fn leaf_tips(
         .enumerate()
         .filter_map(|(joint, tip)| tip.filter(|t| t.length() > 0.0).map(|t| (joint, t)))
         .collect())
+}
+
+/// The inverse bind matrix of every joint of `skin` (identity when the file has none): it
+/// takes a bind-pose vertex into that joint's own frame, which is where an end site lives.
+fn inverse_bind_matrices(
+    root: &json::Root,
+    buffers: &[Vec<u8>],
+    skin: &json::Skin,
+) -> Result<Vec<Mat4>, String> {
+    let count = skin.joints.len();
+    Ok(match skin.inverse_bind_matrices {
+        Some(accessor) => {
+            let (values, _) =
+                read_f32(root, buffers, accessor.value(), &[Type::Mat4], &[ComponentType::F32])?;
+            if values.len() < 16 * count {
+                return Err(format!("{} inverse bind matrices for {count} joints", values.len() / 16));
+            }
+            values.chunks_exact(16).take(count).map(Mat4::from_cols_slice).collect()
+        }
+        None => vec![Mat4::IDENTITY; count],
+    })
+}
+
+/// The skin's joints as [`farthest_vertices`] needs them, by skin joint index.
+struct SkinJoints<'a> {
+    /// The skeleton joint of each skin joint.
+    skeleton_joint: &'a [Option<usize>],
+    /// Per skeleton joint: whether it has no children.
+    is_leaf: &'a [bool],
+    inverse_bind: &'a [Mat4],
+}
+
+/// For every vertex of `primitive` whose strongest influence is a leaf joint: the vertex in
+/// that joint's frame, kept in `tips[joint]` when it is the farthest from the joint so far.
+/// A primitive without positions, joints or weights has nothing to give.
+fn farthest_vertices(
+    root: &json::Root,
+    buffers: &[Vec<u8>],
+    primitive: &json::mesh::Primitive,
+    skin: &SkinJoints<'_>,
+    tips: &mut [Option<Vec3>],
+) -> Result<(), String> {
+    let attribute = |s: Semantic| primitive.attributes.get(&Checked::Valid(s)).map(|a| a.value());
+    let (Some(position), Some(influence), Some(weight)) =
+        (attribute(Semantic::Positions), attribute(Semantic::Joints(0)), attribute(Semantic::Weights(0)))
+    else {
+        return Ok(());
+    };
+    let (positions, _) = read_f32(root, buffers, position, &[Type::Vec3], &[ComponentType::F32])?;
+    let (influences, _) =
+        read_f32(root, buffers, influence, &[Type::Vec4], &[ComponentType::U8, ComponentType::U16])?;
+    let (weights, _) = read_f32(
+        root,
+        buffers,
+        weight,
+        &[Type::Vec4],
+        &[ComponentType::F32, ComponentType::U8, ComponentType::U16],
+    )?;
+    let vertices = positions.len() / 3;
+    if influences.len() != 4 * vertices || weights.len() != 4 * vertices {
+        return Err("POSITION, JOINTS_0 and WEIGHTS_0 have different lengths".into());
+    }
+    for v in 0..vertices {
+        let w = &weights[4 * v..4 * v + 4];
+        let strongest = (0..4).fold(0, |best, c| if w[c] > w[best] { c } else { best });
+        let k = influences[4 * v + strongest] as usize;
+        let Some(&Some(joint)) = skin.skeleton_joint.get(k) else {
+            continue;
+        };
+        if !skin.is_leaf[joint] {
+            continue;
+        }
+        let local = skin.inverse_bind[k].transform_point3(Vec3::from_slice(&positions[3 * v..3 * v + 3]));
+        if local.is_finite() && tips[joint].is_none_or(|t| local.length() > t.length()) {
+            tips[joint] = Some(local);
+        }
+    }
+    Ok(())
 }
