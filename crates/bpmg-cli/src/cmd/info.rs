@@ -74,8 +74,21 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
     if motion.is_empty() {
         return Ok(());
     }
+    let sets = load_sets(&motion)?;
+    let info = describe(&sets, motion[0]);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&info)?);
+    } else {
+        print_tables(&info);
+    }
+    Ok(())
+}
+
+/// The motion set of every path (a folder or a file), checked to share one skeleton: the
+/// first set's.
+fn load_sets(motion: &[&PathBuf]) -> anyhow::Result<Vec<MotionSet>> {
     let mut sets = Vec::new();
-    for path in &motion {
+    for path in motion {
         let loaded = if path.is_dir() {
             MotionSet::load_dir(path)
         } else {
@@ -84,9 +97,8 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
         .with_context(|| format!("reading {}", path.display()))?;
         sets.push(loaded.set);
     }
-    // One skeleton for everything listed: the first set's.
-    let skeleton = sets[0].skeleton().clone();
-    for (set, path) in sets.iter().zip(&motion).skip(1) {
+    let skeleton = sets[0].skeleton();
+    for (set, path) in sets.iter().zip(motion).skip(1) {
         if let Some(detail) = skeleton.topology_difference(set.skeleton()) {
             anyhow::bail!(
                 "{} and {} have different skeletons: {detail}",
@@ -95,10 +107,17 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
             );
         }
     }
-    let segmentation = match Segmentation::paper(&skeleton) {
+    Ok(sets)
+}
+
+/// What `bpmg info` shows of `sets` (at least one, on one skeleton; `first` is where the
+/// first came from): the skeleton with each joint's body part, the clips and the behaviours.
+fn describe(sets: &[MotionSet], first: &Path) -> InfoJson {
+    let skeleton = sets[0].skeleton();
+    let segmentation = match Segmentation::paper(skeleton) {
         Ok(s) => Some(s),
         Err(e) => {
-            eprintln!("note: {}: no body-part split: {e}", motion[0].display());
+            eprintln!("note: {}: no body-part split: {e}", first.display());
             None
         }
     };
@@ -130,29 +149,18 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
             behaviours.push(b.clone());
         }
     }
-    let info = InfoJson {
-        behaviours,
-        skeleton: {
-            let rest = skeleton.rest_info();
-            SkeletonJson {
-                joints,
-                motion_root: skeleton.root(),
-                rest_height: skeleton.rest_height(),
-                rest_height_source: rest.source,
-                zero_pose_height: rest.zero_pose_height,
-                pose_height: rest.pose_height,
-                pose_frames: rest.pose_frames,
-                above_root: (0..skeleton.len()).filter(|&j| skeleton.is_above_root(j)).collect(),
-            }
-        },
-        clips,
+    let rest = skeleton.rest_info();
+    let skeleton = SkeletonJson {
+        joints,
+        motion_root: skeleton.root(),
+        rest_height: skeleton.rest_height(),
+        rest_height_source: rest.source,
+        zero_pose_height: rest.zero_pose_height,
+        pose_height: rest.pose_height,
+        pose_frames: rest.pose_frames,
+        above_root: (0..skeleton.len()).filter(|&j| skeleton.is_above_root(j)).collect(),
     };
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&info)?);
-    } else {
-        print_tables(&info);
-    }
-    Ok(())
+    InfoJson { behaviours, skeleton, clips }
 }
 
 fn print_tables(info: &InfoJson) {
