@@ -9,7 +9,8 @@ pub const BPMG_THRESHOLD: f32 = 0.105;
 /// SMG's threshold.
 pub const SMG_THRESHOLD: f32 = 0.165;
 
-/// `(motion, bpmg, smg)` on the CMU clips, each graph set at its own threshold; `None` (with a
+/// `(motion, bpmg, smg)` on the CMU clips, each graph set at its own threshold (each from a
+/// pair build, as the figures in the README were measured); `None` (with a
 /// notice) when the clips are absent.
 pub fn cmu() -> Option<(MotionSet, GraphSet, GraphSet)> {
     cmu_with(&BuildConfig::default())
@@ -21,8 +22,8 @@ pub fn cmu_with(base: &BuildConfig) -> Option<(MotionSet, GraphSet, GraphSet)> {
     let set = MotionSet::load_dir(&dir).unwrap().set.resampled(60.0);
     let seg = Segmentation::paper(set.skeleton()).unwrap();
     let at = |t: f32| BuildConfig { threshold: t, ..base.clone() };
-    let bpmg = GraphBuilder::new(&set, &seg).config(at(BPMG_THRESHOLD)).build().unwrap();
-    let smg = GraphBuilder::whole_body(&set).config(at(SMG_THRESHOLD)).build().unwrap();
+    let (bpmg, _) = GraphBuilder::new(&set, &seg).config(at(BPMG_THRESHOLD)).build_with_smg().unwrap();
+    let (_, smg) = GraphBuilder::new(&set, &seg).config(at(SMG_THRESHOLD)).build_with_smg().unwrap();
     Some((set, bpmg, smg))
 }
 
@@ -38,8 +39,8 @@ pub fn bandai_with(base: &BuildConfig) -> Option<(MotionSet, GraphSet, GraphSet)
     let set = MotionSet::load_dir(&dir).unwrap().set.resampled(60.0);
     let seg = Segmentation::paper(set.skeleton()).unwrap();
     let at = |t: f32| BuildConfig { threshold: t, ..base.clone() };
-    let bpmg = GraphBuilder::new(&set, &seg).config(at(BANDAI_BPMG_THRESHOLD)).build().unwrap();
-    let smg = GraphBuilder::whole_body(&set).config(at(BANDAI_SMG_THRESHOLD)).build().unwrap();
+    let (bpmg, _) = GraphBuilder::new(&set, &seg).config(at(BANDAI_BPMG_THRESHOLD)).build_with_smg().unwrap();
+    let (_, smg) = GraphBuilder::new(&set, &seg).config(at(BANDAI_SMG_THRESHOLD)).build_with_smg().unwrap();
     Some((set, bpmg, smg))
 }
 

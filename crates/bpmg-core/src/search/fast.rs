@@ -826,7 +826,7 @@ impl Scratch {
     /// Sync frames of clip `c` where every part has a candidate: from the latest of the parts'
     /// first end frames (or staying frame) to the earliest of their last end frames plus the
     /// window `wt` (or the end of the staying run). `None` when a part has no candidate.
-    #[inline]
+    #[inline(always)]
     fn sync_range(&self, tables: &Tables, graphs: &GraphSet, c: u32, wt: u32) -> Option<(u32, u32)> {
         let frames = graphs.clips()[c as usize].frames;
         let (mut s_lo, mut s_hi) = (0u32, frames.saturating_sub(1));
@@ -853,7 +853,7 @@ impl Scratch {
     /// The lower bound of T at sync frame `s` of clip `c`: per part the smallest over its
     /// candidate options (end frame within the window below `s`, run reaching `s`) or its
     /// staying run, the largest over the parts. `None` when a part has no way to be at `s`.
-    #[inline]
+    #[inline(always)]
     fn lower_bound(&self, tables: &Tables, graphs: &GraphSet, c: u32, s: u32, wt: u32) -> Option<u32> {
         let mut lb_all = 0u32;
         for p in 0..graphs.parts().len() {
@@ -883,7 +883,7 @@ impl Scratch {
 
     /// The earliest departures of the window at sync frame `s`: every distinct wait among the
     /// candidates, as a bit set (0 for a part that can stay).
-    #[inline]
+    #[inline(always)]
     fn waits(&self, graphs: &GraphSet, c: u32, s: u32, wt: u32) -> [u64; BITS] {
         let mut waits = [0u64; BITS];
         for p in 0..graphs.parts().len() {
