@@ -9,7 +9,7 @@
 //!
 //! Graphs are made offline by a [`GraphBuilder`] (method, [`BuildConfig`], threshold or the
 //! lowest connecting one, SMG alongside) and are immutable afterwards: a [`GraphSet`] is the
-//! runtime form the searches and characters share, saved and loaded by [`file`].
+//! runtime form the searches and characters share, saved and loaded by [`mod@file`].
 
 use serde::{Deserialize, Serialize};
 
