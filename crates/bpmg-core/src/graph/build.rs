@@ -515,27 +515,46 @@ fn stream(
             merge_into(&mut out.transitions, &kept, layout, blend_frames);
         }
         if !rule.is_off() {
-            let shrunk = pending[batch.end..]
-                .par_iter_mut()
-                .zip(&mut floor[batch.end..])
-                .enumerate()
-                .map(|(k, (list, floor))| {
-                    if list.len() <= 2 * *floor + slack {
-                        return Dropped::default();
-                    }
-                    let (kept, dropped) = compact(std::mem::take(list), batch.end + k, false);
-                    *list = kept.own;
-                    *floor = list.len();
-                    dropped
-                })
-                .reduce(Dropped::default, |mut x, y| {
-                    x.add(y);
-                    x
-                });
+            let shrunk = shrink_waiting(
+                &mut pending[batch.end..],
+                &mut floor[batch.end..],
+                batch.end,
+                slack,
+                &compact,
+            );
             out.dropped.add(shrunk);
         }
     }
     out
+}
+
+/// Compacts (own edges only) every waiting list of the clips from `first` on that has grown
+/// past twice its last compacted size (`floor`) plus `slack`, in parallel; returns what was
+/// dropped.
+fn shrink_waiting(
+    pending: &mut [Vec<Edge>],
+    floor: &mut [usize],
+    first: usize,
+    slack: usize,
+    compact: &(dyn Fn(Vec<Edge>, usize, bool) -> (Compacted, Dropped) + Sync),
+) -> Dropped {
+    pending
+        .par_iter_mut()
+        .zip(floor)
+        .enumerate()
+        .map(|(k, (list, floor))| {
+            if list.len() <= 2 * *floor + slack {
+                return Dropped::default();
+            }
+            let (kept, dropped) = compact(std::mem::take(list), first + k, false);
+            *list = kept.own;
+            *floor = list.len();
+            dropped
+        })
+        .reduce(Dropped::default, |mut x, y| {
+            x.add(y);
+            x
+        })
 }
 
 /// Both directed transitions of every candidate, each into the waiting list of its source
