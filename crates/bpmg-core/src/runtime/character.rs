@@ -1276,13 +1276,13 @@ mod tests {
 
     use super::*;
     use crate::generate::{GenerateConfig, generate_locomotion};
-    use crate::graph::{BuildConfig, build};
+    use crate::graph::GraphBuilder;
     use crate::parts::Segmentation;
 
     fn character(config: CharacterConfig) -> Character {
         let motion = generate_locomotion(&GenerateConfig::default()).unwrap();
         let seg = Segmentation::paper(motion.skeleton()).unwrap();
-        let graphs = build(&motion, &seg, &BuildConfig::default(), &|_| {}).unwrap();
+        let graphs = GraphBuilder::new(&motion, &seg).build().unwrap();
         let walk = graphs.behaviours()[0].clone();
         Character::new(Arc::new(graphs), Arc::new(motion), config, &walk).unwrap()
     }
