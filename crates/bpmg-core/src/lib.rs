@@ -59,6 +59,7 @@ pub mod generate;
 pub mod graph;
 pub mod io;
 pub mod limits;
+pub mod matching;
 pub mod metrics;
 pub mod motion;
 pub mod parts;

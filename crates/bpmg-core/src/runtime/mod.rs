@@ -16,13 +16,14 @@
 //!
 //! [`Transition::blend_frames`]: crate::graph::Transition::blend_frames
 
-mod blend;
+pub(crate) mod blend;
 mod character;
 mod crowd;
 mod cursor;
 mod footlock;
 pub(crate) mod ik;
 mod inertia;
+mod matching;
 mod sample;
 mod script;
 
@@ -31,6 +32,7 @@ pub use character::{
 };
 pub use crowd::Crowd;
 pub use cursor::{PartCursor, Stage};
+pub use matching::{MatchSummary, MatchingCharacter, MatchingCharacterError, MatchingConfig};
 pub use script::{ScriptError, parse_script};
 
 /// Something that happened during one [`Character::tick`].
