@@ -7,7 +7,8 @@
 //! # Features
 //!
 //! One row per frame, in the ground frame of the motion root at that frame (its ground
-//! projection, heading removed — the frame the graphs' lower body uses), after Holden's demo:
+//! projection, heading removed — the frame the graphs' lower body uses — smoothed over
+//! [`DatabaseConfig::smoothing_s`] as Holden's "simulation bone" is), after Holden's demo:
 //!
 //! | group | dims | weight (default) |
 //! | --- | ---: | ---: |
@@ -60,6 +61,10 @@ pub struct DatabaseConfig {
     /// Frames ahead of the three trajectory samples (default 20, 40, 60: at 60 fps a third, two
     /// thirds and one second), increasing and at least 1.
     pub trajectory_frames: [u32; 3],
+    /// Half-width in seconds of the window that smooths the motion root's ground frame (its
+    /// position and heading) before features are taken in it (default 0.5: a gait cycle in
+    /// all, so the hips' sway from step to step averages out). At least 0.
+    pub smoothing_s: f32,
     /// Rows this close to their clip's end (frames) are no candidates (default 10): a jump must
     /// land where the clip plays on. At least 1, and below the length of some clip of every
     /// behaviour.
@@ -75,6 +80,7 @@ impl Default for DatabaseConfig {
             weight_trajectory_position: 1.0,
             weight_trajectory_direction: 1.5,
             trajectory_frames: [20, 40, 60],
+            smoothing_s: 0.5,
             end_margin_frames: 10,
         }
     }
@@ -108,6 +114,9 @@ impl DatabaseConfig {
         let t = self.trajectory_frames;
         if t[0] == 0 || t[0] >= t[1] || t[1] >= t[2] {
             return bad(format!("trajectory_frames {t:?} must be increasing and at least 1"));
+        }
+        if !(self.smoothing_s.is_finite() && self.smoothing_s >= 0.0) {
+            return bad(format!("smoothing_s {} must be a finite number of seconds ≥ 0", self.smoothing_s));
         }
         if self.end_margin_frames == 0 {
             return bad("end_margin_frames must be at least 1".into());
@@ -209,6 +218,8 @@ pub struct Database {
     behaviours: Vec<String>,
     /// Per behaviour: the median ground speed of its frames (file units per second).
     median_speed: Vec<f32>,
+    /// Per row: the (smoothed) ground speed, file units per second.
+    speeds: Vec<f32>,
     /// The direction the data moves in, in the ground frame (unit x, z): the mean direction of
     /// the furthest trajectory sample.
     forward: [f32; 2],
@@ -279,6 +290,7 @@ impl Database {
             })
             .collect();
         let bounds = bounds::Bounds::new(&features, &clips);
+        let speeds = raw.speeds.concat();
         Ok(Self {
             config: *config,
             fps: motion.clips()[0].fps(),
@@ -289,6 +301,7 @@ impl Database {
             behaviour_clips,
             behaviours,
             median_speed,
+            speeds,
             forward: raw.forward,
             bounds,
             feet,
@@ -354,6 +367,15 @@ impl Database {
     #[must_use]
     pub fn median_speed(&self, b: usize) -> f32 {
         self.median_speed.get(b).copied().unwrap_or(0.0)
+    }
+
+    /// The (smoothed) ground speed at frame `frame` of `clip`, file units per second (clamped
+    /// into the clip; 0 for a clip out of range).
+    #[must_use]
+    pub fn speed(&self, clip: usize, frame: u32) -> f32 {
+        self.clips
+            .get(clip)
+            .map_or(0.0, |c| self.speeds[c.start + frame.min(c.frames.saturating_sub(1)) as usize])
     }
 
     /// The direction the data moves in, in the motion root's ground frame (unit x, z).
@@ -450,6 +472,7 @@ impl Database {
             behaviour_clips,
             behaviours: (0..nb).map(|b| format!("b{b}")).collect(),
             median_speed: vec![1.0; nb],
+            speeds: vec![1.0; start],
             forward: [0.0, 1.0],
             bounds,
             feet: [0, 0],

@@ -27,6 +27,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod motion_matching;
 pub mod quality;
 pub mod smoothness;
 mod tables;
@@ -38,6 +39,7 @@ use crate::motion::MotionSet;
 use crate::parts::Segmentation;
 use crate::search::{SearchConfig, SearchError};
 
+pub use motion_matching::{MatchingEvalConfig, MatchingEvalError, MatchingEvaluation, evaluate_matching};
 pub use quality::{
     Quality, QualityConfig, QualityError, SequenceConfig, SequenceQuality, SourceQuality, measure_sequence,
 };
@@ -57,19 +59,28 @@ pub enum Method {
     Bpmg,
     /// Body part motion graphs with per-part candidates only (the paper's graphs).
     BpmgPaper,
+    /// Motion matching (no graph: a nearest-neighbour search over a feature database,
+    /// [`crate::matching`]), the baseline a game team would pick; evaluated by
+    /// [`evaluate_matching`], not by the threshold sweep.
+    #[serde(rename = "mm")]
+    MotionMatching,
 }
 
 impl Method {
-    /// Every method, in report order.
-    pub const ALL: [Method; 3] = [Method::Smg, Method::Bpmg, Method::BpmgPaper];
+    /// The graph methods, in report order: the ones a threshold sweep builds and evaluates.
+    pub const GRAPHS: [Method; 3] = [Method::Smg, Method::Bpmg, Method::BpmgPaper];
 
-    /// The name used in JSON, CSV and tables: `smg`, `bpmg`, `bpmg_paper`.
+    /// Every method, in report order (the graph methods, then motion matching).
+    pub const ALL: [Method; 4] = [Method::Smg, Method::Bpmg, Method::BpmgPaper, Method::MotionMatching];
+
+    /// The name used in JSON, CSV and tables: `smg`, `bpmg`, `bpmg_paper`, `mm`.
     #[must_use]
     pub fn key(self) -> &'static str {
         match self {
             Method::Smg => "smg",
             Method::Bpmg => "bpmg",
             Method::BpmgPaper => "bpmg_paper",
+            Method::MotionMatching => "mm",
         }
     }
 
@@ -77,6 +88,12 @@ impl Method {
     #[must_use]
     pub fn from_key(key: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|m| m.key() == key)
+    }
+
+    /// Whether the method plays motion graphs (every method but motion matching).
+    #[must_use]
+    pub fn is_graph(self) -> bool {
+        self != Method::MotionMatching
     }
 }
 
@@ -101,9 +118,10 @@ pub enum EvalError {
     NoMethod,
 }
 
-/// Builds the graph set of each method in `methods` at `config.threshold` (the whole-body scan
-/// is shared between SMG and BPMG). `config.include_whole_body` is ignored: each method sets it.
-/// Returns the sets in the order of `methods`.
+/// Builds the graph set of each graph method in `methods` at `config.threshold` (the
+/// whole-body scan is shared between SMG and BPMG). `config.include_whole_body` is ignored: each
+/// method sets it. Returns the sets in the order of `methods`, motion matching (no graphs) left
+/// out.
 ///
 /// # Errors
 /// A [`BuildError`] for a configuration or motion set the builder rejects.
@@ -129,6 +147,7 @@ pub fn build_methods(
             Method::Smg => pair.as_ref().map(|(_, smg)| smg.clone()),
             Method::Bpmg => pair.as_ref().map(|(bpmg, _)| bpmg.clone()),
             Method::BpmgPaper => paper.clone(),
+            Method::MotionMatching => continue,
         };
         // Each set was built above for the methods that need it; the fallback never runs but
         // keeps this path free of panics.
@@ -148,13 +167,17 @@ pub struct EvalConfig {
     pub build: BuildConfig,
     /// Search parameters (time window, playback rates, horizon).
     pub search: SearchConfig,
-    /// The methods, in report order.
+    /// The methods, in report order (the sweep evaluates the graph methods among them).
     pub methods: Vec<Method>,
 }
 
 impl Default for EvalConfig {
     fn default() -> Self {
-        Self { build: BuildConfig::default(), search: SearchConfig::default(), methods: Method::ALL.to_vec() }
+        Self {
+            build: BuildConfig::default(),
+            search: SearchConfig::default(),
+            methods: Method::GRAPHS.to_vec(),
+        }
     }
 }
 
@@ -190,14 +213,14 @@ impl ThresholdResult {
 ///
 /// # Errors
 /// [`EvalError::Build`] when a build fails, [`EvalError::Search`] for a bad search
-/// configuration, [`EvalError::NoMethod`] when `config.methods` is empty.
+/// configuration, [`EvalError::NoMethod`] when `config.methods` has no graph method.
 pub fn evaluate_sweep(
     set: &MotionSet,
     segmentation: &Segmentation,
     config: &EvalConfig,
     thresholds: &[f32],
 ) -> Result<Vec<ThresholdResult>, EvalError> {
-    if config.methods.is_empty() {
+    if !config.methods.iter().any(|m| m.is_graph()) {
         return Err(EvalError::NoMethod);
     }
     config.search.validate()?;
@@ -207,7 +230,7 @@ pub fn evaluate_sweep(
         let graphs = build_methods(set, segmentation, &build_config, &config.methods)
             .map_err(|source| EvalError::Build { threshold, source })?;
         let mut methods = Vec::with_capacity(graphs.len());
-        for (&method, g) in config.methods.iter().zip(&graphs) {
+        for (&method, g) in config.methods.iter().filter(|m| m.is_graph()).zip(&graphs) {
             let requests = evaluate_requests(g, &config.search)?;
             let summary = requests.summary();
             methods.push(MethodResult { method, requests, summary });
@@ -333,7 +356,7 @@ pub fn choose_thresholds(
     base: &BuildConfig,
     count: usize,
 ) -> Result<(Vec<f32>, ConnectivityPoints), BuildError> {
-    let points = connectivity_points(set, segmentation, base, &Method::ALL)?;
+    let points = connectivity_points(set, segmentation, base, &Method::GRAPHS)?;
     let start = points.first_transitions.unwrap_or(0.01);
     let smg_all = points.all_connected.iter().find(|(m, _)| *m == Method::Smg).and_then(|(_, t)| *t);
     let cap = scan_cap_milli(set, segmentation, base) as f32 / 1000.0;

@@ -132,6 +132,17 @@ struct Pending {
     response: Option<f32>,
 }
 
+/// The blend of the jump that brought the body into the requested behaviour: its offsets and
+/// their velocities at the jump. The spring is linear, so its own decay can be followed in
+/// closed form whatever later jumps add.
+#[derive(Clone, Debug, PartialEq)]
+struct ArrivalBlend {
+    x0: Vec<Vec3>,
+    v0: Vec<Vec3>,
+    /// Σ |x0|.
+    size: f32,
+}
+
 /// A character driven by motion matching. Caller-owned; `Send + Sync`; cloning shares the
 /// database and the motion and copies the character's state.
 #[derive(Clone, Debug)]
@@ -157,6 +168,7 @@ pub struct MatchingCharacter {
     /// Σ |rotation offset| over the joints at the last jump (the blend's initial offset).
     jump_offset: f32,
     jumps: u64,
+    arrival: ArrivalBlend,
     query: [f32; DIMS],
     inertia: Inertia,
     locks: FootLocks,
@@ -242,16 +254,6 @@ fn feet(
     }
 }
 
-/// Ground speed of `clip` around `frame` (file units per second).
-fn clip_speed(motion: &MotionSet, clip: usize, frame: f32) -> f32 {
-    let c = &motion.clips()[clip];
-    let root = motion.skeleton().root();
-    let last = (c.frames() - 1) as f32;
-    let (a, b) = if frame >= 1.0 { (frame - 1.0, frame) } else { (0.0, 1.0f32.min(last)) };
-    let (ga, gb) = (Ground::of_clip(c, root, a), Ground::of_clip(c, root, b));
-    (gb.offset - ga.offset).length() * c.fps()
-}
-
 impl MatchingCharacter {
     /// A character playing `start_behaviour` from the first frame of its longest clip.
     /// `motion` must be the set `db` was built from.
@@ -287,13 +289,14 @@ impl MatchingCharacter {
             cursor: [PartCursor::new(start as u32, 0.0)],
             ground: Ground::IDENTITY,
             behaviour,
-            speed: clip_speed(&motion, start, 0.0),
+            speed: db.speed(start, 0),
             speed_rate: 0.0,
             timer_s: config.search_interval_s,
             pending: None,
             unreported: false,
             jump_offset: 0.0,
             jumps: 0,
+            arrival: ArrivalBlend { x0: vec![Vec3::ZERO; n], v0: vec![Vec3::ZERO; n], size: 0.0 },
             query: [0.0; DIMS],
             inertia: Inertia::new(n, 1, config.halflife_s),
             locks: FootLocks::new(legs),
@@ -322,7 +325,7 @@ impl MatchingCharacter {
         }
         self.cursor[0] = PartCursor::new(clip as u32, frame as f32);
         self.behaviour = self.db.clip_behaviour(clip);
-        self.speed = clip_speed(&self.motion, clip, frame as f32);
+        self.speed = self.db.speed(clip, frame);
         self.speed_rate = 0.0;
         self.timer_s = self.config.search_interval_s;
         self.pending = None;
@@ -347,6 +350,7 @@ impl MatchingCharacter {
         })?;
         self.behaviour = target;
         self.pending = Some(Pending { elapsed: 0.0, response: None });
+        self.arrival.size = 0.0;
         let jumped = self.search();
         if jumped {
             self.pose();
@@ -545,6 +549,9 @@ impl MatchingCharacter {
         {
             p.response = Some(p.elapsed);
             self.unreported = true;
+            self.arrival.x0.copy_from_slice(&self.inertia.rot_x0);
+            self.arrival.v0.copy_from_slice(&self.inertia.rot_v0);
+            self.arrival.size = size;
         }
     }
 
@@ -606,6 +613,23 @@ impl MatchingCharacter {
             .map(|j| d.offset(self.inertia.rot_x0[j], self.inertia.rot_v0[j]).length())
             .sum();
         now / self.jump_offset
+    }
+
+    /// How much is left of the blend of the jump that brought the body into the requested
+    /// behaviour (the request's transition): its summed rotation offsets now, decaying on their
+    /// own whatever later jumps add, over their size at that jump. `None` before that jump;
+    /// 0 when the jump needed no blend (or the request found the body already there).
+    #[must_use]
+    pub fn transition_blend_remaining(&self) -> Option<f32> {
+        let p = self.pending?;
+        let since = (p.elapsed - p.response?) / self.fps;
+        if self.arrival.size <= 0.0 {
+            return Some(0.0);
+        }
+        let d = super::inertia::Decay::at(self.inertia.y, since.max(0.0));
+        let now: f32 =
+            self.arrival.x0.iter().zip(&self.arrival.v0).map(|(&x, &v)| d.offset(x, v).length()).sum();
+        Some(now / self.arrival.size)
     }
 
     /// Frames from the last request to its first jump into the requested behaviour (`None`
