@@ -338,3 +338,47 @@ fn an_old_graph_file_is_refused_naming_the_file_and_both_versions() {
     assert!(err.contains("version_1_smg.bpmg"), "{err}");
     assert!(err.contains("format version 1; this build reads version 2"), "{err}");
 }
+
+#[test]
+fn synth_with_motion_matching_speeds_up_when_asked_to_run() {
+    let dir = scratch("synth-mm");
+    let out = dir.join("mm.bvh");
+    let o = bpmg(&[
+        "synth",
+        "--method",
+        "mm",
+        "--script",
+        "walk@0,run@1.5,slow_walk@4",
+        "--duration",
+        "6",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (_, clip) = bpmg_core::io::bvh::read_file(&out).expect("our reader reads the output");
+    assert_eq!(clip.frames(), 6 * 60 + 1);
+    let walk = root_speed(&clip, 10..80);
+    let run = root_speed(&clip, 130..230);
+    let slow = root_speed(&clip, 300..360);
+    assert!(run > 1.5 * walk && slow < run, "walk {walk}, run {run}, slow walk {slow} units/s");
+}
+
+#[test]
+fn eval_prints_motion_matching_beside_the_graph_methods() {
+    let dir = scratch("eval-mm");
+    let json = dir.join("eval.json");
+    let o = bpmg(&["eval", "--thresholds", "0.3", "--no-smoothness", "--json", json.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    let row = text.lines().find(|l| l.split_whitespace().nth(1) == Some("mm")).expect("an mm row in Table 1");
+    assert!(row.contains("n/a"), "connectivity is no notion of motion matching: {row}");
+    assert!(text.contains("Table 2 (mm"), "{text}");
+    assert!(text.contains("mm inertialize"), "{text}");
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let mm = &v["motion_matching"];
+    let served = mm["table1"]["served"].as_u64().unwrap();
+    assert!(served > 0 && mm["table1"]["response"].as_f64().unwrap() <= 6.0, "{mm}");
+    assert!(mm["quality"]["acc_p99"].as_f64().unwrap() > 0.0);
+    // The graph methods' rows do not mention it.
+    assert!(v["table1"].as_array().unwrap().iter().all(|r| r["method"] != "mm"));
+}

@@ -19,7 +19,8 @@ use bpmg_core::{BuildConfig, MotionSet, Segmentation};
 /// Which methods `bpmg eval` compares.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum MethodChoice {
-    /// SMG and BPMG, BPMG in both graph variants (rows `smg`, `bpmg`, `bpmg_paper`).
+    /// SMG and BPMG, BPMG in both graph variants (rows `smg`, `bpmg`, `bpmg_paper`), and
+    /// motion matching (rows `mm`).
     Both,
     /// The standard motion graph only.
     Smg,
@@ -31,7 +32,7 @@ pub enum MethodChoice {
 impl MethodChoice {
     fn methods(self) -> Vec<Method> {
         match self {
-            MethodChoice::Both => Method::ALL.to_vec(),
+            MethodChoice::Both => Method::GRAPHS.to_vec(),
             MethodChoice::Smg => vec![Method::Smg],
             MethodChoice::Bpmg => vec![Method::Bpmg, Method::BpmgPaper],
         }
@@ -97,6 +98,9 @@ pub struct EvalArgs {
     /// method's Table 2 threshold and SMG's.
     #[arg(long)]
     pub variants: bool,
+    /// Leave motion matching (the `mm` rows) out.
+    #[arg(long)]
+    pub no_mm: bool,
     /// Write the results as JSON.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -184,6 +188,22 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         let thresholds = out.table2_thresholds();
         let runs = measure::smoothness(&set, &segmentation, &config, &thresholds, &smoothness, &character)?;
         out.set_smoothness(smoothness, character, runs);
+    }
+    if args.method == MethodChoice::Both && !args.no_mm {
+        anyhow::ensure!(
+            args.halflife.is_finite() && args.halflife > 0.0,
+            "--halflife {} must be a positive number of seconds",
+            args.halflife
+        );
+        let config = bpmg_core::metrics::MatchingEvalConfig {
+            horizon_frames: args.horizon,
+            window_frames: args.window as u32,
+            frame_stride: args.smoothness_stride.max(1),
+            ..Default::default()
+        };
+        let character =
+            bpmg_core::runtime::MatchingConfig { halflife_s: args.halflife, ..Default::default() };
+        out.set_matching(measure::matching(&set, character, config)?);
     }
     if args.variants {
         let thresholds: Vec<f32> = out.table2_thresholds().iter().map(|&(_, t)| t).collect();

@@ -20,6 +20,8 @@ pub enum SynthMethod {
     Bpmg,
     /// The standard (whole-body) motion graph.
     Smg,
+    /// Motion matching (no graph: a feature database searched every 0.1 s and on requests).
+    Mm,
 }
 
 /// Arguments of `bpmg synth`.
@@ -86,11 +88,17 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
             );
         }
     }
+    if !(args.halflife.is_finite() && args.halflife > 0.0) {
+        bail!("--halflife {} must be a positive number of seconds", args.halflife);
+    }
+    if args.method == SynthMethod::Mm {
+        return synth_mm(args, set, &script, ext.as_deref());
+    }
     let segmentation = match args.method {
         SynthMethod::Bpmg => {
             Segmentation::paper(set.skeleton()).context("splitting the skeleton into parts")?
         }
-        SynthMethod::Smg => Segmentation::whole_body(set.skeleton()),
+        SynthMethod::Smg | SynthMethod::Mm => Segmentation::whole_body(set.skeleton()),
     };
     let graphs = match args.threshold {
         Some(threshold) => {
@@ -113,9 +121,6 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
     };
     eprintln!("threshold {:.3} ({} graph(s))", graphs.config().threshold, graphs.parts().len());
     let skeleton = set.skeleton().clone();
-    if !(args.halflife.is_finite() && args.halflife > 0.0) {
-        bail!("--halflife {} must be a positive number of seconds", args.halflife);
-    }
     let mut config =
         CharacterConfig { blend: args.blend, halflife_s: args.halflife, ..CharacterConfig::default() };
     config.search.min_dwell = args.dwell;
@@ -123,12 +128,63 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
     let mut character = Character::new(Arc::new(graphs), Arc::new(set), config, &script[0].0)
         .context("placing the character")?;
     let clip = render(&mut character, &script, args.duration)?;
-    match ext.as_deref() {
-        Some("glb") => bpmg_core::io::gltf::write_glb_file(&args.output, &skeleton, &clip)?,
-        _ => bpmg_core::io::bvh::write_file(&args.output, &skeleton, &clip)?,
+    write(args, &skeleton, &clip, ext.as_deref())
+}
+
+/// Writes the synthesised clip as `.glb` or `.bvh`.
+fn write(
+    args: &SynthArgs,
+    skeleton: &bpmg_core::Skeleton,
+    clip: &Clip,
+    ext: Option<&str>,
+) -> anyhow::Result<()> {
+    match ext {
+        Some("glb") => bpmg_core::io::gltf::write_glb_file(&args.output, skeleton, clip)?,
+        _ => bpmg_core::io::bvh::write_file(&args.output, skeleton, clip)?,
     }
     eprintln!("wrote {} ({} frames at {FPS} fps)", args.output.display(), clip.frames());
     Ok(())
+}
+
+/// `bpmg synth --method mm`: the script played by a motion-matching character.
+fn synth_mm(
+    args: &SynthArgs,
+    set: MotionSet,
+    script: &[(String, f32)],
+    ext: Option<&str>,
+) -> anyhow::Result<()> {
+    use bpmg_core::matching::{Database, DatabaseConfig};
+    use bpmg_core::runtime::{MatchingCharacter, MatchingConfig};
+    let db =
+        Database::build(&set, &DatabaseConfig::default()).context("building the motion-matching database")?;
+    eprintln!("motion matching: {} rows", db.rows());
+    let skeleton = set.skeleton().clone();
+    let config = MatchingConfig { halflife_s: args.halflife, ..MatchingConfig::default() };
+    let mut character = MatchingCharacter::new(Arc::new(db), Arc::new(set), config, &script[0].0)
+        .context("placing the character")?;
+    let frames = (args.duration * FPS).round() as usize + 1;
+    let mut recorder = bpmg_core::io::record::Recorder::new(&skeleton, FPS);
+    let mut next = 0;
+    for k in 0..frames {
+        let t = k as f32 / FPS;
+        while next < script.len() && script[next].1 <= t + 1e-6 {
+            let (name, at) = &script[next];
+            if let Err(e) = character.request(name) {
+                eprintln!("warning: request `{name}` at {at} s: {e}");
+            }
+            next += 1;
+        }
+        if k > 0 {
+            character.tick(1.0 / FPS);
+        }
+        recorder.push_pose(
+            character.local_rotations(),
+            character.local_translations(),
+            character.model_transforms(),
+        );
+    }
+    let clip = recorder.finish("synth")?;
+    write(args, &skeleton, &clip, ext)
 }
 
 /// Plays the script on `character` and records one frame per 1/60 s with

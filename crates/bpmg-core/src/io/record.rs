@@ -54,10 +54,23 @@ impl Recorder {
     /// # Panics
     /// If the character plays on a skeleton with another joint count.
     pub fn push(&mut self, character: &Character) {
+        self.push_pose(
+            character.local_rotations(),
+            character.local_translations(),
+            character.model_transforms(),
+        );
+    }
+
+    /// Records a pose given as a character shows it — local rotations, local translations and
+    /// world (model) transforms — as the next frame: the same as [`push`](Self::push) for any
+    /// player, e.g. a [`MatchingCharacter`](crate::runtime::MatchingCharacter).
+    ///
+    /// # Panics
+    /// If the pose has another joint count than the skeleton.
+    pub fn push_pose(&mut self, locals: &[Quat], translations: &[Vec3], model: &[Affine3A]) {
         let s = &self.skeleton;
         let n = s.len();
         let root = s.root();
-        let (locals, translations) = (character.local_rotations(), character.local_translations());
         assert_eq!(locals.len(), n, "the character plays on another skeleton");
         // The parent frame of the motion root without the ground alignment: the fixed chain of
         // joints above it (parents come first in skeleton order).
@@ -71,7 +84,7 @@ impl Recorder {
             }
         }
         let parent = s.parent(root).map_or(Affine3A::IDENTITY, |p| self.fixed[p]);
-        let world = character.model_transforms()[root];
+        let world = model[root];
         let (_, rotation, translation) = (parent.inverse() * world).to_scale_rotation_translation();
         for (j, q) in locals.iter().enumerate() {
             self.rotations.push(if j == root { rotation.normalize() } else { *q });

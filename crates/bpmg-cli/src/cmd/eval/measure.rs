@@ -11,7 +11,7 @@ use bpmg_core::runtime::{BlendMode, CharacterConfig};
 use bpmg_core::search::SearchConfig;
 use bpmg_core::{BuildConfig, MotionSet, Segmentation};
 
-use super::report::{SmoothnessRun, Variant};
+use super::report::{MatchingRun, SmoothnessRun, Variant};
 
 /// Plays every request at each method's threshold (`thresholds`, Table 2's) on the runtime
 /// character, once per blend mode, with `character`'s settings (its search is `eval`'s).
@@ -68,4 +68,29 @@ pub fn variants(
         out.push(Variant { name, config, rows });
     }
     Ok(out)
+}
+
+/// Builds motion matching's feature database on `set` and plays every request on its
+/// character (see [`bpmg_core::metrics::evaluate_matching`]).
+pub fn matching(
+    set: &MotionSet,
+    character: bpmg_core::runtime::MatchingConfig,
+    config: bpmg_core::metrics::MatchingEvalConfig,
+) -> anyhow::Result<MatchingRun> {
+    use bpmg_core::matching::{Database, DatabaseConfig};
+    let database = DatabaseConfig::default();
+    let started = std::time::Instant::now();
+    let db = Database::build(set, &database).context("building the motion-matching database")?;
+    let build_s = started.elapsed().as_secs_f64();
+    let (rows, memory_bytes) = (db.rows(), db.memory_bytes());
+    let quality = bpmg_core::metrics::QualityConfig::default();
+    let eval = bpmg_core::metrics::evaluate_matching(
+        Arc::new(db),
+        Arc::new(set.clone()),
+        character,
+        &config,
+        &quality,
+    )
+    .context("evaluating motion matching")?;
+    Ok(MatchingRun { database, character, config, rows, memory_bytes, build_s, eval })
 }

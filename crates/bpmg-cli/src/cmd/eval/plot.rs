@@ -18,6 +18,7 @@ fn colour(m: Method) -> RGBColor {
         Method::Smg => RGBColor(200, 60, 40),
         Method::Bpmg => RGBColor(30, 100, 200),
         Method::BpmgPaper => RGBColor(40, 150, 80),
+        Method::MotionMatching => RGBColor(150, 90, 180),
     }
 }
 

@@ -5,11 +5,13 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use bpmg_core::MotionSet;
+use bpmg_core::matching::DatabaseConfig;
 use bpmg_core::metrics::{
     BehaviourMatrix, ConnectivityPoints, EvalConfig, Method, Smoothness, SmoothnessConfig, ThresholdResult,
     common_summaries, lowest_fully_connected,
 };
-use bpmg_core::runtime::{BlendMode, CharacterConfig};
+use bpmg_core::metrics::{MatchingEvalConfig, MatchingEvaluation};
+use bpmg_core::runtime::{BlendMode, CharacterConfig, MatchingConfig};
 
 use super::schema;
 
@@ -29,6 +31,24 @@ pub struct Variant {
 /// One smoothness run: a method at its threshold with one blend mode.
 pub type SmoothnessRun = (Method, BlendMode, f32, Smoothness);
 
+/// Motion matching's evaluation and what it cost.
+pub struct MatchingRun {
+    /// The database's parameters.
+    pub database: DatabaseConfig,
+    /// The character's.
+    pub character: MatchingConfig,
+    /// The evaluation's.
+    pub config: MatchingEvalConfig,
+    /// Rows of the database.
+    pub rows: usize,
+    /// Bytes the database holds.
+    pub memory_bytes: usize,
+    /// Seconds the database took to build (printed, not in the JSON: it varies run to run).
+    pub build_s: f64,
+    /// The evaluation.
+    pub eval: MatchingEvaluation,
+}
+
 /// Everything `bpmg eval` measured.
 pub struct Report {
     data: PathBuf,
@@ -43,6 +63,7 @@ pub struct Report {
     /// The character configuration the smoothness runs used (its blend mode varies).
     character: CharacterConfig,
     variants: Vec<Variant>,
+    matching: Option<MatchingRun>,
 }
 
 fn f(x: Option<f64>) -> String {
@@ -69,7 +90,13 @@ impl Report {
             smoothness_config: SmoothnessConfig::default(),
             character: CharacterConfig::default(),
             variants: Vec::new(),
+            matching: None,
         }
+    }
+
+    /// Adds motion matching's evaluation.
+    pub fn set_matching(&mut self, run: MatchingRun) {
+        self.matching = Some(run);
     }
 
     /// The Table 2 threshold of each method: the lowest of the sweep connecting every behaviour.
@@ -115,8 +142,13 @@ impl Report {
         self.table1_text(&mut s);
         self.common_text(&mut s);
         self.table2_text(&mut s);
-        if let Some((_, _, _, first)) = self.smoothness.first() {
-            self.quality_text(&mut s, first);
+        let source = self
+            .smoothness
+            .first()
+            .map(|(_, _, _, first)| &first.source_quality)
+            .or(self.matching.as_ref().map(|m| &m.eval.source_quality));
+        if let Some(src) = source {
+            self.quality_text(&mut s, src);
         }
         self.variants_text(&mut s);
         s
@@ -185,6 +217,25 @@ impl Report {
                 );
             }
         }
+        if let Some(mm) = &self.matching {
+            // No threshold and no connectivity: motion matching has no graph.
+            let sm = mm.eval.requests.summary();
+            let _ = write!(s, "{:>9} {:<11} {:>7} {:>8}", "—", "mm", f(sm.tbf), f(sm.response));
+            for _ in &parts {
+                let _ = write!(s, " {:>10}", f(sm.response));
+            }
+            let _ =
+                writeln!(s, " {:>9} {:>7} {:>11} {:>8}", "n/a", sm.served, sm.unreachable, sm.outside_frames);
+            let _ = writeln!(
+                s,
+                "mm: {} rows, {:.1} KiB, built in {:.1} ms; largest response {} frames; {:.2} jumps per request during T",
+                mm.rows,
+                mm.memory_bytes as f64 / 1024.0,
+                mm.build_s * 1e3,
+                mm.eval.max_response.map_or_else(|| "—".to_owned(), |r| r.to_string()),
+                mm.eval.mean_jumps.unwrap_or(0.0)
+            );
+        }
     }
 
     /// TBF and response of method pairs on the requests both serve.
@@ -245,6 +296,35 @@ impl Report {
                 }
                 s.push('\n');
             }
+        }
+        if let Some(mm) = &self.matching {
+            Self::matrix_text(
+                s,
+                "\nTable 2 (mm, no threshold): LM / response, frames (row: from, column: to)",
+                &mm.eval.requests.matrix(),
+            );
+        }
+    }
+
+    /// One behaviour matrix under `title`.
+    fn matrix_text(s: &mut String, title: &str, mat: &BehaviourMatrix) {
+        let _ = writeln!(s, "{title}");
+        let _ = write!(s, "{:<16}", "");
+        for b in &mat.behaviours {
+            let _ = write!(s, " {:>16}", b);
+        }
+        s.push('\n');
+        for (k, row) in mat.behaviours.iter().enumerate() {
+            let _ = write!(s, "{:<16}", row);
+            for l in 0..mat.behaviours.len() {
+                let cell = format!("{} / {}", f(mat.lm[k][l]), f(mat.response[k][l]));
+                let _ = write!(s, " {cell:>16}");
+            }
+            let unr: usize = mat.unreachable[k].iter().sum();
+            if unr > 0 {
+                let _ = write!(s, "  ({unr} unreachable)");
+            }
+            s.push('\n');
         }
     }
 
@@ -424,14 +504,29 @@ impl Report {
             smoothness,
             quality,
             variants,
+            motion_matching: self.matching.as_ref().map(|mm| {
+                let sm = mm.eval.requests.summary();
+                schema::MatchingSection {
+                    database: &mm.database,
+                    character: &mm.character,
+                    evaluation: &mm.config,
+                    rows: mm.rows,
+                    memory_bytes: mm.memory_bytes,
+                    table1: (&sm).into(),
+                    outside_frames: sm.outside_frames,
+                    max_response: mm.eval.max_response,
+                    mean_jumps: mm.eval.mean_jumps,
+                    table2: mm.eval.requests.matrix(),
+                    quality: &mm.eval.quality,
+                }
+            }),
         }
     }
 
     /// The motion-quality table: per method and blend mode, every Table 1 request played on
     /// the character, all joints and frames of the transition windows pooled, beside the
     /// source clips.
-    fn quality_text(&self, s: &mut String, first: &Smoothness) {
-        let src = &first.source_quality;
+    fn quality_text(&self, s: &mut String, src: &bpmg_core::metrics::SourceQuality) {
         let _ = writeln!(
             s,
             "\nMotion quality (Table 2 thresholds; every request's window, all joints and frames; half-life {} s, dwell {}, rate ramp {} frames)\n{:<30} {:>11} {:>9} {:>10} {:>13} {:>9} {:>6}",
@@ -474,6 +569,20 @@ impl Report {
                 q.pops
             );
         }
+        if let Some(mm) = &self.matching {
+            let q = &mm.eval.quality;
+            let _ = writeln!(
+                s,
+                "{:<30} {:>11} {:>9.1} {:>10.1} {:>13.0} {:>9.3} {:>6}",
+                "mm inertialize",
+                mm.eval.requests.summary().served,
+                q.acc_p99,
+                q.acc_p999,
+                q.jerk_p99,
+                q.skate.unwrap_or(0.0),
+                q.pops
+            );
+        }
         let _ = writeln!(
             s,
             "units: rest heights/s², /s³, /s; pops: joint-frames moving more than 1.5× the joint's fastest source step"
@@ -503,6 +612,16 @@ impl Report {
                     sm.connected, sm.requests, sm.served, sm.unreachable, sm.outside_frames
                 );
             }
+        }
+        if let Some(mm) = &self.matching {
+            // No threshold; connectivity is no notion of motion matching.
+            let sm = mm.eval.requests.summary();
+            let _ = write!(s, ",mm,{},{}", c(sm.tbf), c(sm.response));
+            for _ in &parts {
+                let _ = write!(s, ",{}", c(sm.response));
+            }
+            let _ =
+                writeln!(s, ",n/a,{},{},{},{}", sm.requests, sm.served, sm.unreachable, sm.outside_frames);
         }
         s
     }

@@ -44,6 +44,39 @@ pub struct Document<'a> {
     pub quality: QualitySection<'a>,
     /// Search and build variants at fixed thresholds (`--variants`).
     pub variants: Vec<VariantRow<'a>>,
+    /// Motion matching, the baseline without graphs (absent when not evaluated).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motion_matching: Option<MatchingSection<'a>>,
+}
+
+/// Motion matching's rows: Table 1 (no threshold and no connectivity: every behaviour with a
+/// candidate frame can be requested), Table 2 and the quality table, with its settings.
+#[derive(Debug, Serialize)]
+pub struct MatchingSection<'a> {
+    /// The feature database's parameters (weights, trajectory frames, end margin, smoothing).
+    pub database: &'a bpmg_core::matching::DatabaseConfig,
+    /// The character's (search interval, ignored neighbourhood, springs, foot locking).
+    pub character: &'a bpmg_core::runtime::MatchingConfig,
+    /// The evaluation's (settle fraction, horizon, window, stride).
+    pub evaluation: &'a bpmg_core::metrics::MatchingEvalConfig,
+    /// Rows of the database (frames of every clip) and the bytes it holds.
+    pub rows: usize,
+    /// See [`rows`](Self::rows).
+    pub memory_bytes: usize,
+    /// Table 1's row: `tbf` is the mean transition time (until the target plays with the
+    /// transition's blend below 5 %), `response` the mean frames until the first jump into the
+    /// target; `outside_frames` are the frames within the end margin of a clip (no candidates).
+    pub table1: Summary,
+    /// Frames outside the candidates.
+    pub outside_frames: usize,
+    /// The largest response over served requests.
+    pub max_response: Option<u32>,
+    /// Mean jumps per served request during its `T` frames.
+    pub mean_jumps: Option<f64>,
+    /// Table 2's matrices.
+    pub table2: BehaviourMatrix,
+    /// Every request's window pooled (as `quality.methods.*.inertialize`).
+    pub quality: &'a Quality,
 }
 
 /// One clip.
@@ -111,7 +144,7 @@ pub struct Table1Row {
     /// TBF and response.
     #[serde(flatten)]
     pub summary: Summary,
-    /// Method key (`smg`, `bpmg`, `bpmg_paper`).
+    /// Method key (`smg`, `bpmg`, `bpmg_paper`; motion matching has its own section).
     pub method: &'static str,
     /// The build threshold.
     pub threshold: f64,
