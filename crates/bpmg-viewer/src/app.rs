@@ -217,7 +217,7 @@ impl ViewerApp {
                 let drivers = built.drivers;
                 self.state.threshold = built.threshold;
                 let root = built.data.set.skeleton().root();
-                let mut sim = Sim::new(vec![drivers.make(Method::Smg), drivers.make(Method::Bpmg)], root);
+                let mut sim = Sim::new(drivers.make_all(), root);
                 sim.set_blend(self.state.blend);
                 self.world = Some(World {
                     joint_parts: drivers.joint_parts(),
@@ -310,13 +310,18 @@ impl ViewerApp {
     /// The indices of the shown characters (into the sim's actors) and their lateral offsets.
     #[must_use]
     pub fn shown(&self) -> Vec<(usize, Vec3)> {
-        match self.state.mode {
-            ViewMode::Smg => vec![(0, Vec3::ZERO)],
-            ViewMode::Bpmg => vec![(1, Vec3::ZERO)],
-            ViewMode::SideBySide => vec![
-                (0, self.side_axis * (-SIDE_BY_SIDE_GAP_M / 2.0)),
-                (1, self.side_axis * (SIDE_BY_SIDE_GAP_M / 2.0)),
-            ],
+        let gap = self.side_axis * SIDE_BY_SIDE_GAP_M;
+        // Motion matching is the third actor when its database could be built.
+        let mm = self
+            .world
+            .as_ref()
+            .and_then(|w| w.sim.actors().iter().position(|a| a.driver.method() == crate::sim::Method::Mm));
+        match (self.state.mode, mm) {
+            (ViewMode::Smg, _) => vec![(0, Vec3::ZERO)],
+            (ViewMode::Bpmg, _) | (ViewMode::Mm, None) => vec![(1, Vec3::ZERO)],
+            (ViewMode::SideBySide, _) | (ViewMode::ThreeWay, None) => vec![(0, gap * -0.5), (1, gap * 0.5)],
+            (ViewMode::Mm, Some(m)) => vec![(m, Vec3::ZERO)],
+            (ViewMode::ThreeWay, Some(m)) => vec![(0, -gap), (1, Vec3::ZERO), (m, gap)],
         }
     }
 
@@ -524,8 +529,10 @@ impl ViewerApp {
     #[must_use]
     pub fn view_camera(&self) -> scene::OrbitCamera {
         let mut camera = self.state.camera;
-        if self.state.mode == ViewMode::SideBySide {
-            camera.zoom(1.4);
+        match self.state.mode {
+            ViewMode::SideBySide => camera.zoom(1.4),
+            ViewMode::ThreeWay => camera.zoom(1.9),
+            _ => {}
         }
         camera
     }

@@ -30,7 +30,7 @@ struct Args {
     /// Screenshot size, WIDTHxHEIGHT.
     #[arg(long, default_value = "1280x720")]
     size: String,
-    /// View mode at start: smg, bpmg or side.
+    /// View mode at start: smg, bpmg, side (SMG | BPMG), mm or three (SMG | BPMG | MM).
     #[arg(long, default_value = "bpmg")]
     mode: String,
     /// Graph threshold at start, fraction of rest height. Default: the lowest at which both
@@ -67,7 +67,9 @@ fn main() -> Result<()> {
         "smg" => ViewMode::Smg,
         "bpmg" => ViewMode::Bpmg,
         "side" | "side-by-side" => ViewMode::SideBySide,
-        other => bail!("--mode `{other}`: expected smg, bpmg or side"),
+        "mm" => ViewMode::Mm,
+        "three" | "three-way" => ViewMode::ThreeWay,
+        other => bail!("--mode `{other}`: expected smg, bpmg, side, mm or three"),
     };
     if args.threshold.is_some_and(|t| !(t.is_finite() && t > 0.0)) {
         bail!("--threshold must be a positive number");

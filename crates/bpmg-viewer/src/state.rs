@@ -11,16 +11,22 @@ pub enum ViewMode {
     Bpmg,
     /// An SMG and a BPMG character side by side, receiving the same requests.
     SideBySide,
+    /// One character driven by motion matching.
+    Mm,
+    /// SMG, BPMG and motion matching side by side, receiving the same requests.
+    ThreeWay,
 }
 
 impl ViewMode {
-    /// The next mode (`M`): SMG → BPMG → side by side → SMG.
+    /// The next mode (`M`): SMG → BPMG → side by side → MM → SMG | BPMG | MM → SMG.
     #[must_use]
     pub fn next(self) -> Self {
         match self {
             ViewMode::Smg => ViewMode::Bpmg,
             ViewMode::Bpmg => ViewMode::SideBySide,
-            ViewMode::SideBySide => ViewMode::Smg,
+            ViewMode::SideBySide => ViewMode::Mm,
+            ViewMode::Mm => ViewMode::ThreeWay,
+            ViewMode::ThreeWay => ViewMode::Smg,
         }
     }
 
@@ -31,6 +37,8 @@ impl ViewMode {
             ViewMode::Smg => "SMG",
             ViewMode::Bpmg => "BPMG",
             ViewMode::SideBySide => "SMG | BPMG side by side",
+            ViewMode::Mm => "MM (motion matching)",
+            ViewMode::ThreeWay => "SMG | BPMG | MM side by side",
         }
     }
 }
@@ -96,7 +104,7 @@ mod tests {
     #[test]
     fn mode_cycles_and_speed_saturates() {
         let m = ViewMode::Smg;
-        assert_eq!(m.next().next().next(), m);
+        assert_eq!(m.next().next().next().next().next(), m);
         let mut s = ViewState::default();
         assert_eq!(s.speed(), 1.0);
         for _ in 0..20 {

@@ -303,3 +303,28 @@ fn threshold_change_rebuilds_in_the_background() {
     assert!((world.threshold - 0.4).abs() < 1e-6, "rebuilt at 0.4, was {before}");
     assert!(harness.state().errors.is_empty(), "{:?}", harness.state().errors);
 }
+
+#[test]
+fn three_way_mode_shows_motion_matching_beside_both_graphs() {
+    let config = Config {
+        script: bpmg_viewer::app::parse_script("run@1").unwrap(),
+        mode: bpmg_viewer::state::ViewMode::ThreeWay,
+        ..assets_config()
+    };
+    let (mut offscreen, mut app) = offscreen_app(config);
+    app.run_until(1.2);
+    assert_eq!(app.shown().len(), 3, "SMG | BPMG | MM");
+    let req = app.last_request.clone().expect("the script fired");
+    let mm = req.outcomes.iter().find(|(m, _)| *m == bpmg_viewer::sim::Method::Mm).map(|(_, o)| o.clone());
+    let mm = mm.expect("motion matching received the request");
+    assert!(mm.refused.is_none(), "MM refused: {:?}", mm.refused);
+    // Its search runs at once on the request.
+    assert_eq!(mm.response_frames, Some(0));
+    let v = view(&mut offscreen, &mut app);
+    assert!(class_counts(&v).iter().all(|&n| n > 100), "{:?}", class_counts(&v));
+    // M cycles through MM and the three-way view.
+    use bpmg_viewer::state::ViewMode;
+    assert_eq!(ViewMode::SideBySide.next(), ViewMode::Mm);
+    assert_eq!(ViewMode::Mm.next(), ViewMode::ThreeWay);
+    assert_eq!(ViewMode::ThreeWay.next(), ViewMode::Smg);
+}

@@ -4,9 +4,10 @@
 use std::sync::Arc;
 
 use bpmg_core::graph::build::{BuildProgress, BuildStage, build, build_pair};
-use bpmg_core::runtime::{Character, CharacterConfig};
+use bpmg_core::runtime::{Character, CharacterConfig, MatchingCharacter, MatchingConfig};
 use bpmg_core::{BuildConfig, GraphSet, MotionSet, Segmentation};
 
+use super::matching::MatchingDriver;
 use super::runtime::RuntimeDriver;
 use super::{Driver, Method};
 use crate::data::Data;
@@ -16,6 +17,8 @@ use crate::data::Data;
 pub struct Drivers {
     smg: Character,
     bpmg: Character,
+    /// Motion matching, when its database could be built (see `warnings` otherwise).
+    mm: Option<MatchingCharacter>,
     joint_parts: Vec<&'static str>,
     /// Problems that did not stop the build (file and reason).
     pub warnings: Vec<String>,
@@ -99,17 +102,40 @@ impl Drivers {
         progress(0.95, "characters");
         let smg = character(smg, &motion, "SMG")?;
         let bpmg = character(bpmg, &motion, "BPMG")?;
-        Ok(Self { smg, bpmg, joint_parts, warnings })
+        let start = bpmg.behaviour().to_owned();
+        let mm = match bpmg_core::matching::Database::build(
+            &data.set,
+            &bpmg_core::matching::DatabaseConfig::default(),
+        )
+        .map_err(|e| e.to_string())
+        .and_then(|db| {
+            MatchingCharacter::new(Arc::new(db), motion.clone(), MatchingConfig::default(), &start)
+                .map_err(|e| e.to_string())
+        }) {
+            Ok(c) => Some(c),
+            Err(e) => {
+                warnings.push(format!("{source}: no motion matching: {e}"));
+                None
+            }
+        };
+        Ok(Self { smg, bpmg, mm, joint_parts, warnings })
     }
 
-    /// A fresh character driven by `method`.
+    /// A fresh character driven by `method` (`None` for motion matching when its database
+    /// could not be built).
     #[must_use]
-    pub fn make(&self, method: Method) -> Box<dyn Driver> {
-        let ch = match method {
-            Method::Smg => self.smg.clone(),
-            Method::Bpmg => self.bpmg.clone(),
-        };
-        Box::new(RuntimeDriver::new(ch, method))
+    pub fn make(&self, method: Method) -> Option<Box<dyn Driver>> {
+        match method {
+            Method::Smg => Some(Box::new(RuntimeDriver::new(self.smg.clone(), method))),
+            Method::Bpmg => Some(Box::new(RuntimeDriver::new(self.bpmg.clone(), method))),
+            Method::Mm => self.mm.clone().map(|c| Box::new(MatchingDriver::new(c)) as Box<dyn Driver>),
+        }
+    }
+
+    /// A fresh character of every method that could be made, in the order SMG, BPMG, MM.
+    #[must_use]
+    pub fn make_all(&self) -> Vec<Box<dyn Driver>> {
+        [Method::Smg, Method::Bpmg, Method::Mm].into_iter().filter_map(|m| self.make(m)).collect()
     }
 
     /// Part name of each joint (for colouring) under the BPMG segmentation.

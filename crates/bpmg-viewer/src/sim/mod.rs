@@ -1,12 +1,13 @@
 //! Characters ticking at a fixed step, independent of the display rate.
 //!
-//! [`Sim`] owns one or two characters (SMG, BPMG, or both side by side), advances them in fixed
+//! [`Sim`] owns its characters (SMG, BPMG and motion matching; one, two or three are shown), advances them in fixed
 //! steps of [`STEP_S`] from an accumulator fed by real time × playback speed, keeps a short
 //! history so that `,` can step back, and records each character's root trail. What drives a
 //! character is behind the [`Driver`] trait ([`runtime`] wraps `bpmg_core::runtime::Character`), so
 //! what drives a character is a local choice in [`drivers`].
 
 pub mod drivers;
+pub mod matching;
 pub mod runtime;
 
 use std::collections::VecDeque;
@@ -31,6 +32,8 @@ pub enum Method {
     Smg,
     /// Body part motion graphs.
     Bpmg,
+    /// Motion matching (no graph; the baseline game engines ship).
+    Mm,
 }
 
 impl Method {
@@ -40,6 +43,7 @@ impl Method {
         match self {
             Method::Smg => "SMG",
             Method::Bpmg => "BPMG",
+            Method::Mm => "MM",
         }
     }
 }
@@ -323,7 +327,7 @@ mod tests {
         let data =
             crate::data::Data { dir: "(demo)".into(), set: crate::demo::motion_set(), warnings: Vec::new() };
         let d = drivers::Drivers::build(Arc::new(data), 0.1, &|_, _| {}).unwrap();
-        Sim::new(vec![d.make(Method::Smg), d.make(Method::Bpmg)], 0)
+        Sim::new(d.make_all(), 0)
     }
 
     #[test]

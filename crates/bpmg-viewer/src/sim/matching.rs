@@ -1,0 +1,94 @@
+//! The [`Driver`] of a `bpmg_core::runtime::MatchingCharacter`: motion matching, one whole-body
+//! cursor that jumps wherever the search says, blended by inertialization.
+
+use bpmg_core::runtime::{BlendMode, MatchingCharacter};
+use glam::Affine3A;
+
+use super::{Driver, Method, PartActivity, PartView, RequestOutcome};
+
+/// A motion-matching character and the frames since its last request.
+#[derive(Clone, Debug)]
+pub struct MatchingDriver {
+    character: MatchingCharacter,
+}
+
+impl MatchingDriver {
+    /// Wraps `character`.
+    #[must_use]
+    pub fn new(character: MatchingCharacter) -> Self {
+        Self { character }
+    }
+}
+
+impl Driver for MatchingDriver {
+    fn method(&self) -> Method {
+        Method::Mm
+    }
+
+    fn request(&mut self, behaviour: usize) -> RequestOutcome {
+        let Some(name) = self.character.database().behaviours().get(behaviour).cloned() else {
+            return RequestOutcome {
+                behaviour,
+                response_frames: None,
+                transition_frames: None,
+                refused: Some(format!("no behaviour #{behaviour}")),
+            };
+        };
+        match self.character.request(&name) {
+            // The search runs at once: a jump now is a response of 0 frames. How long the
+            // transition takes is only known as it plays (motion matching plans nothing).
+            Ok(s) => RequestOutcome {
+                behaviour,
+                response_frames: self.character.response().map(|r| r.round() as u32),
+                transition_frames: None,
+                refused: (!s.jumped && self.character.response().is_none())
+                    .then(|| "no frame of the behaviour is nearer than the one playing".to_owned()),
+            },
+            Err(e) => RequestOutcome {
+                behaviour,
+                response_frames: None,
+                transition_frames: None,
+                refused: Some(e.to_string()),
+            },
+        }
+    }
+
+    fn tick(&mut self, dt_s: f32) {
+        self.character.tick(dt_s);
+    }
+
+    fn joint_transforms(&self) -> &[Affine3A] {
+        self.character.model_transforms()
+    }
+
+    fn behaviour(&self) -> usize {
+        self.character.behaviour_index()
+    }
+
+    fn parts(&self) -> Vec<PartView> {
+        let db = self.character.database();
+        let clip = self.character.clip();
+        let activity = if self.character.blending() {
+            PartActivity::Transition { frames_left: 0, blending: true }
+        } else {
+            PartActivity::Playing
+        };
+        vec![PartView {
+            name: bpmg_core::parts::WHOLE_BODY.to_owned(),
+            behaviour: self.character.playing_behaviour(),
+            clip: self.character.motion().clips().get(clip).map_or_else(String::new, |c| c.name.clone()),
+            frame: self.character.frame(),
+            clip_frames: db.clip_frames(clip),
+            activity,
+            timeline: None,
+        }]
+    }
+
+    fn boxed_clone(&self) -> Box<dyn Driver> {
+        Box::new(self.clone())
+    }
+
+    /// Motion matching always inertializes its jumps (the crossfade is the graphs' paper
+    /// runtime): nothing to switch.
+    fn set_blend(&mut self, _blend: BlendMode) {}
+}
