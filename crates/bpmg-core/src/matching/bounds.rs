@@ -119,15 +119,17 @@ impl Bounds {
                 }
                 let r = rows.start + i;
                 let row = &features[r * DIMS..(r + 1) * DIMS];
+                // The sum in row order, checked against the best after each group of nine
+                // dimensions (a check per dimension keeps the loop from vectorising).
                 let mut s = 0.0f32;
-                let mut d = 0;
-                while d < DIMS {
-                    let e = query[d] - row[d];
-                    s += e * e;
+                for chunk in (0..DIMS).step_by(9) {
+                    for d in chunk..(chunk + 9).min(DIMS) {
+                        let e = query[d] - row[d];
+                        s += e * e;
+                    }
                     if s >= best.cost {
                         break;
                     }
-                    d += 1;
                 }
                 if s < best.cost {
                     *best = Best { row: Some((clip, frame)), cost: s };
