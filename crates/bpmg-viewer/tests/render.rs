@@ -202,6 +202,15 @@ fn space_pauses_period_steps_and_m_shows_both_methods() {
     assert_eq!(harness.state().state.mode, ViewMode::SideBySide);
     let both = figure_columns(&mut harness);
     assert_eq!(both, 2, "two figures side by side");
+    // M: motion matching alone, then SMG | BPMG | MM, then back to SMG.
+    harness.key_press(egui::Key::M);
+    harness.step();
+    assert_eq!(harness.state().state.mode, ViewMode::Mm);
+    assert_eq!(figure_columns(&mut harness), 1, "one figure in MM mode");
+    harness.key_press(egui::Key::M);
+    harness.step();
+    assert_eq!(harness.state().state.mode, ViewMode::ThreeWay);
+    assert_eq!(figure_columns(&mut harness), 3, "three figures side by side");
     harness.key_press(egui::Key::M);
     harness.step();
     assert_eq!(harness.state().state.mode, ViewMode::Smg);
