@@ -114,7 +114,7 @@ fn smoothness_plays_the_same_plans_as_the_metrics() {
     let Some(set) = cmu_set() else { return };
     let seg = Segmentation::paper(set.skeleton()).expect("CMU names");
     let build = BuildConfig { threshold: 0.2, ..BuildConfig::default() };
-    let graphs = Method::Bpmg.builder(&set, &seg, &build).build().expect("build");
+    let graphs = Method::Bpmg.builder(&set, &seg, &build).expect("a graph method").build().expect("build");
     let search = EvalConfig::default().search;
     let requests = evaluate_requests(&graphs, &search).expect("requests");
     let config = SmoothnessConfig { frame_stride: 16, ..SmoothnessConfig::default() };

@@ -27,6 +27,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod motion_matching;
 pub mod quality;
 pub mod smoothness;
 mod tables;
@@ -38,6 +39,7 @@ use crate::motion::MotionSet;
 use crate::parts::Segmentation;
 use crate::search::{SearchConfig, SearchError};
 
+pub use motion_matching::{MatchingEvalConfig, MatchingEvalError, MatchingEvaluation, evaluate_matching};
 pub use quality::{
     Quality, QualityConfig, QualityError, SequenceConfig, SequenceQuality, SourceQuality, measure_sequence,
 };
@@ -57,19 +59,28 @@ pub enum Method {
     Bpmg,
     /// Body part motion graphs with per-part candidates only (the paper's graphs).
     BpmgPaper,
+    /// Motion matching (no graph: a nearest-neighbour search over a feature database,
+    /// [`crate::matching`]), the baseline a game team would pick; evaluated by
+    /// [`evaluate_matching`], not by the threshold sweep.
+    #[serde(rename = "mm")]
+    MotionMatching,
 }
 
 impl Method {
-    /// Every method, in report order.
-    pub const ALL: [Method; 3] = [Method::Smg, Method::Bpmg, Method::BpmgPaper];
+    /// The graph methods, in report order: the ones a threshold sweep builds and evaluates.
+    pub const GRAPHS: [Method; 3] = [Method::Smg, Method::Bpmg, Method::BpmgPaper];
 
-    /// The name used in JSON, CSV and tables: `smg`, `bpmg`, `bpmg_paper`.
+    /// Every method, in report order (the graph methods, then motion matching).
+    pub const ALL: [Method; 4] = [Method::Smg, Method::Bpmg, Method::BpmgPaper, Method::MotionMatching];
+
+    /// The name used in JSON, CSV and tables: `smg`, `bpmg`, `bpmg_paper`, `mm`.
     #[must_use]
     pub fn key(self) -> &'static str {
         match self {
             Method::Smg => "smg",
             Method::Bpmg => "bpmg",
             Method::BpmgPaper => "bpmg_paper",
+            Method::MotionMatching => "mm",
         }
     }
 
@@ -81,20 +92,29 @@ impl Method {
 
     /// A builder of this method's graphs from `config`: SMG over the whole body, the BPMG
     /// methods over `segmentation` with (`Bpmg`) or without (`BpmgPaper`) the whole-body
-    /// candidates ([`BuildConfig::include_whole_body`] is set here).
+    /// candidates ([`BuildConfig::include_whole_body`] is set here); `None` for motion matching,
+    /// which plays no graphs.
+    #[must_use]
     pub fn builder<'a>(
         self,
         set: &'a MotionSet,
         segmentation: &'a Segmentation,
         config: &BuildConfig,
-    ) -> GraphBuilder<'a> {
+    ) -> Option<GraphBuilder<'a>> {
         let include_whole_body = self != Method::BpmgPaper;
         let config = BuildConfig { include_whole_body, ..config.clone() };
-        match self {
+        let builder = match self {
             Method::Smg => GraphBuilder::whole_body(set),
             Method::Bpmg | Method::BpmgPaper => GraphBuilder::new(set, segmentation),
-        }
-        .config(config)
+            Method::MotionMatching => return None,
+        };
+        Some(builder.config(config))
+    }
+
+    /// Whether the method plays motion graphs (every method but motion matching).
+    #[must_use]
+    pub fn is_graph(self) -> bool {
+        self != Method::MotionMatching
     }
 }
 
@@ -119,9 +139,9 @@ pub enum EvalError {
     NoMethod,
 }
 
-/// Builds the graph set of each method in `methods` at `config.threshold`, as
-/// [`Method::builder`] does, but with the whole-body scan shared between SMG and BPMG.
-/// Returns the sets in the order of `methods`.
+/// Builds the graph set of each graph method in `methods` at `config.threshold`, as
+/// [`Method::builder`] does, but with the whole-body scan shared between SMG and BPMG. Returns
+/// the sets in the order of `methods`, motion matching (no graphs) left out.
 fn build_methods(
     set: &MotionSet,
     segmentation: &Segmentation,
@@ -130,11 +150,17 @@ fn build_methods(
 ) -> Result<Vec<GraphSet>, BuildError> {
     let mut pair: Option<(GraphSet, GraphSet)> = None;
     if methods.iter().any(|m| matches!(m, Method::Smg | Method::Bpmg)) {
-        pair = Some(Method::Bpmg.builder(set, segmentation, config).build_with_smg()?);
+        pair = Some(
+            GraphBuilder::new(set, segmentation)
+                .config(bpmg_config(config, Method::Bpmg))
+                .build_with_smg()?,
+        );
     }
     let mut paper: Option<GraphSet> = None;
     if methods.contains(&Method::BpmgPaper) {
-        paper = Some(Method::BpmgPaper.builder(set, segmentation, config).build()?);
+        paper = Some(
+            GraphBuilder::new(set, segmentation).config(bpmg_config(config, Method::BpmgPaper)).build()?,
+        );
     }
     let mut out = Vec::with_capacity(methods.len());
     for m in methods {
@@ -142,6 +168,7 @@ fn build_methods(
             Method::Smg => pair.as_ref().map(|(_, smg)| smg.clone()),
             Method::Bpmg => pair.as_ref().map(|(bpmg, _)| bpmg.clone()),
             Method::BpmgPaper => paper.clone(),
+            Method::MotionMatching => continue,
         };
         // Each set was built above for the methods that need it; the fallback never runs but
         // keeps this path free of panics.
@@ -154,6 +181,11 @@ fn build_methods(
     Ok(out)
 }
 
+/// `config` with the whole-body candidates as `method` has them (see [`Method::builder`]).
+fn bpmg_config(config: &BuildConfig, method: Method) -> BuildConfig {
+    BuildConfig { include_whole_body: method != Method::BpmgPaper, ..config.clone() }
+}
+
 /// What to evaluate and how.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EvalConfig {
@@ -161,13 +193,17 @@ pub struct EvalConfig {
     pub build: BuildConfig,
     /// Search parameters (time window, playback rates, horizon).
     pub search: SearchConfig,
-    /// The methods, in report order.
+    /// The methods, in report order (the sweep evaluates the graph methods among them).
     pub methods: Vec<Method>,
 }
 
 impl Default for EvalConfig {
     fn default() -> Self {
-        Self { build: BuildConfig::default(), search: SearchConfig::default(), methods: Method::ALL.to_vec() }
+        Self {
+            build: BuildConfig::default(),
+            search: SearchConfig::default(),
+            methods: Method::GRAPHS.to_vec(),
+        }
     }
 }
 
@@ -203,14 +239,14 @@ impl ThresholdResult {
 ///
 /// # Errors
 /// [`EvalError::Build`] when a build fails, [`EvalError::Search`] for a bad search
-/// configuration, [`EvalError::NoMethod`] when `config.methods` is empty.
+/// configuration, [`EvalError::NoMethod`] when `config.methods` has no graph method.
 pub fn evaluate_sweep(
     set: &MotionSet,
     segmentation: &Segmentation,
     config: &EvalConfig,
     thresholds: &[f32],
 ) -> Result<Vec<ThresholdResult>, EvalError> {
-    if config.methods.is_empty() {
+    if !config.methods.iter().any(|m| m.is_graph()) {
         return Err(EvalError::NoMethod);
     }
     config.search.validate()?;
@@ -220,7 +256,7 @@ pub fn evaluate_sweep(
         let graphs = build_methods(set, segmentation, &build_config, &config.methods)
             .map_err(|source| EvalError::Build { threshold, source })?;
         let mut methods = Vec::with_capacity(graphs.len());
-        for (&method, g) in config.methods.iter().zip(&graphs) {
+        for (&method, g) in config.methods.iter().filter(|m| m.is_graph()).zip(&graphs) {
             let requests = evaluate_requests(g, &config.search)?;
             let summary = requests.summary();
             methods.push(MethodResult { method, requests, summary });
@@ -285,8 +321,8 @@ pub fn lowest_threshold_connecting(
 ) -> Result<Option<f32>, BuildError> {
     let connected = |milli: u32| -> Result<bool, BuildError> {
         let c = BuildConfig { threshold: milli as f32 / 1000.0, ..base.clone() };
-        let g = method.builder(set, segmentation, &c).build()?;
-        Ok(g.connected_behaviours().len() >= behaviours)
+        let Some(builder) = method.builder(set, segmentation, &c) else { return Ok(false) };
+        Ok(builder.build()?.connected_behaviours().len() >= behaviours)
     };
     let first_milli = (MAX_SCAN_THRESHOLD * 1000.0) as u32;
     // Invariant: connected(hi), !connected(lo) (lo = 0 is "no candidates at all").
@@ -346,7 +382,7 @@ pub fn choose_thresholds(
     base: &BuildConfig,
     count: usize,
 ) -> Result<(Vec<f32>, ConnectivityPoints), BuildError> {
-    let points = connectivity_points(set, segmentation, base, &Method::ALL)?;
+    let points = connectivity_points(set, segmentation, base, &Method::GRAPHS)?;
     let start = points.first_transitions.unwrap_or(0.01);
     let smg_all = points.all_connected.iter().find(|(m, _)| *m == Method::Smg).and_then(|(_, t)| *t);
     let cap = scan_cap_milli(set, segmentation, base) as f32 / 1000.0;

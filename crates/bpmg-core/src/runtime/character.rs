@@ -262,7 +262,7 @@ impl Shared {
                 of
             },
             seams,
-            feet: config.foot_lock.then(|| feet(motion, seg)).flatten(),
+            feet: config.foot_lock.then(|| Legs::find(motion, seg)).flatten(),
         };
         shared.loops = shared.loop_plans(graphs, config, scratch);
         shared
@@ -318,22 +318,6 @@ impl Shared {
             .flat_map(|(c, i)| (0..i.frames).filter_map(move |f| Some((c, f, self.remaining(graphs, c, f)?))))
             .max_by_key(|&(_, _, r)| r)
             .map(|(c, f, _)| (c, f))
-    }
-}
-
-/// The legs of `motion`'s skeleton and its clips' foot contacts, or `None` (with a warning)
-/// when the skeleton has no recognisable legs.
-fn feet(motion: &MotionSet, seg: &crate::parts::Segmentation) -> Option<Legs> {
-    match crate::contact::Feet::find(motion.skeleton(), seg) {
-        Ok(feet) => {
-            let config = crate::contact::ContactConfig::default();
-            let contacts = crate::contact::Contacts::detect(motion, &feet, &config);
-            Some(Legs::new(motion.skeleton(), feet, contacts))
-        }
-        Err(e) => {
-            tracing::warn!("foot locking is off: {e}");
-            None
-        }
     }
 }
 

@@ -50,6 +50,21 @@ impl Legs {
         Self { feet, contacts, rigs }
     }
 
+    /// The legs of `motion`'s skeleton under `seg` and its clips' foot contacts, or `None`
+    /// (with a warning) when the skeleton has no recognisable legs.
+    pub(crate) fn find(motion: &crate::motion::MotionSet, seg: &crate::parts::Segmentation) -> Option<Self> {
+        match Feet::find(motion.skeleton(), seg) {
+            Ok(feet) => {
+                let contacts = Contacts::detect(motion, &feet, &crate::contact::ContactConfig::default());
+                Some(Self::new(motion.skeleton(), feet, contacts))
+            }
+            Err(e) => {
+                tracing::warn!("foot locking is off: {e}");
+                None
+            }
+        }
+    }
+
     /// How many legs there are.
     pub(crate) fn len(&self) -> usize {
         self.feet.len()
