@@ -231,7 +231,7 @@ impl Clip {
     fn bracket(&self, frame: f32) -> (usize, usize, f32) {
         let last = (self.frames - 1) as f32;
         let f = if frame.is_nan() { 0.0 } else { frame.clamp(0.0, last) };
-        let f0 = f.floor() as usize;
+        let f0 = f as usize; // f ≥ 0: truncation is the floor (and needs no libm call)
         let f1 = (f0 + 1).min(self.frames - 1);
         (f0, f1, f - f0 as f32)
     }

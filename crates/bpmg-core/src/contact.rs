@@ -533,7 +533,7 @@ impl Contacts {
         }
         let last = (frames - 1) as f32;
         let f = if frame.is_nan() { 0.0 } else { frame.clamp(0.0, last) };
-        let f0 = f.floor() as usize;
+        let f0 = f as usize; // f ≥ 0: truncation is the floor
         let f1 = (f0 + 1).min(frames - 1);
         let t = f - f0 as f32;
         value(f0) * (1.0 - t) + value(f1) * t

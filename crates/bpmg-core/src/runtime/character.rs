@@ -229,6 +229,8 @@ struct Shared {
     parents: Vec<u32>,
     /// The joints whose parent lies in another part, in skeleton order.
     seams: Vec<Seam>,
+    /// Per joint: its part.
+    joint_part: Vec<u32>,
     /// Per joint: its index in `seams`, or `NO_PARENT`.
     seam_of: Vec<u32>,
     /// The legs and the clips' foot contacts, when foot locking is on and the skeleton has legs.
@@ -262,6 +264,7 @@ impl Shared {
                 of
             },
             seams,
+            joint_part: (0..skeleton.len()).map(|j| seg.part_of(j) as u32).collect(),
             feet: config.foot_lock.then(|| Legs::find(motion, seg)).flatten(),
         };
         shared.loops = shared.loop_plans(graphs, config, scratch);
@@ -331,6 +334,10 @@ const MAX_PHASE_LAG: f32 = 8.0;
 /// of seeded requests, BPMG, seeds 1–3, limit 0.05): 0.1 left 2 / 0 / 0 pops, 0.2 none (acc p99
 /// 42.7 / 44.3 / 43.5), 0.3 none (40.1 / 44.2 / 43.6) for a longer response on seed 1.
 const PHASE_LOCK_GAIN: f32 = 0.2;
+
+/// A lag (frames) below which [`Character::phase_lock`] puts the part on the root's part's
+/// frame at once.
+const PHASE_SNAP: f32 = 1e-3;
 
 /// A character's own search scratch. A clone starts without one (it holds nothing between
 /// searches, and a crowd of clones lends its own), so cloning a character costs only its state.
@@ -407,6 +414,9 @@ pub struct Character {
     search_cursors: Vec<(usize, u32)>,
     /// Per part: where its cursor samples this tick (scratch of `pose`).
     samples: Vec<PartSample>,
+    /// Per joint: its rotation in its part's clip this tick, before offsets (scratch of `pose`;
+    /// the seams reuse it).
+    sampled: Vec<Quat>,
     /// The offsets of inertialized blending (unused with [`BlendMode::Crossfade`]).
     inertia: Inertia,
     /// Per leg: where its foot is locked.
@@ -505,6 +515,7 @@ impl Character {
             ground: Ground::IDENTITY,
             fps,
             local_rotations: vec![Quat::IDENTITY; n],
+            sampled: vec![Quat::IDENTITY; n],
             // Rest offsets; `pose` rewrites only the motion root's.
             local_translations: rest_offsets,
             model: vec![Affine3A::IDENTITY; n],
@@ -705,6 +716,12 @@ impl Character {
             let lag = root.frame - c.frame;
             // A part a cycle away is not out of step but elsewhere; leave it to the plans.
             if lag == 0.0 || lag.abs() > MAX_PHASE_LAG {
+                continue;
+            }
+            if lag.abs() <= PHASE_SNAP {
+                // In step to a thousandth of a frame: the same frame exactly, so the part samples
+                // what the root's part does.
+                self.cursors[p].frame = root.frame;
                 continue;
             }
             let step = ((PHASE_LOCK_GAIN * lag).clamp(-limit, limit) * frames).clamp(-lag.abs(), lag.abs());
@@ -1056,13 +1073,17 @@ impl Character {
                     for &j in joints {
                         let j = j as usize;
                         let x = d.offset(self.inertia.rot_x0[j], self.inertia.rot_v0[j]);
-                        self.local_rotations[j] = exp_rotation(x) * s.frames.rotation(clip, j);
+                        let q = s.frames.rotation(clip, j);
+                        self.sampled[j] = q;
+                        self.local_rotations[j] = exp_rotation(x) * q;
                     }
                 }
                 (None, None) => {
                     for &j in joints {
                         let j = j as usize;
-                        self.local_rotations[j] = s.frames.rotation(clip, j);
+                        let q = s.frames.rotation(clip, j);
+                        self.sampled[j] = q;
+                        self.local_rotations[j] = q;
                     }
                 }
                 (Some((src_clip, src, w)), _) => {
@@ -1082,16 +1103,7 @@ impl Character {
             }
         }
         if self.seams_on() {
-            for seam in &shared.seams {
-                let (p, j) = (seam.part as usize, seam.joint as usize);
-                let s = &self.samples[p];
-                let mut r = seam.sampled(&clips[s.clip as usize], &s.frames);
-                if let Some(d) = self.inertia.part_decay(p) {
-                    r = exp_rotation(d.offset(self.inertia.rot_x0[j], self.inertia.rot_v0[j])) * r;
-                }
-                // Earlier seams are already final, so `shown_above` sees what the pose shows.
-                self.local_rotations[j] = seam.shown_above(&self.local_rotations).conjugate() * r;
-            }
+            pose_seams(shared, clips, &self.samples, &self.inertia, &self.sampled, &mut self.local_rotations);
         }
         let cur = &self.cursors[shared.root_part];
         let mut pos = clips[cur.clip as usize].sample_root_translation(cur.frame);
@@ -1226,6 +1238,43 @@ impl Character {
     pub fn part_blending(&self, part: usize) -> bool {
         self.cursors.get(part).is_some_and(|c| c.fade.is_some())
             || self.inertia.clocks.get(part).is_some_and(|c| c.active)
+    }
+}
+
+/// Gives every seam joint its ground-relative rotation (see [`super::seam`]), after the per-part
+/// sampling has written every joint's local rotation and its sample before offsets (`sampled`).
+fn pose_seams(
+    shared: &Shared,
+    clips: &[crate::clip::Clip],
+    samples: &[PartSample],
+    inertia: &Inertia,
+    sampled: &[Quat],
+    local_rotations: &mut [Quat],
+) {
+    // Bit `i`: seam `i` was rewritten (its local rotation is no longer its clip's).
+    let mut rewritten = 0u64;
+    for (i, seam) in shared.seams.iter().enumerate() {
+        let (p, j) = (seam.part as usize, seam.joint as usize);
+        let s = &samples[p];
+        // Where the parts above play the same frames without offsets, and no seam above was
+        // rewritten, what they show is the seam's own chain: nothing to do.
+        let plain = |q: &u32| samples[*q as usize] == *s && inertia.part_decay(*q as usize).is_none();
+        if seam.chain_parts.iter().all(plain)
+            && seam.chain_seams.iter().all(|&k| k < 64 && rewritten >> k & 1 == 0)
+        {
+            continue;
+        }
+        let same = |k: usize| samples[shared.joint_part[k] as usize] == *s;
+        let mut r =
+            seam.sampled(&clips[s.clip as usize], &s.frames, sampled[j], |k| same(k).then(|| sampled[k]));
+        if let Some(d) = inertia.part_decay(p) {
+            r = exp_rotation(d.offset(inertia.rot_x0[j], inertia.rot_v0[j])) * r;
+        }
+        // Earlier seams are already final, so `shown_above` sees what the pose shows.
+        local_rotations[j] = seam.shown_above(local_rotations).conjugate() * r;
+        if i < 64 {
+            rewritten |= 1 << i;
+        }
     }
 }
 

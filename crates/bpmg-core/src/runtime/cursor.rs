@@ -193,7 +193,7 @@ impl PartCursor {
     #[inline]
     #[must_use]
     pub fn node(&self) -> (usize, u32) {
-        (self.clip as usize, self.frame.max(0.0).floor() as u32)
+        (self.clip as usize, self.frame.max(0.0) as u32) // truncation: the floor of a frame ≥ 0
     }
 
     /// Whether the part is crossfading out of a jump.

@@ -39,6 +39,10 @@ pub(crate) struct Seam {
     /// How many joints of `chain`, from the top, down to and including the motion root: their
     /// product carries the clip's heading (0 when the motion root is not above the seam).
     heading: usize,
+    /// The parts of `chain`'s joints, each once.
+    pub(crate) chain_parts: Vec<u32>,
+    /// The earlier seams (indices into the list) whose joints lie on `chain`.
+    pub(crate) chain_seams: Vec<u32>,
 }
 
 /// The seams of `skeleton` under `seg`, in skeleton order (a seam's chain may hold an earlier
@@ -47,7 +51,7 @@ pub(crate) struct Seam {
 /// the hips).
 pub(crate) fn seams(skeleton: &Skeleton, seg: &Segmentation) -> Vec<Seam> {
     let root = skeleton.root() as u32;
-    (0..skeleton.len())
+    let mut seams: Vec<Seam> = (0..skeleton.len())
         .filter_map(|j| {
             let parent = skeleton.parent(j)?;
             if seg.part_of(parent) == seg.part_of(j) {
@@ -61,9 +65,19 @@ pub(crate) fn seams(skeleton: &Skeleton, seg: &Segmentation) -> Vec<Seam> {
             }
             chain.reverse();
             let heading = chain.iter().position(|&k| k == root).map_or(0, |i| i + 1);
-            Some(Seam { joint: j as u32, part: seg.part_of(j) as u32, chain, heading })
+            let mut chain_parts: Vec<u32> = chain.iter().map(|&k| seg.part_of(k as usize) as u32).collect();
+            chain_parts.sort_unstable();
+            chain_parts.dedup();
+            let part = seg.part_of(j) as u32;
+            Some(Seam { joint: j as u32, part, chain, heading, chain_parts, chain_seams: Vec::new() })
         })
-        .collect()
+        .collect();
+    let joints: Vec<u32> = seams.iter().map(|s| s.joint).collect();
+    for s in &mut seams {
+        s.chain_seams =
+            joints.iter().enumerate().filter(|(_, j)| s.chain.contains(j)).map(|(i, _)| i as u32).collect();
+    }
+    seams
 }
 
 /// `q` without its heading: the twist about the up axis (Y) taken off the front, so that
@@ -89,10 +103,18 @@ impl Seam {
         below.iter().fold(q, |q, &k| q * rotation(k as usize))
     }
 
-    /// The seam joint's ground-relative rotation in `clip` at `bracket`.
+    /// The seam joint's ground-relative rotation in `clip` at `bracket`, its own rotation being
+    /// `own` (that sample, already taken); `sampled(k)` gives chain joint `k`'s sample where it
+    /// is already known (`None`: sampled here).
     #[inline]
-    pub(crate) fn sampled(&self, clip: &Clip, bracket: &Bracket) -> Quat {
-        self.chain_rotation(|k| bracket.rotation(clip, k)) * bracket.rotation(clip, self.joint as usize)
+    pub(crate) fn sampled(
+        &self,
+        clip: &Clip,
+        bracket: &Bracket,
+        own: Quat,
+        sampled: impl Fn(usize) -> Option<Quat>,
+    ) -> Quat {
+        self.chain_rotation(|k| sampled(k).unwrap_or_else(|| bracket.rotation(clip, k))) * own
     }
 
     /// The seam joint's ground-relative rotation at whole frame `frame` of `clip`.
