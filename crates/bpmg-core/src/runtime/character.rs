@@ -1051,6 +1051,37 @@ impl Character {
     /// joints are sampled; the arithmetic per joint is that of `sample_rotation` and
     /// [`slerp_short`], so poses do not depend on how the work is grouped.
     fn pose(&mut self) {
+        self.sample_parts();
+        if self.seams_on() {
+            let clips = self.motion.clips();
+            pose_seams(
+                &self.shared,
+                clips,
+                &self.samples,
+                &self.inertia,
+                &self.sampled,
+                &mut self.local_rotations,
+            );
+        }
+        let root = self.motion.skeleton().root();
+        self.local_translations[root] = self.root_translation();
+        self.forward_kinematics();
+        if let Some(legs) = &self.shared.feet {
+            self.locks.apply(
+                self.motion.skeleton(),
+                legs,
+                self.ground.rotation(),
+                &self.cursors,
+                &mut self.local_rotations,
+                &self.local_translations,
+                &mut self.model,
+            );
+        }
+    }
+
+    /// Every joint's local rotation from its part's cursor (crossfaded or with its offset),
+    /// and its sample before offsets in `sampled`.
+    fn sample_parts(&mut self) {
         let motion = &*self.motion;
         let clips = motion.clips();
         let root = motion.skeleton().root();
@@ -1102,40 +1133,39 @@ impl Character {
                 }
             }
         }
-        if self.seams_on() {
-            pose_seams(shared, clips, &self.samples, &self.inertia, &self.sampled, &mut self.local_rotations);
-        }
-        let cur = &self.cursors[shared.root_part];
+    }
+
+    /// The motion root's translation now (clip space of the root's part): sampled, crossfaded
+    /// from the continuing source, plus the inertialization offset.
+    #[inline]
+    fn root_translation(&self) -> Vec3 {
+        let clips = self.motion.clips();
+        let root_part = self.shared.root_part;
+        let cur = &self.cursors[root_part];
         let mut pos = clips[cur.clip as usize].sample_root_translation(cur.frame);
         if let Some(f) = &cur.fade {
             let rel = self.ground.inverse().then(&f.src_ground);
             let src = clips[f.src_clip as usize].sample_root_translation(f.src_frame);
             pos = rel.apply(src).lerp(pos, f.weight());
         }
-        pos += self.inertia.translation(shared.root_part).0;
-        self.local_translations[root] = pos;
+        pos + self.inertia.translation(root_part).0
+    }
+
+    /// The model transforms (world space) from the local rotations and translations.
+    #[inline]
+    fn forward_kinematics(&mut self) {
+        let parents = &self.shared.parents;
         let world = Affine3A::from_rotation_translation(self.ground.rotation(), self.ground.offset);
-        let n = self.model.len().min(self.local_rotations.len()).min(shared.parents.len());
-        for j in 0..n {
+        let n = self.model.len().min(self.local_rotations.len());
+        for (j, &parent) in parents.iter().enumerate().take(n) {
             let local =
                 Affine3A::from_rotation_translation(self.local_rotations[j], self.local_translations[j]);
             // Parents come before their children (skeleton order), so theirs is already done.
-            let parent = match shared.parents[j] {
+            let parent = match parent {
                 NO_PARENT => world,
                 p => self.model[p as usize],
             };
             self.model[j] = parent * local;
-        }
-        if let Some(legs) = &shared.feet {
-            self.locks.apply(
-                motion.skeleton(),
-                legs,
-                self.ground.rotation(),
-                &self.cursors,
-                &mut self.local_rotations,
-                &self.local_translations,
-                &mut self.model,
-            );
         }
     }
 
