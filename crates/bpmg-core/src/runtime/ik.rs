@@ -185,13 +185,7 @@ pub(crate) fn solve(
     // Current bend: the angle between thigh and shin directions (0 = straight), about the
     // normal of the hip–knee–ankle plane.
     let x0 = thigh / l1;
-    let cross = thigh.cross(shin);
-    let bend0 = cross.length().atan2(thigh.dot(shin));
-    let n0 = perpendicular(cross, x0)
-        // A straight leg has no plane; bend it toward the pole (w × x0, see below).
-        .or_else(|| perpendicular(w.cross(x0), x0))
-        .or_else(|| perpendicular(u.cross(x0), x0))
-        .unwrap_or_else(|| x0.any_orthonormal_vector());
+    let (bend0, n0) = current_bend(thigh, shin, x0, w, u);
     // Wanted bend: |hip → ankle|² = l1² + l2² + 2 l1 l2 cos(bend).
     let cos_bend = ((d * d - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).clamp(-1.0, 1.0);
     let bend1 = cos_bend.acos();
@@ -224,6 +218,21 @@ pub(crate) fn solve(
     } else {
         TwoBone::identity(ankle)
     }
+}
+
+/// The knee's current bend: the angle between thigh and shin directions (0 = straight) and the
+/// normal of the hip–knee–ankle plane it turns about (`x0` the thigh's direction). A straight
+/// leg has no plane; it bends toward the pole's direction in the target plane (`w × x0`), then
+/// toward the target (`u × x0`), then anywhere.
+#[inline]
+fn current_bend(thigh: Vec3, shin: Vec3, x0: Vec3, w: Vec3, u: Vec3) -> (f32, Vec3) {
+    let cross = thigh.cross(shin);
+    let bend = cross.length().atan2(thigh.dot(shin));
+    let normal = perpendicular(cross, x0)
+        .or_else(|| perpendicular(w.cross(x0), x0))
+        .or_else(|| perpendicular(u.cross(x0), x0))
+        .unwrap_or_else(|| x0.any_orthonormal_vector());
+    (bend, normal)
 }
 
 /// A leg with one bone of zero length: one rotation aims the remaining bone at the target.
