@@ -13,7 +13,9 @@ use std::sync::Arc;
 use crate::graph::{GraphSet, PartGraph, Transition};
 
 use super::tables::{Levels, NO_LANDING, PartTables, Scale, Tables};
-use super::{PartPlan, PlanCost, SearchConfig, SearchError, TransitionPlan, check_inputs, unreachable};
+use super::{
+    PartMask, PartPlan, PlanCost, SearchConfig, SearchError, TransitionPlan, check_part_inputs, unreachable,
+};
 
 /// One way for a part into a target clip: wait `w`, then a shortest path of `l` edges ending with
 /// a transition into `clip` at frame `j`.
@@ -123,6 +125,8 @@ pub struct Scratch {
     cursors: Vec<(usize, u32)>,
     choice: Vec<Choice>,
     best_choice: Vec<Choice>,
+    /// The parts the current search plans for (the others are neither constrained nor moved).
+    mask: PartMask,
     /// Capacity `raw` and every `opts[p]` keep between searches.
     retained: usize,
     /// The shape the buffers were made for: nodes per part graph, and the dwell.
@@ -204,10 +208,11 @@ impl Planner {
         &mut self,
         graphs: &GraphSet,
         cursors: &[(usize, u32)],
+        parts: PartMask,
         target: usize,
         config: &SearchConfig,
     ) -> Result<(), SearchError> {
-        check_inputs(graphs, cursors, target, config)?;
+        check_part_inputs(graphs, cursors, parts, target, config)?;
         let dwell = config.dwell();
         if !(self.tables.matches(graphs) && self.tables.dwell == dwell) {
             self.tables = Tables::new(graphs, dwell);
@@ -225,8 +230,22 @@ impl Planner {
         config: &SearchConfig,
         out: &mut TransitionPlan,
     ) -> Result<PlanCost, SearchError> {
-        self.prepare(graphs, cursors, target_behaviour, config)?;
-        self.scratch.plan_into(&self.tables, graphs, cursors, target_behaviour, config, out)
+        let all = PartMask::all(graphs.parts().len());
+        self.plan_parts_into(graphs, cursors, all, target_behaviour, config, out)
+    }
+
+    /// [`plan_into`](Self::plan_into) for the parts of `parts` only (see [`super::plan_parts`]).
+    pub fn plan_parts_into(
+        &mut self,
+        graphs: &GraphSet,
+        cursors: &[(usize, u32)],
+        parts: PartMask,
+        target_behaviour: usize,
+        config: &SearchConfig,
+        out: &mut TransitionPlan,
+    ) -> Result<PlanCost, SearchError> {
+        self.prepare(graphs, cursors, parts, target_behaviour, config)?;
+        self.scratch.plan_parts_into(&self.tables, graphs, cursors, parts, target_behaviour, config, out)
     }
 
     /// The cost of a whole-body request (every part at `(clip, frame)`), without building the
@@ -261,8 +280,10 @@ impl Planner {
         target: usize,
         config: &SearchConfig,
     ) -> Result<PlanCost, SearchError> {
-        self.prepare(graphs, cursors, target, config)?;
+        let all = PartMask::all(graphs.parts().len());
+        self.prepare(graphs, cursors, all, target, config)?;
         self.scratch.fit(&self.tables);
+        self.scratch.mask = all;
         self.scratch.search(&self.tables, graphs, cursors, target, config)
     }
 }
@@ -279,19 +300,37 @@ impl Scratch {
         config: &SearchConfig,
         out: &mut TransitionPlan,
     ) -> Result<PlanCost, SearchError> {
+        let all = PartMask::all(graphs.parts().len());
+        self.plan_parts_into(tables, graphs, cursors, all, target_behaviour, config, out)
+    }
+
+    /// [`plan_into`](Self::plan_into) for the parts of `parts` (a non-empty set of the graph
+    /// set's parts, checked by the caller): `out` holds their plans only, in part order.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn plan_parts_into(
+        &mut self,
+        tables: &Tables,
+        graphs: &GraphSet,
+        cursors: &[(usize, u32)],
+        parts: PartMask,
+        target_behaviour: usize,
+        config: &SearchConfig,
+        out: &mut TransitionPlan,
+    ) -> Result<PlanCost, SearchError> {
         debug_assert!(tables.matches(graphs) && tables.dwell == config.dwell().max(1));
         self.fit(tables);
+        self.mask = parts.and(PartMask::all(graphs.parts().len()));
         let cost = self.search(tables, graphs, cursors, target_behaviour, config)?;
         out.target_behaviour = target_behaviour as u32;
         out.target_clip = cost.target_clip;
         out.sync_frame = cost.sync_frame;
         out.time = cost.time;
         out.response = cost.response;
-        out.parts.resize_with(graphs.parts().len(), PartPlan::default);
-        for p in 0..graphs.parts().len() {
+        out.parts.resize_with(self.mask.len(), PartPlan::default);
+        for (slot, p) in self.mask.iter().enumerate() {
             let choice = self.best_choice[p];
             let (clip, frame) = cursors[p];
-            let pp = &mut out.parts[p];
+            let pp = &mut out.parts[slot];
             pp.part = p as u32;
             pp.start_clip = clip as u32;
             pp.start_frame = frame;
@@ -375,6 +414,7 @@ impl Scratch {
             cursors: Vec::with_capacity(parts),
             choice: Vec::with_capacity(parts),
             best_choice: Vec::with_capacity(parts),
+            mask: PartMask::all(parts),
             retained,
             nodes,
             dwell,
@@ -417,7 +457,7 @@ impl Scratch {
         // A lower bound of T from the reach tables: each part's earliest possible arrival. A part
         // with no way into the behaviour within the horizon makes the request unreachable at once.
         let mut lb = 0u32;
-        for p in 0..graphs.parts().len() {
+        for p in self.mask.iter() {
             match self.departure_bounds(tables, graphs, p, cursors[p], target, config) {
                 Some(e) => lb = lb.max(e),
                 None => return Err(unreachable(graphs, target, config)),
@@ -506,7 +546,8 @@ impl Scratch {
         // The time window on departures: every part waits at least its first feasible departure
         // (0 if it may stay) and at most its last, so all waits lie in [max first − Wt, min last + Wt].
         let (mut w_lo, mut w_hi) = (0u32, u32::MAX);
-        for (p, &(clip, _)) in cursors.iter().enumerate() {
+        let mask = self.mask;
+        for (p, &(clip, _)) in cursors.iter().enumerate().filter(|(p, _)| mask.contains(*p)) {
             let stays = config.allow_stay && is_target(clip as u32);
             let feasible = |w: usize| {
                 let l = self.lmin[p][w];
@@ -524,6 +565,10 @@ impl Scratch {
             w_hi = w_hi.min(last.saturating_add(config.time_window));
         }
         for (p, g) in graphs.parts().iter().enumerate() {
+            if !mask.contains(p) {
+                self.stay[p] = None;
+                continue;
+            }
             let (clip, frame) = cursors[p];
             self.stay[p] = (config.allow_stay && is_target(clip as u32)).then_some((clip as u32, frame));
             let mut raw = std::mem::take(&mut self.raw);
@@ -830,7 +875,7 @@ impl Scratch {
     fn sync_range(&self, tables: &Tables, graphs: &GraphSet, c: u32, wt: u32) -> Option<(u32, u32)> {
         let frames = graphs.clips()[c as usize].frames;
         let (mut s_lo, mut s_hi) = (0u32, frames.saturating_sub(1));
-        for p in 0..graphs.parts().len() {
+        for p in self.mask.iter() {
             let g = &graphs.parts()[p];
             let b = &self.bucket[p];
             let (lo, hi) =
@@ -856,7 +901,7 @@ impl Scratch {
     #[inline(always)]
     fn lower_bound(&self, tables: &Tables, graphs: &GraphSet, c: u32, s: u32, wt: u32) -> Option<u32> {
         let mut lb_all = 0u32;
-        for p in 0..graphs.parts().len() {
+        for p in self.mask.iter() {
             let g = &graphs.parts()[p];
             let run_end = &tables.parts[p].run_end;
             let o = &self.opts[p][self.cands(g, p, c, s, wt)];
@@ -886,7 +931,7 @@ impl Scratch {
     #[inline(always)]
     fn waits(&self, graphs: &GraphSet, c: u32, s: u32, wt: u32) -> [u64; BITS] {
         let mut waits = [0u64; BITS];
-        for p in 0..graphs.parts().len() {
+        for p in self.mask.iter() {
             let g = &graphs.parts()[p];
             for x in &self.opts[p][self.cands(g, p, c, s, wt)] {
                 waits[x.w as usize / 64] |= 1 << (x.w % 64);
@@ -914,6 +959,11 @@ impl Scratch {
         let parts = graphs.parts().len();
         // The transition times each part can arrive at `s` with, as bits.
         for p in 0..parts {
+            if !self.mask.contains(p) {
+                // Not planned: no constraint on T.
+                self.bits[p] = [u64::MAX; BITS];
+                continue;
+            }
             let g = &graphs.parts()[p];
             let mut bits = [0u64; BITS];
             let stay = self.stay_times(tables, g, p, c, s, w0).map(|(_, lo, hi)| (lo, hi));
@@ -938,6 +988,11 @@ impl Scratch {
         self.choice.clear();
         let (mut resp, mut total_w, mut dist) = (u32::MAX, 0u32, 0.0f32);
         for p in 0..parts {
+            if !self.mask.contains(p) {
+                // A place holder: plans hold no entry for a part outside the mask.
+                self.choice.push(Choice::Stay(0));
+                continue;
+            }
             let g = &graphs.parts()[p];
             let mut pick: Option<(u32, f32, Choice)> = None;
             if let Some((f, tlo, thi)) = self.stay_times(tables, g, p, c, s, w0)

@@ -48,6 +48,12 @@
 //!
 //! SMG is the same search on a one-part [`GraphSet`].
 //!
+//! **Requests for some parts** (layering, [`PartMask`]): the same search over the named parts
+//! only — their time window, time scaling, response and objectives are taken among them, and
+//! the plan holds a [`PartPlan`] for each of them (in part order) and none for the others,
+//! which the search neither constrains nor moves. A whole-body request is the mask of every
+//! part.
+//!
 //! Two implementations: [`Planner`] (fast: per graph set it precomputes, per part and
 //! behaviour, every node's fewest edges into the behaviour (a reverse BFS, which bounds `T`
 //! from below, answers unreachable requests at once and prunes departures) and, within a memory
@@ -67,6 +73,98 @@ use crate::graph::{GraphSet, PartGraph, Transition};
 
 pub use fast::{Planner, Scratch};
 pub(crate) use tables::run_ends;
+
+/// A set of parts (bit `p` = part `p`): the parts a request plans for ([`plan_parts`]). At
+/// most 64 parts; the search serves at most 64 anyway.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct PartMask(pub u64);
+
+impl PartMask {
+    /// No part.
+    pub const EMPTY: Self = Self(0);
+
+    /// Every one of `parts` parts (`parts ≤ 64`; more are cut at 64).
+    #[inline]
+    #[must_use]
+    pub fn all(parts: usize) -> Self {
+        if parts >= 64 { Self(u64::MAX) } else { Self((1u64 << parts) - 1) }
+    }
+
+    /// The one part `p` (`p < 64`; the empty mask otherwise).
+    #[inline]
+    #[must_use]
+    pub fn one(p: usize) -> Self {
+        if p < 64 { Self(1u64 << p) } else { Self::EMPTY }
+    }
+
+    /// The parts listed (indices of 64 and above are left out).
+    #[must_use]
+    pub fn of(parts: impl IntoIterator<Item = usize>) -> Self {
+        parts.into_iter().fold(Self::EMPTY, |m, p| m.with(Self::one(p)))
+    }
+
+    /// Whether part `p` is in the set.
+    #[inline]
+    #[must_use]
+    pub fn contains(self, p: usize) -> bool {
+        p < 64 && self.0 >> p & 1 == 1
+    }
+
+    /// The union.
+    #[inline]
+    #[must_use]
+    pub fn with(self, other: Self) -> Self {
+        Self(self.0 | other.0)
+    }
+
+    /// The parts of `self` not in `other`.
+    #[inline]
+    #[must_use]
+    pub fn without(self, other: Self) -> Self {
+        Self(self.0 & !other.0)
+    }
+
+    /// The parts in both.
+    #[inline]
+    #[must_use]
+    pub fn and(self, other: Self) -> Self {
+        Self(self.0 & other.0)
+    }
+
+    /// Whether no part is in the set.
+    #[inline]
+    #[must_use]
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+
+    /// How many parts are in the set.
+    #[inline]
+    #[must_use]
+    pub fn len(self) -> usize {
+        self.0.count_ones() as usize
+    }
+
+    /// Whether every part of `other` is in `self`.
+    #[inline]
+    #[must_use]
+    pub fn covers(self, other: Self) -> bool {
+        other.0 & !self.0 == 0
+    }
+
+    /// The part indices, in increasing order.
+    #[inline]
+    pub fn iter(self) -> impl Iterator<Item = usize> {
+        let mut bits = self.0;
+        std::iter::from_fn(move || {
+            (bits != 0).then(|| {
+                let p = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                p
+            })
+        })
+    }
+}
 
 /// The largest [`SearchConfig::horizon`] accepted (the fast search keeps feasible times in a
 /// fixed bit set).
@@ -180,6 +278,14 @@ pub enum SearchError {
         /// Behaviours in the set.
         count: usize,
     },
+    /// The parts of a request are none, or not parts of the graph set.
+    #[error("a request must name at least one of the {parts} parts (mask {mask:#x})")]
+    BadParts {
+        /// The mask given.
+        mask: u64,
+        /// Parts in the graph set.
+        parts: usize,
+    },
     /// A part's cursor is not a node of its graph's component.
     #[error("part `{part}` is at clip {clip} frame {frame}, which is not in its graph")]
     NotInGraph {
@@ -283,7 +389,8 @@ pub struct TransitionPlan {
     pub time: u32,
     /// Frames from the request until the first part starts (`min(I) − f_req`).
     pub response: u32,
-    /// One entry per part, in part order.
+    /// One entry per planned part, in part order: every part for a whole-body request, the
+    /// requested ones for a request of some parts ([`plan_parts`]).
     pub parts: Vec<PartPlan>,
 }
 
@@ -300,6 +407,23 @@ impl Clone for TransitionPlan {
 }
 
 impl TransitionPlan {
+    /// The parts the plan moves.
+    #[must_use]
+    pub fn part_mask(&self) -> PartMask {
+        PartMask::of(self.parts.iter().map(|p| p.part as usize))
+    }
+
+    /// The plan of part `p`, if the plan moves it.
+    #[inline]
+    #[must_use]
+    pub fn part_plan(&self, p: usize) -> Option<&PartPlan> {
+        // Whole-body plans hold part p at index p: one comparison.
+        match self.parts.get(p) {
+            Some(pp) if pp.part as usize == p => Some(pp),
+            _ => self.parts.iter().find(|pp| pp.part as usize == p),
+        }
+    }
+
     /// Summed transition distance over all parts.
     #[must_use]
     pub fn distance(&self) -> f32 {
@@ -322,9 +446,18 @@ impl TransitionPlan {
     /// Checks every invariant of the model against `graphs`: paths follow real edges inside
     /// each part's component, the lengths and rates add up to `T` for every part, the windows
     /// hold, and the response is the earliest wait. Returns the first violation as a sentence.
+    /// A plan of some parts ([`plan_parts`]) is checked among its own parts.
     pub fn check(&self, graphs: &GraphSet, config: &SearchConfig) -> Result<(), String> {
-        if self.parts.len() != graphs.parts().len() {
-            return Err(format!("{} part plans for {} parts", self.parts.len(), graphs.parts().len()));
+        if self.parts.is_empty() {
+            return Err("a plan without parts".into());
+        }
+        if self.parts.windows(2).any(|w| w[0].part >= w[1].part)
+            || self.parts.iter().any(|p| p.part as usize >= graphs.parts().len())
+        {
+            return Err(format!(
+                "the part plans are not distinct parts of the {} in increasing order",
+                graphs.parts().len()
+            ));
         }
         let c = self.target_clip as usize;
         if graphs.clips().get(c).map(|i| i.behaviour_index) != Some(self.target_behaviour) {
@@ -470,9 +603,21 @@ pub fn plan(
     target_behaviour: usize,
     config: &SearchConfig,
 ) -> Result<TransitionPlan, SearchError> {
+    plan_parts(graphs, cursors, PartMask::all(graphs.parts().len()), target_behaviour, config)
+}
+
+/// [`plan`] for the parts of `parts` only (a layered request): the other parts' cursors are
+/// ignored, and the plan holds one [`PartPlan`] per part of the mask.
+pub fn plan_parts(
+    graphs: &GraphSet,
+    cursors: &[(usize, u32)],
+    parts: PartMask,
+    target_behaviour: usize,
+    config: &SearchConfig,
+) -> Result<TransitionPlan, SearchError> {
     let mut planner = Planner::new(graphs);
     let mut out = TransitionPlan::default();
-    planner.plan_into(graphs, cursors, target_behaviour, config, &mut out)?;
+    planner.plan_parts_into(graphs, cursors, parts, target_behaviour, config, &mut out)?;
     Ok(out)
 }
 
@@ -483,7 +628,23 @@ pub(crate) fn check_inputs(
     target_behaviour: usize,
     config: &SearchConfig,
 ) -> Result<(), SearchError> {
+    check_part_inputs(graphs, cursors, PartMask::all(graphs.parts().len()), target_behaviour, config)
+}
+
+/// [`check_inputs`] for a request of the parts of `parts`: a non-empty set of the graph set's
+/// parts, whose cursors (only) must lie in their graphs.
+pub(crate) fn check_part_inputs(
+    graphs: &GraphSet,
+    cursors: &[(usize, u32)],
+    parts: PartMask,
+    target_behaviour: usize,
+    config: &SearchConfig,
+) -> Result<(), SearchError> {
     config.validate()?;
+    let n = graphs.parts().len();
+    if parts.is_empty() || !PartMask::all(n).covers(parts) {
+        return Err(SearchError::BadParts { mask: parts.0, parts: n });
+    }
     if cursors.len() != graphs.parts().len() {
         return Err(SearchError::PartCount { expected: graphs.parts().len(), got: cursors.len() });
     }
@@ -493,7 +654,9 @@ pub(crate) fn check_inputs(
             count: graphs.behaviours().len(),
         });
     }
-    for (g, &(clip, frame)) in graphs.parts().iter().zip(cursors) {
+    for (_, (g, &(clip, frame))) in
+        graphs.parts().iter().zip(cursors).enumerate().filter(|(p, _)| parts.contains(*p))
+    {
         if !g.contains(clip, frame) {
             return Err(SearchError::NotInGraph { part: g.part.clone(), clip, frame });
         }

@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 
 use crate::graph::{GraphSet, PartGraph};
 
-use super::{PlanCost, SearchConfig, SearchError, check_inputs, unreachable};
+use super::{PartMask, PlanCost, SearchConfig, SearchError, check_part_inputs, unreachable};
 
 /// One way of a part into a target clip, or staying (`stay_from = Some(f)`).
 #[derive(Clone, Copy, Debug)]
@@ -27,14 +27,28 @@ pub fn plan_reference(
     target_behaviour: usize,
     config: &SearchConfig,
 ) -> Result<PlanCost, SearchError> {
-    check_inputs(graphs, cursors, target_behaviour, config)?;
+    plan_reference_parts(graphs, cursors, PartMask::all(graphs.parts().len()), target_behaviour, config)
+}
+
+/// [`plan_reference`] for the parts of `parts` only (see [`super::plan_parts`]): the product
+/// runs over their options alone.
+pub fn plan_reference_parts(
+    graphs: &GraphSet,
+    cursors: &[(usize, u32)],
+    parts: PartMask,
+    target_behaviour: usize,
+    config: &SearchConfig,
+) -> Result<PlanCost, SearchError> {
+    check_part_inputs(graphs, cursors, parts, target_behaviour, config)?;
     let is_target = |c: usize| graphs.clips()[c].behaviour_index as usize == target_behaviour;
-    // Per part: target clip → options.
-    let per_part: Vec<BTreeMap<usize, Vec<RefOpt>>> = graphs
-        .parts()
+    // The planned parts' indices and graphs; the others take no part.
+    let planned: Vec<usize> = parts.iter().collect();
+    let graphs_of: Vec<&PartGraph> = planned.iter().map(|&p| graphs.part(p)).collect();
+    // Per planned part: target clip → options.
+    let per_part: Vec<BTreeMap<usize, Vec<RefOpt>>> = planned
         .iter()
-        .zip(cursors)
-        .map(|(g, &cur)| {
+        .map(|&p| (graphs.part(p), cursors[p]))
+        .map(|(g, cur)| {
             let mut by_clip: BTreeMap<usize, Vec<RefOpt>> = BTreeMap::new();
             for ((c, j, w), (l, dist)) in options(g, cur, &is_target, config) {
                 by_clip.entry(c).or_default().push(RefOpt { w, j, l, dist, stay_from: None });
@@ -58,7 +72,7 @@ pub fn plan_reference(
             None => continue,
         };
         let mut chosen = Vec::with_capacity(lists.len());
-        combine(graphs, c, config, &lists, &mut chosen, &mut best);
+        combine(graphs, &graphs_of, c, config, &lists, &mut chosen, &mut best);
     }
     best.ok_or_else(|| unreachable(graphs, target_behaviour, config))
 }
@@ -146,6 +160,7 @@ fn run_ok(g: &PartGraph, c: usize, from: u32, to: u32) -> bool {
 
 fn combine(
     graphs: &GraphSet,
+    graphs_of: &[&PartGraph],
     c: usize,
     config: &SearchConfig,
     lists: &[&[RefOpt]],
@@ -155,7 +170,7 @@ fn combine(
     let wt = config.time_window;
     let p = chosen.len();
     if p == lists.len() {
-        leaf(graphs, c, config, chosen, best);
+        leaf(graphs, graphs_of, c, config, chosen, best);
         return;
     }
     for o in lists[p] {
@@ -172,13 +187,20 @@ fn combine(
             _ => true,
         };
         if w_ok && j_ok && tau_ok {
-            combine(graphs, c, config, lists, chosen, best);
+            combine(graphs, graphs_of, c, config, lists, chosen, best);
         }
         chosen.pop();
     }
 }
 
-fn leaf(graphs: &GraphSet, c: usize, config: &SearchConfig, chosen: &[RefOpt], best: &mut Option<PlanCost>) {
+fn leaf(
+    graphs: &GraphSet,
+    graphs_of: &[&PartGraph],
+    c: usize,
+    config: &SearchConfig,
+    chosen: &[RefOpt],
+    best: &mut Option<PlanCost>,
+) {
     let frames = graphs.clips()[c].frames;
     let s_min = chosen.iter().map(|x| x.stay_from.unwrap_or(x.j)).max().unwrap_or(0);
     for s in s_min..frames {
@@ -187,7 +209,7 @@ fn leaf(graphs: &GraphSet, c: usize, config: &SearchConfig, chosen: &[RefOpt], b
         let mut ok = true;
         let (mut jmin, mut jmax) = (s, s);
         for (p, x) in chosen.iter().enumerate() {
-            let g = &graphs.parts()[p];
+            let g = graphs_of[p];
             let (tlo, thi) = match x.stay_from {
                 Some(f) => {
                     ok &= run_ok(g, c, f, s);

@@ -401,3 +401,115 @@ fn transition_times_follow_the_wait_and_the_rate() {
     assert_eq!(times, [(4.0, 2), (18.0, 1)]);
     assert_eq!(PartPlan::default().transition_times().count(), 0);
 }
+
+/// Compares the fast and the reference search on one request for the parts of `mask`.
+fn agree_parts(
+    planner: &mut Planner,
+    gs: &GraphSet,
+    cursors: &[(usize, u32)],
+    mask: PartMask,
+    target: usize,
+    c: &SearchConfig,
+) -> Result<(), String> {
+    let mut out = TransitionPlan::default();
+    let fast = planner.plan_parts_into(gs, cursors, mask, target, c, &mut out);
+    let slow = super::reference::plan_reference_parts(gs, cursors, mask, target, c);
+    match (fast, slow) {
+        (Ok(f), Ok(s)) => {
+            out.check(gs, c)
+                .map_err(|e| format!("{cursors:?} {mask:?} → {target}: invalid plan: {e}\n{out:#?}"))?;
+            if out.part_mask() != mask {
+                return Err(format!("{mask:?}: the plan moves {:?}", out.part_mask()));
+            }
+            if (f.time, f.response, f.total_wait) != (s.time, s.response, s.total_wait)
+                || (f.distance - s.distance).abs() > 1e-4
+            {
+                return Err(format!("{cursors:?} {mask:?} → {target}: fast {f:?} reference {s:?}"));
+            }
+            Ok(())
+        }
+        (Err(SearchError::Unreachable { .. }), Err(SearchError::Unreachable { .. })) => Ok(()),
+        (f, s) => Err(format!("{cursors:?} {mask:?} → {target}: fast {f:?} reference {s:?}")),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 120, ..ProptestConfig::default() })]
+
+    /// Requests for some parts: the fast search and the reference agree on every non-empty
+    /// subset of the parts, from random per-part cursors, with one planner reused throughout.
+    #[test]
+    fn part_subsets_match_reference(
+        gs in arb_set(),
+        window in 0u32..8,
+        horizon in 4u32..40,
+        stay in any::<bool>(),
+        min_dwell in prop_oneof![Just(1u32), Just(4)],
+        seed in any::<u64>(),
+    ) {
+        let c = SearchConfig { time_window: window, horizon, allow_stay: stay, min_dwell, ..SearchConfig::default() };
+        let parts = gs.parts().len();
+        let mut planner = Planner::new(&gs);
+        let mut x = seed;
+        for _ in 0..30 {
+            let cursors: Vec<(usize, u32)> = (0..parts).map(|_| {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                let clip = (x >> 33) as usize % gs.clips().len();
+                (clip, (x >> 13) as u32 % gs.clips()[clip].frames)
+            }).collect();
+            let target = (x >> 50) as usize % gs.behaviours().len();
+            for bits in 1..(1u64 << parts) {
+                let r = agree_parts(&mut planner, &gs, &cursors, PartMask(bits), target, &c);
+                prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+            }
+        }
+    }
+}
+
+#[test]
+fn a_request_for_some_parts_ignores_the_others() {
+    // Part 1 cannot reach behaviour 1 at all; part 0 leaves at 3. Part 2 could leave at once,
+    // but is not requested: it sets neither the response nor the time window.
+    let edges = vec![vec![(0, 3, 1, 8)], vec![(0, 2, 2, 5)], vec![(0, 0, 1, 5)]];
+    let gs = graph_set(&[(0, 40), (1, 40), (0, 40)], 3, &edges);
+    let c = cfg(2, 60);
+    let cursors = [(0, 0), (0, 0), (0, 0)];
+    assert!(matches!(plan(&gs, &cursors, 1, &c), Err(SearchError::Unreachable { .. })));
+    let p = plan_parts(&gs, &cursors, PartMask::one(0), 1, &c).unwrap();
+    p.check(&gs, &c).unwrap();
+    assert_eq!((p.parts.len(), p.parts[0].part, p.time, p.response, p.sync_frame), (1, 0, 4, 3, 8));
+    assert!(p.part_plan(0).is_some() && p.part_plan(1).is_none() && p.part_plan(2).is_none());
+    // Parts 0 and 2 together: their window binds (departures 3 frames apart).
+    assert!(plan_parts(&gs, &cursors, PartMask::of([0, 2]), 1, &c).is_err());
+    let p = plan_parts(&gs, &cursors, PartMask::of([0, 2]), 1, &cfg(3, 60)).unwrap();
+    assert_eq!((p.part_mask(), p.response, p.time, p.sync_frame), (PartMask::of([0, 2]), 0, 4, 8));
+    // Part 1 alone cannot reach it; no part, or a part past the set, is a clear error.
+    assert!(matches!(
+        plan_parts(&gs, &cursors, PartMask::one(1), 1, &c),
+        Err(SearchError::Unreachable { .. })
+    ));
+    let e = plan_parts(&gs, &cursors, PartMask::EMPTY, 1, &c).unwrap_err();
+    assert!(matches!(e, SearchError::BadParts { .. }) && e.to_string().contains("at least one"), "{e}");
+    assert!(matches!(plan_parts(&gs, &cursors, PartMask::one(3), 1, &c), Err(SearchError::BadParts { .. })));
+    // A cursor outside its graph matters only for a requested part.
+    let mut planner = Planner::new(&gs);
+    let mut out = TransitionPlan::default();
+    let off = [(0, 0), (0, 40), (0, 0)];
+    assert!(planner.plan_parts_into(&gs, &off, PartMask::one(0), 1, &c, &mut out).is_ok());
+    assert!(matches!(
+        planner.plan_parts_into(&gs, &off, PartMask::of([0, 1]), 1, &c, &mut out),
+        Err(SearchError::NotInGraph { .. })
+    ));
+}
+
+#[test]
+fn part_masks_count_and_iterate() {
+    let m = PartMask::of([3, 0, 5]);
+    assert_eq!(m.iter().collect::<Vec<_>>(), [0, 3, 5]);
+    assert_eq!((m.len(), m.contains(3), m.contains(4)), (3, true, false));
+    assert_eq!(PartMask::all(4), PartMask(0b1111));
+    assert_eq!(PartMask::all(64), PartMask(u64::MAX));
+    assert!(PartMask::all(4).covers(m.and(PartMask::all(4))) && !PartMask::all(4).covers(m));
+    assert_eq!(m.without(PartMask::one(0)), PartMask::of([3, 5]));
+    assert!(PartMask::one(64).is_empty());
+}
