@@ -2,6 +2,7 @@
 //! files and folders is [`crate::io::folder`]'s work (`MotionSet::load_dir` and friends live
 //! there): the model knows no file format.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use crate::clip::Clip;
@@ -14,6 +15,27 @@ pub struct MotionSet {
     pub(crate) clips: Vec<Clip>,
     pub(crate) sources: Vec<PathBuf>,
     pub(crate) behaviours: Vec<String>,
+    /// Per behaviour named in a manifest's `[behaviours]` table: which parts it may drive and
+    /// whether it plays once.
+    #[serde(default)]
+    pub(crate) specs: BTreeMap<String, BehaviourSpec>,
+}
+
+/// What a behaviour may do in a layered request (the manifest's `[behaviours]` table,
+/// `wave_both_hands = { parts = ["right_arm", "left_arm"], one_shot = false }`).
+#[derive(Clone, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BehaviourSpec {
+    /// The parts the behaviour may drive when requested alone — part names of the
+    /// segmentation, or the aliases `arms` (both arms) and `upper` (trunk and both arms). A
+    /// request for other parts (the whole body included) is an error naming these. `None`:
+    /// any parts.
+    #[serde(default)]
+    pub parts: Option<Vec<String>>,
+    /// Whether the behaviour plays once: a layer in it returns its parts to the base behaviour
+    /// (the lower body's) through the graphs when its clip ends, instead of looping.
+    #[serde(default)]
+    pub one_shot: bool,
 }
 
 impl MotionSet {
@@ -30,7 +52,7 @@ impl MotionSet {
         let sources = clips.iter().map(|c| PathBuf::from(&c.name)).collect();
         let behaviours = behaviour_order(&clips, &[]);
         let skeleton = crate::stance::measure_rest(skeleton, &clips);
-        Ok(Self { skeleton, clips, sources, behaviours })
+        Ok(Self { skeleton, clips, sources, behaviours, specs: BTreeMap::new() })
     }
 
     /// The reference skeleton.
@@ -82,6 +104,32 @@ impl MotionSet {
             clips,
             sources: self.sources.clone(),
             behaviours: self.behaviours.clone(),
+            specs: self.specs.clone(),
+        }
+    }
+
+    /// What the manifest says of `behaviour` in a layered request, if anything.
+    #[must_use]
+    pub fn behaviour_spec(&self, behaviour: &str) -> Option<&BehaviourSpec> {
+        self.specs.get(behaviour)
+    }
+
+    /// Every behaviour spec, by behaviour name.
+    #[must_use]
+    pub fn behaviour_specs(&self) -> &BTreeMap<String, BehaviourSpec> {
+        &self.specs
+    }
+
+    /// Sets (or with `None` removes) what `behaviour` may do in a layered request, as a
+    /// manifest's `[behaviours]` entry does. Part names are checked when a character is made.
+    pub fn set_behaviour_spec(&mut self, behaviour: &str, spec: Option<BehaviourSpec>) {
+        match spec {
+            Some(s) => {
+                self.specs.insert(behaviour.to_owned(), s);
+            }
+            None => {
+                self.specs.remove(behaviour);
+            }
         }
     }
 

@@ -45,6 +45,9 @@ pub struct Loaded {
 ///                                    # -x, -y, -z); default: found from the poses
 /// [clips]                            # optional: file (or "file.glb#Animation") -> behaviour
 /// "16_15_walk.bvh" = "walk"
+/// [behaviours]                       # optional: what a behaviour may do in a layered request
+/// wave_both_hands = { parts = ["right_arm", "left_arm"], one_shot = false }
+/// raise_both_hands = { parts = ["arms"], one_shot = true }
 /// ```
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -63,6 +66,10 @@ pub struct Manifest {
     /// The axis the bodies of the files stand along; they are turned to Y-up at load. Without
     /// it the axis is found from the poses ([`crate::stance::UpEvidence`]).
     pub up: Option<UpAxis>,
+    /// Per behaviour: the parts it may drive when requested alone, and whether it plays once
+    /// ([`crate::motion::BehaviourSpec`]).
+    #[serde(default)]
+    pub behaviours: BTreeMap<String, crate::motion::BehaviourSpec>,
 }
 
 impl Manifest {
@@ -157,6 +164,26 @@ impl MotionSet {
             }
         }
         loaded.set.behaviours = behaviour_order(&loaded.set.clips, &manifest.order);
+        for (name, spec) in &manifest.behaviours {
+            if !loaded.set.behaviours.contains(name) {
+                return Err(LoadError::Manifest {
+                    path: manifest_path.clone(),
+                    line: Manifest::line_of(&manifest_text, name),
+                    message: format!(
+                        "[behaviours] names `{name}`, which no clip plays; behaviours: {}",
+                        loaded.set.behaviours.join(", ")
+                    ),
+                });
+            }
+            if spec.parts.as_ref().is_some_and(Vec::is_empty) {
+                return Err(LoadError::Manifest {
+                    path: manifest_path.clone(),
+                    line: Manifest::line_of(&manifest_text, name),
+                    message: format!("behaviour `{name}`: `parts` is empty; leave it out to allow any parts"),
+                });
+            }
+        }
+        loaded.set.specs = manifest.behaviours;
         Ok(loaded)
     }
 
@@ -244,7 +271,10 @@ impl MotionSet {
         // One standing height for the whole set, measured over every clip on the reference
         // skeleton, so that thresholds mean the same for every clip.
         let ref_skel = crate::stance::measure_rest(ref_skel, &clips);
-        Ok(Loaded { set: MotionSet { skeleton: ref_skel, clips, sources, behaviours }, warnings })
+        Ok(Loaded {
+            set: MotionSet { skeleton: ref_skel, clips, sources, behaviours, specs: BTreeMap::new() },
+            warnings,
+        })
     }
 }
 

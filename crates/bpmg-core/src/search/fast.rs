@@ -14,7 +14,8 @@ use crate::graph::{GraphSet, PartGraph, Transition};
 
 use super::tables::{Levels, NO_LANDING, PartTables, Scale, Tables};
 use super::{
-    PartMask, PartPlan, PlanCost, SearchConfig, SearchError, TransitionPlan, check_part_inputs, unreachable,
+    Join, PartMask, PartPlan, PlanCost, SearchConfig, SearchError, TransitionPlan, check_part_inputs,
+    unreachable,
 };
 
 /// One way for a part into a target clip: wait `w`, then a shortest path of `l` edges ending with
@@ -127,6 +128,8 @@ pub struct Scratch {
     best_choice: Vec<Choice>,
     /// The parts the current search plans for (the others are neither constrained nor moved).
     mask: PartMask,
+    /// The current search's join, if any.
+    join: Option<Join>,
     /// Capacity `raw` and every `opts[p]` keep between searches.
     retained: usize,
     /// The shape the buffers were made for: nodes per part graph, and the dwell.
@@ -245,7 +248,36 @@ impl Planner {
         out: &mut TransitionPlan,
     ) -> Result<PlanCost, SearchError> {
         self.prepare(graphs, cursors, parts, target_behaviour, config)?;
-        self.scratch.plan_parts_into(&self.tables, graphs, cursors, parts, target_behaviour, config, out)
+        let t = &self.tables;
+        self.scratch.plan_parts_into(t, graphs, cursors, parts, None, target_behaviour, config, out, false)
+    }
+
+    /// [`plan_parts_into`](Self::plan_parts_into) landing in step with the parts it does not
+    /// move (see [`Join`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn plan_joining_into(
+        &mut self,
+        graphs: &GraphSet,
+        cursors: &[(usize, u32)],
+        parts: PartMask,
+        join: Join,
+        target_behaviour: usize,
+        config: &SearchConfig,
+        out: &mut TransitionPlan,
+    ) -> Result<PlanCost, SearchError> {
+        self.prepare(graphs, cursors, parts, target_behaviour, config)?;
+        let t = &self.tables;
+        self.scratch.plan_parts_into(
+            t,
+            graphs,
+            cursors,
+            parts,
+            Some(join),
+            target_behaviour,
+            config,
+            out,
+            false,
+        )
     }
 
     /// The cost of a whole-body request (every part at `(clip, frame)`), without building the
@@ -301,11 +333,14 @@ impl Scratch {
         out: &mut TransitionPlan,
     ) -> Result<PlanCost, SearchError> {
         let all = PartMask::all(graphs.parts().len());
-        self.plan_parts_into(tables, graphs, cursors, all, target_behaviour, config, out)
+        self.plan_parts_into(tables, graphs, cursors, all, None, target_behaviour, config, out, true)
     }
 
     /// [`plan_into`](Self::plan_into) for the parts of `parts` (a non-empty set of the graph
-    /// set's parts, checked by the caller): `out` holds their plans only, in part order.
+    /// set's parts, checked by the caller): `out` holds their plans only, in part order — or,
+    /// with `full`, one entry per part of the graph set at the part's index, those outside
+    /// `parts` left as they were (the runtime's layout: its plan buffers keep one path buffer
+    /// per part whatever the plans it follows, so following them does not allocate).
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn plan_parts_into(
         &mut self,
@@ -313,21 +348,28 @@ impl Scratch {
         graphs: &GraphSet,
         cursors: &[(usize, u32)],
         parts: PartMask,
+        join: Option<Join>,
         target_behaviour: usize,
         config: &SearchConfig,
         out: &mut TransitionPlan,
+        full: bool,
     ) -> Result<PlanCost, SearchError> {
         debug_assert!(tables.matches(graphs) && tables.dwell == config.dwell().max(1));
         self.fit(tables);
         self.mask = parts.and(PartMask::all(graphs.parts().len()));
-        let cost = self.search(tables, graphs, cursors, target_behaviour, config)?;
+        self.join = join;
+        let cost = self.search(tables, graphs, cursors, target_behaviour, config);
+        self.join = None;
+        let cost = cost?;
         out.target_behaviour = target_behaviour as u32;
         out.target_clip = cost.target_clip;
         out.sync_frame = cost.sync_frame;
         out.time = cost.time;
         out.response = cost.response;
-        out.parts.resize_with(self.mask.len(), PartPlan::default);
+        let len = if full { graphs.parts().len() } else { self.mask.len() };
+        out.parts.resize_with(len, PartPlan::default);
         for (slot, p) in self.mask.iter().enumerate() {
+            let slot = if full { p } else { slot };
             let choice = self.best_choice[p];
             let (clip, frame) = cursors[p];
             let pp = &mut out.parts[slot];
@@ -415,6 +457,7 @@ impl Scratch {
             choice: Vec::with_capacity(parts),
             best_choice: Vec::with_capacity(parts),
             mask: PartMask::all(parts),
+            join: None,
             retained,
             nodes,
             dwell,
@@ -599,7 +642,7 @@ impl Scratch {
         }
         let mut best: Option<PlanCost> = None;
         for (c, info) in graphs.clips().iter().enumerate() {
-            if info.behaviour_index as usize == target {
+            if info.behaviour_index as usize == target && self.join.is_none_or(|j| j.clip == c as u32) {
                 self.sweep_clip(tables, graphs, c as u32, config, &mut best);
             }
         }
@@ -845,9 +888,23 @@ impl Scratch {
         let Some((s_lo, s_hi)) = self.sync_range(tables, graphs, c, wt) else {
             return;
         };
+        let (s_lo, s_hi) = match self.join {
+            // T = s − frame: the sync frames of times within the horizon.
+            Some(j) => (s_lo.max(j.frame), s_hi.min(j.last).min(j.frame.saturating_add(h))),
+            None => (s_lo, s_hi),
+        };
         for s in s_lo..=s_hi {
+            if self.join.is_some() && best.is_some() {
+                // Joining, T grows with s: the first sync frame with a plan has the best.
+                break;
+            }
             let Some(lb_all) = self.lower_bound(tables, graphs, c, s, wt) else {
                 continue;
+            };
+            let lb_all = match self.join {
+                Some(j) if lb_all > s - j.frame => continue,
+                Some(j) => s - j.frame,
+                None => lb_all,
             };
             if lb_all > h || best.is_some_and(|b| lb_all > b.time) {
                 continue;
@@ -977,8 +1034,19 @@ impl Scratch {
             }
             self.bits[p] = bits;
         }
-        let Some(t) = first_common(&self.bits[..parts]) else {
-            return;
+        let t = match self.join {
+            Some(j) => {
+                let t = s - j.frame;
+                let all = self.bits[..parts].iter().all(|b| b[t as usize / 64] >> (t % 64) & 1 == 1);
+                if !(all && t <= h) {
+                    return;
+                }
+                t
+            }
+            None => match first_common(&self.bits[..parts]) {
+                Some(t) => t,
+                None => return,
+            },
         };
         if best.is_some_and(|b| t > b.time) {
             return;

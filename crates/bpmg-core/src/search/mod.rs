@@ -166,6 +166,30 @@ impl PartMask {
     }
 }
 
+/// A request of some parts that must land in step with parts it does not move (a layer
+/// returning to the base behaviour): those play `clip` from frame `frame` at rate 1, so the
+/// plan's target clip must be `clip` and its synchronisation frame `frame + T`, at most `last`
+/// (where the others leave their run). Among such plans the search minimises the same
+/// objectives in the same order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Join {
+    /// The clip the other parts play.
+    pub clip: u32,
+    /// The frame they are at (time 0).
+    pub frame: u32,
+    /// The last frame they play on this run: the sync frame may not be later.
+    pub last: u32,
+}
+
+impl Join {
+    /// Whether a plan into `clip` at sync frame `s` after `time` frames keeps the join.
+    #[inline]
+    #[must_use]
+    pub fn holds(&self, clip: u32, s: u32, time: u32) -> bool {
+        clip == self.clip && s <= self.last && s.checked_sub(self.frame) == Some(time)
+    }
+}
+
 /// The largest [`SearchConfig::horizon`] accepted (the fast search keeps feasible times in a
 /// fixed bit set).
 pub const MAX_HORIZON: u32 = 511;
@@ -618,6 +642,21 @@ pub fn plan_parts(
     let mut planner = Planner::new(graphs);
     let mut out = TransitionPlan::default();
     planner.plan_parts_into(graphs, cursors, parts, target_behaviour, config, &mut out)?;
+    Ok(out)
+}
+
+/// [`plan_parts`] landing in step with the parts it does not move ([`Join`]).
+pub fn plan_parts_joining(
+    graphs: &GraphSet,
+    cursors: &[(usize, u32)],
+    parts: PartMask,
+    join: Join,
+    target_behaviour: usize,
+    config: &SearchConfig,
+) -> Result<TransitionPlan, SearchError> {
+    let mut planner = Planner::new(graphs);
+    let mut out = TransitionPlan::default();
+    planner.plan_joining_into(graphs, cursors, parts, join, target_behaviour, config, &mut out)?;
     Ok(out)
 }
 

@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 
 use crate::graph::{GraphSet, PartGraph};
 
-use super::{PartMask, PlanCost, SearchConfig, SearchError, check_part_inputs, unreachable};
+use super::{Join, PartMask, PlanCost, SearchConfig, SearchError, check_part_inputs, unreachable};
 
 /// One way of a part into a target clip, or staying (`stay_from = Some(f)`).
 #[derive(Clone, Copy, Debug)]
@@ -36,6 +36,18 @@ pub fn plan_reference_parts(
     graphs: &GraphSet,
     cursors: &[(usize, u32)],
     parts: PartMask,
+    target_behaviour: usize,
+    config: &SearchConfig,
+) -> Result<PlanCost, SearchError> {
+    plan_reference_joining(graphs, cursors, parts, None, target_behaviour, config)
+}
+
+/// [`plan_reference_parts`], with a [`Join`] when given: only plans that keep it count.
+pub fn plan_reference_joining(
+    graphs: &GraphSet,
+    cursors: &[(usize, u32)],
+    parts: PartMask,
+    join: Option<Join>,
     target_behaviour: usize,
     config: &SearchConfig,
 ) -> Result<PlanCost, SearchError> {
@@ -72,7 +84,8 @@ pub fn plan_reference_parts(
             None => continue,
         };
         let mut chosen = Vec::with_capacity(lists.len());
-        combine(graphs, &graphs_of, c, config, &lists, &mut chosen, &mut best);
+        let ctx = Ctx { graphs, graphs_of: &graphs_of, c, config, join };
+        combine(&ctx, &lists, &mut chosen, &mut best);
     }
     best.ok_or_else(|| unreachable(graphs, target_behaviour, config))
 }
@@ -158,19 +171,23 @@ fn run_ok(g: &PartGraph, c: usize, from: u32, to: u32) -> bool {
     g.contains(c, from) && (from..to).all(|f| g.has_successor(c, f))
 }
 
-fn combine(
-    graphs: &GraphSet,
-    graphs_of: &[&PartGraph],
+/// What every leaf of the product shares.
+struct Ctx<'a> {
+    graphs: &'a GraphSet,
+    /// The planned parts' graphs, in part order.
+    graphs_of: &'a [&'a PartGraph],
+    /// The target clip.
     c: usize,
-    config: &SearchConfig,
-    lists: &[&[RefOpt]],
-    chosen: &mut Vec<RefOpt>,
-    best: &mut Option<PlanCost>,
-) {
+    config: &'a SearchConfig,
+    join: Option<Join>,
+}
+
+fn combine(ctx: &Ctx<'_>, lists: &[&[RefOpt]], chosen: &mut Vec<RefOpt>, best: &mut Option<PlanCost>) {
+    let config = ctx.config;
     let wt = config.time_window;
     let p = chosen.len();
     if p == lists.len() {
-        leaf(graphs, graphs_of, c, config, chosen, best);
+        leaf(ctx, chosen, best);
         return;
     }
     for o in lists[p] {
@@ -187,20 +204,14 @@ fn combine(
             _ => true,
         };
         if w_ok && j_ok && tau_ok {
-            combine(graphs, graphs_of, c, config, lists, chosen, best);
+            combine(ctx, lists, chosen, best);
         }
         chosen.pop();
     }
 }
 
-fn leaf(
-    graphs: &GraphSet,
-    graphs_of: &[&PartGraph],
-    c: usize,
-    config: &SearchConfig,
-    chosen: &[RefOpt],
-    best: &mut Option<PlanCost>,
-) {
+fn leaf(ctx: &Ctx<'_>, chosen: &[RefOpt], best: &mut Option<PlanCost>) {
+    let Ctx { graphs, graphs_of, c, config, join } = *ctx;
     let frames = graphs.clips()[c].frames;
     let s_min = chosen.iter().map(|x| x.stay_from.unwrap_or(x.j)).max().unwrap_or(0);
     for s in s_min..frames {
@@ -228,9 +239,18 @@ fn leaf(
         // Staying parts end at s, so the end-frame window includes s.
         let stays = chosen.iter().any(|x| x.stay_from.is_some());
         let j_span = if stays { s - jmin } else { jmax - jmin };
-        if ok && lo <= hi && j_span <= config.time_window {
+        // Joining, T is s − frame, if that is feasible.
+        let time = match join {
+            Some(j) if j.holds(c as u32, s, s.saturating_sub(j.frame)) => {
+                let t = s - j.frame;
+                (lo <= t && t <= hi).then_some(t)
+            }
+            Some(_) => None,
+            None => Some(lo),
+        };
+        if let Some(time) = time.filter(|_| ok && lo <= hi && j_span <= config.time_window) {
             let cost = PlanCost {
-                time: lo,
+                time,
                 response: chosen.iter().map(|x| x.w).min().unwrap_or(0),
                 total_wait: chosen.iter().map(|x| x.w).sum(),
                 distance: chosen.iter().map(|x| x.dist).sum(),

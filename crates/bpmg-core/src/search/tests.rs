@@ -2,6 +2,7 @@
 
 use proptest::prelude::*;
 
+use super::Join;
 use super::reference::plan_reference;
 use super::*;
 use crate::graph::fixtures;
@@ -461,9 +462,73 @@ proptest! {
             for bits in 1..(1u64 << parts) {
                 let r = agree_parts(&mut planner, &gs, &cursors, PartMask(bits), target, &c);
                 prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+                // Joining parts that play a clip of the target from some frame.
+                let clip = (x >> 7) as usize % gs.clips().len();
+                let frames = gs.clips()[clip].frames;
+                let join = Join { clip: clip as u32, frame: (x >> 21) as u32 % frames, last: frames - 1 - (x >> 40) as u32 % 3 };
+                let r = agree_joining(&mut planner, &gs, &cursors, PartMask(bits), join, target, &c);
+                prop_assert!(r.is_ok(), "{}", r.unwrap_err());
             }
         }
     }
+}
+
+/// [`agree_parts`] with a join: both searches agree, and the fast plan keeps the join.
+#[allow(clippy::too_many_arguments)]
+fn agree_joining(
+    planner: &mut Planner,
+    gs: &GraphSet,
+    cursors: &[(usize, u32)],
+    mask: PartMask,
+    join: Join,
+    target: usize,
+    c: &SearchConfig,
+) -> Result<(), String> {
+    let mut out = TransitionPlan::default();
+    let fast = planner.plan_joining_into(gs, cursors, mask, join, target, c, &mut out);
+    let slow = super::reference::plan_reference_joining(gs, cursors, mask, Some(join), target, c);
+    match (fast, slow) {
+        (Ok(f), Ok(s)) => {
+            out.check(gs, c).map_err(|e| format!("{cursors:?} {mask:?} {join:?}: invalid plan: {e}"))?;
+            if !join.holds(out.target_clip, out.sync_frame, out.time) {
+                return Err(format!(
+                    "{join:?}: the plan lands at {} frame {} after {}",
+                    out.target_clip, out.sync_frame, out.time
+                ));
+            }
+            if (f.time, f.response, f.total_wait) != (s.time, s.response, s.total_wait)
+                || (f.distance - s.distance).abs() > 1e-4
+            {
+                return Err(format!("{cursors:?} {mask:?} {join:?} → {target}: fast {f:?} reference {s:?}"));
+            }
+            Ok(())
+        }
+        (Err(SearchError::Unreachable { .. }), Err(SearchError::Unreachable { .. })) => Ok(()),
+        (f, s) => Err(format!("{cursors:?} {mask:?} {join:?} → {target}: fast {f:?} reference {s:?}")),
+    }
+}
+
+#[test]
+fn a_join_lands_in_step_with_the_parts_that_stay() {
+    // Part 0 plays clip 0 (behaviour 0); part 1 plays clip 1 (behaviour 1) and has two ways
+    // back into clip 0: at once into frame 4, or from frame 6 into frame 17. Part 0 is at
+    // frame 10 now; joining it, part 1 must land at frame 10 + T.
+    let edges = vec![vec![(0, 0, 1, 0)], vec![(1, 0, 0, 4), (1, 6, 0, 17)]];
+    let gs = graph_set(&[(0, 40), (1, 40)], 2, &edges);
+    let c = cfg(4, 60);
+    let cursors = [(0, 10), (1, 0)];
+    let free = plan_parts(&gs, &cursors, PartMask::one(1), 0, &c).unwrap();
+    assert_eq!((free.time, free.sync_frame), (1, 4));
+    let join = Join { clip: 0, frame: 10, last: 39 };
+    let p = plan_parts_joining(&gs, &cursors, PartMask::one(1), join, 0, &c).unwrap();
+    p.check(&gs, &c).unwrap();
+    // Frame 17 at T = 7: wait 6, jump (1 frame). The first way lands at frame 4 after 1 or 2
+    // frames and never catches up.
+    assert_eq!((p.target_clip, p.time, p.sync_frame, p.response), (0, 7, 17, 6));
+    assert!(join.holds(p.target_clip, p.sync_frame, p.time));
+    // The others leave their run at frame 16: no way in step.
+    let short = Join { last: 16, ..join };
+    assert!(plan_parts_joining(&gs, &cursors, PartMask::one(1), short, 0, &c).is_err());
 }
 
 #[test]
