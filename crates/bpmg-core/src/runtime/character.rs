@@ -15,7 +15,11 @@ use crate::clip::slerp_short;
 use crate::graph::{GraphSet, Transition};
 use crate::motion::MotionSet;
 use crate::search::tables::Tables;
-use crate::search::{PartPlan, Scratch, SearchConfig, SearchError, TransitionPlan};
+use crate::search::{Join, PartMask, PartPlan, Scratch, SearchConfig, SearchError, TransitionPlan};
+
+mod layer;
+
+use layer::{BehaviourRule, Group};
 
 /// How a part's pose continues across a jump to another clip.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -105,6 +109,12 @@ pub struct CharacterConfig {
     /// BPMG, seeds 1–3): acc p99 42.1 / 43.6 / 42.6 rest heights/s² and jerk p99 3,549 / 3,835 / 3,701 /s³
     /// without, 35.1 / 35.4 / 35.9 and 2,591 / 2,680 / 2,831 with (SMG: 38.9 / 39.0 / 40.5).
     pub ground_seams: bool,
+    /// Whether a seam where a layered part meets a part of another layer (the arms of a wave
+    /// over a walking trunk) is ground-relative as well (with [`ground_seams`](Self::ground_seams)),
+    /// rather than composed from local rotations: the arms' rotations local to the chest, so
+    /// they ride the trunk's motion. Default false; see `docs/evaluation.md` ("Layering") for
+    /// the measurement.
+    pub layer_ground_seams: bool,
 }
 
 impl CharacterConfig {
@@ -133,6 +143,7 @@ impl Default for CharacterConfig {
             foot_lock: true,
             phase_lock: 0.05,
             ground_seams: true,
+            layer_ground_seams: false,
         }
     }
 }
@@ -164,6 +175,16 @@ pub enum CharacterError {
     /// The search parameters of the configuration are invalid.
     #[error("invalid character configuration: {0}")]
     BadConfig(#[source] SearchError),
+    /// The motion set's spec of a behaviour names parts the character does not have.
+    #[error("behaviour `{behaviour}` in the manifest's [behaviours]: {what}; parts: {}, or the aliases `arms` and `upper`", known.join(", "))]
+    BadSpec {
+        /// The behaviour.
+        behaviour: String,
+        /// What is wrong.
+        what: String,
+        /// The character's part names.
+        known: Vec<String>,
+    },
     /// [`Character::warp`] to a frame that is not in every part's graph.
     #[error("frame {frame} of clip {clip} is not in every part's graph")]
     NotInGraph {
@@ -185,6 +206,25 @@ pub enum RequestError {
         name: String,
         /// The behaviours of the graph set.
         known: Vec<String>,
+    },
+    /// The parts named are not parts of the character (or none).
+    #[error("{what}; parts: {}, or the aliases `arms` and `upper`", known.join(", "))]
+    BadParts {
+        /// What is wrong.
+        what: String,
+        /// The character's part names.
+        known: Vec<String>,
+    },
+    /// The behaviour may not drive the parts requested (the manifest's `[behaviours]` says
+    /// which it may).
+    #[error("`{behaviour}` cannot drive {}: it can drive only {}", requested.join(", "), allowed.join(", "))]
+    PartsNotAllowed {
+        /// The behaviour.
+        behaviour: String,
+        /// The parts requested.
+        requested: Vec<String>,
+        /// The parts it may drive.
+        allowed: Vec<String>,
     },
     /// The search found no plan.
     #[error("cannot transition to `{behaviour}` from here: {source}")]
@@ -210,6 +250,8 @@ pub struct PlanSummary {
     pub target_clip: usize,
     /// The synchronisation frame in the target clip.
     pub sync_frame: u32,
+    /// The parts the request moves (every part for a whole-body request).
+    pub parts: PartMask,
 }
 
 /// Tables shared by every clone of a character.
@@ -233,6 +275,10 @@ struct Shared {
     seam_of: Vec<u32>,
     /// The legs and the clips' foot contacts, when foot locking is on and the skeleton has legs.
     feet: Option<Legs>,
+    /// Per seam: the part of the joint it hangs from.
+    seam_above: Vec<u32>,
+    /// Per behaviour: the parts it may drive and whether it plays once (the motion set's specs).
+    rules: Vec<BehaviourRule>,
 }
 
 impl Shared {
@@ -261,8 +307,13 @@ impl Shared {
                 }
                 of
             },
+            seam_above: seams
+                .iter()
+                .map(|s| skeleton.parent(s.joint as usize).map_or(s.part, |a| seg.part_of(a) as u32))
+                .collect(),
             seams,
             feet: config.foot_lock.then(|| Legs::find(motion, seg)).flatten(),
+            rules: Vec::new(),
         };
         shared.loops = shared.loop_plans(graphs, config, scratch);
         shared
@@ -392,11 +443,18 @@ pub struct Character {
     /// The character's own search scratch, for requests and loops made without a lent one
     /// ([`release_scratch`](Self::release_scratch) drops it; the next such plan makes one).
     scratch: OwnScratch,
-    /// The plan buffer (reused, so following plans does not allocate); `state` says whether it
-    /// is being followed.
-    plan: TransitionPlan,
-    state: PlanState,
-    behaviour: usize,
+    /// The groups of parts that play one behaviour and follow one plan each: `groups[..live]`
+    /// (one for a character without layers), then spares, so that a request always has a
+    /// free group to plan into and groups never allocate after warm-up (see `layer`).
+    groups: Vec<Group>,
+    live: usize,
+    /// Per part: its group (an index into `groups[..live]`).
+    group_of: Vec<u8>,
+    /// Per part: the behaviour it plays (the previous one until its request arrives).
+    part_behaviour: Vec<u16>,
+    /// Seams composed from local rotations while layered (bit `i`: `shared.seams[i]`; see
+    /// [`CharacterConfig::layer_ground_seams`]).
+    local_seams: u64,
     cursors: Vec<PartCursor>,
     ground: Ground,
     fps: f32,
@@ -478,7 +536,8 @@ impl Character {
                 known: graphs.behaviours().to_vec(),
             })?;
         let mut scratch = Box::<Scratch>::default();
-        let shared = Shared::new(&graphs, &motion, &config, &mut scratch);
+        let mut shared = Shared::new(&graphs, &motion, &config, &mut scratch);
+        shared.rules = layer::rules(&graphs, &motion)?;
         let (start_clip, start_frame) = shared
             .start_frame(&graphs, behaviour)
             .ok_or_else(|| CharacterError::NoStart { behaviour: start_behaviour.to_owned() })?;
@@ -492,15 +551,25 @@ impl Character {
             shared,
             config,
             scratch: OwnScratch(Some(scratch)),
-            // Room for long paths, so following plans does not allocate after warm-up.
-            plan: TransitionPlan {
-                parts: (0..parts)
-                    .map(|_| PartPlan { path: Vec::with_capacity(PATH_ROOM), ..PartPlan::default() })
-                    .collect(),
-                ..TransitionPlan::default()
-            },
-            state: PlanState::Free,
-            behaviour,
+            // One group per part and a spare; room for long paths, so following plans does not
+            // allocate after warm-up.
+            groups: (0..=parts)
+                .map(|k| Group {
+                    parts: if k == 0 { PartMask::all(parts) } else { PartMask::EMPTY },
+                    behaviour,
+                    plan: TransitionPlan {
+                        parts: (0..parts)
+                            .map(|_| PartPlan { path: Vec::with_capacity(PATH_ROOM), ..PartPlan::default() })
+                            .collect(),
+                        ..TransitionPlan::default()
+                    },
+                    state: PlanState::Free,
+                })
+                .collect(),
+            live: 1,
+            group_of: vec![0; parts],
+            part_behaviour: vec![behaviour as u16; parts],
+            local_seams: 0,
             cursors: vec![PartCursor::new(start_clip as u32, start_frame as f32); parts],
             ground: Ground::IDENTITY,
             fps,
@@ -524,11 +593,10 @@ impl Character {
         if !self.graphs.parts().iter().all(|g| g.contains(clip, frame)) {
             return Err(CharacterError::NotInGraph { clip, frame });
         }
-        self.behaviour = self.graphs.clips()[clip].behaviour_index as usize;
+        self.reset_groups(self.graphs.clips()[clip].behaviour_index as usize);
         for c in &mut self.cursors {
             *c = PartCursor::new(clip as u32, frame as f32);
         }
-        self.state = PlanState::Free;
         self.inertia.clear();
         self.locks.clear();
         self.pose();
@@ -538,7 +606,7 @@ impl Character {
     /// Plans a transition to `behaviour` from the parts' current cursors (replanning if a
     /// transition is under way). On an error nothing changes.
     pub fn request(&mut self, behaviour: &str) -> Result<PlanSummary, RequestError> {
-        self.request_inner(behaviour, None)
+        self.request_inner(behaviour, PartMask::all(self.cursors.len()), None)
     }
 
     /// [`request`](Self::request), searching with `scratch` (a crowd's, shared by its
@@ -548,72 +616,57 @@ impl Character {
         behaviour: &str,
         scratch: &mut Scratch,
     ) -> Result<PlanSummary, RequestError> {
-        self.request_inner(behaviour, Some(scratch))
+        self.request_inner(behaviour, PartMask::all(self.cursors.len()), Some(scratch))
     }
 
-    fn request_inner(
-        &mut self,
-        behaviour: &str,
-        lent: Option<&mut Scratch>,
-    ) -> Result<PlanSummary, RequestError> {
-        let graphs = Arc::clone(&self.graphs);
-        let target = graphs.behaviour_index(behaviour).ok_or_else(|| RequestError::UnknownBehaviour {
-            name: behaviour.to_owned(),
-            known: graphs.behaviours().to_vec(),
-        })?;
-        self.plan_from_cursors(lent, target, self.config.search, PlanKind::Request)
-            .map_err(|source| RequestError::Unreachable { behaviour: behaviour.to_owned(), source })?;
-        let p = &self.plan;
-        Ok(PlanSummary {
-            behaviour: target,
-            time: p.time,
-            response: p.response,
-            target_clip: p.target_clip as usize,
-            sync_frame: p.sync_frame,
-        })
-    }
-
-    /// Plans from the cursors into the plan buffer with the lent scratch, or the character's
-    /// own (made if it has none).
+    /// Plans from the cursors of the parts of `parts` into group `g`'s plan buffer (one entry
+    /// per part, those outside `parts` left as they were), with the lent scratch or the
+    /// character's own (made if it has none); with `join`, landing in step with it. On an
+    /// error the buffer is as it was.
     fn plan_from_cursors(
         &mut self,
         lent: Option<&mut Scratch>,
+        g: usize,
+        parts: PartMask,
+        join: Option<Join>,
         target: usize,
         config: SearchConfig,
-        kind: PlanKind,
     ) -> Result<(), SearchError> {
         self.search_cursors.clear();
         self.search_cursors.extend(self.cursors.iter().map(PartCursor::node));
-        crate::search::check_inputs(&self.graphs, &self.search_cursors, target, &config)?;
+        crate::search::check_part_inputs(&self.graphs, &self.search_cursors, parts, target, &config)?;
         let mut own: Option<Box<Scratch>> = None;
         let scratch: &mut Scratch = match lent {
             Some(s) => s,
             None => own.insert(self.scratch.0.take().unwrap_or_default()),
         };
-        let mut plan = std::mem::take(&mut self.plan);
+        let mut plan = std::mem::take(&mut self.groups[g].plan);
         normalise_path_room(&mut plan);
-        let r = scratch.plan_into(
+        let r = scratch.plan_parts_into(
             &self.shared.tables,
             &self.graphs,
             &self.search_cursors,
+            parts,
+            join,
             target,
             &config,
             &mut plan,
+            true,
         );
-        self.plan = plan;
+        self.groups[g].plan = plan;
         if own.is_some() {
             self.scratch.0 = own;
         }
-        r?;
-        self.start_plan(kind);
-        Ok(())
+        r.map(|_| ())
     }
 
-    /// Puts every cursor on its part of `self.plan`.
-    fn start_plan(&mut self, kind: PlanKind) {
-        self.state = PlanState::Following { kind, elapsed: 0.0 };
+    /// Puts the cursors of group `g`'s parts on their parts of its plan.
+    fn start_plan(&mut self, g: usize, kind: PlanKind) {
+        let group = &mut self.groups[g];
+        group.state = PlanState::Following { kind, elapsed: 0.0 };
         let ramp = self.config.rate_ramp_frames;
-        for (c, pp) in self.cursors.iter_mut().zip(&self.plan.parts) {
+        for p in group.parts.iter() {
+            let (c, pp) = (&mut self.cursors[p], &group.plan.parts[p]);
             if pp.stays {
                 c.stage = Stage::Staying;
                 c.set_rate(pp.rate(), ramp);
@@ -662,8 +715,13 @@ impl Character {
         // Sub-steps of at most half the loop margin, so loops are planned in time at any dt.
         let max_step = (f64::from(self.config.loop_margin_frames) * 0.5).max(1.0);
         loop {
-            self.maybe_loop(lent.as_deref_mut());
-            self.check_arrival();
+            for g in 0..self.live {
+                self.maybe_loop(g, lent.as_deref_mut());
+                self.check_arrival(g);
+            }
+            if self.live > 1 {
+                self.merge_groups();
+            }
             if frames <= 0.0 {
                 break;
             }
@@ -672,8 +730,10 @@ impl Character {
                 self.advance_part(p, step as f32);
             }
             self.phase_lock(step as f32);
-            if let PlanState::Following { elapsed, .. } = &mut self.state {
-                *elapsed += step as f32;
+            for group in &mut self.groups[..self.live] {
+                if let PlanState::Following { elapsed, .. } = &mut group.state {
+                    *elapsed += step as f32;
+                }
             }
             frames -= step;
         }
@@ -687,17 +747,28 @@ impl Character {
         self.config.ground_seams && self.config.blend == BlendMode::Inertialize
     }
 
-    /// Pulls every part that plays the root's part's clip outside a plan toward that part's
-    /// frame over `frames` frames of time ([`CharacterConfig::phase_lock`]).
+    /// Pulls every part that plays its group's leader's clip outside a plan toward that
+    /// part's frame over `frames` frames of time ([`CharacterConfig::phase_lock`]). The leader
+    /// is the root's part in its group, the first part in a layer; parts of other groups
+    /// (layers) are never pulled: they play their own behaviour, or are not meant to be in step.
     fn phase_lock(&mut self, frames: f32) {
+        for g in 0..self.live {
+            let parts = self.groups[g].parts;
+            let root_part = self.shared.root_part;
+            let leader = if parts.contains(root_part) { root_part } else { parts.iter().next().unwrap_or(0) };
+            self.phase_lock_group(parts, leader, frames);
+        }
+    }
+
+    /// [`phase_lock`](Self::phase_lock) for the parts of `parts`, toward part `leader`.
+    fn phase_lock_group(&mut self, parts: PartMask, root_part: usize, frames: f32) {
         let limit = self.config.phase_lock;
-        let root_part = self.shared.root_part;
         let root = self.cursors[root_part];
         let free = |c: &PartCursor| matches!(c.stage, Stage::Idle | Stage::InTarget) && c.fade.is_none();
         if !(limit > 0.0 && free(&root)) {
             return;
         }
-        for p in 0..self.cursors.len() {
+        for p in parts.iter() {
             let c = &self.cursors[p];
             if p == root_part || c.clip != root.clip || !free(c) {
                 continue;
@@ -712,17 +783,20 @@ impl Character {
         }
     }
 
-    /// Starts a loop plan when the body nears the end of a run and no plan is active.
-    fn maybe_loop(&mut self, mut lent: Option<&mut Scratch>) {
-        if self.state != PlanState::Free {
+    /// Starts a loop plan for group `g` when its parts near the end of a run and it follows no
+    /// plan; a layer in a one-shot behaviour plans its way back to the base behaviour instead.
+    fn maybe_loop(&mut self, g: usize, mut lent: Option<&mut Scratch>) {
+        let group = &self.groups[g];
+        if group.state != PlanState::Free {
             return;
         }
-        let g0 = &self.graphs.parts()[0];
-        let remaining = self
-            .cursors
+        let parts = group.parts;
+        let graphs = Arc::clone(&self.graphs);
+        let g0 = &graphs.parts()[0];
+        let remaining = parts
             .iter()
-            .zip(&self.shared.run_end)
-            .map(|(c, r)| {
+            .map(|p| {
+                let (c, r) = (&self.cursors[p], &self.shared.run_end[p]);
                 let (clip, f) = c.node();
                 if f < g0.clip_frames(clip) { r[g0.node(clip, f)] as f32 - c.frame } else { 0.0 }
             })
@@ -730,49 +804,73 @@ impl Character {
         if remaining >= self.config.loop_margin_frames as f32 {
             return;
         }
+        if self.shared.rules[self.groups[g].behaviour].one_shot
+            && !parts.contains(self.shared.root_part)
+            && self.plan_return(g, lent.as_deref_mut())
+        {
+            return;
+        }
+        let whole = parts == PartMask::all(self.cursors.len());
         let (clip, f) = self.cursors[self.shared.root_part].node();
         let shared = Arc::clone(&self.shared);
-        let table = (f < g0.clip_frames(clip)).then(|| shared.loops[g0.node(clip, f)].as_ref()).flatten();
+        let table =
+            (whole && f < g0.clip_frames(clip)).then(|| shared.loops[g0.node(clip, f)].as_ref()).flatten();
         if let Some(plan) = table
             && self.cursors.iter().zip(&plan.parts).all(|(c, pp)| {
                 let (cc, cf) = c.node();
                 cc == pp.start_clip as usize && cf <= pp.origin_frame
             })
         {
-            normalise_path_room(&mut self.plan);
-            self.plan.clone_from(plan);
-            self.start_plan(PlanKind::Loop);
+            let own = &mut self.groups[g].plan;
+            normalise_path_room(own);
+            own.clone_from(plan);
+            self.start_plan(g, PlanKind::Loop);
             return;
         }
-        // Parts out of step (after an emergency jump): plan on demand.
-        let config = self.config;
-        if !loop_searches(&config)
-            .any(|c| self.plan_from_cursors(lent.as_deref_mut(), self.behaviour, c, PlanKind::Loop).is_ok())
+        // Parts out of step (after an emergency jump), or a layer: plan on demand.
+        let (config, behaviour) = (self.config, self.groups[g].behaviour);
+        if loop_searches(&config)
+            .any(|c| self.plan_from_cursors(lent.as_deref_mut(), g, parts, None, behaviour, c).is_ok())
         {
-            self.state = PlanState::LoopBlocked;
+            self.start_plan(g, PlanKind::Loop);
+        } else {
+            self.groups[g].state = PlanState::LoopBlocked;
         }
     }
 
-    fn check_arrival(&mut self) {
-        let PlanState::Following { kind, elapsed } = self.state else {
+    /// Ends group `g`'s plan when every part of it plays the target clip at the sync frame
+    /// (or the plan is long overdue): the parts are then in the target behaviour.
+    fn check_arrival(&mut self, g: usize) {
+        let group = &mut self.groups[g];
+        let PlanState::Following { kind, elapsed } = group.state else {
             return;
         };
-        let (c, s) = (self.plan.target_clip, self.plan.sync_frame as f32);
-        let arrived =
-            self.cursors.iter().all(|k| k.stage == Stage::InTarget && k.clip == c && k.frame >= s - 1e-3);
+        let (c, s) = (group.plan.target_clip, group.plan.sync_frame as f32);
+        let arrived = group.parts.iter().all(|p| {
+            let k = &self.cursors[p];
+            k.stage == Stage::InTarget && k.clip == c && k.frame >= s - 1e-3
+        });
         // A plan that overran its time by far (float drift, a part forced off its path) ends
         // anyway, so the character never gets stuck in a plan.
-        let overdue = elapsed > self.plan.time as f32 + 2.0 * self.config.search.horizon as f32;
+        let overdue = elapsed > group.plan.time as f32 + 2.0 * self.config.search.horizon as f32;
         if arrived || overdue {
-            self.state = PlanState::Free;
-            self.behaviour = self.plan.target_behaviour as usize;
+            group.state = PlanState::Free;
+            let behaviour = group.plan.target_behaviour as usize;
+            group.behaviour = behaviour;
             let ramp = self.config.rate_ramp_frames;
-            for k in &mut self.cursors {
+            for p in group.parts.iter() {
+                let k = &mut self.cursors[p];
                 k.stage = Stage::Idle;
                 k.set_rate(1.0, ramp);
+                self.part_behaviour[p] = behaviour as u16;
             }
             if kind == PlanKind::Request {
-                self.events.push(Event::Arrived { behaviour: self.behaviour as u16 });
+                let parts = group.parts;
+                self.events.push(if parts == PartMask::all(self.cursors.len()) {
+                    Event::Arrived { behaviour: behaviour as u16 }
+                } else {
+                    Event::PartsArrived { behaviour: behaviour as u16, parts }
+                });
             }
         }
     }
@@ -801,7 +899,7 @@ impl Character {
 
     /// Waiting for the path's origin frame; reaching it starts the path.
     fn play_wait(&mut self, p: usize, tau: &mut f32) {
-        let pp = &self.plan.parts[p];
+        let pp = &self.groups[self.group_of[p] as usize].plan.parts[p];
         let need = pp.origin_frame as f32 - self.cursors[p].frame;
         if need > 0.0 {
             self.play(p, tau, need);
@@ -811,7 +909,7 @@ impl Character {
         let c = &mut self.cursors[p];
         c.stage = Stage::OnPath { step: 0 };
         c.set_rate(rate, self.config.rate_ramp_frames);
-        if self.announces() {
+        if self.announces(p) {
             self.events.push(Event::PartStarted { part: p as u16 });
         }
     }
@@ -819,7 +917,7 @@ impl Character {
     /// On the path, before its transition `step`: plays up to the transition's source frame,
     /// then jumps; the last jump ends the path.
     fn play_path(&mut self, p: usize, step: u16, tau: &mut f32) {
-        let pp = &self.plan.parts[p];
+        let pp = &self.groups[self.group_of[p] as usize].plan.parts[p];
         let Some(&t) = pp.path.get(step as usize) else {
             self.finish_path(p);
             return;
@@ -836,7 +934,8 @@ impl Character {
 
     /// Staying in the target clip (time-scaled) until the synchronisation frame.
     fn play_stay(&mut self, p: usize, tau: &mut f32) {
-        if self.play(p, tau, self.plan.sync_frame as f32 - self.cursors[p].frame) {
+        let sync = self.groups[self.group_of[p] as usize].plan.sync_frame;
+        if self.play(p, tau, sync as f32 - self.cursors[p].frame) {
             let c = &mut self.cursors[p];
             c.stage = Stage::InTarget;
             c.set_rate(1.0, self.config.rate_ramp_frames);
@@ -856,8 +955,9 @@ impl Character {
         match self.emergency_transition(p, clip, end) {
             Some(t) => {
                 self.jump(p, &t);
-                if self.state == PlanState::LoopBlocked {
-                    self.state = PlanState::Free;
+                let group = &mut self.groups[self.group_of[p] as usize];
+                if group.state == PlanState::LoopBlocked {
+                    group.state = PlanState::Free;
                 }
             }
             None => {
@@ -891,15 +991,16 @@ impl Character {
         let c = &mut self.cursors[p];
         c.stage = Stage::InTarget;
         c.set_rate(1.0, ramp);
-        if self.announces() {
+        if self.announces(p) {
             self.events.push(Event::PartFinished { part: p as u16 });
         }
     }
 
-    /// Whether the plan being followed reports its progress as events (a requested one does,
-    /// a loop does not).
-    fn announces(&self) -> bool {
-        matches!(self.state, PlanState::Following { kind: PlanKind::Request, .. })
+    /// Whether the plan part `p` follows reports its progress as events (a requested one
+    /// does, a loop does not).
+    fn announces(&self, p: usize) -> bool {
+        let group = &self.groups[self.group_of[p] as usize];
+        matches!(group.state, PlanState::Following { kind: PlanKind::Request, .. })
     }
 
     /// The transition from `(clip, frame)` a part takes when it runs out of frames: into its
@@ -992,7 +1093,8 @@ impl Character {
         for &j in &shared.part_joints[p] {
             let j = j as usize;
             let (x, v) = self.inertia.rotation(p, j);
-            let seam = shared.seams.get(shared.seam_of[j] as usize).filter(|_| seams);
+            let k = shared.seam_of[j] as usize;
+            let seam = shared.seams.get(k).filter(|_| seams && self.local_seams >> k & 1 == 0);
             let ((qs0, qs), (qd, qd1)) = match seam {
                 // A seam's offsets live in its ground-relative space (see `seam`).
                 Some(seam) => (
@@ -1082,7 +1184,10 @@ impl Character {
             }
         }
         if self.seams_on() {
-            for seam in &shared.seams {
+            for (k, seam) in shared.seams.iter().enumerate() {
+                if self.local_seams >> k & 1 == 1 {
+                    continue; // a layered part composed under the part above (see `layer`)
+                }
                 let (p, j) = (seam.part as usize, seam.joint as usize);
                 let s = &self.samples[p];
                 let mut r = seam.sampled(&clips[s.clip as usize], &s.frames);
@@ -1164,22 +1269,27 @@ impl Character {
         &self.cursors
     }
 
-    /// The plan being followed, if a requested transition is under way (loops are not shown).
+    /// The plan being followed, if a requested whole-body transition is under way (loops and
+    /// layers are not shown: see [`part_plan`](Self::part_plan)).
     #[must_use]
     pub fn plan(&self) -> Option<&TransitionPlan> {
-        self.announces().then_some(&self.plan)
+        let root = self.shared.root_part;
+        let group = &self.groups[self.group_of[root] as usize];
+        (self.announces(root) && group.parts == PartMask::all(self.cursors.len())).then_some(&group.plan)
     }
 
-    /// The behaviour the character is in (the previous one until a transition arrives).
+    /// The behaviour the character is in: the lower body's (the part that moves the root),
+    /// the previous one until its transition arrives. Each part's is
+    /// [`part_behaviour`](Self::part_behaviour).
     #[must_use]
     pub fn behaviour(&self) -> &str {
-        &self.graphs.behaviours()[self.behaviour]
+        &self.graphs.behaviours()[self.behaviour_index()]
     }
 
     /// Index of [`behaviour`](Self::behaviour).
     #[must_use]
     pub fn behaviour_index(&self) -> usize {
-        self.behaviour
+        usize::from(self.part_behaviour[self.shared.root_part])
     }
 
     /// The graphs.

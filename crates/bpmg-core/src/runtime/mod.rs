@@ -55,4 +55,13 @@ pub enum Event {
         /// Behaviour index.
         behaviour: u16,
     },
+    /// The parts of a request for some parts ([`Character::request_parts`], or a one-shot
+    /// layer's return) play the target clip at the synchronisation frame: they are in
+    /// `behaviour`, the other parts in theirs.
+    PartsArrived {
+        /// Behaviour index.
+        behaviour: u16,
+        /// The parts that arrived.
+        parts: crate::search::PartMask,
+    },
 }

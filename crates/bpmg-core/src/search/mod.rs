@@ -660,18 +660,9 @@ pub fn plan_parts_joining(
     Ok(out)
 }
 
-/// Validates the inputs shared by both implementations.
-pub(crate) fn check_inputs(
-    graphs: &GraphSet,
-    cursors: &[(usize, u32)],
-    target_behaviour: usize,
-    config: &SearchConfig,
-) -> Result<(), SearchError> {
-    check_part_inputs(graphs, cursors, PartMask::all(graphs.parts().len()), target_behaviour, config)
-}
-
-/// [`check_inputs`] for a request of the parts of `parts`: a non-empty set of the graph set's
-/// parts, whose cursors (only) must lie in their graphs.
+/// Validates the inputs shared by both implementations, for a request of the parts of
+/// `parts`: a non-empty set of the graph set's parts, whose cursors (only) must lie in their
+/// graphs.
 pub(crate) fn check_part_inputs(
     graphs: &GraphSet,
     cursors: &[(usize, u32)],
