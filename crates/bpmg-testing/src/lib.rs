@@ -62,6 +62,16 @@ pub fn bandai_dir() -> Option<PathBuf> {
     present(mocap_dir()?.join("bandai"), "Bandai clips", "")
 }
 
+/// The layering clips folder (`<mocap>/bandai-layers`: a walk and standing arm actions, on
+/// the Bandai layout), or `None` as for [`mocap_dir`].
+///
+/// # Panics
+/// When the folder is absent and `CI=true`.
+#[must_use]
+pub fn bandai_layers_dir() -> Option<PathBuf> {
+    present(mocap_dir()?.join("bandai-layers"), "Bandai layering clips", "")
+}
+
 /// `../shared/assets-src` (glTF samples), or `None` as for [`mocap_dir`].
 #[must_use]
 pub fn assets_src_dir() -> Option<PathBuf> {

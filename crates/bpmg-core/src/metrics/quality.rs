@@ -322,6 +322,22 @@ pub enum QualityError {
     Sequence,
 }
 
+/// The quality of world joint positions (`positions`: frame-major, `joints` per frame, at
+/// `fps`), measured as [`measure_sequence`] measures a sequence: against `source`'s feet for
+/// skate and its largest steps for pops.
+#[must_use]
+pub fn measure_positions(
+    positions: &[Vec3],
+    joints: usize,
+    fps: f32,
+    source: &SourceQuality,
+    config: &QualityConfig,
+) -> Quality {
+    let mut acc = Accumulator::default();
+    acc.add(positions, joints, fps, &source.feet, Some(&source.max_step), config);
+    acc.finish()
+}
+
 /// Plays `sequence` on a character made from `graphs`, `motion` and `config`, starting in the
 /// first connected behaviour and requesting connected behaviours only, ticking at the graphs'
 /// frame rate, and measures the world joint positions it shows.

@@ -621,19 +621,25 @@ impl Character {
 
     /// Plans from the cursors of the parts of `parts` into group `g`'s plan buffer (one entry
     /// per part, those outside `parts` left as they were), with the lent scratch or the
-    /// character's own (made if it has none); with `join`, landing in step with it. On an
-    /// error the buffer is as it was.
+    /// character's own (made if it has none); the parts of `stand_in` plan from the root's
+    /// node instead of their own; with `join`, landing in step with it. On an error the
+    /// buffer is as it was.
+    #[allow(clippy::too_many_arguments)]
     fn plan_from_cursors(
         &mut self,
         lent: Option<&mut Scratch>,
         g: usize,
         parts: PartMask,
+        stand_in: PartMask,
         join: Option<Join>,
         target: usize,
         config: SearchConfig,
     ) -> Result<(), SearchError> {
+        let root = self.cursors[self.shared.root_part].node();
         self.search_cursors.clear();
-        self.search_cursors.extend(self.cursors.iter().map(PartCursor::node));
+        self.search_cursors.extend(
+            self.cursors.iter().enumerate().map(|(p, c)| if stand_in.contains(p) { root } else { c.node() }),
+        );
         crate::search::check_part_inputs(&self.graphs, &self.search_cursors, parts, target, &config)?;
         let mut own: Option<Box<Scratch>> = None;
         let scratch: &mut Scratch = match lent {
@@ -810,14 +816,17 @@ impl Character {
         {
             return;
         }
-        let whole = parts == PartMask::all(self.cursors.len());
+        // The root's group loops as the whole body would (its parts' share of the whole-body
+        // loop), so a layer changes nothing of the lower body's motion; a layer plans its own.
+        let base = parts.contains(self.shared.root_part);
         let (clip, f) = self.cursors[self.shared.root_part].node();
         let shared = Arc::clone(&self.shared);
         let table =
-            (whole && f < g0.clip_frames(clip)).then(|| shared.loops[g0.node(clip, f)].as_ref()).flatten();
+            (base && f < g0.clip_frames(clip)).then(|| shared.loops[g0.node(clip, f)].as_ref()).flatten();
         if let Some(plan) = table
-            && self.cursors.iter().zip(&plan.parts).all(|(c, pp)| {
-                let (cc, cf) = c.node();
+            && parts.iter().all(|p| {
+                let (cc, cf) = self.cursors[p].node();
+                let pp = &plan.parts[p];
                 cc == pp.start_clip as usize && cf <= pp.origin_frame
             })
         {
@@ -827,15 +836,36 @@ impl Character {
             self.start_plan(g, PlanKind::Loop);
             return;
         }
-        // Parts out of step (after an emergency jump), or a layer: plan on demand.
+        // Parts out of step (after an emergency jump), or a layer: plan on demand. The root's
+        // group first plans as the whole body would, the other parts standing in at the
+        // root's frame.
         let (config, behaviour) = (self.config, self.groups[g].behaviour);
-        if loop_searches(&config)
-            .any(|c| self.plan_from_cursors(lent.as_deref_mut(), g, parts, None, behaviour, c).is_ok())
-        {
+        let all = PartMask::all(self.cursors.len());
+        let stand_in = if base { all.without(parts) } else { PartMask::EMPTY };
+        let mut tries = loop_searches(&config)
+            .map(|c| (stand_in, c))
+            .filter(|(s, _)| !s.is_empty())
+            .chain(loop_searches(&config).map(|c| (PartMask::EMPTY, c)));
+        if tries.any(|(s, c)| self.plan_loop(lent.as_deref_mut(), g, parts, s, behaviour, c)) {
             self.start_plan(g, PlanKind::Loop);
         } else {
             self.groups[g].state = PlanState::LoopBlocked;
         }
+    }
+
+    /// Plans a loop of group `g` (its `parts`) into `behaviour`, with the parts of
+    /// `stand_in` planned beside them from the root's frame (their share is not followed).
+    fn plan_loop(
+        &mut self,
+        lent: Option<&mut Scratch>,
+        g: usize,
+        parts: PartMask,
+        stand_in: PartMask,
+        behaviour: usize,
+        config: SearchConfig,
+    ) -> bool {
+        let planned = parts.with(stand_in);
+        self.plan_from_cursors(lent, g, planned, stand_in, None, behaviour, config).is_ok()
     }
 
     /// Ends group `g`'s plan when every part of it plays the target clip at the sync frame

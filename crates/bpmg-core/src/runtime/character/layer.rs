@@ -228,10 +228,19 @@ impl Character {
         let config = self.config.search;
         let join = self.join_for(parts, target);
         let joined = join.is_some_and(|j| {
-            self.plan_from_cursors(lent.as_deref_mut(), spare, parts, Some(j), target, config).is_ok()
+            self.plan_from_cursors(
+                lent.as_deref_mut(),
+                spare,
+                parts,
+                PartMask::EMPTY,
+                Some(j),
+                target,
+                config,
+            )
+            .is_ok()
         });
         if !joined {
-            self.plan_from_cursors(lent, spare, parts, None, target, config)
+            self.plan_from_cursors(lent, spare, parts, PartMask::EMPTY, None, target, config)
                 .map_err(|source| RequestError::Unreachable { behaviour: behaviour.to_owned(), source })?;
         }
         let g = self.adopt(parts, target);
@@ -304,8 +313,9 @@ impl Character {
         let config = self.config.search;
         let join = self.join_for(parts, base);
         let ok = join.is_some_and(|j| {
-            self.plan_from_cursors(lent.as_deref_mut(), g, parts, Some(j), base, config).is_ok()
-        }) || self.plan_from_cursors(lent, g, parts, None, base, config).is_ok();
+            self.plan_from_cursors(lent.as_deref_mut(), g, parts, PartMask::EMPTY, Some(j), base, config)
+                .is_ok()
+        }) || self.plan_from_cursors(lent, g, parts, PartMask::EMPTY, None, base, config).is_ok();
         if ok {
             self.start_plan(g, PlanKind::Request);
         }
