@@ -110,10 +110,13 @@ pub struct CharacterConfig {
     /// without, 35.1 / 35.4 / 35.9 and 2,591 / 2,680 / 2,831 with (SMG: 38.9 / 39.0 / 40.5).
     pub ground_seams: bool,
     /// Whether a seam where a layered part meets a part of another layer (the arms of a wave
-    /// over a walking trunk) is ground-relative as well (with [`ground_seams`](Self::ground_seams)),
-    /// rather than composed from local rotations: the arms' rotations local to the chest, so
-    /// they ride the trunk's motion. Default false; see `docs/evaluation.md` ("Layering") for
-    /// the measurement.
+    /// over a walking trunk) stays ground-relative (with [`ground_seams`](Self::ground_seams);
+    /// default true), rather than composing its local rotation under the chest, so that the
+    /// arms ride the trunk's sway. Measured on the bandai-layers clips (`walk@0,
+    /// wave_both_hands:arms@1.5, walk:arms@5`, 8 s at 60 fps): ground-relative, acc p99 41.5 /
+    /// p99.9 96.3 rest heights/s², jerk p99 3,056 /s³, no pops; local, 42.5 / 100.0 / 3,184
+    /// and one pop (the forearm, where the returning arms merge with the walk and the seam
+    /// changes space while an inertialization offset still decays).
     pub layer_ground_seams: bool,
 }
 
@@ -143,7 +146,7 @@ impl Default for CharacterConfig {
             foot_lock: true,
             phase_lock: 0.05,
             ground_seams: true,
-            layer_ground_seams: false,
+            layer_ground_seams: true,
         }
     }
 }

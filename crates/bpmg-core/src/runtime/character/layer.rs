@@ -17,9 +17,12 @@
 //! group loops on its own until a later plan puts it in step.
 //!
 //! Where a layered part hangs from a part of another group (the arms from the chest), its top
-//! joint composes its local rotation under what the part above shows — the arms' rotations
-//! local to the chest ride a walking trunk — unless [`CharacterConfig::layer_ground_seams`]
-//! keeps the ground-relative seam.
+//! joint keeps the ground-relative seam by default; with
+//! [`CharacterConfig::layer_ground_seams`] off it composes its local rotation under what the
+//! part above shows (the arms' rotations local to the chest ride a walking trunk), which
+//! measured rougher (see that field).
+//!
+//! [`CharacterConfig::layer_ground_seams`]: super::CharacterConfig::layer_ground_seams
 //!
 //! Groups live in a pool of one per part plus a spare (each with a plan buffer of one path per
 //! part), so requests, loops, returns and merges never allocate after warm-up.
