@@ -54,7 +54,18 @@ pub fn parse_script(text: &str) -> Result<Vec<(String, f64)>, ScriptError> {
     if text.trim().is_empty() {
         return Ok(Vec::new());
     }
-    Ok(bpmg_core::runtime::parse_script(text)?.into_iter().map(|(name, at)| (name, f64::from(at))).collect())
+    Ok(bpmg_core::runtime::parse_script(text)?
+        .into_iter()
+        .map(|e| {
+            // A request for some parts is named `behaviour:part+part`; the simulation splits it.
+            let name = if e.parts.is_empty() {
+                e.behaviour
+            } else {
+                format!("{}:{}", e.behaviour, e.parts.join("+"))
+            };
+            (name, f64::from(e.time_s))
+        })
+        .collect())
 }
 
 /// The last request, as the panels show it.

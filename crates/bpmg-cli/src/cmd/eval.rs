@@ -101,6 +101,12 @@ pub struct EvalArgs {
     /// Leave motion matching (the `mm` rows) out.
     #[arg(long)]
     pub no_mm: bool,
+    /// Also measure the layering table (BPMG at its Table 2 threshold): for each base
+    /// behaviour and each layer behaviour (over the parts the manifest lets it drive, else the
+    /// arms), the layered request's response and time, and the motion's quality while layered
+    /// beside the base alone.
+    #[arg(long)]
+    pub layering: bool,
     /// Write the results as JSON.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -204,6 +210,15 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         let character =
             bpmg_core::runtime::MatchingConfig { halflife_s: args.halflife, ..Default::default() };
         out.set_matching(measure::matching(&set, character, config)?);
+    }
+    if args.layering {
+        let bpmg = out.table2_thresholds().into_iter().find(|&(m, _)| m == Method::Bpmg);
+        let Some((_, threshold)) = bpmg else {
+            anyhow::bail!("--layering: no threshold of the sweep connects every behaviour for BPMG");
+        };
+        let character = CharacterConfig { search: config.search, ..CharacterConfig::default() };
+        let rows = measure::layering(&set, &segmentation, &config, threshold, character)?;
+        out.set_layering(threshold, rows);
     }
     if args.variants {
         let thresholds: Vec<f32> = out.table2_thresholds().iter().map(|&(_, t)| t).collect();

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use anyhow::{Context as _, bail};
 use bpmg_core::graph::{BuildConfig, BuildError, GraphBuilder, ThresholdRange};
-use bpmg_core::runtime::{BlendMode, Character, CharacterConfig, parse_script};
+use bpmg_core::runtime::{BlendMode, Character, CharacterConfig, ScriptEntry, parse_script};
 use bpmg_core::{Clip, MotionSet, Segmentation};
 
 /// Frame rate of the synthesised motion (the graphs' rate).
@@ -33,7 +33,8 @@ pub struct SynthArgs {
     /// Which graphs drive the character.
     #[arg(long, value_enum, default_value_t = SynthMethod::Bpmg)]
     pub method: SynthMethod,
-    /// Requests as `behaviour@seconds`, comma-separated; the first one is the start behaviour.
+    /// Requests as `behaviour@seconds` or, for some parts only, `behaviour:part+part@seconds`
+    /// (part names, or `arms`, `upper`), comma-separated; the first one is the start behaviour.
     #[arg(long)]
     pub script: String,
     /// Length of the output in seconds.
@@ -79,18 +80,27 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
     let data = args.data.clone().unwrap_or_else(super::default_data_dir);
     let loaded = MotionSet::load_dir(&data).with_context(|| format!("loading {}", data.display()))?;
     let set = loaded.set.resampled(FPS);
-    for (name, _) in &script {
+    for (index, e) in script.iter().enumerate() {
+        let name = &e.behaviour;
         if set.behaviour_index(name).is_none() {
             bail!(
-                "unknown behaviour `{name}` in the script; known behaviours: {}",
+                "unknown behaviour `{name}` in the script (entry {index}); known behaviours: {}",
                 set.behaviours().join(", ")
             );
         }
+    }
+    if !script[0].parts.is_empty() {
+        bail!("--script: entry 0 starts the whole body; it cannot name parts (`{}@…`)", script[0].behaviour);
     }
     if !(args.halflife.is_finite() && args.halflife > 0.0) {
         bail!("--halflife {} must be a positive number of seconds", args.halflife);
     }
     if args.method == SynthMethod::Mm {
+        if let Some((index, _)) = script.iter().enumerate().find(|(_, e)| !e.parts.is_empty()) {
+            bail!(
+                "--script: entry {index} requests some parts; motion matching has no parts (use --method bpmg)"
+            );
+        }
         return synth_mm(args, set, &script, ext.as_deref());
     }
     let segmentation = match args.method {
@@ -118,8 +128,13 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
         CharacterConfig { blend: args.blend, halflife_s: args.halflife, ..CharacterConfig::default() };
     config.search.min_dwell = args.dwell;
     config.loop_time_window = Some(args.loop_window);
-    let mut character = Character::new(Arc::new(graphs), Arc::new(set), config, &script[0].0)
+    let mut character = Character::new(Arc::new(graphs), Arc::new(set), config, &script[0].behaviour)
         .context("placing the character")?;
+    for (index, e) in script.iter().enumerate().filter(|(_, e)| !e.parts.is_empty()) {
+        character
+            .parts_named(&e.parts)
+            .with_context(|| format!("--script: entry {index} (`{}`)", e.behaviour))?;
+    }
     let clip = render(&mut character, &script, args.duration)?;
     write(args, &skeleton, &clip, ext.as_deref())
 }
@@ -143,7 +158,7 @@ fn write(
 fn synth_mm(
     args: &SynthArgs,
     set: MotionSet,
-    script: &[(String, f32)],
+    script: &[ScriptEntry],
     ext: Option<&str>,
 ) -> anyhow::Result<()> {
     use bpmg_core::matching::{Database, DatabaseConfig};
@@ -153,15 +168,15 @@ fn synth_mm(
     eprintln!("motion matching: {} rows", db.rows());
     let skeleton = set.skeleton().clone();
     let config = MatchingConfig { halflife_s: args.halflife, ..MatchingConfig::default() };
-    let mut character = MatchingCharacter::new(Arc::new(db), Arc::new(set), config, &script[0].0)
+    let mut character = MatchingCharacter::new(Arc::new(db), Arc::new(set), config, &script[0].behaviour)
         .context("placing the character")?;
     let frames = (args.duration * FPS).round() as usize + 1;
     let mut recorder = bpmg_core::io::record::Recorder::new(&skeleton, FPS);
     let mut next = 0;
     for k in 0..frames {
         let t = k as f32 / FPS;
-        while next < script.len() && script[next].1 <= t + 1e-6 {
-            let (name, at) = &script[next];
+        while next < script.len() && script[next].time_s <= t + 1e-6 {
+            let (name, at) = (&script[next].behaviour, script[next].time_s);
             if let Err(e) = character.request(name) {
                 eprintln!("warning: request `{name}` at {at} s: {e}");
             }
@@ -184,18 +199,29 @@ fn synth_mm(
 /// [`Recorder`](bpmg_core::io::record::Recorder): local rotations, and the motion root's world
 /// transform seen from its parent's fixed frame (the ground alignment folded in), so the
 /// exported world trajectory is the character's on every skeleton layout.
-pub fn render(character: &mut Character, script: &[(String, f32)], duration_s: f32) -> anyhow::Result<Clip> {
+pub fn render(character: &mut Character, script: &[ScriptEntry], duration_s: f32) -> anyhow::Result<Clip> {
     let skeleton = character.motion().skeleton().clone();
     let frames = (duration_s * FPS).round() as usize + 1;
     let mut recorder = bpmg_core::io::record::Recorder::new(&skeleton, FPS);
     let mut next = 0;
     for k in 0..frames {
         let t = k as f32 / FPS;
-        while next < script.len() && script[next].1 <= t + 1e-6 {
-            let (name, at) = &script[next];
-            if let Err(e) = character.request(name) {
+        while next < script.len() && script[next].time_s <= t + 1e-6 {
+            let e = &script[next];
+            let (name, at) = (&e.behaviour, e.time_s);
+            let served = if e.parts.is_empty() {
+                character.request(name).map(|_| ())
+            } else {
+                character
+                    .parts_named(&e.parts)
+                    .and_then(|parts| character.request_parts(name, parts))
+                    .map(|_| ())
+            };
+            if let Err(err) = served {
                 // The character keeps playing; say so and go on with the script.
-                eprintln!("warning: request `{name}` at {at} s: {e}");
+                let parts =
+                    if e.parts.is_empty() { String::new() } else { format!(":{}", e.parts.join("+")) };
+                eprintln!("warning: request `{name}{parts}` at {at} s (entry {next}): {err}");
             }
             next += 1;
         }

@@ -27,6 +27,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod layering;
 pub mod motion_matching;
 pub mod quality;
 pub mod smoothness;
@@ -39,6 +40,7 @@ use crate::motion::MotionSet;
 use crate::parts::Segmentation;
 use crate::search::{SearchConfig, SearchError};
 
+pub use layering::{LayeringConfig, LayeringRow, measure_layering};
 pub use motion_matching::{MatchingEvalConfig, MatchingEvalError, MatchingEvaluation, evaluate_matching};
 pub use quality::{
     Quality, QualityConfig, QualityError, SequenceConfig, SequenceQuality, SourceQuality, measure_sequence,

@@ -19,6 +19,7 @@ use crate::search::{Join, PartMask, PartPlan, Scratch, SearchConfig, SearchError
 
 mod layer;
 
+pub(crate) use layer::parts_named;
 use layer::{BehaviourRule, Group};
 
 /// How a part's pose continues across a jump to another clip.

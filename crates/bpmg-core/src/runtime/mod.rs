@@ -28,13 +28,14 @@ mod sample;
 mod script;
 pub(crate) mod seam;
 
+pub(crate) use character::parts_named;
 pub use character::{
     BlendMode, Character, CharacterConfig, CharacterError, MAX_TICK_S, PlanSummary, RequestError,
 };
 pub use crowd::Crowd;
 pub use cursor::{PartCursor, Stage};
 pub use matching::{MatchSummary, MatchingCharacter, MatchingCharacterError, MatchingConfig};
-pub use script::{ScriptError, parse_script};
+pub use script::{ScriptEntry, ScriptError, parse_script};
 
 /// Something that happened during one [`Character::tick`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

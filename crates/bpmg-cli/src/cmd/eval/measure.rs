@@ -38,6 +38,28 @@ pub fn smoothness(
     Ok(runs)
 }
 
+/// The layering table on BPMG graphs at `threshold` (see [`bpmg_core::metrics::measure_layering`]).
+pub fn layering(
+    set: &MotionSet,
+    segmentation: &Segmentation,
+    eval: &EvalConfig,
+    threshold: f32,
+    character: CharacterConfig,
+) -> anyhow::Result<Vec<bpmg_core::metrics::LayeringRow>> {
+    use bpmg_core::metrics::{LayeringConfig, QualityConfig, measure_layering};
+    let build = BuildConfig { threshold, ..eval.build.clone() };
+    let graphs = bpmg_core::GraphBuilder::new(set, segmentation).config(build).build()?;
+    let rows = measure_layering(
+        Arc::new(graphs),
+        Arc::new(set.clone()),
+        character,
+        &LayeringConfig::default(),
+        &QualityConfig::default(),
+    )
+    .context("measuring the layering table")?;
+    Ok(rows)
+}
+
 /// The search variants DESIGN.md names, at each of `thresholds` (deduplicated).
 pub fn variants(
     set: &MotionSet,

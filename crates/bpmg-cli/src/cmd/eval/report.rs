@@ -64,6 +64,8 @@ pub struct Report {
     character: CharacterConfig,
     variants: Vec<Variant>,
     matching: Option<MatchingRun>,
+    /// The layering table and its BPMG threshold (`--layering`).
+    layering: Option<(f32, Vec<bpmg_core::metrics::LayeringRow>)>,
 }
 
 fn f(x: Option<f64>) -> String {
@@ -91,6 +93,48 @@ impl Report {
             character: CharacterConfig::default(),
             variants: Vec::new(),
             matching: None,
+            layering: None,
+        }
+    }
+
+    /// Adds the layering table measured at BPMG's `threshold`.
+    pub fn set_layering(&mut self, threshold: f32, rows: Vec<bpmg_core::metrics::LayeringRow>) {
+        self.layering = Some((threshold, rows));
+    }
+
+    /// The layering table: per base and layer behaviour, the layered request's response and
+    /// transition time (frames, over every request frame of the base) and the motion's quality
+    /// from the request on, layered and without the layer (skate must not change).
+    fn layering_text(&self, s: &mut String) {
+        let Some((threshold, rows)) = &self.layering else { return };
+        let _ = writeln!(
+            s,
+            "\nLayering (BPMG at {threshold:.3}; response and time over every request frame of the base, frames; quality over 6 s from a request at 1 s: layered | base alone)\n{:<18} {:<18} {:<20} {:>8} {:>9} {:>7} {:>15} {:>17} {:>17} {:>13}",
+            "base", "layer", "parts", "served", "response", "time", "acc p99", "jerk p99", "skate", "pops"
+        );
+        for r in rows {
+            let opt = |x: Option<f64>| x.map_or("—".to_owned(), |v| format!("{v:.1}"));
+            let skate =
+                |q: &bpmg_core::metrics::Quality| q.skate.map_or("—".to_owned(), |v| format!("{v:.4}"));
+            let _ = writeln!(
+                s,
+                "{:<18} {:<18} {:<20} {:>8} {:>9} {:>7} {:>15} {:>17} {:>17} {:>13}",
+                r.base,
+                r.layer,
+                r.parts.join("+"),
+                format!("{}/{}", r.served, r.requests),
+                opt(r.mean_response),
+                opt(r.mean_time),
+                format!("{:.1} | {:.1}", r.layered.acc_p99, r.base_only.acc_p99),
+                format!("{:.0} | {:.0}", r.layered.jerk_p99, r.base_only.jerk_p99),
+                format!("{} | {}", skate(&r.layered), skate(&r.base_only)),
+                format!(
+                    "{}{} | {}",
+                    r.layered.pops,
+                    if r.played { "" } else { " (not played)" },
+                    r.base_only.pops
+                ),
+            );
         }
     }
 
@@ -151,6 +195,7 @@ impl Report {
             self.quality_text(&mut s, src);
         }
         self.variants_text(&mut s);
+        self.layering_text(&mut s);
         s
     }
 
@@ -520,6 +565,10 @@ impl Report {
                     quality: &mm.eval.quality,
                 }
             }),
+            layering: self
+                .layering
+                .as_ref()
+                .map(|(t, rows)| schema::LayeringSection { threshold: f64::from(*t), rows }),
         }
     }
 

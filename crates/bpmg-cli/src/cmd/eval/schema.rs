@@ -47,6 +47,19 @@ pub struct Document<'a> {
     /// Motion matching, the baseline without graphs (absent when not evaluated).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub motion_matching: Option<MatchingSection<'a>>,
+    /// The layering table (`--layering`; absent when not measured).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub layering: Option<LayeringSection<'a>>,
+}
+
+/// The layering table: per base and layer behaviour, the layered request's response and time
+/// (frames) and the quality while layered beside the base alone (BPMG graphs).
+#[derive(Debug, Serialize)]
+pub struct LayeringSection<'a> {
+    /// The BPMG threshold the graphs were built at.
+    pub threshold: f64,
+    /// One row per (base, layer).
+    pub rows: &'a [bpmg_core::metrics::LayeringRow],
 }
 
 /// Motion matching's rows: Table 1 (no threshold and no connectivity: every behaviour with a

@@ -61,7 +61,7 @@ const ALIASES: [(&str, &[&str]); 2] =
     [("arms", &["right_arm", "left_arm"]), ("upper", &["trunk", "right_arm", "left_arm"])];
 
 /// The parts named by `names` (part names of `graphs`' segmentation, or [`ALIASES`]).
-pub(super) fn parts_named<S: AsRef<str>>(graphs: &GraphSet, names: &[S]) -> Result<PartMask, String> {
+pub(crate) fn parts_named<S: AsRef<str>>(graphs: &GraphSet, names: &[S]) -> Result<PartMask, String> {
     let index = |n: &str| graphs.parts().iter().position(|g| g.part == n);
     let mut mask = PartMask::EMPTY;
     for name in names {
