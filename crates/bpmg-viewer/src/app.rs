@@ -270,9 +270,21 @@ impl ViewerApp {
 
     /// Requests behaviour `index` from every character at the same instant.
     pub fn request(&mut self, index: usize) {
+        self.request_for(index, &[]);
+    }
+
+    /// Requests behaviour `index` for the parts named (part names, `arms`, `upper`; none: the
+    /// whole body) from every character at the same instant: Shift + a number key requests it
+    /// for the arms.
+    pub fn request_for(&mut self, index: usize, parts: &[String]) {
         let Some(world) = &mut self.world else { return };
-        let Some(name) = world.data.set.behaviours().get(index).cloned() else { return };
-        world.sim.request(index);
+        let Some(behaviour) = world.data.set.behaviours().get(index).cloned() else { return };
+        let name = if parts.is_empty() { behaviour } else { format!("{behaviour}:{}", parts.join("+")) };
+        if parts.is_empty() {
+            world.sim.request(index);
+        } else {
+            world.sim.request_parts(index, parts);
+        }
         let outcomes = world
             .sim
             .actors()
@@ -306,8 +318,13 @@ impl ViewerApp {
                 break;
             }
             self.next_script += 1;
+            // `behaviour:part+part` requests some parts (see `parse_script`).
+            let (name, parts) = match name.split_once(':') {
+                Some((b, p)) => (b.to_owned(), p.split('+').map(str::to_owned).collect::<Vec<_>>()),
+                None => (name, Vec::new()),
+            };
             match self.behaviours().iter().position(|b| *b == name) {
-                Some(index) => self.request(index),
+                Some(index) => self.request_for(index, &parts),
                 None => {
                     let known = self.behaviours().join(", ");
                     let e = format!("script: no behaviour `{name}` (known: {known})");
@@ -337,6 +354,7 @@ impl ViewerApp {
     }
 
     fn handle_keys(&mut self, ui: &egui::Ui) {
+        let arms = ["arms".to_owned()];
         use egui::Key;
         let digits = [
             Key::Num1,
@@ -349,11 +367,13 @@ impl ViewerApp {
             Key::Num8,
             Key::Num9,
         ];
-        let pressed: Vec<Key> = ui.input(|i| {
+        let pressed: Vec<(Key, bool)> = ui.input(|i| {
             i.events
                 .iter()
                 .filter_map(|e| match e {
-                    egui::Event::Key { key, pressed: true, repeat: false, .. } => Some(*key),
+                    egui::Event::Key { key, pressed: true, repeat: false, modifiers, .. } => {
+                        Some((*key, modifiers.shift))
+                    }
                     _ => None,
                 })
                 .collect()
@@ -362,9 +382,10 @@ impl ViewerApp {
         if ui.ctx().text_edit_focused() {
             return;
         }
-        for key in pressed {
+        for (key, shift) in pressed {
             if let Some(index) = digits.iter().position(|k| *k == key) {
-                self.request(index);
+                // Shift: the arms only (a layer over what the rest of the body plays).
+                self.request_for(index, if shift { &arms } else { &[] });
                 continue;
             }
             match key {

@@ -140,6 +140,17 @@ pub trait Driver: Send {
     fn method(&self) -> Method;
     /// Requests `behaviour` (index into the motion set's behaviours) now.
     fn request(&mut self, behaviour: usize) -> RequestOutcome;
+    /// Requests `behaviour` for the parts named (part names, or `arms`, `upper`) only: a layer.
+    /// Drivers without parts to layer refuse.
+    fn request_parts(&mut self, behaviour: usize, parts: &[String]) -> RequestOutcome {
+        let _ = parts;
+        RequestOutcome {
+            behaviour,
+            response_frames: None,
+            transition_frames: None,
+            refused: Some(format!("{} has no body parts to layer", self.method().label())),
+        }
+    }
     /// Advances by one fixed step.
     fn tick(&mut self, dt_s: f32);
     /// Model transforms of every joint in world space (file units), after the last tick.
@@ -286,6 +297,13 @@ impl Sim {
     pub fn request(&mut self, behaviour: usize) {
         for actor in &mut self.actors {
             actor.last_outcome = Some(actor.driver.request(behaviour));
+        }
+    }
+
+    /// Sends the same request for the parts named (a layer) to every character at once.
+    pub fn request_parts(&mut self, behaviour: usize, parts: &[String]) {
+        for actor in &mut self.actors {
+            actor.last_outcome = Some(actor.driver.request_parts(behaviour, parts));
         }
     }
 

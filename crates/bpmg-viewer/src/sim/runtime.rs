@@ -130,6 +130,49 @@ impl Driver for RuntimeDriver {
         }
     }
 
+    fn request_parts(&mut self, behaviour: usize, parts: &[String]) -> RequestOutcome {
+        let refused = |why: String| RequestOutcome {
+            behaviour,
+            response_frames: None,
+            transition_frames: None,
+            refused: Some(why),
+        };
+        let Some(name) = self.character.graphs().behaviours().get(behaviour).cloned() else {
+            return refused(format!("no behaviour #{behaviour}"));
+        };
+        let served = self.character.parts_named(parts).and_then(|m| self.character.request_parts(&name, m));
+        match served {
+            Ok(summary) => {
+                self.since_request = 0;
+                self.plan_time = summary.time;
+                // The layered parts' timelines change; the others keep theirs.
+                let n = self.character.cursors().len();
+                let (config, fps) = (*self.character.config(), self.character.graphs().config().fps);
+                let blend = |w: u16| config.visible_blend_frames(w, fps);
+                let mut timelines = self.timelines.take().unwrap_or_default();
+                timelines.resize_with(n, PartTimeline::default);
+                for p in summary.parts.iter() {
+                    if let Some((s, pp)) = self.character.part_plan(p) {
+                        let plan = TransitionPlan {
+                            target_clip: s.target_clip as u32,
+                            time: s.time,
+                            ..TransitionPlan::default()
+                        };
+                        timelines[p] = part_timeline(&plan, pp, &|c| self.clip_name(c), &blend);
+                    }
+                }
+                self.timelines = Some(timelines);
+                RequestOutcome {
+                    behaviour,
+                    response_frames: Some(summary.response),
+                    transition_frames: Some(summary.time),
+                    refused: None,
+                }
+            }
+            Err(e) => refused(e.to_string()),
+        }
+    }
+
     fn set_blend(&mut self, blend: bpmg_core::runtime::BlendMode) {
         self.character.set_blend(blend);
     }
@@ -162,11 +205,8 @@ impl Driver for RuntimeDriver {
                     }
                     Stage::Idle => PartActivity::Playing,
                     Stage::Waiting => {
-                        let origin = self
-                            .character
-                            .plan()
-                            .and_then(|plan| plan.parts.get(p))
-                            .map_or(0.0, |pp| pp.origin_frame as f32);
+                        let origin =
+                            self.character.part_plan(p).map_or(0.0, |(_, pp)| pp.origin_frame as f32);
                         PartActivity::Waiting { frames_left: (origin - c.frame).max(0.0).ceil() as u32 }
                     }
                     Stage::OnPath { .. } | Stage::Staying | Stage::InTarget => PartActivity::Transition {
