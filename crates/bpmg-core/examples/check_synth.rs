@@ -1,37 +1,37 @@
-//! Reads a `bpmg synth` BVH and prints what the layering check asks: the hips' ground speed,
-//! frames with each hand above the head, and pops against the source clips of `--data`.
+//! Reads a `bpmg synth` BVH and prints what the layering check of issue 17 asks: the hips'
+//! ground speed over time, how many frames each hand is above the head, and the motion's
+//! quality (pops against the source clips of the data folder).
+//!
+//! ```sh
+//! bpmg synth --data ../shared/mocap/bandai-layers --script "walk@0,wave_both_hands:arms@1.5,walk:arms@5" --duration 8 -o /tmp/out.bvh
+//! cargo run --release -p bpmg-core --example check_synth -- /tmp/out.bvh ../shared/mocap/bandai-layers
+//! ```
+
 use bpmg_core::MotionSet;
 use bpmg_core::metrics::{QualityConfig, SourceQuality, quality::measure_positions};
 use glam::Vec3;
-fn main() {
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
-    let (bvh, data) = (&args[1], &args[2]);
-    let out = MotionSet::load_files(&[bvh.into()]).unwrap().set;
-    let src = MotionSet::load_dir(data.as_ref()).unwrap().set.resampled(60.0);
+    let [_, bvh, data] = args.as_slice() else {
+        return Err("usage: check_synth OUT.bvh DATA_DIR".into());
+    };
+    let out = MotionSet::load_files(&[bvh.into()])?.set;
+    let src = MotionSet::load_dir(data.as_ref())?.set.resampled(60.0);
     let skel = out.skeleton();
-    let clip = &out.clips()[0];
+    let clip = out.clips().first().ok_or("no clip in the file")?;
     let n = skel.len();
-    let joint = |s: &str| skel.joints().iter().position(|j| j.name == s).unwrap();
-    let (hips, head, hl, hr) = (joint("Hips"), joint("Head"), joint("Hand_L"), joint("Hand_R"));
+    let joint = |s: &str| skel.find(s).ok_or_else(|| format!("no joint `{s}`"));
+    let (hips, head, hand_l, hand_r) = (joint("Hips")?, joint("Head")?, joint("Hand_L")?, joint("Hand_R")?);
     let mut pos = vec![Vec3::ZERO; n];
-    let mut all = Vec::new();
+    let mut all = Vec::with_capacity(clip.frames() * n);
     let mut trans: Vec<Vec3> = skel.joints().iter().map(|j| j.offset).collect();
     let (mut up_l, mut up_r) = (0, 0);
-    let mut first_up = None;
     for f in 0..clip.frames() {
-        for (j, t) in trans.iter_mut().enumerate() {
-            if j == skel.root() {
-                *t = clip.root_translation(f);
-            }
-        }
+        trans[skel.root()] = clip.root_translation(f);
         skel.local_to_model_positions(clip.rotations(f), &trans, &mut pos);
-        if pos[hl].y > pos[head].y {
-            up_l += 1;
-        }
-        if pos[hr].y > pos[head].y {
-            up_r += 1;
-            first_up.get_or_insert(f);
-        }
+        up_l += usize::from(pos[hand_l].y > pos[head].y);
+        up_r += usize::from(pos[hand_r].y > pos[head].y);
         all.extend_from_slice(&pos);
     }
     let fps = clip.fps();
@@ -39,22 +39,15 @@ fn main() {
         let p = all[f * n + hips];
         Vec3::new(p.x, 0.0, p.z)
     };
-    let scale = src.skeleton().rest_height() / skel.rest_height();
-    for (a, b) in [(0.0, 1.5), (1.5, 5.0), (5.0, 8.0), (0.0, 8.0)] {
+    let seconds = clip.frames().saturating_sub(1) as f32 / fps;
+    for (a, b) in [(0.0, 1.5), (1.5, 5.0), (5.0, seconds), (0.0, seconds)] {
         let (fa, fb) = ((a * fps) as usize, ((b * fps) as usize).min(clip.frames() - 1));
         let d: f32 = (fa..fb).map(|f| (ground(f + 1) - ground(f)).length()).sum();
-        println!(
-            "hips ground speed {a}-{b} s: {:.3} units/s ({:.3} m/s if cm)",
-            d / (b - a),
-            d / (b - a) / 100.0
-        );
+        println!("hips ground speed {a:.1}–{b:.1} s: {:.1} file units/s", d / (b - a));
     }
-    println!(
-        "frames with the left hand above the head: {up_l}, right: {up_r} (of {}), first right at {:?} s",
-        clip.frames(),
-        first_up.map(|f| f as f32 / fps)
-    );
-    let source = SourceQuality::of(&src, &QualityConfig::default());
-    let q = measure_positions(&all, n, fps, &source, &QualityConfig::default());
-    println!("quality: {q:?} (scale {scale})");
+    println!("frames with a hand above the head: left {up_l}, right {up_r} (of {})", clip.frames());
+    let config = QualityConfig::default();
+    let q = measure_positions(&all, n, fps, &SourceQuality::of(&src, &config), &config);
+    println!("quality: {q:?}");
+    Ok(())
 }

@@ -75,6 +75,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 Event::Arrived { behaviour } => {
                     println!("{t:5.2} s: now {}", graphs.behaviours()[*behaviour as usize])
                 }
+                // Layers (`request_parts`): some parts arrived; the others play on.
+                Event::PartsArrived { behaviour, parts } => {
+                    println!("{t:5.2} s: {} parts now {}", parts.len(), graphs.behaviours()[*behaviour as usize])
+                }
             }
         }
         crowd.tick(dt);

@@ -95,6 +95,7 @@ fn request_runs_the_plan_and_reports_events() {
                     assert_eq!(behaviour, 1);
                     arrived_at.get_or_insert(k);
                 }
+                Event::PartsArrived { .. } => panic!("a whole-body request arrives for the whole body"),
             }
         }
         assert_sane(&c);
