@@ -77,7 +77,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
                 // Layers (`request_parts`): some parts arrived; the others play on.
                 Event::PartsArrived { behaviour, parts } => {
-                    println!("{t:5.2} s: {} parts now {}", parts.len(), graphs.behaviours()[*behaviour as usize])
+                    println!(
+                        "{t:5.2} s: {} parts now {}",
+                        parts.len(),
+                        graphs.behaviours()[*behaviour as usize]
+                    )
                 }
             }
         }
