@@ -104,7 +104,7 @@ pub struct CharacterConfig {
     pub phase_lock: f32,
     /// Whether each part's top joint takes its rotation relative to the ground from its own
     /// clip, keeping only the heading of the parts above it (default true; see
-    /// [`seam`](super::seam) for what it changes), rather than composing its local rotation
+    /// the runtime's `seam` module for what it changes), rather than composing its local rotation
     /// under whatever the parts above play. Used with [`BlendMode::Inertialize`]; the paper's
     /// crossfade composes local rotations. Measured on the CMU clips (60 s of seeded requests,
     /// BPMG, seeds 1–3): acc p99 42.1 / 43.6 / 42.6 rest heights/s² and jerk p99 3,549 / 3,835 / 3,701 /s³
