@@ -34,3 +34,42 @@ fn tick_does_not_allocate_after_warm_up() {
         assert!(frames_moved > 100.0, "{frames_moved}");
     }
 }
+
+/// Layers allocate nothing after warm-up either: the groups' pool and plan buffers are made
+/// with the character, so layered requests, the layers' own loops, a one-shot's return and
+/// the merge that follows it reuse them.
+#[test]
+fn layers_do_not_allocate_after_warm_up() {
+    use bpmg_core::motion::BehaviourSpec;
+    let (g, m) = support::toy(4);
+    let mut m = (*m).clone();
+    m.set_behaviour_spec("run", Some(BehaviourSpec { parts: None, one_shot: true }));
+    let mut c = Character::new(g, std::sync::Arc::new(m), CharacterConfig::default(), "walk").unwrap();
+    let arms = c.parts_named(&["arms"]).unwrap();
+    let upper = c.parts_named(&["upper"]).unwrap();
+    let mut cycle = |c: &mut Character, k: usize| {
+        // Every 0.5 s: a layer of the arms or the upper body, or the whole body.
+        if k % 30 == 0 {
+            let r = match (k / 30) % 4 {
+                0 => c.request_parts("run", arms),
+                1 => c.request_parts("walk", arms),
+                2 => c.request_parts("run", upper),
+                _ => c.request("walk"),
+            };
+            assert!(r.is_ok(), "{r:?}");
+        }
+        c.tick(1.0 / 60.0);
+    };
+    for k in 0..2000 {
+        cycle(&mut c, k);
+    }
+    let before = alloc::allocations();
+    let mut layered = 0;
+    for k in 2000..6000 {
+        cycle(&mut c, k);
+        layered += usize::from(c.layered());
+    }
+    let n = alloc::allocations() - before;
+    assert_eq!(n, 0, "{n} allocations in 4000 layered ticks");
+    assert!(layered > 1000, "layered for {layered} ticks only");
+}
