@@ -11,8 +11,15 @@ use bpmg_testing::alloc;
 #[global_allocator]
 static GLOBAL: alloc::Counting = alloc::Counting;
 
+/// The allocation counter is the process's, and the test harness allocates while it reports a
+/// finished test: this binary holds one test, which checks plain and layered characters in turn.
 #[test]
 fn tick_does_not_allocate_after_warm_up() {
+    plain_characters();
+    layered_characters();
+}
+
+fn plain_characters() {
     for parts in [1, 4] {
         let (g, m) = support::toy(parts);
         let mut c = Character::new(g, m, CharacterConfig::default(), "walk").unwrap();
@@ -38,8 +45,7 @@ fn tick_does_not_allocate_after_warm_up() {
 /// Layers allocate nothing after warm-up either: the groups' pool and plan buffers are made
 /// with the character, so layered requests, the layers' own loops, a one-shot's return and
 /// the merge that follows it reuse them.
-#[test]
-fn layers_do_not_allocate_after_warm_up() {
+fn layered_characters() {
     use bpmg_core::motion::BehaviourSpec;
     let (g, m) = support::toy(4);
     let mut m = (*m).clone();
@@ -47,7 +53,7 @@ fn layers_do_not_allocate_after_warm_up() {
     let mut c = Character::new(g, std::sync::Arc::new(m), CharacterConfig::default(), "walk").unwrap();
     let arms = c.parts_named(&["arms"]).unwrap();
     let upper = c.parts_named(&["upper"]).unwrap();
-    let mut cycle = |c: &mut Character, k: usize| {
+    let cycle = |c: &mut Character, k: usize| {
         // Every 0.5 s: a layer of the arms or the upper body, or the whole body.
         if k % 30 == 0 {
             let r = match (k / 30) % 4 {
