@@ -15,7 +15,12 @@ use crate::clip::slerp_short;
 use crate::graph::{GraphSet, Transition};
 use crate::motion::MotionSet;
 use crate::search::tables::Tables;
-use crate::search::{PartPlan, Scratch, SearchConfig, SearchError, TransitionPlan};
+use crate::search::{Join, PartMask, PartPlan, Scratch, SearchConfig, SearchError, TransitionPlan};
+
+mod layer;
+
+pub(crate) use layer::parts_named;
+use layer::{BehaviourRule, Group};
 
 /// How a part's pose continues across a jump to another clip.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -99,12 +104,21 @@ pub struct CharacterConfig {
     pub phase_lock: f32,
     /// Whether each part's top joint takes its rotation relative to the ground from its own
     /// clip, keeping only the heading of the parts above it (default true; see
-    /// [`seam`](super::seam) for what it changes), rather than composing its local rotation
+    /// the runtime's `seam` module for what it changes), rather than composing its local rotation
     /// under whatever the parts above play. Used with [`BlendMode::Inertialize`]; the paper's
     /// crossfade composes local rotations. Measured on the CMU clips (60 s of seeded requests,
     /// BPMG, seeds 1–3): acc p99 42.1 / 43.6 / 42.6 rest heights/s² and jerk p99 3,549 / 3,835 / 3,701 /s³
     /// without, 35.1 / 35.4 / 35.9 and 2,591 / 2,680 / 2,831 with (SMG: 38.9 / 39.0 / 40.5).
     pub ground_seams: bool,
+    /// Whether a seam where a layered part meets a part of another layer (the arms of a wave
+    /// over a walking trunk) stays ground-relative (with [`ground_seams`](Self::ground_seams);
+    /// default true), rather than composing its local rotation under the chest, so that the
+    /// arms ride the trunk's sway. Measured on the bandai-layers clips (`walk@0,
+    /// wave_both_hands:arms@1.5, walk:arms@5`, 8 s at 60 fps): ground-relative, acc p99 41.5 /
+    /// p99.9 96.3 rest heights/s², jerk p99 3,056 /s³, no pops; local, 42.5 / 100.0 / 3,184
+    /// and one pop (the forearm, where the returning arms merge with the walk and the seam
+    /// changes space while an inertialization offset still decays).
+    pub layer_ground_seams: bool,
 }
 
 impl CharacterConfig {
@@ -133,6 +147,7 @@ impl Default for CharacterConfig {
             foot_lock: true,
             phase_lock: 0.05,
             ground_seams: true,
+            layer_ground_seams: true,
         }
     }
 }
@@ -164,6 +179,16 @@ pub enum CharacterError {
     /// The search parameters of the configuration are invalid.
     #[error("invalid character configuration: {0}")]
     BadConfig(#[source] SearchError),
+    /// The motion set's spec of a behaviour names parts the character does not have.
+    #[error("behaviour `{behaviour}` in the manifest's [behaviours]: {what}; parts: {}, or the aliases `arms` and `upper`", known.join(", "))]
+    BadSpec {
+        /// The behaviour.
+        behaviour: String,
+        /// What is wrong.
+        what: String,
+        /// The character's part names.
+        known: Vec<String>,
+    },
     /// [`Character::warp`] to a frame that is not in every part's graph.
     #[error("frame {frame} of clip {clip} is not in every part's graph")]
     NotInGraph {
@@ -185,6 +210,25 @@ pub enum RequestError {
         name: String,
         /// The behaviours of the graph set.
         known: Vec<String>,
+    },
+    /// The parts named are not parts of the character (or none).
+    #[error("{what}; parts: {}, or the aliases `arms` and `upper`", known.join(", "))]
+    BadParts {
+        /// What is wrong.
+        what: String,
+        /// The character's part names.
+        known: Vec<String>,
+    },
+    /// The behaviour may not drive the parts requested (the manifest's `[behaviours]` says
+    /// which it may).
+    #[error("`{behaviour}` cannot drive {}: it can drive only {}", requested.join(", "), allowed.join(", "))]
+    PartsNotAllowed {
+        /// The behaviour.
+        behaviour: String,
+        /// The parts requested.
+        requested: Vec<String>,
+        /// The parts it may drive.
+        allowed: Vec<String>,
     },
     /// The search found no plan.
     #[error("cannot transition to `{behaviour}` from here: {source}")]
@@ -210,6 +254,8 @@ pub struct PlanSummary {
     pub target_clip: usize,
     /// The synchronisation frame in the target clip.
     pub sync_frame: u32,
+    /// The parts the request moves (every part for a whole-body request).
+    pub parts: PartMask,
 }
 
 /// Tables shared by every clone of a character.
@@ -235,6 +281,10 @@ struct Shared {
     seam_of: Vec<u32>,
     /// The legs and the clips' foot contacts, when foot locking is on and the skeleton has legs.
     feet: Option<Legs>,
+    /// Per seam: the part of the joint it hangs from.
+    seam_above: Vec<u32>,
+    /// Per behaviour: the parts it may drive and whether it plays once (the motion set's specs).
+    rules: Vec<BehaviourRule>,
 }
 
 impl Shared {
@@ -263,9 +313,14 @@ impl Shared {
                 }
                 of
             },
+            seam_above: seams
+                .iter()
+                .map(|s| skeleton.parent(s.joint as usize).map_or(s.part, |a| seg.part_of(a) as u32))
+                .collect(),
             seams,
             joint_part: (0..skeleton.len()).map(|j| seg.part_of(j) as u32).collect(),
             feet: config.foot_lock.then(|| Legs::find(motion, seg)).flatten(),
+            rules: Vec::new(),
         };
         shared.loops = shared.loop_plans(graphs, config, scratch);
         shared
@@ -399,11 +454,18 @@ pub struct Character {
     /// The character's own search scratch, for requests and loops made without a lent one
     /// ([`release_scratch`](Self::release_scratch) drops it; the next such plan makes one).
     scratch: OwnScratch,
-    /// The plan buffer (reused, so following plans does not allocate); `state` says whether it
-    /// is being followed.
-    plan: TransitionPlan,
-    state: PlanState,
-    behaviour: usize,
+    /// The groups of parts that play one behaviour and follow one plan each: `groups[..live]`
+    /// (one for a character without layers), then spares, so that a request always has a
+    /// free group to plan into and groups never allocate after warm-up (see `layer`).
+    groups: Vec<Group>,
+    live: usize,
+    /// Per part: its group (an index into `groups[..live]`).
+    group_of: Vec<u8>,
+    /// Per part: the behaviour it plays (the previous one until its request arrives).
+    part_behaviour: Vec<u16>,
+    /// Seams composed from local rotations while layered (bit `i`: `shared.seams[i]`; see
+    /// [`CharacterConfig::layer_ground_seams`]).
+    local_seams: u64,
     cursors: Vec<PartCursor>,
     ground: Ground,
     fps: f32,
@@ -488,7 +550,8 @@ impl Character {
                 known: graphs.behaviours().to_vec(),
             })?;
         let mut scratch = Box::<Scratch>::default();
-        let shared = Shared::new(&graphs, &motion, &config, &mut scratch);
+        let mut shared = Shared::new(&graphs, &motion, &config, &mut scratch);
+        shared.rules = layer::rules(&graphs, &motion)?;
         let (start_clip, start_frame) = shared
             .start_frame(&graphs, behaviour)
             .ok_or_else(|| CharacterError::NoStart { behaviour: start_behaviour.to_owned() })?;
@@ -502,15 +565,25 @@ impl Character {
             shared,
             config,
             scratch: OwnScratch(Some(scratch)),
-            // Room for long paths, so following plans does not allocate after warm-up.
-            plan: TransitionPlan {
-                parts: (0..parts)
-                    .map(|_| PartPlan { path: Vec::with_capacity(PATH_ROOM), ..PartPlan::default() })
-                    .collect(),
-                ..TransitionPlan::default()
-            },
-            state: PlanState::Free,
-            behaviour,
+            // One group per part and a spare; room for long paths, so following plans does not
+            // allocate after warm-up.
+            groups: (0..=parts)
+                .map(|k| Group {
+                    parts: if k == 0 { PartMask::all(parts) } else { PartMask::EMPTY },
+                    behaviour,
+                    plan: TransitionPlan {
+                        parts: (0..parts)
+                            .map(|_| PartPlan { path: Vec::with_capacity(PATH_ROOM), ..PartPlan::default() })
+                            .collect(),
+                        ..TransitionPlan::default()
+                    },
+                    state: PlanState::Free,
+                })
+                .collect(),
+            live: 1,
+            group_of: vec![0; parts],
+            part_behaviour: vec![behaviour as u16; parts],
+            local_seams: 0,
             cursors: vec![PartCursor::new(start_clip as u32, start_frame as f32); parts],
             ground: Ground::IDENTITY,
             fps,
@@ -535,11 +608,10 @@ impl Character {
         if !self.graphs.parts().iter().all(|g| g.contains(clip, frame)) {
             return Err(CharacterError::NotInGraph { clip, frame });
         }
-        self.behaviour = self.graphs.clips()[clip].behaviour_index as usize;
+        self.reset_groups(self.graphs.clips()[clip].behaviour_index as usize);
         for c in &mut self.cursors {
             *c = PartCursor::new(clip as u32, frame as f32);
         }
-        self.state = PlanState::Free;
         self.inertia.clear();
         self.locks.clear();
         self.pose();
@@ -549,7 +621,7 @@ impl Character {
     /// Plans a transition to `behaviour` from the parts' current cursors (replanning if a
     /// transition is under way). On an error nothing changes.
     pub fn request(&mut self, behaviour: &str) -> Result<PlanSummary, RequestError> {
-        self.request_inner(behaviour, None)
+        self.request_inner(behaviour, PartMask::all(self.cursors.len()), None)
     }
 
     /// [`request`](Self::request), searching with `scratch` (a crowd's, shared by its
@@ -559,72 +631,63 @@ impl Character {
         behaviour: &str,
         scratch: &mut Scratch,
     ) -> Result<PlanSummary, RequestError> {
-        self.request_inner(behaviour, Some(scratch))
+        self.request_inner(behaviour, PartMask::all(self.cursors.len()), Some(scratch))
     }
 
-    fn request_inner(
-        &mut self,
-        behaviour: &str,
-        lent: Option<&mut Scratch>,
-    ) -> Result<PlanSummary, RequestError> {
-        let graphs = Arc::clone(&self.graphs);
-        let target = graphs.behaviour_index(behaviour).ok_or_else(|| RequestError::UnknownBehaviour {
-            name: behaviour.to_owned(),
-            known: graphs.behaviours().to_vec(),
-        })?;
-        self.plan_from_cursors(lent, target, self.config.search, PlanKind::Request)
-            .map_err(|source| RequestError::Unreachable { behaviour: behaviour.to_owned(), source })?;
-        let p = &self.plan;
-        Ok(PlanSummary {
-            behaviour: target,
-            time: p.time,
-            response: p.response,
-            target_clip: p.target_clip as usize,
-            sync_frame: p.sync_frame,
-        })
-    }
-
-    /// Plans from the cursors into the plan buffer with the lent scratch, or the character's
-    /// own (made if it has none).
+    /// Plans from the cursors of the parts of `parts` into group `g`'s plan buffer (one entry
+    /// per part, those outside `parts` left as they were), with the lent scratch or the
+    /// character's own (made if it has none); the parts of `stand_in` plan from the root's
+    /// node instead of their own; with `join`, landing in step with it. On an error the
+    /// buffer is as it was.
+    #[allow(clippy::too_many_arguments)]
     fn plan_from_cursors(
         &mut self,
         lent: Option<&mut Scratch>,
+        g: usize,
+        parts: PartMask,
+        stand_in: PartMask,
+        join: Option<Join>,
         target: usize,
         config: SearchConfig,
-        kind: PlanKind,
     ) -> Result<(), SearchError> {
+        let root = self.cursors[self.shared.root_part].node();
         self.search_cursors.clear();
-        self.search_cursors.extend(self.cursors.iter().map(PartCursor::node));
-        crate::search::check_inputs(&self.graphs, &self.search_cursors, target, &config)?;
+        self.search_cursors.extend(
+            self.cursors.iter().enumerate().map(|(p, c)| if stand_in.contains(p) { root } else { c.node() }),
+        );
+        crate::search::check_part_inputs(&self.graphs, &self.search_cursors, parts, target, &config)?;
         let mut own: Option<Box<Scratch>> = None;
         let scratch: &mut Scratch = match lent {
             Some(s) => s,
             None => own.insert(self.scratch.0.take().unwrap_or_default()),
         };
-        let mut plan = std::mem::take(&mut self.plan);
+        let mut plan = std::mem::take(&mut self.groups[g].plan);
         normalise_path_room(&mut plan);
-        let r = scratch.plan_into(
+        let r = scratch.plan_parts_into(
             &self.shared.tables,
             &self.graphs,
             &self.search_cursors,
+            parts,
+            join,
             target,
             &config,
             &mut plan,
+            true,
         );
-        self.plan = plan;
+        self.groups[g].plan = plan;
         if own.is_some() {
             self.scratch.0 = own;
         }
-        r?;
-        self.start_plan(kind);
-        Ok(())
+        r.map(|_| ())
     }
 
-    /// Puts every cursor on its part of `self.plan`.
-    fn start_plan(&mut self, kind: PlanKind) {
-        self.state = PlanState::Following { kind, elapsed: 0.0 };
+    /// Puts the cursors of group `g`'s parts on their parts of its plan.
+    fn start_plan(&mut self, g: usize, kind: PlanKind) {
+        let group = &mut self.groups[g];
+        group.state = PlanState::Following { kind, elapsed: 0.0 };
         let ramp = self.config.rate_ramp_frames;
-        for (c, pp) in self.cursors.iter_mut().zip(&self.plan.parts) {
+        for p in group.parts.iter() {
+            let (c, pp) = (&mut self.cursors[p], &group.plan.parts[p]);
             if pp.stays {
                 c.stage = Stage::Staying;
                 c.set_rate(pp.rate(), ramp);
@@ -673,8 +736,13 @@ impl Character {
         // Sub-steps of at most half the loop margin, so loops are planned in time at any dt.
         let max_step = (f64::from(self.config.loop_margin_frames) * 0.5).max(1.0);
         loop {
-            self.maybe_loop(lent.as_deref_mut());
-            self.check_arrival();
+            for g in 0..self.live {
+                self.maybe_loop(g, lent.as_deref_mut());
+                self.check_arrival(g);
+            }
+            if self.live > 1 {
+                self.merge_groups();
+            }
             if frames <= 0.0 {
                 break;
             }
@@ -683,8 +751,10 @@ impl Character {
                 self.advance_part(p, step as f32);
             }
             self.phase_lock(step as f32);
-            if let PlanState::Following { elapsed, .. } = &mut self.state {
-                *elapsed += step as f32;
+            for group in &mut self.groups[..self.live] {
+                if let PlanState::Following { elapsed, .. } = &mut group.state {
+                    *elapsed += step as f32;
+                }
             }
             frames -= step;
         }
@@ -698,17 +768,28 @@ impl Character {
         self.config.ground_seams && self.config.blend == BlendMode::Inertialize
     }
 
-    /// Pulls every part that plays the root's part's clip outside a plan toward that part's
-    /// frame over `frames` frames of time ([`CharacterConfig::phase_lock`]).
+    /// Pulls every part that plays its group's leader's clip outside a plan toward that
+    /// part's frame over `frames` frames of time ([`CharacterConfig::phase_lock`]). The leader
+    /// is the root's part in its group, the first part in a layer; parts of other groups
+    /// (layers) are never pulled: they play their own behaviour, or are not meant to be in step.
     fn phase_lock(&mut self, frames: f32) {
+        for g in 0..self.live {
+            let parts = self.groups[g].parts;
+            let root_part = self.shared.root_part;
+            let leader = if parts.contains(root_part) { root_part } else { parts.iter().next().unwrap_or(0) };
+            self.phase_lock_group(parts, leader, frames);
+        }
+    }
+
+    /// [`phase_lock`](Self::phase_lock) for the parts of `parts`, toward part `leader`.
+    fn phase_lock_group(&mut self, parts: PartMask, root_part: usize, frames: f32) {
         let limit = self.config.phase_lock;
-        let root_part = self.shared.root_part;
         let root = self.cursors[root_part];
         let free = |c: &PartCursor| matches!(c.stage, Stage::Idle | Stage::InTarget) && c.fade.is_none();
         if !(limit > 0.0 && free(&root)) {
             return;
         }
-        for p in 0..self.cursors.len() {
+        for p in parts.iter() {
             let c = &self.cursors[p];
             if p == root_part || c.clip != root.clip || !free(c) {
                 continue;
@@ -729,17 +810,20 @@ impl Character {
         }
     }
 
-    /// Starts a loop plan when the body nears the end of a run and no plan is active.
-    fn maybe_loop(&mut self, mut lent: Option<&mut Scratch>) {
-        if self.state != PlanState::Free {
+    /// Starts a loop plan for group `g` when its parts near the end of a run and it follows no
+    /// plan; a layer in a one-shot behaviour plans its way back to the base behaviour instead.
+    fn maybe_loop(&mut self, g: usize, mut lent: Option<&mut Scratch>) {
+        let group = &self.groups[g];
+        if group.state != PlanState::Free {
             return;
         }
-        let g0 = &self.graphs.parts()[0];
-        let remaining = self
-            .cursors
+        let parts = group.parts;
+        let graphs = Arc::clone(&self.graphs);
+        let g0 = &graphs.parts()[0];
+        let remaining = parts
             .iter()
-            .zip(&self.shared.run_end)
-            .map(|(c, r)| {
+            .map(|p| {
+                let (c, r) = (&self.cursors[p], &self.shared.run_end[p]);
                 let (clip, f) = c.node();
                 if f < g0.clip_frames(clip) { r[g0.node(clip, f)] as f32 - c.frame } else { 0.0 }
             })
@@ -747,49 +831,97 @@ impl Character {
         if remaining >= self.config.loop_margin_frames as f32 {
             return;
         }
+        if self.shared.rules[self.groups[g].behaviour].one_shot
+            && !parts.contains(self.shared.root_part)
+            && self.plan_return(g, lent.as_deref_mut())
+        {
+            return;
+        }
+        // The root's group loops as the whole body would (its parts' share of the whole-body
+        // loop), so a layer changes nothing of the lower body's motion; a layer plans its own.
+        let base = parts.contains(self.shared.root_part);
         let (clip, f) = self.cursors[self.shared.root_part].node();
         let shared = Arc::clone(&self.shared);
-        let table = (f < g0.clip_frames(clip)).then(|| shared.loops[g0.node(clip, f)].as_ref()).flatten();
+        let table =
+            (base && f < g0.clip_frames(clip)).then(|| shared.loops[g0.node(clip, f)].as_ref()).flatten();
         if let Some(plan) = table
-            && self.cursors.iter().zip(&plan.parts).all(|(c, pp)| {
-                let (cc, cf) = c.node();
+            && parts.iter().all(|p| {
+                let (cc, cf) = self.cursors[p].node();
+                let pp = &plan.parts[p];
                 cc == pp.start_clip as usize && cf <= pp.origin_frame
             })
         {
-            normalise_path_room(&mut self.plan);
-            self.plan.clone_from(plan);
-            self.start_plan(PlanKind::Loop);
+            let own = &mut self.groups[g].plan;
+            normalise_path_room(own);
+            own.clone_from(plan);
+            self.start_plan(g, PlanKind::Loop);
             return;
         }
-        // Parts out of step (after an emergency jump): plan on demand.
-        let config = self.config;
-        if !loop_searches(&config)
-            .any(|c| self.plan_from_cursors(lent.as_deref_mut(), self.behaviour, c, PlanKind::Loop).is_ok())
-        {
-            self.state = PlanState::LoopBlocked;
+        // Parts out of step (after an emergency jump), or a layer: plan on demand. The root's
+        // group first plans as the whole body would, the other parts standing in at the
+        // root's frame.
+        let (config, behaviour) = (self.config, self.groups[g].behaviour);
+        let all = PartMask::all(self.cursors.len());
+        let stand_in = if base { all.without(parts) } else { PartMask::EMPTY };
+        let mut tries = loop_searches(&config)
+            .map(|c| (stand_in, c))
+            .filter(|(s, _)| !s.is_empty())
+            .chain(loop_searches(&config).map(|c| (PartMask::EMPTY, c)));
+        if tries.any(|(s, c)| self.plan_loop(lent.as_deref_mut(), g, parts, s, behaviour, c)) {
+            self.start_plan(g, PlanKind::Loop);
+        } else {
+            self.groups[g].state = PlanState::LoopBlocked;
         }
     }
 
-    fn check_arrival(&mut self) {
-        let PlanState::Following { kind, elapsed } = self.state else {
+    /// Plans a loop of group `g` (its `parts`) into `behaviour`, with the parts of
+    /// `stand_in` planned beside them from the root's frame (their share is not followed).
+    fn plan_loop(
+        &mut self,
+        lent: Option<&mut Scratch>,
+        g: usize,
+        parts: PartMask,
+        stand_in: PartMask,
+        behaviour: usize,
+        config: SearchConfig,
+    ) -> bool {
+        let planned = parts.with(stand_in);
+        self.plan_from_cursors(lent, g, planned, stand_in, None, behaviour, config).is_ok()
+    }
+
+    /// Ends group `g`'s plan when every part of it plays the target clip at the sync frame
+    /// (or the plan is long overdue): the parts are then in the target behaviour.
+    fn check_arrival(&mut self, g: usize) {
+        let group = &mut self.groups[g];
+        let PlanState::Following { kind, elapsed } = group.state else {
             return;
         };
-        let (c, s) = (self.plan.target_clip, self.plan.sync_frame as f32);
-        let arrived =
-            self.cursors.iter().all(|k| k.stage == Stage::InTarget && k.clip == c && k.frame >= s - 1e-3);
+        let (c, s) = (group.plan.target_clip, group.plan.sync_frame as f32);
+        let arrived = group.parts.iter().all(|p| {
+            let k = &self.cursors[p];
+            k.stage == Stage::InTarget && k.clip == c && k.frame >= s - 1e-3
+        });
         // A plan that overran its time by far (float drift, a part forced off its path) ends
         // anyway, so the character never gets stuck in a plan.
-        let overdue = elapsed > self.plan.time as f32 + 2.0 * self.config.search.horizon as f32;
+        let overdue = elapsed > group.plan.time as f32 + 2.0 * self.config.search.horizon as f32;
         if arrived || overdue {
-            self.state = PlanState::Free;
-            self.behaviour = self.plan.target_behaviour as usize;
+            group.state = PlanState::Free;
+            let behaviour = group.plan.target_behaviour as usize;
+            group.behaviour = behaviour;
             let ramp = self.config.rate_ramp_frames;
-            for k in &mut self.cursors {
+            for p in group.parts.iter() {
+                let k = &mut self.cursors[p];
                 k.stage = Stage::Idle;
                 k.set_rate(1.0, ramp);
+                self.part_behaviour[p] = behaviour as u16;
             }
             if kind == PlanKind::Request {
-                self.events.push(Event::Arrived { behaviour: self.behaviour as u16 });
+                let parts = group.parts;
+                self.events.push(if parts == PartMask::all(self.cursors.len()) {
+                    Event::Arrived { behaviour: behaviour as u16 }
+                } else {
+                    Event::PartsArrived { behaviour: behaviour as u16, parts }
+                });
             }
         }
     }
@@ -818,7 +950,7 @@ impl Character {
 
     /// Waiting for the path's origin frame; reaching it starts the path.
     fn play_wait(&mut self, p: usize, tau: &mut f32) {
-        let pp = &self.plan.parts[p];
+        let pp = &self.groups[self.group_of[p] as usize].plan.parts[p];
         let need = pp.origin_frame as f32 - self.cursors[p].frame;
         if need > 0.0 {
             self.play(p, tau, need);
@@ -828,7 +960,7 @@ impl Character {
         let c = &mut self.cursors[p];
         c.stage = Stage::OnPath { step: 0 };
         c.set_rate(rate, self.config.rate_ramp_frames);
-        if self.announces() {
+        if self.announces(p) {
             self.events.push(Event::PartStarted { part: p as u16 });
         }
     }
@@ -836,7 +968,7 @@ impl Character {
     /// On the path, before its transition `step`: plays up to the transition's source frame,
     /// then jumps; the last jump ends the path.
     fn play_path(&mut self, p: usize, step: u16, tau: &mut f32) {
-        let pp = &self.plan.parts[p];
+        let pp = &self.groups[self.group_of[p] as usize].plan.parts[p];
         let Some(&t) = pp.path.get(step as usize) else {
             self.finish_path(p);
             return;
@@ -853,7 +985,8 @@ impl Character {
 
     /// Staying in the target clip (time-scaled) until the synchronisation frame.
     fn play_stay(&mut self, p: usize, tau: &mut f32) {
-        if self.play(p, tau, self.plan.sync_frame as f32 - self.cursors[p].frame) {
+        let sync = self.groups[self.group_of[p] as usize].plan.sync_frame;
+        if self.play(p, tau, sync as f32 - self.cursors[p].frame) {
             let c = &mut self.cursors[p];
             c.stage = Stage::InTarget;
             c.set_rate(1.0, self.config.rate_ramp_frames);
@@ -873,8 +1006,9 @@ impl Character {
         match self.emergency_transition(p, clip, end) {
             Some(t) => {
                 self.jump(p, &t);
-                if self.state == PlanState::LoopBlocked {
-                    self.state = PlanState::Free;
+                let group = &mut self.groups[self.group_of[p] as usize];
+                if group.state == PlanState::LoopBlocked {
+                    group.state = PlanState::Free;
                 }
             }
             None => {
@@ -908,15 +1042,16 @@ impl Character {
         let c = &mut self.cursors[p];
         c.stage = Stage::InTarget;
         c.set_rate(1.0, ramp);
-        if self.announces() {
+        if self.announces(p) {
             self.events.push(Event::PartFinished { part: p as u16 });
         }
     }
 
-    /// Whether the plan being followed reports its progress as events (a requested one does,
-    /// a loop does not).
-    fn announces(&self) -> bool {
-        matches!(self.state, PlanState::Following { kind: PlanKind::Request, .. })
+    /// Whether the plan part `p` follows reports its progress as events (a requested one
+    /// does, a loop does not).
+    fn announces(&self, p: usize) -> bool {
+        let group = &self.groups[self.group_of[p] as usize];
+        matches!(group.state, PlanState::Following { kind: PlanKind::Request, .. })
     }
 
     /// The transition from `(clip, frame)` a part takes when it runs out of frames: into its
@@ -1009,7 +1144,8 @@ impl Character {
         for &j in &shared.part_joints[p] {
             let j = j as usize;
             let (x, v) = self.inertia.rotation(p, j);
-            let seam = shared.seams.get(shared.seam_of[j] as usize).filter(|_| seams);
+            let k = shared.seam_of[j] as usize;
+            let seam = shared.seams.get(k).filter(|_| seams && !is_local_seam(self.local_seams, k));
             let ((qs0, qs), (qd, qd1)) = match seam {
                 // A seam's offsets live in its ground-relative space (see `seam`).
                 Some(seam) => (
@@ -1054,14 +1190,8 @@ impl Character {
         self.sample_parts();
         if self.seams_on() {
             let clips = self.motion.clips();
-            pose_seams(
-                &self.shared,
-                clips,
-                &self.samples,
-                &self.inertia,
-                &self.sampled,
-                &mut self.local_rotations,
-            );
+            let seams = Seams { local: self.local_seams, samples: &self.samples, sampled: &self.sampled };
+            pose_seams(&self.shared, clips, &seams, &self.inertia, &mut self.local_rotations);
         }
         let root = self.motion.skeleton().root();
         self.local_translations[root] = self.root_translation();
@@ -1206,22 +1336,27 @@ impl Character {
         &self.cursors
     }
 
-    /// The plan being followed, if a requested transition is under way (loops are not shown).
+    /// The plan being followed, if a requested whole-body transition is under way (loops and
+    /// layers are not shown: see [`part_plan`](Self::part_plan)).
     #[must_use]
     pub fn plan(&self) -> Option<&TransitionPlan> {
-        self.announces().then_some(&self.plan)
+        let root = self.shared.root_part;
+        let group = &self.groups[self.group_of[root] as usize];
+        (self.announces(root) && group.parts == PartMask::all(self.cursors.len())).then_some(&group.plan)
     }
 
-    /// The behaviour the character is in (the previous one until a transition arrives).
+    /// The behaviour the character is in: the lower body's (the part that moves the root),
+    /// the previous one until its transition arrives. Each part's is
+    /// [`part_behaviour`](Self::part_behaviour).
     #[must_use]
     pub fn behaviour(&self) -> &str {
-        &self.graphs.behaviours()[self.behaviour]
+        &self.graphs.behaviours()[self.behaviour_index()]
     }
 
     /// Index of [`behaviour`](Self::behaviour).
     #[must_use]
     pub fn behaviour_index(&self) -> usize {
-        self.behaviour
+        usize::from(self.part_behaviour[self.shared.root_part])
     }
 
     /// The graphs.
@@ -1271,19 +1406,36 @@ impl Character {
     }
 }
 
+/// What [`pose_seams`] reads of the character besides its tables: which seams a layer composes
+/// locally, each part's sample this tick and each joint's sample before offsets.
+struct Seams<'a> {
+    local: u64,
+    samples: &'a [PartSample],
+    sampled: &'a [Quat],
+}
+
+/// Whether seam `k` composes its local rotation (bit `k` of a layer's mask; seams past 64 never).
+#[inline]
+fn is_local_seam(mask: u64, k: usize) -> bool {
+    k < 64 && mask >> k & 1 == 1
+}
+
 /// Gives every seam joint its ground-relative rotation (see [`super::seam`]), after the per-part
 /// sampling has written every joint's local rotation and its sample before offsets (`sampled`).
 fn pose_seams(
     shared: &Shared,
     clips: &[crate::clip::Clip],
-    samples: &[PartSample],
+    seams: &Seams<'_>,
     inertia: &Inertia,
-    sampled: &[Quat],
     local_rotations: &mut [Quat],
 ) {
+    let (samples, sampled) = (seams.samples, seams.sampled);
     // Bit `i`: seam `i` was rewritten (its local rotation is no longer its clip's).
     let mut rewritten = 0u64;
     for (i, seam) in shared.seams.iter().enumerate() {
+        if is_local_seam(seams.local, i) {
+            continue; // a layered part composed under the part above (see `layer`)
+        }
         let (p, j) = (seam.part as usize, seam.joint as usize);
         let s = &samples[p];
         // Where the parts above play the same frames without offsets, and no seam above was

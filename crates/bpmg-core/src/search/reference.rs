@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 
 use crate::graph::{GraphSet, PartGraph};
 
-use super::{PlanCost, SearchConfig, SearchError, check_inputs, unreachable};
+use super::{Join, PartMask, PlanCost, SearchConfig, SearchError, check_part_inputs, unreachable};
 
 /// One way of a part into a target clip, or staying (`stay_from = Some(f)`).
 #[derive(Clone, Copy, Debug)]
@@ -27,14 +27,40 @@ pub fn plan_reference(
     target_behaviour: usize,
     config: &SearchConfig,
 ) -> Result<PlanCost, SearchError> {
-    check_inputs(graphs, cursors, target_behaviour, config)?;
+    plan_reference_parts(graphs, cursors, PartMask::all(graphs.parts().len()), target_behaviour, config)
+}
+
+/// [`plan_reference`] for the parts of `parts` only (see [`super::plan_parts`]): the product
+/// runs over their options alone.
+pub fn plan_reference_parts(
+    graphs: &GraphSet,
+    cursors: &[(usize, u32)],
+    parts: PartMask,
+    target_behaviour: usize,
+    config: &SearchConfig,
+) -> Result<PlanCost, SearchError> {
+    plan_reference_joining(graphs, cursors, parts, None, target_behaviour, config)
+}
+
+/// [`plan_reference_parts`], with a [`Join`] when given: only plans that keep it count.
+pub fn plan_reference_joining(
+    graphs: &GraphSet,
+    cursors: &[(usize, u32)],
+    parts: PartMask,
+    join: Option<Join>,
+    target_behaviour: usize,
+    config: &SearchConfig,
+) -> Result<PlanCost, SearchError> {
+    check_part_inputs(graphs, cursors, parts, target_behaviour, config)?;
     let is_target = |c: usize| graphs.clips()[c].behaviour_index as usize == target_behaviour;
-    // Per part: target clip → options.
-    let per_part: Vec<BTreeMap<usize, Vec<RefOpt>>> = graphs
-        .parts()
+    // The planned parts' indices and graphs; the others take no part.
+    let planned: Vec<usize> = parts.iter().collect();
+    let graphs_of: Vec<&PartGraph> = planned.iter().map(|&p| graphs.part(p)).collect();
+    // Per planned part: target clip → options.
+    let per_part: Vec<BTreeMap<usize, Vec<RefOpt>>> = planned
         .iter()
-        .zip(cursors)
-        .map(|(g, &cur)| {
+        .map(|&p| (graphs.part(p), cursors[p]))
+        .map(|(g, cur)| {
             let mut by_clip: BTreeMap<usize, Vec<RefOpt>> = BTreeMap::new();
             for ((c, j, w), (l, dist)) in options(g, cur, &is_target, config) {
                 by_clip.entry(c).or_default().push(RefOpt { w, j, l, dist, stay_from: None });
@@ -58,7 +84,8 @@ pub fn plan_reference(
             None => continue,
         };
         let mut chosen = Vec::with_capacity(lists.len());
-        combine(graphs, c, config, &lists, &mut chosen, &mut best);
+        let ctx = Ctx { graphs, graphs_of: &graphs_of, c, config, join };
+        combine(&ctx, &lists, &mut chosen, &mut best);
     }
     best.ok_or_else(|| unreachable(graphs, target_behaviour, config))
 }
@@ -144,18 +171,23 @@ fn run_ok(g: &PartGraph, c: usize, from: u32, to: u32) -> bool {
     g.contains(c, from) && (from..to).all(|f| g.has_successor(c, f))
 }
 
-fn combine(
-    graphs: &GraphSet,
+/// What every leaf of the product shares.
+struct Ctx<'a> {
+    graphs: &'a GraphSet,
+    /// The planned parts' graphs, in part order.
+    graphs_of: &'a [&'a PartGraph],
+    /// The target clip.
     c: usize,
-    config: &SearchConfig,
-    lists: &[&[RefOpt]],
-    chosen: &mut Vec<RefOpt>,
-    best: &mut Option<PlanCost>,
-) {
+    config: &'a SearchConfig,
+    join: Option<Join>,
+}
+
+fn combine(ctx: &Ctx<'_>, lists: &[&[RefOpt]], chosen: &mut Vec<RefOpt>, best: &mut Option<PlanCost>) {
+    let config = ctx.config;
     let wt = config.time_window;
     let p = chosen.len();
     if p == lists.len() {
-        leaf(graphs, c, config, chosen, best);
+        leaf(ctx, chosen, best);
         return;
     }
     for o in lists[p] {
@@ -172,13 +204,14 @@ fn combine(
             _ => true,
         };
         if w_ok && j_ok && tau_ok {
-            combine(graphs, c, config, lists, chosen, best);
+            combine(ctx, lists, chosen, best);
         }
         chosen.pop();
     }
 }
 
-fn leaf(graphs: &GraphSet, c: usize, config: &SearchConfig, chosen: &[RefOpt], best: &mut Option<PlanCost>) {
+fn leaf(ctx: &Ctx<'_>, chosen: &[RefOpt], best: &mut Option<PlanCost>) {
+    let Ctx { graphs, graphs_of, c, config, join } = *ctx;
     let frames = graphs.clips()[c].frames;
     let s_min = chosen.iter().map(|x| x.stay_from.unwrap_or(x.j)).max().unwrap_or(0);
     for s in s_min..frames {
@@ -187,7 +220,7 @@ fn leaf(graphs: &GraphSet, c: usize, config: &SearchConfig, chosen: &[RefOpt], b
         let mut ok = true;
         let (mut jmin, mut jmax) = (s, s);
         for (p, x) in chosen.iter().enumerate() {
-            let g = &graphs.parts()[p];
+            let g = graphs_of[p];
             let (tlo, thi) = match x.stay_from {
                 Some(f) => {
                     ok &= run_ok(g, c, f, s);
@@ -206,9 +239,18 @@ fn leaf(graphs: &GraphSet, c: usize, config: &SearchConfig, chosen: &[RefOpt], b
         // Staying parts end at s, so the end-frame window includes s.
         let stays = chosen.iter().any(|x| x.stay_from.is_some());
         let j_span = if stays { s - jmin } else { jmax - jmin };
-        if ok && lo <= hi && j_span <= config.time_window {
+        // Joining, T is s − frame, if that is feasible.
+        let time = match join {
+            Some(j) if j.holds(c as u32, s, s.saturating_sub(j.frame)) => {
+                let t = s - j.frame;
+                (lo <= t && t <= hi).then_some(t)
+            }
+            Some(_) => None,
+            None => Some(lo),
+        };
+        if let Some(time) = time.filter(|_| ok && lo <= hi && j_span <= config.time_window) {
             let cost = PlanCost {
-                time: lo,
+                time,
                 response: chosen.iter().map(|x| x.w).min().unwrap_or(0),
                 total_wait: chosen.iter().map(|x| x.w).sum(),
                 distance: chosen.iter().map(|x| x.dist).sum(),

@@ -2,6 +2,7 @@
 
 use proptest::prelude::*;
 
+use super::Join;
 use super::reference::plan_reference;
 use super::*;
 use crate::graph::fixtures;
@@ -400,4 +401,180 @@ fn transition_times_follow_the_wait_and_the_rate() {
     let times: Vec<(f32, u32)> = p.transition_times().map(|(t, e)| (t, e.to_clip)).collect();
     assert_eq!(times, [(4.0, 2), (18.0, 1)]);
     assert_eq!(PartPlan::default().transition_times().count(), 0);
+}
+
+/// Compares the fast and the reference search on one request for the parts of `mask`.
+fn agree_parts(
+    planner: &mut Planner,
+    gs: &GraphSet,
+    cursors: &[(usize, u32)],
+    mask: PartMask,
+    target: usize,
+    c: &SearchConfig,
+) -> Result<(), String> {
+    let mut out = TransitionPlan::default();
+    let fast = planner.plan_parts_into(gs, cursors, mask, target, c, &mut out);
+    let slow = super::reference::plan_reference_parts(gs, cursors, mask, target, c);
+    match (fast, slow) {
+        (Ok(f), Ok(s)) => {
+            out.check(gs, c)
+                .map_err(|e| format!("{cursors:?} {mask:?} → {target}: invalid plan: {e}\n{out:#?}"))?;
+            if out.part_mask() != mask {
+                return Err(format!("{mask:?}: the plan moves {:?}", out.part_mask()));
+            }
+            if (f.time, f.response, f.total_wait) != (s.time, s.response, s.total_wait)
+                || (f.distance - s.distance).abs() > 1e-4
+            {
+                return Err(format!("{cursors:?} {mask:?} → {target}: fast {f:?} reference {s:?}"));
+            }
+            Ok(())
+        }
+        (Err(SearchError::Unreachable { .. }), Err(SearchError::Unreachable { .. })) => Ok(()),
+        (f, s) => Err(format!("{cursors:?} {mask:?} → {target}: fast {f:?} reference {s:?}")),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 120, ..ProptestConfig::default() })]
+
+    /// Requests for some parts: the fast search and the reference agree on every non-empty
+    /// subset of the parts, from random per-part cursors, with one planner reused throughout.
+    #[test]
+    fn part_subsets_match_reference(
+        gs in arb_set(),
+        window in 0u32..8,
+        horizon in 4u32..40,
+        stay in any::<bool>(),
+        min_dwell in prop_oneof![Just(1u32), Just(4)],
+        seed in any::<u64>(),
+    ) {
+        let c = SearchConfig { time_window: window, horizon, allow_stay: stay, min_dwell, ..SearchConfig::default() };
+        let parts = gs.parts().len();
+        let mut planner = Planner::new(&gs);
+        let mut x = seed;
+        for _ in 0..30 {
+            let cursors: Vec<(usize, u32)> = (0..parts).map(|_| {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                let clip = (x >> 33) as usize % gs.clips().len();
+                (clip, (x >> 13) as u32 % gs.clips()[clip].frames)
+            }).collect();
+            let target = (x >> 50) as usize % gs.behaviours().len();
+            for bits in 1..(1u64 << parts) {
+                let r = agree_parts(&mut planner, &gs, &cursors, PartMask(bits), target, &c);
+                prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+                // Joining parts that play a clip of the target from some frame.
+                let clip = (x >> 7) as usize % gs.clips().len();
+                let frames = gs.clips()[clip].frames;
+                let join = Join { clip: clip as u32, frame: (x >> 21) as u32 % frames, last: frames - 1 - (x >> 40) as u32 % 3 };
+                let r = agree_joining(&mut planner, &gs, &cursors, PartMask(bits), join, target, &c);
+                prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+            }
+        }
+    }
+}
+
+/// [`agree_parts`] with a join: both searches agree, and the fast plan keeps the join.
+#[allow(clippy::too_many_arguments)]
+fn agree_joining(
+    planner: &mut Planner,
+    gs: &GraphSet,
+    cursors: &[(usize, u32)],
+    mask: PartMask,
+    join: Join,
+    target: usize,
+    c: &SearchConfig,
+) -> Result<(), String> {
+    let mut out = TransitionPlan::default();
+    let fast = planner.plan_joining_into(gs, cursors, mask, join, target, c, &mut out);
+    let slow = super::reference::plan_reference_joining(gs, cursors, mask, Some(join), target, c);
+    match (fast, slow) {
+        (Ok(f), Ok(s)) => {
+            out.check(gs, c).map_err(|e| format!("{cursors:?} {mask:?} {join:?}: invalid plan: {e}"))?;
+            if !join.holds(out.target_clip, out.sync_frame, out.time) {
+                return Err(format!(
+                    "{join:?}: the plan lands at {} frame {} after {}",
+                    out.target_clip, out.sync_frame, out.time
+                ));
+            }
+            if (f.time, f.response, f.total_wait) != (s.time, s.response, s.total_wait)
+                || (f.distance - s.distance).abs() > 1e-4
+            {
+                return Err(format!("{cursors:?} {mask:?} {join:?} → {target}: fast {f:?} reference {s:?}"));
+            }
+            Ok(())
+        }
+        (Err(SearchError::Unreachable { .. }), Err(SearchError::Unreachable { .. })) => Ok(()),
+        (f, s) => Err(format!("{cursors:?} {mask:?} {join:?} → {target}: fast {f:?} reference {s:?}")),
+    }
+}
+
+#[test]
+fn a_join_lands_in_step_with_the_parts_that_stay() {
+    // Part 0 plays clip 0 (behaviour 0); part 1 plays clip 1 (behaviour 1) and has two ways
+    // back into clip 0: at once into frame 4, or from frame 6 into frame 17. Part 0 is at
+    // frame 10 now; joining it, part 1 must land at frame 10 + T.
+    let edges = vec![vec![(0, 0, 1, 0)], vec![(1, 0, 0, 4), (1, 6, 0, 17)]];
+    let gs = graph_set(&[(0, 40), (1, 40)], 2, &edges);
+    let c = cfg(4, 60);
+    let cursors = [(0, 10), (1, 0)];
+    let free = plan_parts(&gs, &cursors, PartMask::one(1), 0, &c).unwrap();
+    assert_eq!((free.time, free.sync_frame), (1, 4));
+    let join = Join { clip: 0, frame: 10, last: 39 };
+    let p = plan_parts_joining(&gs, &cursors, PartMask::one(1), join, 0, &c).unwrap();
+    p.check(&gs, &c).unwrap();
+    // Frame 17 at T = 7: wait 6, jump (1 frame). The first way lands at frame 4 after 1 or 2
+    // frames and never catches up.
+    assert_eq!((p.target_clip, p.time, p.sync_frame, p.response), (0, 7, 17, 6));
+    assert!(join.holds(p.target_clip, p.sync_frame, p.time));
+    // The others leave their run at frame 16: no way in step.
+    let short = Join { last: 16, ..join };
+    assert!(plan_parts_joining(&gs, &cursors, PartMask::one(1), short, 0, &c).is_err());
+}
+
+#[test]
+fn a_request_for_some_parts_ignores_the_others() {
+    // Part 1 cannot reach behaviour 1 at all; part 0 leaves at 3. Part 2 could leave at once,
+    // but is not requested: it sets neither the response nor the time window.
+    let edges = vec![vec![(0, 3, 1, 8)], vec![(0, 2, 2, 5)], vec![(0, 0, 1, 5)]];
+    let gs = graph_set(&[(0, 40), (1, 40), (0, 40)], 3, &edges);
+    let c = cfg(2, 60);
+    let cursors = [(0, 0), (0, 0), (0, 0)];
+    assert!(matches!(plan(&gs, &cursors, 1, &c), Err(SearchError::Unreachable { .. })));
+    let p = plan_parts(&gs, &cursors, PartMask::one(0), 1, &c).unwrap();
+    p.check(&gs, &c).unwrap();
+    assert_eq!((p.parts.len(), p.parts[0].part, p.time, p.response, p.sync_frame), (1, 0, 4, 3, 8));
+    assert!(p.part_plan(0).is_some() && p.part_plan(1).is_none() && p.part_plan(2).is_none());
+    // Parts 0 and 2 together: their window binds (departures 3 frames apart).
+    assert!(plan_parts(&gs, &cursors, PartMask::of([0, 2]), 1, &c).is_err());
+    let p = plan_parts(&gs, &cursors, PartMask::of([0, 2]), 1, &cfg(3, 60)).unwrap();
+    assert_eq!((p.part_mask(), p.response, p.time, p.sync_frame), (PartMask::of([0, 2]), 0, 4, 8));
+    // Part 1 alone cannot reach it; no part, or a part past the set, is a clear error.
+    assert!(matches!(
+        plan_parts(&gs, &cursors, PartMask::one(1), 1, &c),
+        Err(SearchError::Unreachable { .. })
+    ));
+    let e = plan_parts(&gs, &cursors, PartMask::EMPTY, 1, &c).unwrap_err();
+    assert!(matches!(e, SearchError::BadParts { .. }) && e.to_string().contains("at least one"), "{e}");
+    assert!(matches!(plan_parts(&gs, &cursors, PartMask::one(3), 1, &c), Err(SearchError::BadParts { .. })));
+    // A cursor outside its graph matters only for a requested part.
+    let mut planner = Planner::new(&gs);
+    let mut out = TransitionPlan::default();
+    let off = [(0, 0), (0, 40), (0, 0)];
+    assert!(planner.plan_parts_into(&gs, &off, PartMask::one(0), 1, &c, &mut out).is_ok());
+    assert!(matches!(
+        planner.plan_parts_into(&gs, &off, PartMask::of([0, 1]), 1, &c, &mut out),
+        Err(SearchError::NotInGraph { .. })
+    ));
+}
+
+#[test]
+fn part_masks_count_and_iterate() {
+    let m = PartMask::of([3, 0, 5]);
+    assert_eq!(m.iter().collect::<Vec<_>>(), [0, 3, 5]);
+    assert_eq!((m.len(), m.contains(3), m.contains(4)), (3, true, false));
+    assert_eq!(PartMask::all(4), PartMask(0b1111));
+    assert_eq!(PartMask::all(64), PartMask(u64::MAX));
+    assert!(PartMask::all(4).covers(m.and(PartMask::all(4))) && !PartMask::all(4).covers(m));
+    assert_eq!(m.without(PartMask::one(0)), PartMask::of([3, 5]));
+    assert!(PartMask::one(64).is_empty());
 }
