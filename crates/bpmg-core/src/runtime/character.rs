@@ -820,6 +820,10 @@ impl Character {
         {
             return;
         }
+        // A layer in the lower body's behaviour but out of its step loops into its step.
+        if self.plan_join_loop(g, lent.as_deref_mut()) {
+            return;
+        }
         // The root's group loops as the whole body would (its parts' share of the whole-body
         // loop), so a layer changes nothing of the lower body's motion; a layer plans its own.
         let base = parts.contains(self.shared.root_part);

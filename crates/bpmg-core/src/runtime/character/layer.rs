@@ -325,6 +325,21 @@ impl Character {
         ok
     }
 
+    /// Group `g`, a layer playing the lower body's behaviour out of its step (it came back
+    /// where no joining path existed), loops into the lower body's step where a joining path
+    /// exists now, silently; it then merges with the lower body's group. Whether it did.
+    pub(super) fn plan_join_loop(&mut self, g: usize, lent: Option<&mut Scratch>) -> bool {
+        let (parts, behaviour) = (self.groups[g].parts, self.groups[g].behaviour);
+        let Some(join) = self.join_for(parts, behaviour) else { return false };
+        let config = crate::search::SearchConfig { allow_stay: false, ..self.config.search };
+        let ok =
+            self.plan_from_cursors(lent, g, parts, PartMask::EMPTY, Some(join), behaviour, config).is_ok();
+        if ok {
+            self.start_plan(g, PlanKind::Loop);
+        }
+        ok
+    }
+
     /// Merges every free group into another free group in the same behaviour whose leader it
     /// plays in step with (same clip, within the phase lock's reach), so they plan and loop
     /// together again.
