@@ -1445,7 +1445,7 @@ fn pose_seams(
         // Where the parts above play the same frames without offsets, and no seam above was
         // rewritten, what they show is the seam's own chain: nothing to do.
         let plain = |q: &u32| samples[*q as usize] == *s && inertia.part_decay(*q as usize).is_none();
-        if seam.chain_parts.iter().all(plain)
+        if inertia.part_decay(p).is_none() && seam.chain_parts.iter().all(plain)
             && seam.chain_seams.iter().all(|&k| k < 64 && rewritten >> k & 1 == 0)
         {
             continue;
