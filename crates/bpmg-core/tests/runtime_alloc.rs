@@ -55,7 +55,7 @@ fn layered_characters() {
     let upper = c.parts_named(&["upper"]).unwrap();
     let cycle = |c: &mut Character, k: usize| {
         // Every 0.5 s: a layer of the arms or the upper body, or the whole body.
-        if k % 30 == 0 {
+        if k.is_multiple_of(30) {
             let r = match (k / 30) % 4 {
                 0 => c.request_parts("run", arms),
                 1 => c.request_parts("walk", arms),
