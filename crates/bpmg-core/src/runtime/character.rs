@@ -1442,10 +1442,12 @@ fn pose_seams(
         }
         let (p, j) = (seam.part as usize, seam.joint as usize);
         let s = &samples[p];
-        // Where the parts above play the same frames without offsets, and no seam above was
-        // rewritten, what they show is the seam's own chain: nothing to do.
+        // Where the seam's part and the parts above play the same frames without offsets, and
+        // no seam above was rewritten, what they show is the seam's own chain: nothing to do.
+        // (An offset of the seam's own part lives in its ground-relative space, so it counts.)
         let plain = |q: &u32| samples[*q as usize] == *s && inertia.part_decay(*q as usize).is_none();
-        if inertia.part_decay(p).is_none() && seam.chain_parts.iter().all(plain)
+        if inertia.part_decay(p).is_none()
+            && seam.chain_parts.iter().all(plain)
             && seam.chain_seams.iter().all(|&k| k < 64 && rewritten >> k & 1 == 0)
         {
             continue;
