@@ -89,7 +89,9 @@ impl BpmgCharacter {
     }
 
     /// The character, to request behaviours, warp or change its blending directly (requests
-    /// through [`BpmgRequest`](crate::BpmgRequest) messages also report failures).
+    /// through [`BpmgRequest`](crate::BpmgRequest) messages also report failures). To put
+    /// another character in its place use [`replace`](Self::replace), which checks that it
+    /// plays on the same skeleton.
     pub fn character_mut(&mut self) -> &mut Character {
         &mut self.character
     }
@@ -121,28 +123,28 @@ impl BpmgCharacter {
         self.binding.as_ref().map_or(&[], |b| &b.joints)
     }
 
-    /// Joint `joint`'s local `Transform` for the current pose.
-    ///
-    /// # Panics
-    /// If `joint` is not a joint of the character's skeleton.
+    /// Joint `joint`'s local `Transform` for the current pose, or `None` when the character's
+    /// skeleton has no such joint (a character of another skeleton put in through
+    /// [`character_mut`](Self::character_mut) rather than [`replace`](Self::replace), which
+    /// checks: its missing joints are left as they are).
     #[must_use]
-    pub fn joint_transform(&self, joint: usize) -> Transform {
+    pub fn joint_transform(&self, joint: usize) -> Option<Transform> {
         let c = &self.character;
-        match self.sources[joint] {
+        let model = c.model_transforms();
+        Some(match *self.sources.get(joint)? {
             JointSource::Local => Transform {
-                translation: convert::vec3(c.local_translations()[joint]),
-                rotation: convert::quat(c.local_rotations()[joint]),
+                translation: convert::vec3(*c.local_translations().get(joint)?),
+                rotation: convert::quat(*c.local_rotations().get(joint)?),
                 scale: bevy::math::Vec3::ONE,
             },
             JointSource::Model { parent } => {
-                let model = c.model_transforms();
-                convert::transform(model[parent as usize].inverse() * model[joint])
+                convert::transform(model.get(parent as usize)?.inverse() * *model.get(joint)?)
             }
             JointSource::Top => {
                 let frame = self.binding.as_ref().map_or(glam::Affine3A::IDENTITY, |b| b.top_parent_inverse);
-                convert::transform(frame * c.model_transforms()[joint])
+                convert::transform(frame * *model.get(joint)?)
             }
-        }
+        })
     }
 }
 

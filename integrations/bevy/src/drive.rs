@@ -63,8 +63,9 @@ pub(crate) fn write_joints(
         // A joint whose character was removed, or re-bound to other entities, is left alone.
         if let Ok(c) = characters.get(joint.character)
             && c.joints().get(joint.joint as usize) == Some(&entity)
+            && let Some(t) = c.joint_transform(joint.joint as usize)
         {
-            *transform = c.joint_transform(joint.joint as usize);
+            *transform = t;
         }
     });
 }

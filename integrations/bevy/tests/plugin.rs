@@ -343,4 +343,7 @@ fn the_shipped_character_binds() {
     }
     let d = largest_difference(&app, hero, &reference);
     assert!(d <= TOLERANCE, "a joint is {d} off the reference");
+    let joints = data().motion().skeleton().len();
+    assert!(character(&app, hero).joint_transform(joints - 1).is_some());
+    assert_eq!(character(&app, hero).joint_transform(joints), None, "a joint past the skeleton");
 }
