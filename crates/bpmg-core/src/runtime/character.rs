@@ -379,7 +379,29 @@ impl Shared {
     }
 }
 
-const NO_PARENT: u32 = u32::MAX;
+pub(crate) const NO_PARENT: u32 = u32::MAX;
+
+/// Model transforms from local rotations and translations: joint `j` hangs from
+/// `model[parents[j]]`, or from `world` where its parent is `NO_PARENT`. Parents come before
+/// their children (skeleton order).
+#[inline]
+pub(crate) fn forward_kinematics(
+    parents: &[u32],
+    world: Affine3A,
+    rotations: &[Quat],
+    translations: &[Vec3],
+    model: &mut [Affine3A],
+) {
+    let n = model.len().min(rotations.len()).min(translations.len());
+    for (j, &parent) in parents.iter().enumerate().take(n) {
+        let local = Affine3A::from_rotation_translation(rotations[j], translations[j]);
+        let parent = match parent {
+            NO_PARENT => world,
+            p => model[p as usize],
+        };
+        model[j] = parent * local;
+    }
+}
 
 /// Largest lag (frames) [`Character::phase_lock`] corrects.
 const MAX_PHASE_LAG: f32 = 8.0;
@@ -1288,19 +1310,14 @@ impl Character {
     /// The model transforms (world space) from the local rotations and translations.
     #[inline]
     fn forward_kinematics(&mut self) {
-        let parents = &self.shared.parents;
         let world = Affine3A::from_rotation_translation(self.ground.rotation(), self.ground.offset);
-        let n = self.model.len().min(self.local_rotations.len());
-        for (j, &parent) in parents.iter().enumerate().take(n) {
-            let local =
-                Affine3A::from_rotation_translation(self.local_rotations[j], self.local_translations[j]);
-            // Parents come before their children (skeleton order), so theirs is already done.
-            let parent = match parent {
-                NO_PARENT => world,
-                p => self.model[p as usize],
-            };
-            self.model[j] = parent * local;
-        }
+        forward_kinematics(
+            &self.shared.parents,
+            world,
+            &self.local_rotations,
+            &self.local_translations,
+            &mut self.model,
+        );
     }
 
     /// Local joint rotations of the current pose (clip space; the world heading is in the

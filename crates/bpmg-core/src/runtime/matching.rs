@@ -24,6 +24,7 @@ use glam::{Affine3A, Quat, Vec3};
 
 use super::Event;
 use super::blend::Ground;
+use super::character::{NO_PARENT, forward_kinematics};
 use super::cursor::PartCursor;
 use super::footlock::{FootLocks, Legs};
 use super::inertia::{
@@ -120,8 +121,6 @@ struct Shared {
     parents: Vec<u32>,
     feet: Option<Legs>,
 }
-
-const NO_PARENT: u32 = u32::MAX;
 
 /// The request being answered.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -559,15 +558,13 @@ impl MatchingCharacter {
         self.local_translations[root] = clip.sample_root_translation(c.frame) + self.inertia.translation(0).0;
         let world = Affine3A::from_rotation_translation(self.ground.rotation(), self.ground.offset);
         let shared = &*self.shared;
-        for j in 0..self.model.len() {
-            let local =
-                Affine3A::from_rotation_translation(self.local_rotations[j], self.local_translations[j]);
-            let parent = match shared.parents[j] {
-                NO_PARENT => world,
-                p => self.model[p as usize],
-            };
-            self.model[j] = parent * local;
-        }
+        forward_kinematics(
+            &shared.parents,
+            world,
+            &self.local_rotations,
+            &self.local_translations,
+            &mut self.model,
+        );
         if let Some(legs) = &shared.feet {
             self.locks.apply(
                 motion.skeleton(),
