@@ -3,8 +3,12 @@
 //! times at 60 Hz one after another (no thread pool), then a checksum of the poses.
 //!
 //! ```text
-//! cargo run --release -p bpmg-core --example profile_tick [N] [TICKS]
+//! cargo run --release -p bpmg-core --example profile_tick [N] [TICKS] [OPTION...]
 //! ```
+//!
+//! Options switch parts of the runtime off, to see what each costs: `--no-foot-lock`,
+//! `--no-seams`, `--no-phase-lock`, `--crossfade`; `--floor` ticks the `tick` bench's floor
+//! instead (per character: sample one clip at a fractional frame, forward kinematics).
 
 use std::path::Path;
 use std::sync::Arc;
@@ -12,6 +16,7 @@ use std::time::Instant;
 
 use bpmg_core::runtime::{Character, CharacterConfig};
 use bpmg_core::{GraphBuilder, GraphSet, MotionSet, Segmentation};
+use glam::{Affine3A, Quat, Vec3};
 
 #[inline(never)]
 fn tick_all(chars: &mut [Character], ticks: usize) -> usize {
@@ -24,12 +29,73 @@ fn tick_all(chars: &mut [Character], ticks: usize) -> usize {
     events
 }
 
+/// One character of the floor: a clip, a frame position and the pose buffers.
+struct Sampler {
+    clip: usize,
+    frame: f32,
+    rotations: Vec<Quat>,
+    translations: Vec<Vec3>,
+    model: Vec<Affine3A>,
+}
+
+#[inline(never)]
+fn tick_all_floor(set: &MotionSet, samplers: &mut [Sampler], ticks: usize) {
+    let (skeleton, clips) = (set.skeleton(), set.clips());
+    for _ in 0..ticks {
+        for s in samplers.iter_mut() {
+            let clip = &clips[s.clip];
+            s.frame = (s.frame + 1.0) % (clip.frames() - 1) as f32;
+            clip.sample(skeleton, s.frame, &mut s.rotations, &mut s.translations);
+            skeleton.local_to_model(&s.rotations, &s.translations, &mut s.model);
+        }
+    }
+}
+
+/// The `tick` bench's floor, `n` samplers ticked 120 + `ticks` times (as `tick_all` is).
+fn run_floor(set: &MotionSet, n: usize, ticks: usize) -> Result<(), Box<dyn std::error::Error>> {
+    let n_joints = set.skeleton().len();
+    let mut samplers: Vec<Sampler> = (0..n)
+        .map(|k| Sampler {
+            clip: k % set.clips().len(),
+            frame: (k % 89) as f32 + 0.37,
+            rotations: vec![Quat::IDENTITY; n_joints],
+            translations: set.skeleton().rest_translations(),
+            model: vec![Affine3A::IDENTITY; n_joints],
+        })
+        .collect();
+    tick_all_floor(set, &mut samplers, 120);
+    let t0 = Instant::now();
+    tick_all_floor(set, &mut samplers, ticks);
+    let dt = t0.elapsed().as_secs_f64();
+    let sum: f64 = samplers.iter().flat_map(|s| &s.model).map(|m| f64::from(m.translation.x)).sum();
+    println!(
+        "floor, {n} samplers × {ticks} ticks: {:.0} ticks/s (one thread), checksum {sum:.6}",
+        (n * ticks) as f64 / dt
+    );
+    Ok(())
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let n: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(100);
     let ticks: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(100);
+    let mut config = CharacterConfig::default();
+    let mut floor = false;
+    for option in args {
+        match option.as_str() {
+            "--floor" => floor = true,
+            "--no-foot-lock" => config.foot_lock = false,
+            "--no-seams" => config.ground_seams = false,
+            "--no-phase-lock" => config.phase_lock = 0.0,
+            "--crossfade" => config.blend = bpmg_core::runtime::BlendMode::Crossfade,
+            other => return Err(format!("unknown option `{other}`").into()),
+        }
+    }
     let dir = bpmg_testing::cmu_dir().ok_or("the CMU clips are needed")?;
     let set = MotionSet::load_dir(&dir)?.set.resampled(60.0);
+    if floor {
+        return run_floor(&set, n, ticks);
+    }
     let cache = std::env::temp_dir().join("bpmg_profile_bpmg.bpmg");
     let bpmg = if cache.exists() {
         GraphSet::load_file(&cache)?
@@ -39,7 +105,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         bpmg.save_file(Path::new(&cache))?;
         bpmg
     };
-    let proto = Character::new(Arc::new(bpmg), Arc::new(set), CharacterConfig::default(), "walk")?;
+    let proto = Character::new(Arc::new(bpmg), Arc::new(set), config, "walk")?;
     let behaviours = proto.graphs().behaviours().to_vec();
     let mut chars: Vec<Character> = (0..n).map(|_| proto.clone()).collect();
     for (k, ch) in chars.iter_mut().enumerate() {

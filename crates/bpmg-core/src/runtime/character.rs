@@ -7,7 +7,7 @@ use glam::{Affine3A, Quat, Vec3};
 use super::Event;
 use super::blend::Ground;
 use super::cursor::{Crossfade, PartCursor, Stage};
-use super::footlock::{FootLocks, Legs};
+use super::footlock::{FootLocks, Legs, MAX_DEFERRED_LEGS};
 use super::inertia::{Inertia, PartClock, angular_velocity, carry_rotation, exp_rotation, log_rotation};
 use super::sample::{Bracket, PartSample};
 use super::seam::Seam;
@@ -392,14 +392,76 @@ pub(crate) fn forward_kinematics(
     translations: &[Vec3],
     model: &mut [Affine3A],
 ) {
-    let n = model.len().min(rotations.len()).min(translations.len());
-    for (j, &parent) in parents.iter().enumerate().take(n) {
-        let local = Affine3A::from_rotation_translation(rotations[j], translations[j]);
-        let parent = match parent {
-            NO_PARENT => world,
-            p => model[p as usize],
+    forward_kinematics_except(parents, world, rotations, translations, model, &[]);
+}
+
+/// What posing a sampled skeleton needs besides the pose: the skeleton, its parents, its legs
+/// (when feet lock) and where the character stands.
+pub(crate) struct Body<'a> {
+    pub(crate) skeleton: &'a crate::skeleton::Skeleton,
+    pub(crate) parents: &'a [u32],
+    pub(crate) legs: Option<&'a Legs>,
+    pub(crate) ground: Ground,
+}
+
+impl Body<'_> {
+    /// Forward kinematics of the local pose into world-space `model`, and the foot locks
+    /// (`cursors` say which frame each leg's part plays). The legs whose locks are engaged are
+    /// posed once, by the locks, instead of by forward kinematics and again by the locks.
+    pub(crate) fn pose(
+        &self,
+        locks: &mut FootLocks,
+        cursors: &[PartCursor],
+        local_rotations: &mut [Quat],
+        local_translations: &[Vec3],
+        model: &mut [Affine3A],
+    ) {
+        let world = Affine3A::from_rotation_translation(self.ground.rotation(), self.ground.offset);
+        let Some(legs) = self.legs else {
+            forward_kinematics(self.parents, world, local_rotations, local_translations, model);
+            return;
         };
-        model[j] = parent * local;
+        let mut spans = [(0, 0); MAX_DEFERRED_LEGS];
+        let deferred = locks.deferred(legs, &mut spans);
+        let skip = &spans[..deferred.len];
+        forward_kinematics_except(self.parents, world, local_rotations, local_translations, model, skip);
+        let rotation = self.ground.rotation();
+        locks.apply(
+            self.skeleton,
+            legs,
+            rotation,
+            cursors,
+            deferred.legs,
+            local_rotations,
+            local_translations,
+            model,
+        );
+    }
+}
+
+/// [`forward_kinematics`] leaving out the joint ranges `skip` (ascending, disjoint, each a whole
+/// subtree: no joint after a range hangs from a joint in it), whose transforms someone else
+/// writes — the foot locks write the legs they turn ([`FootLocks::apply`]).
+pub(crate) fn forward_kinematics_except(
+    parents: &[u32],
+    world: Affine3A,
+    rotations: &[Quat],
+    translations: &[Vec3],
+    model: &mut [Affine3A],
+    skip: &[(u32, u32)],
+) {
+    let n = model.len().min(rotations.len()).min(translations.len()).min(parents.len());
+    let mut start = 0;
+    for &(a, b) in skip.iter().chain(std::iter::once(&(n as u32, n as u32))) {
+        for j in start..(a as usize).min(n) {
+            let local = Affine3A::from_rotation_translation(rotations[j], translations[j]);
+            let parent = match parents[j] {
+                NO_PARENT => world,
+                p => model[p as usize],
+            };
+            model[j] = parent * local;
+        }
+        start = start.max(b as usize);
     }
 }
 
@@ -1221,18 +1283,19 @@ impl Character {
         }
         let root = self.motion.skeleton().root();
         self.local_translations[root] = self.root_translation();
-        self.forward_kinematics();
-        if let Some(legs) = &self.shared.feet {
-            self.locks.apply(
-                self.motion.skeleton(),
-                legs,
-                self.ground.rotation(),
-                &self.cursors,
-                &mut self.local_rotations,
-                &self.local_translations,
-                &mut self.model,
-            );
-        }
+        let body = Body {
+            skeleton: self.motion.skeleton(),
+            parents: &self.shared.parents,
+            legs: self.shared.feet.as_ref(),
+            ground: self.ground,
+        };
+        body.pose(
+            &mut self.locks,
+            &self.cursors,
+            &mut self.local_rotations,
+            &self.local_translations,
+            &mut self.model,
+        );
     }
 
     /// Every joint's local rotation from its part's cursor (crossfaded or with its offset),
@@ -1254,13 +1317,13 @@ impl Character {
             };
         }
         for (p, (s, joints)) in self.samples.iter().zip(&shared.part_joints).enumerate() {
-            let clip = &clips[s.clip as usize];
+            let frames = s.frames.frames(&clips[s.clip as usize]);
             match (s.fade, self.inertia.part_decay(p)) {
                 (None, Some(d)) => {
                     for &j in joints {
                         let j = j as usize;
                         let x = d.offset(self.inertia.rot_x0[j], self.inertia.rot_v0[j]);
-                        let q = s.frames.rotation(clip, j);
+                        let q = frames.rotation(j);
                         self.sampled[j] = q;
                         self.local_rotations[j] = exp_rotation(x) * q;
                     }
@@ -1268,17 +1331,17 @@ impl Character {
                 (None, None) => {
                     for &j in joints {
                         let j = j as usize;
-                        let q = s.frames.rotation(clip, j);
+                        let q = frames.rotation(j);
                         self.sampled[j] = q;
                         self.local_rotations[j] = q;
                     }
                 }
                 (Some((src_clip, src, w)), _) => {
-                    let src_clip = &clips[src_clip as usize];
+                    let src = src.frames(&clips[src_clip as usize]);
                     for &j in joints {
                         let j = j as usize;
-                        let q = s.frames.rotation(clip, j);
-                        let mut qs = src.rotation(src_clip, j);
+                        let q = frames.rotation(j);
+                        let mut qs = src.rotation(j);
                         if j == root
                             && let Some(f) = &self.cursors[shared.root_part].fade
                         {
@@ -1305,19 +1368,6 @@ impl Character {
             pos = rel.apply(src).lerp(pos, f.weight());
         }
         pos + self.inertia.translation(root_part).0
-    }
-
-    /// The model transforms (world space) from the local rotations and translations.
-    #[inline]
-    fn forward_kinematics(&mut self) {
-        let world = Affine3A::from_rotation_translation(self.ground.rotation(), self.ground.offset);
-        forward_kinematics(
-            &self.shared.parents,
-            world,
-            &self.local_rotations,
-            &self.local_translations,
-            &mut self.model,
-        );
     }
 
     /// Local joint rotations of the current pose (clip space; the world heading is in the
@@ -1453,6 +1503,9 @@ fn pose_seams(
     let (samples, sampled) = (seams.samples, seams.sampled);
     // Bit `i`: seam `i` was rewritten (its local rotation is no longer its clip's).
     let mut rewritten = 0u64;
+    // The last seam rewritten: its index, its part's sample and its rotations above the seam
+    // (sampled, shown).
+    let mut last: Option<(u32, PartSample, Quat, Quat)> = None;
     for (i, seam) in shared.seams.iter().enumerate() {
         if is_local_seam(seams.local, i) {
             continue; // a layered part composed under the part above (see `layer`)
@@ -1470,13 +1523,23 @@ fn pose_seams(
             continue;
         }
         let same = |k: usize| samples[shared.joint_part[k] as usize] == *s;
-        let mut r =
-            seam.sampled(&clips[s.clip as usize], &s.frames, sampled[j], |k| same(k).then(|| sampled[k]));
+        let sample_above =
+            || seam.sampled_above(&clips[s.clip as usize], &s.frames, |k| same(k).then(|| sampled[k]));
+        // Earlier seams are already final, so `shown_above` sees what the pose shows. A twin
+        // (the other shoulder) reuses both rotations above it: no seam between the two lies on
+        // their chain, and where the parts play the same frames the chain samples alike.
+        let (above, shown) = match last {
+            Some((k, ks, above, shown)) if seam.twin == Some(k) => {
+                (if ks == *s { above } else { sample_above() }, shown)
+            }
+            _ => (sample_above(), seam.shown_above(local_rotations)),
+        };
+        let mut r = above * sampled[j];
         if let Some(d) = inertia.part_decay(p) {
             r = exp_rotation(d.offset(inertia.rot_x0[j], inertia.rot_v0[j])) * r;
         }
-        // Earlier seams are already final, so `shown_above` sees what the pose shows.
-        local_rotations[j] = seam.shown_above(local_rotations).conjugate() * r;
+        local_rotations[j] = shown.conjugate() * r;
+        last = Some((i as u32, *s, above, shown));
         if i < 64 {
             rewritten |= 1 << i;
         }

@@ -33,6 +33,18 @@ pub(crate) const RELEASE_FRAMES: f32 = 20.0;
 /// skate 0.049, 0.051, 0.060 rest heights/s; the sources' 0.068).
 pub(crate) const MAX_DRIFT: f32 = 0.05;
 
+/// Most legs whose forward kinematics [`FootLocks::apply`] takes over in one tick (more legs are
+/// posed twice, as any leg without a consecutive rig is).
+pub(crate) const MAX_DEFERRED_LEGS: usize = 8;
+
+/// Which legs [`FootLocks::deferred`] left to [`FootLocks::apply`]: how many spans, and a bit
+/// per leg.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Deferred {
+    pub(crate) len: usize,
+    pub(crate) legs: u64,
+}
+
 /// The legs of a skeleton, their clips' contacts and, per leg, its [`Rig`] for the fast IK
 /// (`None` for a leg that goes through the reference [`ik::apply`]). Shared by every character on
 /// the same data.
@@ -113,6 +125,50 @@ impl Lock {
     fn weight(&self) -> f32 {
         smoothstep(self.level)
     }
+
+    /// Follows leg `i` (`leg`, its part's cursor `cur`) on the animated ankle and toe of this
+    /// tick: rolls the held ankle, locks at touch-down, unlocks at lift-off, and keeps the lock
+    /// within [`MAX_DRIFT`] of the animation. Returns the weight of the IK's rotations, or
+    /// `None` when the lock is not engaged (the leg plays as animated).
+    fn track(
+        &mut self,
+        legs: &Legs,
+        i: usize,
+        leg: &crate::contact::Leg,
+        cur: &PartCursor,
+        anim: Vec3,
+        toe: Option<Vec3>,
+    ) -> Option<f32> {
+        if self.level > 0.0
+            && let Some(toe) = toe
+        {
+            self.roll(anim, toe, legs.contacts.toe_pivot_weight(cur.clip as usize, cur.frame, i));
+        }
+        self.last = toe.map(|t| (anim, t));
+        let planted = legs.contacts.planted_weight(cur.clip as usize, cur.frame, i) >= 0.5;
+        if planted && !self.locked {
+            // Touch-down: hold the foot here — or, while the last lock still lets go, where
+            // that lock holds it, so the IK's weight goes on from where it is.
+            if self.level <= 0.0 {
+                self.target = anim;
+            }
+            self.locked = true;
+        } else if !planted && self.locked {
+            self.locked = false;
+        }
+        let w = self.weight();
+        if w <= 0.0 {
+            self.pole = None;
+            return None;
+        }
+        let reach = MAX_DRIFT * (leg.thigh + leg.shin);
+        let off = self.target - anim;
+        let d = off.length();
+        if d > reach {
+            self.target = anim + off * (reach / d);
+        }
+        Some(w)
+    }
 }
 
 /// The locks of every leg of a character.
@@ -143,9 +199,34 @@ impl FootLocks {
         }
     }
 
+    /// The legs whose locks are engaged this tick and whose joints forward kinematics may leave
+    /// to [`apply`](Self::apply): their subtree spans, ascending, in `spans`, and a bit per leg
+    /// (at most [`MAX_DEFERRED_LEGS`]; legs without a consecutive rig are never left out).
+    pub(crate) fn deferred(&self, legs: &Legs, spans: &mut [(u32, u32); MAX_DEFERRED_LEGS]) -> Deferred {
+        let mut out = Deferred { len: 0, legs: 0 };
+        for (i, (rig, lock)) in legs.rigs.iter().zip(&self.locks).enumerate().take(MAX_DEFERRED_LEGS) {
+            let Some(span) = rig.as_ref().and_then(Rig::span) else { continue };
+            if lock.weight() <= 0.0 {
+                continue;
+            }
+            // Insert in order of the span's start.
+            let mut k = out.len;
+            while k > 0 && spans[k - 1].0 > span.0 {
+                spans[k] = spans[k - 1];
+                k -= 1;
+            }
+            spans[k] = span;
+            out.len += 1;
+            out.legs |= 1 << i;
+        }
+        out
+    }
+
     /// Locks, releases and solves every leg on the pose just computed (`model` in world
     /// space, hanging from a transform whose rotation is `world`), writing the corrected local
-    /// rotations and model transforms of the legs.
+    /// rotations and model transforms of the legs. The legs in `deferred` (bits from
+    /// [`deferred`](Self::deferred)) were left out of forward kinematics: they are posed here
+    /// from their rigs, and their transforms written whatever the lock decides.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn apply(
         &mut self,
@@ -153,6 +234,7 @@ impl FootLocks {
         legs: &Legs,
         world: Quat,
         cursors: &[PartCursor],
+        deferred: u64,
         local_rotations: &mut [Quat],
         local_translations: &[Vec3],
         model: &mut [Affine3A],
@@ -160,48 +242,47 @@ impl FootLocks {
         for (i, ((leg, rig), lock)) in
             legs.feet.legs().iter().zip(&legs.rigs).zip(&mut self.locks).enumerate()
         {
-            let Some(cur) = cursors.get(leg.part.unwrap_or(0)) else { continue };
-            let Some(ankle_m) = model.get(leg.ankle) else { continue };
-            let anim = Vec3::from(ankle_m.translation);
-            let toe = leg.toe.and_then(|t| model.get(t)).map(|m| Vec3::from(m.translation));
-            if lock.level > 0.0
-                && let Some(toe) = toe
-            {
-                lock.roll(anim, toe, legs.contacts.toe_pivot_weight(cur.clip as usize, cur.frame, i));
-            }
-            lock.last = toe.map(|t| (anim, t));
-            let planted = legs.contacts.planted_weight(cur.clip as usize, cur.frame, i) >= 0.5;
-            if planted && !lock.locked {
-                // Touch-down: hold the foot here — or, while the last lock still lets go, where
-                // that lock holds it, so the IK's weight goes on from where it is.
-                if lock.level <= 0.0 {
-                    lock.target = anim;
+            let posed = match rig {
+                Some(rig) if i < 64 && deferred >> i & 1 == 1 => {
+                    Some(RigPose::posed(rig, world, local_rotations, local_translations, model))
                 }
-                lock.locked = true;
-            } else if !planted && lock.locked {
-                lock.locked = false;
-            }
-            let w = lock.weight();
-            if w <= 0.0 {
-                lock.pole = None;
+                _ => None,
+            };
+            // The animated hip, knee, ankle and toe.
+            let points = match (&posed, rig) {
+                (Some(p), Some(rig)) => Some(p.leg_positions(rig)),
+                _ => {
+                    let at = |j: usize| model.get(j).map(|m| Vec3::from(m.translation));
+                    match (at(leg.hip), at(leg.knee), at(leg.ankle)) {
+                        (Some(hip), Some(knee), Some(ankle)) => {
+                            Some((hip, knee, ankle, leg.toe.and_then(at)))
+                        }
+                        _ => None,
+                    }
+                }
+            };
+            let weight = match (cursors.get(leg.part.unwrap_or(0)), points) {
+                (Some(cur), Some((_, _, ankle, toe))) => lock.track(legs, i, leg, cur, ankle, toe),
+                _ => None,
+            };
+            let (Some(w), Some((hip, knee, anim, toe))) = (weight, points) else {
+                // No correction: a leg left out of forward kinematics is posed as animated.
+                if let (Some(rig), Some(p)) = (rig, &posed) {
+                    let none = ik::TwoBone::identity(Vec3::ZERO);
+                    ik::apply_rig(rig, p, &none, None, local_rotations, local_translations, model);
+                }
                 continue;
-            }
-            let reach = MAX_DRIFT * (leg.thigh + leg.shin);
-            let off = lock.target - anim;
-            if off.length() > reach {
-                lock.target = anim + off * (reach / off.length());
-            }
+            };
             // The leg's model rotations: composed from the local ones (fast), or read back out
             // of the matrices (the reference).
-            let before = rig.as_ref().map(|r| RigPose::of(r, world, local_rotations));
-            let foot =
-                before.as_ref().map_or_else(|| Quat::from_mat3a(&ankle_m.matrix3).normalize(), RigPose::foot);
+            let before = posed.or_else(|| rig.as_ref().map(|r| RigPose::of(r, world, local_rotations)));
+            let foot = before.as_ref().map_or_else(
+                || model.get(leg.ankle).map_or(Quat::IDENTITY, |m| Quat::from_mat3a(&m.matrix3).normalize()),
+                RigPose::foot,
+            );
             // The foot's heading, level: a rolled foot points down along a leg stretched behind
             // the body, where its own direction would leave the knee's bend plane undefined.
             let forward = toe.map_or(foot * Vec3::Z, |t| t - anim) * Vec3::new(1.0, 0.0, 1.0);
-            let chain = Chain::from(leg);
-            let at = |j: usize| model.get(j).map(|m| Vec3::from(m.translation));
-            let (Some(hip), Some(knee)) = (at(leg.hip), at(leg.knee)) else { continue };
             // Hinge memory: a clip whose knee passes through straight (a little behind the
             // hip–ankle line, then in front) turns the bend direction round in one frame; the
             // lock goes on bending the knee the way it did, or the leg's bend plane would flip
@@ -215,14 +296,24 @@ impl FootLocks {
             lock.pole = Some(pole);
             let mut s = ik::solve(hip, knee, anim, lock.target, pole, TwoBoneConfig::default());
             if w < 1.0 {
-                s.hip = Quat::IDENTITY.slerp(s.hip, w);
-                s.knee = Quat::IDENTITY.slerp(s.knee, w);
+                // Normalised lerp from the identity: the corrections turn a joint by a few
+                // degrees, where it matches slerp to rounding, at a fraction of the cost.
+                s.hip = Quat::IDENTITY.lerp(s.hip, w);
+                s.knee = Quat::IDENTITY.lerp(s.knee, w);
             }
             match (rig, &before) {
                 (Some(rig), Some(before)) => {
                     ik::apply_rig(rig, before, &s, Some(foot), local_rotations, local_translations, model);
                 }
-                _ => ik::apply(skeleton, chain, &s, Some(foot), local_rotations, local_translations, model),
+                _ => ik::apply(
+                    skeleton,
+                    Chain::from(leg),
+                    &s,
+                    Some(foot),
+                    local_rotations,
+                    local_translations,
+                    model,
+                ),
             }
         }
     }

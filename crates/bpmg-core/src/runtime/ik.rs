@@ -35,7 +35,7 @@
 //! `apply` touches only the leg's own joints (`leg.subtree`), so legs can be solved one after
 //! the other on the same pose.
 
-use glam::{Affine3A, Mat3, Quat, Vec3};
+use glam::{Affine3A, Mat3A, Quat, Vec3, Vec3A};
 
 use crate::skeleton::Skeleton;
 
@@ -89,13 +89,15 @@ pub(crate) struct Chain<'a> {
     pub(crate) knee: usize,
     /// The foot joint, below `knee`.
     pub(crate) ankle: usize,
+    /// The joint below the ankle (the ball of the foot), if any.
+    pub(crate) toe: Option<usize>,
     /// `hip` and every joint below it, ascending (skeleton order, so parents come first).
     pub(crate) subtree: &'a [usize],
 }
 
 impl<'a> From<&'a crate::contact::Leg> for Chain<'a> {
     fn from(leg: &'a crate::contact::Leg) -> Self {
-        Self { hip: leg.hip, knee: leg.knee, ankle: leg.ankle, subtree: &leg.subtree }
+        Self { hip: leg.hip, knee: leg.knee, ankle: leg.ankle, toe: leg.toe, subtree: &leg.subtree }
     }
 }
 
@@ -169,11 +171,11 @@ pub(crate) fn solve(
     let to_target = target - hip;
     let d_target = to_target.length();
     // The direction to reach in: toward the target, or along the leg when it is at the hip.
-    let u = (to_target / d_target)
-        .try_normalize()
-        .filter(|_| d_target > tiny)
-        .or_else(|| (ankle - hip).try_normalize())
-        .unwrap_or(thigh / l1);
+    let u = if d_target > tiny {
+        to_target / d_target
+    } else {
+        (ankle - hip).try_normalize().unwrap_or(thigh / l1)
+    };
     let soft = config.softness.clamp(0.0, 0.5) * total;
     let min_reach = (l1 - l2).abs();
     let d = soft_reach(d_target, total, soft).clamp(min_reach, total);
@@ -182,14 +184,18 @@ pub(crate) fn solve(
         .or_else(|| perpendicular(thigh, u))
         .unwrap_or_else(|| u.any_orthonormal_vector());
 
-    // Current bend: the angle between thigh and shin directions (0 = straight), about the
-    // normal of the hip–knee–ankle plane.
+    // Current bend: the angle between thigh and shin directions (0 = straight, up to π), as
+    // its cosine and sine, about the normal of the hip–knee–ankle plane.
     let x0 = thigh / l1;
-    let (bend0, n0) = current_bend(thigh, shin, x0, w, u);
-    // Wanted bend: |hip → ankle|² = l1² + l2² + 2 l1 l2 cos(bend).
-    let cos_bend = ((d * d - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).clamp(-1.0, 1.0);
-    let bend1 = cos_bend.acos();
-    let knee_bend = Quat::from_axis_angle(n0, bend1 - bend0);
+    let cross = thigh.cross(shin);
+    let n0 = bend_normal(cross, x0, w, u);
+    let inv = 1.0 / (l1 * l2);
+    let (cos0, sin0) = (thigh.dot(shin) * inv, cross.length() * inv);
+    // Wanted bend: |hip → ankle|² = l1² + l2² + 2 l1 l2 cos(bend), its sine ≥ 0.
+    let cos1 = ((d * d - l1 * l1 - l2 * l2) * (0.5 * inv)).clamp(-1.0, 1.0);
+    let sin1 = (1.0 - cos1 * cos1).max(0.0).sqrt();
+    // The knee turns by the difference: cos and sin of (bend1 − bend0).
+    let knee_bend = turn_about(n0, cos1 * cos0 + sin1 * sin0, sin1 * cos0 - cos1 * sin0);
 
     // Target triangle: knee at angle `alpha` from the hip–ankle line, toward w.
     let cos_a = ((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d.max(tiny))).clamp(-1.0, 1.0);
@@ -199,11 +205,11 @@ pub(crate) fn solve(
     let n1 = w.cross(u);
     // The rigid turn taking (thigh direction, bend normal) to the new ones. Both frames are
     // orthonormal (n ⟂ x), so the matrix is a rotation.
-    let f0 = Mat3::from_cols(x0, n0.cross(x0), n0);
-    let f1 = Mat3::from_cols(x1, n1.cross(x1), n1);
-    let turn = Quat::from_mat3(&(f1 * f0.transpose())).normalize();
+    let f0 = Mat3A::from_cols(x0.into(), n0.cross(x0).into(), n0.into());
+    let f1 = Mat3A::from_cols(x1.into(), n1.cross(x1).into(), n1.into());
+    let turn = Quat::from_mat3a(&(f1 * f0.transpose())).normalize();
     // The shin's delta in the frame after the turn: turn · bend · turn⁻¹.
-    let knee_delta = (turn * knee_bend * turn.inverse()).normalize();
+    let knee_delta = (turn * knee_bend * turn.conjugate()).normalize();
     let new_knee = hip + turn * thigh;
     let new_ankle = new_knee + knee_delta * (turn * shin);
     let result = TwoBone {
@@ -220,19 +226,30 @@ pub(crate) fn solve(
     }
 }
 
-/// The knee's current bend: the angle between thigh and shin directions (0 = straight) and the
-/// normal of the hip–knee–ankle plane it turns about (`x0` the thigh's direction). A straight
+/// The normal of the hip–knee–ankle plane the knee bends about, from `cross` = thigh × shin
+/// (`x0` the thigh's direction). A straight
 /// leg has no plane; it bends toward the pole's direction in the target plane (`w × x0`), then
 /// toward the target (`u × x0`), then anywhere.
 #[inline]
-fn current_bend(thigh: Vec3, shin: Vec3, x0: Vec3, w: Vec3, u: Vec3) -> (f32, Vec3) {
-    let cross = thigh.cross(shin);
-    let bend = cross.length().atan2(thigh.dot(shin));
-    let normal = perpendicular(cross, x0)
+fn bend_normal(cross: Vec3, x0: Vec3, w: Vec3, u: Vec3) -> Vec3 {
+    perpendicular(cross, x0)
         .or_else(|| perpendicular(w.cross(x0), x0))
         .or_else(|| perpendicular(u.cross(x0), x0))
-        .unwrap_or_else(|| x0.any_orthonormal_vector());
-    (bend, normal)
+        .unwrap_or_else(|| x0.any_orthonormal_vector())
+}
+
+/// The rotation about the unit `axis` by the angle whose cosine and sine are `cos` and `sin`
+/// (`cos² + sin² = 1`), without trigonometry: the half-angle quaternion is `(axis · sin,
+/// 1 + cos)` normalised, exact up to rounding except at a half turn, which it takes directly.
+/// (The reference `Quat::from_axis_angle(axis, sin.atan2(cos))` is what a test compares with.)
+#[inline]
+fn turn_about(axis: Vec3, cos: f32, sin: f32) -> Quat {
+    let w = 1.0 + cos;
+    if w <= 1e-6 {
+        return Quat::from_xyzw(axis.x, axis.y, axis.z, 0.0);
+    }
+    let v = axis * sin;
+    Quat::from_xyzw(v.x, v.y, v.z, w).normalize()
 }
 
 /// A leg with one bone of zero length: one rotation aims the remaining bone at the target.
@@ -318,8 +335,9 @@ pub(crate) fn apply(
     }
 }
 
-/// Subtree joints a [`Rig`] handles without falling back to [`apply`].
-pub(crate) const RIG_MAX_JOINTS: usize = 16;
+/// Subtree joints a [`Rig`] handles without falling back to [`apply`] (the legs of the CMU and
+/// Bandai skeletons have four or five; the rig's fixed arrays are copied per leg and tick).
+pub(crate) const RIG_MAX_JOINTS: usize = 8;
 
 /// Where a [`Rig`] joint's parent is.
 const ABOVE: u32 = u32::MAX;
@@ -355,6 +373,14 @@ pub(crate) struct Rig {
     /// The hip's parent joint.
     hip_parent: u32,
     joints: Vec<RigJoint>,
+    /// The subtree as a joint range `start..end`, when its joints are consecutive (a skeleton
+    /// in depth-first order): forward kinematics can then leave the whole leg to [`apply_rig`]
+    /// (see [`RigPose::posed`]).
+    span: Option<(u32, u32)>,
+    /// Indices into the subtree of the knee, the ankle and the toe (`u32::MAX`: none).
+    knee_at: u32,
+    ankle_at: u32,
+    toe_at: u32,
 }
 
 impl Rig {
@@ -396,8 +422,24 @@ impl Rig {
             };
             joints.push(RigJoint { joint: j as u32, parent, role });
         }
-        let has = |r: Role| joints.iter().any(|rj| rj.role == r);
-        (has(Role::Knee) && has(Role::Ankle)).then_some(Self { above, hip_parent, joints })
+        let at = |r: Role| joints.iter().position(|rj| rj.role == r).map(|i| i as u32);
+        let (knee_at, ankle_at) = (at(Role::Knee)?, at(Role::Ankle)?);
+        let toe_at =
+            chain.toe.and_then(|t| chain.subtree.iter().position(|&s| s == t)).map_or(u32::MAX, |i| i as u32);
+        let start = chain.hip;
+        let span = chain
+            .subtree
+            .iter()
+            .enumerate()
+            .all(|(i, &j)| j == start + i)
+            .then_some((start as u32, (start + chain.subtree.len()) as u32));
+        Some(Self { above, hip_parent, joints, span, knee_at, ankle_at, toe_at })
+    }
+
+    /// The subtree's joint range, when its joints are consecutive.
+    #[must_use]
+    pub(crate) fn span(&self) -> Option<(u32, u32)> {
+        self.span
     }
 }
 
@@ -407,6 +449,8 @@ pub(crate) struct RigPose {
     above: Quat,
     joints: [Quat; RIG_MAX_JOINTS],
     ankle: usize,
+    /// The model positions of the subtree's joints, from [`posed`](Self::posed).
+    positions: [Vec3A; RIG_MAX_JOINTS],
 }
 
 impl RigPose {
@@ -424,7 +468,41 @@ impl RigPose {
                 ankle = i;
             }
         }
-        Self { above, joints, ankle }
+        Self { above, joints, ankle, positions: [Vec3A::ZERO; RIG_MAX_JOINTS] }
+    }
+
+    /// [`of`](Self::of), with the model positions of the subtree's joints too, for a leg whose
+    /// model transforms forward kinematics left out (`model` holds the hip's parent's): the
+    /// positions come from the model rotations, three products per joint instead of a matrix
+    /// product, and [`apply_rig`] writes the leg's transforms once.
+    #[must_use]
+    pub(crate) fn posed(
+        rig: &Rig,
+        world: Quat,
+        local_rotations: &[Quat],
+        local_translations: &[Vec3],
+        model: &[Affine3A],
+    ) -> Self {
+        let mut pose = Self::of(rig, world, local_rotations);
+        let top = model[rig.hip_parent as usize].translation;
+        for (i, rj) in rig.joints.iter().enumerate() {
+            let (parent_q, parent_p) = if rj.parent == ABOVE {
+                (pose.above, top)
+            } else {
+                (pose.joints[rj.parent as usize], pose.positions[rj.parent as usize])
+            };
+            pose.positions[i] = parent_p + parent_q * Vec3A::from(local_translations[rj.joint as usize]);
+        }
+        pose
+    }
+
+    /// The model positions of the hip, knee, ankle and toe (a pose from
+    /// [`posed`](Self::posed)).
+    #[must_use]
+    pub(crate) fn leg_positions(&self, rig: &Rig) -> (Vec3, Vec3, Vec3, Option<Vec3>) {
+        let at = |i: u32| Vec3::from(self.positions[i as usize]);
+        let toe = (rig.toe_at != u32::MAX).then(|| at(rig.toe_at));
+        (at(0), at(rig.knee_at), at(rig.ankle_at), toe)
     }
 
     /// The foot's (ankle joint's) model rotation.
@@ -461,10 +539,13 @@ pub(crate) fn apply_rig(
             Role::Other => None,
         };
         if let Some(q) = wanted.filter(|q| q.is_finite()) {
-            local_rotations[j] = (parent_q.conjugate() * q.normalize()).normalize();
+            local_rotations[j] = (parent_q.conjugate() * q).normalize();
         }
+        // The model transform from the model rotation (one matrix from a quaternion instead of
+        // a local matrix and a matrix product).
         after[i] = parent_q * local_rotations[j];
-        model[j] = parent_m * Affine3A::from_rotation_translation(local_rotations[j], local_translations[j]);
+        let at = parent_m.transform_point3a(local_translations[j].into());
+        model[j] = Affine3A::from_rotation_translation(after[i], at.into());
     }
 }
 
@@ -493,6 +574,21 @@ mod tests {
         let knee = hip + random_vec(rng, 1.0).normalize_or(Vec3::NEG_Y) * l1;
         let ankle = knee + random_vec(rng, 1.0).normalize_or(Vec3::NEG_Y) * l2;
         (hip, knee, ankle, random_vec(rng, 1.0))
+    }
+
+    #[test]
+    fn a_turn_from_cosine_and_sine_is_the_axis_angle_rotation() {
+        let mut rng = Rng::new(10);
+        for k in 0..20_000 {
+            let axis = random_vec(&mut rng, 1.0).normalize_or(Vec3::X);
+            // Angles over the whole circle, and the half turn itself.
+            let angle = if k == 0 { std::f32::consts::PI } else { std::f32::consts::PI * rng.symmetric() };
+            let q = turn_about(axis, angle.cos(), angle.sin());
+            let reference = Quat::from_axis_angle(axis, angle);
+            let diff = (q * reference.conjugate()).normalize();
+            assert!(diff.w.abs() > 1.0 - 1e-6, "angle {angle}: {q} against {reference}");
+            assert!((q.length() - 1.0).abs() < 1e-5);
+        }
     }
 
     #[test]
@@ -696,7 +792,7 @@ mod tests {
         let skeleton = Skeleton::new(joints, 0).unwrap();
         let mut rng = Rng::new(16);
         let subtree = [2, 3, 4, 5];
-        let chain = Chain { hip: 2, knee: 3, ankle: 4, subtree: &subtree };
+        let chain = Chain { hip: 2, knee: 3, ankle: 4, toe: None, subtree: &subtree };
         for _ in 0..500 {
             let mut rot: Vec<Quat> =
                 (0..7).map(|_| Quat::from_scaled_axis(random_vec(&mut rng, 0.6)).normalize()).collect();
@@ -730,7 +826,7 @@ mod tests {
             assert!(rot.iter().all(|q| q.is_finite()));
         }
         // Out-of-range indices: nothing happens, no panic.
-        let bad = Chain { hip: 2, knee: 3, ankle: 99, subtree: &subtree };
+        let bad = Chain { hip: 2, knee: 3, ankle: 99, toe: None, subtree: &subtree };
         let mut rot = vec![Quat::IDENTITY; 7];
         let mut model = vec![Affine3A::IDENTITY; 7];
         let s = solve_pose(&model, bad, Vec3::ONE, Vec3::Z, TwoBoneConfig::default());
@@ -758,8 +854,9 @@ mod tests {
         let n = joints.len();
         let skeleton = Skeleton::new(joints, 1).unwrap();
         let subtree = [3, 4, 5, 6, 7, 8];
-        let chain = Chain { hip: 3, knee: 5, ankle: 6, subtree: &subtree };
+        let chain = Chain { hip: 3, knee: 5, ankle: 6, toe: Some(7), subtree: &subtree };
         let rig = Rig::new(&skeleton, chain).expect("a rig");
+        assert_eq!(rig.span(), Some((3, 9)));
         let mut rng = Rng::new(17);
         for case in 0..500 {
             let rot: Vec<Quat> =
@@ -793,11 +890,53 @@ mod tests {
                     (Vec3::from(model_ref[j].translation) - Vec3::from(model_rig[j].translation)).length();
                 assert!(d < 1e-4, "case {case} joint {j}: {d}");
             }
+            // A leg that forward kinematics left out (its transforms stale): the posed rig finds
+            // its joints where the full pose has them, and writes the same leg.
+            let mut stale = model.clone();
+            for &j in &subtree {
+                stale[j] = Affine3A::from_translation(Vec3::splat(1e3));
+            }
+            let posed = RigPose::posed(&rig, world_rotation, &rot, &tr, &stale);
+            let (hip, knee, ankle, toe) = posed.leg_positions(&rig);
+            let toe = toe.expect("a toe");
+            for (got, j) in [(hip, 3), (knee, 5), (ankle, 6), (toe, 7)] {
+                let d = (got - Vec3::from(model[j].translation)).length();
+                assert!(d < 1e-4, "case {case}: joint {j} posed {d} away");
+            }
+            let mut rot_posed = rot.clone();
+            apply_rig(&rig, &posed, &s, foot, &mut rot_posed, &tr, &mut stale);
+            for j in 0..n {
+                assert!(rot_posed[j].dot(rot_rig[j]).abs() > 1.0 - 1e-5, "case {case} joint {j}");
+                let d = (Vec3::from(stale[j].translation) - Vec3::from(model_rig[j].translation)).length();
+                assert!(d < 1e-4, "case {case} joint {j}: {d}");
+            }
         }
         // Legs the rig does not take: the hip at the top, a subtree not starting at the hip.
-        let root_chain = Chain { hip: 0, knee: 5, ankle: 6, subtree: &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9] };
+        let root_chain =
+            Chain { hip: 0, knee: 5, ankle: 6, toe: None, subtree: &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9] };
         assert!(Rig::new(&skeleton, root_chain).is_none());
-        assert!(Rig::new(&skeleton, Chain { hip: 3, knee: 5, ankle: 6, subtree: &[4, 5, 6] }).is_none());
-        assert!(Rig::new(&skeleton, Chain { hip: 3, knee: 5, ankle: 60, subtree: &subtree }).is_none());
+        assert!(
+            Rig::new(&skeleton, Chain { hip: 3, knee: 5, ankle: 6, toe: None, subtree: &[4, 5, 6] })
+                .is_none()
+        );
+        assert!(
+            Rig::new(&skeleton, Chain { hip: 3, knee: 5, ankle: 60, toe: None, subtree: &subtree }).is_none()
+        );
+        // A leg whose joints are not consecutive (a skeleton not in depth-first order) is
+        // rigged, but forward kinematics cannot leave it out.
+        let interleaved = Skeleton::new(
+            vec![
+                Joint::new("Hips", None, Vec3::ZERO),
+                Joint::new("LeftUpLeg", Some(0), Vec3::X),
+                Joint::new("Spine", Some(0), Vec3::Y),
+                Joint::new("LeftLeg", Some(1), Vec3::NEG_Y),
+                Joint::new("LeftFoot", Some(3), Vec3::NEG_Y),
+            ],
+            0,
+        )
+        .unwrap();
+        let apart =
+            Rig::new(&interleaved, Chain { hip: 1, knee: 3, ankle: 4, toe: None, subtree: &[1, 3, 4] });
+        assert_eq!(apart.map(|r| r.span()), Some(None));
     }
 }

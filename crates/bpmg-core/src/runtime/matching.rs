@@ -24,7 +24,7 @@ use glam::{Affine3A, Quat, Vec3};
 
 use super::Event;
 use super::blend::Ground;
-use super::character::{NO_PARENT, forward_kinematics};
+use super::character::{Body, NO_PARENT};
 use super::cursor::PartCursor;
 use super::footlock::{FootLocks, Legs};
 use super::inertia::{
@@ -541,41 +541,35 @@ impl MatchingCharacter {
         let c = self.cursor[0];
         let clip = &motion.clips()[c.clip as usize];
         let root = motion.skeleton().root();
-        let b = Bracket::of(clip, c.frame);
+        let frames = Bracket::of(clip, c.frame).frames(clip);
         match self.inertia.part_decay(0) {
             Some(d) => {
                 for (j, q) in self.local_rotations.iter_mut().enumerate() {
                     let x = d.offset(self.inertia.rot_x0[j], self.inertia.rot_v0[j]);
-                    *q = exp_rotation(x) * b.rotation(clip, j);
+                    *q = exp_rotation(x) * frames.rotation(j);
                 }
             }
             None => {
                 for (j, q) in self.local_rotations.iter_mut().enumerate() {
-                    *q = b.rotation(clip, j);
+                    *q = frames.rotation(j);
                 }
             }
         }
         self.local_translations[root] = clip.sample_root_translation(c.frame) + self.inertia.translation(0).0;
-        let world = Affine3A::from_rotation_translation(self.ground.rotation(), self.ground.offset);
         let shared = &*self.shared;
-        forward_kinematics(
-            &shared.parents,
-            world,
-            &self.local_rotations,
+        let body = Body {
+            skeleton: motion.skeleton(),
+            parents: &shared.parents,
+            legs: shared.feet.as_ref(),
+            ground: self.ground,
+        };
+        body.pose(
+            &mut self.locks,
+            &self.cursor,
+            &mut self.local_rotations,
             &self.local_translations,
             &mut self.model,
         );
-        if let Some(legs) = &shared.feet {
-            self.locks.apply(
-                motion.skeleton(),
-                legs,
-                self.ground.rotation(),
-                &self.cursor,
-                &mut self.local_rotations,
-                &self.local_translations,
-                &mut self.model,
-            );
-        }
     }
 
     /// How much of the last jump's blend is left: the summed size of the joints' rotation

@@ -41,11 +41,40 @@ impl Bracket {
     /// `sample_rotation`).
     #[inline]
     pub(crate) fn rotation(&self, clip: &Clip, joint: usize) -> Quat {
-        let a = clip.rotations(self.f0)[joint];
-        if self.f1 == self.f0 {
+        self.frames(clip).rotation(joint)
+    }
+
+    /// The bracket's two frames of `clip`, for sampling many joints: the frames are looked up
+    /// once instead of per joint.
+    #[inline]
+    pub(crate) fn frames<'c>(&self, clip: &'c Clip) -> Frames<'c> {
+        Frames {
+            r0: clip.rotations(self.f0),
+            r1: clip.rotations(self.f1),
+            t: self.t,
+            same: self.f1 == self.f0,
+        }
+    }
+}
+
+/// The two frames of a [`Bracket`] in one clip (see [`Bracket::frames`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Frames<'c> {
+    r0: &'c [Quat],
+    r1: &'c [Quat],
+    t: f32,
+    same: bool,
+}
+
+impl Frames<'_> {
+    /// Joint `joint`'s rotation, exactly as [`Bracket::rotation`] gives it.
+    #[inline]
+    pub(crate) fn rotation(&self, joint: usize) -> Quat {
+        let a = self.r0[joint];
+        if self.same {
             return a;
         }
-        a.lerp(clip.rotations(self.f1)[joint], self.t)
+        a.lerp(self.r1[joint], self.t)
     }
 }
 

@@ -43,6 +43,9 @@ pub(crate) struct Seam {
     pub(crate) chain_parts: Vec<u32>,
     /// The earlier seams (indices into the list) whose joints lie on `chain`.
     pub(crate) chain_seams: Vec<u32>,
+    /// The nearest earlier seam with the same chain (both shoulders under the chest), whose
+    /// rotations above the seam this one can reuse.
+    pub(crate) twin: Option<u32>,
 }
 
 /// The seams of `skeleton` under `seg`, in skeleton order (a seam's chain may hold an earlier
@@ -69,13 +72,24 @@ pub(crate) fn seams(skeleton: &Skeleton, seg: &Segmentation) -> Vec<Seam> {
             chain_parts.sort_unstable();
             chain_parts.dedup();
             let part = seg.part_of(j) as u32;
-            Some(Seam { joint: j as u32, part, chain, heading, chain_parts, chain_seams: Vec::new() })
+            Some(Seam {
+                joint: j as u32,
+                part,
+                chain,
+                heading,
+                chain_parts,
+                chain_seams: Vec::new(),
+                twin: None,
+            })
         })
         .collect();
     let joints: Vec<u32> = seams.iter().map(|s| s.joint).collect();
     for s in &mut seams {
         s.chain_seams =
             joints.iter().enumerate().filter(|(_, j)| s.chain.contains(j)).map(|(i, _)| i as u32).collect();
+    }
+    for i in 1..seams.len() {
+        seams[i].twin = (0..i).rev().find(|&k| seams[k].chain == seams[i].chain).map(|k| k as u32);
     }
     seams
 }
@@ -103,18 +117,18 @@ impl Seam {
         below.iter().fold(q, |q, &k| q * rotation(k as usize))
     }
 
-    /// The seam joint's ground-relative rotation in `clip` at `bracket`, its own rotation being
-    /// `own` (that sample, already taken); `sampled(k)` gives chain joint `k`'s sample where it
-    /// is already known (`None`: sampled here).
+    /// The ground-relative rotation above the seam in `clip` at `bracket` (the seam joint's is
+    /// this times its own sample); `sampled(k)` gives chain joint `k`'s sample where it is
+    /// already known (`None`: sampled here).
     #[inline]
-    pub(crate) fn sampled(
+    pub(crate) fn sampled_above(
         &self,
         clip: &Clip,
         bracket: &Bracket,
-        own: Quat,
         sampled: impl Fn(usize) -> Option<Quat>,
     ) -> Quat {
-        self.chain_rotation(|k| sampled(k).unwrap_or_else(|| bracket.rotation(clip, k))) * own
+        let frames = bracket.frames(clip);
+        self.chain_rotation(|k| sampled(k).unwrap_or_else(|| frames.rotation(k)))
     }
 
     /// The seam joint's ground-relative rotation at whole frame `frame` of `clip`.
