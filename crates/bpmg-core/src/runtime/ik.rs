@@ -115,10 +115,21 @@ pub(crate) fn soft_reach(d: f32, limit: f32, soft: f32) -> f32 {
 
 /// The unit component of `v` perpendicular to the unit vector `axis`, or `None` when `v` is
 /// (nearly) along it.
-fn perpendicular(v: Vec3, axis: Vec3) -> Option<Vec3> {
+fn perpendicular(v: Vec3A, axis: Vec3A) -> Option<Vec3A> {
     let p = v - axis * v.dot(axis);
-    let len = p.length();
-    (len.is_finite() && len > 1e-6 * v.length().max(1e-30)).then(|| p / len)
+    // |p| > 10⁻⁶ |v|, compared squared: one square root, not two.
+    let l2 = p.length_squared();
+    (l2.is_finite() && l2 > 0.0 && l2 > 1e-12 * v.length_squared()).then(|| p * l2.sqrt().recip())
+}
+
+/// A quaternion that is unit length up to rounding (a product of unit quaternions, or one read
+/// off a rotation matrix), brought back to unit length by one Newton step of `1/√(q·q)` — no
+/// square root or division on the leg's chain of dependent products, to within 4·10⁻⁷ for
+/// `|q|² − 1` up to 10⁻³ — or normalised outright when it is further off.
+#[inline]
+fn renormalized(q: Quat) -> Quat {
+    let n2 = q.length_squared();
+    if (n2 - 1.0).abs() < 1e-3 { q * (1.5 - 0.5 * n2) } else { q.normalize() }
 }
 
 /// Knee offsets from the hip–ankle line below this fraction of the leg's length count as a
@@ -132,13 +143,14 @@ const STRAIGHT_BEND: f32 = 0.05;
 /// a bent leg exactly as it is.
 #[must_use]
 pub(crate) fn leg_pole(hip: Vec3, knee: Vec3, ankle: Vec3, forward: Vec3) -> Vec3 {
+    let [hip, knee, ankle, forward] = [hip, knee, ankle, forward].map(Vec3A::from);
     let axis = (ankle - hip).normalize_or_zero();
     let bend = (knee - hip) - axis * (knee - hip).dot(axis);
     let straight = STRAIGHT_BEND * ((knee - hip).length() + (ankle - knee).length());
     // 1 for a straight leg, 0 from a bend of `straight` on, smooth in between.
     let lean = if straight > 0.0 { (1.0 - bend.length() / straight).clamp(0.0, 1.0) } else { 1.0 };
     let pole = bend + forward.normalize_or_zero() * (straight * lean * lean);
-    if pole.is_finite() { pole } else { Vec3::ZERO }
+    if pole.is_finite() { pole.into() } else { Vec3::ZERO }
 }
 
 /// Solves the leg with hip, knee and ankle at `hip`, `knee`, `ankle` (model space) for the
@@ -157,8 +169,7 @@ pub(crate) fn solve(
         return TwoBone::identity(if ankle.is_finite() { ankle } else { Vec3::ZERO });
     }
     let pole = if pole.is_finite() { pole } else { Vec3::ZERO };
-    let thigh = knee - hip;
-    let shin = ankle - knee;
+    let (thigh, shin) = (knee - hip, ankle - knee);
     let (l1, l2) = (thigh.length(), shin.length());
     let total = l1 + l2;
     let tiny = 1e-6 * total;
@@ -168,6 +179,8 @@ pub(crate) fn solve(
     if l1 <= tiny || l2 <= tiny {
         return solve_one_bone(hip, knee, ankle, target, l1, l2);
     }
+    // The rest in SIMD vectors (a leg solve is a chain of dependent vector steps).
+    let [hip, ankle, target, pole, thigh, shin] = [hip, ankle, target, pole, thigh, shin].map(Vec3A::from);
     let to_target = target - hip;
     let d_target = to_target.length();
     // The direction to reach in: toward the target, or along the leg when it is at the hip.
@@ -205,24 +218,24 @@ pub(crate) fn solve(
     let n1 = w.cross(u);
     // The rigid turn taking (thigh direction, bend normal) to the new ones. Both frames are
     // orthonormal (n ⟂ x), so the matrix is a rotation.
-    let f0 = Mat3A::from_cols(x0.into(), n0.cross(x0).into(), n0.into());
-    let f1 = Mat3A::from_cols(x1.into(), n1.cross(x1).into(), n1.into());
-    let turn = Quat::from_mat3a(&(f1 * f0.transpose())).normalize();
+    let f0 = Mat3A::from_cols(x0, n0.cross(x0), n0);
+    let f1 = Mat3A::from_cols(x1, n1.cross(x1), n1);
+    let turn = renormalized(Quat::from_mat3a(&(f1 * f0.transpose())));
     // The shin's delta in the frame after the turn: turn · bend · turn⁻¹.
-    let knee_delta = (turn * knee_bend * turn.conjugate()).normalize();
+    let knee_delta = renormalized(turn * knee_bend * turn.conjugate());
     let new_knee = hip + turn * thigh;
     let new_ankle = new_knee + knee_delta * (turn * shin);
     let result = TwoBone {
         hip: turn,
         knee: knee_delta,
-        ankle: new_ankle,
+        ankle: new_ankle.into(),
         // Neither the soft limit nor the fold limit moved the target.
         reached: d_target >= min_reach && d_target <= total - soft && d_target > tiny,
     };
     if result.hip.is_finite() && result.knee.is_finite() && result.ankle.is_finite() {
         result
     } else {
-        TwoBone::identity(ankle)
+        TwoBone::identity(ankle.into())
     }
 }
 
@@ -231,7 +244,7 @@ pub(crate) fn solve(
 /// leg has no plane; it bends toward the pole's direction in the target plane (`w × x0`), then
 /// toward the target (`u × x0`), then anywhere.
 #[inline]
-fn bend_normal(cross: Vec3, x0: Vec3, w: Vec3, u: Vec3) -> Vec3 {
+fn bend_normal(cross: Vec3A, x0: Vec3A, w: Vec3A, u: Vec3A) -> Vec3A {
     perpendicular(cross, x0)
         .or_else(|| perpendicular(w.cross(x0), x0))
         .or_else(|| perpendicular(u.cross(x0), x0))
@@ -243,7 +256,7 @@ fn bend_normal(cross: Vec3, x0: Vec3, w: Vec3, u: Vec3) -> Vec3 {
 /// 1 + cos)` normalised, exact up to rounding except at a half turn, which it takes directly.
 /// (The reference `Quat::from_axis_angle(axis, sin.atan2(cos))` is what a test compares with.)
 #[inline]
-fn turn_about(axis: Vec3, cos: f32, sin: f32) -> Quat {
+fn turn_about(axis: Vec3A, cos: f32, sin: f32) -> Quat {
     let w = 1.0 + cos;
     if w <= 1e-6 {
         return Quat::from_xyzw(axis.x, axis.y, axis.z, 0.0);
@@ -539,7 +552,7 @@ pub(crate) fn apply_rig(
             Role::Other => None,
         };
         if let Some(q) = wanted.filter(|q| q.is_finite()) {
-            local_rotations[j] = (parent_q.conjugate() * q).normalize();
+            local_rotations[j] = renormalized(parent_q.conjugate() * q);
         }
         // The model transform from the model rotation (one matrix from a quaternion instead of
         // a local matrix and a matrix product).
@@ -577,13 +590,27 @@ mod tests {
     }
 
     #[test]
+    fn renormalising_brings_near_unit_quaternions_to_unit_length() {
+        let mut rng = Rng::new(9);
+        for _ in 0..10_000 {
+            let q = Quat::from_scaled_axis(random_vec(&mut rng, 3.0));
+            // Off by up to the branch's limit, and far off (the full normalisation).
+            for scale in [1.0 + 4e-4 * rng.symmetric(), 1.0 + 0.3 * rng.unit(), 0.01] {
+                let r = renormalized(q * scale);
+                assert!((r.length() - 1.0).abs() < 1e-6, "{scale}: {}", r.length());
+                assert!(r.dot(q) > 1.0 - 1e-6);
+            }
+        }
+    }
+
+    #[test]
     fn a_turn_from_cosine_and_sine_is_the_axis_angle_rotation() {
         let mut rng = Rng::new(10);
         for k in 0..20_000 {
             let axis = random_vec(&mut rng, 1.0).normalize_or(Vec3::X);
             // Angles over the whole circle, and the half turn itself.
             let angle = if k == 0 { std::f32::consts::PI } else { std::f32::consts::PI * rng.symmetric() };
-            let q = turn_about(axis, angle.cos(), angle.sin());
+            let q = turn_about(axis.into(), angle.cos(), angle.sin());
             let reference = Quat::from_axis_angle(axis, angle);
             let diff = (q * reference.conjugate()).normalize();
             assert!(diff.w.abs() > 1.0 - 1e-6, "angle {angle}: {q} against {reference}");
