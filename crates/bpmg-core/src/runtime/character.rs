@@ -902,8 +902,7 @@ impl Character {
             return;
         }
         let parts = group.parts;
-        let graphs = Arc::clone(&self.graphs);
-        let g0 = &graphs.parts()[0];
+        let g0 = &self.graphs.parts()[0];
         let remaining = parts
             .iter()
             .map(|p| {
@@ -915,6 +914,10 @@ impl Character {
         if remaining >= self.config.loop_margin_frames as f32 {
             return;
         }
+        // Past the common case (far from a run's end): a crowd's characters tick on several
+        // threads, and an `Arc` clone per tick would bounce its count between their caches.
+        let graphs = Arc::clone(&self.graphs);
+        let g0 = &graphs.parts()[0];
         if self.shared.rules[self.groups[g].behaviour].one_shot
             && !parts.contains(self.shared.root_part)
             && self.plan_return(g, lent.as_deref_mut())
@@ -1170,9 +1173,8 @@ impl Character {
 
     /// Jumps part `p` along `t` and starts the crossfade from the continuing source.
     fn jump(&mut self, p: usize, t: &Transition) {
-        let motion = Arc::clone(&self.motion);
-        let clips = motion.clips();
-        let root = motion.skeleton().root();
+        let clips = self.motion.clips();
+        let root = self.motion.skeleton().root();
         let src_frame = t.from_frame as f32 + 1.0;
         let c = self.cursors[p];
         let fade = match c.fade {
@@ -1214,8 +1216,9 @@ impl Character {
     /// carried from the old ground alignment into the new one. Velocities are one-frame
     /// differences: arriving at the source frame, leaving the target frame.
     fn inertialize_jump(&mut self, p: usize, t: &Transition, old_ground: Ground) {
-        let motion = Arc::clone(&self.motion);
-        let shared = Arc::clone(&self.shared);
+        // Borrowed, not cloned: an `Arc` clone per jump would bounce its count between the
+        // caches of a crowd's threads.
+        let (motion, shared) = (&*self.motion, &*self.shared);
         let clips = motion.clips();
         let root = motion.skeleton().root();
         let (src, dst) = (&clips[t.from_clip as usize], &clips[t.to_clip as usize]);

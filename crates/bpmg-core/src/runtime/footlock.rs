@@ -275,8 +275,16 @@ impl FootLocks {
             };
             // The leg's model rotations: composed from the local ones (fast), or read back out
             // of the matrices (the reference).
-            let before = posed.or_else(|| rig.as_ref().map(|r| RigPose::of(r, world, local_rotations)));
-            let foot = before.as_ref().map_or_else(
+            let composed;
+            let before = match (&posed, rig) {
+                (Some(p), _) => Some(p),
+                (None, Some(r)) => {
+                    composed = RigPose::of(r, world, local_rotations);
+                    Some(&composed)
+                }
+                (None, None) => None,
+            };
+            let foot = before.map_or_else(
                 || model.get(leg.ankle).map_or(Quat::IDENTITY, |m| Quat::from_mat3a(&m.matrix3).normalize()),
                 RigPose::foot,
             );
@@ -301,7 +309,7 @@ impl FootLocks {
                 s.hip = Quat::IDENTITY.lerp(s.hip, w);
                 s.knee = Quat::IDENTITY.lerp(s.knee, w);
             }
-            match (rig, &before) {
+            match (rig, before) {
                 (Some(rig), Some(before)) => {
                     ik::apply_rig(rig, before, &s, Some(foot), local_rotations, local_translations, model);
                 }

@@ -551,12 +551,17 @@ pub(crate) fn apply_rig(
             Role::Ankle => ankle_rotation,
             Role::Other => None,
         };
-        if let Some(q) = wanted.filter(|q| q.is_finite()) {
-            local_rotations[j] = renormalized(parent_q.conjugate() * q);
-        }
+        // The joint's model rotation: the one wanted (its local rotation made to give it), or
+        // its local rotation under its parent's.
+        after[i] = match wanted.filter(|q| q.is_finite()) {
+            Some(q) => {
+                local_rotations[j] = renormalized(parent_q.conjugate() * q);
+                q
+            }
+            None => parent_q * local_rotations[j],
+        };
         // The model transform from the model rotation (one matrix from a quaternion instead of
         // a local matrix and a matrix product).
-        after[i] = parent_q * local_rotations[j];
         let at = parent_m.transform_point3a(local_translations[j].into());
         model[j] = Affine3A::from_rotation_translation(after[i], at.into());
     }

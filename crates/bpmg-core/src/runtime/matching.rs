@@ -478,7 +478,8 @@ impl MatchingCharacter {
     /// Jumps to frame `frame` of `clip`, folding what was shown into the inertialization
     /// offsets and re-aligning the ground (as the graph characters' jumps do).
     fn jump(&mut self, clip: usize, frame: u32) {
-        let motion = Arc::clone(&self.motion);
+        // Borrowed, not cloned (see `Character::inertialize_jump`).
+        let motion = &*self.motion;
         let clips = motion.clips();
         let root = motion.skeleton().root();
         let c = self.cursor[0];
