@@ -100,10 +100,8 @@ fn bpmg_moves_like_its_sources_on_the_generated_set() {
     assert!(q.acc_p99 <= s.quality.acc_p99, "BPMG acc p99 {} > SMG's {}", q.acc_p99, s.quality.acc_p99);
     assert!(q.jerk_p99 <= 1.5 * jerk, "BPMG jerk p99 {} > 1.5 × the sources' {jerk}", q.jerk_p99);
     assert_eq!(q.pops, 0, "BPMG pops");
-    // The target is the sources' skate + 10 %; not met (0.024 against 0.019 at the time of
-    // writing, from 0.034 before the lock rolled the foot about its toe). Hold the ground.
     let k = q.skate.unwrap();
-    assert!(k <= 1.4 * skate, "BPMG foot skate {k} > 1.4 × the sources' {skate}");
+    assert!(k <= 1.1 * skate, "BPMG foot skate {k} > the sources' {skate} + 10 %");
     assert!(
         b.mean_response <= 0.5 * s.mean_response,
         "response {} vs SMG {}",

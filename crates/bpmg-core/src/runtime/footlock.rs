@@ -29,9 +29,21 @@ pub(crate) const RELEASE_FRAMES: f32 = 20.0;
 
 /// Farthest a lock may be from the animated ankle, as a fraction of the leg's length: the
 /// further a lock holds the foot from the animation, the faster it must glide back when it
-/// releases. Measured with the release above: 0.25 → acc p99 65, 0.1 → 59, 0.05 → 56 (foot
-/// skate 0.049, 0.051, 0.060 rest heights/s; the sources' 0.068).
-pub(crate) const MAX_DRIFT: f32 = 0.05;
+/// releases, and the nearer, the more a planted foot is dragged along. Measured on 60 s of
+/// seeded requests (seed 1, BPMG, with the seams and the toe roll; acc p99 in rest heights/s²,
+/// skate in rest heights/s):
+///
+/// | drift | CMU acc p99 | CMU skate | generated acc p99 | generated skate |
+/// | ---: | ---: | ---: | ---: | ---: |
+/// | 0.05 | 34.8 | 0.056 | 32.2 | 0.025 |
+/// | 0.075 | 35.6 | 0.052 | 34.4 | 0.021 |
+/// | 0.1 | 36.2 | 0.051 | 35.5 | 0.019 |
+/// | 0.15 | 37.0 | 0.052 | 38.4 | 0.019 |
+///
+/// (sources: CMU acc p99 up to 51.4, skate 0.068; generated up to 30.8 and 0.019). 0.1 is the
+/// least drift at which the generated gaits skate no more than their sources (+ 10 %), and BPMG
+/// stays below SMG's acceleration on both sets.
+pub(crate) const MAX_DRIFT: f32 = 0.1;
 
 /// Most legs whose forward kinematics [`FootLocks::apply`] takes over in one tick (more legs are
 /// posed twice, as any leg without a consecutive rig is).
