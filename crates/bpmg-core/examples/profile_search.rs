@@ -32,9 +32,17 @@ type Error = Box<dyn std::error::Error>;
 
 /// The BPMG and SMG graph sets of the clips in `dir` at the two thresholds, cached on disk
 /// under `name`.
-fn graphs(name: &str, dir: Option<PathBuf>, bpmg_at: f32, smg_at: f32) -> Result<(GraphSet, GraphSet), Error> {
+fn graphs(
+    name: &str,
+    dir: Option<PathBuf>,
+    bpmg_at: f32,
+    smg_at: f32,
+) -> Result<(GraphSet, GraphSet), Error> {
     let tmp = std::env::temp_dir();
-    let (pb, ps) = (tmp.join(format!("bpmg_profile_{name}_bpmg.bpmg")), tmp.join(format!("bpmg_profile_{name}_smg.bpmg")));
+    let (pb, ps) = (
+        tmp.join(format!("bpmg_profile_{name}_bpmg.bpmg")),
+        tmp.join(format!("bpmg_profile_{name}_smg.bpmg")),
+    );
     if pb.exists() && ps.exists() {
         return Ok((GraphSet::load_file(&pb)?, GraphSet::load_file(&ps)?));
     }
@@ -104,7 +112,12 @@ fn run_tail(gs: &GraphSet, requests: &[(usize, u32, usize)], repeat: usize) -> u
 }
 
 /// Writes one JSON line per request and configuration: the plan, or the error.
-fn dump(out: &mut impl Write, name: &str, gs: &GraphSet, requests: &[(usize, u32, usize)]) -> Result<(), Error> {
+fn dump(
+    out: &mut impl Write,
+    name: &str,
+    gs: &GraphSet,
+    requests: &[(usize, u32, usize)],
+) -> Result<(), Error> {
     let base = SearchConfig::default();
     let configs = [
         ("default", base),
@@ -177,11 +190,22 @@ fn main() -> Result<(), Error> {
         for &r in order.iter().rev().take(slow) {
             let (clip, f, b) = requests[r];
             let cursors = vec![(clip, f); gs.parts().len()];
-            let what = match planner.plan_into(gs, &cursors, b, &config, &mut plan) {
+            let res = planner.plan_into(gs, &cursors, b, &config, &mut plan);
+            let what = match res {
                 Ok(c) => {
-                    let parts: Vec<String> =
-                        plan.parts.iter().map(|p| format!("w{} l{} j{}", p.wait, p.length, p.end_frame)).collect();
-                    format!("T {} resp {} → clip {} s {} [{}]", c.time, c.response, c.target_clip, c.sync_frame, parts.join(", "))
+                    let parts: Vec<String> = plan
+                        .parts
+                        .iter()
+                        .map(|p| format!("w{} l{} j{}", p.wait, p.length, p.end_frame))
+                        .collect();
+                    format!(
+                        "T {} resp {} → clip {} s {} [{}]",
+                        c.time,
+                        c.response,
+                        c.target_clip,
+                        c.sync_frame,
+                        parts.join(", ")
+                    )
                 }
                 Err(e) => format!("{e}"),
             };
@@ -192,7 +216,10 @@ fn main() -> Result<(), Error> {
             let worst: Vec<_> = order.iter().rev().take(n).map(|&r| requests[r]).collect();
             let t0 = Instant::now();
             let sum = run_tail(gs, &worst, 50);
-            println!("  tail: {n} requests × 50 in {:.1} ms (checksum {sum})", t0.elapsed().as_secs_f64() * 1e3);
+            println!(
+                "  tail: {n} requests × 50 in {:.1} ms (checksum {sum})",
+                t0.elapsed().as_secs_f64() * 1e3
+            );
         }
     }
     if let Some(mut out) = out {

@@ -53,18 +53,23 @@ fn set_range(bits: &mut Bits, lo: u32, hi: u32) {
     }
 }
 
+/// The first bit set.
 #[inline]
-fn first_common(bits: &[Bits]) -> Option<u32> {
-    for k in 0..BITS {
-        let mut word = u64::MAX;
-        for b in bits {
-            word &= b[k];
-        }
-        if word != 0 {
-            return Some(k as u32 * 64 + word.trailing_zeros());
-        }
-    }
-    None
+fn first_set(bits: &Bits) -> Option<u32> {
+    let k = bits.iter().position(|&w| w != 0)?;
+    Some(k as u32 * 64 + bits[k].trailing_zeros())
+}
+
+/// One candidate of a part at the sync frame `s` being swept: an option whose end frame lies in
+/// the window below `s`, on a run that reaches `s`, with the range of transition times at which
+/// it arrives at `s` (clamped to the sweep's bound).
+#[derive(Clone, Copy, Debug, Default)]
+struct Cand {
+    w: u32,
+    tlo: u32,
+    thi: u32,
+    /// Its index in the part's options.
+    opt: u32,
 }
 
 /// The fast search: the immutable tables of one graph set (adjacency, run ends, reach bounds,
@@ -122,7 +127,12 @@ pub struct Scratch {
     entry_stamp: Vec<u32>,
     entry_at: Vec<u32>,
     entry_gen: u32,
-    bits: Vec<Bits>,
+    /// Per part: the candidates of the sync frame being swept, sorted by wait.
+    slate: Vec<Vec<Cand>>,
+    /// Per part: its staying frame and range of times at the sync frame being swept.
+    stay_now: Vec<Option<(u32, u32, u32)>>,
+    /// Per part: the slice of its slate in the box being tried.
+    window: Vec<(u32, u32)>,
     cursors: Vec<(usize, u32)>,
     choice: Vec<Choice>,
     best_choice: Vec<Choice>,
@@ -164,7 +174,9 @@ impl Scratch {
             + self.bucket.iter().map(|x| x.capacity() * 4).sum::<usize>()
             + self.raw.capacity() * size_of::<Opt>()
             + (self.entry_stamp.capacity() + self.entry_at.capacity()) * 4
-            + self.bits.capacity() * size_of::<Bits>()
+            + self.slate.iter().map(|x| x.capacity() * size_of::<Cand>()).sum::<usize>()
+            + self.stay_now.capacity() * size_of::<Option<(u32, u32, u32)>>()
+            + self.window.capacity() * size_of::<(u32, u32)>()
             + self.levels.heap_bytes()
     }
 }
@@ -173,6 +185,9 @@ impl Scratch {
 /// on the CMU clips or the generated set holds well under this; a larger one grows its bucket
 /// for its own duration).
 const LEVEL_ROOM: usize = 256;
+
+/// Candidates per part each sync frame's slate keeps room for between searches.
+const SLATE_ROOM: usize = 1024;
 
 /// Bounds of [`Planner::retained_options`]: at least this many options per part…
 const RETAINED_MIN: usize = 1024;
@@ -452,7 +467,9 @@ impl Scratch {
             entry_stamp: vec![0; max_nodes],
             entry_at: vec![0; max_nodes],
             entry_gen: 0,
-            bits: vec![[0; BITS]; parts],
+            slate: (0..parts).map(|_| Vec::with_capacity(SLATE_ROOM)).collect(),
+            stay_now: vec![None; parts],
+            window: vec![(0, 0); parts],
             cursors: Vec::with_capacity(parts),
             choice: Vec::with_capacity(parts),
             best_choice: Vec::with_capacity(parts),
@@ -484,6 +501,12 @@ impl Scratch {
         };
         trim(&mut self.raw);
         self.opts.iter_mut().for_each(trim);
+        for slate in &mut self.slate {
+            if slate.capacity() > SLATE_ROOM {
+                slate.clear();
+                slate.shrink_to(SLATE_ROOM);
+            }
+        }
         self.levels.trim(LEVEL_ROOM);
         r
     }
@@ -909,17 +932,21 @@ impl Scratch {
             if lb_all > h || best.is_some_and(|b| lb_all > b.time) {
                 continue;
             }
-            let waits = self.waits(graphs, c, s, wt);
+            // Times above this cannot make a better plan.
+            let bound = best.map_or(h, |b| b.time.min(h));
+            let waits = self.fill_slates(tables, graphs, c, s, wt, bound);
             'boxes: for k in 0..BITS {
                 let mut word = waits[k];
                 while word != 0 {
                     let w0 = k as u32 * 64 + word.trailing_zeros();
                     word &= word - 1;
-                    // Every part of this box waits at least w0 and then moves, so T > w0.
-                    if best.is_some_and(|b| w0 >= b.time) {
+                    // Every part of this box waits at least w0 and then moves, so T > w0; and its
+                    // response is at least w0, so once T cannot beat the best plan's (it is at
+                    // least `lb_all`), neither can a later box.
+                    if best.is_some_and(|b| w0 >= b.time || (lb_all >= b.time && w0 > b.response)) {
                         break 'boxes;
                     }
-                    self.try_box(tables, graphs, c, s, w0, config, best);
+                    self.try_box(graphs, c, s, w0, config, best);
                 }
             }
         }
@@ -983,28 +1010,56 @@ impl Scratch {
         Some(lb_all)
     }
 
-    /// The earliest departures of the window at sync frame `s`: every distinct wait among the
-    /// candidates, as a bit set (0 for a part that can stay).
-    #[inline(always)]
-    fn waits(&self, graphs: &GraphSet, c: u32, s: u32, wt: u32) -> [u64; BITS] {
+    /// Prepares the boxes of sync frame `s` of clip `c`: per part, the candidates (end frame
+    /// within the window below `s`, run reaching `s`) that can arrive by `bound`, sorted by
+    /// wait, into `self.slate`, and its staying range into `self.stay_now`. Returns the earliest
+    /// departures of the boxes: every distinct wait among all the candidates (those left out of
+    /// the slates too), as a bit set (0 for a part that can stay).
+    fn fill_slates(
+        &mut self,
+        tables: &Tables,
+        graphs: &GraphSet,
+        c: u32,
+        s: u32,
+        wt: u32,
+        bound: u32,
+    ) -> Bits {
         let mut waits = [0u64; BITS];
         for p in self.mask.iter() {
             let g = &graphs.parts()[p];
-            for x in &self.opts[p][self.cands(g, p, c, s, wt)] {
+            let run_end = &tables.parts[p].run_end;
+            let range = self.cands(g, p, c, s, wt);
+            let slate = &mut self.slate[p];
+            slate.clear();
+            for (k, x) in self.opts[p][range.clone()].iter().enumerate() {
                 waits[x.w as usize / 64] |= 1 << (x.w % 64);
+                if run_end[g.node(c as usize, x.j)] >= s {
+                    let tlo = x.w + self.scale.min_scaled(x.l) + s - x.j;
+                    if tlo <= bound {
+                        let thi = (x.w + self.scale.max_scaled(x.l) + s - x.j).min(bound);
+                        slate.push(Cand { w: x.w, tlo, thi, opt: (range.start + k) as u32 });
+                    }
+                }
             }
-            if self.stay[p].is_some_and(|(sc, _)| sc == c) {
-                waits[0] |= 1;
-            }
+            // By wait, and within a wait in the options' order (the order the picks break ties
+            // in), so that every box is one slice.
+            slate.sort_unstable_by_key(|x| (x.w, x.opt));
+            self.stay_now[p] = match self.stay[p] {
+                Some((sc, f)) if sc == c => {
+                    waits[0] |= 1;
+                    (f <= s && tables.parts[p].run_end[g.node(c as usize, f)] >= s)
+                        .then(|| (f, self.scale.min_scaled(s - f), self.scale.max_scaled(s - f)))
+                }
+                _ => None,
+            };
         }
         waits
     }
 
-    /// Tries the box "waits in `[w0, w0 + Wt]`, end frames in `[s − Wt, s]`, sync at `s`".
-    #[allow(clippy::too_many_arguments)]
+    /// Tries the box "waits in `[w0, w0 + Wt]`, end frames in `[s − Wt, s]`, sync at `s`" on
+    /// the slates of `s` ([`fill_slates`](Self::fill_slates)).
     fn try_box(
         &mut self,
-        tables: &Tables,
         graphs: &GraphSet,
         c: u32,
         s: u32,
@@ -1013,37 +1068,45 @@ impl Scratch {
         best: &mut Option<PlanCost>,
     ) {
         let (h, wt) = (config.horizon, config.time_window);
-        let parts = graphs.parts().len();
-        // The transition times each part can arrive at `s` with, as bits.
-        for p in 0..parts {
-            if !self.mask.contains(p) {
-                // Not planned: no constraint on T.
-                self.bits[p] = [u64::MAX; BITS];
-                continue;
-            }
-            let g = &graphs.parts()[p];
+        // Only a time up to the best plan's can make a better plan.
+        let bound = best.map_or(h, |b| b.time.min(h));
+        let w_hi = w0.saturating_add(wt);
+        // The transition times at which every part can arrive at `s`, as bits: per part the
+        // union of its box options' ranges, intersected over the parts (stopping at the first
+        // part that leaves none).
+        let mut common = [u64::MAX; BITS];
+        for p in self.mask.iter() {
+            let slate = &self.slate[p];
+            let lo = slate.partition_point(|x| x.w < w0);
+            let hi = lo + slate[lo..].partition_point(|x| x.w <= w_hi);
+            // Staying waits nothing: only the first box has it.
+            let stay = self.stay_now[p].filter(|_| w0 == 0).map(|(_, tlo, thi)| (tlo, thi));
             let mut bits = [0u64; BITS];
-            let stay = self.stay_times(tables, g, p, c, s, w0).map(|(_, lo, hi)| (lo, hi));
-            for (tlo, thi) in
-                self.box_options(tables, g, p, c, s, w0, wt).map(|(_, lo, hi)| (lo, hi)).chain(stay)
-            {
-                let thi = thi.min(h);
+            for (tlo, thi) in slate[lo..hi].iter().map(|x| (x.tlo, x.thi)).chain(stay) {
+                let thi = thi.min(bound);
                 if tlo <= thi {
                     set_range(&mut bits, tlo, thi);
                 }
             }
-            self.bits[p] = bits;
+            let mut any = 0;
+            for k in 0..BITS {
+                common[k] &= bits[k];
+                any |= common[k];
+            }
+            if any == 0 {
+                return;
+            }
+            self.window[p] = (lo as u32, hi as u32);
         }
         let t = match self.join {
             Some(j) => {
                 let t = s - j.frame;
-                let all = self.bits[..parts].iter().all(|b| b[t as usize / 64] >> (t % 64) & 1 == 1);
-                if !(all && t <= h) {
+                if !(t <= h && common[t as usize / 64] >> (t % 64) & 1 == 1) {
                     return;
                 }
                 t
             }
-            None => match first_common(&self.bits[..parts]) {
+            None => match first_set(&common) {
                 Some(t) => t,
                 None => return,
             },
@@ -1055,23 +1118,25 @@ impl Scratch {
         // that minimises the response, the summed waits and the summed distance at once.
         self.choice.clear();
         let (mut resp, mut total_w, mut dist) = (u32::MAX, 0u32, 0.0f32);
-        for p in 0..parts {
+        for p in 0..graphs.parts().len() {
             if !self.mask.contains(p) {
                 // A place holder: plans hold no entry for a part outside the mask.
                 self.choice.push(Choice::Stay(0));
                 continue;
             }
-            let g = &graphs.parts()[p];
             let mut pick: Option<(u32, f32, Choice)> = None;
-            if let Some((f, tlo, thi)) = self.stay_times(tables, g, p, c, s, w0)
+            if let Some((f, tlo, thi)) = self.stay_now[p]
+                && w0 == 0
                 && tlo <= t
                 && t <= thi
             {
                 pick = Some((0, 0.0, Choice::Stay(f)));
             }
-            for (x, tlo, thi) in self.box_options(tables, g, p, c, s, w0, wt) {
-                if tlo <= t && t <= thi && pick.is_none_or(|(pw, pd, _)| (x.w, x.dist) < (pw, pd)) {
-                    pick = Some((x.w, x.dist, Choice::Move(*x)));
+            let (lo, hi) = self.window[p];
+            for x in &self.slate[p][lo as usize..hi as usize] {
+                let o = &self.opts[p][x.opt as usize];
+                if x.tlo <= t && t <= x.thi && pick.is_none_or(|(pw, pd, _)| (x.w, o.dist) < (pw, pd)) {
+                    pick = Some((x.w, o.dist, Choice::Move(*o)));
                 }
             }
             let Some((pw, pd, ch)) = pick else {
@@ -1094,48 +1159,5 @@ impl Scratch {
             *best = Some(cost);
             std::mem::swap(&mut self.best_choice, &mut self.choice);
         }
-    }
-
-    /// The options of part `p` in the box (waits in `[w0, w0 + Wt]`, end frames in
-    /// `[s − Wt, s]` on a run that reaches `s`), each with the range of transition times at
-    /// which it arrives at `s` (not clamped to the horizon).
-    #[inline]
-    #[allow(clippy::too_many_arguments)]
-    fn box_options<'a>(
-        &'a self,
-        tables: &'a Tables,
-        g: &'a PartGraph,
-        p: usize,
-        c: u32,
-        s: u32,
-        w0: u32,
-        wt: u32,
-    ) -> impl Iterator<Item = (&'a Opt, u32, u32)> + 'a {
-        let run_end = &tables.parts[p].run_end;
-        self.opts[p][self.cands(g, p, c, s, wt)]
-            .iter()
-            .filter(move |x| x.w >= w0 && x.w <= w0 + wt && run_end[g.node(c as usize, x.j)] >= s)
-            .map(move |x| {
-                let tlo = x.w + self.scale.min_scaled(x.l) + s - x.j;
-                let thi = x.w + self.scale.max_scaled(x.l) + s - x.j;
-                (x, tlo, thi)
-            })
-    }
-
-    /// Whether part `p` may stay in clip `c` until `s` in a box starting at wait `w0` (only the
-    /// first box: staying waits nothing): the frame it stays from and its range of times.
-    #[inline]
-    fn stay_times(
-        &self,
-        tables: &Tables,
-        g: &PartGraph,
-        p: usize,
-        c: u32,
-        s: u32,
-        w0: u32,
-    ) -> Option<(u32, u32, u32)> {
-        let (sc, f) = self.stay[p]?;
-        let ok = sc == c && f <= s && w0 == 0 && tables.parts[p].run_end[g.node(c as usize, f)] >= s;
-        ok.then(|| (f, self.scale.min_scaled(s - f), self.scale.max_scaled(s - f)))
     }
 }
