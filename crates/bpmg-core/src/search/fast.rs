@@ -72,6 +72,74 @@ struct Cand {
     opt: u32,
 }
 
+/// The options of one part indexed by end node: sorted by a counting sort over the range of end
+/// nodes they have (a few clips of the graph, so the sort costs what the options do, not what
+/// the graph does), with per end node the earliest arrival any of them allows.
+#[derive(Clone, Debug, Default)]
+struct EndIndex {
+    /// The first end node of the range.
+    lo: usize,
+    /// `start[k]`: the first option (index into the part's options) ending at node `lo + k` or
+    /// later, for `k` up to the range's length (where it is the number of options).
+    start: Vec<u32>,
+    /// Per end node of the range: the smallest `w + ⌈l / max_rate⌉` of its options, so that an
+    /// option ending at `j` arrives at sync frame `s` no earlier than `key + s − j`
+    /// (`u32::MAX`: no option ends there).
+    key: Vec<u32>,
+}
+
+impl EndIndex {
+    /// Room for a graph of `nodes` nodes.
+    fn with_room(nodes: usize) -> Self {
+        Self { lo: 0, start: Vec::with_capacity(nodes + 2), key: Vec::with_capacity(nodes) }
+    }
+
+    /// Sorts `raw` into `opts` by end node (stable: waits stay increasing within a node, so the
+    /// options of any end-frame range of a clip are one slice) and indexes them.
+    fn sort(&mut self, g: &PartGraph, raw: &[Opt], opts: &mut Vec<Opt>, scale: &Scale) {
+        let node = |o: &Opt| g.node(o.clip as usize, o.j);
+        let (lo, hi) = raw.iter().map(node).fold((usize::MAX, 0), |(a, z), n| (a.min(n), z.max(n)));
+        let span = if raw.is_empty() { 0 } else { hi - lo + 1 };
+        self.lo = if raw.is_empty() { 0 } else { lo };
+        let (start, key) = (&mut self.start, &mut self.key);
+        start.clear();
+        start.resize(span + 2, 0);
+        key.clear();
+        key.resize(span, u32::MAX);
+        for o in raw {
+            let k = node(o) - lo;
+            start[k + 2] += 1;
+            key[k] = key[k].min(o.w + scale.min_scaled(o.l));
+        }
+        for k in 2..span + 2 {
+            start[k] += start[k - 1];
+        }
+        opts.clear();
+        opts.resize(raw.len(), Opt { clip: 0, j: 0, w: 0, l: 0, dist: 0.0 });
+        for o in raw {
+            let slot = &mut start[node(o) - lo + 1];
+            opts[*slot as usize] = *o;
+            *slot += 1;
+        }
+        start.truncate(span + 1);
+    }
+
+    /// The first option ending at node `n` or later.
+    #[inline]
+    fn first(&self, n: usize) -> usize {
+        match n.checked_sub(self.lo) {
+            None => 0,
+            Some(k) => self.start[k.min(self.start.len() - 1)] as usize,
+        }
+    }
+
+    /// The earliest arrival of the options ending at node `n` (see the field).
+    #[inline]
+    fn key(&self, n: usize) -> u32 {
+        n.checked_sub(self.lo).and_then(|k| self.key.get(k)).copied().unwrap_or(u32::MAX)
+    }
+}
+
 /// The fast search: the immutable tables of one graph set (adjacency, run ends, reach bounds,
 /// arrival profiles; shared by clones through an `Arc`) and the scratch of one search. Create
 /// one per thread (or per character) and plan many requests with it.
@@ -118,8 +186,12 @@ pub struct Scratch {
     queue: Vec<u32>,
     /// The BFS's nodes waiting by depth.
     levels: Levels,
-    /// Per part: `opts[p]` of end node `n` are `opts[p][bucket[p][n]..bucket[p][n + 1]]`.
-    bucket: Vec<Vec<u32>>,
+    /// Per part: `opts[p]` indexed by end node.
+    ends: Vec<EndIndex>,
+    /// Per sync frame of the clip being swept: the lower bound of T (`u32::MAX`: none).
+    lbs: Vec<u32>,
+    /// The monotonic queue of end frames that computes `lbs`.
+    lb_queue: Vec<u32>,
     /// Options as the BFS finds them, before sorting by end node.
     raw: Vec<Opt>,
     /// Per node: the BFS generation (`entry_gen`) in which it was last entered, and the index
@@ -171,7 +243,8 @@ impl Scratch {
             + (self.stamp.capacity() + self.depth.capacity() + self.via.capacity() + self.queue.capacity())
                 * 4
             + self.dsum.capacity() * 4
-            + self.bucket.iter().map(|x| x.capacity() * 4).sum::<usize>()
+            + self.ends.iter().map(|x| (x.start.capacity() + x.key.capacity()) * 4).sum::<usize>()
+            + (self.lbs.capacity() + self.lb_queue.capacity()) * 4
             + self.raw.capacity() * size_of::<Opt>()
             + (self.entry_stamp.capacity() + self.entry_at.capacity()) * 4
             + self.slate.iter().map(|x| x.capacity() * size_of::<Cand>()).sum::<usize>()
@@ -462,7 +535,9 @@ impl Scratch {
             via: vec![NO_EDGE; max_nodes],
             queue: Vec::with_capacity(max_nodes),
             levels: Levels::with_room(dwell, LEVEL_ROOM),
-            bucket: nodes.iter().map(|&n| Vec::with_capacity(n + 2)).collect(),
+            ends: nodes.iter().map(|&n| EndIndex::with_room(n)).collect(),
+            lbs: Vec::with_capacity(max_nodes),
+            lb_queue: Vec::with_capacity(max_nodes),
             raw: Vec::with_capacity(retained),
             entry_stamp: vec![0; max_nodes],
             entry_at: vec![0; max_nodes],
@@ -640,27 +715,7 @@ impl Scratch {
             let mut raw = std::mem::take(&mut self.raw);
             raw.clear();
             self.collect_options(&tables.parts[p], g, p, cursors[p], target, (w_lo, w_hi), config, &mut raw);
-            // Counting sort by end node (stable: waits stay increasing within a node), so the
-            // options of any end-frame range of a clip are one slice.
-            let nodes = g.node_count();
-            let bucket = &mut self.bucket[p];
-            bucket.clear();
-            bucket.resize(nodes + 2, 0);
-            for o in &raw {
-                bucket[g.node(o.clip as usize, o.j) + 2] += 1;
-            }
-            for n in 2..nodes + 2 {
-                bucket[n] += bucket[n - 1];
-            }
-            let opts = &mut self.opts[p];
-            opts.clear();
-            opts.resize(raw.len(), Opt { clip: 0, j: 0, w: 0, l: 0, dist: 0.0 });
-            for o in &raw {
-                let slot = &mut bucket[g.node(o.clip as usize, o.j) + 1];
-                opts[*slot as usize] = *o;
-                *slot += 1;
-            }
-            bucket.truncate(nodes + 1);
+            self.ends[p].sort(g, &raw, &mut self.opts[p], &self.scale);
             self.raw = raw;
         }
         let mut best: Option<PlanCost> = None;
@@ -891,8 +946,8 @@ impl Scratch {
     /// `self.opts[p]` (sorted by end node, then wait).
     #[inline]
     fn cands(&self, g: &PartGraph, p: usize, c: u32, s: u32, wt: u32) -> std::ops::Range<usize> {
-        let b = &self.bucket[p];
-        b[g.node(c as usize, s.saturating_sub(wt))] as usize..b[g.node(c as usize, s) + 1] as usize
+        let e = &self.ends[p];
+        e.first(g.node(c as usize, s.saturating_sub(wt)))..e.first(g.node(c as usize, s) + 1)
     }
 
     /// Finds the best plan into clip `c`, updating `best`.
@@ -916,14 +971,19 @@ impl Scratch {
             Some(j) => (s_lo.max(j.frame), s_hi.min(j.last).min(j.frame.saturating_add(h))),
             None => (s_lo, s_hi),
         };
+        if s_lo > s_hi {
+            return;
+        }
+        self.lower_bounds(tables, graphs, c, (s_lo, s_hi), wt);
         for s in s_lo..=s_hi {
             if self.join.is_some() && best.is_some() {
                 // Joining, T grows with s: the first sync frame with a plan has the best.
                 break;
             }
-            let Some(lb_all) = self.lower_bound(tables, graphs, c, s, wt) else {
+            let lb_all = self.lbs[(s - s_lo) as usize];
+            if lb_all == u32::MAX {
                 continue;
-            };
+            }
             let lb_all = match self.join {
                 Some(j) if lb_all > s - j.frame => continue,
                 Some(j) => s - j.frame,
@@ -961,9 +1021,8 @@ impl Scratch {
         let (mut s_lo, mut s_hi) = (0u32, frames.saturating_sub(1));
         for p in self.mask.iter() {
             let g = &graphs.parts()[p];
-            let b = &self.bucket[p];
-            let (lo, hi) =
-                (b[g.node(c as usize, 0)] as usize, b[g.node(c as usize, frames - 1) + 1] as usize);
+            let e = &self.ends[p];
+            let (lo, hi) = (e.first(g.node(c as usize, 0)), e.first(g.node(c as usize, frames - 1) + 1));
             let mut range: Option<(u32, u32)> =
                 (lo < hi).then(|| (self.opts[p][lo].j, self.opts[p][hi - 1].j.saturating_add(wt)));
             if let Some((sc, f)) = self.stay[p]
@@ -979,35 +1038,73 @@ impl Scratch {
         Some((s_lo, s_hi))
     }
 
-    /// The lower bound of T at sync frame `s` of clip `c`: per part the smallest over its
-    /// candidate options (end frame within the window below `s`, run reaching `s`) or its
-    /// staying run, the largest over the parts. `None` when a part has no way to be at `s`.
-    #[inline(always)]
-    fn lower_bound(&self, tables: &Tables, graphs: &GraphSet, c: u32, s: u32, wt: u32) -> Option<u32> {
-        let mut lb_all = 0u32;
+    /// The lower bounds of T at the sync frames `s_lo..=s_hi` of clip `c`, into `self.lbs`
+    /// (`u32::MAX` where a part has no way to be at `s`): per part the smallest over its
+    /// candidate options (end frame `j` within the window below `s`, on a run that reaches `s`)
+    /// or its staying run, the largest over the parts.
+    ///
+    /// An option ending at `j` arrives at `s` no earlier than `key(j) − j + s` (see
+    /// [`EndIndex::key`]), so a part's bound at `s` is `s` plus the smallest `key(j) − j` over a
+    /// window of end frames that only moves forward with `s` (its start is the later of
+    /// `s − Wt` and the start of the run of `s`): one pass with a monotonic queue per part, in
+    /// place of a scan of every candidate at every `s`.
+    fn lower_bounds(
+        &mut self,
+        tables: &Tables,
+        graphs: &GraphSet,
+        c: u32,
+        (s_lo, s_hi): (u32, u32),
+        wt: u32,
+    ) {
+        self.lbs.clear();
+        self.lbs.resize((s_hi - s_lo + 1) as usize, 0);
         for p in self.mask.iter() {
             let g = &graphs.parts()[p];
             let run_end = &tables.parts[p].run_end;
-            let o = &self.opts[p][self.cands(g, p, c, s, wt)];
-            let mut lb = u32::MAX;
-            for x in o {
-                if run_end[g.node(c as usize, x.j)] >= s {
-                    lb = lb.min(x.w + self.scale.min_scaled(x.l) + s - x.j);
+            let e = &self.ends[p];
+            let base = g.node(c as usize, 0);
+            let value = |j: u32| {
+                let k = e.key(base + j as usize);
+                (k != u32::MAX).then(|| i64::from(k) - i64::from(j))
+            };
+            // The end frames that may still give the window's smallest value, increasing in
+            // both frame and value, from `queue[head]`.
+            let queue = &mut self.lb_queue;
+            queue.clear();
+            let mut head = 0;
+            let stay = self.stay[p].filter(|&(sc, _)| sc == c).map(|(_, f)| f);
+            for j in s_lo.saturating_sub(wt)..=s_hi {
+                if let Some(v) = value(j) {
+                    while queue.len() > head && value(queue[queue.len() - 1]).is_some_and(|x| x >= v) {
+                        queue.pop();
+                    }
+                    queue.push(j);
                 }
+                let s = j;
+                if s < s_lo {
+                    continue;
+                }
+                // Out of the window: before `s − Wt`, or on a run that ends before `s` (run ends
+                // are nondecreasing along a clip, so those are the window's first frames).
+                while head < queue.len()
+                    && (queue[head].saturating_add(wt) < s || run_end[base + queue[head] as usize] < s)
+                {
+                    head += 1;
+                }
+                let mut lb = match queue.get(head) {
+                    Some(&q) => value(q).map_or(u32::MAX, |v| (v + i64::from(s)) as u32),
+                    None => u32::MAX,
+                };
+                if let Some(f) = stay
+                    && f <= s
+                    && run_end[base + f as usize] >= s
+                {
+                    lb = lb.min(self.scale.min_scaled(s - f));
+                }
+                let slot = &mut self.lbs[(s - s_lo) as usize];
+                *slot = if lb == u32::MAX { u32::MAX } else { (*slot).max(lb) };
             }
-            if let Some((sc, f)) = self.stay[p]
-                && sc == c
-                && f <= s
-                && run_end[g.node(c as usize, f)] >= s
-            {
-                lb = lb.min(self.scale.min_scaled(s - f));
-            }
-            if lb == u32::MAX {
-                return None;
-            }
-            lb_all = lb_all.max(lb);
         }
-        Some(lb_all)
     }
 
     /// Prepares the boxes of sync frame `s` of clip `c`: per part, the candidates (end frame
