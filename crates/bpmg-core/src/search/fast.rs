@@ -205,6 +205,9 @@ pub struct Scratch {
     stay_now: Vec<Option<(u32, u32, u32)>>,
     /// Per part: the slice of its slate in the box being tried.
     window: Vec<(u32, u32)>,
+    /// The range of times in which every part can arrive at the sync frame being swept (the
+    /// intersection of the parts' hulls; each box's common times lie in it).
+    s_hull: (u32, u32),
     cursors: Vec<(usize, u32)>,
     choice: Vec<Choice>,
     best_choice: Vec<Choice>,
@@ -545,6 +548,7 @@ impl Scratch {
             slate: (0..parts).map(|_| Vec::with_capacity(SLATE_ROOM)).collect(),
             stay_now: vec![None; parts],
             window: vec![(0, 0); parts],
+            s_hull: (0, 0),
             cursors: Vec::with_capacity(parts),
             choice: Vec::with_capacity(parts),
             best_choice: Vec::with_capacity(parts),
@@ -994,7 +998,14 @@ impl Scratch {
             }
             // Times above this cannot make a better plan.
             let bound = best.map_or(h, |b| b.time.min(h));
-            let waits = self.fill_slates(tables, graphs, c, s, wt, bound);
+            let Some(waits) = self.fill_slates(tables, graphs, c, s, wt, bound) else {
+                continue;
+            };
+            // The earliest time any box of `s` can have.
+            let lb_all = match self.join {
+                Some(_) => lb_all,
+                None => lb_all.max(self.s_hull.0),
+            };
             'boxes: for k in 0..BITS {
                 let mut word = waits[k];
                 while word != 0 {
@@ -1109,9 +1120,15 @@ impl Scratch {
 
     /// Prepares the boxes of sync frame `s` of clip `c`: per part, the candidates (end frame
     /// within the window below `s`, run reaching `s`) that can arrive by `bound`, sorted by
-    /// wait, into `self.slate`, and its staying range into `self.stay_now`. Returns the earliest
-    /// departures of the boxes: every distinct wait among all the candidates (those left out of
-    /// the slates too), as a bit set (0 for a part that can stay).
+    /// wait, into `self.slate`, and its staying range into `self.stay_now`; into `self.s_hull`
+    /// the intersection over the parts of the hull of their times at `s` (earliest to latest
+    /// arrival of any candidate, whatever its wait), which holds every box's common times.
+    /// Returns the earliest departures of the boxes: every distinct wait among all the
+    /// candidates (those left out of the slates too), as a bit set (0 for a part that can
+    /// stay); `None`, as soon as the hulls leave no common time, when no box of `s` can have a
+    /// plan. On the CMU clips this rules out most sync frames of a search that finds no plan
+    /// (a horizon too short), for a min and a max per candidate: p99 76 → 50 µs, where an
+    /// intersection of the parts' time bits instead of hulls reached 55 µs at a higher cost.
     fn fill_slates(
         &mut self,
         tables: &Tables,
@@ -1120,8 +1137,9 @@ impl Scratch {
         s: u32,
         wt: u32,
         bound: u32,
-    ) -> Bits {
+    ) -> Option<Bits> {
         let mut waits = [0u64; BITS];
+        let mut hull = (0u32, u32::MAX);
         for p in self.mask.iter() {
             let g = &graphs.parts()[p];
             let run_end = &tables.parts[p].run_end;
@@ -1149,8 +1167,25 @@ impl Scratch {
                 }
                 _ => None,
             };
+            // Staying counts although only the first box has it: the hull stays a superset.
+            let (lo, hi) = slate
+                .iter()
+                .map(|x| (x.tlo, x.thi))
+                .chain(self.stay_now[p].map(|(_, lo, hi)| (lo, hi.min(bound))))
+                .fold((u32::MAX, 0), |(a, z), (lo, hi)| (a.min(lo), z.max(hi)));
+            hull = (hull.0.max(lo), hull.1.min(hi));
+            if hull.0 > hull.1 {
+                return None;
+            }
         }
-        waits
+        if let Some(j) = self.join {
+            let t = s - j.frame;
+            if t < hull.0 || t > hull.1 {
+                return None;
+            }
+        }
+        self.s_hull = hull;
+        Some(waits)
     }
 
     /// Tries the box "waits in `[w0, w0 + Wt]`, end frames in `[s − Wt, s]`, sync at `s`" on
