@@ -86,28 +86,37 @@ struct EndIndex {
     /// option ending at `j` arrives at sync frame `s` no earlier than `key + s − j`
     /// (`u32::MAX`: no option ends there).
     key: Vec<u32>,
+    /// The end node of each option being sorted.
+    nodes: Vec<u32>,
 }
 
 impl EndIndex {
-    /// Room for a graph of `nodes` nodes.
-    fn with_room(nodes: usize) -> Self {
-        Self { lo: 0, start: Vec::with_capacity(nodes + 2), key: Vec::with_capacity(nodes) }
+    /// Room for a graph of `nodes` nodes and `options` options.
+    fn with_room(nodes: usize, options: usize) -> Self {
+        Self {
+            lo: 0,
+            start: Vec::with_capacity(nodes + 2),
+            key: Vec::with_capacity(nodes),
+            nodes: Vec::with_capacity(options),
+        }
     }
 
     /// Sorts `raw` into `opts` by end node (stable: waits stay increasing within a node, so the
     /// options of any end-frame range of a clip are one slice) and indexes them.
     fn sort(&mut self, g: &PartGraph, raw: &[Opt], opts: &mut Vec<Opt>, scale: &Scale) {
-        let node = |o: &Opt| g.node(o.clip as usize, o.j);
-        let (lo, hi) = raw.iter().map(node).fold((usize::MAX, 0), |(a, z), n| (a.min(n), z.max(n)));
-        let span = if raw.is_empty() { 0 } else { hi - lo + 1 };
-        self.lo = if raw.is_empty() { 0 } else { lo };
+        let nodes = &mut self.nodes;
+        nodes.clear();
+        nodes.extend(raw.iter().map(|o| g.node(o.clip as usize, o.j) as u32));
+        let (lo, hi) = nodes.iter().fold((u32::MAX, 0), |(a, z), &n| (a.min(n), z.max(n)));
+        let span = if raw.is_empty() { 0 } else { (hi - lo) as usize + 1 };
+        self.lo = if raw.is_empty() { 0 } else { lo as usize };
         let (start, key) = (&mut self.start, &mut self.key);
         start.clear();
         start.resize(span + 2, 0);
         key.clear();
         key.resize(span, u32::MAX);
-        for o in raw {
-            let k = node(o) - lo;
+        for (o, &n) in raw.iter().zip(nodes.iter()) {
+            let k = (n - lo) as usize;
             start[k + 2] += 1;
             key[k] = key[k].min(o.w + scale.min_scaled(o.l));
         }
@@ -116,8 +125,8 @@ impl EndIndex {
         }
         opts.clear();
         opts.resize(raw.len(), Opt { clip: 0, j: 0, w: 0, l: 0, dist: 0.0 });
-        for o in raw {
-            let slot = &mut start[node(o) - lo + 1];
+        for (o, &n) in raw.iter().zip(nodes.iter()) {
+            let slot = &mut start[(n - lo) as usize + 1];
             opts[*slot as usize] = *o;
             *slot += 1;
         }
@@ -246,7 +255,7 @@ impl Scratch {
             + (self.stamp.capacity() + self.depth.capacity() + self.via.capacity() + self.queue.capacity())
                 * 4
             + self.dsum.capacity() * 4
-            + self.ends.iter().map(|x| (x.start.capacity() + x.key.capacity()) * 4).sum::<usize>()
+            + self.ends.iter().map(|x| (x.start.capacity() + x.key.capacity() + x.nodes.capacity()) * 4).sum::<usize>()
             + (self.lbs.capacity() + self.lb_queue.capacity()) * 4
             + self.raw.capacity() * size_of::<Opt>()
             + (self.entry_stamp.capacity() + self.entry_at.capacity()) * 4
@@ -538,7 +547,7 @@ impl Scratch {
             via: vec![NO_EDGE; max_nodes],
             queue: Vec::with_capacity(max_nodes),
             levels: Levels::with_room(dwell, LEVEL_ROOM),
-            ends: nodes.iter().map(|&n| EndIndex::with_room(n)).collect(),
+            ends: nodes.iter().map(|&n| EndIndex::with_room(n, retained)).collect(),
             lbs: Vec::with_capacity(max_nodes),
             lb_queue: Vec::with_capacity(max_nodes),
             raw: Vec::with_capacity(retained),
@@ -580,6 +589,12 @@ impl Scratch {
         };
         trim(&mut self.raw);
         self.opts.iter_mut().for_each(trim);
+        for e in &mut self.ends {
+            if e.nodes.capacity() > keep {
+                e.nodes.clear();
+                e.nodes.shrink_to(keep);
+            }
+        }
         for slate in &mut self.slate {
             if slate.capacity() > SLATE_ROOM {
                 slate.clear();
