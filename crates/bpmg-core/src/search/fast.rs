@@ -170,9 +170,11 @@ pub struct Planner {
 /// The buffers a search writes: what each request needs beside a graph set's immutable tables.
 /// A [`Planner`] owns one; a crowd of characters shares one per worker thread (see
 /// [`crate::runtime::Crowd`] and [`crate::runtime::Character::tick_with`]), so that a
-/// character holds none of its own. It fits itself to the graph set it is used with on its
-/// first search there (allocating then: buffers of one entry per node), and does not allocate
-/// afterwards; a clone has the same size and empty contents (nothing is kept between searches).
+/// character holds none of its own. It grows to fit a graph set on its first search there
+/// (allocating then: buffers of one entry per node) and keeps room for every graph set it has
+/// served, so that it does not allocate afterwards, also when it serves characters of several
+/// graph sets in turn (a crowd of BPMG and SMG characters); a clone has the same size and
+/// empty contents (nothing is kept between searches).
 #[derive(Debug, Default)]
 pub struct Scratch {
     /// Per part: the options toward the current target behaviour, sorted by (clip, j, w).
@@ -238,7 +240,7 @@ impl Clone for Scratch {
 }
 
 impl Scratch {
-    /// Empty scratch; it fits itself to a graph set on its first search there.
+    /// Empty scratch; it grows to fit a graph set on its first search there.
     #[must_use]
     pub fn new() -> Self {
         Self::default()
@@ -255,7 +257,11 @@ impl Scratch {
             + (self.stamp.capacity() + self.depth.capacity() + self.via.capacity() + self.queue.capacity())
                 * 4
             + self.dsum.capacity() * 4
-            + self.ends.iter().map(|x| (x.start.capacity() + x.key.capacity() + x.nodes.capacity()) * 4).sum::<usize>()
+            + self
+                .ends
+                .iter()
+                .map(|x| (x.start.capacity() + x.key.capacity() + x.nodes.capacity()) * 4)
+                .sum::<usize>()
             + (self.lbs.capacity() + self.lb_queue.capacity()) * 4
             + self.raw.capacity() * size_of::<Opt>()
             + (self.entry_stamp.capacity() + self.entry_at.capacity()) * 4
@@ -509,23 +515,29 @@ impl Scratch {
         Ok(cost)
     }
 
-    /// Makes the buffers fit `tables` (allocating only when they were made for other tables).
+    /// Makes the buffers fit `tables` (allocating only when they are too small for them).
+    ///
+    /// Grown, not replaced: the new buffers fit both the old shape and the new one, so scratch
+    /// that serves several graph sets in turn allocates once for each, not at every switch.
     fn fit(&mut self, tables: &Tables) {
         if !self.fits(tables) {
-            *self = Self::for_tables(tables);
+            let parts = self.nodes.len().max(tables.parts.len());
+            let nodes = (0..parts)
+                .map(|p| {
+                    let had = self.nodes.get(p).copied().unwrap_or(0);
+                    had.max(tables.parts.get(p).map_or(0, |t| t.succ.len()))
+                })
+                .collect();
+            *self = Self::for_shape(nodes, self.dwell.max(tables.dwell));
         }
     }
 
-    /// Whether the buffers were made for tables of the same shape as `tables`.
-    fn fits(&self, tables: &Tables) -> bool {
-        self.dwell == tables.dwell
-            && self.nodes.len() == tables.parts.len()
-            && self.nodes.iter().zip(&tables.parts).all(|(&n, t)| n == t.succ.len())
-    }
-    /// Buffers for searches with `tables`.
-    fn for_tables(tables: &Tables) -> Self {
-        let nodes: Vec<usize> = tables.parts.iter().map(|t| t.succ.len()).collect();
-        Self::for_shape(nodes, tables.dwell)
+    /// Whether the buffers are large enough for searches with `tables`: as many parts, as many
+    /// nodes per part and as long a dwell, or more.
+    pub(crate) fn fits(&self, tables: &Tables) -> bool {
+        self.dwell >= tables.dwell
+            && self.nodes.len() >= tables.parts.len()
+            && self.nodes.iter().zip(&tables.parts).all(|(&n, t)| n >= t.succ.len())
     }
 
     /// Buffers for searches over part graphs of `nodes` nodes each, with paths of `dwell`.

@@ -491,8 +491,8 @@ impl TransitionPlan {
             self.check_part(pp, graphs, config)?;
         }
         let span = |v: &mut dyn Iterator<Item = u32>| {
-            let v: Vec<u32> = v.collect();
-            v.iter().max().copied().unwrap_or(0) - v.iter().min().copied().unwrap_or(0)
+            let (lo, hi) = v.fold((u32::MAX, 0), |(lo, hi), x| (lo.min(x), hi.max(x)));
+            hi.saturating_sub(lo)
         };
         if span(&mut self.parts.iter().map(|p| p.wait)) > config.time_window
             || span(&mut self.parts.iter().map(|p| p.end_frame)) > config.time_window

@@ -578,3 +578,28 @@ fn part_masks_count_and_iterate() {
     assert_eq!(m.without(PartMask::one(0)), PartMask::of([3, 5]));
     assert!(PartMask::one(64).is_empty());
 }
+
+#[test]
+fn scratch_serving_two_graph_sets_in_turn_grows_once() {
+    // Shapes differ in parts and nodes: 1 part of 40 nodes, 2 parts of 70.
+    let a = graph_set(&[(0, 20), (1, 20)], 2, &[vec![(0, 5, 1, 8)]]);
+    let b = graph_set(&[(0, 40), (1, 30)], 2, &[vec![(0, 5, 1, 8), (1, 9, 0, 3)], vec![(0, 7, 1, 9)]]);
+    let c = cfg(6, 60);
+    let (ta, tb) = (tables::Tables::new(&a, c.dwell()), tables::Tables::new(&b, c.dwell()));
+    let mut scratch = Scratch::new();
+    let mut out = TransitionPlan::default();
+    let mut serve = |scratch: &mut Scratch, gs: &GraphSet, t: &tables::Tables| {
+        let cursors = vec![(0, 0); gs.parts().len()];
+        scratch.plan_into(t, gs, &cursors, 1, &c, &mut out).unwrap();
+        assert_eq!(out, plan(gs, &cursors, 1, &c).unwrap());
+    };
+    serve(&mut scratch, &a, &ta);
+    serve(&mut scratch, &b, &tb);
+    let bytes = scratch.heap_bytes();
+    for _ in 0..3 {
+        serve(&mut scratch, &a, &ta);
+        serve(&mut scratch, &b, &tb);
+        assert!(scratch.fits(&ta) && scratch.fits(&tb));
+        assert_eq!(scratch.heap_bytes(), bytes, "the scratch was made again");
+    }
+}
