@@ -6,13 +6,16 @@
 //!
 //! ```text
 //! cargo run --release -p bpmg-core --example profile_search -- [--bandai] [--stride N]
-//!     [--rounds N] [--slow N] [--tail] [--dump FILE]
+//!     [--rounds N] [--slow N] [--tail] [--exact-horizon] [--dump FILE]
 //! ```
 //!
 //! - `--slow N` lists the `N` slowest requests of each graph set (default 10).
 //! - `--tail` then plans only the slowest 1 % of each set again, 50 times, in
 //!   `run_tail` (profile the tail alone with
 //!   `valgrind --tool=callgrind --toggle-collect='*run_tail*'`).
+//! - `--exact-horizon` times every request that has a plan again with the horizon set to its
+//!   plan's `T`: what it would cost if the search's deepening of the horizon started at the
+//!   answer (on the CMU clips BPMG's median is then about half).
 //! - `--dump FILE` writes every plan (or error) of every request as a JSON line, under the
 //!   default configuration and a few others (a dwell of 10, rates up to 1.5, the runtime's
 //!   loop configuration, a request of the arms only), so that two versions of the search can be
@@ -155,6 +158,7 @@ fn main() -> Result<(), Error> {
     let rounds = number("--rounds", 5).max(1);
     let slow = number("--slow", 10);
     let tail = args.iter().any(|a| a == "--tail");
+    let exact = args.iter().any(|a| a == "--exact-horizon");
     let mut out = match value("--dump") {
         Some(path) => Some(std::io::BufWriter::new(std::fs::File::create(path)?)),
         None => None,
@@ -172,7 +176,24 @@ fn main() -> Result<(), Error> {
             dump(out, name, gs, &requests)?;
             continue;
         }
-        let times = time_requests(gs, &requests, rounds);
+        let mut times = time_requests(gs, &requests, rounds);
+        if exact {
+            let config = SearchConfig::default();
+            let mut planner = Planner::new(gs);
+            let mut plan = TransitionPlan::default();
+            for (r, &(clip, f, b)) in requests.iter().enumerate() {
+                let cursors = vec![(clip, f); gs.parts().len()];
+                let Ok(c) = planner.plan_into(gs, &cursors, b, &config, &mut plan) else { continue };
+                let exact = SearchConfig { horizon: c.time.max(1), ..config };
+                let mut best = f64::INFINITY;
+                for _ in 0..rounds {
+                    let t0 = Instant::now();
+                    let _ = planner.plan_into(gs, &cursors, b, &exact, &mut plan);
+                    best = best.min(t0.elapsed().as_secs_f64() * 1e6);
+                }
+                times[r] = best;
+            }
+        }
         let mut order: Vec<usize> = (0..requests.len()).collect();
         order.sort_by(|&a, &b| times[a].total_cmp(&times[b]));
         let q = |p: f64| times[order[((order.len() - 1) as f64 * p) as usize]];

@@ -4,6 +4,14 @@
 //! window leave possible; then, per target clip,
 //! a sweep over the synchronisation frame `s` and the earliest departure of the window, with the
 //! feasible transition times of each part kept in a bit set.
+//!
+//! What keeps the sweep's tail short (the search bench on the CMU clips, BPMG p99 212 → 48 µs):
+//! the lower bound of `T` at every `s` in one pass per part (`lower_bounds`); per
+//! `s`, the parts' candidates sorted by wait once, so that each box of departures is one slice,
+//! and a sync frame whose parts' time hulls do not meet is dropped before any box; boxes stop
+//! at the first part that leaves no common time and end once neither `T` nor the response can
+//! beat the best plan. None of this changes which plan is found: every box that could hold a
+//! strictly better plan is still tried, in the same order, with its candidates in the same order.
 
 // Loops index several per-part tables at once.
 #![allow(clippy::needless_range_loop)]
