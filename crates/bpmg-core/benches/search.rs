@@ -1,8 +1,9 @@
 //! Plan latency per request on the CMU clips: every request frame × target behaviour, median
 //! and p99 printed, for BPMG and SMG, on the compacted graphs (the default) and on the full
 //! ones (`_full`: compaction off), so one run compares them. Targets (issue 4): BPMG median
-//! < 20 µs, p99 < 200 µs. The same on the Bandai clips (`bandai_…`, printed only), whose
-//! denser graphs compaction cuts more.
+//! < 20 µs, p99 < 200 µs; (issue 15) BPMG median ≤ 10× and p99 ≤ 30× SMG's in the same run,
+//! printed after the figures for each BPMG / SMG pair. The same on the Bandai clips
+//! (`bandai_…`, printed only), whose denser graphs compaction cuts more.
 //!
 //! The printed figures take, for every request, the fastest of five rounds that visit the
 //! graph sets in turn, so load from other processes (which only ever slows a request down)
@@ -56,10 +57,12 @@ fn bench(c: &mut Criterion) {
             }
         }
     }
+    let mut quantiles = Vec::new();
     for (k, (name, gs)) in sets.iter().enumerate() {
         let times = &mut best[k];
         times.sort_by(f64::total_cmp);
         let q = |p: f64| times[((times.len() - 1) as f64 * p) as usize];
+        quantiles.push((q(0.5), q(0.99)));
         let edges: usize = gs.parts().iter().map(|g| g.transitions().len()).sum();
         println!(
             "search {name}: {edges} transitions, {} requests, median {:.1} µs, p99 {:.1} µs, max {:.1} µs, total {:.2} ms (fastest of {ROUNDS} rounds per request)",
@@ -69,6 +72,12 @@ fn bench(c: &mut Criterion) {
             q(1.0),
             times.iter().sum::<f64>() / 1e3,
         );
+    }
+    // The sets come in pairs: BPMG, then SMG on the same clips and build.
+    for (pair, q) in sets.chunks(2).zip(quantiles.chunks(2)) {
+        if let ([(b, _), (s, _)], [(bm, bp), (sm, sp)]) = (pair, q) {
+            println!("search {b} / {s}: median {:.1}×, p99 {:.1}×", bm / sm, bp / sp);
+        }
     }
     for (k, (name, gs)) in sets.iter().enumerate().take(4) {
         let mut cursors = vec![(0, 0); gs.parts().len()];

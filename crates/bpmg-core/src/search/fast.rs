@@ -5,7 +5,7 @@
 //! a sweep over the synchronisation frame `s` and the earliest departure of the window, with the
 //! feasible transition times of each part kept in a bit set.
 //!
-//! What keeps the sweep's tail short (the search bench on the CMU clips, BPMG p99 212 → 48 µs):
+//! What keeps the sweep's tail short (the search bench on the CMU clips, BPMG p99 214 → 49 µs):
 //! the lower bound of `T` at every `s` in one pass per part (`lower_bounds`); per
 //! `s`, the parts' candidates sorted by wait once, so that each box of departures is one slice,
 //! and a sync frame whose parts' time hulls do not meet is dropped before any box; boxes stop
