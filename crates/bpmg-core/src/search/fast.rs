@@ -4,6 +4,14 @@
 //! window leave possible; then, per target clip,
 //! a sweep over the synchronisation frame `s` and the earliest departure of the window, with the
 //! feasible transition times of each part kept in a bit set.
+//!
+//! What keeps the sweep's tail short (the search bench on the CMU clips, BPMG p99 214 → 49 µs):
+//! the lower bound of `T` at every `s` in one pass per part (`lower_bounds`); per
+//! `s`, the parts' candidates sorted by wait once, so that each box of departures is one slice,
+//! and a sync frame whose parts' time hulls do not meet is dropped before any box; boxes stop
+//! at the first part that leaves no common time and end once neither `T` nor the response can
+//! beat the best plan. None of this changes which plan is found: every box that could hold a
+//! strictly better plan is still tried, in the same order, with its candidates in the same order.
 
 // Loops index several per-part tables at once.
 #![allow(clippy::needless_range_loop)]
@@ -53,18 +61,100 @@ fn set_range(bits: &mut Bits, lo: u32, hi: u32) {
     }
 }
 
+/// The first bit set.
 #[inline]
-fn first_common(bits: &[Bits]) -> Option<u32> {
-    for k in 0..BITS {
-        let mut word = u64::MAX;
-        for b in bits {
-            word &= b[k];
-        }
-        if word != 0 {
-            return Some(k as u32 * 64 + word.trailing_zeros());
+fn first_set(bits: &Bits) -> Option<u32> {
+    let k = bits.iter().position(|&w| w != 0)?;
+    Some(k as u32 * 64 + bits[k].trailing_zeros())
+}
+
+/// One candidate of a part at the sync frame `s` being swept: an option whose end frame lies in
+/// the window below `s`, on a run that reaches `s`, with the range of transition times at which
+/// it arrives at `s` (clamped to the sweep's bound).
+#[derive(Clone, Copy, Debug, Default)]
+struct Cand {
+    w: u32,
+    tlo: u32,
+    thi: u32,
+    /// Its index in the part's options.
+    opt: u32,
+}
+
+/// The options of one part indexed by end node: sorted by a counting sort over the range of end
+/// nodes they have (a few clips of the graph, so the sort costs what the options do, not what
+/// the graph does), with per end node the earliest arrival any of them allows.
+#[derive(Clone, Debug, Default)]
+struct EndIndex {
+    /// The first end node of the range.
+    lo: usize,
+    /// `start[k]`: the first option (index into the part's options) ending at node `lo + k` or
+    /// later, for `k` up to the range's length (where it is the number of options).
+    start: Vec<u32>,
+    /// Per end node of the range: the smallest `w + ⌈l / max_rate⌉` of its options, so that an
+    /// option ending at `j` arrives at sync frame `s` no earlier than `key + s − j`
+    /// (`u32::MAX`: no option ends there).
+    key: Vec<u32>,
+    /// The end node of each option being sorted.
+    nodes: Vec<u32>,
+}
+
+impl EndIndex {
+    /// Room for a graph of `nodes` nodes and `options` options.
+    fn with_room(nodes: usize, options: usize) -> Self {
+        Self {
+            lo: 0,
+            start: Vec::with_capacity(nodes + 2),
+            key: Vec::with_capacity(nodes),
+            nodes: Vec::with_capacity(options),
         }
     }
-    None
+
+    /// Sorts `raw` into `opts` by end node (stable: waits stay increasing within a node, so the
+    /// options of any end-frame range of a clip are one slice) and indexes them.
+    fn sort(&mut self, g: &PartGraph, raw: &[Opt], opts: &mut Vec<Opt>, scale: &Scale) {
+        let nodes = &mut self.nodes;
+        nodes.clear();
+        nodes.extend(raw.iter().map(|o| g.node(o.clip as usize, o.j) as u32));
+        let (lo, hi) = nodes.iter().fold((u32::MAX, 0), |(a, z), &n| (a.min(n), z.max(n)));
+        let span = if raw.is_empty() { 0 } else { (hi - lo) as usize + 1 };
+        self.lo = if raw.is_empty() { 0 } else { lo as usize };
+        let (start, key) = (&mut self.start, &mut self.key);
+        start.clear();
+        start.resize(span + 2, 0);
+        key.clear();
+        key.resize(span, u32::MAX);
+        for (o, &n) in raw.iter().zip(nodes.iter()) {
+            let k = (n - lo) as usize;
+            start[k + 2] += 1;
+            key[k] = key[k].min(o.w + scale.min_scaled(o.l));
+        }
+        for k in 2..span + 2 {
+            start[k] += start[k - 1];
+        }
+        opts.clear();
+        opts.resize(raw.len(), Opt { clip: 0, j: 0, w: 0, l: 0, dist: 0.0 });
+        for (o, &n) in raw.iter().zip(nodes.iter()) {
+            let slot = &mut start[(n - lo) as usize + 1];
+            opts[*slot as usize] = *o;
+            *slot += 1;
+        }
+        start.truncate(span + 1);
+    }
+
+    /// The first option ending at node `n` or later.
+    #[inline]
+    fn first(&self, n: usize) -> usize {
+        match n.checked_sub(self.lo) {
+            None => 0,
+            Some(k) => self.start[k.min(self.start.len() - 1)] as usize,
+        }
+    }
+
+    /// The earliest arrival of the options ending at node `n` (see the field).
+    #[inline]
+    fn key(&self, n: usize) -> u32 {
+        n.checked_sub(self.lo).and_then(|k| self.key.get(k)).copied().unwrap_or(u32::MAX)
+    }
 }
 
 /// The fast search: the immutable tables of one graph set (adjacency, run ends, reach bounds,
@@ -88,9 +178,11 @@ pub struct Planner {
 /// The buffers a search writes: what each request needs beside a graph set's immutable tables.
 /// A [`Planner`] owns one; a crowd of characters shares one per worker thread (see
 /// [`crate::runtime::Crowd`] and [`crate::runtime::Character::tick_with`]), so that a
-/// character holds none of its own. It fits itself to the graph set it is used with on its
-/// first search there (allocating then: buffers of one entry per node), and does not allocate
-/// afterwards; a clone has the same size and empty contents (nothing is kept between searches).
+/// character holds none of its own. It grows to fit a graph set on its first search there
+/// (allocating then: buffers of one entry per node) and keeps room for every graph set it has
+/// served, so that it does not allocate afterwards, also when it serves characters of several
+/// graph sets in turn (a crowd of BPMG and SMG characters); a clone has the same size and
+/// empty contents (nothing is kept between searches).
 #[derive(Debug, Default)]
 pub struct Scratch {
     /// Per part: the options toward the current target behaviour, sorted by (clip, j, w).
@@ -113,8 +205,12 @@ pub struct Scratch {
     queue: Vec<u32>,
     /// The BFS's nodes waiting by depth.
     levels: Levels,
-    /// Per part: `opts[p]` of end node `n` are `opts[p][bucket[p][n]..bucket[p][n + 1]]`.
-    bucket: Vec<Vec<u32>>,
+    /// Per part: `opts[p]` indexed by end node.
+    ends: Vec<EndIndex>,
+    /// Per sync frame of the clip being swept: the lower bound of T (`u32::MAX`: none).
+    lbs: Vec<u32>,
+    /// The monotonic queue of end frames that computes `lbs`.
+    lb_queue: Vec<u32>,
     /// Options as the BFS finds them, before sorting by end node.
     raw: Vec<Opt>,
     /// Per node: the BFS generation (`entry_gen`) in which it was last entered, and the index
@@ -122,7 +218,15 @@ pub struct Scratch {
     entry_stamp: Vec<u32>,
     entry_at: Vec<u32>,
     entry_gen: u32,
-    bits: Vec<Bits>,
+    /// Per part: the candidates of the sync frame being swept, sorted by wait.
+    slate: Vec<Vec<Cand>>,
+    /// Per part: its staying frame and range of times at the sync frame being swept.
+    stay_now: Vec<Option<(u32, u32, u32)>>,
+    /// Per part: the slice of its slate in the box being tried.
+    window: Vec<(u32, u32)>,
+    /// The range of times in which every part can arrive at the sync frame being swept (the
+    /// intersection of the parts' hulls; each box's common times lie in it).
+    s_hull: (u32, u32),
     cursors: Vec<(usize, u32)>,
     choice: Vec<Choice>,
     best_choice: Vec<Choice>,
@@ -144,7 +248,7 @@ impl Clone for Scratch {
 }
 
 impl Scratch {
-    /// Empty scratch; it fits itself to a graph set on its first search there.
+    /// Empty scratch; it grows to fit a graph set on its first search there.
     #[must_use]
     pub fn new() -> Self {
         Self::default()
@@ -161,10 +265,17 @@ impl Scratch {
             + (self.stamp.capacity() + self.depth.capacity() + self.via.capacity() + self.queue.capacity())
                 * 4
             + self.dsum.capacity() * 4
-            + self.bucket.iter().map(|x| x.capacity() * 4).sum::<usize>()
+            + self
+                .ends
+                .iter()
+                .map(|x| (x.start.capacity() + x.key.capacity() + x.nodes.capacity()) * 4)
+                .sum::<usize>()
+            + (self.lbs.capacity() + self.lb_queue.capacity()) * 4
             + self.raw.capacity() * size_of::<Opt>()
             + (self.entry_stamp.capacity() + self.entry_at.capacity()) * 4
-            + self.bits.capacity() * size_of::<Bits>()
+            + self.slate.iter().map(|x| x.capacity() * size_of::<Cand>()).sum::<usize>()
+            + self.stay_now.capacity() * size_of::<Option<(u32, u32, u32)>>()
+            + self.window.capacity() * size_of::<(u32, u32)>()
             + self.levels.heap_bytes()
     }
 }
@@ -173,6 +284,9 @@ impl Scratch {
 /// on the CMU clips or the generated set holds well under this; a larger one grows its bucket
 /// for its own duration).
 const LEVEL_ROOM: usize = 256;
+
+/// Candidates per part each sync frame's slate keeps room for between searches.
+const SLATE_ROOM: usize = 1024;
 
 /// Bounds of [`Planner::retained_options`]: at least this many options per part…
 const RETAINED_MIN: usize = 1024;
@@ -409,23 +523,29 @@ impl Scratch {
         Ok(cost)
     }
 
-    /// Makes the buffers fit `tables` (allocating only when they were made for other tables).
+    /// Makes the buffers fit `tables` (allocating only when they are too small for them).
+    ///
+    /// Grown, not replaced: the new buffers fit both the old shape and the new one, so scratch
+    /// that serves several graph sets in turn allocates once for each, not at every switch.
     fn fit(&mut self, tables: &Tables) {
         if !self.fits(tables) {
-            *self = Self::for_tables(tables);
+            let parts = self.nodes.len().max(tables.parts.len());
+            let nodes = (0..parts)
+                .map(|p| {
+                    let had = self.nodes.get(p).copied().unwrap_or(0);
+                    had.max(tables.parts.get(p).map_or(0, |t| t.succ.len()))
+                })
+                .collect();
+            *self = Self::for_shape(nodes, self.dwell.max(tables.dwell));
         }
     }
 
-    /// Whether the buffers were made for tables of the same shape as `tables`.
-    fn fits(&self, tables: &Tables) -> bool {
-        self.dwell == tables.dwell
-            && self.nodes.len() == tables.parts.len()
-            && self.nodes.iter().zip(&tables.parts).all(|(&n, t)| n == t.succ.len())
-    }
-    /// Buffers for searches with `tables`.
-    fn for_tables(tables: &Tables) -> Self {
-        let nodes: Vec<usize> = tables.parts.iter().map(|t| t.succ.len()).collect();
-        Self::for_shape(nodes, tables.dwell)
+    /// Whether the buffers are large enough for searches with `tables`: as many parts, as many
+    /// nodes per part and as long a dwell, or more.
+    pub(crate) fn fits(&self, tables: &Tables) -> bool {
+        self.dwell >= tables.dwell
+            && self.nodes.len() >= tables.parts.len()
+            && self.nodes.iter().zip(&tables.parts).all(|(&n, t)| n >= t.succ.len())
     }
 
     /// Buffers for searches over part graphs of `nodes` nodes each, with paths of `dwell`.
@@ -447,12 +567,17 @@ impl Scratch {
             via: vec![NO_EDGE; max_nodes],
             queue: Vec::with_capacity(max_nodes),
             levels: Levels::with_room(dwell, LEVEL_ROOM),
-            bucket: nodes.iter().map(|&n| Vec::with_capacity(n + 2)).collect(),
+            ends: nodes.iter().map(|&n| EndIndex::with_room(n, retained)).collect(),
+            lbs: Vec::with_capacity(max_nodes),
+            lb_queue: Vec::with_capacity(max_nodes),
             raw: Vec::with_capacity(retained),
             entry_stamp: vec![0; max_nodes],
             entry_at: vec![0; max_nodes],
             entry_gen: 0,
-            bits: vec![[0; BITS]; parts],
+            slate: (0..parts).map(|_| Vec::with_capacity(SLATE_ROOM)).collect(),
+            stay_now: vec![None; parts],
+            window: vec![(0, 0); parts],
+            s_hull: (0, 0),
             cursors: Vec::with_capacity(parts),
             choice: Vec::with_capacity(parts),
             best_choice: Vec::with_capacity(parts),
@@ -484,6 +609,18 @@ impl Scratch {
         };
         trim(&mut self.raw);
         self.opts.iter_mut().for_each(trim);
+        for e in &mut self.ends {
+            if e.nodes.capacity() > keep {
+                e.nodes.clear();
+                e.nodes.shrink_to(keep);
+            }
+        }
+        for slate in &mut self.slate {
+            if slate.capacity() > SLATE_ROOM {
+                slate.clear();
+                slate.shrink_to(SLATE_ROOM);
+            }
+        }
         self.levels.trim(LEVEL_ROOM);
         r
     }
@@ -617,27 +754,7 @@ impl Scratch {
             let mut raw = std::mem::take(&mut self.raw);
             raw.clear();
             self.collect_options(&tables.parts[p], g, p, cursors[p], target, (w_lo, w_hi), config, &mut raw);
-            // Counting sort by end node (stable: waits stay increasing within a node), so the
-            // options of any end-frame range of a clip are one slice.
-            let nodes = g.node_count();
-            let bucket = &mut self.bucket[p];
-            bucket.clear();
-            bucket.resize(nodes + 2, 0);
-            for o in &raw {
-                bucket[g.node(o.clip as usize, o.j) + 2] += 1;
-            }
-            for n in 2..nodes + 2 {
-                bucket[n] += bucket[n - 1];
-            }
-            let opts = &mut self.opts[p];
-            opts.clear();
-            opts.resize(raw.len(), Opt { clip: 0, j: 0, w: 0, l: 0, dist: 0.0 });
-            for o in &raw {
-                let slot = &mut bucket[g.node(o.clip as usize, o.j) + 1];
-                opts[*slot as usize] = *o;
-                *slot += 1;
-            }
-            bucket.truncate(nodes + 1);
+            self.ends[p].sort(g, &raw, &mut self.opts[p], &self.scale);
             self.raw = raw;
         }
         let mut best: Option<PlanCost> = None;
@@ -868,8 +985,8 @@ impl Scratch {
     /// `self.opts[p]` (sorted by end node, then wait).
     #[inline]
     fn cands(&self, g: &PartGraph, p: usize, c: u32, s: u32, wt: u32) -> std::ops::Range<usize> {
-        let b = &self.bucket[p];
-        b[g.node(c as usize, s.saturating_sub(wt))] as usize..b[g.node(c as usize, s) + 1] as usize
+        let e = &self.ends[p];
+        e.first(g.node(c as usize, s.saturating_sub(wt)))..e.first(g.node(c as usize, s) + 1)
     }
 
     /// Finds the best plan into clip `c`, updating `best`.
@@ -893,14 +1010,19 @@ impl Scratch {
             Some(j) => (s_lo.max(j.frame), s_hi.min(j.last).min(j.frame.saturating_add(h))),
             None => (s_lo, s_hi),
         };
+        if s_lo > s_hi {
+            return;
+        }
+        self.lower_bounds(tables, graphs, c, (s_lo, s_hi), wt);
         for s in s_lo..=s_hi {
             if self.join.is_some() && best.is_some() {
                 // Joining, T grows with s: the first sync frame with a plan has the best.
                 break;
             }
-            let Some(lb_all) = self.lower_bound(tables, graphs, c, s, wt) else {
+            let lb_all = self.lbs[(s - s_lo) as usize];
+            if lb_all == u32::MAX {
                 continue;
-            };
+            }
             let lb_all = match self.join {
                 Some(j) if lb_all > s - j.frame => continue,
                 Some(j) => s - j.frame,
@@ -909,17 +1031,28 @@ impl Scratch {
             if lb_all > h || best.is_some_and(|b| lb_all > b.time) {
                 continue;
             }
-            let waits = self.waits(graphs, c, s, wt);
+            // Times above this cannot make a better plan.
+            let bound = best.map_or(h, |b| b.time.min(h));
+            let Some(waits) = self.fill_slates(tables, graphs, c, s, wt, bound) else {
+                continue;
+            };
+            // The earliest time any box of `s` can have.
+            let lb_all = match self.join {
+                Some(_) => lb_all,
+                None => lb_all.max(self.s_hull.0),
+            };
             'boxes: for k in 0..BITS {
                 let mut word = waits[k];
                 while word != 0 {
                     let w0 = k as u32 * 64 + word.trailing_zeros();
                     word &= word - 1;
-                    // Every part of this box waits at least w0 and then moves, so T > w0.
-                    if best.is_some_and(|b| w0 >= b.time) {
+                    // Every part of this box waits at least w0 and then moves, so T > w0; and its
+                    // response is at least w0, so once T cannot beat the best plan's (it is at
+                    // least `lb_all`), neither can a later box.
+                    if best.is_some_and(|b| w0 >= b.time || (lb_all >= b.time && w0 > b.response)) {
                         break 'boxes;
                     }
-                    self.try_box(tables, graphs, c, s, w0, config, best);
+                    self.try_box(graphs, c, s, w0, config, best);
                 }
             }
         }
@@ -934,9 +1067,8 @@ impl Scratch {
         let (mut s_lo, mut s_hi) = (0u32, frames.saturating_sub(1));
         for p in self.mask.iter() {
             let g = &graphs.parts()[p];
-            let b = &self.bucket[p];
-            let (lo, hi) =
-                (b[g.node(c as usize, 0)] as usize, b[g.node(c as usize, frames - 1) + 1] as usize);
+            let e = &self.ends[p];
+            let (lo, hi) = (e.first(g.node(c as usize, 0)), e.first(g.node(c as usize, frames - 1) + 1));
             let mut range: Option<(u32, u32)> =
                 (lo < hi).then(|| (self.opts[p][lo].j, self.opts[p][hi - 1].j.saturating_add(wt)));
             if let Some((sc, f)) = self.stay[p]
@@ -952,59 +1084,149 @@ impl Scratch {
         Some((s_lo, s_hi))
     }
 
-    /// The lower bound of T at sync frame `s` of clip `c`: per part the smallest over its
-    /// candidate options (end frame within the window below `s`, run reaching `s`) or its
-    /// staying run, the largest over the parts. `None` when a part has no way to be at `s`.
-    #[inline(always)]
-    fn lower_bound(&self, tables: &Tables, graphs: &GraphSet, c: u32, s: u32, wt: u32) -> Option<u32> {
-        let mut lb_all = 0u32;
+    /// The lower bounds of T at the sync frames `s_lo..=s_hi` of clip `c`, into `self.lbs`
+    /// (`u32::MAX` where a part has no way to be at `s`): per part the smallest over its
+    /// candidate options (end frame `j` within the window below `s`, on a run that reaches `s`)
+    /// or its staying run, the largest over the parts.
+    ///
+    /// An option ending at `j` arrives at `s` no earlier than `key(j) − j + s` (see
+    /// [`EndIndex::key`]), so a part's bound at `s` is `s` plus the smallest `key(j) − j` over a
+    /// window of end frames that only moves forward with `s` (its start is the later of
+    /// `s − Wt` and the start of the run of `s`): one pass with a monotonic queue per part, in
+    /// place of a scan of every candidate at every `s`.
+    fn lower_bounds(
+        &mut self,
+        tables: &Tables,
+        graphs: &GraphSet,
+        c: u32,
+        (s_lo, s_hi): (u32, u32),
+        wt: u32,
+    ) {
+        self.lbs.clear();
+        self.lbs.resize((s_hi - s_lo + 1) as usize, 0);
         for p in self.mask.iter() {
             let g = &graphs.parts()[p];
             let run_end = &tables.parts[p].run_end;
-            let o = &self.opts[p][self.cands(g, p, c, s, wt)];
-            let mut lb = u32::MAX;
-            for x in o {
-                if run_end[g.node(c as usize, x.j)] >= s {
-                    lb = lb.min(x.w + self.scale.min_scaled(x.l) + s - x.j);
+            let e = &self.ends[p];
+            let base = g.node(c as usize, 0);
+            let value = |j: u32| {
+                let k = e.key(base + j as usize);
+                (k != u32::MAX).then(|| i64::from(k) - i64::from(j))
+            };
+            // The end frames that may still give the window's smallest value, increasing in
+            // both frame and value, from `queue[head]`.
+            let queue = &mut self.lb_queue;
+            queue.clear();
+            let mut head = 0;
+            let stay = self.stay[p].filter(|&(sc, _)| sc == c).map(|(_, f)| f);
+            for j in s_lo.saturating_sub(wt)..=s_hi {
+                if let Some(v) = value(j) {
+                    while queue.len() > head && value(queue[queue.len() - 1]).is_some_and(|x| x >= v) {
+                        queue.pop();
+                    }
+                    queue.push(j);
                 }
-            }
-            if let Some((sc, f)) = self.stay[p]
-                && sc == c
-                && f <= s
-                && run_end[g.node(c as usize, f)] >= s
-            {
-                lb = lb.min(self.scale.min_scaled(s - f));
-            }
-            if lb == u32::MAX {
-                return None;
-            }
-            lb_all = lb_all.max(lb);
-        }
-        Some(lb_all)
-    }
-
-    /// The earliest departures of the window at sync frame `s`: every distinct wait among the
-    /// candidates, as a bit set (0 for a part that can stay).
-    #[inline(always)]
-    fn waits(&self, graphs: &GraphSet, c: u32, s: u32, wt: u32) -> [u64; BITS] {
-        let mut waits = [0u64; BITS];
-        for p in self.mask.iter() {
-            let g = &graphs.parts()[p];
-            for x in &self.opts[p][self.cands(g, p, c, s, wt)] {
-                waits[x.w as usize / 64] |= 1 << (x.w % 64);
-            }
-            if self.stay[p].is_some_and(|(sc, _)| sc == c) {
-                waits[0] |= 1;
+                let s = j;
+                if s < s_lo {
+                    continue;
+                }
+                // Out of the window: before `s − Wt`, or on a run that ends before `s` (run ends
+                // are nondecreasing along a clip, so those are the window's first frames).
+                while head < queue.len()
+                    && (queue[head].saturating_add(wt) < s || run_end[base + queue[head] as usize] < s)
+                {
+                    head += 1;
+                }
+                let mut lb = match queue.get(head) {
+                    Some(&q) => value(q).map_or(u32::MAX, |v| (v + i64::from(s)) as u32),
+                    None => u32::MAX,
+                };
+                if let Some(f) = stay
+                    && f <= s
+                    && run_end[base + f as usize] >= s
+                {
+                    lb = lb.min(self.scale.min_scaled(s - f));
+                }
+                let slot = &mut self.lbs[(s - s_lo) as usize];
+                *slot = if lb == u32::MAX { u32::MAX } else { (*slot).max(lb) };
             }
         }
-        waits
     }
 
-    /// Tries the box "waits in `[w0, w0 + Wt]`, end frames in `[s − Wt, s]`, sync at `s`".
-    #[allow(clippy::too_many_arguments)]
-    fn try_box(
+    /// Prepares the boxes of sync frame `s` of clip `c`: per part, the candidates (end frame
+    /// within the window below `s`, run reaching `s`) that can arrive by `bound`, sorted by
+    /// wait, into `self.slate`, and its staying range into `self.stay_now`; into `self.s_hull`
+    /// the intersection over the parts of the hull of their times at `s` (earliest to latest
+    /// arrival of any candidate, whatever its wait), which holds every box's common times.
+    /// Returns the earliest departures of the boxes: every distinct wait among all the
+    /// candidates (those left out of the slates too), as a bit set (0 for a part that can
+    /// stay); `None`, as soon as the hulls leave no common time, when no box of `s` can have a
+    /// plan. On the CMU clips this rules out most sync frames of a search that finds no plan
+    /// (a horizon too short), for a min and a max per candidate: p99 76 → 50 µs, where an
+    /// intersection of the parts' time bits instead of hulls reached 55 µs at a higher cost.
+    fn fill_slates(
         &mut self,
         tables: &Tables,
+        graphs: &GraphSet,
+        c: u32,
+        s: u32,
+        wt: u32,
+        bound: u32,
+    ) -> Option<Bits> {
+        let mut waits = [0u64; BITS];
+        let mut hull = (0u32, u32::MAX);
+        for p in self.mask.iter() {
+            let g = &graphs.parts()[p];
+            let run_end = &tables.parts[p].run_end;
+            let range = self.cands(g, p, c, s, wt);
+            let slate = &mut self.slate[p];
+            slate.clear();
+            for (k, x) in self.opts[p][range.clone()].iter().enumerate() {
+                waits[x.w as usize / 64] |= 1 << (x.w % 64);
+                if run_end[g.node(c as usize, x.j)] >= s {
+                    let tlo = x.w + self.scale.min_scaled(x.l) + s - x.j;
+                    if tlo <= bound {
+                        let thi = (x.w + self.scale.max_scaled(x.l) + s - x.j).min(bound);
+                        slate.push(Cand { w: x.w, tlo, thi, opt: (range.start + k) as u32 });
+                    }
+                }
+            }
+            // By wait, and within a wait in the options' order (the order the picks break ties
+            // in), so that every box is one slice.
+            slate.sort_unstable_by_key(|x| (x.w, x.opt));
+            self.stay_now[p] = match self.stay[p] {
+                Some((sc, f)) if sc == c => {
+                    waits[0] |= 1;
+                    (f <= s && tables.parts[p].run_end[g.node(c as usize, f)] >= s)
+                        .then(|| (f, self.scale.min_scaled(s - f), self.scale.max_scaled(s - f)))
+                }
+                _ => None,
+            };
+            // Staying counts although only the first box has it: the hull stays a superset.
+            let (lo, hi) = slate
+                .iter()
+                .map(|x| (x.tlo, x.thi))
+                .chain(self.stay_now[p].map(|(_, lo, hi)| (lo, hi.min(bound))))
+                .fold((u32::MAX, 0), |(a, z), (lo, hi)| (a.min(lo), z.max(hi)));
+            hull = (hull.0.max(lo), hull.1.min(hi));
+            if hull.0 > hull.1 {
+                return None;
+            }
+        }
+        if let Some(j) = self.join {
+            let t = s - j.frame;
+            if t < hull.0 || t > hull.1 {
+                return None;
+            }
+        }
+        self.s_hull = hull;
+        Some(waits)
+    }
+
+    /// Tries the box "waits in `[w0, w0 + Wt]`, end frames in `[s − Wt, s]`, sync at `s`" on
+    /// the slates of `s` ([`fill_slates`](Self::fill_slates)).
+    fn try_box(
+        &mut self,
         graphs: &GraphSet,
         c: u32,
         s: u32,
@@ -1013,37 +1235,45 @@ impl Scratch {
         best: &mut Option<PlanCost>,
     ) {
         let (h, wt) = (config.horizon, config.time_window);
-        let parts = graphs.parts().len();
-        // The transition times each part can arrive at `s` with, as bits.
-        for p in 0..parts {
-            if !self.mask.contains(p) {
-                // Not planned: no constraint on T.
-                self.bits[p] = [u64::MAX; BITS];
-                continue;
-            }
-            let g = &graphs.parts()[p];
+        // Only a time up to the best plan's can make a better plan.
+        let bound = best.map_or(h, |b| b.time.min(h));
+        let w_hi = w0.saturating_add(wt);
+        // The transition times at which every part can arrive at `s`, as bits: per part the
+        // union of its box options' ranges, intersected over the parts (stopping at the first
+        // part that leaves none).
+        let mut common = [u64::MAX; BITS];
+        for p in self.mask.iter() {
+            let slate = &self.slate[p];
+            let lo = slate.partition_point(|x| x.w < w0);
+            let hi = lo + slate[lo..].partition_point(|x| x.w <= w_hi);
+            // Staying waits nothing: only the first box has it.
+            let stay = self.stay_now[p].filter(|_| w0 == 0).map(|(_, tlo, thi)| (tlo, thi));
             let mut bits = [0u64; BITS];
-            let stay = self.stay_times(tables, g, p, c, s, w0).map(|(_, lo, hi)| (lo, hi));
-            for (tlo, thi) in
-                self.box_options(tables, g, p, c, s, w0, wt).map(|(_, lo, hi)| (lo, hi)).chain(stay)
-            {
-                let thi = thi.min(h);
+            for (tlo, thi) in slate[lo..hi].iter().map(|x| (x.tlo, x.thi)).chain(stay) {
+                let thi = thi.min(bound);
                 if tlo <= thi {
                     set_range(&mut bits, tlo, thi);
                 }
             }
-            self.bits[p] = bits;
+            let mut any = 0;
+            for k in 0..BITS {
+                common[k] &= bits[k];
+                any |= common[k];
+            }
+            if any == 0 {
+                return;
+            }
+            self.window[p] = (lo as u32, hi as u32);
         }
         let t = match self.join {
             Some(j) => {
                 let t = s - j.frame;
-                let all = self.bits[..parts].iter().all(|b| b[t as usize / 64] >> (t % 64) & 1 == 1);
-                if !(all && t <= h) {
+                if !(t <= h && common[t as usize / 64] >> (t % 64) & 1 == 1) {
                     return;
                 }
                 t
             }
-            None => match first_common(&self.bits[..parts]) {
+            None => match first_set(&common) {
                 Some(t) => t,
                 None => return,
             },
@@ -1055,23 +1285,25 @@ impl Scratch {
         // that minimises the response, the summed waits and the summed distance at once.
         self.choice.clear();
         let (mut resp, mut total_w, mut dist) = (u32::MAX, 0u32, 0.0f32);
-        for p in 0..parts {
+        for p in 0..graphs.parts().len() {
             if !self.mask.contains(p) {
                 // A place holder: plans hold no entry for a part outside the mask.
                 self.choice.push(Choice::Stay(0));
                 continue;
             }
-            let g = &graphs.parts()[p];
             let mut pick: Option<(u32, f32, Choice)> = None;
-            if let Some((f, tlo, thi)) = self.stay_times(tables, g, p, c, s, w0)
+            if let Some((f, tlo, thi)) = self.stay_now[p]
+                && w0 == 0
                 && tlo <= t
                 && t <= thi
             {
                 pick = Some((0, 0.0, Choice::Stay(f)));
             }
-            for (x, tlo, thi) in self.box_options(tables, g, p, c, s, w0, wt) {
-                if tlo <= t && t <= thi && pick.is_none_or(|(pw, pd, _)| (x.w, x.dist) < (pw, pd)) {
-                    pick = Some((x.w, x.dist, Choice::Move(*x)));
+            let (lo, hi) = self.window[p];
+            for x in &self.slate[p][lo as usize..hi as usize] {
+                let o = &self.opts[p][x.opt as usize];
+                if x.tlo <= t && t <= x.thi && pick.is_none_or(|(pw, pd, _)| (x.w, o.dist) < (pw, pd)) {
+                    pick = Some((x.w, o.dist, Choice::Move(*o)));
                 }
             }
             let Some((pw, pd, ch)) = pick else {
@@ -1094,48 +1326,5 @@ impl Scratch {
             *best = Some(cost);
             std::mem::swap(&mut self.best_choice, &mut self.choice);
         }
-    }
-
-    /// The options of part `p` in the box (waits in `[w0, w0 + Wt]`, end frames in
-    /// `[s − Wt, s]` on a run that reaches `s`), each with the range of transition times at
-    /// which it arrives at `s` (not clamped to the horizon).
-    #[inline]
-    #[allow(clippy::too_many_arguments)]
-    fn box_options<'a>(
-        &'a self,
-        tables: &'a Tables,
-        g: &'a PartGraph,
-        p: usize,
-        c: u32,
-        s: u32,
-        w0: u32,
-        wt: u32,
-    ) -> impl Iterator<Item = (&'a Opt, u32, u32)> + 'a {
-        let run_end = &tables.parts[p].run_end;
-        self.opts[p][self.cands(g, p, c, s, wt)]
-            .iter()
-            .filter(move |x| x.w >= w0 && x.w <= w0 + wt && run_end[g.node(c as usize, x.j)] >= s)
-            .map(move |x| {
-                let tlo = x.w + self.scale.min_scaled(x.l) + s - x.j;
-                let thi = x.w + self.scale.max_scaled(x.l) + s - x.j;
-                (x, tlo, thi)
-            })
-    }
-
-    /// Whether part `p` may stay in clip `c` until `s` in a box starting at wait `w0` (only the
-    /// first box: staying waits nothing): the frame it stays from and its range of times.
-    #[inline]
-    fn stay_times(
-        &self,
-        tables: &Tables,
-        g: &PartGraph,
-        p: usize,
-        c: u32,
-        s: u32,
-        w0: u32,
-    ) -> Option<(u32, u32, u32)> {
-        let (sc, f) = self.stay[p]?;
-        let ok = sc == c && f <= s && w0 == 0 && tables.parts[p].run_end[g.node(c as usize, f)] >= s;
-        ok.then(|| (f, self.scale.min_scaled(s - f), self.scale.max_scaled(s - f)))
     }
 }
