@@ -25,7 +25,7 @@ use crate::clip::Clip;
 use crate::parts::Segmentation;
 use crate::skeleton::Skeleton;
 
-use super::sample::Bracket;
+use super::sample::Frames;
 
 /// One seam: a joint whose parent belongs to another part.
 #[derive(Clone, Debug, PartialEq)]
@@ -117,18 +117,11 @@ impl Seam {
         below.iter().fold(q, |q, &k| q * rotation(k as usize))
     }
 
-    /// The ground-relative rotation above the seam in `clip` at `bracket` (the seam joint's is
-    /// this times its own sample); `sampled(k)` gives chain joint `k`'s sample where it is
-    /// already known (`None`: sampled here).
+    /// The ground-relative rotation above the seam in the seam's part's clip at its bracket,
+    /// `frames` (the seam joint's is this times its own sample there).
     #[inline]
-    pub(crate) fn sampled_above(
-        &self,
-        clip: &Clip,
-        bracket: &Bracket,
-        sampled: impl Fn(usize) -> Option<Quat>,
-    ) -> Quat {
-        let frames = bracket.frames(clip);
-        self.chain_rotation(|k| sampled(k).unwrap_or_else(|| frames.rotation(k)))
+    pub(crate) fn sampled_above(&self, frames: &Frames<'_>) -> Quat {
+        self.chain_rotation(|k| frames.rotation(k))
     }
 
     /// The seam joint's ground-relative rotation at whole frame `frame` of `clip`.
