@@ -42,7 +42,9 @@ pub(crate) const RELEASE_FRAMES: f32 = 20.0;
 ///
 /// (sources: CMU acc p99 up to 51.4, skate 0.068; generated up to 30.8 and 0.019). 0.1 is the
 /// least drift at which the generated gaits skate no more than their sources (+ 10 %), and BPMG
-/// stays below SMG's acceleration on both sets.
+/// stays below SMG's acceleration on both sets. The price is on the Bandai clips' Table 1
+/// windows (each from a warp, so every lock starts fresh): acc p99 61.0 → 70.9 against SMG's
+/// 62.8 → 67.6.
 pub(crate) const MAX_DRIFT: f32 = 0.1;
 
 /// Most legs whose forward kinematics [`FootLocks::apply`] takes over in one tick (more legs are
