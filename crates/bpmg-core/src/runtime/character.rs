@@ -378,20 +378,6 @@ impl Shared {
 
 pub(crate) const NO_PARENT: u32 = u32::MAX;
 
-/// Model transforms from local rotations and translations: joint `j` hangs from
-/// `model[parents[j]]`, or from `world` where its parent is `NO_PARENT`. Parents come before
-/// their children (skeleton order).
-#[inline]
-pub(crate) fn forward_kinematics(
-    parents: &[u32],
-    world: Affine3A,
-    rotations: &[Quat],
-    translations: &[Vec3],
-    model: &mut [Affine3A],
-) {
-    forward_kinematics_except(parents, world, rotations, translations, model, &[]);
-}
-
 /// What posing a sampled skeleton needs besides the pose: the skeleton, its parents, its legs
 /// (when feet lock) and where the character stands.
 pub(crate) struct Body<'a> {
@@ -415,7 +401,7 @@ impl Body<'_> {
     ) {
         let world = Affine3A::from_rotation_translation(self.ground.rotation(), self.ground.offset);
         let Some(legs) = self.legs else {
-            forward_kinematics(self.parents, world, local_rotations, local_translations, model);
+            forward_kinematics_except(self.parents, world, local_rotations, local_translations, model, &[]);
             return;
         };
         let mut spans = [(0, 0); MAX_DEFERRED_LEGS];
@@ -436,10 +422,12 @@ impl Body<'_> {
     }
 }
 
-/// [`forward_kinematics`] leaving out the joint ranges `skip` (ascending, disjoint, each a whole
-/// subtree: no joint after a range hangs from a joint in it), whose transforms someone else
-/// writes — the foot locks write the legs they turn ([`FootLocks::apply`]).
-pub(crate) fn forward_kinematics_except(
+/// Model transforms from local rotations and translations: joint `j` hangs from
+/// `model[parents[j]]`, or from `world` where its parent is `NO_PARENT`. Parents come before
+/// their children (skeleton order). The joint ranges `skip` (ascending, disjoint, each a whole
+/// subtree: no joint after a range hangs from a joint in it) are left out: someone else writes
+/// their transforms — the foot locks write the legs they turn ([`FootLocks::apply`]).
+fn forward_kinematics_except(
     parents: &[u32],
     world: Affine3A,
     rotations: &[Quat],

@@ -282,8 +282,7 @@ impl FootLocks {
             let (Some(w), Some((hip, knee, anim, toe))) = (weight, points) else {
                 // No correction: a leg left out of forward kinematics is posed as animated.
                 if let (Some(rig), Some(p)) = (rig, &posed) {
-                    let none = ik::TwoBone::identity(Vec3::ZERO);
-                    ik::apply_rig(rig, p, &none, None, local_rotations, local_translations, model);
+                    p.write(rig, model);
                 }
                 continue;
             };

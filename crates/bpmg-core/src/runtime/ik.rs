@@ -509,6 +509,14 @@ impl RigPose {
         pose
     }
 
+    /// Writes the leg's model transforms as posed (a pose from [`posed`](Self::posed)): a leg
+    /// that forward kinematics left out and that nothing corrects.
+    pub(crate) fn write(&self, rig: &Rig, model: &mut [Affine3A]) {
+        for ((rj, &q), &p) in rig.joints.iter().zip(&self.joints).zip(&self.positions) {
+            model[rj.joint as usize] = Affine3A::from_rotation_translation(q, p.into());
+        }
+    }
+
     /// The model positions of the hip, knee, ankle and toe (a pose from
     /// [`posed`](Self::posed)).
     #[must_use]
@@ -934,6 +942,13 @@ mod tests {
             for (got, j) in [(hip, 3), (knee, 5), (ankle, 6), (toe, 7)] {
                 let d = (got - Vec3::from(model[j].translation)).length();
                 assert!(d < 1e-4, "case {case}: joint {j} posed {d} away");
+            }
+            let mut as_posed = stale.clone();
+            posed.write(&rig, &mut as_posed);
+            for (j, (a, b)) in as_posed.iter().zip(&model).enumerate() {
+                let d = (Vec3::from(a.translation) - Vec3::from(b.translation)).length();
+                let r = rotation_of(a).dot(rotation_of(b)).abs();
+                assert!(d < 1e-4 && r > 1.0 - 1e-5, "case {case} joint {j}: written {d} away");
             }
             let mut rot_posed = rot.clone();
             apply_rig(&rig, &posed, &s, foot, &mut rot_posed, &tr, &mut stale);

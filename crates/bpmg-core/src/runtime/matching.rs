@@ -493,12 +493,12 @@ impl MatchingCharacter {
         let has_sv = s1 > s0;
         let d0 = frame as usize;
         let d1 = (d0 + 1).min(dst.frames() - 1);
-        let (bs0, bs1) = (Bracket::of(src, s0), Bracket::of(src, s1));
+        let (fs0, fs1) = (Bracket::of(src, s0).frames(src), Bracket::of(src, s1).frames(src));
         let turn = Quat::from_rotation_y(old_ground.yaw - self.ground.yaw);
         let mut size = 0.0f32;
         for j in 0..self.local_rotations.len() {
             let (x, v) = self.inertia.rotation(0, j);
-            let (qs0, qs) = (bs0.rotation(src, j), bs1.rotation(src, j));
+            let (qs0, qs) = (fs0.rotation(j), fs1.rotation(j));
             let (qd, qd1) = (dst.rotations(d0)[j], dst.rotations(d1)[j]);
             let ws = if has_sv { angular_velocity(qs0, qs, dt * (s1 - s0)) } else { Vec3::ZERO };
             let wd = if d1 > d0 { angular_velocity(qd, qd1, dt) } else { Vec3::ZERO };

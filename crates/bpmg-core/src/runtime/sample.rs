@@ -37,15 +37,8 @@ impl Bracket {
         Self { f0, f1, t: f - f0 as f32 }
     }
 
-    /// Joint `joint`'s rotation at this bracket of `clip` (normalised lerp; see
-    /// `sample_rotation`).
-    #[inline]
-    pub(crate) fn rotation(&self, clip: &Clip, joint: usize) -> Quat {
-        self.frames(clip).rotation(joint)
-    }
-
-    /// The bracket's two frames of `clip`, for sampling many joints: the frames are looked up
-    /// once instead of per joint.
+    /// The bracket's two frames of `clip`, for sampling its joints (normalised lerp; see
+    /// `sample_rotation`): the frames are looked up once, not per joint.
     #[inline]
     pub(crate) fn frames<'c>(&self, clip: &'c Clip) -> Frames<'c> {
         Frames {
@@ -67,7 +60,7 @@ pub(crate) struct Frames<'c> {
 }
 
 impl Frames<'_> {
-    /// Joint `joint`'s rotation, exactly as [`Bracket::rotation`] gives it.
+    /// Joint `joint`'s rotation at the bracket.
     #[inline]
     pub(crate) fn rotation(&self, joint: usize) -> Quat {
         let a = self.r0[joint];
@@ -125,7 +118,11 @@ mod tests {
             let b = Bracket::of(&clip, frame);
             for j in 0..joints {
                 // Bit for bit: poses must not change with how sampling is grouped.
-                assert_eq!(b.rotation(&clip, j), sample_rotation(&clip, frame, j), "frame {frame} joint {j}");
+                assert_eq!(
+                    b.frames(&clip).rotation(j),
+                    sample_rotation(&clip, frame, j),
+                    "frame {frame} joint {j}"
+                );
             }
         }
     }
