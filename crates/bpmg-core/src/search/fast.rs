@@ -361,9 +361,7 @@ impl Planner {
         config: &SearchConfig,
         out: &mut TransitionPlan,
     ) -> Result<PlanCost, SearchError> {
-        self.prepare(graphs, cursors, parts, target_behaviour, config)?;
-        let t = &self.tables;
-        self.scratch.plan_parts_into(t, graphs, cursors, parts, None, target_behaviour, config, out, false)
+        self.plan_with(graphs, cursors, parts, None, target_behaviour, config, out)
     }
 
     /// [`plan_parts_into`](Self::plan_parts_into) landing in step with the parts it does not
@@ -379,19 +377,24 @@ impl Planner {
         config: &SearchConfig,
         out: &mut TransitionPlan,
     ) -> Result<PlanCost, SearchError> {
+        self.plan_with(graphs, cursors, parts, Some(join), target_behaviour, config, out)
+    }
+
+    /// [`plan_parts_into`](Self::plan_parts_into) with an optional [`Join`].
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn plan_with(
+        &mut self,
+        graphs: &GraphSet,
+        cursors: &[(usize, u32)],
+        parts: PartMask,
+        join: Option<Join>,
+        target_behaviour: usize,
+        config: &SearchConfig,
+        out: &mut TransitionPlan,
+    ) -> Result<PlanCost, SearchError> {
         self.prepare(graphs, cursors, parts, target_behaviour, config)?;
         let t = &self.tables;
-        self.scratch.plan_parts_into(
-            t,
-            graphs,
-            cursors,
-            parts,
-            Some(join),
-            target_behaviour,
-            config,
-            out,
-            false,
-        )
+        self.scratch.plan_parts_into(t, graphs, cursors, parts, join, target_behaviour, config, out, false)
     }
 
     /// The cost of a whole-body request (every part at `(clip, frame)`), without building the

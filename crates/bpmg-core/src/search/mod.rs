@@ -639,10 +639,7 @@ pub fn plan_parts(
     target_behaviour: usize,
     config: &SearchConfig,
 ) -> Result<TransitionPlan, SearchError> {
-    let mut planner = Planner::new(graphs);
-    let mut out = TransitionPlan::default();
-    planner.plan_parts_into(graphs, cursors, parts, target_behaviour, config, &mut out)?;
-    Ok(out)
+    plan_parts_with(graphs, cursors, parts, None, target_behaviour, config)
 }
 
 /// [`plan_parts`] landing in step with the parts it does not move ([`Join`]).
@@ -654,9 +651,21 @@ pub fn plan_parts_joining(
     target_behaviour: usize,
     config: &SearchConfig,
 ) -> Result<TransitionPlan, SearchError> {
+    plan_parts_with(graphs, cursors, parts, Some(join), target_behaviour, config)
+}
+
+/// [`plan_parts`] with an optional [`Join`], with a planner of its own.
+fn plan_parts_with(
+    graphs: &GraphSet,
+    cursors: &[(usize, u32)],
+    parts: PartMask,
+    join: Option<Join>,
+    target_behaviour: usize,
+    config: &SearchConfig,
+) -> Result<TransitionPlan, SearchError> {
     let mut planner = Planner::new(graphs);
     let mut out = TransitionPlan::default();
-    planner.plan_joining_into(graphs, cursors, parts, join, target_behaviour, config, &mut out)?;
+    planner.plan_with(graphs, cursors, parts, join, target_behaviour, config, &mut out)?;
     Ok(out)
 }
 

@@ -225,22 +225,9 @@ fn agree_with(
     target: usize,
     c: &SearchConfig,
 ) -> Result<(), String> {
-    let mut out = TransitionPlan::default();
-    let fast = planner.plan_into(gs, cursors, target, c, &mut out);
-    let slow = plan_reference(gs, cursors, target, c);
-    match (fast, slow) {
-        (Ok(f), Ok(s)) => {
-            out.check(gs, c).map_err(|e| format!("{cursors:?} → {target}: invalid plan: {e}\n{out:#?}"))?;
-            if (f.time, f.response, f.total_wait) != (s.time, s.response, s.total_wait)
-                || (f.distance - s.distance).abs() > 1e-4
-            {
-                return Err(format!("{cursors:?} → {target}: fast {f:?} reference {s:?}"));
-            }
-            Ok(())
-        }
-        (Err(SearchError::Unreachable { .. }), Err(SearchError::Unreachable { .. })) => Ok(()),
-        (f, s) => Err(format!("{cursors:?} → {target}: fast {f:?} reference {s:?}")),
-    }
+    // A whole-body request is the request for every part (`plan_into` and `plan_reference` are
+    // `plan_parts_into` and `plan_reference_parts` on every part).
+    agree_parts(planner, gs, cursors, PartMask::all(gs.parts().len()), target, c)
 }
 
 proptest! {
