@@ -27,12 +27,7 @@ impl Driver for MatchingDriver {
 
     fn request(&mut self, behaviour: usize) -> RequestOutcome {
         let Some(name) = self.character.database().behaviours().get(behaviour).cloned() else {
-            return RequestOutcome {
-                behaviour,
-                response_frames: None,
-                transition_frames: None,
-                refused: Some(format!("no behaviour #{behaviour}")),
-            };
+            return RequestOutcome::refused(behaviour, format!("no behaviour #{behaviour}"));
         };
         match self.character.request(&name) {
             // The search runs at once: a jump now is a response of 0 frames. How long the
@@ -44,12 +39,7 @@ impl Driver for MatchingDriver {
                 refused: (!s.jumped && self.character.response().is_none())
                     .then(|| "no frame of the behaviour is nearer than the one playing".to_owned()),
             },
-            Err(e) => RequestOutcome {
-                behaviour,
-                response_frames: None,
-                transition_frames: None,
-                refused: Some(e.to_string()),
-            },
+            Err(e) => RequestOutcome::refused(behaviour, e.to_string()),
         }
     }
 

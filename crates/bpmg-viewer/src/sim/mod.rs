@@ -134,6 +134,25 @@ pub struct RequestOutcome {
     pub refused: Option<String>,
 }
 
+impl RequestOutcome {
+    /// A request for `behaviour` not served, and why.
+    #[must_use]
+    pub fn refused(behaviour: usize, why: impl Into<String>) -> Self {
+        Self { behaviour, response_frames: None, transition_frames: None, refused: Some(why.into()) }
+    }
+
+    /// A request for `behaviour` served by a plan: its response and transition time in frames.
+    #[must_use]
+    pub fn planned(behaviour: usize, response_frames: u32, transition_frames: u32) -> Self {
+        Self {
+            behaviour,
+            response_frames: Some(response_frames),
+            transition_frames: Some(transition_frames),
+            refused: None,
+        }
+    }
+}
+
 /// What drives one character. Implementations own their pose buffers, so queries borrow.
 pub trait Driver: Send {
     /// The method.
@@ -144,12 +163,7 @@ pub trait Driver: Send {
     /// Drivers without parts to layer refuse.
     fn request_parts(&mut self, behaviour: usize, parts: &[String]) -> RequestOutcome {
         let _ = parts;
-        RequestOutcome {
-            behaviour,
-            response_frames: None,
-            transition_frames: None,
-            refused: Some(format!("{} has no body parts to layer", self.method().label())),
-        }
+        RequestOutcome::refused(behaviour, format!("{} has no body parts to layer", self.method().label()))
     }
     /// Advances by one fixed step.
     fn tick(&mut self, dt_s: f32);

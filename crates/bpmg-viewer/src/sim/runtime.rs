@@ -99,14 +99,8 @@ impl Driver for RuntimeDriver {
     }
 
     fn request(&mut self, behaviour: usize) -> RequestOutcome {
-        let refused = |why: String| RequestOutcome {
-            behaviour,
-            response_frames: None,
-            transition_frames: None,
-            refused: Some(why),
-        };
         let Some(name) = self.character.graphs().behaviours().get(behaviour).cloned() else {
-            return refused(format!("no behaviour #{behaviour}"));
+            return RequestOutcome::refused(behaviour, format!("no behaviour #{behaviour}"));
         };
         match self.character.request(&name) {
             Ok(summary) => {
@@ -119,26 +113,15 @@ impl Driver for RuntimeDriver {
                     self.timelines =
                         Some(plan.parts.iter().map(|p| part_timeline(plan, p, &name, &blend)).collect());
                 }
-                RequestOutcome {
-                    behaviour,
-                    response_frames: Some(summary.response),
-                    transition_frames: Some(summary.time),
-                    refused: None,
-                }
+                RequestOutcome::planned(behaviour, summary.response, summary.time)
             }
-            Err(e) => refused(e.to_string()),
+            Err(e) => RequestOutcome::refused(behaviour, e.to_string()),
         }
     }
 
     fn request_parts(&mut self, behaviour: usize, parts: &[String]) -> RequestOutcome {
-        let refused = |why: String| RequestOutcome {
-            behaviour,
-            response_frames: None,
-            transition_frames: None,
-            refused: Some(why),
-        };
         let Some(name) = self.character.graphs().behaviours().get(behaviour).cloned() else {
-            return refused(format!("no behaviour #{behaviour}"));
+            return RequestOutcome::refused(behaviour, format!("no behaviour #{behaviour}"));
         };
         let served = self.character.parts_named(parts).and_then(|m| self.character.request_parts(&name, m));
         match served {
@@ -162,14 +145,9 @@ impl Driver for RuntimeDriver {
                     }
                 }
                 self.timelines = Some(timelines);
-                RequestOutcome {
-                    behaviour,
-                    response_frames: Some(summary.response),
-                    transition_frames: Some(summary.time),
-                    refused: None,
-                }
+                RequestOutcome::planned(behaviour, summary.response, summary.time)
             }
-            Err(e) => refused(e.to_string()),
+            Err(e) => RequestOutcome::refused(behaviour, e.to_string()),
         }
     }
 
