@@ -15,12 +15,13 @@
 
 mod common;
 
+use common::floor::Sampler;
+
 use std::sync::Arc;
 
 use bpmg_core::MotionSet;
 use bpmg_core::runtime::{BlendMode, Character, CharacterConfig, Crowd};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use glam::{Affine3A, Quat, Vec3};
 use rayon::prelude::*;
 
 /// Crowd sizes measured.
@@ -62,44 +63,17 @@ fn run(c: &mut Criterion, name: &str, proto: &Character) {
     group.finish();
 }
 
-/// One character of the floor: a clip, a frame position and the pose buffers.
-struct Sampler {
-    clip: usize,
-    frame: f32,
-    rotations: Vec<Quat>,
-    translations: Vec<Vec3>,
-    model: Vec<Affine3A>,
-}
-
 /// The floor: per character, sample its clip at a fractional frame and run FK, in the same
 /// parallel split as `Crowd::tick` (chunks of at least 16 characters, four per thread).
 fn floor(c: &mut Criterion, set: &MotionSet) {
-    let skeleton = set.skeleton();
-    let clips = set.clips();
-    let n_joints = skeleton.len();
     let mut group = c.benchmark_group("floor");
     for n in SIZES {
-        let mut samplers: Vec<Sampler> = (0..n)
-            .map(|k| Sampler {
-                clip: k % clips.len(),
-                frame: (k % 89) as f32 + 0.37,
-                rotations: vec![Quat::IDENTITY; n_joints],
-                translations: skeleton.rest_translations(),
-                model: vec![Affine3A::IDENTITY; n_joints],
-            })
-            .collect();
+        let mut samplers: Vec<Sampler> = (0..n).map(|k| Sampler::new(set, k)).collect();
         let chunk = n.div_ceil(4 * rayon::current_num_threads().max(1)).max(16);
         group.throughput(Throughput::Elements(n as u64));
         group.bench_function(format!("{n}_characters"), |b| {
             b.iter(|| {
-                samplers.par_chunks_mut(chunk).for_each(|ss| {
-                    for s in ss {
-                        let clip = &clips[s.clip];
-                        s.frame = (s.frame + 1.0) % (clip.frames() - 1) as f32;
-                        clip.sample(skeleton, s.frame, &mut s.rotations, &mut s.translations);
-                        skeleton.local_to_model(&s.rotations, &s.translations, &mut s.model);
-                    }
-                });
+                samplers.par_chunks_mut(chunk).for_each(|ss| ss.iter_mut().for_each(|s| s.tick(set)));
             });
         });
     }

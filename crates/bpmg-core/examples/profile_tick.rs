@@ -16,7 +16,10 @@ use std::time::Instant;
 
 use bpmg_core::runtime::{Character, CharacterConfig};
 use bpmg_core::{GraphBuilder, GraphSet, MotionSet, Segmentation};
-use glam::{Affine3A, Quat, Vec3};
+
+#[path = "../benches/common/floor.rs"]
+mod floor;
+use floor::Sampler;
 
 #[inline(never)]
 fn tick_all(chars: &mut [Character], ticks: usize) -> usize {
@@ -29,40 +32,18 @@ fn tick_all(chars: &mut [Character], ticks: usize) -> usize {
     events
 }
 
-/// One character of the floor: a clip, a frame position and the pose buffers.
-struct Sampler {
-    clip: usize,
-    frame: f32,
-    rotations: Vec<Quat>,
-    translations: Vec<Vec3>,
-    model: Vec<Affine3A>,
-}
-
 #[inline(never)]
 fn tick_all_floor(set: &MotionSet, samplers: &mut [Sampler], ticks: usize) {
-    let (skeleton, clips) = (set.skeleton(), set.clips());
     for _ in 0..ticks {
         for s in samplers.iter_mut() {
-            let clip = &clips[s.clip];
-            s.frame = (s.frame + 1.0) % (clip.frames() - 1) as f32;
-            clip.sample(skeleton, s.frame, &mut s.rotations, &mut s.translations);
-            skeleton.local_to_model(&s.rotations, &s.translations, &mut s.model);
+            s.tick(set);
         }
     }
 }
 
 /// The `tick` bench's floor, `n` samplers ticked 120 + `ticks` times (as `tick_all` is).
 fn run_floor(set: &MotionSet, n: usize, ticks: usize) -> Result<(), Box<dyn std::error::Error>> {
-    let n_joints = set.skeleton().len();
-    let mut samplers: Vec<Sampler> = (0..n)
-        .map(|k| Sampler {
-            clip: k % set.clips().len(),
-            frame: (k % 89) as f32 + 0.37,
-            rotations: vec![Quat::IDENTITY; n_joints],
-            translations: set.skeleton().rest_translations(),
-            model: vec![Affine3A::IDENTITY; n_joints],
-        })
-        .collect();
+    let mut samplers: Vec<Sampler> = (0..n).map(|k| Sampler::new(set, k)).collect();
     tick_all_floor(set, &mut samplers, 120);
     let t0 = Instant::now();
     tick_all_floor(set, &mut samplers, ticks);

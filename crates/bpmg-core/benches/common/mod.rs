@@ -2,6 +2,8 @@
 
 #![allow(dead_code, clippy::unwrap_used)]
 
+pub mod floor;
+
 use bpmg_core::{BuildConfig, GraphBuilder, GraphSet, MotionSet, Segmentation};
 
 /// The paper's BPMG and SMG thresholds (Table 2).
