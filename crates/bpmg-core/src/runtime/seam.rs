@@ -144,6 +144,16 @@ mod tests {
 
     use super::*;
 
+    /// A part of `joints`, each a feature joint, anchored at the root.
+    fn part(name: &str, joints: Vec<usize>) -> crate::parts::Part {
+        crate::parts::Part {
+            name: name.into(),
+            feature_joints: joints.clone(),
+            joints,
+            anchor: crate::parts::Anchor::Root,
+        }
+    }
+
     #[test]
     fn heading_comes_off_the_front() {
         for (yaw, pitch, roll) in [(0.3, 0.2, -0.1), (2.9, -0.4, 0.3), (-1.2, 0.0, 0.0), (0.0, 0.5, 0.2)] {
@@ -173,12 +183,6 @@ mod tests {
             Joint::new("LeftHand", Some(4), Vec3::X),
         ];
         let skeleton = Skeleton::new(joints, 0).unwrap_or_else(|e| panic!("{e}"));
-        let part = |name: &str, joints: Vec<usize>| crate::parts::Part {
-            name: name.into(),
-            feature_joints: joints.clone(),
-            joints,
-            anchor: crate::parts::Anchor::Root,
-        };
         let seg = Segmentation::new(
             &skeleton,
             vec![part("lower", vec![0, 1]), part("trunk", vec![2, 3]), part("arm", vec![4, 5])],
@@ -207,12 +211,6 @@ mod tests {
             Joint::new("Spine", Some(1), Vec3::Y),
         ];
         let skeleton = Skeleton::new(joints, 1).unwrap_or_else(|e| panic!("{e}"));
-        let part = |name: &str, joints: Vec<usize>| crate::parts::Part {
-            name: name.into(),
-            feature_joints: joints.clone(),
-            joints,
-            anchor: crate::parts::Anchor::Root,
-        };
         let seg = Segmentation::new(&skeleton, vec![part("lower", vec![0, 1]), part("trunk", vec![2])])
             .unwrap_or_else(|e| panic!("{e}"));
         let s = seams(&skeleton, &seg);
