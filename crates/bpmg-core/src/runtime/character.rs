@@ -8,7 +8,7 @@ use super::Event;
 use super::blend::Ground;
 use super::cursor::{Crossfade, PartCursor, Stage};
 use super::footlock::{FootLocks, Legs, MAX_DEFERRED_LEGS};
-use super::inertia::{Inertia, PartClock, angular_velocity, carry_rotation, exp_rotation, log_rotation};
+use super::inertia::{Inertia, PartClock, Step, carry_joint, carry_translation, exp_rotation};
 use super::sample::{Bracket, PartSample};
 use super::seam::Seam;
 use crate::clip::slerp_short;
@@ -1229,27 +1229,25 @@ impl Character {
                     (dst.rotations(d0)[j], dst.rotations(d1)[j]),
                 ),
             };
-            let ws = if s1 > s0 { angular_velocity(qs0, qs, dt) } else { glam::Vec3::ZERO };
-            let wd = if d1 > d0 { angular_velocity(qd, qd1, dt) } else { glam::Vec3::ZERO };
-            let (x0, v0) = if is_root_part && j == root {
-                // Shown under the old heading: turn the shown rotation and velocity first.
-                let shown = turn * exp_rotation(x) * qs;
-                (log_rotation(shown * qd.conjugate()), turn * (v + ws) - wd)
-            } else {
-                carry_rotation(x, v, qs, ws, qd, wd)
-            };
-            self.inertia.rot_x0[j] = x0;
-            self.inertia.rot_v0[j] = v0;
+            let from = Step { from: qs0, to: qs, dt_s: (s1 > s0).then_some(dt) };
+            let into = Step { from: qd, to: qd1, dt_s: (d1 > d0).then_some(dt) };
+            let root_turn = (is_root_part && j == root).then_some(turn);
+            (self.inertia.rot_x0[j], self.inertia.rot_v0[j]) = carry_joint(x, v, from, into, root_turn);
         }
         if is_root_part {
             let (x, v) = self.inertia.translation(p);
-            let (ps0, ps) = (src.root_translation(s0), src.root_translation(s1));
-            let (pd, pd1) = (dst.root_translation(d0), dst.root_translation(d1));
-            let vs = if s1 > s0 { (ps - ps0) / dt } else { Vec3::ZERO };
-            let vd = if d1 > d0 { (pd1 - pd) / dt } else { Vec3::ZERO };
-            let shown = self.ground.inverse().apply(old_ground.apply(ps + x));
-            self.inertia.pos_x0 = shown - pd;
-            self.inertia.pos_v0 = turn * (vs + v) - vd;
+            let from = Step {
+                from: src.root_translation(s0),
+                to: src.root_translation(s1),
+                dt_s: (s1 > s0).then_some(dt),
+            };
+            let into = Step {
+                from: dst.root_translation(d0),
+                to: dst.root_translation(d1),
+                dt_s: (d1 > d0).then_some(dt),
+            };
+            (self.inertia.pos_x0, self.inertia.pos_v0) =
+                carry_translation(x, v, from, into, old_ground, self.ground);
         }
         self.inertia.clocks[p] = PartClock { elapsed_s: 0.0, active: true };
     }

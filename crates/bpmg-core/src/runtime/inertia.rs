@@ -136,6 +136,66 @@ pub(crate) fn carry_rotation(x: Vec3, v: Vec3, qs: Quat, ws: Vec3, qd: Quat, wd:
     (log_rotation(exp_rotation(x) * qs * qd.conjugate()), v + ws - wd)
 }
 
+/// Two samples of a track one step apart around a jump — the source's last two (`to` the one
+/// the jump leaves from) or the target's first two (`from` the one it lands on) — and the step's
+/// seconds, `None` where the clip has no second sample (then the track stands still there).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Step<T> {
+    pub(crate) from: T,
+    pub(crate) to: T,
+    pub(crate) dt_s: Option<f32>,
+}
+
+impl Step<Quat> {
+    fn velocity(&self) -> Vec3 {
+        self.dt_s.map_or(Vec3::ZERO, |dt| angular_velocity(self.from, self.to, dt))
+    }
+}
+
+impl Step<Vec3> {
+    fn velocity(&self) -> Vec3 {
+        self.dt_s.map_or(Vec3::ZERO, |dt| (self.to - self.from) / dt)
+    }
+}
+
+/// The rotation offset and its velocity that continue a joint showing offset `(x, v)` over
+/// source `src` across a jump into `dst` ([`carry_rotation`]). The motion root's rotation is
+/// shown under the old heading: `turn` (old yaw − new yaw about Y) re-expresses it under the
+/// new one.
+pub(crate) fn carry_joint(
+    x: Vec3,
+    v: Vec3,
+    src: Step<Quat>,
+    dst: Step<Quat>,
+    turn: Option<Quat>,
+) -> (Vec3, Vec3) {
+    let (qs, qd) = (src.to, dst.from);
+    let (ws, wd) = (src.velocity(), dst.velocity());
+    match turn {
+        Some(turn) => {
+            let shown = turn * exp_rotation(x) * qs;
+            (log_rotation(shown * qd.conjugate()), turn * (v + ws) - wd)
+        }
+        None => carry_rotation(x, v, qs, ws, qd, wd),
+    }
+}
+
+/// The motion root's translation offset and velocity that continue what it showed (offset
+/// `(x, v)` over `src`, in the ground frame `old`) across a jump into `dst`, in the new ground
+/// frame `new`.
+pub(crate) fn carry_translation(
+    x: Vec3,
+    v: Vec3,
+    src: Step<Vec3>,
+    dst: Step<Vec3>,
+    old: super::blend::Ground,
+    new: super::blend::Ground,
+) -> (Vec3, Vec3) {
+    let turn = Quat::from_rotation_y(old.yaw - new.yaw);
+    let shown = new.inverse().apply(old.apply(src.to + x));
+    (shown - dst.from, turn * (src.velocity() + v) - dst.velocity())
+}
+
 /// One part's inertialization clock.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct PartClock {

@@ -27,9 +27,7 @@ use super::blend::Ground;
 use super::character::{Body, NO_PARENT};
 use super::cursor::PartCursor;
 use super::footlock::{FootLocks, Legs};
-use super::inertia::{
-    Inertia, PartClock, angular_velocity, carry_rotation, damping, exp_rotation, log_rotation,
-};
+use super::inertia::{Inertia, PartClock, Step, carry_joint, carry_translation, damping, exp_rotation};
 use super::sample::Bracket;
 use super::{MAX_TICK_S, RequestError};
 use crate::matching::{DIMS, Database, Exclude, Trajectory};
@@ -495,31 +493,23 @@ impl MatchingCharacter {
         let d1 = (d0 + 1).min(dst.frames() - 1);
         let (fs0, fs1) = (Bracket::of(src, s0).frames(src), Bracket::of(src, s1).frames(src));
         let turn = Quat::from_rotation_y(old_ground.yaw - self.ground.yaw);
+        let (src_dt, dst_dt) = (has_sv.then_some(dt * (s1 - s0)), (d1 > d0).then_some(dt));
         let mut size = 0.0f32;
         for j in 0..self.local_rotations.len() {
             let (x, v) = self.inertia.rotation(0, j);
-            let (qs0, qs) = (fs0.rotation(j), fs1.rotation(j));
-            let (qd, qd1) = (dst.rotations(d0)[j], dst.rotations(d1)[j]);
-            let ws = if has_sv { angular_velocity(qs0, qs, dt * (s1 - s0)) } else { Vec3::ZERO };
-            let wd = if d1 > d0 { angular_velocity(qd, qd1, dt) } else { Vec3::ZERO };
-            let (x0, v0) = if j == root {
-                let shown = turn * exp_rotation(x) * qs;
-                (log_rotation(shown * qd.conjugate()), turn * (v + ws) - wd)
-            } else {
-                carry_rotation(x, v, qs, ws, qd, wd)
-            };
+            let from = Step { from: fs0.rotation(j), to: fs1.rotation(j), dt_s: src_dt };
+            let into = Step { from: dst.rotations(d0)[j], to: dst.rotations(d1)[j], dt_s: dst_dt };
+            let (x0, v0) = carry_joint(x, v, from, into, (j == root).then_some(turn));
             self.inertia.rot_x0[j] = x0;
             self.inertia.rot_v0[j] = v0;
             size += x0.length();
         }
         let (x, v) = self.inertia.translation(0);
-        let (ps0, ps) = (src.sample_root_translation(s0), src.sample_root_translation(s1));
-        let (pd, pd1) = (dst.root_translation(d0), dst.root_translation(d1));
-        let vs = if has_sv { (ps - ps0) / (dt * (s1 - s0)) } else { Vec3::ZERO };
-        let vd = if d1 > d0 { (pd1 - pd) / dt } else { Vec3::ZERO };
-        let shown = self.ground.inverse().apply(old_ground.apply(ps + x));
-        self.inertia.pos_x0 = shown - pd;
-        self.inertia.pos_v0 = turn * (vs + v) - vd;
+        let from =
+            Step { from: src.sample_root_translation(s0), to: src.sample_root_translation(s1), dt_s: src_dt };
+        let into = Step { from: dst.root_translation(d0), to: dst.root_translation(d1), dt_s: dst_dt };
+        (self.inertia.pos_x0, self.inertia.pos_v0) =
+            carry_translation(x, v, from, into, old_ground, self.ground);
         self.inertia.clocks[0] = PartClock { elapsed_s: 0.0, active: true };
         self.jump_offset = size;
         self.jumps += 1;
