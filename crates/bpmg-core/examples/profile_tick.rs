@@ -1,6 +1,7 @@
 //! A small driver for profiling `Character::tick` (e.g. under `valgrind --tool=callgrind`):
 //! `N` BPMG characters on the CMU clips, spread over phases and behaviours, ticked `TICKS`
-//! times at 60 Hz one after another (no thread pool), then a checksum of the poses.
+//! times at 60 Hz as a [`Crowd`] on one worker thread (its chunks one after another), then a
+//! checksum of the poses.
 //!
 //! ```text
 //! cargo run --release -p bpmg-core --example profile_tick [N] [TICKS] [OPTION...]
@@ -14,7 +15,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
-use bpmg_core::runtime::{Character, CharacterConfig};
+use bpmg_core::runtime::{Character, CharacterConfig, Crowd};
 use bpmg_core::{GraphBuilder, GraphSet, MotionSet, Segmentation};
 
 #[path = "../benches/common/floor.rs"]
@@ -22,14 +23,10 @@ mod floor;
 use floor::Sampler;
 
 #[inline(never)]
-fn tick_all(chars: &mut [Character], ticks: usize) -> usize {
-    let mut events = 0;
+fn tick_all(crowd: &mut Crowd, ticks: usize) {
     for _ in 0..ticks {
-        for ch in chars.iter_mut() {
-            events += ch.tick(1.0 / 60.0).len();
-        }
+        crowd.tick(1.0 / 60.0);
     }
-    events
 }
 
 #[inline(never)]
@@ -88,23 +85,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let proto = Character::new(Arc::new(bpmg), Arc::new(set), config, "walk")?;
     let behaviours = proto.graphs().behaviours().to_vec();
-    let mut chars: Vec<Character> = (0..n).map(|_| proto.clone()).collect();
-    for (k, ch) in chars.iter_mut().enumerate() {
-        ch.tick((k % 97) as f32 / 60.0);
-        let _ = ch.request(&behaviours[k % behaviours.len()]);
+    let mut crowd = Crowd::new((0..n).map(|_| proto.clone()).collect());
+    for k in 0..n {
+        crowd.characters[k].tick((k % 97) as f32 / 60.0);
+        let _ = crowd.request(k, &behaviours[k % behaviours.len()]);
     }
-    tick_all(&mut chars, 120);
-    let t0 = Instant::now();
-    let events = tick_all(&mut chars, ticks);
-    let dt = t0.elapsed().as_secs_f64();
+    // One worker thread: the crowd's chunks tick one after another, as on one core.
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    let dt = pool.install(|| {
+        tick_all(&mut crowd, 120);
+        let t0 = Instant::now();
+        tick_all(&mut crowd, ticks);
+        t0.elapsed().as_secs_f64()
+    });
     let mut sum = 0.0f64;
-    for ch in &chars {
+    for ch in &crowd.characters {
         for m in ch.model_transforms() {
             sum += f64::from(m.translation.x + m.translation.y + m.translation.z);
         }
     }
     println!(
-        "{n} characters × {ticks} ticks: {:.0} character-ticks/s (one thread), {events} events, checksum {sum:.6}",
+        "{n} characters × {ticks} ticks: {:.0} character-ticks/s (one thread), checksum {sum:.6}",
         (n * ticks) as f64 / dt
     );
     Ok(())

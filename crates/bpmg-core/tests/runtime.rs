@@ -183,6 +183,50 @@ fn replanning_during_a_transition_and_crowds() {
     assert_eq!(positions(&alone), positions(&crowd.characters[0]));
 }
 
+/// A crowd large enough to tick in parallel chunks (each character with the next ones'
+/// state prefetched) ticks every member exactly as that character ticked alone, each by its
+/// own dt.
+#[test]
+fn a_parallel_crowd_ticks_every_member_as_alone() {
+    const N: usize = 53;
+    let proto = character(4);
+    let start = |k: usize| {
+        let mut c = proto.clone();
+        c.warp(k % 2, 5 + (k as u32 * 7) % 40).unwrap();
+        c
+    };
+    let dt = |k: usize, tick: usize| 0.004 + 0.002 * ((k * 31 + tick * 17) % 13) as f32;
+    let mut crowd = Crowd::new((0..N).map(start).collect());
+    let mut alone: Vec<Character> = (0..N).map(start).collect();
+    for tick in 0..90 {
+        if tick == 30 {
+            for k in (0..N).step_by(3) {
+                let behaviour = if k % 2 == 0 { "run" } else { "walk" };
+                let crowd_plan = crowd.request(k, behaviour).map(|s| s.time);
+                assert_eq!(crowd_plan, alone[k].request(behaviour).map(|s| s.time), "character {k}");
+            }
+        }
+        let dts: Vec<f32> = (0..N).map(|k| dt(k, tick)).collect();
+        crowd.tick_each(&dts);
+        for (k, c) in alone.iter_mut().enumerate() {
+            c.tick(dts[k]);
+        }
+    }
+    for (k, c) in alone.iter().enumerate() {
+        assert_eq!(positions(c), positions(&crowd.characters[k]), "character {k}");
+    }
+    // The same with one dt for all.
+    for _ in 0..30 {
+        crowd.tick(1.0 / 60.0);
+        alone.iter_mut().for_each(|c| {
+            c.tick(1.0 / 60.0);
+        });
+    }
+    for (k, c) in alone.iter().enumerate() {
+        assert_eq!(positions(c), positions(&crowd.characters[k]), "character {k}");
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
 

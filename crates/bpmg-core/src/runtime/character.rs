@@ -777,6 +777,61 @@ impl Character {
         self.tick_inner(dt_s, Some(scratch))
     }
 
+    /// Asks the CPU to bring this character's state into cache (its cursors, locks, blend
+    /// offsets, pose buffers and the plan it follows): a hint for ticking many characters one
+    /// after another, issued for the next character while this one ticks ([`Crowd`](super::Crowd)
+    /// does so, a few characters ahead). It reads the character's own fields only and changes
+    /// nothing.
+    #[inline]
+    pub fn prefetch(&self) {
+        self.prefetch_buffers();
+        self.prefetch_plans();
+        self.prefetch_paths();
+    }
+
+    /// The first stage of [`prefetch`](Self::prefetch): the buffers the character's fields point
+    /// to (reads the character itself, not the buffers).
+    #[inline]
+    pub(crate) fn prefetch_buffers(&self) {
+        use super::prefetch::slice;
+        slice(&self.cursors);
+        slice(&self.samples);
+        self.locks.prefetch();
+        slice(&self.groups[..self.live]);
+        slice(&self.group_of);
+        slice(&self.part_behaviour);
+        slice(&self.local_rotations);
+        slice(&self.local_translations);
+        slice(&self.model);
+        self.inertia.prefetch();
+    }
+
+    /// The second stage of [`prefetch`](Self::prefetch): the part entries of the plans the
+    /// character follows (reads its groups, which [`prefetch_buffers`](Self::prefetch_buffers)
+    /// asked for).
+    #[inline]
+    pub(crate) fn prefetch_plans(&self) {
+        for group in &self.groups[..self.live] {
+            if matches!(group.state, PlanState::Following { .. }) {
+                super::prefetch::slice(&group.plan.parts);
+            }
+        }
+    }
+
+    /// The third stage of [`prefetch`](Self::prefetch): the paths of the plans the character
+    /// follows (reads the plans' part entries, which [`prefetch_plans`](Self::prefetch_plans)
+    /// asked for).
+    #[inline]
+    pub(crate) fn prefetch_paths(&self) {
+        for group in &self.groups[..self.live] {
+            if matches!(group.state, PlanState::Following { .. }) {
+                for pp in &group.plan.parts {
+                    super::prefetch::slice(&pp.path);
+                }
+            }
+        }
+    }
+
     /// Drops the character's own search scratch (about 250 bytes per node of its largest part
     /// graph), for characters that are ticked and requested with a lent one
     /// ([`tick_with`](Self::tick_with), [`request_with`](Self::request_with), a
@@ -1495,8 +1550,8 @@ fn pose_seams(
         // Where the seam's part and the parts above play the same frames without offsets, and
         // no seam above was rewritten, what they show is the seam's own chain: nothing to do.
         // (An offset of the seam's own part lives in its ground-relative space, so it counts.)
-        let plain = |q: &u32| samples[*q as usize] == *s && inertia.part_decay(*q as usize).is_none();
-        if inertia.part_decay(p).is_none()
+        let plain = |q: &u32| samples[*q as usize] == *s && !inertia.part_active(*q as usize);
+        if !inertia.part_active(p)
             && seam.chain_parts.iter().all(plain)
             && seam.chain_seams.iter().all(|&k| k < 64 && rewritten >> k & 1 == 0)
         {

@@ -25,6 +25,24 @@ fn lend(pool: &mut Vec<Scratch>, tasks: usize) -> &mut [Scratch] {
     &mut pool[..tasks]
 }
 
+/// Ticks `characters` one after another (character `k` by `dt(k)`), with the state of the
+/// next characters asked into cache in a pipeline ([`Character::prefetch`]), each stage reading
+/// only what the stage before asked for a character earlier: while character `k` ticks, the
+/// struct of `k + 4`, the buffers of `k + 3`, the plan entries of `k + 2` and the plan paths of
+/// `k + 1`. In a crowd larger than the cache the next characters' first touches of memory then
+/// overlap with this one's work instead of waiting one after another.
+fn tick_run(characters: &mut [Character], dt: impl Fn(usize) -> f32, scratch: &mut Scratch) {
+    for k in 0..characters.len() {
+        if let Some(c) = characters.get(k + 2) {
+            super::prefetch::slice(std::slice::from_ref(c));
+        }
+        if let Some(c) = characters.get(k + 1) {
+            c.prefetch();
+        }
+        characters[k].tick_with(dt(k), scratch);
+    }
+}
+
 /// A group of characters ticked together on the rayon thread pool. Each character is
 /// independent; their events are read per character after the tick.
 ///
@@ -74,18 +92,15 @@ impl Crowd {
         let n = self.characters.len();
         if n <= CHUNK_MIN {
             let scratch = &mut lend(&mut self.scratch, 1)[0];
-            for c in &mut self.characters {
-                c.tick_with(dt_s, scratch);
-            }
+            tick_run(&mut self.characters, |_| dt_s, scratch);
             return;
         }
         let chunk = chunk_len(n);
         let scratch = lend(&mut self.scratch, n.div_ceil(chunk));
-        self.characters.par_chunks_mut(chunk).zip(scratch.par_iter_mut()).for_each(|(cs, s)| {
-            for c in cs {
-                c.tick_with(dt_s, s);
-            }
-        });
+        self.characters
+            .par_chunks_mut(chunk)
+            .zip(scratch.par_iter_mut())
+            .for_each(|(cs, s)| tick_run(cs, |_| dt_s, s));
     }
 
     /// Ticks character `k` by `dt_s[k]` in parallel.
@@ -97,9 +112,7 @@ impl Crowd {
         let n = self.characters.len();
         if n <= CHUNK_MIN {
             let scratch = &mut lend(&mut self.scratch, 1)[0];
-            for (c, &dt) in self.characters.iter_mut().zip(dt_s) {
-                c.tick_with(dt, scratch);
-            }
+            tick_run(&mut self.characters, |k| dt_s[k], scratch);
             return;
         }
         let chunk = chunk_len(n);
@@ -108,10 +121,6 @@ impl Crowd {
             .par_chunks_mut(chunk)
             .zip(dt_s.par_chunks(chunk))
             .zip(scratch.par_iter_mut())
-            .for_each(|((cs, dts), s)| {
-                for (c, &dt) in cs.iter_mut().zip(dts) {
-                    c.tick_with(dt, s);
-                }
-            });
+            .for_each(|((cs, dts), s)| tick_run(cs, |k| dts[k], s));
     }
 }

@@ -197,6 +197,12 @@ impl FootLocks {
         Self { locks: vec![Lock::FREE; legs] }
     }
 
+    /// Prefetches the locks ([`super::prefetch`]).
+    #[inline]
+    pub(crate) fn prefetch(&self) {
+        super::prefetch::slice(&self.locks);
+    }
+
     /// Frees every lock (a teleport).
     pub(crate) fn clear(&mut self) {
         self.locks.fill(Lock::FREE);

@@ -238,6 +238,15 @@ impl Inertia {
         }
     }
 
+    /// Prefetches the offsets ([`super::prefetch`]).
+    #[inline]
+    pub(crate) fn prefetch(&self) {
+        use super::prefetch::slice;
+        slice(&self.rot_x0);
+        slice(&self.rot_v0);
+        slice(&self.clocks);
+    }
+
     /// Drops every offset (a teleport: nothing to continue from).
     pub(crate) fn clear(&mut self) {
         self.rot_x0.fill(Vec3::ZERO);
@@ -259,6 +268,13 @@ impl Inertia {
                 c.active = false;
             }
         }
+    }
+
+    /// Whether part `p`'s offsets count now ([`part_decay`](Self::part_decay) is `Some`), without
+    /// evaluating its spring.
+    #[inline]
+    pub(crate) fn part_active(&self, p: usize) -> bool {
+        self.clocks[p].active
     }
 
     /// Part `p`'s spring now, while its offsets count.

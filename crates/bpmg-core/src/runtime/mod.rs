@@ -24,6 +24,7 @@ mod footlock;
 pub(crate) mod ik;
 mod inertia;
 mod matching;
+mod prefetch;
 mod sample;
 mod script;
 pub(crate) mod seam;
