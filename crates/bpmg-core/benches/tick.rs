@@ -10,6 +10,10 @@
 //! foot locking with two-bone IK, a dwell between jumps); `tick_paper` the runtime as it was
 //! before them (the paper's crossfade, rates that step, no foot locking, no dwell) — the
 //! before/after of the transition-quality work on the same machine and build.
+//!
+//! After criterion's groups, the bench prints per size the floor and both configurations timed
+//! again, interleaved round by round, with each one's cost as a multiple of the floor's: the
+//! (b)/(a) ratio from one run.
 
 #![allow(clippy::unwrap_used)]
 
@@ -18,6 +22,7 @@ mod common;
 use common::floor::Sampler;
 
 use std::sync::Arc;
+use std::time::Instant;
 
 use bpmg_core::MotionSet;
 use bpmg_core::runtime::{BlendMode, Character, CharacterConfig, Crowd};
@@ -38,25 +43,75 @@ fn bench(c: &mut Criterion) {
     };
     paper.loop_time_window = None;
     floor(c, &set);
-    for (name, config) in [("tick", CharacterConfig::default()), ("tick_paper", paper)] {
-        let proto = Character::new(Arc::clone(&bpmg), Arc::clone(&set), config, "walk").unwrap();
-        run(c, name, &proto);
+    let protos: Vec<(&str, Character)> = [("tick", CharacterConfig::default()), ("tick_paper", paper)]
+        .into_iter()
+        .map(|(name, config)| {
+            (name, Character::new(Arc::clone(&bpmg), Arc::clone(&set), config, "walk").unwrap())
+        })
+        .collect();
+    for (name, proto) in &protos {
+        run(c, name, proto);
+    }
+    ratios(&set, &protos);
+}
+
+/// A crowd of `n` copies of `proto`, spread over phases and behaviours and warmed up (loops,
+/// blends), as the benches tick it.
+fn crowd_of(proto: &Character, n: usize) -> Crowd {
+    let mut crowd = Crowd::new((0..n).map(|_| proto.clone()).collect());
+    let behaviours = proto.graphs().behaviours().to_vec();
+    for k in 0..n {
+        crowd.characters[k].tick((k % 97) as f32 / 60.0);
+        let _ = crowd.request(k, &behaviours[k % behaviours.len()]);
+    }
+    for _ in 0..120 {
+        crowd.tick(1.0 / 60.0);
+    }
+    crowd
+}
+
+/// Rounds of [`ratios`]; each times every configuration once, one after another.
+const RATIO_ROUNDS: usize = 7;
+
+/// The floor and each configuration timed in the same run, interleaved round by round (so a
+/// change in the machine's load shows in all of them alike), the fastest round of each: M
+/// character-ticks/s and the ratio of each configuration's cost to the floor's, printed per
+/// crowd size.
+fn ratios(set: &MotionSet, protos: &[(&str, Character)]) {
+    for n in SIZES {
+        // About 200,000 character-ticks per timing.
+        let ticks = (200_000 / n).clamp(2, 2_000);
+        let mut samplers: Vec<Sampler> = (0..n).map(|k| Sampler::new(set, k)).collect();
+        let chunk = n.div_ceil(4 * rayon::current_num_threads().max(1)).max(16);
+        let mut crowds: Vec<Crowd> = protos.iter().map(|(_, p)| crowd_of(p, n)).collect();
+        let mut best = vec![f64::INFINITY; 1 + crowds.len()];
+        for _ in 0..RATIO_ROUNDS {
+            let t0 = Instant::now();
+            for _ in 0..ticks {
+                samplers.par_chunks_mut(chunk).for_each(|ss| ss.iter_mut().for_each(|s| s.tick(set)));
+            }
+            best[0] = best[0].min(t0.elapsed().as_secs_f64());
+            for (k, crowd) in crowds.iter_mut().enumerate() {
+                let t0 = Instant::now();
+                for _ in 0..ticks {
+                    crowd.tick(1.0 / 60.0);
+                }
+                best[k + 1] = best[k + 1].min(t0.elapsed().as_secs_f64());
+            }
+        }
+        let rate = |s: f64| (n * ticks) as f64 / s / 1e6;
+        let mut line = format!("tick ratios, {n} characters: floor {:.2} M/s", rate(best[0]));
+        for ((name, _), &s) in protos.iter().zip(&best[1..]) {
+            line += &format!(", {name} {:.2} M/s = {:.2}× the floor", rate(s), s / best[0]);
+        }
+        println!("{line} (fastest of {RATIO_ROUNDS} interleaved rounds of {ticks} ticks)");
     }
 }
 
 fn run(c: &mut Criterion, name: &str, proto: &Character) {
     let mut group = c.benchmark_group(name);
     for n in SIZES {
-        let mut crowd = Crowd::new((0..n).map(|_| proto.clone()).collect());
-        // Spread the crowd over phases and behaviours, and warm it up (loops, crossfades).
-        let behaviours = proto.graphs().behaviours().to_vec();
-        for k in 0..n {
-            crowd.characters[k].tick((k % 97) as f32 / 60.0);
-            let _ = crowd.request(k, &behaviours[k % behaviours.len()]);
-        }
-        for _ in 0..120 {
-            crowd.tick(1.0 / 60.0);
-        }
+        let mut crowd = crowd_of(proto, n);
         group.throughput(Throughput::Elements(n as u64));
         group.bench_function(format!("{n}_characters"), |b| b.iter(|| crowd.tick(1.0 / 60.0)));
     }

@@ -787,6 +787,7 @@ impl Character {
         self.prefetch_buffers();
         self.prefetch_plans();
         self.prefetch_paths();
+        self.prefetch_frames();
     }
 
     /// The first stage of [`prefetch`](Self::prefetch): the buffers the character's fields point
@@ -814,6 +815,28 @@ impl Character {
         for group in &self.groups[..self.live] {
             if matches!(group.state, PlanState::Following { .. }) {
                 super::prefetch::slice(&group.plan.parts);
+            }
+        }
+    }
+
+    /// With the third stage of [`prefetch`](Self::prefetch): the clip frames each part samples
+    /// next (reads the cursors, which [`prefetch_buffers`](Self::prefetch_buffers) asked for).
+    #[inline]
+    pub(crate) fn prefetch_frames(&self) {
+        let clips = self.motion.clips();
+        let mut last = (u32::MAX, usize::MAX);
+        for c in &self.cursors {
+            let f = c.frame.max(0.0) as usize;
+            if (c.clip, f) == last {
+                continue;
+            }
+            last = (c.clip, f);
+            if let Some(clip) = clips.get(c.clip as usize) {
+                for frame in [f, f + 1] {
+                    if frame < clip.frames() {
+                        super::prefetch::slice(clip.rotations(frame));
+                    }
+                }
             }
         }
     }

@@ -33,11 +33,16 @@ fn lend(pool: &mut Vec<Scratch>, tasks: usize) -> &mut [Scratch] {
 /// overlap with this one's work instead of waiting one after another.
 fn tick_run(characters: &mut [Character], dt: impl Fn(usize) -> f32, scratch: &mut Scratch) {
     for k in 0..characters.len() {
-        if let Some(c) = characters.get(k + 2) {
+        if let Some(c) = characters.get(k + 3) {
             super::prefetch::slice(std::slice::from_ref(c));
         }
+        if let Some(c) = characters.get(k + 2) {
+            c.prefetch_buffers();
+        }
         if let Some(c) = characters.get(k + 1) {
-            c.prefetch();
+            c.prefetch_plans();
+            c.prefetch_paths();
+            c.prefetch_frames();
         }
         characters[k].tick_with(dt(k), scratch);
     }
