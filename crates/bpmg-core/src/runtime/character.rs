@@ -807,15 +807,31 @@ impl Character {
         self.inertia.prefetch();
     }
 
+    /// The plans the character follows (one per group following one).
+    fn followed_plans(&self) -> impl Iterator<Item = &TransitionPlan> {
+        self.groups[..self.live]
+            .iter()
+            .filter(|g| matches!(g.state, PlanState::Following { .. }))
+            .map(|g| &g.plan)
+    }
+
     /// The second stage of [`prefetch`](Self::prefetch): the part entries of the plans the
     /// character follows (reads its groups, which [`prefetch_buffers`](Self::prefetch_buffers)
     /// asked for).
     #[inline]
     pub(crate) fn prefetch_plans(&self) {
-        for group in &self.groups[..self.live] {
-            if matches!(group.state, PlanState::Following { .. }) {
-                super::prefetch::slice(&group.plan.parts);
-            }
+        for plan in self.followed_plans() {
+            super::prefetch::slice(&plan.parts);
+        }
+    }
+
+    /// The third stage of [`prefetch`](Self::prefetch): the paths of the plans the character
+    /// follows (reads the plans' part entries, which [`prefetch_plans`](Self::prefetch_plans)
+    /// asked for).
+    #[inline]
+    pub(crate) fn prefetch_paths(&self) {
+        for pp in self.followed_plans().flat_map(|plan| &plan.parts) {
+            super::prefetch::slice(&pp.path);
         }
     }
 
@@ -836,20 +852,6 @@ impl Character {
                     if frame < clip.frames() {
                         super::prefetch::slice(clip.rotations(frame));
                     }
-                }
-            }
-        }
-    }
-
-    /// The third stage of [`prefetch`](Self::prefetch): the paths of the plans the character
-    /// follows (reads the plans' part entries, which [`prefetch_plans`](Self::prefetch_plans)
-    /// asked for).
-    #[inline]
-    pub(crate) fn prefetch_paths(&self) {
-        for group in &self.groups[..self.live] {
-            if matches!(group.state, PlanState::Following { .. }) {
-                for pp in &group.plan.parts {
-                    super::prefetch::slice(&pp.path);
                 }
             }
         }

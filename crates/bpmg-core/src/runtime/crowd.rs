@@ -26,11 +26,13 @@ fn lend(pool: &mut Vec<Scratch>, tasks: usize) -> &mut [Scratch] {
 }
 
 /// Ticks `characters` one after another (character `k` by `dt(k)`), with the state of the
-/// next characters asked into cache in a pipeline ([`Character::prefetch`]), each stage reading
-/// only what the stage before asked for a character earlier: while character `k` ticks, the
-/// struct of `k + 4`, the buffers of `k + 3`, the plan entries of `k + 2` and the plan paths of
-/// `k + 1`. In a crowd larger than the cache the next characters' first touches of memory then
-/// overlap with this one's work instead of waiting one after another.
+/// next characters asked into cache in a pipeline ([`Character::prefetch`]): while character
+/// `k` ticks, the struct of `k + 3`, the buffers of `k + 2` (reading its struct, asked for a
+/// character earlier), and the plan entries, plan paths and clip frames of `k + 1` (reading its
+/// groups and cursors, asked for a character earlier; its paths wait on the plan entries asked
+/// for just before them — a fourth stage for them measured no faster). In a crowd larger than
+/// the cache the next characters' first touches of memory then overlap with this one's work
+/// instead of waiting one after another.
 fn tick_run(characters: &mut [Character], dt: impl Fn(usize) -> f32, scratch: &mut Scratch) {
     for k in 0..characters.len() {
         if let Some(c) = characters.get(k + 3) {
