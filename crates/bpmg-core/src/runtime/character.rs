@@ -7,6 +7,8 @@ use glam::{Affine3A, Quat, Vec3};
 use super::Event;
 use super::blend::Ground;
 use super::cursor::{Crossfade, PartCursor, Stage};
+#[cfg(test)]
+use super::footlock::RELEASE_FRAMES;
 use super::footlock::{FootLocks, Legs, MAX_DEFERRED_LEGS};
 use super::inertia::{Inertia, PartClock, Step, carry_joint, carry_translation, exp_rotation};
 use super::sample::{Bracket, PartSample};
@@ -89,7 +91,8 @@ pub struct CharacterConfig {
     /// from the clips when the character is made ([`crate::contact`]), and while the part that
     /// holds a foot plays a planted frame, two-bone IK keeps its ankle at the place it touched
     /// down; the lock releases over a few frames when the foot lifts. A skeleton without
-    /// recognisable legs runs without locking (with one warning).
+    /// recognisable legs runs without locking (with one warning). A character made with it can
+    /// switch it off and on while it plays ([`Character::set_foot_lock`]).
     pub foot_lock: bool,
     /// How much faster or slower than its rate a part may play to catch up with the root's
     /// part, when both play the same clip outside a plan (default 0.05: 5 %; 0: off). Plans
@@ -400,7 +403,7 @@ impl Body<'_> {
         model: &mut [Affine3A],
     ) {
         let world = Affine3A::from_rotation_translation(self.ground.rotation(), self.ground.offset);
-        let Some(legs) = self.legs else {
+        let Some(legs) = self.legs.filter(|_| locks.working()) else {
             forward_kinematics_except(self.parents, world, local_rotations, local_translations, model, &[]);
             return;
         };
@@ -1526,6 +1529,25 @@ impl Character {
         self.pose();
     }
 
+    /// Switches foot locking on or off while the character plays: a level of detail for crowds,
+    /// whose distant characters can leave out the two-bone IK, its largest cost per tick.
+    /// Switched off, every engaged lock lets go as at lift-off (over 20 frames), and from then
+    /// on the legs play as animated, at the cost of a character made without foot locking (and
+    /// with its pose). Switched on, each foot locks at its next planted frame, engaging over a
+    /// few frames as at any touch-down, so neither switch makes a leg step.
+    ///
+    /// Returns whether the character can lock its feet: it was made with
+    /// [`CharacterConfig::foot_lock`] on a skeleton with recognisable legs (the contacts are
+    /// found when the character is made). Without them the call changes nothing.
+    pub fn set_foot_lock(&mut self, on: bool) -> bool {
+        if self.shared.feet.is_none() {
+            return false;
+        }
+        self.config.foot_lock = on;
+        self.locks.set_enabled(on);
+        true
+    }
+
     /// Whether part `part` is still blending out of a jump (a crossfade playing, or an
     /// inertialization offset decaying). `false` for a part index out of range.
     #[must_use]
@@ -1705,6 +1727,71 @@ mod tests {
                 assert!(d < 1e-3, "tick {k}: {d}");
             }
         }
+    }
+
+    #[test]
+    fn foot_locking_switches_off_and_on_without_a_step() {
+        let dt = 1.0 / 60.0;
+        let mut locked = character(CharacterConfig::default());
+        let mut animated = character(CharacterConfig { foot_lock: false, ..CharacterConfig::default() });
+        assert!(!animated.set_foot_lock(true), "a character made without foot locking has no contacts");
+        assert!(!animated.config().foot_lock);
+        let run = animated.graphs.behaviours()[1].clone();
+        let ticks = std::cell::Cell::new(0);
+        let both = |a: &mut Character, b: &mut Character| {
+            if ticks.get() == 30 {
+                assert_eq!(a.request(&run).is_ok(), b.request(&run).is_ok());
+            }
+            ticks.set(ticks.get() + 1);
+            a.tick(dt);
+            b.tick(dt);
+            assert_eq!(a.cursors, b.cursors, "the locks never move the cursors");
+        };
+        // The largest change of a lock's IK weight in one frame: what a lock that lets go or
+        // engages at its own pace may do (the smoothstep's steepest slope, 1.5).
+        let release_step = 1.5 / RELEASE_FRAMES + 1e-5;
+        let engage_step = 1.5 / super::super::footlock::LOCK_IN_FRAMES + 1e-5;
+        // Until a lock is fully engaged, holding its leg off the animation.
+        while !locked.locks.weights().contains(&1.0)
+            || locked.model_transforms() == animated.model_transforms()
+        {
+            both(&mut locked, &mut animated);
+            assert!(ticks.get() < 600, "no lock engaged");
+        }
+        // Off: every lock lets go at the pace of a lift-off.
+        let mut last = locked.locks.weights();
+        assert!(locked.set_foot_lock(false));
+        assert!(!locked.config().foot_lock);
+        assert_eq!(locked.locks.weights(), last, "the switch itself changes no weight");
+        for _ in 0..=RELEASE_FRAMES as usize + 1 {
+            both(&mut locked, &mut animated);
+            let now = locked.locks.weights();
+            for (a, b) in now.iter().zip(&last) {
+                assert!(a <= b && b - a <= release_step, "a lock's weight went {b} → {a}");
+            }
+            last = now;
+        }
+        // Let go: the pose is the animation's, bit for bit, and stays so.
+        assert!(!locked.locks.working());
+        for _ in 0..120 {
+            assert_eq!(locked.model_transforms(), animated.model_transforms());
+            assert_eq!(locked.local_rotations(), animated.local_rotations());
+            both(&mut locked, &mut animated);
+        }
+        // On again: the feet lock at their next touch-down, engaging at its pace.
+        assert!(locked.set_foot_lock(true));
+        let mut last = locked.locks.weights();
+        assert!(last.iter().all(|&w| w == 0.0));
+        for _ in 0..120 {
+            both(&mut locked, &mut animated);
+            let now = locked.locks.weights();
+            for (a, b) in now.iter().zip(&last) {
+                assert!((a - b).abs() <= engage_step.max(release_step), "a lock's weight went {b} → {a}");
+            }
+            last = now;
+        }
+        assert!(locked.locks.working());
+        assert_ne!(locked.model_transforms(), animated.model_transforms(), "the locks engage again");
     }
 
     #[test]

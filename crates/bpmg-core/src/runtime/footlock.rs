@@ -141,9 +141,11 @@ impl Lock {
     }
 
     /// Follows leg `i` (`leg`, its part's cursor `cur`) on the animated ankle and toe of this
-    /// tick: rolls the held ankle, locks at touch-down, unlocks at lift-off, and keeps the lock
-    /// within [`MAX_DRIFT`] of the animation. Returns the weight of the IK's rotations, or
-    /// `None` when the lock is not engaged (the leg plays as animated).
+    /// tick: rolls the held ankle, locks at touch-down (unless locking is switched off,
+    /// `enabled` false), unlocks at lift-off, and keeps the lock within [`MAX_DRIFT`] of the
+    /// animation. Returns the weight of the IK's rotations, or `None` when the lock is not
+    /// engaged (the leg plays as animated).
+    #[allow(clippy::too_many_arguments)]
     fn track(
         &mut self,
         legs: &Legs,
@@ -152,6 +154,7 @@ impl Lock {
         cur: &PartCursor,
         anim: Vec3,
         toe: Option<Vec3>,
+        enabled: bool,
     ) -> Option<f32> {
         if self.level > 0.0
             && let Some(toe) = toe
@@ -159,7 +162,7 @@ impl Lock {
             self.roll(anim, toe, legs.contacts.toe_pivot_weight(cur.clip as usize, cur.frame, i));
         }
         self.last = toe.map(|t| (anim, t));
-        let planted = legs.contacts.planted_weight(cur.clip as usize, cur.frame, i) >= 0.5;
+        let planted = enabled && legs.contacts.planted_weight(cur.clip as usize, cur.frame, i) >= 0.5;
         if planted && !self.locked {
             // Touch-down: hold the foot here — or, while the last lock still lets go, where
             // that lock holds it, so the IK's weight goes on from where it is.
@@ -189,12 +192,39 @@ impl Lock {
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct FootLocks {
     locks: Vec<Lock>,
+    /// Whether feet lock when they touch down (see [`set_enabled`](Self::set_enabled)).
+    enabled: bool,
 }
 
 impl FootLocks {
-    /// Free locks for `legs` legs.
+    /// Free locks for `legs` legs, locking.
     pub(crate) fn new(legs: usize) -> Self {
-        Self { locks: vec![Lock::FREE; legs] }
+        Self { locks: vec![Lock::FREE; legs], enabled: true }
+    }
+
+    /// Switches locking on or off. Off, every lock lets go as at lift-off (over
+    /// [`RELEASE_FRAMES`]) and no foot locks again; once all have let go the locks stop
+    /// working ([`working`](Self::working) is false) and the legs play as animated. On, a foot
+    /// locks at its next planted frame, engaging over [`LOCK_IN_FRAMES`] as at any touch-down.
+    pub(crate) fn set_enabled(&mut self, on: bool) {
+        self.enabled = on;
+        if !on {
+            for l in &mut self.locks {
+                l.locked = false;
+            }
+        }
+    }
+
+    /// Each lock's IK weight now.
+    #[cfg(test)]
+    pub(crate) fn weights(&self) -> Vec<f32> {
+        self.locks.iter().map(Lock::weight).collect()
+    }
+
+    /// Whether the locks need to run this tick: locking is on, or a lock is still letting go.
+    #[inline]
+    pub(crate) fn working(&self) -> bool {
+        self.enabled || self.locks.iter().any(|l| l.level > 0.0)
     }
 
     /// Prefetches the locks ([`super::prefetch`]).
@@ -259,6 +289,7 @@ impl FootLocks {
         local_translations: &[Vec3],
         model: &mut [Affine3A],
     ) {
+        let enabled = self.enabled;
         for (i, ((leg, rig), lock)) in
             legs.feet.legs().iter().zip(&legs.rigs).zip(&mut self.locks).enumerate()
         {
@@ -282,7 +313,7 @@ impl FootLocks {
                 }
             };
             let weight = match (cursors.get(leg.part.unwrap_or(0)), points) {
-                (Some(cur), Some((_, _, ankle, toe))) => lock.track(legs, i, leg, cur, ankle, toe),
+                (Some(cur), Some((_, _, ankle, toe))) => lock.track(legs, i, leg, cur, ankle, toe, enabled),
                 _ => None,
             };
             let (Some(w), Some((hip, knee, anim, toe))) = (weight, points) else {

@@ -692,6 +692,20 @@ impl MatchingCharacter {
         &self.config
     }
 
+    /// Switches foot locking on or off while the character plays, as
+    /// [`Character::set_foot_lock`](super::Character::set_foot_lock) does: locks let go over a
+    /// few frames, or engage at the next planted frame. Returns whether the character can lock
+    /// its feet (made with [`MatchingConfig::foot_lock`] on a skeleton with legs); without them
+    /// it changes nothing.
+    pub fn set_foot_lock(&mut self, on: bool) -> bool {
+        if self.shared.feet.is_none() {
+            return false;
+        }
+        self.config.foot_lock = on;
+        self.locks.set_enabled(on);
+        true
+    }
+
     /// Whether a jump's blend is still decaying.
     #[must_use]
     pub fn blending(&self) -> bool {

@@ -122,3 +122,40 @@ fn bad_input_gives_errors() {
     ch.warp(1, 5).unwrap();
     assert_eq!((ch.clip(), ch.frame()), (1, 5.0));
 }
+
+#[test]
+fn foot_locking_switches_off_with_the_locks_letting_go() {
+    let (db, motion) = setup();
+    let make = |foot_lock| {
+        let config = MatchingConfig { foot_lock, ..MatchingConfig::default() };
+        MatchingCharacter::new(Arc::clone(&db), Arc::clone(&motion), config, "walk").unwrap()
+    };
+    let (mut locked, mut animated) = (make(true), make(false));
+    assert!(!animated.set_foot_lock(true), "made without foot locking, it has no contacts");
+    let both = |a: &mut MatchingCharacter, b: &mut MatchingCharacter| {
+        a.tick(1.0 / 60.0);
+        b.tick(1.0 / 60.0);
+    };
+    let mut ticks = 0;
+    while !locked.locks.weights().contains(&1.0) || locked.model_transforms() == animated.model_transforms() {
+        both(&mut locked, &mut animated);
+        ticks += 1;
+        assert!(ticks < 600, "no lock engaged");
+    }
+    let held = locked.locks.weights();
+    assert!(locked.set_foot_lock(false));
+    assert_eq!(locked.locks.weights(), held, "the switch itself changes no weight");
+    both(&mut locked, &mut animated);
+    assert!(
+        locked.locks.weights().iter().zip(&held).any(|(now, was)| now > &0.0 && now < was),
+        "the locks let go gradually"
+    );
+    for _ in 0..=super::super::footlock::RELEASE_FRAMES as usize {
+        both(&mut locked, &mut animated);
+    }
+    assert!(!locked.locks.working());
+    for _ in 0..60 {
+        both(&mut locked, &mut animated);
+        assert_eq!(locked.model_transforms(), animated.model_transforms());
+    }
+}
