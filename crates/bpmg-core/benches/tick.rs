@@ -6,10 +6,12 @@
 //! parallel split: sample one clip at a fractional frame and run forward kinematics for every
 //! joint. Issue 15 asks `tick` (b) to cost at most 1.5× the floor (a) for 10,000 characters.
 //!
-//! Two configurations in one run: `tick` is the default (inertialized blending, rate ramps,
-//! foot locking with two-bone IK, a dwell between jumps); `tick_paper` the runtime as it was
-//! before them (the paper's crossfade, rates that step, no foot locking, no dwell) — the
-//! before/after of the transition-quality work on the same machine and build.
+//! Three configurations in one run: `tick` is the default (inertialized blending, rate ramps,
+//! foot locking with two-bone IK, a dwell between jumps); `tick_lod` the default with foot
+//! locking switched off (`Character::set_foot_lock(false)`: the level of detail a crowd gives
+//! its distant characters); `tick_paper` the runtime as it was before the transition-quality
+//! work (the paper's crossfade, rates that step, no foot locking, no dwell) — its before/after
+//! on the same machine and build.
 //!
 //! After criterion's groups, the bench prints per size the floor and both configurations timed
 //! again, interleaved round by round, with each one's cost as a multiple of the floor's: the
@@ -43,12 +45,11 @@ fn bench(c: &mut Criterion) {
     };
     paper.loop_time_window = None;
     floor(c, &set);
-    let protos: Vec<(&str, Character)> = [("tick", CharacterConfig::default()), ("tick_paper", paper)]
-        .into_iter()
-        .map(|(name, config)| {
-            (name, Character::new(Arc::clone(&bpmg), Arc::clone(&set), config, "walk").unwrap())
-        })
-        .collect();
+    let make = |config| Character::new(Arc::clone(&bpmg), Arc::clone(&set), config, "walk").unwrap();
+    let mut lod = make(CharacterConfig::default());
+    assert!(lod.set_foot_lock(false), "the CMU skeleton has legs");
+    let protos: Vec<(&str, Character)> =
+        vec![("tick", make(CharacterConfig::default())), ("tick_lod", lod), ("tick_paper", make(paper))];
     for (name, proto) in &protos {
         run(c, name, proto);
     }

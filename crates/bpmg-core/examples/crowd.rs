@@ -4,11 +4,13 @@
 //!
 //! ```text
 //! cargo run --release -p bpmg-core --example crowd -- [--data DIR] [--characters N]
-//!     [--seconds S] [--seed N] [--request-rate P] [--method bpmg|smg] [--threads T]
+//!     [--seconds S] [--seed N] [--request-rate P] [--method bpmg|smg] [--threads T] [--far F]
 //! ```
 //!
 //! `--data` defaults to the CMU clips (`BPMG_MOCAP_DIR`/cmu); `--request-rate` is the chance per
-//! character and tick of a request (default 0.05, 5 % of ticks). The graphs are built at the
+//! character and tick of a request (default 0.05, 5 % of ticks); `--far` the fraction of the
+//! crowd ticked at the lower level of detail, foot locking switched off
+//! (`Character::set_foot_lock`; default 0). The graphs are built at the
 //! lowest threshold connecting every behaviour. The first second is warm-up: heap and speed are
 //! measured over the rest. Heap is counted by `bpmg_testing::alloc::Counting`.
 
@@ -58,7 +60,7 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let (mut data, mut characters, mut seconds, mut seed) = (None::<PathBuf>, 1000usize, 10.0f64, 1u64);
-    let (mut rate, mut method, mut threads) = (0.05f64, "bpmg".to_owned(), None::<usize>);
+    let (mut rate, mut method, mut threads, mut far) = (0.05f64, "bpmg".to_owned(), None::<usize>, 0.0f64);
     while let Some(a) = args.next() {
         let mut value = || args.next().ok_or_else(|| format!("{a} needs a value"));
         match a.as_str() {
@@ -69,8 +71,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--request-rate" => rate = value()?.parse()?,
             "--method" => method = value()?,
             "--threads" => threads = Some(value()?.parse()?),
+            "--far" => far = value()?.parse()?,
             other => return Err(format!("unknown argument {other}").into()),
         }
+    }
+    if !(0.0..=1.0).contains(&far) {
+        return Err(format!("--far {far}: a fraction from 0 to 1").into());
     }
     if let Some(t) = threads {
         rayon::ThreadPoolBuilder::new().num_threads(t).build_global()?;
@@ -96,6 +102,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // Spread the crowd over the clips, as a game would.
     let clips = crowd.characters[0].graphs().clips().len();
     let mut rng = Rng(seed.max(1));
+    let near = characters - (far * characters as f64).round() as usize;
+    for c in &mut crowd.characters[near..] {
+        c.set_foot_lock(false);
+    }
     for c in &mut crowd.characters {
         let clip = (rng.next() % clips as u64) as usize;
         let frames = c.graphs().clips()[clip].frames;
@@ -135,7 +145,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let per_character = |heap: i64| (heap.max(0) as usize).saturating_sub(scratch_bytes) / characters.max(1);
     println!(
         "{{\"method\":\"{method}\",\"threshold\":{threshold},\"characters\":{characters},\"threads\":{},\"seconds\":{seconds},\
-\"ticks_per_second\":{:.0},\"heap_bytes_per_character\":{},\"heap_bytes_per_character_at_warm_up\":{},\
+\"far\":{far},\"ticks_per_second\":{:.0},\"heap_bytes_per_character\":{},\"heap_bytes_per_character_at_warm_up\":{},\
 \"scratch_buffers\":{scratch_count},\"scratch_bytes\":{scratch_bytes},\"peak_rss_bytes\":{},\"requests\":{},\"failed_requests\":{failed},\
 \"plan_latency_us_p50\":{:.1},\"plan_latency_us_p99\":{:.1}}}",
         rayon::current_num_threads(),
