@@ -230,6 +230,7 @@ impl ViewerApp {
                 let root = built.data.set.skeleton().root();
                 let mut sim = Sim::new(drivers.make_all(), root);
                 sim.set_blend(self.state.blend);
+                sim.set_foot_lock(self.state.foot_lock);
                 self.world = Some(World {
                     joint_parts: drivers.joint_parts(),
                     data: built.data,
@@ -396,6 +397,7 @@ impl ViewerApp {
                 Key::Minus => self.state.change_speed(false),
                 Key::M => self.state.mode = self.state.mode.next(),
                 Key::B => self.toggle_blend(),
+                Key::F => self.toggle_foot_lock(),
                 Key::R => self.reset(),
                 _ => {}
             }
@@ -411,6 +413,15 @@ impl ViewerApp {
         };
         if let Some(world) = &mut self.world {
             world.sim.set_blend(self.state.blend);
+        }
+    }
+
+    /// Switches foot locking on or off (`F`): the locks let go over a few frames, or engage at
+    /// each foot's next touch-down.
+    pub fn toggle_foot_lock(&mut self) {
+        self.state.foot_lock = !self.state.foot_lock;
+        if let Some(world) = &mut self.world {
+            world.sim.set_foot_lock(self.state.foot_lock);
         }
     }
 

@@ -63,6 +63,8 @@ pub struct ViewState {
     pub threshold: f32,
     /// How the characters blend their jumps (`B` toggles).
     pub blend: bpmg_core::runtime::BlendMode,
+    /// Whether planted feet lock (`F` toggles; on by default).
+    pub foot_lock: bool,
     /// The camera.
     pub camera: OrbitCamera,
 }
@@ -75,6 +77,7 @@ impl Default for ViewState {
             speed_index: 4,
             threshold: DEFAULT_THRESHOLD,
             blend: bpmg_core::runtime::BlendMode::default(),
+            foot_lock: true,
             camera: OrbitCamera::default(),
         }
     }

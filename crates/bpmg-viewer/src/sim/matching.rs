@@ -81,4 +81,9 @@ impl Driver for MatchingDriver {
     /// Motion matching always inertializes its jumps (the crossfade is the graphs' paper
     /// runtime): nothing to switch.
     fn set_blend(&mut self, _blend: BlendMode) {}
+
+    fn set_foot_lock(&mut self, on: bool) {
+        // A skeleton without legs has nothing to switch.
+        let _ = self.character.set_foot_lock(on);
+    }
 }

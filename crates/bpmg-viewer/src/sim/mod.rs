@@ -177,6 +177,8 @@ pub trait Driver: Send {
     fn boxed_clone(&self) -> Box<dyn Driver>;
     /// Switches how later jumps are blended (a blend under way ends at once).
     fn set_blend(&mut self, blend: bpmg_core::runtime::BlendMode);
+    /// Switches foot locking on or off (locks let go, or engage at the next touch-down).
+    fn set_foot_lock(&mut self, on: bool);
 }
 
 /// One character in the scene.
@@ -328,6 +330,13 @@ impl Sim {
         }
     }
 
+    /// Switches foot locking on or off for every character, now and after a reset.
+    pub fn set_foot_lock(&mut self, on: bool) {
+        for actor in self.actors.iter_mut().chain(self.initial.iter_mut()) {
+            actor.driver.set_foot_lock(on);
+        }
+    }
+
     /// Back to the state at construction.
     pub fn reset(&mut self) {
         self.actors = self.initial.clone();
@@ -407,5 +416,24 @@ mod tests {
         assert!(s.actors().iter().all(|a| a.last_outcome.is_none()));
         // A stalled display does not make the simulation run away.
         assert!(s.steps_due(10.0, 1.0) <= MAX_STEPS_PER_ADVANCE);
+    }
+
+    #[test]
+    fn foot_locking_switches_for_every_character_and_stays_switched_after_a_reset() {
+        let run = |s: &mut Sim| {
+            for _ in 0..90 {
+                s.step_forward();
+            }
+            s.actors().iter().map(|a| a.driver.joint_transforms().to_vec()).collect::<Vec<_>>()
+        };
+        let (mut on, mut off) = (sim(), sim());
+        off.set_foot_lock(false);
+        let (locked, free) = (run(&mut on), run(&mut off));
+        assert_eq!(locked.len(), free.len());
+        for (k, (a, b)) in locked.iter().zip(&free).enumerate() {
+            assert_ne!(a, b, "character {k}: its feet locked either way");
+        }
+        off.reset();
+        assert_eq!(run(&mut off), free, "a reset keeps foot locking off");
     }
 }

@@ -155,6 +155,11 @@ impl Driver for RuntimeDriver {
         self.character.set_blend(blend);
     }
 
+    fn set_foot_lock(&mut self, on: bool) {
+        // A skeleton without legs has nothing to switch.
+        let _ = self.character.set_foot_lock(on);
+    }
+
     fn tick(&mut self, dt_s: f32) {
         self.character.tick(dt_s);
         self.since_request = self.since_request.saturating_add(1);

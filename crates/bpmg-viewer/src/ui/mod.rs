@@ -177,6 +177,16 @@ fn graphs_section(app: &mut ViewerApp, ui: &mut egui::Ui) {
     {
         app.toggle_blend();
     }
+    let mut foot_lock = app.state.foot_lock;
+    if ui
+        .checkbox(&mut foot_lock, "foot locking (F)")
+        .on_hover_text(
+            "on: planted feet stay put, held by two-bone IK (default); off: the legs play as animated",
+        )
+        .changed()
+    {
+        app.toggle_foot_lock();
+    }
     ui.separator();
     ui.heading("Graphs");
     let mut threshold = app.state.threshold;
