@@ -33,6 +33,8 @@ pub struct Config {
     pub mode: ViewMode,
     /// How the characters blend their jumps at start (`B` toggles).
     pub blend: bpmg_core::runtime::BlendMode,
+    /// Whether planted feet lock at start (`F` toggles).
+    pub foot_lock: bool,
 }
 
 impl Default for Config {
@@ -43,6 +45,7 @@ impl Default for Config {
             threshold: None,
             mode: ViewMode::Bpmg,
             blend: bpmg_core::runtime::BlendMode::default(),
+            foot_lock: true,
         }
     }
 }
@@ -160,6 +163,7 @@ impl ViewerApp {
         let state = ViewState {
             mode: config.mode,
             blend: config.blend,
+            foot_lock: config.foot_lock,
             threshold: config.threshold.unwrap_or(crate::state::DEFAULT_THRESHOLD),
             ..ViewState::default()
         };

@@ -40,6 +40,9 @@ struct Args {
     /// How jumps are blended: inertialize (default) or crossfade (the paper's).
     #[arg(long, default_value = "inertialize")]
     blend: String,
+    /// Start with foot locking off (`F` switches it in the window).
+    #[arg(long)]
+    no_foot_lock: bool,
 }
 
 fn parse_size(text: &str) -> Result<[u32; 2]> {
@@ -85,6 +88,7 @@ fn main() -> Result<()> {
         mode,
         blend: bpmg_core::runtime::BlendMode::from_key(&args.blend)
             .with_context(|| format!("--blend `{}`: expected inertialize or crossfade", args.blend))?,
+        foot_lock: !args.no_foot_lock,
     };
     if let Some(out) = args.screenshot {
         let shot = Shot { size: parse_size(&args.size)?, at_s: args.at.max(0.0) };
