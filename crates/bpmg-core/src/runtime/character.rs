@@ -1540,12 +1540,7 @@ impl Character {
     /// [`CharacterConfig::foot_lock`] on a skeleton with recognisable legs (the contacts are
     /// found when the character is made). Without them the call changes nothing.
     pub fn set_foot_lock(&mut self, on: bool) -> bool {
-        if self.shared.feet.is_none() {
-            return false;
-        }
-        self.config.foot_lock = on;
-        self.locks.set_enabled(on);
-        true
+        self.locks.switch(self.shared.feet.as_ref(), on, &mut self.config.foot_lock)
     }
 
     /// Whether part `part` is still blending out of a jump (a crossfade playing, or an

@@ -215,6 +215,17 @@ impl FootLocks {
         }
     }
 
+    /// [`set_enabled`](Self::set_enabled) for a character with `legs` (none: nothing to lock,
+    /// and nothing changes), keeping its configuration's `flag` in step. Whether it has legs.
+    pub(crate) fn switch(&mut self, legs: Option<&Legs>, on: bool, flag: &mut bool) -> bool {
+        if legs.is_none() {
+            return false;
+        }
+        *flag = on;
+        self.set_enabled(on);
+        true
+    }
+
     /// Each lock's IK weight now.
     #[cfg(test)]
     pub(crate) fn weights(&self) -> Vec<f32> {

@@ -698,12 +698,7 @@ impl MatchingCharacter {
     /// its feet (made with [`MatchingConfig::foot_lock`] on a skeleton with legs); without them
     /// it changes nothing.
     pub fn set_foot_lock(&mut self, on: bool) -> bool {
-        if self.shared.feet.is_none() {
-            return false;
-        }
-        self.config.foot_lock = on;
-        self.locks.set_enabled(on);
-        true
+        self.locks.switch(self.shared.feet.as_ref(), on, &mut self.config.foot_lock)
     }
 
     /// Whether a jump's blend is still decaying.
