@@ -7,8 +7,6 @@ use glam::{Affine3A, Quat, Vec3};
 use super::Event;
 use super::blend::Ground;
 use super::cursor::{Crossfade, PartCursor, Stage};
-#[cfg(test)]
-use super::footlock::RELEASE_FRAMES;
 use super::footlock::{FootLocks, Legs, MAX_DEFERRED_LEGS};
 use super::inertia::{Inertia, PartClock, Step, carry_joint, carry_translation, exp_rotation};
 use super::sample::{Bracket, PartSample};
@@ -1655,6 +1653,7 @@ mod tests {
     use crate::generate::{GenerateConfig, generate_locomotion};
     use crate::graph::GraphBuilder;
     use crate::parts::Segmentation;
+    use crate::runtime::footlock::{LOCK_IN_FRAMES, RELEASE_FRAMES};
 
     fn character(config: CharacterConfig) -> Character {
         let motion = generate_locomotion(&GenerateConfig::default()).unwrap();
@@ -1745,7 +1744,7 @@ mod tests {
         // The largest change of a lock's IK weight in one frame: what a lock that lets go or
         // engages at its own pace may do (the smoothstep's steepest slope, 1.5).
         let release_step = 1.5 / RELEASE_FRAMES + 1e-5;
-        let engage_step = 1.5 / super::super::footlock::LOCK_IN_FRAMES + 1e-5;
+        let engage_step = 1.5 / LOCK_IN_FRAMES + 1e-5;
         // Until a lock is fully engaged, holding its leg off the animation.
         while !locked.locks.weights().contains(&1.0)
             || locked.model_transforms() == animated.model_transforms()
