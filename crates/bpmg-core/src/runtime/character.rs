@@ -385,6 +385,9 @@ pub(crate) struct Body<'a> {
     pub(crate) skeleton: &'a crate::skeleton::Skeleton,
     pub(crate) parents: &'a [u32],
     pub(crate) legs: Option<&'a Legs>,
+    /// Whether feet lock at touch-down (the configuration's `foot_lock`); off, the locks still
+    /// let go of the feet they hold.
+    pub(crate) foot_lock: bool,
     pub(crate) ground: Ground,
 }
 
@@ -401,7 +404,7 @@ impl Body<'_> {
         model: &mut [Affine3A],
     ) {
         let world = Affine3A::from_rotation_translation(self.ground.rotation(), self.ground.offset);
-        let Some(legs) = self.legs.filter(|_| locks.working()) else {
+        let Some(legs) = self.legs.filter(|_| locks.working(self.foot_lock)) else {
             forward_kinematics_except(self.parents, world, local_rotations, local_translations, model, &[]);
             return;
         };
@@ -416,6 +419,7 @@ impl Body<'_> {
             rotation,
             cursors,
             deferred.legs,
+            self.foot_lock,
             local_rotations,
             local_translations,
             model,
@@ -1350,6 +1354,7 @@ impl Character {
             skeleton: self.motion.skeleton(),
             parents: &self.shared.parents,
             legs: self.shared.feet.as_ref(),
+            foot_lock: self.config.foot_lock,
             ground: self.ground,
         };
         body.pose(
@@ -1766,7 +1771,7 @@ mod tests {
             last = now;
         }
         // Let go: the pose is the animation's, bit for bit, and stays so.
-        assert!(!locked.locks.working());
+        assert!(!locked.locks.working(locked.config.foot_lock));
         for _ in 0..120 {
             assert_eq!(locked.model_transforms(), animated.model_transforms());
             assert_eq!(locked.local_rotations(), animated.local_rotations());
@@ -1784,7 +1789,7 @@ mod tests {
             }
             last = now;
         }
-        assert!(locked.locks.working());
+        assert!(locked.locks.working(locked.config.foot_lock));
         assert_ne!(locked.model_transforms(), animated.model_transforms(), "the locks engage again");
     }
 

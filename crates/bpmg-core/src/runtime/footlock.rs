@@ -192,37 +192,30 @@ impl Lock {
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct FootLocks {
     locks: Vec<Lock>,
-    /// Whether feet lock when they touch down (see [`set_enabled`](Self::set_enabled)).
-    enabled: bool,
 }
 
 impl FootLocks {
-    /// Free locks for `legs` legs, locking.
+    /// Free locks for `legs` legs.
     pub(crate) fn new(legs: usize) -> Self {
-        Self { locks: vec![Lock::FREE; legs], enabled: true }
+        Self { locks: vec![Lock::FREE; legs] }
     }
 
-    /// Switches locking on or off. Off, every lock lets go as at lift-off (over
-    /// [`RELEASE_FRAMES`]) and no foot locks again; once all have let go the locks stop
-    /// working ([`working`](Self::working) is false) and the legs play as animated. On, a foot
-    /// locks at its next planted frame, engaging over [`LOCK_IN_FRAMES`] as at any touch-down.
-    pub(crate) fn set_enabled(&mut self, on: bool) {
-        self.enabled = on;
+    /// Switches locking on or off for a character with `legs` (none: nothing to lock, and
+    /// nothing changes) by its configuration's `foot_lock`, which [`apply`](Self::apply) then
+    /// reads. Off, every lock lets go as at lift-off (over [`RELEASE_FRAMES`]) and no foot locks
+    /// again; once all have let go the locks stop [`working`](Self::working) and the legs play
+    /// as animated. On, a foot locks at its next planted frame, engaging over
+    /// [`LOCK_IN_FRAMES`] as at any touch-down. Whether the character has legs.
+    pub(crate) fn switch(&mut self, legs: Option<&Legs>, on: bool, foot_lock: &mut bool) -> bool {
+        if legs.is_none() {
+            return false;
+        }
+        *foot_lock = on;
         if !on {
             for l in &mut self.locks {
                 l.locked = false;
             }
         }
-    }
-
-    /// [`set_enabled`](Self::set_enabled) for a character with `legs` (none: nothing to lock,
-    /// and nothing changes), keeping its configuration's `flag` in step. Whether it has legs.
-    pub(crate) fn switch(&mut self, legs: Option<&Legs>, on: bool, flag: &mut bool) -> bool {
-        if legs.is_none() {
-            return false;
-        }
-        *flag = on;
-        self.set_enabled(on);
         true
     }
 
@@ -232,10 +225,11 @@ impl FootLocks {
         self.locks.iter().map(Lock::weight).collect()
     }
 
-    /// Whether the locks need to run this tick: locking is on, or a lock is still letting go.
+    /// Whether the locks need to run this tick: locking is on (`enabled`), or a lock is still
+    /// letting go.
     #[inline]
-    pub(crate) fn working(&self) -> bool {
-        self.enabled || self.locks.iter().any(|l| l.level > 0.0)
+    pub(crate) fn working(&self, enabled: bool) -> bool {
+        enabled || self.locks.iter().any(|l| l.level > 0.0)
     }
 
     /// Prefetches the locks ([`super::prefetch`]).
@@ -283,9 +277,9 @@ impl FootLocks {
         out
     }
 
-    /// Locks, releases and solves every leg on the pose just computed (`model` in world
-    /// space, hanging from a transform whose rotation is `world`), writing the corrected local
-    /// rotations and model transforms of the legs. The legs in `deferred` (bits from
+    /// Locks (while locking is `enabled`), releases and solves every leg on the pose just
+    /// computed (`model` in world space, hanging from a transform whose rotation is `world`),
+    /// writing the corrected local rotations and model transforms of the legs. The legs in `deferred` (bits from
     /// [`deferred`](Self::deferred)) were left out of forward kinematics: they are posed here
     /// from their rigs, and their transforms written whatever the lock decides.
     #[allow(clippy::too_many_arguments)]
@@ -296,11 +290,11 @@ impl FootLocks {
         world: Quat,
         cursors: &[PartCursor],
         deferred: u64,
+        enabled: bool,
         local_rotations: &mut [Quat],
         local_translations: &[Vec3],
         model: &mut [Affine3A],
     ) {
-        let enabled = self.enabled;
         for (i, ((leg, rig), lock)) in
             legs.feet.legs().iter().zip(&legs.rigs).zip(&mut self.locks).enumerate()
         {

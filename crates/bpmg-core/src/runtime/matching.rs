@@ -552,6 +552,7 @@ impl MatchingCharacter {
             skeleton: motion.skeleton(),
             parents: &shared.parents,
             legs: shared.feet.as_ref(),
+            foot_lock: self.config.foot_lock,
             ground: self.ground,
         };
         body.pose(

@@ -153,7 +153,7 @@ fn foot_locking_switches_off_with_the_locks_letting_go() {
     for _ in 0..=super::super::footlock::RELEASE_FRAMES as usize {
         both(&mut locked, &mut animated);
     }
-    assert!(!locked.locks.working());
+    assert!(!locked.locks.working(locked.config.foot_lock));
     for _ in 0..60 {
         both(&mut locked, &mut animated);
         assert_eq!(locked.model_transforms(), animated.model_transforms());
