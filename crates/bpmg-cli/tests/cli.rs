@@ -352,7 +352,7 @@ fn an_old_graph_file_is_refused_naming_the_file_and_both_versions() {
     assert!(!o.status.success());
     let err = stderr(&o);
     assert!(err.contains("version_1_smg.bpmg"), "{err}");
-    assert!(err.contains("format version 1; this build reads version 2"), "{err}");
+    assert!(err.contains("format version 1; this build reads version 3"), "{err}");
 }
 
 #[test]
@@ -397,4 +397,41 @@ fn eval_prints_motion_matching_beside_the_graph_methods() {
     assert!(mm["quality"]["acc_p99"].as_f64().unwrap() > 0.0);
     // The graph methods' rows do not mention it.
     assert!(v["table1"].as_array().unwrap().iter().all(|r| r["method"] != "mm"));
+}
+
+#[test]
+fn build_warns_about_every_behaviour_it_does_not_cover_and_info_reads_it_back() {
+    let dir = scratch("build-coverage");
+    let out = dir.join("g.bpmg");
+    let o = bpmg(&["build", "--method", "bpmg", "--threshold", "0.04", "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (text, err) = (stdout(&o), stderr(&o));
+    let graphs = bpmg_core::GraphSet::load_file(&out).unwrap();
+    let gaps = graphs.coverage_gaps();
+    assert!(!gaps.is_empty(), "0.04 covers every behaviour of the assets: {text}");
+    // One warning per behaviour not covered, naming the behaviour, the part and the share.
+    for gap in &gaps {
+        let line = format!(
+            "warning: BPMG: behaviour `{}` is not covered: the {} graph keeps {:.1} % of its frames (floor 50 %)",
+            gap.behaviour,
+            gap.part,
+            100.0 * gap.share
+        );
+        assert!(err.contains(&line), "{line} in {err}");
+    }
+    assert_eq!(err.matches("is not covered").count(), gaps.len(), "{err}");
+    let covered = graphs.covered_behaviours().len();
+    let summary = format!(
+        "covered behaviours (at least 50 % of their frames in every part they play in): {covered} of 4"
+    );
+    assert!(text.contains(&summary), "{text}");
+    let info = bpmg(&["info", out.to_str().unwrap()]);
+    assert!(stdout(&info).contains(&summary), "{}", stdout(&info));
+    // A lower floor covers more (or as many); a floor outside 0..=1 is refused.
+    let o = bpmg(&["build", "--method", "bpmg", "--threshold", "0.04", "--coverage-floor", "0"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).matches("is not covered").count() <= gaps.len());
+    let o = bpmg(&["build", "--coverage-floor", "1.5"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("coverage floor 1.5"), "{}", stderr(&o));
 }

@@ -79,12 +79,12 @@ fn graph_file_regressions_fail_cleanly() {
         "graph_file",
         &[
             // Version-1 files: refused for their version (see the folder's README).
-            ("empty_clip_offsets.bpmg", "format version 1; this build reads version 2"),
+            ("empty_clip_offsets.bpmg", "format version 1; this build reads version 3"),
             ("garbage_payload.bpmg", "payload does not decode"),
             ("huge_payload_length.bpmg", "truncated"),
             ("other_version.bpmg", "format version 7"),
             ("truncated_header.bpmg", "truncated"),
-            ("version_1_smg.bpmg", "format version 1; this build reads version 2"),
+            ("version_1_smg.bpmg", "format version 1; this build reads version 3"),
         ],
         |bytes, _| GraphSet::load(bytes).err().map(|e| e.to_string()),
     );

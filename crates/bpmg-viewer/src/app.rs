@@ -26,8 +26,9 @@ pub struct Config {
     /// Requests at simulated times: (behaviour name, time in seconds).
     pub script: Vec<(String, f64)>,
     /// Initial threshold; `None` picks it from the data: the lowest at which both methods'
-    /// graphs connect every behaviour (SMG connects last), so either character can reach any
-    /// behaviour and the difference the user sees is how fast each reacts.
+    /// graphs cover every behaviour (at least half of its frames in every part graph it plays
+    /// in; SMG covers last), so either character can reach and play any behaviour and the
+    /// difference the user sees is how fast each reacts.
     pub threshold: Option<f32>,
     /// Initial view mode.
     pub mode: ViewMode,

@@ -129,8 +129,9 @@ fn run(source: Source, threshold: Option<f32>, progress: &Progress) -> Result<Bu
     Ok(Built { data, drivers, threshold, threshold_max: range.max.max(SLIDER_MIN_TOP) })
 }
 
-/// The lowest threshold at which the whole-body (SMG) graph connects every behaviour — BPMG's
-/// part graphs, which also take the whole-body candidates, connect by then too. Falls back to
+/// The lowest threshold at which the whole-body (SMG) graph covers every behaviour (keeps at
+/// least [`bpmg_core::BuildConfig::coverage_floor`] of its frames) — BPMG's part graphs, which
+/// also take the whole-body candidates, cover it by then too. Falls back to
 /// [`DEFAULT_THRESHOLD`] when none up to the data's distance bound does.
 fn connecting_threshold(set: &bpmg_core::MotionSet, range: ThresholdRange) -> f32 {
     match bpmg_core::GraphBuilder::whole_body(set).lowest_connecting(range).build() {

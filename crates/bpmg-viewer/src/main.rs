@@ -34,7 +34,8 @@ struct Args {
     #[arg(long, default_value = "bpmg")]
     mode: String,
     /// Graph threshold at start, fraction of rest height. Default: the lowest at which both
-    /// methods connect every behaviour of the data.
+    /// methods cover every behaviour of the data (at least half of its frames in every part
+    /// graph it plays in).
     #[arg(long)]
     threshold: Option<f32>,
     /// How jumps are blended: inertialize (default) or crossfade (the paper's).

@@ -77,8 +77,9 @@ impl BpmgData {
     }
 
     /// Loads the clips of `dir` (see [`MotionSet::load_dir`]), resamples them to 60 fps and
-    /// builds the graphs of `method` at the lowest threshold that connects every behaviour (or
-    /// the default threshold when none does).
+    /// builds the graphs of `method` at the lowest threshold that covers every behaviour (at
+    /// least half its frames in every part graph it plays in, `BuildConfig::coverage_floor`),
+    /// or at the default threshold when none does.
     ///
     /// # Errors
     /// Any [`DataError`] of loading, splitting, building or starting a character.
@@ -88,7 +89,8 @@ impl BpmgData {
     }
 
     /// Builds the graphs of `method` over `motion` (already at the graphs' frame rate) at the
-    /// lowest threshold that connects every behaviour, or the default threshold when none does.
+    /// lowest threshold that covers every behaviour (at least half its frames in every part
+    /// graph it plays in, `BuildConfig::coverage_floor`), or the default threshold when none does.
     ///
     /// # Errors
     /// Any [`DataError`] of splitting, building or starting a character.

@@ -45,6 +45,9 @@ pub struct BuildArgs {
     /// Compaction limits.
     #[command(flatten)]
     pub compaction: super::CompactionArgs,
+    /// Coverage floor.
+    #[command(flatten)]
+    pub coverage: super::CoverageArgs,
     /// Output graph file. With `--method both`, the SMG graphs go to the same name with
     /// `.smg` before the extension (`graphs.bpmg` → `graphs.smg.bpmg`).
     #[arg(short, long)]
@@ -70,12 +73,12 @@ fn smg_path(path: &Path) -> PathBuf {
 
 /// Runs `bpmg build`.
 pub fn run(args: &BuildArgs) -> anyhow::Result<()> {
-    let config = args.compaction.apply(BuildConfig {
+    let config = args.coverage.apply(args.compaction.apply(BuildConfig {
         threshold: args.threshold,
         window: args.window,
         include_whole_body: !args.no_whole_body,
         ..BuildConfig::default()
-    });
+    }));
     config.validate().context("invalid build parameters")?;
     let data = args.data.clone().unwrap_or_else(super::default_data_dir);
     let loaded =
@@ -100,6 +103,7 @@ pub fn run(args: &BuildArgs) -> anyhow::Result<()> {
         if let Some(g) = graphs {
             println!("== {name} ==");
             print!("{}", g.stats_table());
+            super::warn_coverage_gaps(name, g);
         }
     }
     if let Some(out) = &args.output {

@@ -59,6 +59,9 @@ pub struct EvalArgs {
     /// Compaction limits.
     #[command(flatten)]
     pub compaction: super::CompactionArgs,
+    /// Coverage floor (the "covered" column of Table 1 and each method's covering threshold).
+    #[command(flatten)]
+    pub coverage: super::CoverageArgs,
     /// Time window Wt of the search, in frames.
     #[arg(long, default_value_t = 20)]
     pub time_window: u32,
@@ -137,8 +140,11 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let segmentation = Segmentation::paper(set.skeleton()).with_context(|| {
         format!("splitting the skeleton of {} into the paper's four parts", data.display())
     })?;
-    let build =
-        args.compaction.apply(BuildConfig { window: args.window, fps: args.fps, ..BuildConfig::default() });
+    let build = args.coverage.apply(args.compaction.apply(BuildConfig {
+        window: args.window,
+        fps: args.fps,
+        ..BuildConfig::default()
+    }));
     let config = EvalConfig {
         build,
         search: SearchConfig {

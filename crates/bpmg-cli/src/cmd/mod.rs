@@ -35,6 +35,32 @@ impl CompactionArgs {
     }
 }
 
+/// The coverage flags `bpmg build`, `synth` and `eval` share.
+#[derive(Debug, Clone, clap::Args)]
+pub struct CoverageArgs {
+    /// Coverage floor: the share of a behaviour's frames (0 to 1) every part graph it plays in
+    /// must keep for the behaviour to count as covered. A default threshold is the lowest at
+    /// which every behaviour is covered; the build warns about every behaviour that is not.
+    #[arg(long, default_value_t = BuildConfig::default().coverage_floor)]
+    pub coverage_floor: f32,
+}
+
+impl CoverageArgs {
+    /// `config` with this floor.
+    #[must_use]
+    pub fn apply(&self, config: BuildConfig) -> BuildConfig {
+        BuildConfig { coverage_floor: self.coverage_floor, ..config }
+    }
+}
+
+/// Prints one warning line on stderr for every behaviour `graphs` (`label`: BPMG or SMG) does
+/// not cover.
+pub fn warn_coverage_gaps(label: &str, graphs: &bpmg_core::GraphSet) {
+    for gap in graphs.coverage_gaps() {
+        eprintln!("warning: {label}: {gap}");
+    }
+}
+
 /// The embedded default data set: `assets/locomotion` under the current folder if it exists
 /// there, else under the workspace this binary was built from.
 pub fn default_data_dir() -> PathBuf {

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use anyhow::{Context as _, bail};
-use bpmg_core::graph::{BuildConfig, BuildError, GraphBuilder, ThresholdRange};
+use bpmg_core::graph::{BuildConfig, BuildError, Connectivity, GraphBuilder, ThresholdRange};
 use bpmg_core::runtime::{BlendMode, Character, CharacterConfig, ScriptEntry, parse_script};
 use bpmg_core::{Clip, MotionSet, Segmentation};
 
@@ -21,6 +21,26 @@ pub enum SynthMethod {
     Smg,
     /// Motion matching (no graph: a feature database searched every 0.1 s and on requests).
     Mm,
+}
+
+/// What a default threshold asks of every behaviour.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ConnectivityChoice {
+    /// At least the coverage floor of its frames in every part graph it plays in.
+    Covered,
+    /// The paper's: at least one frame in every part graph it plays in.
+    AnyFrame,
+}
+
+impl ConnectivityChoice {
+    /// The builder's connectivity.
+    #[must_use]
+    pub fn connectivity(self) -> Connectivity {
+        match self {
+            ConnectivityChoice::Covered => Connectivity::Covered,
+            ConnectivityChoice::AnyFrame => Connectivity::AnyFrame,
+        }
+    }
 }
 
 /// Arguments of `bpmg synth`.
@@ -41,9 +61,17 @@ pub struct SynthArgs {
     #[arg(long, default_value_t = 8.0)]
     pub duration: f32,
     /// Candidate threshold on the window distance, as a fraction of rest height. Default: the
-    /// lowest threshold at which the method's graphs connect every behaviour.
+    /// lowest threshold at which the method's graphs cover every behaviour (at least the
+    /// coverage floor of its frames in every part graph it plays in).
     #[arg(long)]
     pub threshold: Option<f32>,
+    /// What the default threshold asks of every behaviour: `covered` (the coverage floor of its
+    /// frames in every part it plays in) or `any-frame` (the paper's connectivity: one frame).
+    #[arg(long, value_enum, default_value_t = ConnectivityChoice::Covered)]
+    pub connectivity: ConnectivityChoice,
+    /// Coverage floor.
+    #[command(flatten)]
+    pub coverage: super::CoverageArgs,
     /// Output file: `.bvh` or `.glb`.
     #[arg(short = 'o', long)]
     pub output: PathBuf,
@@ -109,20 +137,41 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
         }
         SynthMethod::Smg | SynthMethod::Mm => Segmentation::whole_body(set.skeleton()),
     };
-    let config = BuildConfig { fps: FPS, ..BuildConfig::default() };
-    let builder = GraphBuilder::new(&set, &segmentation).config(config.clone());
+    let config = args.coverage.apply(BuildConfig { fps: FPS, ..BuildConfig::default() });
+    config.validate().context("invalid build parameters")?;
+    let builder = GraphBuilder::new(&set, &segmentation)
+        .config(config.clone())
+        .connectivity(args.connectivity.connectivity());
     let built = match args.threshold {
         Some(threshold) => builder.threshold(threshold).build(),
         None => builder.lowest_connecting(ThresholdRange::for_data(&set, &segmentation, &config)).build(),
     };
     let graphs = match built {
         Err(BuildError::NotConnected { max }) => bail!(
-            "no threshold up to {max:.3} (the data's distance bound) connects every behaviour of {}; pass --threshold",
-            data.display()
+            "no threshold up to {max:.3} (the data's distance bound) {} every behaviour of {}; pass --threshold{}",
+            if args.connectivity == ConnectivityChoice::Covered { "covers" } else { "connects" },
+            data.display(),
+            if args.connectivity == ConnectivityChoice::Covered {
+                " or a lower --coverage-floor, or --connectivity any-frame"
+            } else {
+                ""
+            }
         ),
         built => built.context("building the graphs")?,
     };
-    eprintln!("threshold {:.3} ({} graph(s))", graphs.config().threshold, graphs.parts().len());
+    let coverage: Vec<String> = (0..graphs.behaviours().len())
+        .filter_map(|b| {
+            let (share, p) = graphs.coverage(b)?;
+            Some(format!("{} {:.0} % ({})", graphs.behaviours()[b], 100.0 * share, graphs.part(p).part))
+        })
+        .collect();
+    eprintln!(
+        "threshold {:.3} ({} graph(s)); coverage, the lowest part's share of each behaviour: {}",
+        graphs.config().threshold,
+        graphs.parts().len(),
+        coverage.join(", ")
+    );
+    super::warn_coverage_gaps("graphs", &graphs);
     let skeleton = set.skeleton().clone();
     let mut config =
         CharacterConfig { blend: args.blend, halflife_s: args.halflife, ..CharacterConfig::default() };

@@ -123,6 +123,55 @@ mod tests {
     use crate::generate::{GenerateConfig, generate_locomotion};
     use crate::graph::GraphBuilder;
 
+    /// The default search looks for coverage; the paper's connectivity is met no later, and
+    /// one step below the covering threshold some behaviour falls under the floor.
+    #[test]
+    fn the_default_search_finds_the_lowest_covering_step() {
+        use crate::graph::Connectivity;
+        let set = generate_locomotion(&GenerateConfig { cycles: 3, ..GenerateConfig::default() }).unwrap();
+        let paper = Segmentation::paper(set.skeleton()).unwrap();
+        let range = ThresholdRange { min: 0.02, max: 0.6, step: 0.01 };
+        for floor in [0.5, 0.9] {
+            let config = BuildConfig { coverage_floor: floor, ..BuildConfig::default() };
+            let builder = GraphBuilder::new(&set, &paper).config(config.clone()).lowest_connecting(range);
+            let covered = builder.build().expect("covers by 0.6");
+            let any = builder.clone().connectivity(Connectivity::AnyFrame).build().expect("connects by 0.6");
+            let t = covered.config().threshold;
+            assert!(any.config().threshold <= t, "floor {floor}");
+            assert!(covered.meets(Connectivity::Covered) && covered.coverage_gaps().is_empty());
+            for b in 0..covered.behaviours().len() {
+                let (share, _) = covered.coverage(b).unwrap();
+                assert!(share >= floor, "floor {floor}: behaviour {b} at {share}");
+            }
+            if t - range.step >= range.min - 1e-6 {
+                let below = GraphBuilder::new(&set, &paper)
+                    .config(BuildConfig { threshold: t - range.step, ..config })
+                    .build()
+                    .unwrap();
+                assert!(
+                    !below.meets(Connectivity::Covered),
+                    "floor {floor}: {} covers already",
+                    t - range.step
+                );
+                let gaps = below.coverage_gaps();
+                assert!(
+                    !gaps.is_empty() && gaps.iter().all(|g| g.share < floor && g.floor == floor),
+                    "{gaps:?}"
+                );
+            }
+        }
+        // A floor of 0 is the paper's connectivity.
+        let zero = BuildConfig { coverage_floor: 0.0, ..BuildConfig::default() };
+        let g = GraphBuilder::new(&set, &paper).config(zero).lowest_connecting(range).build().unwrap();
+        assert_eq!(g.covered_behaviours(), g.connected_behaviours());
+        // A floor outside 0..=1 is refused.
+        let bad = BuildConfig { coverage_floor: 1.5, ..BuildConfig::default() };
+        assert!(matches!(
+            GraphBuilder::new(&set, &paper).config(bad).build(),
+            Err(BuildError::CoverageFloor(_))
+        ));
+    }
+
     #[test]
     fn finds_the_lowest_connecting_step_for_both_methods() {
         let set = generate_locomotion(&GenerateConfig { cycles: 3, ..GenerateConfig::default() }).unwrap();

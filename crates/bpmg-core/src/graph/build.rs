@@ -13,12 +13,12 @@ use rayon::prelude::*;
 
 use super::candidates::{self, Candidate, CandidateParams, RowScanner};
 use super::compact::{Compacted, Compaction, Dropped, Edge, compact_edges, compact_reference};
-use super::scc::{Csr, largest_component};
+use super::scc::{Csr, largest_component_counting};
 use super::stats::part_stats;
 use super::{BuildConfig, CandidateSource, ClipInfo, GraphSet, PartGraph, Transition};
 use crate::features::{self, PartFeatures};
 use crate::motion::MotionSet;
-use crate::parts::{Anchor, Segmentation};
+use crate::parts::{Anchor, PartMask, Segmentation};
 
 /// A configuration or input the builder cannot work with.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -41,6 +41,9 @@ pub enum BuildError {
         /// Its value.
         value: f32,
     },
+    /// The coverage floor is not a share between 0 and 1.
+    #[error("coverage floor {0} is not a share between 0 and 1 (e.g. 0.5 for half of a behaviour's frames)")]
+    CoverageFloor(f32),
     /// The local-minimum radius is zero.
     #[error("minimum_radius must be at least 1")]
     Radius,
@@ -86,7 +89,7 @@ pub enum BuildError {
 
 impl BuildConfig {
     /// Checks the parameters on their own: threshold and frame rate positive and finite, window
-    /// in `1..=65535`, weights finite and ≥ 0, radius (if given) ≥ 1.
+    /// in `1..=65535`, weights finite and ≥ 0, radius (if given) ≥ 1, coverage floor in `0..=1`.
     pub fn validate(&self) -> Result<(), BuildError> {
         if !(self.threshold.is_finite() && self.threshold > 0.0) {
             return Err(BuildError::Threshold(self.threshold));
@@ -106,6 +109,9 @@ impl BuildConfig {
         }
         if self.minimum_radius == Some(0) {
             return Err(BuildError::Radius);
+        }
+        if !(0.0..=1.0).contains(&self.coverage_floor) {
+            return Err(BuildError::CoverageFloor(self.coverage_floor));
         }
         Ok(())
     }
@@ -241,20 +247,30 @@ pub(super) fn run(job: &Job) -> Result<(GraphSet, Option<GraphSet>), BuildError>
 
     let behaviours = set.behaviours().len();
     let layout = &scanner.layout;
-    let make = |segmentation: &Segmentation, graphs| {
+    let (part_plays_in, whole_plays_in) = (super::plays_in(set, segmentation), super::plays_in(set, &whole));
+    let make = |segmentation: &Segmentation, plays_in: &[PartMask], graphs| {
         GraphSet::assemble(
             config.clone(),
             segmentation.clone(),
             set.skeleton().structure_hash(),
             clips.clone(),
             set.behaviours().to_vec(),
+            plays_in.to_vec(),
             graphs,
         )
+    };
+    // Part `p`'s component is chosen by the frames of the behaviours that play in it.
+    let plays = |plays_in: &[PartMask], p: usize| -> Vec<bool> {
+        clips
+            .iter()
+            .map(|c| plays_in.get(c.behaviour_index as usize).is_some_and(|m| m.contains(p)))
+            .collect()
     };
     let (smg, whole_transitions) = match (want_smg, &whole_features, whole_scan) {
         (true, Some(f), Some(a)) => {
             let kept = if union { a.transitions.clone() } else { Vec::new() };
-            (Some(make(&whole, vec![finish(&f.part, &clips, behaviours, layout, a)])), kept)
+            let graph = finish(&f.part, &clips, &plays(&whole_plays_in, 0), behaviours, layout, a);
+            (Some(make(&whole, &whole_plays_in, vec![graph])), kept)
         }
         (_, _, Some(a)) => (None, a.transitions),
         _ => (None, Vec::new()),
@@ -265,12 +281,13 @@ pub(super) fn run(job: &Job) -> Result<(GraphSet, Option<GraphSet>), BuildError>
         .enumerate()
         .map(|(p, f)| {
             let forced = with_part_distance(f, union_list, config.window);
-            finish(&f.part, &clips, behaviours, layout, scanner.scan(first_part + p, &forced))
+            let plays = plays(&part_plays_in, p);
+            finish(&f.part, &clips, &plays, behaviours, layout, scanner.scan(first_part + p, &forced))
         })
         .collect();
     let graph_count = segmentation.len() + usize::from(want_smg);
     progress(BuildProgress { stage: BuildStage::Graphs, done: graph_count, total: graph_count });
-    Ok((make(segmentation, graphs), smg))
+    Ok((make(segmentation, &part_plays_in, graphs), smg))
 }
 
 /// The features of every part of the job's segmentation and, when SMG or the union needs
@@ -640,8 +657,18 @@ fn transitions_of(c: &Candidate, distance: f32, window: usize, source: Candidate
 
 /// One graph from its compacted transitions: pruned to the largest strongly connected
 /// component of what compaction kept (so the component is what the runtime can use), with
-/// its statistics.
-fn finish(part: &str, clips: &[ClipInfo], behaviours: usize, layout: &Layout, a: Assembled) -> PartGraph {
+/// its statistics. "Largest" counts the frames of the clips that play in this part
+/// (`plays[clip]`; every clip unless the manifest limits its behaviour to other parts), so a
+/// standing wave limited to the arms does not pull the lower body's component away from the
+/// walk.
+fn finish(
+    part: &str,
+    clips: &[ClipInfo],
+    plays: &[bool],
+    behaviours: usize,
+    layout: &Layout,
+    a: Assembled,
+) -> PartGraph {
     let transitions = a.transitions;
     let nodes = layout.clip_of.len();
     let edges = || {
@@ -655,7 +682,8 @@ fn finish(part: &str, clips: &[ClipInfo], behaviours: usize, layout: &Layout, a:
                 .map(|t| (layout.node(t.from_clip, t.from_frame), layout.node(t.to_clip, t.to_frame))),
         )
     };
-    let in_component = largest_component(&Csr::from_edge_fn(nodes, edges));
+    let counts = |node: usize| plays.get(layout.clip_of[node] as usize).copied().unwrap_or(true);
+    let in_component = largest_component_counting(&Csr::from_edge_fn(nodes, edges), counts);
     let mut stats =
         part_stats(part, clips, behaviours, &in_component, &transitions, a.own_found, a.forced_added);
     stats.pruned_per_target = a.dropped.per_target;

@@ -18,6 +18,32 @@ enum ThresholdChoice {
     LowestConnecting(ThresholdRange),
 }
 
+/// What "every behaviour is connected" means for a threshold search
+/// ([`GraphBuilder::lowest_connecting`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Connectivity {
+    /// Every behaviour is *covered* ([`GraphSet::covered_behaviours`]): every part graph it
+    /// plays in keeps at least [`BuildConfig::coverage_floor`] of its frames (the default).
+    #[default]
+    Covered,
+    /// The paper's: every behaviour has at least one frame in the component of every part
+    /// graph it plays in ([`GraphSet::connected_behaviours`]). A sliver satisfies it (a run
+    /// kept by 0.4 % of its frames plays a few frames and loops).
+    AnyFrame,
+}
+
+impl Connectivity {
+    /// The name used in tables and on the command line: `covered`, `any_frame`.
+    #[must_use]
+    pub fn key(self) -> &'static str {
+        match self {
+            Connectivity::Covered => "covered",
+            Connectivity::AnyFrame => "any_frame",
+        }
+    }
+}
+
 /// Builds the graphs of a motion set: the one way to make a [`GraphSet`] from motion.
 ///
 /// The builder starts from the motion and the method, and every other choice has a default:
@@ -28,6 +54,7 @@ enum ThresholdChoice {
 /// | build parameters (window, frame rate, feature weights, the whole-body union) | [`config`](Self::config) | [`BuildConfig::default`] |
 /// | compaction | [`BuildConfig::max_per_target`], [`BuildConfig::max_per_node`] ([`BuildConfig::uncompacted`] turns it off) | on (4 per target clip, 10 per frame) |
 /// | threshold | [`threshold`](Self::threshold), or [`lowest_connecting`](Self::lowest_connecting) to find it from the data | [`BuildConfig::threshold`] |
+/// | what the threshold search asks of every behaviour | [`connectivity`](Self::connectivity) | [`Connectivity::Covered`] ([`BuildConfig::coverage_floor`] of its frames in every part it plays in) |
 /// | SMG too, sharing the whole-body distance scan | [`build_with_smg`](Self::build_with_smg) instead of [`build`](Self::build) | — |
 /// | distance implementation | [`backend`](Self::backend) | [`Backend::Tiled`] |
 /// | progress reports | [`progress`](Self::progress) | none |
@@ -62,6 +89,7 @@ pub struct GraphBuilder<'a> {
     segmentation: Cow<'a, Segmentation>,
     config: BuildConfig,
     threshold: ThresholdChoice,
+    connectivity: Connectivity,
     backend: Backend,
     progress: Option<&'a (dyn Fn(BuildProgress) + Sync)>,
 }
@@ -72,6 +100,7 @@ impl std::fmt::Debug for GraphBuilder<'_> {
             .field("segmentation", &self.segmentation)
             .field("config", &self.config)
             .field("threshold", &self.threshold)
+            .field("connectivity", &self.connectivity)
             .field("backend", &self.backend)
             .field("progress", &self.progress.is_some())
             .finish_non_exhaustive()
@@ -97,6 +126,7 @@ impl<'a> GraphBuilder<'a> {
             segmentation,
             config: BuildConfig::default(),
             threshold: ThresholdChoice::Fixed,
+            connectivity: Connectivity::default(),
             backend: Backend::default(),
             progress: None,
         }
@@ -118,16 +148,26 @@ impl<'a> GraphBuilder<'a> {
     }
 
     /// Builds at the lowest multiple of `range.step` in `[range.min, range.max]` at which every
-    /// behaviour of the motion set is connected (in the largest component of every graph the
-    /// build returns, SMG's too with [`build_with_smg`](Self::build_with_smg)); the graph sets
-    /// carry that threshold in their [`GraphSet::config`]. When even `range.max` does not
-    /// connect them, the build fails with [`BuildError::NotConnected`].
+    /// behaviour of the motion set is connected as [`connectivity`](Self::connectivity) says —
+    /// by default *covered*: at least [`BuildConfig::coverage_floor`] of its frames in the
+    /// component of every part graph it plays in, in every graph the build returns (SMG's too
+    /// with [`build_with_smg`](Self::build_with_smg)); the graph sets carry that threshold in
+    /// their [`GraphSet::config`]. When even `range.max` does not connect them, the build fails
+    /// with [`BuildError::NotConnected`].
     ///
     /// Connectivity grows with the threshold (more candidates, a component that only grows), so
     /// a bisection finds it in about log2((max − min) / step) builds.
     /// [`ThresholdRange::for_data`] widens the default range to the data's distances.
     pub fn lowest_connecting(mut self, range: ThresholdRange) -> Self {
         self.threshold = ThresholdChoice::LowestConnecting(range);
+        self
+    }
+
+    /// What the threshold search of [`lowest_connecting`](Self::lowest_connecting) asks of
+    /// every behaviour: [`Connectivity::Covered`] (the default) or the paper's
+    /// [`Connectivity::AnyFrame`].
+    pub fn connectivity(mut self, connectivity: Connectivity) -> Self {
+        self.connectivity = connectivity;
         self
     }
 
@@ -155,14 +195,11 @@ impl<'a> GraphBuilder<'a> {
     pub fn build(&self) -> Result<GraphSet, BuildError> {
         match self.threshold {
             ThresholdChoice::Fixed => self.build_at(&self.config),
-            ThresholdChoice::LowestConnecting(range) => {
-                let wanted = self.motion.behaviours().len();
-                lowest_connecting(
-                    range,
-                    |threshold| self.build_at(&self.at(threshold)),
-                    |graphs| graphs.connected_behaviours().len() >= wanted,
-                )
-            }
+            ThresholdChoice::LowestConnecting(range) => lowest_connecting(
+                range,
+                |threshold| self.build_at(&self.at(threshold)),
+                |graphs| graphs.meets(self.connectivity),
+            ),
         }
     }
 
@@ -174,23 +211,31 @@ impl<'a> GraphBuilder<'a> {
     pub fn build_with_smg(&self) -> Result<(GraphSet, GraphSet), BuildError> {
         match self.threshold {
             ThresholdChoice::Fixed => self.pair_at(&self.config),
-            // Every part graph holds every SMG transition, so it connects whatever SMG connects:
-            // the search needs only SMG's builds.
+            // Every part graph holds every SMG transition, so it keeps at least what SMG keeps
+            // of a behaviour (where its largest component holds SMG's), and SMG's own
+            // threshold is the answer: the search needs only SMG's builds. Checked, and the
+            // full search run where it does not hold.
             ThresholdChoice::LowestConnecting(_) if self.config.include_whole_body => {
                 let smg = self.smg().build()?;
-                self.pair_at(smg.config())
+                let pair = self.pair_at(smg.config())?;
+                if pair.0.meets(self.connectivity) {
+                    return Ok(pair);
+                }
+                self.pair_search()
             }
-            ThresholdChoice::LowestConnecting(range) => {
-                let wanted = self.motion.behaviours().len();
-                lowest_connecting(
-                    range,
-                    |threshold| self.pair_at(&self.at(threshold)),
-                    |(bpmg, smg)| {
-                        bpmg.connected_behaviours().len() >= wanted
-                            && smg.connected_behaviours().len() >= wanted
-                    },
-                )
-            }
+            ThresholdChoice::LowestConnecting(_) => self.pair_search(),
+        }
+    }
+
+    /// The lowest threshold of the range at which both BPMG and SMG meet the connectivity.
+    fn pair_search(&self) -> Result<(GraphSet, GraphSet), BuildError> {
+        match self.threshold {
+            ThresholdChoice::Fixed => self.pair_at(&self.config),
+            ThresholdChoice::LowestConnecting(range) => lowest_connecting(
+                range,
+                |threshold| self.pair_at(&self.at(threshold)),
+                |(bpmg, smg)| bpmg.meets(self.connectivity) && smg.meets(self.connectivity),
+            ),
         }
     }
 

@@ -50,8 +50,9 @@ use crate::skeleton::{Fnv, Skeleton};
 pub const MAGIC: [u8; 8] = *b"BPMG\0GRF";
 /// The format version written; files of any other version are refused. Bump it whenever a
 /// serialised type changes. Version 2: compacted graphs in compressed sparse rows with 16-bit
-/// distances (version 1 stored every transition whole).
-pub const FORMAT_VERSION: u32 = 2;
+/// distances (version 1 stored every transition whole). Version 3: the parts each behaviour
+/// plays in, and the coverage floor in the build configuration.
+pub const FORMAT_VERSION: u32 = 3;
 /// Bytes before the payload.
 pub const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 
@@ -580,6 +581,27 @@ mod tests {
         set.parts[0] =
             PartGraph::new(g.part.clone(), &[20, 24], g.in_component().to_vec(), t, g.stats.clone());
         set
+    }
+
+    #[test]
+    fn the_parts_a_behaviour_plays_in_and_the_coverage_floor_round_trip() {
+        let mut set = sample();
+        set.plays_in[1] = crate::parts::PartMask::one(1);
+        set.config.coverage_floor = 0.25;
+        let mut bytes = Vec::new();
+        set.save(&mut bytes).expect("save");
+        let back = GraphSet::load(&bytes).expect("load");
+        assert_eq!(back.plays_in(1), crate::parts::PartMask::one(1));
+        assert_eq!(back.config().coverage_floor, 0.25);
+        assert_eq!(back, set);
+        // A stored part set that names no part, or a part the set lacks, is refused.
+        for bad in [crate::parts::PartMask::EMPTY, crate::parts::PartMask::one(2)] {
+            set.plays_in[1] = bad;
+            let mut bytes = Vec::new();
+            set.save(&mut bytes).expect("save");
+            let e = GraphSet::load(&bytes).expect_err("a bad part set").to_string();
+            assert!(e.contains("plays in"), "{e}");
+        }
     }
 
     #[test]

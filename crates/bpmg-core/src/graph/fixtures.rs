@@ -36,7 +36,7 @@ pub(crate) fn graph_set(
     let frames: Vec<u32> = clips.iter().map(|c| c.1).collect();
     let offset = |c: u32| frames[..c as usize].iter().sum::<u32>() as usize;
     let total: u32 = frames.iter().sum();
-    let graphs = edges
+    let graphs: Vec<PartGraph> = edges
         .iter()
         .enumerate()
         .map(|(k, e)| {
@@ -74,6 +74,7 @@ pub(crate) fn graph_set(
             })
             .collect(),
         (0..behaviours).map(|b| format!("b{b}")).collect(),
+        vec![crate::parts::PartMask::all(graphs.len()); behaviours],
         graphs,
     )
 }

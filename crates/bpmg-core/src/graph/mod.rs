@@ -13,7 +13,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::parts::Segmentation;
+use crate::motion::MotionSet;
+use crate::parts::{PartMask, Segmentation};
 
 mod auto;
 mod build;
@@ -30,7 +31,7 @@ pub mod stats;
 
 pub use auto::{ThresholdRange, distance_bound};
 pub use build::{Backend, BuildError, BuildProgress, BuildStage};
-pub use builder::GraphBuilder;
+pub use builder::{Connectivity, GraphBuilder};
 pub use file::GraphFileError;
 
 /// Where a transition candidate came from.
@@ -93,6 +94,50 @@ pub struct PartStats {
     /// Fraction of each behaviour's frames inside the component (parallel to
     /// [`GraphSet::behaviours`]); a behaviour is in the component when its fraction is > 0.
     pub behaviour_fraction_kept: Vec<f32>,
+}
+
+/// A behaviour a part graph keeps too little of ([`GraphSet::coverage_gaps`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CoverageGap {
+    /// The behaviour.
+    pub behaviour: String,
+    /// The part where its share is lowest.
+    pub part: String,
+    /// The share of its frames that part keeps (0 to 1).
+    pub share: f32,
+    /// The floor it falls under ([`BuildConfig::coverage_floor`]).
+    pub floor: f32,
+}
+
+impl std::fmt::Display for CoverageGap {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "behaviour `{}` is not covered: the {} graph keeps {:.1} % of its frames (floor {:.0} %)",
+            self.behaviour,
+            self.part,
+            100.0 * self.share,
+            100.0 * self.floor
+        )
+    }
+}
+
+/// The parts each behaviour of `set` plays in under `segmentation`, from the manifest's
+/// `parts` ([`crate::motion::BehaviourSpec`]): every part for a behaviour without a limit, and
+/// for one whose part names this segmentation does not have (the whole body of SMG, which
+/// plays every behaviour on its one part; a character made from bad names reports them).
+#[must_use]
+pub fn plays_in(set: &MotionSet, segmentation: &Segmentation) -> Vec<PartMask> {
+    let all = PartMask::all(segmentation.len());
+    set.behaviours()
+        .iter()
+        .map(|b| {
+            set.behaviour_spec(b)
+                .and_then(|spec| spec.parts.as_ref())
+                .and_then(|names| segmentation.parts_named(names).ok())
+                .map_or(all, |m| m.and(all))
+        })
+        .collect()
 }
 
 /// Metadata of a clip the graph set was built from.
@@ -376,12 +421,26 @@ pub struct BuildConfig {
     /// limit. Both at 0 turn compaction off ([`BuildConfig::uncompacted`]).
     #[serde(default = "default_max_per_node")]
     pub max_per_node: usize,
+    /// Coverage floor: the share of a behaviour's frames (0 to 1) a part graph must keep for
+    /// the behaviour to count as *covered* in it ([`GraphSet::covered_behaviours`]); the
+    /// default threshold search ([`GraphBuilder::lowest_connecting`]) looks for the lowest
+    /// threshold at which every behaviour is covered in every part it plays in. It does not
+    /// change the graphs. Default [`DEFAULT_COVERAGE_FLOOR`].
+    #[serde(default = "default_coverage_floor")]
+    pub coverage_floor: f32,
 }
 
 /// [`BuildConfig::max_per_target`] by default.
 pub const DEFAULT_MAX_PER_TARGET: usize = 4;
 /// [`BuildConfig::max_per_node`] by default.
 pub const DEFAULT_MAX_PER_NODE: usize = 10;
+
+/// [`BuildConfig::coverage_floor`] by default: half of a behaviour's frames.
+pub const DEFAULT_COVERAGE_FLOOR: f32 = 0.5;
+
+fn default_coverage_floor() -> f32 {
+    DEFAULT_COVERAGE_FLOOR
+}
 
 fn default_max_per_target() -> usize {
     DEFAULT_MAX_PER_TARGET
@@ -403,6 +462,7 @@ impl Default for BuildConfig {
             minimum_radius: None,
             max_per_target: DEFAULT_MAX_PER_TARGET,
             max_per_node: DEFAULT_MAX_PER_NODE,
+            coverage_floor: DEFAULT_COVERAGE_FLOOR,
         }
     }
 }
@@ -458,6 +518,8 @@ pub struct GraphSet {
     skeleton_hash: u64,
     clips: Vec<ClipInfo>,
     behaviours: Vec<String>,
+    /// Per behaviour, the parts it plays in (all but where the manifest limits it).
+    plays_in: Vec<PartMask>,
     parts: Vec<PartGraph>,
     #[serde(skip)]
     id: GraphId,
@@ -471,6 +533,7 @@ impl PartialEq for GraphSet {
             && self.skeleton_hash == other.skeleton_hash
             && self.clips == other.clips
             && self.behaviours == other.behaviours
+            && self.plays_in == other.plays_in
             && self.parts == other.parts
     }
 }
@@ -478,7 +541,8 @@ impl PartialEq for GraphSet {
 impl GraphSet {
     /// Assembles a graph set from its parts (for hand-made graphs; the builder and the loader
     /// make the others): `parts` holds one graph per part of `segmentation`, each over exactly
-    /// `clips`, and every clip's behaviour index points into `behaviours`.
+    /// `clips`, and every clip's behaviour index points into `behaviours`. Every behaviour
+    /// plays in every part ([`plays_in`](Self::plays_in)).
     pub fn new(
         config: BuildConfig,
         segmentation: Segmentation,
@@ -487,21 +551,24 @@ impl GraphSet {
         behaviours: Vec<String>,
         parts: Vec<PartGraph>,
     ) -> Result<Self, ShapeError> {
-        let set = Self::assemble(config, segmentation, skeleton_hash, clips, behaviours, parts);
+        let plays_in = vec![PartMask::all(parts.len()); behaviours.len()];
+        let set = Self::assemble(config, segmentation, skeleton_hash, clips, behaviours, plays_in, parts);
         set.check_shape().map_err(|what| ShapeError { what })?;
         Ok(set)
     }
 
     /// A set from parts the builder made (consistent by construction).
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn assemble(
         config: BuildConfig,
         segmentation: Segmentation,
         skeleton_hash: u64,
         clips: Vec<ClipInfo>,
         behaviours: Vec<String>,
+        plays_in: Vec<PartMask>,
         parts: Vec<PartGraph>,
     ) -> Self {
-        Self { config, segmentation, skeleton_hash, clips, behaviours, parts, id: GraphId::fresh() }
+        Self { config, segmentation, skeleton_hash, clips, behaviours, plays_in, parts, id: GraphId::fresh() }
     }
 
     /// Checks the invariants the accessors of [`PartGraph`] and the searches rely on.
@@ -518,6 +585,17 @@ impl GraphSet {
         }
         if self.clips.iter().any(|c| c.behaviour_index as usize >= self.behaviours.len()) {
             return Err("a clip's behaviour index is out of range".into());
+        }
+        if self.plays_in.len() != self.behaviours.len() {
+            return Err(format!(
+                "{} part sets for {} behaviours",
+                self.plays_in.len(),
+                self.behaviours.len()
+            ));
+        }
+        let all = PartMask::all(self.parts.len());
+        if self.plays_in.iter().any(|&m| m.is_empty() || !all.covers(m)) {
+            return Err("a behaviour plays in no part or in a part the set does not have".into());
         }
         Ok(())
     }
@@ -573,16 +651,89 @@ impl GraphSet {
         self.id
     }
 
-    /// Behaviours whose frames lie in the component of every part graph (the connectivity of
-    /// `DESIGN.md`), as indices into [`behaviours`](Self::behaviours).
+    /// The parts behaviour `b` plays in: every part, unless the manifest limits the behaviour
+    /// to some ([`crate::motion::BehaviourSpec::parts`]); such a behaviour is left out of the
+    /// other parts' connectivity and coverage (the lower body need not reach the legs of a
+    /// standing wave). The empty set for a `b` out of range.
+    #[must_use]
+    pub fn plays_in(&self, b: usize) -> PartMask {
+        self.plays_in.get(b).copied().unwrap_or(PartMask::EMPTY)
+    }
+
+    /// The share (0 to 1) of behaviour `b`'s frames that part graph `p` keeps in its component
+    /// (0 for indices out of range).
+    #[must_use]
+    pub fn part_coverage(&self, p: usize, b: usize) -> f32 {
+        self.parts.get(p).and_then(|g| g.stats.behaviour_fraction_kept.get(b)).copied().unwrap_or(0.0)
+    }
+
+    /// The coverage of behaviour `b`: the lowest [`part_coverage`](Self::part_coverage) over
+    /// the parts it [`plays_in`](Self::plays_in), with that part (`None` when it plays in
+    /// none).
+    #[must_use]
+    pub fn coverage(&self, b: usize) -> Option<(f32, usize)> {
+        self.plays_in(b)
+            .iter()
+            .filter(|&p| p < self.parts.len())
+            .map(|p| (self.part_coverage(p, b), p))
+            .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)))
+    }
+
+    /// Behaviours with at least one frame in the component of every part graph they
+    /// [`plays_in`](Self::plays_in): the paper's connectivity (`DESIGN.md`), which a sliver of
+    /// a behaviour satisfies; see [`covered_behaviours`](Self::covered_behaviours). Indices
+    /// into [`behaviours`](Self::behaviours).
     #[must_use]
     pub fn connected_behaviours(&self) -> Vec<usize> {
         (0..self.behaviours.len())
             .filter(|&b| {
-                self.parts.iter().all(|g| {
+                self.plays_in(b).iter().filter(|&p| p < self.parts.len()).all(|p| {
+                    let g = &self.parts[p];
                     self.clips.iter().enumerate().any(|(c, info)| {
                         info.behaviour_index as usize == b && (0..info.frames).any(|f| g.contains(c, f))
                     })
+                })
+            })
+            .collect()
+    }
+
+    /// Behaviours *covered*: every part graph they [`plays_in`](Self::plays_in) keeps at least
+    /// [`BuildConfig::coverage_floor`] of their frames, so the behaviour plays as its clips do
+    /// rather than as a few frames that loop. Indices into [`behaviours`](Self::behaviours).
+    /// A covered behaviour is connected (a floor of 0 is the paper's connectivity).
+    #[must_use]
+    pub fn covered_behaviours(&self) -> Vec<usize> {
+        let connected = self.connected_behaviours();
+        connected
+            .into_iter()
+            .filter(|&b| self.coverage(b).is_none_or(|(share, _)| share >= self.config.coverage_floor))
+            .collect()
+    }
+
+    /// Every behaviour whose graphs meet `connectivity`.
+    #[must_use]
+    pub fn meets(&self, connectivity: Connectivity) -> bool {
+        let wanted = self.behaviours.len();
+        match connectivity {
+            Connectivity::AnyFrame => self.connected_behaviours().len() >= wanted,
+            Connectivity::Covered => self.covered_behaviours().len() >= wanted,
+        }
+    }
+
+    /// The behaviours not covered, each with the part where its share is lowest and that
+    /// share: what a build warns about (`bpmg build` prints one line each).
+    #[must_use]
+    pub fn coverage_gaps(&self) -> Vec<CoverageGap> {
+        let covered = self.covered_behaviours();
+        (0..self.behaviours.len())
+            .filter(|b| !covered.contains(b))
+            .filter_map(|b| {
+                let (share, p) = self.coverage(b)?;
+                Some(CoverageGap {
+                    behaviour: self.behaviours[b].clone(),
+                    part: self.parts[p].part.clone(),
+                    share,
+                    floor: self.config.coverage_floor,
                 })
             })
             .collect()

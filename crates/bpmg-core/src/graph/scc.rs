@@ -124,17 +124,31 @@ pub fn components(graph: &Csr) -> Vec<u32> {
 /// Marks the nodes of the largest strongly connected component. Ties go to the component
 /// holding the smallest node index, so the result depends only on the graph. An empty graph
 /// gives an empty vector.
+#[cfg(test)]
 #[must_use]
 pub fn largest_component(graph: &Csr) -> Vec<bool> {
+    largest_component_counting(graph, |_| true)
+}
+
+/// Marks the nodes of the strongly connected component with the most nodes for which `counts`
+/// holds (the frames of the behaviours a part plays in); ties go to the one with more nodes in
+/// all, then to the one holding the smallest node index. With `counts` always true it is
+/// [`largest_component`].
+#[must_use]
+pub fn largest_component_counting(graph: &Csr, counts: impl Fn(usize) -> bool) -> Vec<bool> {
     let component = components(graph);
     let count = component.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
     let mut size = vec![0usize; count];
+    let mut counted = vec![0usize; count];
     let mut first = vec![usize::MAX; count];
     for (v, &c) in component.iter().enumerate() {
         size[c as usize] += 1;
+        counted[c as usize] += usize::from(counts(v));
         first[c as usize] = first[c as usize].min(v);
     }
-    let best = (0..count).max_by(|&x, &y| size[x].cmp(&size[y]).then(first[y].cmp(&first[x])));
+    let best = (0..count).max_by(|&x, &y| {
+        counted[x].cmp(&counted[y]).then(size[x].cmp(&size[y])).then(first[y].cmp(&first[x]))
+    });
     match best {
         Some(b) => component.iter().map(|&c| c as usize == b).collect(),
         None => Vec::new(),
@@ -172,6 +186,20 @@ mod tests {
         assert!(largest_component(&Csr::from_edges(0, &[])).is_empty());
         // No edges: every node is its own component; node 0 wins the tie.
         assert_eq!(largest_component(&Csr::from_edges(3, &[])), vec![true, false, false]);
+    }
+
+    #[test]
+    fn the_counted_nodes_choose_the_component() {
+        // Two cycles: {0, 1, 2} (three nodes) and {3, 4} (two).
+        let g = Csr::from_edges(5, &[(0, 1), (1, 2), (2, 0), (3, 4), (4, 3)]);
+        assert_eq!(largest_component(&g), vec![true, true, true, false, false]);
+        assert_eq!(largest_component_counting(&g, |_| true), largest_component(&g));
+        // Counting only nodes 2..5, the smaller cycle holds more of them (2 against 1).
+        assert_eq!(largest_component_counting(&g, |v| v >= 2), vec![false, false, false, true, true]);
+        // No node counts: the largest in all, as without counting.
+        assert_eq!(largest_component_counting(&g, |_| false), largest_component(&g));
+        // A tie in counted nodes goes to the larger component.
+        assert_eq!(largest_component_counting(&g, |v| v == 0 || v == 3), largest_component(&g));
     }
 
     #[test]

@@ -65,8 +65,11 @@ pub(crate) fn part_stats(
 impl GraphSet {
     /// The statistics as a plain-text table: one row per part (frames kept and cut, candidate
     /// transitions own and whole-body, own transitions compaction dropped per target clip and
-    /// per node, transitions kept, fraction of each behaviour's frames kept), then the
-    /// transitions per behaviour pair of every part, then the connected behaviours.
+    /// per node, transitions kept, fraction of each behaviour's frames kept, `-` where the
+    /// behaviour does not play in the part), then the transitions per behaviour pair of every
+    /// part, then the covered behaviours (at least the coverage floor of their frames in every
+    /// part they play in), each behaviour not covered with its lowest part and share, and the
+    /// paper's connected behaviours (at least one frame).
     #[must_use]
     pub fn stats_table(&self) -> String {
         let mut s = String::new();
@@ -75,14 +78,27 @@ impl GraphSet {
         for g in &self.parts {
             self.write_behaviour_pairs(&mut s, g);
         }
-        let connected = self.connected_behaviours();
-        let names: Vec<&str> = connected.iter().map(|&b| self.behaviours[b].as_str()).collect();
+        let names =
+            |list: &[usize]| list.iter().map(|&b| self.behaviours[b].as_str()).collect::<Vec<_>>().join(", ");
+        let covered = self.covered_behaviours();
         let _ = writeln!(
             s,
-            "connected behaviours: {} of {} ({})",
+            "covered behaviours (at least {:.0} % of their frames in every part they play in): {} of {} ({})",
+            100.0 * self.config.coverage_floor,
+            covered.len(),
+            self.behaviours.len(),
+            names(&covered)
+        );
+        for gap in self.coverage_gaps() {
+            let _ = writeln!(s, "  - {gap}");
+        }
+        let connected = self.connected_behaviours();
+        let _ = writeln!(
+            s,
+            "connected behaviours (the paper's: at least one frame): {} of {} ({})",
             connected.len(),
             self.behaviours.len(),
-            names.join(", ")
+            names(&connected)
         );
         s
     }
@@ -127,7 +143,7 @@ impl GraphSet {
             let _ = write!(s, " {:>10}", truncate(b, 10));
         }
         s.push('\n');
-        for g in &self.parts {
+        for (p, g) in self.parts.iter().enumerate() {
             let st = &g.stats;
             let _ = write!(
                 s,
@@ -141,8 +157,12 @@ impl GraphSet {
                 st.pruned_per_node,
                 st.transitions_kept
             );
-            for f in &st.behaviour_fraction_kept {
-                let _ = write!(s, " {:>9.1}%", 100.0 * f);
+            for (b, f) in st.behaviour_fraction_kept.iter().enumerate() {
+                if self.plays_in(b).contains(p) {
+                    let _ = write!(s, " {:>9.1}%", 100.0 * f);
+                } else {
+                    let _ = write!(s, " {:>10}", "-");
+                }
             }
             s.push('\n');
         }

@@ -35,7 +35,7 @@ mod tables;
 
 use serde::{Deserialize, Serialize};
 
-use crate::graph::{BuildConfig, BuildError, GraphBuilder, GraphSet};
+use crate::graph::{BuildConfig, BuildError, Connectivity, GraphBuilder, GraphSet};
 use crate::motion::MotionSet;
 use crate::parts::Segmentation;
 use crate::search::{SearchConfig, SearchError};
@@ -279,15 +279,31 @@ pub fn lowest_fully_connected(sweep: &[ThresholdResult], method: Method) -> Opti
     })
 }
 
+/// The lowest threshold of the sweep at which `method` covers every behaviour
+/// ([`GraphSet::covered_behaviours`]), with its result.
+#[must_use]
+pub fn lowest_fully_covered(sweep: &[ThresholdResult], method: Method) -> Option<(f32, &MethodResult)> {
+    sweep.iter().find_map(|row| {
+        let m = row.get(method)?;
+        (m.summary.covered == m.requests.behaviours.len()).then_some((row.threshold, m))
+    })
+}
+
 /// Connectivity points of a data set, found by bisection on a grid of `1/1000` of rest height.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ConnectivityPoints {
     /// Lowest threshold at which BPMG (with the whole-body union) connects two behaviours: the
     /// first transitions between behaviours.
     pub first_transitions: Option<f32>,
-    /// Lowest threshold at which each method connects every behaviour (`None` when no
-    /// threshold up to the data's [`distance_bound`](crate::graph::distance_bound) does).
+    /// Lowest threshold at which each method connects every behaviour, the paper's
+    /// connectivity (`None` when no threshold up to the data's
+    /// [`distance_bound`](crate::graph::distance_bound) does).
     pub all_connected: Vec<(Method, Option<f32>)>,
+    /// Lowest threshold at which each method covers every behaviour (at least
+    /// [`BuildConfig::coverage_floor`] of its frames in every part graph it plays in): the
+    /// default threshold of the tools.
+    #[serde(default)]
+    pub all_covered: Vec<(Method, Option<f32>)>,
 }
 
 /// The threshold [`connectivity_points`] tries first: bisection runs below it when it connects,
@@ -306,7 +322,8 @@ fn scan_cap_milli(set: &MotionSet, segmentation: &Segmentation, base: &BuildConf
 }
 
 /// The lowest threshold on the `0.001` grid in `(0, cap]` at which `method` connects at least
-/// `behaviours` behaviours, where the cap is [`MAX_SCAN_THRESHOLD`] or, when that does not
+/// `behaviours` behaviours (the paper's connectivity; [`lowest_threshold_meeting`] for
+/// coverage), where the cap is [`MAX_SCAN_THRESHOLD`] or, when that does not
 /// connect them, the data's distance bound. Bisection: it relies on connectivity growing with
 /// the threshold. A larger threshold only adds candidates (the local minima do not depend on
 /// it), so the largest component can only grow; the count of behaviours in it could in
@@ -321,10 +338,36 @@ pub fn lowest_threshold_connecting(
     method: Method,
     behaviours: usize,
 ) -> Result<Option<f32>, BuildError> {
+    lowest_threshold_where(set, segmentation, base, method, |g| g.connected_behaviours().len() >= behaviours)
+}
+
+/// The lowest threshold on the `0.001` grid at which `method`'s graphs meet `connectivity`
+/// for every behaviour, searched as [`lowest_threshold_connecting`] searches.
+///
+/// # Errors
+/// A [`BuildError`] from a build.
+pub fn lowest_threshold_meeting(
+    set: &MotionSet,
+    segmentation: &Segmentation,
+    base: &BuildConfig,
+    method: Method,
+    connectivity: Connectivity,
+) -> Result<Option<f32>, BuildError> {
+    lowest_threshold_where(set, segmentation, base, method, |g| g.meets(connectivity))
+}
+
+/// The bisection of [`lowest_threshold_connecting`] with `holds` as its test.
+fn lowest_threshold_where(
+    set: &MotionSet,
+    segmentation: &Segmentation,
+    base: &BuildConfig,
+    method: Method,
+    holds: impl Fn(&GraphSet) -> bool,
+) -> Result<Option<f32>, BuildError> {
     let connected = |milli: u32| -> Result<bool, BuildError> {
         let c = BuildConfig { threshold: milli as f32 / 1000.0, ..base.clone() };
         let Some(builder) = method.builder(set, segmentation, &c) else { return Ok(false) };
-        Ok(builder.build()?.connected_behaviours().len() >= behaviours)
+        Ok(holds(&builder.build()?))
     };
     let first_milli = (MAX_SCAN_THRESHOLD * 1000.0) as u32;
     // Invariant: connected(hi), !connected(lo) (lo = 0 is "no candidates at all").
@@ -365,13 +408,17 @@ pub fn connectivity_points(
         .iter()
         .map(|&m| Ok((m, lowest_threshold_connecting(set, segmentation, base, m, all)?)))
         .collect::<Result<Vec<_>, BuildError>>()?;
-    Ok(ConnectivityPoints { first_transitions, all_connected })
+    let all_covered = methods
+        .iter()
+        .map(|&m| Ok((m, lowest_threshold_meeting(set, segmentation, base, m, Connectivity::Covered)?)))
+        .collect::<Result<Vec<_>, BuildError>>()?;
+    Ok(ConnectivityPoints { first_transitions, all_connected, all_covered })
 }
 
 /// A threshold sweep chosen from the data: at least `count` (≥ 2) evenly spaced values from
 /// where the first transitions between behaviours appear to 15% past where SMG connects every
-/// behaviour, plus each method's exact full-connectivity point, so both methods' full
-/// connectivity shows in Table 1. Values are rounded to `0.001`.
+/// behaviour (or covers it, where that is later), plus each method's exact full-connectivity
+/// and full-coverage points, so both show in Table 1. Values are rounded to `0.001`.
 ///
 /// When SMG never connects every behaviour, the sweep ends at the data's cap (the larger of
 /// [`MAX_SCAN_THRESHOLD`] and the distance bound).
@@ -386,7 +433,12 @@ pub fn choose_thresholds(
 ) -> Result<(Vec<f32>, ConnectivityPoints), BuildError> {
     let points = connectivity_points(set, segmentation, base, &Method::GRAPHS)?;
     let start = points.first_transitions.unwrap_or(0.01);
-    let smg_all = points.all_connected.iter().find(|(m, _)| *m == Method::Smg).and_then(|(_, t)| *t);
+    let smg =
+        |list: &[(Method, Option<f32>)]| list.iter().find(|(m, _)| *m == Method::Smg).and_then(|(_, t)| *t);
+    let smg_all = match (smg(&points.all_connected), smg(&points.all_covered)) {
+        (Some(a), Some(b)) => Some(a.max(b)),
+        (a, b) => a.or(b),
+    };
     let cap = scan_cap_milli(set, segmentation, base) as f32 / 1000.0;
     let end = smg_all.map_or(cap, |t| (t * 1.15).min(cap)).max(start);
     let count = count.max(2);
@@ -396,7 +448,13 @@ pub fn choose_thresholds(
             (t * 1000.0).round() as u32
         })
         .collect();
-    milli.extend(points.all_connected.iter().filter_map(|(_, t)| t.map(|t| (t * 1000.0).round() as u32)));
+    milli.extend(
+        points
+            .all_connected
+            .iter()
+            .chain(&points.all_covered)
+            .filter_map(|(_, t)| t.map(|t| (t * 1000.0).round() as u32)),
+    );
     milli.retain(|&m| m > 0);
     milli.sort_unstable();
     milli.dedup();

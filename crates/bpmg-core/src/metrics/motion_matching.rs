@@ -176,6 +176,13 @@ pub fn evaluate_matching(
             behaviours: db.behaviours().to_vec(),
             parts: Vec::new(),
             connected: (0..nb as usize).collect(),
+            // No graph keeps a share: every clip plays whole, from any of its match candidates.
+            covered: (0..nb as usize).collect(),
+            coverage: behaviour_request_frames
+                .iter()
+                .zip(&behaviour_frames)
+                .map(|(&c, &a)| if a == 0 { 0.0 } else { c as f32 / a as f32 })
+                .collect(),
             behaviour_frames,
             behaviour_request_frames,
             outside_frames,

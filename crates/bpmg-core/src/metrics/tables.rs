@@ -51,8 +51,17 @@ pub struct Requests {
     pub behaviours: Vec<String>,
     /// Part names, in the graph set's order.
     pub parts: Vec<String>,
-    /// Behaviours connected in every part graph ([`GraphSet::connected_behaviours`]).
+    /// Behaviours connected in every part graph they play in, the paper's connectivity
+    /// ([`GraphSet::connected_behaviours`]).
     pub connected: Vec<usize>,
+    /// Behaviours covered: at least the coverage floor of their frames in every part graph
+    /// they play in ([`GraphSet::covered_behaviours`]).
+    #[serde(default)]
+    pub covered: Vec<usize>,
+    /// Each behaviour's coverage: the lowest share of its frames kept by a part graph it plays
+    /// in ([`GraphSet::coverage`]), in behaviour order.
+    #[serde(default)]
+    pub coverage: Vec<f32>,
     /// Frames of each behaviour's clips, in the graph's clips.
     pub behaviour_frames: Vec<usize>,
     /// Frames of each behaviour that are request frames (in every part's component).
@@ -168,6 +177,8 @@ fn assemble(graphs: &GraphSet, requests: Vec<Request>) -> Requests {
         behaviours: graphs.behaviours().to_vec(),
         parts: graphs.parts().iter().map(|g| g.part.clone()).collect(),
         connected: graphs.connected_behaviours(),
+        covered: graphs.covered_behaviours(),
+        coverage: (0..nb).map(|b| graphs.coverage(b).map_or(0.0, |(share, _)| share)).collect(),
         behaviour_frames,
         behaviour_request_frames,
         outside_frames,
@@ -196,10 +207,21 @@ pub struct DatasetSummary {
     pub response: Option<f64>,
     /// Mean wait of each part (its own response), in part order.
     pub response_by_part: Vec<(String, Option<f64>)>,
-    /// Number of connected behaviours.
+    /// Number of connected behaviours (the paper's connectivity: at least one frame in every
+    /// part graph the behaviour plays in).
     pub connected: usize,
     /// Their names.
     pub connected_behaviours: Vec<String>,
+    /// Number of covered behaviours (at least the coverage floor of their frames in every part
+    /// graph they play in).
+    #[serde(default)]
+    pub covered: usize,
+    /// Their names.
+    #[serde(default)]
+    pub covered_behaviours: Vec<String>,
+    /// Each behaviour's coverage (the lowest part's share of its frames), by name.
+    #[serde(default)]
+    pub coverage: Vec<(String, f32)>,
 }
 
 fn mean(sum: u64, n: usize) -> Option<f64> {
@@ -251,6 +273,9 @@ impl Requests {
                 .collect(),
             connected: self.connected.len(),
             connected_behaviours: self.connected.iter().map(|&b| self.behaviours[b].clone()).collect(),
+            covered: self.covered.len(),
+            covered_behaviours: self.covered.iter().map(|&b| self.behaviours[b].clone()).collect(),
+            coverage: self.behaviours.iter().cloned().zip(self.coverage.iter().copied()).collect(),
         }
     }
 

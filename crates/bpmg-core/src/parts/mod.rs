@@ -8,9 +8,12 @@ use serde::{Deserialize, Serialize};
 use crate::skeleton::Skeleton;
 
 mod config;
+mod mask;
 pub(crate) mod names;
 
 pub use config::{PartConfig, SegmentationConfig};
+pub(crate) use mask::mask_named;
+pub use mask::{ALIASES, PartMask};
 
 /// Name of the lower-body part of the paper's segmentation.
 pub const LOWER_BODY: &str = "lower_body";

@@ -170,6 +170,16 @@ impl Report {
         self.variants = variants;
     }
 
+    /// The behaviours, in the graph sets' order.
+    fn behaviour_names(&self) -> Vec<String> {
+        self.sweep
+            .iter()
+            .flat_map(|r| &r.methods)
+            .map(|m| m.requests.behaviours.clone())
+            .next()
+            .unwrap_or_default()
+    }
+
     fn part_names(&self) -> Vec<String> {
         self.sweep
             .iter()
@@ -219,6 +229,15 @@ impl Report {
                 let _ = write!(s, " · {} connects all at {:?}", m.key(), t);
             }
             s.push('\n');
+            let _ = write!(
+                s,
+                "coverage (at least {:.0} % of each behaviour's frames in every part it plays in):",
+                100.0 * self.config.build.coverage_floor
+            );
+            for (k, (m, t)) in p.all_covered.iter().enumerate() {
+                let _ = write!(s, "{} {} covers all at {:?}", if k == 0 { "" } else { " ·" }, m.key(), t);
+            }
+            s.push('\n');
         }
     }
 
@@ -227,14 +246,24 @@ impl Report {
         let parts = self.part_names();
         let _ = writeln!(
             s,
-            "\nTable 1: TBF and response (frames at {} fps); per-part responses; connected behaviours",
-            self.fps
+            "\nTable 1: TBF and response (frames at {} fps); per-part responses; connected behaviours (the paper's: one frame), covered behaviours (at least {:.0} % of their frames in every part they play in), and each behaviour's coverage (the lowest part's share of its frames, %)",
+            self.fps,
+            100.0 * self.config.build.coverage_floor
         );
+        let behaviours = self.behaviour_names();
         let _ = write!(s, "{:>9} {:<11} {:>7} {:>8}", "threshold", "method", "TBF", "response");
         for p in &parts {
             let _ = write!(s, " {:>10}", p);
         }
-        let _ = writeln!(s, " {:>9} {:>7} {:>11} {:>8}", "connected", "served", "unreachable", "outside");
+        let _ = write!(
+            s,
+            " {:>9} {:>7} {:>7} {:>11} {:>8}",
+            "connected", "covered", "served", "unreachable", "outside"
+        );
+        for b in &behaviours {
+            let _ = write!(s, " {:>8}", b.chars().take(8).collect::<String>());
+        }
+        s.push('\n');
         for row in &self.sweep {
             for m in &row.methods {
                 let sm = &m.summary;
@@ -251,15 +280,21 @@ impl Report {
                     let v = sm.response_by_part.iter().find(|(k, _)| k == p).map_or(sm.response, |(_, v)| *v);
                     let _ = write!(s, " {:>10}", f(v));
                 }
-                let _ = writeln!(
+                let _ = write!(
                     s,
-                    " {:>7}/{} {:>7} {:>11} {:>8}",
+                    " {:>7}/{} {:>5}/{} {:>7} {:>11} {:>8}",
                     sm.connected,
+                    m.requests.behaviours.len(),
+                    sm.covered,
                     m.requests.behaviours.len(),
                     sm.served,
                     sm.unreachable,
                     sm.outside_frames
                 );
+                for (_, share) in &sm.coverage {
+                    let _ = write!(s, " {:>8.1}", 100.0 * share);
+                }
+                s.push('\n');
             }
         }
         if let Some(mm) = &self.matching {
@@ -541,6 +576,7 @@ impl Report {
                     .iter()
                     .map(|(m, t)| (m.key().to_owned(), t.map(thr)))
                     .collect(),
+                all_covered: p.all_covered.iter().map(|(m, t)| (m.key().to_owned(), t.map(thr))).collect(),
             }),
             table1,
             common,
@@ -645,7 +681,12 @@ impl Report {
         for p in &parts {
             let _ = write!(s, ",response_{p}");
         }
-        s.push_str(",connected,requests,served,unreachable,outside_frames\n");
+        s.push_str(",connected,requests,served,unreachable,outside_frames,covered");
+        let behaviours = self.behaviour_names();
+        for b in &behaviours {
+            let _ = write!(s, ",coverage_{b}");
+        }
+        s.push('\n');
         let c = |x: Option<f64>| x.map_or_else(String::new, |v| format!("{v:.4}"));
         for row in &self.sweep {
             for m in &row.methods {
@@ -655,11 +696,15 @@ impl Report {
                     let v = sm.response_by_part.iter().find(|(k, _)| k == p).map_or(sm.response, |(_, v)| *v);
                     let _ = write!(s, ",{}", c(v));
                 }
-                let _ = writeln!(
+                let _ = write!(
                     s,
-                    ",{},{},{},{},{}",
-                    sm.connected, sm.requests, sm.served, sm.unreachable, sm.outside_frames
+                    ",{},{},{},{},{},{}",
+                    sm.connected, sm.requests, sm.served, sm.unreachable, sm.outside_frames, sm.covered
                 );
+                for (_, share) in &sm.coverage {
+                    let _ = write!(s, ",{share:.4}");
+                }
+                s.push('\n');
             }
         }
         if let Some(mm) = &self.matching {
@@ -670,7 +715,11 @@ impl Report {
                 let _ = write!(s, ",{}", c(sm.response));
             }
             let _ =
-                writeln!(s, ",n/a,{},{},{},{}", sm.requests, sm.served, sm.unreachable, sm.outside_frames);
+                write!(s, ",n/a,{},{},{},{},n/a", sm.requests, sm.served, sm.unreachable, sm.outside_frames);
+            for _ in &behaviours {
+                s.push(',');
+            }
+            s.push('\n');
         }
         s
     }

@@ -117,8 +117,12 @@ pub struct ConfigEntry<'a> {
 pub struct Connectivity {
     /// The lowest threshold with any transition.
     pub first_transitions: Option<f64>,
-    /// Per method key: the lowest threshold connecting every behaviour, if any in the range.
+    /// Per method key: the lowest threshold connecting every behaviour (the paper's
+    /// connectivity), if any in the range.
     pub all_connected: BTreeMap<String, Option<f64>>,
+    /// Per method key: the lowest threshold covering every behaviour (the coverage floor of
+    /// its frames in every part it plays in), if any in the range.
+    pub all_covered: BTreeMap<String, Option<f64>>,
 }
 
 /// TBF and response over a set of requests.
@@ -161,10 +165,18 @@ pub struct Table1Row {
     pub method: &'static str,
     /// The build threshold.
     pub threshold: f64,
-    /// Behaviours connected (in every part's component).
+    /// Behaviours connected (at least one frame in the component of every part they play in).
     pub connected: usize,
     /// Their names.
     pub connected_behaviours: Vec<String>,
+    /// Behaviours covered (at least the coverage floor of their frames in every part they
+    /// play in).
+    pub covered: usize,
+    /// Their names.
+    pub covered_behaviours: Vec<String>,
+    /// Per behaviour, its coverage: the lowest share of its frames a part graph it plays in
+    /// keeps.
+    pub coverage: BTreeMap<String, f64>,
     /// Unreachable requests whose target behaviour is not connected.
     pub unreachable_unconnected_target: usize,
     /// Frames outside some part's component.
@@ -181,6 +193,13 @@ impl Table1Row {
             threshold: self::threshold(threshold),
             connected: s.connected,
             connected_behaviours: s.connected_behaviours.clone(),
+            covered: s.covered,
+            covered_behaviours: s.covered_behaviours.clone(),
+            coverage: s
+                .coverage
+                .iter()
+                .map(|(b, share)| (b.clone(), (f64::from(*share) * 1e4).round() / 1e4))
+                .collect(),
             unreachable_unconnected_target: s.unreachable_unconnected_target,
             outside_frames: s.outside_frames,
         }

@@ -55,33 +55,10 @@ pub(super) struct BehaviourRule {
     pub(super) one_shot: bool,
 }
 
-/// The aliases of part names a request may use: `arms` (both arms), `upper` (trunk and both
-/// arms), in the paper's segmentation names.
-const ALIASES: [(&str, &[&str]); 2] =
-    [("arms", &["right_arm", "left_arm"]), ("upper", &["trunk", "right_arm", "left_arm"])];
-
-/// The parts named by `names` (part names of `graphs`' segmentation, or [`ALIASES`]).
+/// The parts named by `names` (part names of `graphs`' segmentation, or
+/// [`crate::parts::ALIASES`]).
 pub(crate) fn parts_named<S: AsRef<str>>(graphs: &GraphSet, names: &[S]) -> Result<PartMask, String> {
-    let index = |n: &str| graphs.parts().iter().position(|g| g.part == n);
-    let mut mask = PartMask::EMPTY;
-    for name in names {
-        let name = name.as_ref().trim();
-        if let Some(p) = index(name) {
-            mask = mask.with(PartMask::one(p));
-        } else if let Some((_, members)) = ALIASES.iter().find(|(a, _)| *a == name) {
-            for m in *members {
-                let p = index(m)
-                    .ok_or_else(|| format!("the alias `{name}` needs a part `{m}`, which is missing"))?;
-                mask = mask.with(PartMask::one(p));
-            }
-        } else {
-            return Err(format!("`{name}` is not a part"));
-        }
-    }
-    if mask.is_empty() {
-        return Err("no part named".into());
-    }
-    Ok(mask)
+    crate::parts::mask_named(|n| graphs.parts().iter().position(|g| g.part == n), names)
 }
 
 /// The per-behaviour rules of `motion`'s specs, with their part names checked.
