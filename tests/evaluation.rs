@@ -62,6 +62,14 @@ fn check_claims(set: &MotionSet) -> (f32, f32) {
     let bpmg_all = bpmg_all.expect("BPMG connects every behaviour below the data's bound");
     let smg_all = smg_all.expect("SMG connects every behaviour below the data's bound");
     assert!(bpmg_all < smg_all, "BPMG connects all behaviours at {bpmg_all}, SMG at {smg_all}: not lower");
+    // The claim holds with coverage too (half of every behaviour in every part), not on slivers:
+    // each method covers no earlier than it connects, and BPMG covers first.
+    let covers = |m: Method| points.all_covered.iter().find(|(x, _)| *x == m).and_then(|(_, t)| *t);
+    let (smg_cov, bpmg_cov) = (covers(Method::Smg), covers(Method::Bpmg));
+    eprintln!("full coverage: SMG at {smg_cov:?}, BPMG at {bpmg_cov:?}");
+    let (smg_cov, bpmg_cov) = (smg_cov.expect("SMG covers"), bpmg_cov.expect("BPMG covers"));
+    assert!(smg_cov >= smg_all && bpmg_cov >= bpmg_all, "covered before connected");
+    assert!(bpmg_cov < smg_cov, "BPMG covers all behaviours at {bpmg_cov}, SMG at {smg_cov}: not lower");
     let behaviours = set.behaviours().len();
 
     let (thresholds, _) = choose_thresholds(&set, &seg, &config.build, 6).expect("builds");

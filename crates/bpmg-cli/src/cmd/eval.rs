@@ -104,7 +104,8 @@ pub struct EvalArgs {
     /// Leave motion matching (the `mm` rows) out.
     #[arg(long)]
     pub no_mm: bool,
-    /// Also measure the layering table (BPMG at its Table 2 threshold): for each base
+    /// Also measure the layering table (BPMG at its covering threshold, the tools' default):
+    /// for each base
     /// behaviour and each layer behaviour (over the parts the manifest lets it drive, else the
     /// arms), the layered request's response and time, and the motion's quality while layered
     /// beside the base alone.
@@ -218,9 +219,10 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         out.set_matching(measure::matching(&set, character, config)?);
     }
     if args.layering {
-        let bpmg = out.table2_thresholds().into_iter().find(|&(m, _)| m == Method::Bpmg);
+        // At the tools' default threshold: the lowest covering every behaviour.
+        let bpmg = out.covering_thresholds().into_iter().find(|&(m, _)| m == Method::Bpmg);
         let Some((_, threshold)) = bpmg else {
-            anyhow::bail!("--layering: no threshold of the sweep connects every behaviour for BPMG");
+            anyhow::bail!("--layering: no threshold of the sweep covers every behaviour for BPMG");
         };
         let character = CharacterConfig { search: config.search, ..CharacterConfig::default() };
         let rows = measure::layering(&set, &segmentation, &config, threshold, character)?;

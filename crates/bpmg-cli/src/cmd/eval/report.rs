@@ -8,7 +8,7 @@ use bpmg_core::MotionSet;
 use bpmg_core::matching::DatabaseConfig;
 use bpmg_core::metrics::{
     BehaviourMatrix, ConnectivityPoints, EvalConfig, Method, Smoothness, SmoothnessConfig, ThresholdResult,
-    common_summaries, lowest_fully_connected,
+    common_summaries, lowest_fully_connected, lowest_fully_covered,
 };
 use bpmg_core::metrics::{MatchingEvalConfig, MatchingEvaluation};
 use bpmg_core::runtime::{BlendMode, CharacterConfig, MatchingConfig};
@@ -109,7 +109,7 @@ impl Report {
         let Some((threshold, rows)) = &self.layering else { return };
         let _ = writeln!(
             s,
-            "\nLayering (BPMG at {threshold:.3}; response and time over every request frame of the base, frames; quality over 6 s from a request at 1 s: layered | base alone)\n{:<18} {:<18} {:<20} {:>8} {:>9} {:>7} {:>15} {:>17} {:>17} {:>13}",
+            "\nLayering (BPMG at {threshold:.3}, its covering threshold; response and time over every request frame of the base, frames; quality over 6 s from a request at 1 s: layered | base alone)\n{:<18} {:<18} {:<20} {:>8} {:>9} {:>7} {:>15} {:>17} {:>17} {:>13}",
             "base", "layer", "parts", "served", "response", "time", "acc p99", "jerk p99", "skate", "pops"
         );
         for r in rows {
@@ -149,6 +149,16 @@ impl Report {
             .methods
             .iter()
             .filter_map(|&m| lowest_fully_connected(&self.sweep, m).map(|(t, _)| (m, t)))
+            .collect()
+    }
+
+    /// The covering threshold of each method: the lowest of the sweep covering every behaviour
+    /// (the tools' default threshold; the layering table is measured there).
+    pub fn covering_thresholds(&self) -> Vec<(Method, f32)> {
+        self.config
+            .methods
+            .iter()
+            .filter_map(|&m| lowest_fully_covered(&self.sweep, m).map(|(t, _)| (m, t)))
             .collect()
     }
 
