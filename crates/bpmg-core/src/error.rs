@@ -118,6 +118,27 @@ pub enum LoadError {
         /// What is wrong.
         kind: crate::io::bvh::BvhErrorKind,
     },
+    /// An ASF or AMC file is malformed.
+    #[error("{}:{line}:{column}: {kind}", path.display())]
+    Acclaim {
+        /// The file.
+        path: PathBuf,
+        /// One-based line.
+        line: usize,
+        /// One-based column.
+        column: usize,
+        /// What is wrong.
+        kind: crate::io::acclaim::AcclaimErrorKind,
+    },
+    /// An `.amc` file whose skeleton cannot be found: the manifest's `skeleton`, else the only
+    /// `.asf` of its folder, else `NN.asf` for `NN_MM.amc`.
+    #[error("{}: no skeleton for this motion: {reason}", path.display())]
+    NoSkeleton {
+        /// The `.amc` file.
+        path: PathBuf,
+        /// Why, with the candidates.
+        reason: String,
+    },
     /// A glTF file is malformed or uses something the reader does not support.
     #[error("{}: {message}", path.display())]
     Gltf {
@@ -164,8 +185,8 @@ pub enum LoadError {
         /// What is wrong.
         message: String,
     },
-    /// A folder holds no BVH or glTF file.
-    #[error("{}: no .bvh, .gltf or .glb files found", path.display())]
+    /// A folder holds no BVH, glTF or AMC file.
+    #[error("{}: no .bvh, .gltf, .glb or .amc files found", path.display())]
     NoClips {
         /// The folder.
         path: PathBuf,
@@ -189,6 +210,8 @@ impl LoadError {
         match self {
             Self::Io { path, .. }
             | Self::Bvh { path, .. }
+            | Self::Acclaim { path, .. }
+            | Self::NoSkeleton { path, .. }
             | Self::Gltf { path, .. }
             | Self::Skeleton { path, .. }
             | Self::Clip { path, .. }

@@ -52,6 +52,16 @@ pub fn cmu_dir() -> Option<PathBuf> {
     present(mocap_dir()?.join("cmu"), "CMU clips", "")
 }
 
+/// CMU subject 16 in ASF/AMC (`<mocap>/cmu16`: 48 trials that go straight, veer and turn,
+/// stop and jump), or `None` as for [`mocap_dir`].
+///
+/// # Panics
+/// When the folder is absent and `CI=true`.
+#[must_use]
+pub fn cmu16_dir() -> Option<PathBuf> {
+    present(mocap_dir()?.join("cmu16"), "CMU subject 16 (ASF/AMC)", "")
+}
+
 /// The Bandai Namco clips folder (`<mocap>/bandai`: 6 channels per joint, a static room root
 /// above a moving `Hips`, bones along local X), or `None` as for [`mocap_dir`].
 ///

@@ -9,7 +9,7 @@ use serde::Serialize;
 /// Arguments of `bpmg info`.
 #[derive(Debug, clap::Args)]
 pub struct InfoArgs {
-    /// BVH/glTF files, data folders, or saved graph files (.bpmg).
+    /// BVH/glTF/AMC files, data folders, or saved graph files (.bpmg).
     #[arg(required = true)]
     pub paths: Vec<PathBuf>,
     /// Print JSON instead of tables.
@@ -41,6 +41,9 @@ struct SkeletonJson {
     pose_frames: usize,
     /// Joints above the motion root (a static file root): not body, kept for I/O.
     above_root: Vec<usize>,
+    /// The length unit, where the files say it (ASF: `:units length`); lengths are kept in
+    /// the files' units.
+    units: Option<String>,
 }
 
 #[derive(Debug, Serialize)]
@@ -75,13 +78,45 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let sets = load_sets(&motion)?;
-    let info = describe(&sets, motion[0]);
+    let mut info = describe(&sets, motion[0]);
+    info.skeleton.units = acclaim_units(motion[0])?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&info)?);
     } else {
         print_tables(&info);
     }
     Ok(())
+}
+
+/// The units of the ASF skeleton the `.amc` files of `path` (a folder or a file) play on, if
+/// any: the folder manifest's `skeleton`, else the folder rule.
+fn acclaim_units(path: &Path) -> anyhow::Result<Option<String>> {
+    let is_amc =
+        |p: &Path| p.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("amc"));
+    let (amc, given) = if path.is_dir() {
+        let mut amcs: Vec<PathBuf> = std::fs::read_dir(path)
+            .with_context(|| format!("reading {}", path.display()))?
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .filter(|p| is_amc(p))
+            .collect();
+        amcs.sort();
+        let manifest = path.join(bpmg_core::io::MANIFEST_FILE);
+        let given = if manifest.is_file() {
+            let text = std::fs::read_to_string(&manifest)
+                .with_context(|| format!("reading {}", manifest.display()))?;
+            bpmg_core::io::Manifest::parse(&text, &manifest)?.skeleton.map(|s| path.join(s))
+        } else {
+            None
+        };
+        (amcs.into_iter().next(), given)
+    } else {
+        (is_amc(path).then(|| path.to_path_buf()), None)
+    };
+    let Some(amc) = amc else { return Ok(None) };
+    let asf_path = bpmg_core::io::skeleton_for_amc(&amc, given.as_deref())?;
+    let asf = bpmg_core::io::acclaim::Asf::read_file(&asf_path)?;
+    Ok(Some(format!("{} ({})", asf.describe_units(), asf_path.display())))
 }
 
 /// The motion set of every path (a folder or a file), checked to share one skeleton: the
@@ -159,6 +194,7 @@ fn describe(sets: &[MotionSet], first: &Path) -> InfoJson {
         pose_height: rest.pose_height,
         pose_frames: rest.pose_frames,
         above_root: (0..skeleton.len()).filter(|&j| skeleton.is_above_root(j)).collect(),
+        units: None,
     };
     InfoJson { behaviours, skeleton, clips }
 }
@@ -183,6 +219,9 @@ fn print_tables(info: &InfoJson) {
             "  rest height measured from the poses: {measured}; the zero-rotation pose is {:.3} tall and does not stand; thresholds are fractions of it",
             s.zero_pose_height
         ),
+    }
+    if let Some(units) = &s.units {
+        println!("  {units}");
     }
     if !s.above_root.is_empty() {
         let names: Vec<&str> = s.above_root.iter().map(|&j| s.joints[j].name.as_str()).collect();

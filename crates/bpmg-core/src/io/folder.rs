@@ -43,6 +43,8 @@ pub struct Loaded {
 /// exclude = ["warmup.bvh"]           # optional: files to skip
 /// up = "z"                          # optional: the axis the bodies stand along (x, y, z,
 ///                                    # -x, -y, -z); default: found from the poses
+/// skeleton = "16.asf"               # optional: the ASF skeleton of the folder's .amc files
+/// fps = 120                          # optional: the frame rate of the .amc files (default 120)
 /// [clips]                            # optional: file (or "file.glb#Animation") -> behaviour
 /// "16_15_walk.bvh" = "walk"
 /// [behaviours]                       # optional: what a behaviour may do in a layered request
@@ -70,6 +72,63 @@ pub struct Manifest {
     /// ([`crate::motion::BehaviourSpec`]).
     #[serde(default)]
     pub behaviours: BTreeMap<String, crate::motion::BehaviourSpec>,
+    /// The ASF skeleton of the folder's `.amc` files; without it, the only `.asf` of the folder,
+    /// else `NN.asf` for `NN_MM.amc`.
+    pub skeleton: Option<String>,
+    /// The frame rate of the folder's `.amc` files (they do not say; default
+    /// [`crate::io::acclaim::DEFAULT_AMC_FPS`]).
+    pub fps: Option<f32>,
+}
+
+/// How the `.amc` files of a load are read: their skeleton (else found by the folder rule of
+/// [`skeleton_for_amc`]) and frame rate.
+#[derive(Clone, Debug, Default)]
+struct AmcOptions {
+    skeleton: Option<PathBuf>,
+    fps: Option<f32>,
+}
+
+/// The ASF skeleton of `amc`: `given` (a manifest's `skeleton`), else the only `.asf` in its
+/// folder, else `NN.asf` for `NN_MM.amc`; an error naming the `.amc` and the candidates
+/// otherwise.
+pub fn skeleton_for_amc(amc: &Path, given: Option<&Path>) -> Result<PathBuf, LoadError> {
+    if let Some(g) = given {
+        return Ok(g.to_owned());
+    }
+    let dir = amc.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let io_err = |source| LoadError::Io { path: dir.to_owned(), source };
+    let mut asfs: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(io_err)?
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.is_file() && has_extension(p, "asf"))
+        .collect();
+    asfs.sort();
+    if let [only] = asfs.as_slice() {
+        return Ok(only.clone());
+    }
+    let stem = amc.file_stem().and_then(|s| s.to_str()).unwrap_or_default();
+    if let Some((subject, _)) = stem.split_once('_') {
+        let named = asfs.iter().find(|p| p.file_stem().and_then(|s| s.to_str()) == Some(subject));
+        if let Some(named) = named {
+            return Ok(named.clone());
+        }
+    }
+    let candidates = if asfs.is_empty() {
+        format!("{} holds no .asf file", dir.display())
+    } else {
+        format!(
+            "{} holds {} .asf files ({}) and none is named after the trial's subject; name one with `skeleton = \"….asf\"` in {MANIFEST_FILE} or `--skeleton`",
+            dir.display(),
+            asfs.len(),
+            asfs.iter().filter_map(|p| p.file_name().and_then(|n| n.to_str())).collect::<Vec<_>>().join(", ")
+        )
+    };
+    Err(LoadError::NoSkeleton { path: amc.to_owned(), reason: candidates })
+}
+
+fn has_extension(path: &Path, ext: &str) -> bool {
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case(ext))
 }
 
 impl Manifest {
@@ -90,26 +149,53 @@ impl Manifest {
 fn is_motion_file(path: &Path) -> bool {
     matches!(
         path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
-        Some("bvh" | "gltf" | "glb")
+        Some("bvh" | "gltf" | "glb" | "amc")
     )
 }
 
-/// Reads one motion file into its skeleton and clips (one for BVH, one per animation for glTF).
-/// Behaviours are the file stem (BVH) or the animation name (glTF).
+/// Reads one motion file into its skeleton and clips (one for BVH and AMC, one per animation
+/// for glTF). Behaviours are the file stem (BVH, AMC) or the animation name (glTF). An `.amc`
+/// file's skeleton is found as [`skeleton_for_amc`] says, and it plays at
+/// [`crate::io::acclaim::DEFAULT_AMC_FPS`].
 pub fn read_motion_file(path: &Path) -> Result<(Skeleton, Vec<Clip>), LoadError> {
+    read_with(path, &AmcOptions::default(), &mut BTreeMap::new())
+}
+
+/// [`read_motion_file`] with the `.amc` options, parsing each ASF once (`asfs`).
+fn read_with(
+    path: &Path,
+    amc: &AmcOptions,
+    asfs: &mut BTreeMap<PathBuf, io::acclaim::Asf>,
+) -> Result<(Skeleton, Vec<Clip>), LoadError> {
     match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
         Some("bvh") => io::bvh::read_file(path).map(|(s, c)| (s, vec![c])),
         Some("gltf" | "glb") => io::gltf::read_file(path),
+        Some("amc") => {
+            let asf = match asfs.entry(skeleton_for_amc(path, amc.skeleton.as_deref())?) {
+                std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
+                std::collections::btree_map::Entry::Vacant(v) => {
+                    let asf = io::acclaim::Asf::read_file(v.key())?;
+                    v.insert(asf)
+                }
+            };
+            let clip = asf.read_amc(path, amc.fps.unwrap_or(io::acclaim::DEFAULT_AMC_FPS))?;
+            Ok((asf.skeleton().clone(), vec![clip]))
+        }
         _ => Err(LoadError::Io {
             path: path.to_owned(),
-            source: std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a .bvh, .gltf or .glb file"),
+            source: std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "not a .bvh, .gltf, .glb or .amc file",
+            ),
         }),
     }
 }
 
 impl MotionSet {
-    /// Loads every `.bvh`, `.gltf` and `.glb` file directly inside `dir` (not recursively), in
-    /// file-name order, labelled by `behaviours.toml` if present, else by file stem.
+    /// Loads every `.bvh`, `.gltf`, `.glb` and `.amc` file directly inside `dir` (not
+    /// recursively), in file-name order, labelled by `behaviours.toml` if present, else by file
+    /// stem. An `.amc` file plays on the manifest's `skeleton`, else on the only `.asf` of the
+    /// folder, else on `NN.asf` for `NN_MM.amc`, at the manifest's `fps` (default 120).
     pub fn load_dir(dir: &Path) -> Result<Loaded, LoadError> {
         let io_err = |source| LoadError::Io { path: dir.to_owned(), source };
         let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
@@ -132,9 +218,19 @@ impl MotionSet {
             (Manifest::default(), String::new())
         };
         let file_name = |p: &Path| p.file_name().and_then(|n| n.to_str()).unwrap_or_default().to_owned();
+        if let Some(fps) = manifest.fps
+            && !(fps.is_finite() && fps > 0.0)
+        {
+            return Err(LoadError::Manifest {
+                path: manifest_path.clone(),
+                line: Manifest::line_of(&manifest_text, "fps"),
+                message: format!("fps = {fps} is not a positive frame rate"),
+            });
+        }
         let mentioned = manifest
             .reference
             .iter()
+            .chain(&manifest.skeleton)
             .chain(&manifest.exclude)
             .chain(manifest.clips.keys())
             .map(|k| k.split('#').next().unwrap_or(k));
@@ -153,7 +249,8 @@ impl MotionSet {
         }
         let reference =
             manifest.reference.as_ref().and_then(|r| files.iter().position(|p| &file_name(p) == r));
-        let mut loaded = Self::load_files_with(&files, reference, manifest.up)?;
+        let amc = AmcOptions { skeleton: manifest.skeleton.as_ref().map(|s| dir.join(s)), fps: manifest.fps };
+        let mut loaded = Self::load_files_inner(&files, reference, manifest.up, &amc)?;
         for (clip, source) in loaded.set.clips.iter_mut().zip(&loaded.set.sources) {
             let file = file_name(source);
             let anim_key = clip.name.split_once('#').map(|(_, a)| format!("{file}#{a}"));
@@ -213,9 +310,20 @@ impl MotionSet {
         reference: Option<usize>,
         up: Option<UpAxis>,
     ) -> Result<Loaded, LoadError> {
+        Self::load_files_inner(files, reference, up, &AmcOptions::default())
+    }
+
+    /// [`load_files_with`](Self::load_files_with) with the options of `.amc` files.
+    fn load_files_inner(
+        files: &[PathBuf],
+        reference: Option<usize>,
+        up: Option<UpAxis>,
+        amc: &AmcOptions,
+    ) -> Result<Loaded, LoadError> {
         let mut read: Read<'_> = Vec::with_capacity(files.len());
+        let mut asfs = BTreeMap::new();
         for path in files {
-            let (skeleton, clips) = read_motion_file(path)?;
+            let (skeleton, clips) = read_with(path, amc, &mut asfs)?;
             read.push((path, skeleton, clips));
         }
         if read.is_empty() {

@@ -1,12 +1,14 @@
-//! Reading and writing motion files: BVH ([`bvh`]) and glTF 2.0 ([`gltf`]), folders of them
+//! Reading and writing motion files: BVH ([`bvh`]), glTF 2.0 ([`gltf`]), reading CMU's ASF/AMC
+//! ([`acclaim`]), folders of them
 //! with their manifest ([`folder`]), and recording a playing character for export ([`record`]).
 
+pub mod acclaim;
 pub mod bvh;
 pub mod folder;
 pub mod gltf;
 pub mod record;
 
-pub use folder::{LoadWarning, Loaded, MANIFEST_FILE, Manifest, read_motion_file};
+pub use folder::{LoadWarning, Loaded, MANIFEST_FILE, Manifest, read_motion_file, skeleton_for_amc};
 
 use std::path::Path;
 

@@ -78,7 +78,24 @@ pub(crate) fn words(name: &str) -> Vec<String> {
     if !cur.is_empty() {
         out.push(cur);
     }
-    out
+    // Acclaim (CMU ASF) names glue the side to the bone: `lfemur`, `rclavicle`, `lhipjoint`.
+    out.into_iter().flat_map(split_side_prefix).collect()
+}
+
+/// `lfemur` → `l femur`: a word of a side letter followed by a limb word (the limb keys, a hip,
+/// or an anatomical bone name) splits in two; `lowerback`, `root` and `radius` stay whole.
+fn split_side_prefix(word: String) -> Vec<String> {
+    const LIMB: &[&str] = &["hip", "femur", "tibia", "fibula", "humerus", "radius", "ulna"];
+    let glued = word.len() > 3
+        && (word.starts_with('l') || word.starts_with('r'))
+        && word.chars().all(|c| c.is_ascii_lowercase());
+    if glued {
+        let rest = &word[1..];
+        if ARM_KEYS.iter().chain(LEG_KEYS).chain(LIMB).any(|k| rest.starts_with(k)) {
+            return vec![word[..1].to_owned(), rest.to_owned()];
+        }
+    }
+    vec![word]
 }
 
 /// The side a name states, if any.
@@ -103,10 +120,12 @@ pub(crate) fn side_of(words: &[String]) -> Option<Side> {
 
 const ARM_KEYS: &[&str] = &[
     "clavicle", "collar", "shoulder", "scapula", "arm", "elbow", "hand", "wrist", "finger", "thumb", "index",
-    "middle", "ring", "pinky", "little", "palm", "carpal",
+    "middle", "ring", "pinky", "little", "palm", "carpal", "humerus", "radius", "ulna",
 ];
-const LEG_KEYS: &[&str] =
-    &["thigh", "upleg", "leg", "calf", "shin", "knee", "foot", "ankle", "toe", "ball", "heel"];
+const LEG_KEYS: &[&str] = &[
+    "thigh", "upleg", "leg", "calf", "shin", "knee", "foot", "ankle", "toe", "ball", "heel", "femur",
+    "tibia", "fibula",
+];
 const TRUNK_KEYS: &[&str] = &[
     "spine", "chest", "back", "torso", "abdomen", "belly", "thorax", "waist", "neck", "head", "skull", "jaw",
     "eye", "breast",
@@ -216,6 +235,41 @@ mod tests {
         assert_eq!(w("RightHandIndex1"), ["right", "hand", "index", "1"]);
         assert_eq!(w("RThumb"), ["r", "thumb"]);
         assert_eq!(w("hand_l"), ["hand", "l"]);
+    }
+
+    /// CMU's Acclaim (ASF) names: the side glued to the bone.
+    #[test]
+    fn reads_acclaim_names() {
+        use Category::*;
+        assert_eq!(w("lfemur"), ["l", "femur"]);
+        assert_eq!(w("rhipjoint"), ["r", "hipjoint"]);
+        for name in ["lowerback", "root", "radius", "ring", "lowerneck", "rightarm"] {
+            assert_eq!(w(name).len(), 1, "{name} stays one word");
+        }
+        let cases = [
+            ("root", Pelvis),
+            ("lhipjoint", Leg),
+            ("lfemur", Leg),
+            ("rtibia", Leg),
+            ("lfoot", Leg),
+            ("rtoes", Leg),
+            ("lowerback", Trunk),
+            ("upperback", Trunk),
+            ("thorax", Trunk),
+            ("lowerneck", Trunk),
+            ("upperneck", Trunk),
+            ("head", Trunk),
+            ("lclavicle", Arm(Some(Side::Left))),
+            ("rhumerus", Arm(Some(Side::Right))),
+            ("lradius", Arm(Some(Side::Left))),
+            ("rwrist", Arm(Some(Side::Right))),
+            ("lhand", Arm(Some(Side::Left))),
+            ("rfingers", Arm(Some(Side::Right))),
+            ("lthumb", Arm(Some(Side::Left))),
+        ];
+        for (name, want) in cases {
+            assert_eq!(categorise(name), want, "{name}");
+        }
     }
 
     #[test]
