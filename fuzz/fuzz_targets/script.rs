@@ -15,7 +15,10 @@ fuzz_target!(|data: &[u8]| {
         Ok(requests) => {
             let mut last = 0.0_f32;
             for (name, time) in &requests {
-                assert!(!name.is_empty() && name.trim() == name && !name.contains([',', '@']), "name {name:?}");
+                assert!(
+                    !name.is_empty() && name.trim() == name && !name.contains([',', '@']),
+                    "name {name:?}"
+                );
                 assert!(time.is_finite() && *time >= last, "time {time} after {last}");
                 last = *time;
             }

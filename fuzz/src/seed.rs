@@ -62,6 +62,37 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     fs::write(bvh.join("writer_walk.bvh"), io::bvh::to_string(set.skeleton(), &walk))?;
     counts.push(("bvh", n + 1));
 
+    // ASF/AMC: subject 16's skeleton (mode byte 0), and its skeleton with each of a few trials
+    // cut to 3 frames (mode byte 1, `ASF \0 AMC`), and the trials alone on the fixed skeleton.
+    let acclaim = dir("acclaim")?;
+    let mut n = 0;
+    if let Some(m) = testing::mocap_dir() {
+        let asf = fs::read(m.join("cmu16/16.asf")).unwrap_or_default();
+        if !asf.is_empty() {
+            fs::write(acclaim.join("asf_16"), [&[0u8][..], &asf].concat())?;
+            n += 1;
+        }
+        for amc in files(&m.join("cmu16"), "amc").iter().step_by(8) {
+            let text = String::from_utf8_lossy(&fs::read(amc)?).into_owned();
+            // Up to the fourth frame number: the header and three frames.
+            let cut = text.lines().scan(0, |frames, l| {
+                *frames += usize::from(l.trim().bytes().all(|b| b.is_ascii_digit()) && !l.trim().is_empty());
+                (*frames <= SEED_FRAMES).then(|| format!("{l}\n"))
+            });
+            let cut: String = cut.collect();
+            fs::write(
+                acclaim.join(format!("pair_{}", file_name(amc))),
+                [&[1u8][..], &asf, &[0], cut.as_bytes()].concat(),
+            )?;
+            n += 1;
+        }
+    }
+    fs::write(
+        acclaim.join("fixed_amc"),
+        [&[1u8][..], b":DEGREES\n1\nroot 0 1 2 3 4 5\nlfemur 1 2 3 0.5\nltibia 4 0.25\n"].concat(),
+    )?;
+    counts.push(("acclaim", n + 1));
+
     // glTF: the shared samples as they are, and a skinned .glb from the writer.
     let gltf = dir("gltf")?;
     let mut n = 0;

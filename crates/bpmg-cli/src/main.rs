@@ -26,6 +26,8 @@ enum Command {
     Build(cmd::build::BuildArgs),
     /// Render a scripted sequence of behaviour requests at 60 fps into a .bvh or .glb file.
     Synth(cmd::synth::SynthArgs),
+    /// Convert motion files (.bvh, .gltf/.glb, .amc with its .asf) to .bvh or .glb.
+    Convert(cmd::convert::ConvertArgs),
     /// Reproduce the paper's Table 1 and Table 2 (TBF, response, LM) and measure smoothness.
     Eval(cmd::eval::EvalArgs),
 }
@@ -49,6 +51,7 @@ fn main() -> ExitCode {
         Command::Build(args) => cmd::build::run(args),
         Command::Synth(args) => cmd::synth::run(args),
         Command::Eval(args) => cmd::eval::run(args),
+        Command::Convert(args) => cmd::convert::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

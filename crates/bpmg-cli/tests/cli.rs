@@ -435,3 +435,82 @@ fn build_warns_about_every_behaviour_it_does_not_cover_and_info_reads_it_back() 
     assert!(!o.status.success());
     assert!(stderr(&o).contains("coverage floor 1.5"), "{}", stderr(&o));
 }
+
+/// World joint positions of every frame.
+fn world_positions(skeleton: &bpmg_core::Skeleton, clip: &bpmg_core::Clip) -> Vec<glam::Vec3> {
+    let mut out = Vec::new();
+    let (mut t, mut p) = (vec![glam::Vec3::ZERO; skeleton.len()], vec![glam::Vec3::ZERO; skeleton.len()]);
+    for f in 0..clip.frames() {
+        clip.local_translations(skeleton, f, &mut t);
+        skeleton.local_to_model_positions(clip.rotations(f), &t, &mut p);
+        out.extend_from_slice(&p);
+    }
+    out
+}
+
+#[test]
+fn convert_writes_an_amc_as_bvh_and_glb_with_the_joints_where_the_reader_put_them() {
+    let Some(dir) = bpmg_testing::cmu16_dir() else { return };
+    let out = scratch("convert");
+    let amc = dir.join("16_35.amc");
+    let asf = bpmg_core::io::acclaim::Asf::read_file(&dir.join("16.asf")).unwrap();
+    let source = asf.read_amc(&amc, 120.0).unwrap();
+    let expected = world_positions(asf.skeleton(), &source);
+    let bvh = out.join("16_35.bvh");
+    let o = bpmg(&["convert", amc.to_str().unwrap(), "-o", bvh.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (skeleton, clip) = bpmg_core::io::bvh::read_file(&bvh).unwrap();
+    assert_eq!((clip.frames(), clip.fps()), (source.frames(), 120.0));
+    let worst = world_positions(&skeleton, &clip)
+        .iter()
+        .zip(&expected)
+        .map(|(a, b)| (*a - *b).length())
+        .fold(0.0, f32::max);
+    assert!(worst < 1e-4 * asf.skeleton().rest_height(), "BVH joints {worst} off");
+    // glb, at 60 fps: half the frames, every second one in place.
+    let glb = out.join("16_35.glb");
+    let o = bpmg(&["convert", amc.to_str().unwrap(), "-o", glb.to_str().unwrap(), "--fps", "60"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (skeleton, clips) = bpmg_core::io::gltf::read_file(&glb).unwrap();
+    assert_eq!(clips.len(), 1);
+    let got = world_positions(&skeleton, &clips[0]);
+    let n = skeleton.len();
+    assert_eq!(clips[0].frames(), source.frames().div_ceil(2));
+    let worst = (0..clips[0].frames())
+        .flat_map(|f| (0..n).map(move |j| (f, j)))
+        .map(|(f, j)| (got[f * n + j] - expected[2 * f * n + j]).length())
+        .fold(0.0, f32::max);
+    assert!(worst < 1e-3 * asf.skeleton().rest_height(), "glb joints {worst} off");
+    // A folder in, a folder out; several inputs to one file is an error.
+    let folder = out.join("all");
+    let o = bpmg(&["convert", dir.to_str().unwrap(), "-o", folder.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read_dir(&folder).unwrap().count(), 48);
+    let o = bpmg(&[
+        "convert",
+        amc.to_str().unwrap(),
+        dir.join("16_36.amc").to_str().unwrap(),
+        "-o",
+        bvh.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success() && stderr(&o).contains("takes one input file"), "{}", stderr(&o));
+    // An .amc without its skeleton names the file and what is missing.
+    let lone = out.join("lone");
+    std::fs::create_dir_all(&lone).unwrap();
+    std::os::unix::fs::symlink(&amc, lone.join("16_35.amc")).unwrap();
+    let o = bpmg(&["convert", lone.join("16_35.amc").to_str().unwrap(), "-o", bvh.to_str().unwrap()]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("16_35.amc: no skeleton for this motion"),
+        "{}",
+        stderr(&o)
+    );
+    let o = bpmg(&[
+        "convert",
+        lone.join("16_35.amc").to_str().unwrap(),
+        "--skeleton",
+        dir.join("16.asf").to_str().unwrap(),
+        "-o",
+        bvh.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod build;
+pub mod convert;
 pub mod eval;
 pub mod generate;
 pub mod info;

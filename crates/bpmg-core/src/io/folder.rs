@@ -161,6 +161,18 @@ pub fn read_motion_file(path: &Path) -> Result<(Skeleton, Vec<Clip>), LoadError>
     read_with(path, &AmcOptions::default(), &mut BTreeMap::new())
 }
 
+/// [`read_motion_file`] with an `.amc` file's skeleton given (`skeleton`; else found as
+/// [`skeleton_for_amc`] says) and its frame rate (`amc_fps`; else
+/// [`crate::io::acclaim::DEFAULT_AMC_FPS`]). Other files ignore both.
+pub fn read_motion_file_with(
+    path: &Path,
+    skeleton: Option<&Path>,
+    amc_fps: Option<f32>,
+) -> Result<(Skeleton, Vec<Clip>), LoadError> {
+    let amc = AmcOptions { skeleton: skeleton.map(Path::to_path_buf), fps: amc_fps };
+    read_with(path, &amc, &mut BTreeMap::new())
+}
+
 /// [`read_motion_file`] with the `.amc` options, parsing each ASF once (`asfs`).
 fn read_with(
     path: &Path,

@@ -8,7 +8,9 @@ pub mod folder;
 pub mod gltf;
 pub mod record;
 
-pub use folder::{LoadWarning, Loaded, MANIFEST_FILE, Manifest, read_motion_file, skeleton_for_amc};
+pub use folder::{
+    LoadWarning, Loaded, MANIFEST_FILE, Manifest, read_motion_file, read_motion_file_with, skeleton_for_amc,
+};
 
 use std::path::Path;
 

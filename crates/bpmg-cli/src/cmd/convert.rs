@@ -1,0 +1,185 @@
+//! `bpmg convert`: any readable motion (`.bvh`, `.gltf`/`.glb` animations, `.amc` on its `.asf`)
+//! to `.bvh` or `.glb`. One file in, one file out; folders in, a folder out (one file per clip).
+//! The joints land where the reader put them: the writers export the skeleton and the clip as
+//! read, resampled only when `--fps` asks.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context as _, bail};
+use bpmg_core::io::{MANIFEST_FILE, Manifest, read_motion_file_with};
+use bpmg_core::{Clip, Skeleton};
+
+/// The output format of a folder conversion.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// Biovision Hierarchy text.
+    Bvh,
+    /// Binary glTF with a skin and the animation.
+    Glb,
+}
+
+impl Format {
+    fn ext(self) -> &'static str {
+        match self {
+            Format::Bvh => "bvh",
+            Format::Glb => "glb",
+        }
+    }
+}
+
+/// Arguments of `bpmg convert`.
+#[derive(Debug, clap::Args)]
+pub struct ConvertArgs {
+    /// Motion files (.bvh, .gltf, .glb, .amc) or folders of them.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Output: a `.bvh` or `.glb` file for one input file of one clip, else a folder (created
+    /// if missing) that receives one file per clip.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// The ASF skeleton of `.amc` inputs. Default: a folder manifest's `skeleton`, else the only
+    /// `.asf` beside the `.amc`, else `NN.asf` for `NN_MM.amc`.
+    #[arg(long)]
+    pub skeleton: Option<PathBuf>,
+    /// Frame rate of `.amc` inputs (they do not say). Default: a folder manifest's `fps`, else
+    /// 120 (CMU's).
+    #[arg(long)]
+    pub amc_fps: Option<f32>,
+    /// Resample the output to this frame rate. Default: each clip's own.
+    #[arg(long)]
+    pub fps: Option<f32>,
+    /// The format of a folder output.
+    #[arg(long, value_enum, default_value_t = Format::Bvh)]
+    pub format: Format,
+}
+
+/// The output file kind `path` names, if it names one.
+fn file_format(path: &Path) -> Option<Format> {
+    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("bvh") => Some(Format::Bvh),
+        Some("glb") => Some(Format::Glb),
+        _ => None,
+    }
+}
+
+fn is_motion(path: &Path) -> bool {
+    matches!(
+        path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
+        Some("bvh" | "gltf" | "glb" | "amc")
+    )
+}
+
+/// Runs `bpmg convert`.
+pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
+    for (flag, fps) in [("--fps", args.fps), ("--amc-fps", args.amc_fps)] {
+        if let Some(f) = fps
+            && !(f.is_finite() && f > 0.0 && f <= 10_000.0)
+        {
+            bail!("{flag} {f} is not a frame rate between 0 and 10000");
+        }
+    }
+    // Every input file with the manifest settings of its folder.
+    let mut files: Vec<(PathBuf, Option<PathBuf>, Option<f32>)> = Vec::new();
+    for input in &args.inputs {
+        if input.is_dir() {
+            let manifest = read_manifest(input)?;
+            let mut found: Vec<PathBuf> = std::fs::read_dir(input)
+                .with_context(|| format!("reading {}", input.display()))?
+                .filter_map(Result::ok)
+                .map(|e| e.path())
+                .filter(|p| p.is_file() && is_motion(p))
+                .collect();
+            found.sort();
+            if found.is_empty() {
+                bail!("{}: no .bvh, .gltf, .glb or .amc files found", input.display());
+            }
+            let skeleton = args.skeleton.clone().or_else(|| manifest.skeleton.map(|s| input.join(s)));
+            for f in found {
+                files.push((f, skeleton.clone(), args.amc_fps.or(manifest.fps)));
+            }
+        } else {
+            files.push((input.clone(), args.skeleton.clone(), args.amc_fps));
+        }
+    }
+    let single = args.inputs.len() == 1 && !args.inputs[0].is_dir();
+    match file_format(&args.output) {
+        Some(format) => {
+            if !single {
+                bail!(
+                    "{}: a .{} output takes one input file; give a folder as the output to convert several",
+                    args.output.display(),
+                    format.ext()
+                );
+            }
+            let (path, skeleton, fps) = &files[0];
+            let (skel, clips) = read(path, skeleton.as_deref(), *fps)?;
+            let [clip] = clips.as_slice() else {
+                let names: Vec<&str> = clips.iter().map(|c| c.name.as_str()).collect();
+                bail!(
+                    "{} holds {} animations ({}); give a folder as the output to write one file each",
+                    path.display(),
+                    clips.len(),
+                    names.join(", ")
+                );
+            };
+            write(&args.output, format, &skel, clip, args.fps)?;
+        }
+        None => {
+            std::fs::create_dir_all(&args.output)
+                .with_context(|| format!("creating the folder {}", args.output.display()))?;
+            let mut written = std::collections::BTreeSet::new();
+            for (path, skeleton, fps) in &files {
+                let (skel, clips) = read(path, skeleton.as_deref(), *fps)?;
+                for clip in &clips {
+                    let name: String = clip
+                        .name
+                        .chars()
+                        .map(|c| if c.is_alphanumeric() || "-_.".contains(c) { c } else { '_' })
+                        .collect();
+                    let out = args.output.join(format!("{name}.{}", args.format.ext()));
+                    if !written.insert(out.clone()) {
+                        bail!("{}: two clips would be written to this file", out.display());
+                    }
+                    write(&out, args.format, &skel, clip, args.fps)?;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn read_manifest(dir: &Path) -> anyhow::Result<Manifest> {
+    let path = dir.join(MANIFEST_FILE);
+    if !path.is_file() {
+        return Ok(Manifest::default());
+    }
+    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    Ok(Manifest::parse(&text, &path)?)
+}
+
+fn read(path: &Path, skeleton: Option<&Path>, fps: Option<f32>) -> anyhow::Result<(Skeleton, Vec<Clip>)> {
+    Ok(read_motion_file_with(path, skeleton, fps)?)
+}
+
+fn write(
+    out: &Path,
+    format: Format,
+    skeleton: &Skeleton,
+    clip: &Clip,
+    fps: Option<f32>,
+) -> anyhow::Result<()> {
+    let resampled;
+    let clip = match fps {
+        Some(f) if (f - clip.fps()).abs() > 1e-6 * f => {
+            resampled = clip.resampled(skeleton, f);
+            &resampled
+        }
+        _ => clip,
+    };
+    match format {
+        Format::Bvh => bpmg_core::io::bvh::write_file(out, skeleton, clip)?,
+        Format::Glb => bpmg_core::io::gltf::write_glb_file(out, skeleton, clip)?,
+    }
+    eprintln!("wrote {} ({} frames at {} fps)", out.display(), clip.frames(), clip.fps());
+    Ok(())
+}
