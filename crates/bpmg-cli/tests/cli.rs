@@ -485,7 +485,18 @@ fn convert_writes_an_amc_as_bvh_and_glb_with_the_joints_where_the_reader_put_the
     let folder = out.join("all");
     let o = bpmg(&["convert", dir.to_str().unwrap(), "-o", folder.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(std::fs::read_dir(&folder).unwrap().count(), 48);
+    // 48 clips and a manifest that keeps the labels, the order and the one-shots.
+    assert_eq!(std::fs::read_dir(&folder).unwrap().count(), 49);
+    let (source, converted) = (
+        bpmg_core::MotionSet::load_dir(&dir).unwrap().set,
+        bpmg_core::MotionSet::load_dir(&folder).unwrap().set,
+    );
+    assert_eq!(converted.behaviours(), source.behaviours());
+    let labels = |s: &bpmg_core::MotionSet| {
+        s.clips().iter().map(|c| (c.name.clone(), c.behaviour.clone())).collect::<Vec<_>>()
+    };
+    assert_eq!(labels(&converted), labels(&source));
+    assert_eq!(converted.behaviour_specs(), source.behaviour_specs());
     let o = bpmg(&[
         "convert",
         amc.to_str().unwrap(),

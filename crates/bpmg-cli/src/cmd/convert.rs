@@ -1,5 +1,7 @@
 //! `bpmg convert`: any readable motion (`.bvh`, `.gltf`/`.glb` animations, `.amc` on its `.asf`)
-//! to `.bvh` or `.glb`. One file in, one file out; folders in, a folder out (one file per clip).
+//! to `.bvh` or `.glb`. One file in, one file out; folders in, a folder out (one file per clip,
+//! and a `behaviours.toml` that keeps the input manifests' behaviour of each clip, their
+//! `order` and their `[behaviours]` table).
 //! The joints land where the reader put them: the writers export the skeleton and the clip as
 //! read, resampled only when `--fps` asks.
 
@@ -78,8 +80,9 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
             bail!("{flag} {f} is not a frame rate between 0 and 10000");
         }
     }
-    // Every input file with the manifest settings of its folder.
+    // Every input file with the manifest settings of its folder, and the manifests.
     let mut files: Vec<(PathBuf, Option<PathBuf>, Option<f32>)> = Vec::new();
+    let mut manifests: Vec<Manifest> = Vec::new();
     for input in &args.inputs {
         if input.is_dir() {
             let manifest = read_manifest(input)?;
@@ -93,10 +96,16 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
             if found.is_empty() {
                 bail!("{}: no .bvh, .gltf, .glb or .amc files found", input.display());
             }
-            let skeleton = args.skeleton.clone().or_else(|| manifest.skeleton.map(|s| input.join(s)));
+            let skeleton =
+                args.skeleton.clone().or_else(|| manifest.skeleton.as_ref().map(|s| input.join(s)));
             for f in found {
+                if manifest.exclude.iter().any(|x| f.file_name().and_then(|n| n.to_str()) == Some(x.as_str()))
+                {
+                    continue;
+                }
                 files.push((f, skeleton.clone(), args.amc_fps.or(manifest.fps)));
             }
+            manifests.push(manifest);
         } else {
             files.push((input.clone(), args.skeleton.clone(), args.amc_fps));
         }
@@ -128,9 +137,19 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
             std::fs::create_dir_all(&args.output)
                 .with_context(|| format!("creating the folder {}", args.output.display()))?;
             let mut written = std::collections::BTreeSet::new();
+            // Output file name → behaviour, as the input manifests label the clips.
+            let mut labels = toml::Table::new();
             for (path, skeleton, fps) in &files {
                 let (skel, clips) = read(path, skeleton.as_deref(), *fps)?;
+                let file = path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
                 for clip in &clips {
+                    let anim = clip.name.split_once('#').map(|(_, a)| format!("{file}#{a}"));
+                    let behaviour = manifests
+                        .iter()
+                        .find_map(|m| {
+                            anim.as_ref().and_then(|k| m.clips.get(k)).or_else(|| m.clips.get(file))
+                        })
+                        .unwrap_or(&clip.behaviour);
                     let name: String = clip
                         .name
                         .chars()
@@ -141,10 +160,53 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
                         bail!("{}: two clips would be written to this file", out.display());
                     }
                     write(&out, args.format, &skel, clip, args.fps)?;
+                    labels.insert(
+                        format!("{name}.{}", args.format.ext()),
+                        toml::Value::String(behaviour.clone()),
+                    );
                 }
+            }
+            if !manifests.is_empty() {
+                write_manifest(&args.output, &manifests, labels)?;
             }
         }
     }
+    Ok(())
+}
+
+/// Writes the output folder's manifest: every clip's behaviour, the inputs' behaviour order and
+/// their `[behaviours]` specs (the first input's where two name the same behaviour).
+fn write_manifest(out: &Path, manifests: &[Manifest], clips: toml::Table) -> anyhow::Result<()> {
+    let mut order: Vec<String> = Vec::new();
+    let mut specs = toml::Table::new();
+    for m in manifests {
+        for b in &m.order {
+            if !order.contains(b) {
+                order.push(b.clone());
+            }
+        }
+        for (b, spec) in &m.behaviours {
+            if !specs.contains_key(b) {
+                specs.insert(b.clone(), toml::Value::try_from(spec)?);
+            }
+        }
+    }
+    let mut table = toml::Table::new();
+    if !order.is_empty() {
+        table
+            .insert("order".into(), toml::Value::Array(order.into_iter().map(toml::Value::String).collect()));
+    }
+    table.insert("clips".into(), toml::Value::Table(clips));
+    if !specs.is_empty() {
+        table.insert("behaviours".into(), toml::Value::Table(specs));
+    }
+    let path = out.join(MANIFEST_FILE);
+    let text = format!(
+        "# Written by `bpmg convert` from the input folders' manifests.\n{}",
+        toml::to_string(&table)?
+    );
+    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+    eprintln!("wrote {}", path.display());
     Ok(())
 }
 
