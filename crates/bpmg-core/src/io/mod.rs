@@ -17,6 +17,15 @@ use std::path::Path;
 use crate::error::LoadError;
 use crate::limits::MAX_FILE_BYTES;
 
+/// Cuts a word for an error message, so that a megabyte-long "word" does not become one.
+pub(crate) fn shown(text: &str) -> String {
+    const MAX: usize = 40;
+    match text.char_indices().nth(MAX) {
+        Some((cut, _)) => format!("{}…", &text[..cut]),
+        None => text.to_owned(),
+    }
+}
+
 /// Reads a whole file, refusing files larger than [`MAX_FILE_BYTES`].
 pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, LoadError> {
     let io = |source| LoadError::Io { path: path.to_owned(), source };

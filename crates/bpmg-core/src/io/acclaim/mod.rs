@@ -33,6 +33,7 @@ use glam::{DQuat, DVec3, Quat, Vec3};
 
 use crate::clip::{Clip, TranslationTrack};
 use crate::error::LoadError;
+use crate::io::shown;
 use crate::limits::{MAX_ABS_VALUE, MAX_DEPTH, MAX_FRAMES, MAX_JOINTS, MAX_VALUES};
 use crate::skeleton::{Joint, Skeleton};
 
@@ -318,6 +319,17 @@ struct Bone {
     direction: DVec3,
 }
 
+/// An AMC motion as it is decoded, frame after frame.
+#[derive(Debug)]
+struct Decoded {
+    root_translation: Vec<Vec3>,
+    /// Frame-major, one per joint.
+    rotations: Vec<Quat>,
+    tracks: Vec<TranslationTrack>,
+    /// Per joint, its index in `tracks`.
+    track_of: Vec<Option<usize>>,
+}
+
 /// A parsed ASF skeleton: the crate's [`Skeleton`] and what the AMC reader needs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Asf {
@@ -340,6 +352,18 @@ struct Fail {
 
 fn fail(line: usize, column: usize, kind: AcclaimErrorKind) -> Fail {
     Fail { line, column, kind }
+}
+
+/// `word` on `line` where the format expects `expected`.
+fn unexpected(word: Word<'_>, line: usize, expected: &'static str) -> Fail {
+    fail(line, word.column, AcclaimErrorKind::UnexpectedToken { expected, found: shown(word.text) })
+}
+
+impl Fail {
+    /// The error with the file attached.
+    fn at(self, path: &Path) -> LoadError {
+        LoadError::Acclaim { path: path.to_owned(), line: self.line, column: self.column, kind: self.kind }
+    }
 }
 
 /// A word of a line, with its 1-based column.
@@ -369,15 +393,6 @@ fn words(line: &str) -> impl Iterator<Item = Word<'_>> {
     })
 }
 
-/// Cuts a word for an error message.
-fn shown(text: &str) -> String {
-    const MAX: usize = 40;
-    match text.char_indices().nth(MAX) {
-        Some((cut, _)) => format!("{}…", &text[..cut]),
-        None => text.to_owned(),
-    }
-}
-
 /// A number within [`MAX_ABS_VALUE`] (`inf` and `-inf` only where `infinite` allows them,
 /// as the bounds of `limits`).
 fn number(word: Word<'_>, line: usize, infinite: bool) -> Result<f64, Fail> {
@@ -403,7 +418,7 @@ fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
 fn utf8<'a>(bytes: &'a [u8], path: &Path) -> Result<&'a str, LoadError> {
     std::str::from_utf8(bytes).map_err(|e| {
         let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
-        LoadError::Acclaim { path: path.to_owned(), line, column: 1, kind: AcclaimErrorKind::NotUtf8 }
+        fail(line, 1, AcclaimErrorKind::NotUtf8).at(path)
     })
 }
 
@@ -463,12 +478,7 @@ impl Asf {
     /// Parses an ASF file already in memory; `path` names it in errors.
     pub fn parse(bytes: &[u8], path: &Path) -> Result<Self, LoadError> {
         let text = utf8(bytes, path)?;
-        parse_asf(text, path).map_err(|f| LoadError::Acclaim {
-            path: path.to_owned(),
-            line: f.line,
-            column: f.column,
-            kind: f.kind,
-        })
+        parse_asf(text, path).map_err(|f| f.at(path))
     }
 
     /// Reads and parses an ASF file.
@@ -514,9 +524,7 @@ impl Asf {
     pub fn parse_amc(&self, bytes: &[u8], path: &Path, fps: f32) -> Result<Clip, LoadError> {
         let text = utf8(bytes, path)?;
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("clip").to_owned();
-        let (root_translation, rotations, tracks) = self.parse_amc_text(text).map_err(|f| {
-            LoadError::Acclaim { path: path.to_owned(), line: f.line, column: f.column, kind: f.kind }
-        })?;
+        let (root_translation, rotations, tracks) = self.parse_amc_text(text).map_err(|f| f.at(path))?;
         Clip::new(stem.clone(), stem, fps, self.skeleton.len(), root_translation, rotations, tracks)
             .map_err(|source| LoadError::Clip { path: path.to_owned(), source })
     }
@@ -531,73 +539,19 @@ impl Asf {
     fn parse_amc_text(&self, text: &str) -> Result<(Vec<Vec3>, Vec<Quat>, Vec<TranslationTrack>), Fail> {
         let n = self.bones.len();
         let mut radians = false;
-        let mut root_translation: Vec<Vec3> = Vec::new();
-        let mut rotations: Vec<Quat> = Vec::new();
-        // Joints whose translation moves: translation dofs on the joint itself, or `l` on its
-        // parent.
-        let moves: Vec<bool> = (0..n)
-            .map(|j| {
-                j != 0
-                    && (self.bones[j].dofs.iter().any(|d| matches!(d, Dof::Translation(_)))
-                        || self.skeleton.joints()[j]
-                            .parent
-                            .is_some_and(|p| p != 0 && self.bones[p].dofs.contains(&Dof::Length)))
-            })
-            .collect();
-        let mut tracks: Vec<TranslationTrack> = (0..n)
-            .filter(|&j| moves[j])
-            .map(|joint| TranslationTrack { joint, values: Vec::new() })
-            .collect();
-        let track_of: Vec<Option<usize>> = {
-            let mut k = 0;
-            moves
-                .iter()
-                .map(|&m| {
-                    m.then(|| {
-                        k += 1;
-                        k - 1
-                    })
-                })
-                .collect()
-        };
+        let mut out = self.decoded();
         // The current frame: its number, values per bone (None until its line is read).
         let mut frame: Option<u64> = None;
         let mut frame_line = 0usize;
         let mut values: Vec<Option<[f64; 7]>> = vec![None; n];
         let mut last_line = 0usize;
-        let finish = |frame: u64,
-                      line: usize,
-                      values: &mut Vec<Option<[f64; 7]>>,
-                      root_translation: &mut Vec<Vec3>,
-                      rotations: &mut Vec<Quat>,
-                      tracks: &mut Vec<TranslationTrack>,
-                      radians: bool|
-         -> Result<(), Fail> {
-            if let Some(j) = (0..n).find(|&j| !self.bones[j].dofs.is_empty() && values[j].is_none()) {
-                return Err(fail(
-                    line,
-                    1,
-                    AcclaimErrorKind::MissingBoneLine { bone: self.bones[j].name.clone(), frame },
-                ));
-            }
-            self.pose(values, radians, root_translation, rotations, tracks, &track_of);
-            values.iter_mut().for_each(|v| *v = None);
-            Ok(())
-        };
         for (line, content) in lines(text) {
             last_line = line;
             let mut ws = words(content);
             let Some(first) = ws.next() else { continue };
             if first.text.starts_with(':') {
                 if frame.is_some() {
-                    return Err(fail(
-                        line,
-                        first.column,
-                        AcclaimErrorKind::UnexpectedToken {
-                            expected: "a frame number or a bone line",
-                            found: shown(first.text),
-                        },
-                    ));
+                    return Err(unexpected(first, line, "a frame number or a bone line"));
                 }
                 match first.text.to_ascii_uppercase().as_str() {
                     ":RADIANS" => radians = true,
@@ -611,25 +565,10 @@ impl Asf {
                     fail(line, first.column, AcclaimErrorKind::BadNumber { text: shown(first.text) })
                 })?;
                 if let Some(extra) = ws.next() {
-                    return Err(fail(
-                        line,
-                        extra.column,
-                        AcclaimErrorKind::UnexpectedToken {
-                            expected: "the end of the frame number's line",
-                            found: shown(extra.text),
-                        },
-                    ));
+                    return Err(unexpected(extra, line, "the end of the frame number's line"));
                 }
                 if let Some(prev) = frame {
-                    finish(
-                        prev,
-                        line,
-                        &mut values,
-                        &mut root_translation,
-                        &mut rotations,
-                        &mut tracks,
-                        radians,
-                    )?;
+                    self.finish_frame(prev, line, &mut values, radians, &mut out)?;
                     if found != prev + 1 {
                         return Err(fail(
                             line,
@@ -638,7 +577,7 @@ impl Asf {
                         ));
                     }
                 }
-                let count = root_translation.len() as u64 + 1;
+                let count = out.root_translation.len() as u64 + 1;
                 if found > MAX_FRAMES as u64 || count > MAX_FRAMES as u64 {
                     return Err(fail(
                         line,
@@ -714,30 +653,58 @@ impl Asf {
             values[j] = Some(v);
         }
         match frame {
-            Some(last) => finish(
-                last,
-                last_line.max(frame_line),
-                &mut values,
-                &mut root_translation,
-                &mut rotations,
-                &mut tracks,
-                radians,
-            )?,
+            Some(last) => {
+                self.finish_frame(last, last_line.max(frame_line), &mut values, radians, &mut out)?
+            }
             None => return Err(fail(last_line.max(1), 1, AcclaimErrorKind::NoFrames)),
         }
-        Ok((root_translation, rotations, tracks))
+        Ok((out.root_translation, out.rotations, out.tracks))
+    }
+
+    /// Empty buffers for a motion on this skeleton, with a translation track for every joint
+    /// whose translation moves: translation dofs on the joint itself, or `l` on its parent.
+    fn decoded(&self) -> Decoded {
+        let joints = self.skeleton.joints();
+        let moves = |j: usize| {
+            j != 0
+                && (self.bones[j].dofs.iter().any(|d| matches!(d, Dof::Translation(_)))
+                    || joints[j].parent.is_some_and(|p| p != 0 && self.bones[p].dofs.contains(&Dof::Length)))
+        };
+        let tracks: Vec<TranslationTrack> = (0..self.bones.len())
+            .filter(|&j| moves(j))
+            .map(|joint| TranslationTrack { joint, values: Vec::new() })
+            .collect();
+        let mut track_of = vec![None; self.bones.len()];
+        for (k, t) in tracks.iter().enumerate() {
+            track_of[t.joint] = Some(k);
+        }
+        Decoded { root_translation: Vec::new(), rotations: Vec::new(), tracks, track_of }
+    }
+
+    /// Ends frame `frame` (whose last line is `line`): every bone with a dof must have had its
+    /// line; appends the pose and clears `values` for the next frame.
+    fn finish_frame(
+        &self,
+        frame: u64,
+        line: usize,
+        values: &mut [Option<[f64; 7]>],
+        radians: bool,
+        out: &mut Decoded,
+    ) -> Result<(), Fail> {
+        if let Some(j) = (0..values.len()).find(|&j| !self.bones[j].dofs.is_empty() && values[j].is_none()) {
+            return Err(fail(
+                line,
+                1,
+                AcclaimErrorKind::MissingBoneLine { bone: self.bones[j].name.clone(), frame },
+            ));
+        }
+        self.pose(values, radians, out);
+        values.iter_mut().for_each(|v| *v = None);
+        Ok(())
     }
 
     /// Appends the pose of one frame's values.
-    fn pose(
-        &self,
-        values: &[Option<[f64; 7]>],
-        radians: bool,
-        root_translation: &mut Vec<Vec3>,
-        rotations: &mut Vec<Quat>,
-        tracks: &mut [TranslationTrack],
-        track_of: &[Option<usize>],
-    ) {
+    fn pose(&self, values: &[Option<[f64; 7]>], radians: bool, out: &mut Decoded) {
         let joints = self.skeleton.joints();
         let mut lengthen = vec![0.0f64; self.bones.len()];
         for (j, bone) in self.bones.iter().enumerate() {
@@ -759,20 +726,20 @@ impl Asf {
                 }
             }
             let m = euler(&axes[..k], &angles[..k], radians);
-            rotations.push((bone.axis * m * bone.axis.inverse()).normalize().as_quat());
+            out.rotations.push((bone.axis * m * bone.axis.inverse()).normalize().as_quat());
             if j == 0 {
                 let offset = joints[0].offset.as_dvec3();
                 // The root's translation values are its place in the world; without them it
                 // stays at its `position`.
                 let has_t = bone.dofs.iter().any(|d| matches!(d, Dof::Translation(_)));
-                root_translation.push(if has_t { t.as_vec3() } else { offset.as_vec3() });
-            } else if let Some(k) = track_of[j] {
+                out.root_translation.push(if has_t { t.as_vec3() } else { offset.as_vec3() });
+            } else if let Some(k) = out.track_of[j] {
                 let parent = joints[j].parent.unwrap_or(0);
                 let mut offset = joints[j].offset.as_dvec3();
                 if parent != 0 {
                     offset += self.bones[parent].direction * lengthen[parent];
                 }
-                tracks[k].values.push((offset + bone.axis * t).as_vec3());
+                out.tracks[k].values.push((offset + bone.axis * t).as_vec3());
             }
         }
     }
@@ -801,14 +768,7 @@ fn parse_asf(text: &str, path: &Path) -> Result<Asf, Fail> {
         let Some(first) = ws.next() else { continue };
         if first.text.starts_with(':') {
             if block.is_some() {
-                return Err(fail(
-                    line,
-                    first.column,
-                    AcclaimErrorKind::UnexpectedToken {
-                        expected: "`end` of the bone block",
-                        found: shown(first.text),
-                    },
-                ));
+                return Err(unexpected(first, line, "`end` of the bone block"));
             }
             section = match first.text.to_ascii_lowercase().as_str() {
                 ":version" | ":name" => Section::Header,
@@ -898,14 +858,7 @@ fn parse_asf(text: &str, path: &Path) -> Result<Asf, Fail> {
                     }
                 }
                 _ => {
-                    return Err(fail(
-                        line,
-                        first.column,
-                        AcclaimErrorKind::UnexpectedToken {
-                            expected: "order, axis, position or orientation",
-                            found: shown(first.text),
-                        },
-                    ));
+                    return Err(unexpected(first, line, "order, axis, position or orientation"));
                 }
             },
             Section::BoneData => {
@@ -932,14 +885,7 @@ fn parse_asf(text: &str, path: &Path) -> Result<Asf, Fail> {
                     continue;
                 }
                 let Some(b) = block.as_mut() else {
-                    return Err(fail(
-                        line,
-                        first.column,
-                        AcclaimErrorKind::UnexpectedToken {
-                            expected: "`begin` of a bone block",
-                            found: shown(first.text),
-                        },
-                    ));
+                    return Err(unexpected(first, line, "`begin` of a bone block"));
                 };
                 let bone_name = || b.name.clone().or_else(|| b.id.clone()).unwrap_or_else(|| "?".into());
                 if in_limits && first.text.starts_with('(') {
@@ -1012,14 +958,7 @@ fn parse_asf(text: &str, path: &Path) -> Result<Asf, Fail> {
                     }
                 }
                 _ => {
-                    return Err(fail(
-                        line,
-                        first.column,
-                        AcclaimErrorKind::UnexpectedToken {
-                            expected: "`begin` of the hierarchy",
-                            found: shown(first.text),
-                        },
-                    ));
+                    return Err(unexpected(first, line, "`begin` of the hierarchy"));
                 }
             },
         }

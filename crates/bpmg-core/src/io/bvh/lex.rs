@@ -46,14 +46,7 @@ pub(super) fn column(src: &str, line_start: usize, at: usize) -> usize {
     src.get(line_start..at).map_or(1, |s| s.chars().count() + 1)
 }
 
-/// Cuts a word for an error message, so that a megabyte-long "word" does not become one.
-pub(super) fn shown(text: &str) -> String {
-    const MAX: usize = 40;
-    match text.char_indices().nth(MAX) {
-        Some((cut, _)) => format!("{}…", &text[..cut]),
-        None => text.to_owned(),
-    }
-}
+pub(super) use crate::io::shown;
 
 /// The lexer state; `Copy` so that a caller can look ahead and step back.
 #[derive(Clone, Copy, Debug)]
