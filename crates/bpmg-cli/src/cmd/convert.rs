@@ -8,7 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, bail};
-use bpmg_core::io::{MANIFEST_FILE, Manifest, read_motion_file_with};
+use bpmg_core::io::{MANIFEST_FILE, Manifest, is_motion_file, read_motion_file_with};
 use bpmg_core::{Clip, Skeleton};
 
 /// The output format of a folder conversion.
@@ -64,13 +64,6 @@ fn file_format(path: &Path) -> Option<Format> {
     }
 }
 
-fn is_motion(path: &Path) -> bool {
-    matches!(
-        path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
-        Some("bvh" | "gltf" | "glb" | "amc")
-    )
-}
-
 /// Runs `bpmg convert`.
 pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
     for (flag, fps) in [("--fps", args.fps), ("--amc-fps", args.amc_fps)] {
@@ -85,12 +78,12 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
     let mut manifests: Vec<Manifest> = Vec::new();
     for input in &args.inputs {
         if input.is_dir() {
-            let manifest = read_manifest(input)?;
+            let (manifest, _) = Manifest::read_in(input)?;
             let mut found: Vec<PathBuf> = std::fs::read_dir(input)
                 .with_context(|| format!("reading {}", input.display()))?
                 .filter_map(Result::ok)
                 .map(|e| e.path())
-                .filter(|p| p.is_file() && is_motion(p))
+                .filter(|p| p.is_file() && is_motion_file(p))
                 .collect();
             found.sort();
             if found.is_empty() {
@@ -121,7 +114,7 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
                 );
             }
             let (path, skeleton, fps) = &files[0];
-            let (skel, clips) = read(path, skeleton.as_deref(), *fps)?;
+            let (skel, clips) = read_motion_file_with(path, skeleton.as_deref(), *fps)?;
             let [clip] = clips.as_slice() else {
                 let names: Vec<&str> = clips.iter().map(|c| c.name.as_str()).collect();
                 bail!(
@@ -140,7 +133,7 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
             // Output file name → behaviour, as the input manifests label the clips.
             let mut labels = toml::Table::new();
             for (path, skeleton, fps) in &files {
-                let (skel, clips) = read(path, skeleton.as_deref(), *fps)?;
+                let (skel, clips) = read_motion_file_with(path, skeleton.as_deref(), *fps)?;
                 let file = path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
                 for clip in &clips {
                     let anim = clip.name.split_once('#').map(|(_, a)| format!("{file}#{a}"));
@@ -208,19 +201,6 @@ fn write_manifest(out: &Path, manifests: &[Manifest], clips: toml::Table) -> any
     std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
     eprintln!("wrote {}", path.display());
     Ok(())
-}
-
-fn read_manifest(dir: &Path) -> anyhow::Result<Manifest> {
-    let path = dir.join(MANIFEST_FILE);
-    if !path.is_file() {
-        return Ok(Manifest::default());
-    }
-    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    Ok(Manifest::parse(&text, &path)?)
-}
-
-fn read(path: &Path, skeleton: Option<&Path>, fps: Option<f32>) -> anyhow::Result<(Skeleton, Vec<Clip>)> {
-    Ok(read_motion_file_with(path, skeleton, fps)?)
 }
 
 fn write(

@@ -101,14 +101,7 @@ fn acclaim_units(path: &Path) -> anyhow::Result<Option<String>> {
             .filter(|p| is_amc(p))
             .collect();
         amcs.sort();
-        let manifest = path.join(bpmg_core::io::MANIFEST_FILE);
-        let given = if manifest.is_file() {
-            let text = std::fs::read_to_string(&manifest)
-                .with_context(|| format!("reading {}", manifest.display()))?;
-            bpmg_core::io::Manifest::parse(&text, &manifest)?.skeleton.map(|s| path.join(s))
-        } else {
-            None
-        };
+        let given = bpmg_core::io::Manifest::read_in(path)?.0.skeleton.map(|s| path.join(s));
         (amcs.into_iter().next(), given)
     } else {
         (is_amc(path).then(|| path.to_path_buf()), None)

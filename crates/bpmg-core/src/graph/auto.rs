@@ -142,6 +142,9 @@ mod tests {
             for b in 0..covered.behaviours().len() {
                 let (share, _) = covered.coverage(b).unwrap();
                 assert!(share >= floor, "floor {floor}: behaviour {b} at {share}");
+                for (p, g) in covered.parts().iter().enumerate() {
+                    assert_eq!(covered.part_coverage(p, b), g.stats.behaviour_fraction_kept[b], "part {p}");
+                }
             }
             if t - range.step >= range.min - 1e-6 {
                 let below = GraphBuilder::new(&set, &paper)

@@ -661,10 +661,19 @@ impl GraphSet {
     }
 
     /// The share (0 to 1) of behaviour `b`'s frames that part graph `p` keeps in its component
-    /// (0 for indices out of range).
+    /// (0 for indices out of range), counted on the graph itself, so a hand-made set without
+    /// statistics has it too; on a built set it equals [`PartStats::behaviour_fraction_kept`].
     #[must_use]
     pub fn part_coverage(&self, p: usize, b: usize) -> f32 {
-        self.parts.get(p).and_then(|g| g.stats.behaviour_fraction_kept.get(b)).copied().unwrap_or(0.0)
+        let Some(g) = self.parts.get(p) else { return 0.0 };
+        let (mut kept, mut all) = (0usize, 0usize);
+        for (c, info) in self.clips.iter().enumerate().filter(|(_, info)| info.behaviour_index as usize == b)
+        {
+            let start = g.node(c, 0);
+            all += info.frames as usize;
+            kept += g.in_component()[start..start + info.frames as usize].iter().filter(|&&k| k).count();
+        }
+        if all == 0 { 0.0 } else { kept as f32 / all as f32 }
     }
 
     /// The coverage of behaviour `b`: the lowest [`part_coverage`](Self::part_coverage) over
@@ -687,12 +696,10 @@ impl GraphSet {
     pub fn connected_behaviours(&self) -> Vec<usize> {
         (0..self.behaviours.len())
             .filter(|&b| {
-                self.plays_in(b).iter().filter(|&p| p < self.parts.len()).all(|p| {
-                    let g = &self.parts[p];
-                    self.clips.iter().enumerate().any(|(c, info)| {
-                        info.behaviour_index as usize == b && (0..info.frames).any(|f| g.contains(c, f))
-                    })
-                })
+                self.plays_in(b)
+                    .iter()
+                    .filter(|&p| p < self.parts.len())
+                    .all(|p| self.part_coverage(p, b) > 0.0)
             })
             .collect()
     }

@@ -140,13 +140,30 @@ impl Manifest {
         })
     }
 
+    /// The manifest of folder `dir` ([`MANIFEST_FILE`]) with its text, or the empty manifest
+    /// (and no text) when the folder has none.
+    pub fn read_in(dir: &Path) -> Result<(Self, String), LoadError> {
+        let path = dir.join(MANIFEST_FILE);
+        if !path.is_file() {
+            return Ok((Self::default(), String::new()));
+        }
+        let bytes = io::read_bytes(&path)?;
+        let text = String::from_utf8(bytes).map_err(|e| LoadError::Manifest {
+            path: path.clone(),
+            line: 0,
+            message: format!("not UTF-8: {e}"),
+        })?;
+        Ok((Self::parse(&text, &path)?, text))
+    }
+
     fn line_of(text: &str, needle: &str) -> usize {
         text.lines().position(|l| l.contains(needle)).map_or(0, |i| i + 1)
     }
 }
 
-/// Motion file kinds recognised by extension.
-fn is_motion_file(path: &Path) -> bool {
+/// Whether `path` names a motion file the loader reads (by extension: `.bvh`, `.gltf`, `.glb`,
+/// `.amc`).
+pub fn is_motion_file(path: &Path) -> bool {
     matches!(
         path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
         Some("bvh" | "gltf" | "glb" | "amc")
@@ -218,17 +235,7 @@ impl MotionSet {
             .collect();
         files.sort();
         let manifest_path = dir.join(MANIFEST_FILE);
-        let (manifest, manifest_text) = if manifest_path.is_file() {
-            let bytes = io::read_bytes(&manifest_path)?;
-            let text = String::from_utf8(bytes).map_err(|e| LoadError::Manifest {
-                path: manifest_path.clone(),
-                line: 0,
-                message: format!("not UTF-8: {e}"),
-            })?;
-            (Manifest::parse(&text, &manifest_path)?, text)
-        } else {
-            (Manifest::default(), String::new())
-        };
+        let (manifest, manifest_text) = Manifest::read_in(dir)?;
         let file_name = |p: &Path| p.file_name().and_then(|n| n.to_str()).unwrap_or_default().to_owned();
         if let Some(fps) = manifest.fps
             && !(fps.is_finite() && fps > 0.0)

@@ -9,7 +9,8 @@ pub mod gltf;
 pub mod record;
 
 pub use folder::{
-    LoadWarning, Loaded, MANIFEST_FILE, Manifest, read_motion_file, read_motion_file_with, skeleton_for_amc,
+    LoadWarning, Loaded, MANIFEST_FILE, Manifest, is_motion_file, read_motion_file, read_motion_file_with,
+    skeleton_for_amc,
 };
 
 use std::path::Path;
