@@ -10,7 +10,7 @@
 #![no_main]
 
 use bpmg_core::GraphSet;
-use bpmg_core::search::{Planner, SearchConfig, TransitionPlan};
+use bpmg_core::search::{PlanRequest, Planner, SearchConfig, TransitionPlan};
 use libfuzzer_sys::fuzz_target;
 
 #[path = "../src/graph_wrap.rs"]
@@ -40,7 +40,7 @@ fn exercise(set: &GraphSet) {
         };
         let cursors = vec![(c, f); set.graphs.len()];
         for b in 0..set.behaviours.len() {
-            if planner.plan_into(set, &cursors, b, &config, &mut plan).is_ok() {
+            if planner.plan_into(set, &PlanRequest::whole_body(&cursors, b), &config, &mut plan).is_ok() {
                 assert!(plan.response <= plan.time, "response {} after T {}", plan.response, plan.time);
             }
             searches += 1;

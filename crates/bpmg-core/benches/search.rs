@@ -16,7 +16,7 @@ mod common;
 use std::time::Instant;
 
 use bpmg_core::BuildConfig;
-use bpmg_core::search::{Planner, SearchConfig, TransitionPlan};
+use bpmg_core::search::{PlanRequest, Planner, SearchConfig, TransitionPlan};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 const ROUNDS: usize = 5;
@@ -49,7 +49,7 @@ fn bench(c: &mut Criterion) {
             for (r, &(clip, f, b)) in requests[k].iter().enumerate() {
                 cursors.fill((clip, f));
                 let t0 = Instant::now();
-                let _ = planners[k].plan_into(gs, &cursors, b, &config, &mut plan);
+                let _ = planners[k].plan_into(gs, &PlanRequest::whole_body(&cursors, b), &config, &mut plan);
                 let us = t0.elapsed().as_secs_f64() * 1e6;
                 if round > 0 {
                     best[k][r] = best[k][r].min(us);
@@ -86,7 +86,7 @@ fn bench(c: &mut Criterion) {
             bench.iter(|| {
                 for &(clip, f, b) in &requests[k] {
                     cursors.fill((clip, f));
-                    let _ = planner.plan_into(gs, &cursors, b, &config, &mut plan);
+                    let _ = planner.plan_into(gs, &PlanRequest::whole_body(&cursors, b), &config, &mut plan);
                 }
             });
         });

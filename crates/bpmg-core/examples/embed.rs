@@ -90,7 +90,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     // 5. Read the pose: world transforms per joint, ready for skinning or debug drawing.
     let head = motion.skeleton().find("Head").unwrap_or(0);
-    let m = hero.model_transforms()[head];
-    println!("head at {:?}, root at {:?}", m.translation, hero.root_transform().translation);
+    let m = hero.pose().model_transforms()[head];
+    println!("head at {:?}, root at {:?}", m.translation, hero.pose().root_transform().translation);
     Ok(())
 }

@@ -28,7 +28,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use bpmg_core::search::{PartMask, Planner, SearchConfig, TransitionPlan};
+use bpmg_core::search::{PartMask, PlanRequest, Planner, SearchConfig, TransitionPlan};
 use bpmg_core::{BuildConfig, GraphBuilder, GraphSet, MotionSet, Segmentation};
 
 type Error = Box<dyn std::error::Error>;
@@ -88,7 +88,7 @@ fn time_requests(gs: &GraphSet, requests: &[(usize, u32, usize)], rounds: usize)
         for (r, &(clip, f, b)) in requests.iter().enumerate() {
             cursors.fill((clip, f));
             let t0 = Instant::now();
-            let _ = planner.plan_into(gs, &cursors, b, &config, &mut plan);
+            let _ = planner.plan_into(gs, &PlanRequest::whole_body(&cursors, b), &config, &mut plan);
             best[r] = best[r].min(t0.elapsed().as_secs_f64() * 1e6);
         }
     }
@@ -106,7 +106,7 @@ fn run_tail(gs: &GraphSet, requests: &[(usize, u32, usize)], repeat: usize) -> u
     for _ in 0..repeat {
         for &(clip, f, b) in requests {
             cursors.fill((clip, f));
-            if let Ok(c) = planner.plan_into(gs, &cursors, b, &config, &mut plan) {
+            if let Ok(c) = planner.plan_into(gs, &PlanRequest::whole_body(&cursors, b), &config, &mut plan) {
                 sum = sum.wrapping_add(u64::from(c.time));
             }
         }
@@ -138,7 +138,7 @@ fn dump(
         for mask in masks.iter().filter(|m| !m.is_empty()) {
             for &(clip, f, b) in requests {
                 cursors.fill((clip, f));
-                let r = planner.plan_parts_into(gs, &cursors, *mask, b, &config, &mut plan);
+                let r = planner.plan_into(gs, &PlanRequest::parts(&cursors, *mask, b), &config, &mut plan);
                 let line = match r {
                     Ok(_) => serde_json::to_string(&plan)?,
                     Err(e) => format!("\"{e}\""),
@@ -183,12 +183,15 @@ fn main() -> Result<(), Error> {
             let mut plan = TransitionPlan::default();
             for (r, &(clip, f, b)) in requests.iter().enumerate() {
                 let cursors = vec![(clip, f); gs.parts().len()];
-                let Ok(c) = planner.plan_into(gs, &cursors, b, &config, &mut plan) else { continue };
+                let Ok(c) = planner.plan_into(gs, &PlanRequest::whole_body(&cursors, b), &config, &mut plan)
+                else {
+                    continue;
+                };
                 let exact = SearchConfig { horizon: c.time.max(1), ..config };
                 let mut best = f64::INFINITY;
                 for _ in 0..rounds {
                     let t0 = Instant::now();
-                    let _ = planner.plan_into(gs, &cursors, b, &exact, &mut plan);
+                    let _ = planner.plan_into(gs, &PlanRequest::whole_body(&cursors, b), &exact, &mut plan);
                     best = best.min(t0.elapsed().as_secs_f64() * 1e6);
                 }
                 times[r] = best;
@@ -211,7 +214,7 @@ fn main() -> Result<(), Error> {
         for &r in order.iter().rev().take(slow) {
             let (clip, f, b) = requests[r];
             let cursors = vec![(clip, f); gs.parts().len()];
-            let res = planner.plan_into(gs, &cursors, b, &config, &mut plan);
+            let res = planner.plan_into(gs, &PlanRequest::whole_body(&cursors, b), &config, &mut plan);
             let what = match res {
                 Ok(c) => {
                     let parts: Vec<String> = plan

@@ -100,7 +100,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     });
     let mut sum = 0.0f64;
     for ch in &crowd.characters {
-        for m in ch.model_transforms() {
+        for m in ch.pose().model_transforms() {
             sum += f64::from(m.translation.x + m.translation.y + m.translation.z);
         }
     }

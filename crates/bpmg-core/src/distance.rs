@@ -397,7 +397,7 @@ mod tests {
     #[test]
     fn tiled_matches_reference_for_any_tile() {
         let (set, seg) = set();
-        let f = &crate::features::compute(&set, &seg, &BuildConfig::default())[0];
+        let f = &crate::features::compute(&set, &seg, BuildConfig::default().feature_weights())[0];
         let p = Prepared::new(f);
         for (a, b) in [(0, 0), (0, 1), (1, 0), (1, 1), (0, 2), (2, 2)] {
             for window in [1, 5, 10] {
@@ -421,7 +421,7 @@ mod tests {
         assert_eq!(window_count(10, 10), 0);
         assert_eq!(window_count(11, 10), 1);
         let (set, seg) = set();
-        let f = &crate::features::compute(&set, &seg, &BuildConfig::default())[0];
+        let f = &crate::features::compute(&set, &seg, BuildConfig::default().feature_weights())[0];
         let p = Prepared::new(f);
         assert_eq!(window_distance_grid(&p, 2, 0, 10, 4).len(), 60);
         assert!(window_distance_grid(&p, 2, 2, 11, 4).is_empty());

@@ -5,14 +5,23 @@
 //! difference of Kovar's point-cloud distance, so a part with fewer joints has smaller
 //! distances. Ground-anchored parts (the lower body and the whole body) carry two pseudo-joints
 //! after the joints: the root's horizontal velocity in the heading frame
-//! (× [`BuildConfig::velocity_weight_s`], two values) and the yaw rate
-//! (× [`BuildConfig::yaw_rate_weight_s`] × rest height / 2, one value).
+//! (× [`Weights::velocity_s`], two values) and the yaw rate
+//! (× [`Weights::yaw_rate_s`] × rest height / 2, one value). The weights come from the
+//! build's configuration (`BuildConfig::feature_weights`); this module does not know it.
 
 use glam::{Affine3A, Quat, Vec3};
 use rayon::prelude::*;
 
-use crate::graph::BuildConfig;
 use crate::motion::MotionSet;
+
+/// The weights of the ground-anchored pseudo-joints, in seconds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Weights {
+    /// Of the root's horizontal velocity (fractions of rest height per second).
+    pub(crate) velocity_s: f32,
+    /// Of the yaw rate (radians per second).
+    pub(crate) yaw_rate_s: f32,
+}
 use crate::parts::{Anchor, Part, Segmentation};
 
 /// A joint whose position ranges over less than this (in fractions of rest height, on every
@@ -182,7 +191,7 @@ fn wrap_angle(a: f32) -> f32 {
 /// # Panics
 /// If `segmentation` names a joint outside the skeleton.
 #[must_use]
-pub fn compute(set: &MotionSet, segmentation: &Segmentation, config: &BuildConfig) -> Vec<PartFeatures> {
+pub fn compute(set: &MotionSet, segmentation: &Segmentation, config: Weights) -> Vec<PartFeatures> {
     let parts = segmentation.parts();
     // Raw rows with every listed feature joint, per clip, per part: built in parallel over clips.
     let per_clip: Vec<Vec<Vec<f32>>> =
@@ -243,7 +252,7 @@ fn raw_dim(part: &Part) -> usize {
 }
 
 /// The raw rows of one clip for every part (`frames × raw_dim(part)` values each).
-fn clip_rows(set: &MotionSet, clip: &crate::Clip, parts: &[Part], config: &BuildConfig) -> Vec<Vec<f32>> {
+fn clip_rows(set: &MotionSet, clip: &crate::Clip, parts: &[Part], config: Weights) -> Vec<Vec<f32>> {
     let skeleton = set.skeleton();
     let n = skeleton.len();
     let root = skeleton.root();
@@ -292,9 +301,9 @@ fn clip_rows(set: &MotionSet, clip: &crate::Clip, parts: &[Part], config: &Build
         } else {
             (Vec3::ZERO, 0.0)
         };
-        let v = velocity * config.velocity_weight_s * scale;
+        let v = velocity * config.velocity_s * scale;
         // yaw rate × s × rest height / 2, then in fractions of rest height.
-        let w = yaw_rate * config.yaw_rate_weight_s * 0.5;
+        let w = yaw_rate * config.yaw_rate_s * 0.5;
         for (part, rows) in parts.iter().zip(&mut out) {
             if part.anchor == Anchor::Ground {
                 let d = raw_dim(part);
@@ -372,8 +381,8 @@ mod tests {
     fn ground_features_drop_heading_and_carry_root_motion() {
         let s = skeleton();
         let set = MotionSet::new(s.clone(), vec![clip(30)]).unwrap();
-        let config = BuildConfig::default();
-        let f = compute(&set, &segmentation(&s), &config);
+        let config = crate::graph::BuildConfig::default().feature_weights();
+        let f = compute(&set, &segmentation(&s), config);
         // Lower body: the hips move (height stays, but the leg swings: keep both).
         assert_eq!(f[0].joints, vec![0, 1]);
         assert_eq!(f[0].dim(), 9);
@@ -397,7 +406,7 @@ mod tests {
     fn window_distance_is_root_mean_of_summed_squares() {
         let s = skeleton();
         let set = MotionSet::new(s.clone(), vec![clip(40)]).unwrap();
-        let f = compute(&set, &segmentation(&s), &BuildConfig::default());
+        let f = compute(&set, &segmentation(&s), crate::graph::BuildConfig::default().feature_weights());
         let direct: f64 = (0..5).map(|k| f[0].frame_distance_sq(0, 3 + k, 0, 20 + k)).sum::<f64>() / 5.0;
         assert!((f[0].window_distance(0, 3, 0, 20, 5) - direct.sqrt()).abs() < 1e-12);
         assert_eq!(f[0].window_distance(0, 7, 0, 7, 5), 0.0);

@@ -6,13 +6,15 @@
 //! arm), lets each part start its own transition as soon as it can, and time-scales the parts so
 //! that they land in the target clip together.
 //!
-//! Data flows one way through the modules: [`skeleton`] and [`clip`] hold the motion,
-//! [`io`] reads and writes it, [`motion`] gathers a folder into a [`MotionSet`], [`parts`]
-//! splits the skeleton into body parts, and a [`GraphBuilder`] turns them into the immutable
-//! [`GraphSet`] of [`graph`] (the offline step).
+//! Data flows one way through the modules (no two modules depend on each other; a test reads
+//! the sources and fails on a cycle): [`skeleton`] and [`clip`] hold the motion, [`pose`] the
+//! pose every player writes and the jobs that make it, [`io`] reads and writes motion (and
+//! records poses), [`motion`] gathers a folder into a [`MotionSet`], [`parts`] splits the
+//! skeleton into body parts, and a [`GraphBuilder`] turns them into the immutable [`GraphSet`]
+//! of [`graph`] (the offline step).
 //!
-//! [`search`] plans a transition (the conditioned multi-part search) and [`runtime`] plays it
-//! on a [`runtime::Character`].
+//! [`search`] plans a transition (the conditioned multi-part search, one [`search::PlanRequest`]
+//! per plan) and [`runtime`] plays it on a [`runtime::Character`]; [`metrics`] measures both.
 //!
 //! ## Embedding
 //!
@@ -39,7 +41,7 @@
 //!     if arrived {
 //!         println!("now {}", hero.behaviour());
 //!     }
-//!     let joints: &[glam::Affine3A] = hero.model_transforms(); // world space, one per joint
+//!     let joints: &[glam::Affine3A] = hero.pose().model_transforms(); // world space, one per joint
 //!     let _ = joints;
 //! }
 //! # Ok(())
@@ -63,10 +65,12 @@ pub mod matching;
 pub mod metrics;
 pub mod motion;
 pub mod parts;
+pub mod pose;
 pub mod runtime;
 pub mod search;
 pub mod skeleton;
 pub mod stance;
+pub(crate) mod stats;
 
 pub use clip::Clip;
 pub use error::{ClipError, LoadError, SkeletonError};

@@ -100,7 +100,7 @@ fn build(set: &MotionSet, connectivity: Connectivity) -> GraphSet {
 fn synth_speed(graphs: GraphSet, set: MotionSet, seconds: f32) -> f32 {
     let mut c = Character::new(Arc::new(graphs), Arc::new(set), CharacterConfig::default(), "walk").unwrap();
     let hips = |c: &Character| {
-        let t = Vec3::from(c.root_transform().translation);
+        let t = Vec3::from(c.pose().root_transform().translation);
         Vec3::new(t.x, 0.0, t.z)
     };
     for _ in 0..STANDING {

@@ -38,7 +38,7 @@ fn per_character(hero: &Character, n: usize) -> (usize, (usize, usize)) {
     }
     let live = (bpmg_testing::alloc::live_bytes() - before).max(0) as usize;
     let (count, scratch) = crowd.scratch_usage();
-    assert!(crowd.characters.iter().all(|c| c.model_transforms().iter().all(|m| m.is_finite())));
+    assert!(crowd.characters.iter().all(|c| c.pose().model_transforms().iter().all(|m| m.is_finite())));
     drop(crowd);
     ((live - scratch.min(live)) / n, (count, scratch))
 }

@@ -54,7 +54,7 @@ fn part(c: &Character, name: &str) -> usize {
 }
 
 fn hips(c: &Character) -> Vec3 {
-    Vec3::from(c.root_transform().translation)
+    Vec3::from(c.pose().root_transform().translation)
 }
 
 /// Ticks `a` (layered by `layer` at `at_s`) and `b` (not) side by side for `seconds`: the
@@ -204,7 +204,7 @@ fn requests_that_cannot_be_served_change_nothing() {
     for _ in 0..30 {
         a.tick(DT);
     }
-    let before = (a.cursors().to_vec(), a.model_transforms().to_vec());
+    let before = (a.cursors().to_vec(), a.pose().model_transforms().to_vec());
     let arms = a.parts_named(&["arms"]).unwrap();
     assert!(matches!(a.request_parts("run", arms), Err(RequestError::Unreachable { .. })));
     assert!(matches!(a.request_parts("run", PartMask::EMPTY), Err(RequestError::BadParts { .. })));
@@ -212,7 +212,7 @@ fn requests_that_cannot_be_served_change_nothing() {
     assert!(matches!(a.request_parts("fly", arms), Err(RequestError::UnknownBehaviour { .. })));
     let e = a.parts_named(&["tail"]).unwrap_err().to_string();
     assert!(e.contains("`tail` is not a part") && e.contains("lower_body") && e.contains("arms"), "{e}");
-    assert_eq!((a.cursors().to_vec(), a.model_transforms().to_vec()), before);
+    assert_eq!((a.cursors().to_vec(), a.pose().model_transforms().to_vec()), before);
     assert!(!a.layered());
     assert!((0..4).all(|p| a.part_behaviour(p) == Some("walk")));
 }
@@ -266,10 +266,10 @@ fn on_the_layering_clips_the_legs_walk_while_the_arms_wave() {
         b.tick(DT);
         let d = (hips(&a) - hips(&b)).length();
         assert!(d < 1e-4 * skel.rest_height(), "t = {t}: the hips are {d} off the walk's path");
-        let y = |j: usize| a.model_transforms()[j].translation.y;
+        let y = |j: usize| a.pose().model_transforms()[j].translation.y;
         left_up += usize::from(y(hand_l) > y(head));
         right_up += usize::from(y(hand_r) > y(head));
-        positions.extend(a.model_transforms().iter().map(|x| Vec3::from(x.translation)));
+        positions.extend(a.pose().model_transforms().iter().map(|x| Vec3::from(x.translation)));
     }
     let (t_wave, t_walk) = (t_wave.unwrap(), t_walk.unwrap());
     assert!(

@@ -202,8 +202,8 @@ fn check_export(
         if k > 0 {
             character.tick(1.0 / 60.0);
         }
-        recorder.push(&character);
-        expected.push(character.model_transforms().to_vec());
+        recorder.push(character.pose());
+        expected.push(character.pose().model_transforms().to_vec());
     }
     let clip = recorder.finish("synth").unwrap();
     let h = s.rest_height();

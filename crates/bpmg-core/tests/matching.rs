@@ -101,7 +101,7 @@ fn the_character_plays_the_cmu_clips_through_requests() {
         ch.request(b).unwrap();
         for _ in 0..(60 + 17 * k) {
             ch.tick(1.0 / 60.0);
-            assert!(ch.model_transforms().iter().all(|m| m.is_finite()));
+            assert!(ch.pose().model_transforms().iter().all(|m| m.is_finite()));
         }
         assert_eq!(ch.behaviour(), *b);
         assert_eq!(db.behaviours()[ch.playing_behaviour()], *b);

@@ -31,9 +31,9 @@ fn matching_tick_and_request_do_not_allocate_after_warm_up() {
         if k % 250 == 0 {
             c.request(behaviours[(k / 250) % 4]).unwrap();
         }
-        let z = c.root_transform().translation;
+        let z = c.pose().root_transform().translation;
         c.tick(if k % 3 == 0 { 1.0 / 30.0 } else { 1.0 / 144.0 });
-        moved += (c.root_transform().translation - z).length();
+        moved += (c.pose().root_transform().translation - z).length();
     }
     let n = alloc::allocations() - before;
     assert_eq!(n, 0, "{n} allocations in 5000 ticks and 20 requests");

@@ -18,14 +18,14 @@ fn character(parts: usize) -> Character {
 }
 
 fn positions(c: &Character) -> Vec<Vec3> {
-    c.model_transforms().iter().map(|m| Vec3::from(m.translation)).collect()
+    c.pose().model_transforms().iter().map(|m| Vec3::from(m.translation)).collect()
 }
 
 fn assert_sane(c: &Character) {
-    for q in c.local_rotations() {
+    for q in c.pose().local_rotations() {
         assert!(q.is_finite() && (q.length() - 1.0).abs() < 1e-3, "{q:?}");
     }
-    for m in c.model_transforms() {
+    for m in c.pose().model_transforms() {
         assert!(m.is_finite());
     }
 }
@@ -116,13 +116,13 @@ fn request_runs_the_plan_and_reports_events() {
 fn loops_inside_a_behaviour_without_freezing() {
     for parts in [1, 4] {
         let mut c = character(parts);
-        let mut last = c.root_transform().translation.z;
+        let mut last = c.pose().root_transform().translation.z;
         for second in 0..12 {
             for _ in 0..60 {
                 c.tick(1.0 / 60.0);
                 assert_sane(&c);
             }
-            let z = c.root_transform().translation.z;
+            let z = c.pose().root_transform().translation.z;
             // Walking at 0.02 per frame: about 1.2 per second, never standing still.
             assert!(z - last > 0.8 && z - last < 1.6, "second {second}: moved {}", z - last);
             last = z;
@@ -262,7 +262,7 @@ proptest! {
                 }
             }
             c.tick(dt);
-            for q in c.local_rotations() {
+            for q in c.pose().local_rotations() {
                 prop_assert!(q.is_finite() && (q.length() - 1.0).abs() < 1e-3);
             }
             let now = positions(&c);

@@ -31,9 +31,9 @@ fn plain_characters() {
         let before = alloc::allocations();
         let mut frames_moved = 0.0;
         for k in 0..5000 {
-            let before = c.root_transform().translation.z;
+            let before = c.pose().root_transform().translation.z;
             c.tick(if k % 3 == 0 { 1.0 / 30.0 } else { 1.0 / 144.0 });
-            frames_moved += c.root_transform().translation.z - before;
+            frames_moved += c.pose().root_transform().translation.z - before;
         }
         let n = alloc::allocations() - before;
         assert_eq!(n, 0, "{n} allocations in 5000 ticks ({parts} parts)");

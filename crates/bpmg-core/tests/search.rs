@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used)]
 
 use bpmg_core::search::reference::plan_reference;
-use bpmg_core::search::{Planner, SearchConfig, TransitionPlan};
+use bpmg_core::search::{PlanRequest, Planner, SearchConfig, TransitionPlan};
 use bpmg_core::{GraphBuilder, GraphSet, MotionSet, Segmentation};
 
 fn cmu_graphs(threshold: f32) -> Option<(GraphSet, GraphSet)> {
@@ -37,8 +37,9 @@ fn fast_matches_reference_on_cmu() {
                 let cursors = vec![(clip, f); gs.parts().len()];
                 for target in (0..gs.behaviours().len()).filter(|&b| b != info.behaviour_index as usize) {
                     total += 1;
-                    let fast = planner.plan_into(gs, &cursors, target, &config, &mut plan);
-                    let slow = plan_reference(gs, &cursors, target, &config);
+                    let fast =
+                        planner.plan_into(gs, &PlanRequest::whole_body(&cursors, target), &config, &mut plan);
+                    let slow = plan_reference(gs, &PlanRequest::whole_body(&cursors, target), &config);
                     match (fast, slow) {
                         (Ok(f), Ok(s)) => {
                             served += 1;

@@ -283,8 +283,8 @@ struct Actor {
 
 impl Actor {
     fn remember(&mut self, c: &Character) {
-        self.rotations.copy_from_slice(c.local_rotations());
-        let root = c.root_transform();
+        self.rotations.copy_from_slice(c.pose().local_rotations());
+        let root = c.pose().root_transform();
         self.root_rotation = Quat::from_mat3a(&root.matrix3).normalize();
         self.root_position = root.translation.into();
         self.cursors.copy_from_slice(c.cursors());
@@ -304,13 +304,13 @@ fn check(
     (joint_part, legs, seams): (&[usize], &[bool], &[Option<Seam>]),
     root: usize,
 ) -> Result<f32, String> {
-    for (j, q) in c.local_rotations().iter().enumerate() {
+    for (j, q) in c.pose().local_rotations().iter().enumerate() {
         if !q.is_finite() || (q.length() - 1.0).abs() > 1e-3 {
             return Err(format!("joint {j}: rotation {q:?} is not a unit quaternion"));
         }
     }
-    if c.local_translations().iter().any(|t| !t.is_finite())
-        || c.model_transforms().iter().any(|m| !m.is_finite())
+    if c.pose().local_translations().iter().any(|t| !t.is_finite())
+        || c.pose().model_transforms().iter().any(|m| !m.is_finite())
     {
         return Err("a translation or transform is not finite".into());
     }
@@ -323,16 +323,16 @@ fn check(
         .map(|(p, (b, n))| (a.blending[p] || c.part_blending(p), jumped(b, n, df_max)))
         .collect();
     let mut worst = 0.0_f32;
-    let transform = c.root_transform();
+    let transform = c.pose().root_transform();
     let root_rotation = Quat::from_mat3a(&transform.matrix3).normalize();
     for j in 0..joint_part.len() {
         let (blending, jump) = parts[joint_part[j]];
         let turned = if j == root {
             angle(a.root_rotation, root_rotation)
         } else if let Some(seam) = &seams[j] {
-            angle(seam.rotation(&a.rotations, j), seam.rotation(c.local_rotations(), j))
+            angle(seam.rotation(&a.rotations, j), seam.rotation(c.pose().local_rotations(), j))
         } else {
-            angle(a.rotations[j], c.local_rotations()[j])
+            angle(a.rotations[j], c.pose().local_rotations()[j])
         };
         let limit = bounds.turn(j, dt_s, blending, jump, legs[j]);
         worst = worst.max(turned / limit);

@@ -485,7 +485,7 @@ impl ViewerApp {
     fn root_world(&self, actor: usize, offset: Vec3) -> Option<Vec3> {
         let world = self.world.as_ref()?;
         let skeleton = world.data.set.skeleton();
-        let m = world.sim.actors().get(actor)?.driver.joint_transforms().get(skeleton.root())?;
+        let m = world.sim.actors().get(actor)?.driver.pose().model_transforms().get(skeleton.root())?;
         let scale = crate::figure::DISPLAY_HEIGHT_M / skeleton.rest_height();
         Some(Vec3::from(m.translation) * scale + offset)
     }
@@ -592,7 +592,7 @@ impl ViewerApp {
         let scale = crate::figure::DISPLAY_HEIGHT_M / world.data.set.skeleton().rest_height();
         for (index, offset) in self.shown() {
             let Some(actor) = world.sim.actors().get(index) else { continue };
-            let transforms = actor.driver.joint_transforms();
+            let transforms = actor.driver.pose().model_transforms();
             let Some(top) =
                 transforms.iter().map(|m| Vec3::from(m.translation)).max_by(|a, b| a.y.total_cmp(&b.y))
             else {
@@ -630,7 +630,12 @@ impl ViewerApp {
         for (index, offset) in self.shown() {
             let Some(actor) = world.sim.actors().get(index) else { continue };
             let figure = Figure::new(skeleton, &world.joint_parts, offset);
-            figure.push_pose(skeleton, actor.driver.joint_transforms(), &mut snap.bones, &mut snap.balls);
+            figure.push_pose(
+                skeleton,
+                actor.driver.pose().model_transforms(),
+                &mut snap.bones,
+                &mut snap.balls,
+            );
             figure.push_trail(&actor.trail, &mut snap.bones);
         }
         snap

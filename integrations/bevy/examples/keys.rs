@@ -208,7 +208,7 @@ fn keys(
         if input.just_pressed(KeyCode::KeyM) {
             methods.smg_on = !methods.smg_on;
             let data = if methods.smg_on { &methods.smg } else { &methods.bpmg };
-            let old = hero.character().root_transform();
+            let old = hero.character().pose().root_transform();
             let mut next = match data.character(hero.character().behaviour()) {
                 Ok(next) => next,
                 Err(e) => {
@@ -221,7 +221,7 @@ fn keys(
             let _ = next.warp(cursor.clip as usize, cursor.frame as u32);
             // The new character starts at its own place: move its world so that it stands
             // where the old one stood, facing the same way.
-            let offset = ground_offset(convert::affine(old), convert::affine(next.root_transform()));
+            let offset = ground_offset(convert::affine(old), convert::affine(next.pose().root_transform()));
             *place = Transform::from_matrix(place.to_matrix() * Mat4::from(offset));
             if let Err(e) = hero.replace(next) {
                 warn!("{e}");

@@ -98,7 +98,7 @@ pub(crate) fn on_scene_ready(
             character.binding = Some(binding);
             character.status = BindStatus::Bound;
             // Ticks lend the plugin's per-thread scratch; the character's own is not needed.
-            character.character_mut().release_scratch();
+            character.character_mut().swap_scratch(&mut None);
         }
         Err(error) => {
             error!("bpmg: cannot drive the scene of entity {root}: {error}");

@@ -42,7 +42,7 @@ pub(crate) struct Binding {
 /// The character's world is this entity's frame: its `Transform` places the character's
 /// origin (and heading) in the game, and the character walks away from it by its root motion,
 /// written into the motion root joint. Every bound joint's `GlobalTransform` is this entity's
-/// `GlobalTransform` times the joint's [`Character::model_transforms`].
+/// `GlobalTransform` times the joint's model transform ([`Character::pose`]).
 #[derive(Component, Debug)]
 pub struct BpmgCharacter {
     character: Character,
@@ -129,7 +129,7 @@ impl BpmgCharacter {
     /// checks: its missing joints are left as they are).
     #[must_use]
     pub fn joint_transform(&self, joint: usize) -> Option<Transform> {
-        let c = &self.character;
+        let c = self.character.pose();
         let model = c.model_transforms();
         Some(match *self.sources.get(joint)? {
             JointSource::Local => Transform {

@@ -16,15 +16,22 @@ pub(crate) fn apply_requests(
     mut requests: MessageReader<BpmgRequest>,
     mut characters: Query<&mut BpmgCharacter>,
     mut failed: MessageWriter<BpmgRequestFailed>,
-    mut scratch: Local<Scratch>,
+    mut scratch: Local<Option<Box<Scratch>>>,
 ) {
     for request in requests.read() {
         let failure = match characters.get_mut(request.entity) {
             Err(_) => RequestFailure::NoCharacter,
-            Ok(mut c) => match c.character_mut().request_with(&request.behaviour, &mut scratch) {
-                Ok(_) => continue,
-                Err(e) => RequestFailure::Rejected(e),
-            },
+            Ok(mut c) => {
+                // Lent for the search and taken back (the first search makes it).
+                let character = c.character_mut();
+                character.swap_scratch(&mut scratch);
+                let r = character.request(&request.behaviour);
+                character.swap_scratch(&mut scratch);
+                match r {
+                    Ok(_) => continue,
+                    Err(e) => RequestFailure::Rejected(e),
+                }
+            }
         };
         warn!("bpmg: request `{}` for entity {}: {failure}", request.behaviour, request.entity);
         failed.write(BpmgRequestFailed {
@@ -40,14 +47,17 @@ pub(crate) fn apply_requests(
 pub(crate) fn tick_characters(
     time: Res<Time>,
     mut characters: Query<&mut BpmgCharacter>,
-    scratch: Local<Parallel<Scratch>>,
+    scratch: Local<Parallel<Option<Box<Scratch>>>>,
 ) {
     let dt_s = time.delta_secs();
     characters.par_iter_mut().for_each_init(
         || scratch.borrow_local_mut(),
         |scratch, mut c| {
             if c.status == BindStatus::Bound {
-                c.character_mut().tick_with(dt_s, scratch);
+                let character = c.character_mut();
+                character.swap_scratch(scratch);
+                character.tick(dt_s);
+                character.swap_scratch(scratch);
             }
         },
     );

@@ -52,7 +52,7 @@ fn write_glb(dir: &Path, name: &str, skeleton: &Skeleton) -> String {
     let mut recorder = Recorder::new(data().motion().skeleton(), 60.0);
     for _ in 0..60 {
         character.tick(DT_S);
-        recorder.push(&character);
+        recorder.push(character.pose());
     }
     let clip = recorder.finish("walk").expect("a recorded clip");
     let file = format!("{name}.glb");
@@ -131,9 +131,9 @@ fn largest_difference(app: &App, entity: Entity, reference: &Character) -> f32 {
     let world = app.world();
     let place = world.get::<GlobalTransform>(entity).expect("the character has a GlobalTransform").affine();
     let joints = character(app, entity).joints();
-    assert_eq!(joints.len(), reference.model_transforms().len());
+    assert_eq!(joints.len(), reference.pose().model_transforms().len());
     let mut worst = 0.0f32;
-    for (&joint, &model) in joints.iter().zip(reference.model_transforms()) {
+    for (&joint, &model) in joints.iter().zip(reference.pose().model_transforms()) {
         let shown = world.get::<GlobalTransform>(joint).expect("a joint has a GlobalTransform").affine();
         let expected = place * convert::affine(model);
         let d = (shown.to_cols_array().iter().zip(expected.to_cols_array()))
@@ -284,11 +284,11 @@ fn failed_binding(dir: &Path, file: &str) -> BindError {
     assert_eq!(read(&app, &mut failed), vec![BpmgBindFailed { entity: hero, error: error.clone() }]);
     let mut joints = app.world_mut().query::<&BpmgJoint>();
     assert_eq!(joints.iter(app.world()).count(), 0, "joints were bound");
-    let before = character(&app, hero).character().model_transforms().to_vec();
+    let before = character(&app, hero).character().pose().model_transforms().to_vec();
     for _ in 0..10 {
         app.update();
     }
-    assert_eq!(character(&app, hero).character().model_transforms(), before, "an unbound character ticked");
+    assert_eq!(character(&app, hero).character().pose().model_transforms(), before, "an unbound character ticked");
     error
 }
 

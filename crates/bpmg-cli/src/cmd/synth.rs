@@ -234,11 +234,7 @@ fn synth_mm(
         if k > 0 {
             character.tick(1.0 / FPS);
         }
-        recorder.push_pose(
-            character.local_rotations(),
-            character.local_translations(),
-            character.model_transforms(),
-        );
+        recorder.push(character.pose());
     }
     let clip = recorder.finish("synth")?;
     write(args, &skeleton, &clip, ext)
@@ -277,7 +273,7 @@ pub fn render(character: &mut Character, script: &[ScriptEntry], duration_s: f32
         if k > 0 {
             character.tick(1.0 / FPS);
         }
-        recorder.push(character);
+        recorder.push(character.pose());
     }
     Ok(recorder.finish("synth")?)
 }

@@ -50,9 +50,13 @@ impl ThresholdRange {
 #[must_use]
 pub fn distance_bound(set: &MotionSet, segmentation: &Segmentation, config: &BuildConfig) -> f32 {
     let mut bound = 0.0_f64;
-    let mut features = crate::features::compute(set, segmentation, config);
+    let mut features = crate::features::compute(set, segmentation, config.feature_weights());
     if !segmentation.is_whole_body() {
-        features.extend(crate::features::compute(set, &Segmentation::whole_body(set.skeleton()), config));
+        features.extend(crate::features::compute(
+            set,
+            &Segmentation::whole_body(set.skeleton()),
+            config.feature_weights(),
+        ));
     }
     for part in features {
         let dim = part.dim();
@@ -230,7 +234,7 @@ mod tests {
         // f64 distance on a sample of frame pairs), and the data range reaches it.
         let whole = Segmentation::whole_body(set.skeleton());
         let bound = distance_bound(&set, &whole, &config);
-        let features = crate::features::compute(&set, &whole, &config);
+        let features = crate::features::compute(&set, &whole, config.feature_weights());
         let f = &features[0];
         let w = config.window;
         let mut largest = 0.0_f64;

@@ -296,8 +296,9 @@ fn compute_features(job: &Job, whole: &Segmentation) -> (Vec<PartFeatures>, Opti
     let need_whole = job.union || job.want_smg;
     let total = job.segmentation.len() + usize::from(need_whole);
     (job.progress)(BuildProgress { stage: BuildStage::Features, done: 0, total });
-    let part_features = features::compute(job.set, job.segmentation, job.config);
-    let whole_features = need_whole.then(|| features::compute(job.set, whole, job.config).remove(0));
+    let part_features = features::compute(job.set, job.segmentation, job.config.feature_weights());
+    let whole_features =
+        need_whole.then(|| features::compute(job.set, whole, job.config.feature_weights()).remove(0));
     (job.progress)(BuildProgress { stage: BuildStage::Features, done: total, total });
     (part_features, whole_features)
 }

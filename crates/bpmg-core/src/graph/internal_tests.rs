@@ -87,8 +87,12 @@ fn cmu() -> Option<(MotionSet, Segmentation)> {
 fn cmu_fast_distances_match_reference() {
     let Some((set, seg)) = cmu() else { return };
     let config = BuildConfig::default();
-    let mut parts = features::compute(&set, &seg, &config);
-    parts.extend(features::compute(&set, &Segmentation::whole_body(set.skeleton()), &config));
+    let mut parts = features::compute(&set, &seg, config.feature_weights());
+    parts.extend(features::compute(
+        &set,
+        &Segmentation::whole_body(set.skeleton()),
+        config.feature_weights(),
+    ));
     for f in &parts {
         assert!(f.dim() > 0, "part {} has features", f.part);
         let p = Prepared::new(f);
@@ -115,9 +119,11 @@ fn where_a_clip_was_captured_does_not_change_its_features() {
     let there = MotionSet::new(set.skeleton().clone(), vec![moved]).unwrap();
     let config = BuildConfig::default();
     for seg in [Segmentation::paper(here.skeleton()).unwrap(), Segmentation::whole_body(here.skeleton())] {
-        for (a, b) in
-            features::compute(&here, &seg, &config).iter().zip(features::compute(&there, &seg, &config))
-        {
+        for (a, b) in features::compute(&here, &seg, config.feature_weights()).iter().zip(features::compute(
+            &there,
+            &seg,
+            config.feature_weights(),
+        )) {
             let worst = a.values().iter().zip(b.values()).map(|(x, y)| (x - y).abs()).fold(0.0_f32, f32::max);
             assert!(worst < 1e-3, "{}: features differ by {worst} between two places in the room", a.part);
         }

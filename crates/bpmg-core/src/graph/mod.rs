@@ -468,6 +468,11 @@ impl Default for BuildConfig {
 }
 
 impl BuildConfig {
+    /// The weights of the features' velocity and yaw-rate pseudo-joints.
+    pub(crate) fn feature_weights(&self) -> crate::features::Weights {
+        crate::features::Weights { velocity_s: self.velocity_weight_s, yaw_rate_s: self.yaw_rate_weight_s }
+    }
+
     /// The same configuration with compaction off: every transition candidate is kept (both
     /// limits 0), as before compaction existed; for measuring what it costs.
     #[must_use]

@@ -1,4 +1,4 @@
-//! Recording a playing [`Character`] into a [`Clip`] that the BVH and glTF writers can export
+//! Recording the [`Pose`] of a playing character into a [`Clip`] that the BVH and glTF writers can export
 //! with the world trajectory exact, whatever the skeleton's layout.
 //!
 //! A character's pose is its local rotations, rest offsets, the motion root's clip-space
@@ -9,17 +9,19 @@
 //! file root at the room origin, see [`Skeleton::is_above_root`]) keep their local transforms,
 //! so they stay where the source file has them, never moving relative to the world; every
 //! joint from the motion root down lands exactly where
-//! [`Character::model_transforms`] puts it. On a skeleton whose motion root is joint 0 (CMU)
+//! [`Pose::model_transforms`] puts it. On a skeleton whose motion root is joint 0 (CMU)
 //! this is joint 0's world rotation and translation.
 
 use glam::{Affine3A, Quat, Vec3};
 
 use crate::clip::Clip;
 use crate::error::ClipError;
-use crate::runtime::Character;
+use crate::pose::Pose;
 use crate::skeleton::Skeleton;
 
-/// Collects one frame per [`push`](Self::push) of a character playing on one skeleton.
+/// Collects one frame per [`push`](Self::push) of a pose on one skeleton: of a
+/// [`Character`](crate::runtime::Character), a
+/// [`MatchingCharacter`](crate::runtime::MatchingCharacter), or any player that writes a [`Pose`].
 #[derive(Clone, Debug)]
 pub struct Recorder {
     skeleton: Skeleton,
@@ -49,25 +51,14 @@ impl Recorder {
         self.root_translation.len()
     }
 
-    /// Records the character's current pose as the next frame.
-    ///
-    /// # Panics
-    /// If the character plays on a skeleton with another joint count.
-    pub fn push(&mut self, character: &Character) {
-        self.push_pose(
-            character.local_rotations(),
-            character.local_translations(),
-            character.model_transforms(),
-        );
-    }
-
-    /// Records a pose given as a character shows it — local rotations, local translations and
-    /// world (model) transforms — as the next frame: the same as [`push`](Self::push) for any
-    /// player, e.g. a [`MatchingCharacter`](crate::runtime::MatchingCharacter).
+    /// Records `pose` (a character's [`pose`](crate::runtime::Character::pose)) as the next
+    /// frame.
     ///
     /// # Panics
     /// If the pose has another joint count than the skeleton.
-    pub fn push_pose(&mut self, locals: &[Quat], translations: &[Vec3], model: &[Affine3A]) {
+    pub fn push(&mut self, pose: &Pose) {
+        let (locals, translations, model) =
+            (pose.local_rotations(), pose.local_translations(), pose.model_transforms());
         let s = &self.skeleton;
         let n = s.len();
         let root = s.root();

@@ -5,7 +5,7 @@ use glam::{Quat, Vec3};
 
 use super::DatabaseConfig;
 use crate::motion::MotionSet;
-use crate::runtime::blend::Ground;
+use crate::pose::Ground;
 
 /// Values per row.
 pub const DIMS: usize = 27;

@@ -286,7 +286,7 @@ impl Database {
             .map(|cs| {
                 let mut v: Vec<f32> =
                     cs.iter().flat_map(|&c| raw.speeds[c as usize].iter().copied()).collect();
-                crate::metrics::smoothness::percentile(&mut v, 0.5).unwrap_or(0.0)
+                crate::stats::percentile(&mut v, 0.5).unwrap_or(0.0)
             })
             .collect();
         let bounds = bounds::Bounds::new(&features, &clips);

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::graph::GraphSet;
 use crate::motion::MotionSet;
 use crate::runtime::{Character, CharacterConfig};
-use crate::search::{PartMask, Planner, SearchConfig, TransitionPlan};
+use crate::search::{PartMask, PlanRequest, Planner, SearchConfig, TransitionPlan};
 
 use super::quality::{Quality, QualityConfig, QualityError, SourceQuality, measure_positions};
 
@@ -111,8 +111,8 @@ pub fn measure_layering(
             for _ in 0..after {
                 with.tick(1.0 / fps);
                 without.tick(1.0 / fps);
-                a.extend(with.model_transforms().iter().map(|m| Vec3::from(m.translation)));
-                z.extend(without.model_transforms().iter().map(|m| Vec3::from(m.translation)));
+                a.extend(with.pose().model_transforms().iter().map(|m| Vec3::from(m.translation)));
+                z.extend(without.pose().model_transforms().iter().map(|m| Vec3::from(m.translation)));
             }
             let mean = |x: f64| (served > 0).then(|| x / served as f64);
             rows.push(LayeringRow {
@@ -153,7 +153,9 @@ fn search_layer(
             }
             cursors.iter_mut().for_each(|x| *x = (c, f));
             requests += 1;
-            if let Ok(cost) = planner.plan_parts_into(graphs, &cursors, parts, layer, search, plan) {
+            if let Ok(cost) =
+                planner.plan_into(graphs, &PlanRequest::parts(&cursors, parts, layer), search, plan)
+            {
                 served += 1;
                 response += f64::from(cost.response);
                 time += f64::from(cost.time);

@@ -27,6 +27,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod feet;
 pub mod layering;
 pub mod motion_matching;
 pub mod quality;

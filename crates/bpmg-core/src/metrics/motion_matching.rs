@@ -210,7 +210,7 @@ fn play(
     ch.warp(clip, frame).ok()?;
     let name = ch.database().behaviours()[target].clone();
     window.clear();
-    window.extend(ch.model_transforms().iter().map(|m| Vec3::from(m.translation)));
+    window.extend(ch.pose().model_transforms().iter().map(|m| Vec3::from(m.translation)));
     let jumps_before = ch.jumps();
     ch.request(&name).ok()?;
     let settled = |ch: &MatchingCharacter| {
@@ -220,7 +220,7 @@ fn play(
     let mut time = None;
     for k in 1..=config.horizon_frames {
         ch.tick(dt);
-        window.extend(ch.model_transforms().iter().map(|m| Vec3::from(m.translation)));
+        window.extend(ch.pose().model_transforms().iter().map(|m| Vec3::from(m.translation)));
         if settled(ch) {
             time = Some(k);
             break;
@@ -230,7 +230,7 @@ fn play(
     let jumps = ch.jumps() - jumps_before;
     for _ in 0..=config.window_frames {
         ch.tick(dt);
-        window.extend(ch.model_transforms().iter().map(|m| Vec3::from(m.translation)));
+        window.extend(ch.pose().model_transforms().iter().map(|m| Vec3::from(m.translation)));
     }
     let response = ch.response()?.round() as u32;
     Some((Served { time, response, waits: Vec::new() }, jumps))

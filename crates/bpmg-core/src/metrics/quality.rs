@@ -26,7 +26,7 @@ use std::sync::Arc;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use super::smoothness::{Feet, clip_positions, skating};
+use super::feet::{Feet, clip_positions, skating};
 use crate::generate::rng::SplitMix64;
 use crate::graph::GraphSet;
 use crate::motion::MotionSet;
@@ -368,7 +368,7 @@ pub fn measure_sequence(
     let source = SourceQuality::of(&motion, quality);
     let joints = motion.skeleton().len();
     let mut positions = Vec::with_capacity((ticks as usize + 1) * joints);
-    positions.extend(ch.model_transforms().iter().map(|m| Vec3::from(m.translation)));
+    positions.extend(ch.pose().model_transforms().iter().map(|m| Vec3::from(m.translation)));
     let (mut next, mut failed) = (0, 0);
     let (mut response, mut time, mut served) = (0.0f64, 0.0f64, 0usize);
     for k in 1..=ticks as usize {
@@ -385,7 +385,7 @@ pub fn measure_sequence(
             next += 1;
         }
         ch.tick(1.0 / fps);
-        positions.extend(ch.model_transforms().iter().map(|m| Vec3::from(m.translation)));
+        positions.extend(ch.pose().model_transforms().iter().map(|m| Vec3::from(m.translation)));
     }
     let mut acc = Accumulator::default();
     acc.add(&positions, joints, fps, &source.feet, Some(&source.max_step), quality);

@@ -16,7 +16,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::graph::GraphSet;
-use crate::search::{Planner, SearchConfig, SearchError, TransitionPlan, plan};
+use crate::search::{PlanRequest, Planner, SearchConfig, SearchError, TransitionPlan, plan};
 
 /// The outcome of one request `(clip, frame) → target behaviour`.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -105,7 +105,12 @@ pub fn evaluate_requests(graphs: &GraphSet, search: &SearchConfig) -> Result<Req
                     .map(|target| {
                         let cursors = vec![(clip, frame); graphs.parts().len()];
                         let served = planner
-                            .plan_into(graphs, &cursors, target as usize, search, out)
+                            .plan_into(
+                                graphs,
+                                &PlanRequest::whole_body(&cursors, target as usize),
+                                search,
+                                out,
+                            )
                             .ok()
                             .map(|_| served_of(out));
                         Request { clip: clip as u32, frame, from_behaviour: from, target, served }
@@ -135,7 +140,7 @@ pub fn evaluate_requests_reference(
                 continue;
             }
             let cursors = vec![(clip, frame); graphs.parts().len()];
-            let served = match plan(graphs, &cursors, target as usize, search) {
+            let served = match plan(graphs, &PlanRequest::whole_body(&cursors, target as usize), search) {
                 Ok(p) => Some(served_of(&p)),
                 Err(SearchError::Unreachable { .. }) => None,
                 Err(e) => return Err(e),

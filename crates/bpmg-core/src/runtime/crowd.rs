@@ -18,9 +18,9 @@ fn chunk_len(n: usize) -> usize {
 }
 
 /// Scratch for `tasks` parallel tasks from `pool` (grown once; a later, smaller tick reuses it).
-fn lend(pool: &mut Vec<Scratch>, tasks: usize) -> &mut [Scratch] {
+fn lend(pool: &mut Vec<Option<Box<Scratch>>>, tasks: usize) -> &mut [Option<Box<Scratch>>] {
     if pool.len() < tasks {
-        pool.resize_with(tasks, Scratch::new);
+        pool.resize_with(tasks, || Some(Box::default()));
     }
     &mut pool[..tasks]
 }
@@ -33,7 +33,7 @@ fn lend(pool: &mut Vec<Scratch>, tasks: usize) -> &mut [Scratch] {
 /// for just before them — a fourth stage for them measured no faster). In a crowd larger than
 /// the cache the next characters' first touches of memory then overlap with this one's work
 /// instead of waiting one after another.
-fn tick_run(characters: &mut [Character], dt: impl Fn(usize) -> f32, scratch: &mut Scratch) {
+fn tick_run(characters: &mut [Character], dt: impl Fn(usize) -> f32, scratch: &mut Option<Box<Scratch>>) {
     for k in 0..characters.len() {
         if let Some(c) = characters.get(k + 3) {
             super::prefetch::slice(std::slice::from_ref(c));
@@ -46,7 +46,11 @@ fn tick_run(characters: &mut [Character], dt: impl Fn(usize) -> f32, scratch: &m
             c.prefetch_paths();
             c.prefetch_frames();
         }
-        characters[k].tick_with(dt(k), scratch);
+        // Lent for the tick and taken back: the character's own slot is empty again after.
+        let c = &mut characters[k];
+        c.swap_scratch(scratch);
+        c.tick(dt(k));
+        c.swap_scratch(scratch);
     }
 }
 
@@ -55,16 +59,16 @@ fn tick_run(characters: &mut [Character], dt: impl Fn(usize) -> f32, scratch: &m
 ///
 /// The crowd owns the search scratch its characters plan with — one per parallel task, at most
 /// four per rayon thread however many characters there are — and drops the characters' own
-/// ([`Character::release_scratch`]), so a character in a crowd holds only its own state (a few
+/// (`swap_scratch(&mut None)`, [`Character::swap_scratch`]), so a character in a crowd holds only its own state (a few
 /// KiB). Plan requests through [`request`](Self::request) to use the crowd's scratch.
 #[derive(Debug, Default)]
 pub struct Crowd {
     /// The characters, in the caller's order. A character pushed here keeps its own scratch
-    /// until [`Crowd::new`] or [`release_scratch`](Character::release_scratch) drops it; the
+    /// until [`Crowd::new`] or [`swap_scratch`](Character::swap_scratch) drops it; the
     /// crowd's ticks use the crowd's scratch either way.
     pub characters: Vec<Character>,
     /// One scratch per task of the last parallel tick, then reused.
-    scratch: Vec<Scratch>,
+    scratch: Vec<Option<Box<Scratch>>>,
 }
 
 impl Crowd {
@@ -72,7 +76,7 @@ impl Crowd {
     #[must_use]
     pub fn new(mut characters: Vec<Character>) -> Self {
         for c in &mut characters {
-            c.release_scratch();
+            c.swap_scratch(&mut None);
         }
         Self { characters, scratch: Vec::new() }
     }
@@ -83,14 +87,18 @@ impl Crowd {
     /// If `k` is not below `characters.len()`.
     pub fn request(&mut self, k: usize, behaviour: &str) -> Result<PlanSummary, RequestError> {
         let scratch = &mut lend(&mut self.scratch, 1)[0];
-        self.characters[k].request_with(behaviour, scratch)
+        let c = &mut self.characters[k];
+        c.swap_scratch(scratch);
+        let r = c.request(behaviour);
+        c.swap_scratch(scratch);
+        r
     }
 
     /// The scratch buffers the crowd holds: their count, and their heap bytes together. Both are
     /// bounded by the thread count, not by the number of characters.
     #[must_use]
     pub fn scratch_usage(&self) -> (usize, usize) {
-        (self.scratch.len(), self.scratch.iter().map(Scratch::heap_bytes).sum())
+        (self.scratch.len(), self.scratch.iter().flatten().map(|s| s.heap_bytes()).sum())
     }
 
     /// Ticks every character by `dt_s` in parallel (small crowds on the calling thread, larger

@@ -1,6 +1,7 @@
 //! Per-part cursors: where each part is, how fast it plays, and its place in the plan.
 
-use super::blend::{Ground, smoothstep};
+use super::blend::smoothstep;
+use crate::pose::Ground;
 
 /// A cursor's place in the current plan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -11,40 +11,32 @@
 //! [`MAX_DRIFT`] of the leg's length (a jump into a clip whose foot is elsewhere, a turn on the
 //! spot) is dragged along at that distance rather than stretching the leg.
 
-use glam::{Affine3A, Quat, Vec3};
+use glam::{Quat, Vec3};
 
 use super::blend::smoothstep;
 use super::cursor::PartCursor;
 use super::ik::{self, Chain, Rig, RigPose, TwoBoneConfig};
 use crate::contact::{Contacts, Feet};
+use crate::pose::Pose;
 use crate::skeleton::Skeleton;
 
 /// Frames over which a lock engages at touch-down.
 pub(crate) const LOCK_IN_FRAMES: f32 = 4.0;
 
-/// Frames over which a released lock hands the foot back to the animation. Measured on the
-/// CMU clips (60 s of seeded requests, BPMG): 6 frames gave 43 pops and acc p99 68 rest
-/// heights/s²; 12 gave 0–5 pops; 20 (with the drift below) none and 56.
+/// Frames over which a released lock hands the foot back to the animation. A short hand-back
+/// snaps the foot to the animation and shows as pops; the default is long enough that, with
+/// the drift below, the CMU clips show none, and it is smoother than the shortest hand-back
+/// tried (measurements: docs/tuning.md, section "Foot-lock release").
 pub(crate) const RELEASE_FRAMES: f32 = 20.0;
 
 /// Farthest a lock may be from the animated ankle, as a fraction of the leg's length: the
 /// further a lock holds the foot from the animation, the faster it must glide back when it
-/// releases, and the nearer, the more a planted foot is dragged along. Measured on 60 s of
-/// seeded requests (seed 1, BPMG, with the seams and the toe roll; acc p99 in rest heights/s²,
-/// skate in rest heights/s):
-///
-/// | drift | CMU acc p99 | CMU skate | generated acc p99 | generated skate |
-/// | ---: | ---: | ---: | ---: | ---: |
-/// | 0.05 | 34.8 | 0.056 | 32.2 | 0.025 |
-/// | 0.075 | 35.6 | 0.052 | 34.4 | 0.021 |
-/// | 0.1 | 36.2 | 0.051 | 35.5 | 0.019 |
-/// | 0.15 | 37.0 | 0.052 | 38.4 | 0.019 |
-///
-/// (sources: CMU acc p99 up to 51.4, skate 0.068; generated up to 30.8 and 0.019). 0.1 is the
-/// least drift at which the generated gaits skate no more than their sources (+ 10 %), and BPMG
-/// stays below SMG's acceleration on both sets. The price is on the Bandai clips' Table 1
-/// windows (each from a warp, so every lock starts fresh): acc p99 61.0 → 70.9 against SMG's
-/// 62.8 → 67.6.
+/// releases, and the nearer, the more a planted foot is dragged along. The default is the
+/// least drift at which the generated gaits skate no more than their sources (within 10 %),
+/// and at it BPMG's acceleration stays below SMG's on both the CMU clips and the generated
+/// set. The price is paid on the Bandai clips' Table 1 windows (each from a warp, so every
+/// lock starts fresh), where BPMG's acceleration rises more than SMG's (measurements:
+/// docs/tuning.md, section "Foot-lock drift").
 pub(crate) const MAX_DRIFT: f32 = 0.1;
 
 /// Most legs whose forward kinematics [`FootLocks::apply`] takes over in one tick (more legs are
@@ -188,6 +180,21 @@ impl Lock {
     }
 }
 
+/// What one foot-lock pass reads besides the pose ([`FootLocks::apply`]).
+#[derive(Clone, Copy)]
+pub(crate) struct FootLockPass<'a> {
+    pub(crate) skeleton: &'a Skeleton,
+    pub(crate) legs: &'a Legs,
+    /// The rotation of the transform the pose hangs from (the character's heading).
+    pub(crate) world: Quat,
+    /// Which frame each leg's part plays.
+    pub(crate) cursors: &'a [PartCursor],
+    /// The legs left out of forward kinematics (bits, from [`FootLocks::deferred`]).
+    pub(crate) deferred: u64,
+    /// Whether feet lock at touch-down; off, the locks still let go of the feet they hold.
+    pub(crate) enabled: bool,
+}
+
 /// The locks of every leg of a character.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct FootLocks {
@@ -278,23 +285,16 @@ impl FootLocks {
     }
 
     /// Locks (while locking is `enabled`), releases and solves every leg on the pose just
-    /// computed (`model` in world space, hanging from a transform whose rotation is `world`),
-    /// writing the corrected local rotations and model transforms of the legs. The legs in `deferred` (bits from
-    /// [`deferred`](Self::deferred)) were left out of forward kinematics: they are posed here
-    /// from their rigs, and their transforms written whatever the lock decides.
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn apply(
-        &mut self,
-        skeleton: &Skeleton,
-        legs: &Legs,
-        world: Quat,
-        cursors: &[PartCursor],
-        deferred: u64,
-        enabled: bool,
-        local_rotations: &mut [Quat],
-        local_translations: &[Vec3],
-        model: &mut [Affine3A],
-    ) {
+    /// computed (`pose.model` in world space, hanging from a transform whose rotation is
+    /// `pass.world`), writing the corrected local rotations and model transforms of the legs.
+    /// The legs in `pass.deferred` (bits from [`deferred`](Self::deferred)) were left out of
+    /// forward kinematics: they are posed here from their rigs, and their transforms written
+    /// whatever the lock decides.
+    pub(crate) fn apply(&mut self, pass: &FootLockPass<'_>, pose: &mut Pose) {
+        let FootLockPass { skeleton, legs, world, cursors, deferred, enabled } = *pass;
+        let Pose { local_rotations, local_translations, model, .. } = pose;
+        let (local_rotations, local_translations, model) =
+            (&mut local_rotations[..], &local_translations[..], &mut model[..]);
         for (i, ((leg, rig), lock)) in
             legs.feet.legs().iter().zip(&legs.rigs).zip(&mut self.locks).enumerate()
         {

@@ -188,8 +188,8 @@ pub(crate) fn carry_translation(
     v: Vec3,
     src: Step<Vec3>,
     dst: Step<Vec3>,
-    old: super::blend::Ground,
-    new: super::blend::Ground,
+    old: crate::pose::Ground,
+    new: crate::pose::Ground,
 ) -> (Vec3, Vec3) {
     let turn = Quat::from_rotation_y(old.yaw - new.yaw);
     let shown = new.inverse().apply(old.apply(src.to + x));

@@ -6,7 +6,7 @@
 //! inertialization as the graph characters' (the spring of [`super::inertia`], whole body),
 //! root motion is carried by the same ground alignment, and planted feet are locked by the same
 //! foot locks. It has the [`super::Character`] API's shape: [`request`](MatchingCharacter::request),
-//! [`tick`](MatchingCharacter::tick) with [`Event`]s, [`model_transforms`](MatchingCharacter::model_transforms),
+//! [`tick`](MatchingCharacter::tick) with [`Event`]s, the same [`Pose`] ([`pose`](MatchingCharacter::pose)),
 //! and allocates nothing per tick.
 //!
 //! # The desired trajectory
@@ -20,18 +20,18 @@
 
 use std::sync::Arc;
 
-use glam::{Affine3A, Quat, Vec3};
+use glam::{Quat, Vec3};
 
 use super::Event;
-use super::blend::Ground;
-use super::character::{Body, NO_PARENT};
 use super::cursor::PartCursor;
 use super::footlock::{FootLocks, Legs};
-use super::inertia::{Inertia, PartClock, Step, carry_joint, carry_translation, damping, exp_rotation};
-use super::sample::Bracket;
+use super::inertia::{Inertia, PartClock, Step, carry_joint, carry_translation, damping};
+use super::steps::{Body, sample_joints};
 use super::{MAX_TICK_S, RequestError};
 use crate::matching::{DIMS, Database, Exclude, Trajectory};
 use crate::motion::MotionSet;
+use crate::pose::sample::Bracket;
+use crate::pose::{Ground, Pose, parent_table};
 
 /// Runtime parameters of a [`MatchingCharacter`].
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -169,9 +169,7 @@ pub struct MatchingCharacter {
     query: [f32; DIMS],
     inertia: Inertia,
     locks: FootLocks,
-    local_rotations: Vec<Quat>,
-    local_translations: Vec<Vec3>,
-    model: Vec<Affine3A>,
+    pose: Pose,
     events: Vec<Event>,
 }
 
@@ -253,7 +251,7 @@ impl MatchingCharacter {
                 known: db.behaviours().to_vec(),
             })?;
         let skeleton = motion.skeleton();
-        let parents = skeleton.joints().iter().map(|j| j.parent.map_or(NO_PARENT, |p| p as u32)).collect();
+        let parents = parent_table(skeleton);
         let whole = crate::parts::Segmentation::whole_body(skeleton);
         let feet = config.foot_lock.then(|| Legs::find(&motion, &whole)).flatten();
         let legs = feet.as_ref().map_or(0, Legs::len);
@@ -278,16 +276,14 @@ impl MatchingCharacter {
             query: [0.0; DIMS],
             inertia: Inertia::new(n, 1, config.halflife_s),
             locks: FootLocks::new(legs),
-            local_rotations: vec![Quat::IDENTITY; n],
-            local_translations: skeleton.joints().iter().map(|j| j.offset).collect(),
-            model: vec![Affine3A::IDENTITY; n],
+            pose: Pose::rest(skeleton),
             events: Vec::with_capacity(8),
             shared: Arc::new(Shared { parents, feet }),
             db,
             motion,
             config,
         };
-        ch.pose();
+        ch.update_pose();
         Ok(ch)
     }
 
@@ -311,7 +307,7 @@ impl MatchingCharacter {
         self.jump_offset = 0.0;
         self.inertia.clear();
         self.locks.clear();
-        self.pose();
+        self.update_pose();
         Ok(())
     }
 
@@ -331,7 +327,7 @@ impl MatchingCharacter {
         self.arrival.size = 0.0;
         let jumped = self.search();
         if jumped {
-            self.pose();
+            self.update_pose();
         } else if self.playing_behaviour() == target
             && let Some(p) = &mut self.pending
         {
@@ -393,7 +389,7 @@ impl MatchingCharacter {
         if self.unreported {
             self.announce();
         }
-        self.pose();
+        self.update_pose();
         &self.events
     }
 
@@ -495,7 +491,7 @@ impl MatchingCharacter {
         let turn = Quat::from_rotation_y(old_ground.yaw - self.ground.yaw);
         let (src_dt, dst_dt) = (has_sv.then_some(dt * (s1 - s0)), (d1 > d0).then_some(dt));
         let mut size = 0.0f32;
-        for j in 0..self.local_rotations.len() {
+        for j in 0..self.pose.len() {
             let (x, v) = self.inertia.rotation(0, j);
             let from = Step { from: fs0.rotation(j), to: fs1.rotation(j), dt_s: src_dt };
             let into = Step { from: dst.rotations(d0)[j], to: dst.rotations(d1)[j], dt_s: dst_dt };
@@ -527,26 +523,17 @@ impl MatchingCharacter {
     }
 
     /// Samples the clip playing, adds the offsets, runs forward kinematics and the foot locks.
-    fn pose(&mut self) {
+    fn update_pose(&mut self) {
         let motion = &*self.motion;
         let c = self.cursor[0];
         let clip = &motion.clips()[c.clip as usize];
         let root = motion.skeleton().root();
         let frames = Bracket::of(clip, c.frame).frames(clip);
-        match self.inertia.part_decay(0) {
-            Some(d) => {
-                for (j, q) in self.local_rotations.iter_mut().enumerate() {
-                    let x = d.offset(self.inertia.rot_x0[j], self.inertia.rot_v0[j]);
-                    *q = exp_rotation(x) * frames.rotation(j);
-                }
-            }
-            None => {
-                for (j, q) in self.local_rotations.iter_mut().enumerate() {
-                    *q = frames.rotation(j);
-                }
-            }
-        }
-        self.local_translations[root] = clip.sample_root_translation(c.frame) + self.inertia.translation(0).0;
+        let offset =
+            self.inertia.part_decay(0).map(|d| (d, &self.inertia.rot_x0[..], &self.inertia.rot_v0[..]));
+        sample_joints(&frames, 0..self.pose.len(), offset, &mut self.pose.local_rotations);
+        self.pose.local_translations[root] =
+            clip.sample_root_translation(c.frame) + self.inertia.translation(0).0;
         let shared = &*self.shared;
         let body = Body {
             skeleton: motion.skeleton(),
@@ -555,13 +542,7 @@ impl MatchingCharacter {
             foot_lock: self.config.foot_lock,
             ground: self.ground,
         };
-        body.pose(
-            &mut self.locks,
-            &self.cursor,
-            &mut self.local_rotations,
-            &self.local_translations,
-            &mut self.model,
-        );
+        body.pose(&mut self.locks, &self.cursor, &mut self.pose);
     }
 
     /// How much of the last jump's blend is left: the summed size of the joints' rotation
@@ -573,7 +554,7 @@ impl MatchingCharacter {
         if self.jump_offset <= 0.0 {
             return 0.0;
         }
-        let now: f32 = (0..self.local_rotations.len())
+        let now: f32 = (0..self.pose.len())
             .map(|j| d.offset(self.inertia.rot_x0[j], self.inertia.rot_v0[j]).length())
             .sum();
         now / self.jump_offset
@@ -645,28 +626,10 @@ impl MatchingCharacter {
         self.db.clip_behaviour(self.clip())
     }
 
-    /// Local joint rotations of the current pose.
+    /// The pose after the last tick (the same [`Pose`] a [`super::Character`] shows).
     #[must_use]
-    pub fn local_rotations(&self) -> &[Quat] {
-        &self.local_rotations
-    }
-
-    /// Local joint translations (rest offsets; the motion root's clip-space translation).
-    #[must_use]
-    pub fn local_translations(&self) -> &[Vec3] {
-        &self.local_translations
-    }
-
-    /// World transforms of every joint (root motion included), in skeleton order.
-    #[must_use]
-    pub fn model_transforms(&self) -> &[Affine3A] {
-        &self.model
-    }
-
-    /// World transform of the motion root joint.
-    #[must_use]
-    pub fn root_transform(&self) -> Affine3A {
-        self.model[self.motion.skeleton().root()]
+    pub fn pose(&self) -> &Pose {
+        &self.pose
     }
 
     /// The events of the last tick.

@@ -25,9 +25,9 @@ pub(crate) mod ik;
 mod inertia;
 mod matching;
 mod prefetch;
-mod sample;
 mod script;
 pub(crate) mod seam;
+mod steps;
 
 pub(crate) use character::parts_named;
 pub use character::{

@@ -6,9 +6,9 @@
 //! the part above shows through: when the lower body plays a run and the trunk a walk, the
 //! trunk sways with the run's pelvis plus the walk's own correction for the walk's pelvis, two
 //! motions the source never put together, and a rotation the source corrects in the same frame
-//! (a pelvis glitch, a part a frame out of step) reaches the hands as a jolt. Measured on the CMU
-//! clips, frames where the parts play different clips had an acceleration p99 of 57–67 rest
-//! heights/s², against 35 where they play one clip.
+//! (a pelvis glitch, a part a frame out of step) reaches the hands as a jolt. On the CMU clips,
+//! frames where the parts play different clips were markedly rougher than frames where they
+//! play one clip (measurements: docs/tuning.md, section "Seams").
 //!
 //! With seams, a part's top joint takes the rotation it has *relative to its clip's heading* in
 //! its own clip — the product of its chain from the root, the root's heading about the up axis
@@ -25,7 +25,7 @@ use crate::clip::Clip;
 use crate::parts::Segmentation;
 use crate::skeleton::Skeleton;
 
-use super::sample::Frames;
+use crate::pose::sample::Frames;
 
 /// One seam: a joint whose parent belongs to another part.
 #[derive(Clone, Debug, PartialEq)]

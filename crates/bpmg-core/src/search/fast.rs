@@ -22,8 +22,8 @@ use crate::graph::{GraphSet, PartGraph, Transition};
 
 use super::tables::{Levels, NO_LANDING, PartTables, Scale, Tables};
 use super::{
-    Join, PartMask, PartPlan, PlanCost, SearchConfig, SearchError, TransitionPlan, check_part_inputs,
-    unreachable,
+    Join, PartMask, PartPlan, PlanCost, PlanLayout, PlanRequest, SearchConfig, SearchError, TransitionPlan,
+    check_part_inputs, unreachable,
 };
 
 /// One way for a part into a target clip: wait `w`, then a shortest path of `l` edges ending with
@@ -177,7 +177,7 @@ pub struct Planner {
 
 /// The buffers a search writes: what each request needs beside a graph set's immutable tables.
 /// A [`Planner`] owns one; a crowd of characters shares one per worker thread (see
-/// [`crate::runtime::Crowd`] and [`crate::runtime::Character::tick_with`]), so that a
+/// [`crate::runtime::Crowd`] and [`crate::runtime::Character::swap_scratch`]), so that a
 /// character holds none of its own. It grows to fit a graph set on its first search there
 /// (allocating then: buffers of one entry per node) and keeps room for every graph set it has
 /// served, so that it does not allocate afterwards, also when it serves characters of several
@@ -324,12 +324,10 @@ impl Planner {
     fn prepare(
         &mut self,
         graphs: &GraphSet,
-        cursors: &[(usize, u32)],
-        parts: PartMask,
-        target: usize,
+        request: &PlanRequest<'_>,
         config: &SearchConfig,
     ) -> Result<(), SearchError> {
-        check_part_inputs(graphs, cursors, parts, target, config)?;
+        check_part_inputs(graphs, request, config)?;
         let dwell = config.dwell();
         if !(self.tables.matches(graphs) && self.tables.dwell == dwell) {
             self.tables = Tables::new(graphs, dwell);
@@ -337,64 +335,18 @@ impl Planner {
         Ok(())
     }
 
-    /// Plans from the parts' cursors into `out` (its buffers are reused, so a warmed-up planner
-    /// and plan do not allocate). See [`super::plan`].
+    /// Plans `request` into `out` (its buffers are reused, so a warmed-up planner and plan do
+    /// not allocate): one [`PartPlan`] per part that moves, in part order. See
+    /// [`super::plan`].
     pub fn plan_into(
         &mut self,
         graphs: &GraphSet,
-        cursors: &[(usize, u32)],
-        target_behaviour: usize,
+        request: &PlanRequest<'_>,
         config: &SearchConfig,
         out: &mut TransitionPlan,
     ) -> Result<PlanCost, SearchError> {
-        let all = PartMask::all(graphs.parts().len());
-        self.plan_parts_into(graphs, cursors, all, target_behaviour, config, out)
-    }
-
-    /// [`plan_into`](Self::plan_into) for the parts of `parts` only (see [`super::plan_parts`]).
-    pub fn plan_parts_into(
-        &mut self,
-        graphs: &GraphSet,
-        cursors: &[(usize, u32)],
-        parts: PartMask,
-        target_behaviour: usize,
-        config: &SearchConfig,
-        out: &mut TransitionPlan,
-    ) -> Result<PlanCost, SearchError> {
-        self.plan_with(graphs, cursors, parts, None, target_behaviour, config, out)
-    }
-
-    /// [`plan_parts_into`](Self::plan_parts_into) landing in step with the parts it does not
-    /// move (see [`Join`]).
-    #[allow(clippy::too_many_arguments)]
-    pub fn plan_joining_into(
-        &mut self,
-        graphs: &GraphSet,
-        cursors: &[(usize, u32)],
-        parts: PartMask,
-        join: Join,
-        target_behaviour: usize,
-        config: &SearchConfig,
-        out: &mut TransitionPlan,
-    ) -> Result<PlanCost, SearchError> {
-        self.plan_with(graphs, cursors, parts, Some(join), target_behaviour, config, out)
-    }
-
-    /// [`plan_parts_into`](Self::plan_parts_into) with an optional [`Join`].
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn plan_with(
-        &mut self,
-        graphs: &GraphSet,
-        cursors: &[(usize, u32)],
-        parts: PartMask,
-        join: Option<Join>,
-        target_behaviour: usize,
-        config: &SearchConfig,
-        out: &mut TransitionPlan,
-    ) -> Result<PlanCost, SearchError> {
-        self.prepare(graphs, cursors, parts, target_behaviour, config)?;
-        let t = &self.tables;
-        self.scratch.plan_parts_into(t, graphs, cursors, parts, join, target_behaviour, config, out, false)
+        self.prepare(graphs, request, config)?;
+        self.scratch.plan_into(&self.tables, graphs, request, config, out, PlanLayout::Moved)
     }
 
     /// The cost of a whole-body request (every part at `(clip, frame)`), without building the
@@ -429,8 +381,8 @@ impl Planner {
         target: usize,
         config: &SearchConfig,
     ) -> Result<PlanCost, SearchError> {
+        self.prepare(graphs, &PlanRequest::whole_body(cursors, target), config)?;
         let all = PartMask::all(graphs.parts().len());
-        self.prepare(graphs, cursors, all, target, config)?;
         self.scratch.fit(&self.tables);
         self.scratch.mask = all;
         self.scratch.search(&self.tables, graphs, cursors, target, config)
@@ -438,39 +390,19 @@ impl Planner {
 }
 
 impl Scratch {
-    /// Plans with `tables` (made for `graphs`, with the dwell of `config`) into `out`; the
-    /// inputs are checked by the caller.
+    /// Plans `request` with `tables` (made for `graphs`, with the dwell of `config`) into `out`,
+    /// its part entries laid out as `layout` says; the inputs are checked by the caller.
     pub(crate) fn plan_into(
         &mut self,
         tables: &Tables,
         graphs: &GraphSet,
-        cursors: &[(usize, u32)],
-        target_behaviour: usize,
+        request: &PlanRequest<'_>,
         config: &SearchConfig,
         out: &mut TransitionPlan,
+        layout: PlanLayout,
     ) -> Result<PlanCost, SearchError> {
-        let all = PartMask::all(graphs.parts().len());
-        self.plan_parts_into(tables, graphs, cursors, all, None, target_behaviour, config, out, true)
-    }
-
-    /// [`plan_into`](Self::plan_into) for the parts of `parts` (a non-empty set of the graph
-    /// set's parts, checked by the caller): `out` holds their plans only, in part order — or,
-    /// with `full`, one entry per part of the graph set at the part's index, those outside
-    /// `parts` left as they were (the runtime's layout: its plan buffers keep one path buffer
-    /// per part whatever the plans it follows, so following them does not allocate).
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn plan_parts_into(
-        &mut self,
-        tables: &Tables,
-        graphs: &GraphSet,
-        cursors: &[(usize, u32)],
-        parts: PartMask,
-        join: Option<Join>,
-        target_behaviour: usize,
-        config: &SearchConfig,
-        out: &mut TransitionPlan,
-        full: bool,
-    ) -> Result<PlanCost, SearchError> {
+        let PlanRequest { cursors, parts, join, target: target_behaviour } = *request;
+        let full = layout == PlanLayout::EveryPart;
         debug_assert!(tables.matches(graphs) && tables.dwell == config.dwell().max(1));
         self.fit(tables);
         self.mask = parts.and(PartMask::all(graphs.parts().len()));
@@ -555,8 +487,9 @@ impl Scratch {
     fn for_shape(nodes: Vec<usize>, dwell: u32) -> Self {
         let parts = nodes.len();
         let max_nodes = nodes.iter().copied().max().unwrap_or(0);
-        // Measured on the generated locomotion set (1,578 nodes per part): half of all requests
-        // find at most 350 options per part, 99 % at most 3,037, the largest 4,108.
+        // Twice the nodes of the largest part graph holds the options of all but the rarest
+        // requests on the generated locomotion set; those grow a list for their own duration
+        // (measurements: docs/tuning.md, section "Retained options").
         let retained = (2 * max_nodes).clamp(RETAINED_MIN, RETAINED_MAX);
         Self {
             opts: (0..parts).map(|_| Vec::with_capacity(retained)).collect(),

@@ -99,6 +99,54 @@ impl Join {
     }
 }
 
+/// One planning request: from where each part is, to a behaviour, for the parts that move,
+/// perhaps landing in step with the others. Every planner ([`plan`], [`Planner::plan_into`],
+/// [`reference::plan_reference`]) takes one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PlanRequest<'a> {
+    /// Per part of the graph set, in part order, its `(clip, frame)`; only those of the parts
+    /// that move are read.
+    pub cursors: &'a [(usize, u32)],
+    /// The parts that move: every part for a whole-body request, some for a layer.
+    pub parts: PartMask,
+    /// Land in step with the parts that do not move ([`Join`]), when set.
+    pub join: Option<Join>,
+    /// The target behaviour's index.
+    pub target: usize,
+}
+
+impl<'a> PlanRequest<'a> {
+    /// A whole-body request: every part moves from its cursor to `target`.
+    #[must_use]
+    pub fn whole_body(cursors: &'a [(usize, u32)], target: usize) -> Self {
+        Self { cursors, parts: PartMask::all(cursors.len()), join: None, target }
+    }
+
+    /// A request for the parts of `parts` only (a layer): the plan holds one [`PartPlan`] per
+    /// part of the mask, and the other parts' cursors are not read.
+    #[must_use]
+    pub fn parts(cursors: &'a [(usize, u32)], parts: PartMask, target: usize) -> Self {
+        Self { cursors, parts, join: None, target }
+    }
+
+    /// The same request, landing in step with the parts it does not move.
+    #[must_use]
+    pub fn joining(self, join: Join) -> Self {
+        Self { join: Some(join), ..self }
+    }
+}
+
+/// Where a plan's part entries go in [`TransitionPlan::parts`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum PlanLayout {
+    /// One entry per part that moves, in part order.
+    Moved,
+    /// One entry per part of the graph set at the part's index, those of the parts that do not
+    /// move left as they were (the runtime's layout: its plan buffers keep one path buffer per
+    /// part whatever the plans they follow, so following them does not allocate).
+    EveryPart,
+}
+
 /// The largest [`SearchConfig::horizon`] accepted (the fast search keeps feasible times in a
 /// fixed bit set).
 pub const MAX_HORIZON: u32 = 511;
@@ -527,54 +575,16 @@ impl PlanCost {
     }
 }
 
-/// Plans a transition from the parts' cursors (`(clip, frame)` per part, in part order) to
-/// `target_behaviour`, with the fast search. Allocates its scratch; reuse a [`Planner`] to plan
-/// many requests.
+/// Plans `request` with the fast search. Allocates its scratch and tables; reuse a [`Planner`]
+/// to plan many requests.
 pub fn plan(
     graphs: &GraphSet,
-    cursors: &[(usize, u32)],
-    target_behaviour: usize,
-    config: &SearchConfig,
-) -> Result<TransitionPlan, SearchError> {
-    plan_parts(graphs, cursors, PartMask::all(graphs.parts().len()), target_behaviour, config)
-}
-
-/// [`plan`] for the parts of `parts` only (a layered request): the other parts' cursors are
-/// ignored, and the plan holds one [`PartPlan`] per part of the mask.
-pub fn plan_parts(
-    graphs: &GraphSet,
-    cursors: &[(usize, u32)],
-    parts: PartMask,
-    target_behaviour: usize,
-    config: &SearchConfig,
-) -> Result<TransitionPlan, SearchError> {
-    plan_parts_with(graphs, cursors, parts, None, target_behaviour, config)
-}
-
-/// [`plan_parts`] landing in step with the parts it does not move ([`Join`]).
-pub fn plan_parts_joining(
-    graphs: &GraphSet,
-    cursors: &[(usize, u32)],
-    parts: PartMask,
-    join: Join,
-    target_behaviour: usize,
-    config: &SearchConfig,
-) -> Result<TransitionPlan, SearchError> {
-    plan_parts_with(graphs, cursors, parts, Some(join), target_behaviour, config)
-}
-
-/// [`plan_parts`] with an optional [`Join`], with a planner of its own.
-fn plan_parts_with(
-    graphs: &GraphSet,
-    cursors: &[(usize, u32)],
-    parts: PartMask,
-    join: Option<Join>,
-    target_behaviour: usize,
+    request: &PlanRequest<'_>,
     config: &SearchConfig,
 ) -> Result<TransitionPlan, SearchError> {
     let mut planner = Planner::new(graphs);
     let mut out = TransitionPlan::default();
-    planner.plan_with(graphs, cursors, parts, join, target_behaviour, config, &mut out)?;
+    planner.plan_into(graphs, request, config, &mut out)?;
     Ok(out)
 }
 
@@ -583,18 +593,18 @@ fn plan_parts_with(
 /// graphs.
 pub(crate) fn check_part_inputs(
     graphs: &GraphSet,
-    cursors: &[(usize, u32)],
-    parts: PartMask,
-    target_behaviour: usize,
+    request: &PlanRequest<'_>,
     config: &SearchConfig,
 ) -> Result<(), SearchError> {
+    let PlanRequest { cursors, parts, target: target_behaviour, .. } = *request;
     config.validate()?;
     let n = graphs.parts().len();
+    // The cursors first: a whole-body request's mask is made from them.
+    if cursors.len() != n {
+        return Err(SearchError::PartCount { expected: n, got: cursors.len() });
+    }
     if parts.is_empty() || !PartMask::all(n).covers(parts) {
         return Err(SearchError::BadParts { mask: parts.0, parts: n });
-    }
-    if cursors.len() != graphs.parts().len() {
-        return Err(SearchError::PartCount { expected: graphs.parts().len(), got: cursors.len() });
     }
     if target_behaviour >= graphs.behaviours().len() {
         return Err(SearchError::UnknownBehaviour {

@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 
 use crate::graph::{GraphSet, PartGraph};
 
-use super::{Join, PartMask, PlanCost, SearchConfig, SearchError, check_part_inputs, unreachable};
+use super::{Join, PlanCost, PlanRequest, SearchConfig, SearchError, check_part_inputs, unreachable};
 
 /// One way of a part into a target clip, or staying (`stay_from = Some(f)`).
 #[derive(Clone, Copy, Debug)]
@@ -20,38 +20,16 @@ struct RefOpt {
     stay_from: Option<u32>,
 }
 
-/// The best plan's cost by exhaustive search. Same inputs and errors as [`super::plan`].
+/// The best plan's cost by exhaustive search over every combination of the moving parts'
+/// options (with a [`Join`](super::Join), only plans that keep it count). Same inputs and
+/// errors as [`super::plan`].
 pub fn plan_reference(
     graphs: &GraphSet,
-    cursors: &[(usize, u32)],
-    target_behaviour: usize,
+    request: &PlanRequest<'_>,
     config: &SearchConfig,
 ) -> Result<PlanCost, SearchError> {
-    plan_reference_parts(graphs, cursors, PartMask::all(graphs.parts().len()), target_behaviour, config)
-}
-
-/// [`plan_reference`] for the parts of `parts` only (see [`super::plan_parts`]): the product
-/// runs over their options alone.
-pub fn plan_reference_parts(
-    graphs: &GraphSet,
-    cursors: &[(usize, u32)],
-    parts: PartMask,
-    target_behaviour: usize,
-    config: &SearchConfig,
-) -> Result<PlanCost, SearchError> {
-    plan_reference_joining(graphs, cursors, parts, None, target_behaviour, config)
-}
-
-/// [`plan_reference_parts`], with a [`Join`] when given: only plans that keep it count.
-pub fn plan_reference_joining(
-    graphs: &GraphSet,
-    cursors: &[(usize, u32)],
-    parts: PartMask,
-    join: Option<Join>,
-    target_behaviour: usize,
-    config: &SearchConfig,
-) -> Result<PlanCost, SearchError> {
-    check_part_inputs(graphs, cursors, parts, target_behaviour, config)?;
+    check_part_inputs(graphs, request, config)?;
+    let PlanRequest { cursors, parts, join, target: target_behaviour } = *request;
     let is_target = |c: usize| graphs.clips()[c].behaviour_index as usize == target_behaviour;
     // The planned parts' indices and graphs; the others take no part.
     let planned: Vec<usize> = parts.iter().collect();

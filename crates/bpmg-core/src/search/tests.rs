@@ -23,22 +23,40 @@ fn cfg(window: u32, horizon: u32) -> SearchConfig {
 fn rejects_bad_inputs() {
     let gs = graph_set(&[(0, 10), (1, 10)], 2, &[vec![(0, 2, 1, 3)]]);
     let c = SearchConfig::default();
-    assert!(matches!(plan(&gs, &[], 1, &c), Err(SearchError::PartCount { expected: 1, got: 0 })));
-    assert!(matches!(plan(&gs, &[(0, 0)], 5, &c), Err(SearchError::UnknownBehaviour { .. })));
-    assert!(matches!(plan(&gs, &[(0, 10)], 1, &c), Err(SearchError::NotInGraph { .. })));
+    assert!(matches!(
+        plan(&gs, &PlanRequest::whole_body(&[], 1), &c),
+        Err(SearchError::PartCount { expected: 1, got: 0 })
+    ));
+    assert!(matches!(
+        plan(&gs, &PlanRequest::whole_body(&[(0, 0)], 5), &c),
+        Err(SearchError::UnknownBehaviour { .. })
+    ));
+    assert!(matches!(
+        plan(&gs, &PlanRequest::whole_body(&[(0, 10)], 1), &c),
+        Err(SearchError::NotInGraph { .. })
+    ));
     let bad = SearchConfig { min_rate: 0.0, ..c };
-    assert!(matches!(plan(&gs, &[(0, 0)], 1, &bad), Err(SearchError::BadConfig { .. })));
+    assert!(matches!(
+        plan(&gs, &PlanRequest::whole_body(&[(0, 0)], 1), &bad),
+        Err(SearchError::BadConfig { .. })
+    ));
     let bad = SearchConfig { horizon: MAX_HORIZON + 1, ..c };
-    assert!(matches!(plan(&gs, &[(0, 0)], 1, &bad), Err(SearchError::BadConfig { .. })));
+    assert!(matches!(
+        plan(&gs, &PlanRequest::whole_body(&[(0, 0)], 1), &bad),
+        Err(SearchError::BadConfig { .. })
+    ));
     // The only transition is at frame 2: from frame 3 on there is no way.
-    assert!(matches!(plan(&gs, &[(0, 3)], 1, &c), Err(SearchError::Unreachable { .. })));
+    assert!(matches!(
+        plan(&gs, &PlanRequest::whole_body(&[(0, 3)], 1), &c),
+        Err(SearchError::Unreachable { .. })
+    ));
 }
 
 #[test]
 fn single_part_counts_time_like_eq1() {
     // Clip 0 (b0) frames 0..20; transition at i = 5 into clip 1 (b1) at j + 1 = 8.
     let gs = graph_set(&[(0, 20), (1, 20)], 2, &[vec![(0, 5, 1, 8)]]);
-    let p = plan(&gs, &[(0, 2)], 1, &SearchConfig::default()).unwrap();
+    let p = plan(&gs, &PlanRequest::whole_body(&[(0, 2)], 1), &SearchConfig::default()).unwrap();
     p.check(&gs, &SearchConfig::default()).unwrap();
     // Wait 3 frames (2 → 5), jump (1 frame): T = 3 + 1 + (s − j) with s = j = 8.
     assert_eq!((p.time, p.response, p.sync_frame), (4, 3, 8));
@@ -56,13 +74,13 @@ fn early_part_is_slowed_to_arrive_together() {
     let edges = vec![vec![(0, 0, 2, 0), (2, 3, 1, 10)], vec![(0, 8, 1, 12)]];
     let gs = graph_set(&[(0, 30), (1, 30), (2, 30)], 2, &edges);
     let c = cfg(20, 60);
-    let p = plan(&gs, &[(0, 0), (0, 0)], 1, &c).unwrap();
+    let p = plan(&gs, &PlanRequest::whole_body(&[(0, 0), (0, 0)], 1), &c).unwrap();
     p.check(&gs, &c).unwrap();
     assert_eq!((p.time, p.response, p.sync_frame), (9, 0, 12));
     assert_eq!((p.parts[0].length, p.parts[0].scaled_length, p.parts[0].end_frame), (5, 7, 10));
     assert_eq!((p.parts[1].wait, p.parts[1].scaled_length), (8, 1));
     assert_eq!(p.parts[0].path.len(), 2);
-    let r = plan_reference(&gs, &[(0, 0), (0, 0)], 1, &c).unwrap();
+    let r = plan_reference(&gs, &PlanRequest::whole_body(&[(0, 0), (0, 0)], 1), &c).unwrap();
     assert_eq!((p.time, p.response), (r.time, r.response));
 }
 
@@ -75,7 +93,7 @@ fn scaling_lets_an_early_part_wait_on_the_path() {
     let edges = vec![vec![(0, 0, 2, 0), (2, 2, 1, 6)], vec![(0, 5, 1, 6)]];
     let gs = graph_set(&[(0, 30), (1, 30), (2, 30)], 2, &edges);
     let c = cfg(20, 60);
-    let p = plan(&gs, &[(0, 0), (0, 0)], 1, &c).unwrap();
+    let p = plan(&gs, &PlanRequest::whole_body(&[(0, 0), (0, 0)], 1), &c).unwrap();
     p.check(&gs, &c).unwrap();
     assert_eq!((p.time, p.response, p.sync_frame), (6, 0, 6));
     assert_eq!((p.parts[0].length, p.parts[0].scaled_length), (4, 6));
@@ -84,8 +102,11 @@ fn scaling_lets_an_early_part_wait_on_the_path() {
     // With the rate fixed at 1 part 0 cannot wait on the path; it has no later departure, so
     // the request is unreachable.
     let rigid = SearchConfig { min_rate: 1.0, ..c };
-    assert!(matches!(plan(&gs, &[(0, 0), (0, 0)], 1, &rigid), Err(SearchError::Unreachable { .. })));
-    assert!(plan_reference(&gs, &[(0, 0), (0, 0)], 1, &rigid).is_err());
+    assert!(matches!(
+        plan(&gs, &PlanRequest::whole_body(&[(0, 0), (0, 0)], 1), &rigid),
+        Err(SearchError::Unreachable { .. })
+    ));
+    assert!(plan_reference(&gs, &PlanRequest::whole_body(&[(0, 0), (0, 0)], 1), &rigid).is_err());
 }
 
 #[test]
@@ -94,8 +115,8 @@ fn time_window_binds_departures() {
     // would meet at s = 40, T = 26, but departures and end frames are 25 apart.
     let edges = vec![vec![(0, 0, 1, 15)], vec![(0, 25, 1, 40)]];
     let gs = graph_set(&[(0, 60), (1, 60)], 2, &edges);
-    assert!(plan(&gs, &[(0, 0), (0, 0)], 1, &cfg(20, 120)).is_err());
-    let p = plan(&gs, &[(0, 0), (0, 0)], 1, &cfg(30, 120)).unwrap();
+    assert!(plan(&gs, &PlanRequest::whole_body(&[(0, 0), (0, 0)], 1), &cfg(20, 120)).is_err());
+    let p = plan(&gs, &PlanRequest::whole_body(&[(0, 0), (0, 0)], 1), &cfg(30, 120)).unwrap();
     p.check(&gs, &cfg(30, 120)).unwrap();
     assert_eq!((p.time, p.response, p.sync_frame), (26, 0, 40));
 }
@@ -107,18 +128,18 @@ fn staying_part_is_time_scaled_in_its_clip() {
     let edges = vec![vec![(0, 0, 1, 0)], vec![(0, 3, 1, 10)]];
     let gs = graph_set(&[(0, 30), (1, 30)], 2, &edges);
     let c = cfg(20, 60);
-    let p = plan(&gs, &[(1, 5), (0, 0)], 1, &c).unwrap();
+    let p = plan(&gs, &PlanRequest::whole_body(&[(1, 5), (0, 0)], 1), &c).unwrap();
     p.check(&gs, &c).unwrap();
     assert!(p.parts[0].stays);
     assert_eq!(p.response, 0);
-    let r = plan_reference(&gs, &[(1, 5), (0, 0)], 1, &c).unwrap();
+    let r = plan_reference(&gs, &PlanRequest::whole_body(&[(1, 5), (0, 0)], 1), &c).unwrap();
     assert_eq!((p.time, p.response, p.total_wait()), (r.time, r.response, r.total_wait));
     // A request for the behaviour the whole body is in is served at once.
-    let p = plan(&gs, &[(1, 5), (1, 5)], 1, &c).unwrap();
+    let p = plan(&gs, &PlanRequest::whole_body(&[(1, 5), (1, 5)], 1), &c).unwrap();
     assert_eq!((p.time, p.response), (0, 0));
     // Without staying the parts must find a transition into behaviour 1.
     let no_stay = SearchConfig { allow_stay: false, ..c };
-    assert!(plan(&gs, &[(1, 5), (1, 5)], 1, &no_stay).is_err());
+    assert!(plan(&gs, &PlanRequest::whole_body(&[(1, 5), (1, 5)], 1), &no_stay).is_err());
 }
 
 impl TransitionPlan {
@@ -129,8 +150,8 @@ impl TransitionPlan {
 
 /// Compares the fast and the reference search on one request.
 fn agree(gs: &GraphSet, cursors: &[(usize, u32)], target: usize, c: &SearchConfig) -> Result<(), String> {
-    let fast = plan(gs, cursors, target, c);
-    let slow = plan_reference(gs, cursors, target, c);
+    let fast = plan(gs, &PlanRequest::whole_body(cursors, target), c);
+    let slow = plan_reference(gs, &PlanRequest::whole_body(cursors, target), c);
     match (fast, slow) {
         (Ok(f), Ok(s)) => {
             f.check(gs, c).map_err(|e| format!("{cursors:?} → {target}: invalid plan: {e}\n{f:#?}"))?;
@@ -208,7 +229,7 @@ proptest! {
 #[test]
 fn plan_round_trips_through_serde() {
     let gs = graph_set(&[(0, 20), (1, 20)], 2, &[vec![(0, 5, 1, 8)]]);
-    let p = plan(&gs, &[(0, 2)], 1, &SearchConfig::default()).unwrap();
+    let p = plan(&gs, &PlanRequest::whole_body(&[(0, 2)], 1), &SearchConfig::default()).unwrap();
     let text = serde_json::to_string(&p).unwrap();
     let back: TransitionPlan = serde_json::from_str(&text).unwrap();
     assert_eq!(p, back);
@@ -225,8 +246,8 @@ fn agree_with(
     target: usize,
     c: &SearchConfig,
 ) -> Result<(), String> {
-    // A whole-body request is the request for every part (`plan_into` and `plan_reference` are
-    // `plan_parts_into` and `plan_reference_parts` on every part).
+    // A whole-body request is the request for every part (`PlanRequest::whole_body` is
+    // `PlanRequest::parts` with every part).
     agree_parts(planner, gs, cursors, PartMask::all(gs.parts().len()), target, c)
 }
 
@@ -279,22 +300,22 @@ fn unreachable_behaviour_is_answered_without_search_and_agrees() {
         for planner in [Planner::new(&gs), Planner::without_profiles(&gs)] {
             let mut planner = planner;
             let mut out = TransitionPlan::default();
-            let fast = planner.plan_into(&gs, &cursors, target, &c, &mut out);
+            let fast = planner.plan_into(&gs, &PlanRequest::whole_body(&cursors, target), &c, &mut out);
             assert!(matches!(fast, Err(SearchError::Unreachable { .. })), "{cursors:?} → {target}: {fast:?}");
             assert!(matches!(
-                plan_reference(&gs, &cursors, target, &c),
+                plan_reference(&gs, &PlanRequest::whole_body(&cursors, target), &c),
                 Err(SearchError::Unreachable { .. })
             ));
         }
     }
     // One part: reachable at T = 10 with the default horizon, not within 9 frames.
     let one = graph_set(&[(0, 20), (1, 20)], 2, &[vec![(0, 9, 1, 3)]]);
-    let p = plan(&one, &[(0, 0)], 1, &c).unwrap();
+    let p = plan(&one, &PlanRequest::whole_body(&[(0, 0)], 1), &c).unwrap();
     assert_eq!((p.time, p.response), (10, 9));
     for h in [9, 10] {
         let short = SearchConfig { horizon: h, ..c };
-        let fast = plan(&one, &[(0, 0)], 1, &short).map(|p| p.time);
-        let slow = plan_reference(&one, &[(0, 0)], 1, &short).map(|p| p.time);
+        let fast = plan(&one, &PlanRequest::whole_body(&[(0, 0)], 1), &short).map(|p| p.time);
+        let slow = plan_reference(&one, &PlanRequest::whole_body(&[(0, 0)], 1), &short).map(|p| p.time);
         assert_eq!(fast.is_ok(), slow.is_ok(), "horizon {h}");
         assert_eq!(fast.is_ok(), h >= 10, "horizon {h}");
     }
@@ -313,25 +334,25 @@ fn dwell_spaces_the_jumps_of_a_path() {
         &[vec![(0, 3, 1, 4), (1, 4, 2, 6), (1, 12, 2, 9), (2, 20, 0, 1)]],
     );
     let hop = SearchConfig { min_dwell: 1, horizon: 60, ..SearchConfig::default() };
-    let p = plan(&gs, &[(0, 0)], 1, &hop).unwrap();
+    let p = plan(&gs, &PlanRequest::whole_body(&[(0, 0)], 1), &hop).unwrap();
     p.check(&gs, &hop).unwrap();
     let path = &p.parts[0].path;
     assert_eq!((path.len(), path[1].from_frame), (2, 4), "{path:?}");
     for d in [2u32, 5, 9] {
         let c = SearchConfig { min_dwell: d, ..hop };
-        let p = plan(&gs, &[(0, 0)], 1, &c).unwrap();
+        let p = plan(&gs, &PlanRequest::whole_body(&[(0, 0)], 1), &c).unwrap();
         p.check(&gs, &c).unwrap();
         let path = &p.parts[0].path;
         assert_eq!(path[1].from_frame, 12, "dwell {d}: {path:?}");
         assert!(agree(&gs, &[(0, 0)], 1, &c).is_ok(), "{}", agree(&gs, &[(0, 0)], 1, &c).unwrap_err());
         // The hop plan breaks the rule.
-        let hopping = plan(&gs, &[(0, 0)], 1, &hop).unwrap();
+        let hopping = plan(&gs, &PlanRequest::whole_body(&[(0, 0)], 1), &hop).unwrap();
         assert!(hopping.check(&gs, &c).is_err());
     }
     // A dwell longer than clip 1's run after frame 4 (to frame 29): no way in.
     let c = SearchConfig { min_dwell: 27, ..hop };
-    assert!(plan(&gs, &[(0, 0)], 1, &c).is_err());
-    assert!(plan_reference(&gs, &[(0, 0)], 1, &c).is_err());
+    assert!(plan(&gs, &PlanRequest::whole_body(&[(0, 0)], 1), &c).is_err());
+    assert!(plan_reference(&gs, &PlanRequest::whole_body(&[(0, 0)], 1), &c).is_err());
 }
 
 #[test]
@@ -400,8 +421,8 @@ fn agree_parts(
     c: &SearchConfig,
 ) -> Result<(), String> {
     let mut out = TransitionPlan::default();
-    let fast = planner.plan_parts_into(gs, cursors, mask, target, c, &mut out);
-    let slow = super::reference::plan_reference_parts(gs, cursors, mask, target, c);
+    let fast = planner.plan_into(gs, &PlanRequest::parts(cursors, mask, target), c, &mut out);
+    let slow = super::reference::plan_reference(gs, &PlanRequest::parts(cursors, mask, target), c);
     match (fast, slow) {
         (Ok(f), Ok(s)) => {
             out.check(gs, c)
@@ -472,8 +493,12 @@ fn agree_joining(
     c: &SearchConfig,
 ) -> Result<(), String> {
     let mut out = TransitionPlan::default();
-    let fast = planner.plan_joining_into(gs, cursors, mask, join, target, c, &mut out);
-    let slow = super::reference::plan_reference_joining(gs, cursors, mask, Some(join), target, c);
+    let fast = planner.plan_into(gs, &PlanRequest::parts(cursors, mask, target).joining(join), c, &mut out);
+    let slow = super::reference::plan_reference(
+        gs,
+        &PlanRequest { cursors, parts: mask, join: Some(join), target },
+        c,
+    );
     match (fast, slow) {
         (Ok(f), Ok(s)) => {
             out.check(gs, c).map_err(|e| format!("{cursors:?} {mask:?} {join:?}: invalid plan: {e}"))?;
@@ -504,10 +529,10 @@ fn a_join_lands_in_step_with_the_parts_that_stay() {
     let gs = graph_set(&[(0, 40), (1, 40)], 2, &edges);
     let c = cfg(4, 60);
     let cursors = [(0, 10), (1, 0)];
-    let free = plan_parts(&gs, &cursors, PartMask::one(1), 0, &c).unwrap();
+    let free = plan(&gs, &PlanRequest::parts(&cursors, PartMask::one(1), 0), &c).unwrap();
     assert_eq!((free.time, free.sync_frame), (1, 4));
     let join = Join { clip: 0, frame: 10, last: 39 };
-    let p = plan_parts_joining(&gs, &cursors, PartMask::one(1), join, 0, &c).unwrap();
+    let p = plan(&gs, &PlanRequest::parts(&cursors, PartMask::one(1), 0).joining(join), &c).unwrap();
     p.check(&gs, &c).unwrap();
     // Frame 17 at T = 7: wait 6, jump (1 frame). The first way lands at frame 4 after 1 or 2
     // frames and never catches up.
@@ -515,7 +540,7 @@ fn a_join_lands_in_step_with_the_parts_that_stay() {
     assert!(join.holds(p.target_clip, p.sync_frame, p.time));
     // The others leave their run at frame 16: no way in step.
     let short = Join { last: 16, ..join };
-    assert!(plan_parts_joining(&gs, &cursors, PartMask::one(1), short, 0, &c).is_err());
+    assert!(plan(&gs, &PlanRequest::parts(&cursors, PartMask::one(1), 0).joining(short), &c).is_err());
 }
 
 #[test]
@@ -526,30 +551,36 @@ fn a_request_for_some_parts_ignores_the_others() {
     let gs = graph_set(&[(0, 40), (1, 40), (0, 40)], 3, &edges);
     let c = cfg(2, 60);
     let cursors = [(0, 0), (0, 0), (0, 0)];
-    assert!(matches!(plan(&gs, &cursors, 1, &c), Err(SearchError::Unreachable { .. })));
-    let p = plan_parts(&gs, &cursors, PartMask::one(0), 1, &c).unwrap();
+    assert!(matches!(
+        plan(&gs, &PlanRequest::whole_body(&cursors, 1), &c),
+        Err(SearchError::Unreachable { .. })
+    ));
+    let p = plan(&gs, &PlanRequest::parts(&cursors, PartMask::one(0), 1), &c).unwrap();
     p.check(&gs, &c).unwrap();
     assert_eq!((p.parts.len(), p.parts[0].part, p.time, p.response, p.sync_frame), (1, 0, 4, 3, 8));
     assert!(p.part_plan(0).is_some() && p.part_plan(1).is_none() && p.part_plan(2).is_none());
     // Parts 0 and 2 together: their window binds (departures 3 frames apart).
-    assert!(plan_parts(&gs, &cursors, PartMask::of([0, 2]), 1, &c).is_err());
-    let p = plan_parts(&gs, &cursors, PartMask::of([0, 2]), 1, &cfg(3, 60)).unwrap();
+    assert!(plan(&gs, &PlanRequest::parts(&cursors, PartMask::of([0, 2]), 1), &c).is_err());
+    let p = plan(&gs, &PlanRequest::parts(&cursors, PartMask::of([0, 2]), 1), &cfg(3, 60)).unwrap();
     assert_eq!((p.part_mask(), p.response, p.time, p.sync_frame), (PartMask::of([0, 2]), 0, 4, 8));
     // Part 1 alone cannot reach it; no part, or a part past the set, is a clear error.
     assert!(matches!(
-        plan_parts(&gs, &cursors, PartMask::one(1), 1, &c),
+        plan(&gs, &PlanRequest::parts(&cursors, PartMask::one(1), 1), &c),
         Err(SearchError::Unreachable { .. })
     ));
-    let e = plan_parts(&gs, &cursors, PartMask::EMPTY, 1, &c).unwrap_err();
+    let e = plan(&gs, &PlanRequest::parts(&cursors, PartMask::EMPTY, 1), &c).unwrap_err();
     assert!(matches!(e, SearchError::BadParts { .. }) && e.to_string().contains("at least one"), "{e}");
-    assert!(matches!(plan_parts(&gs, &cursors, PartMask::one(3), 1, &c), Err(SearchError::BadParts { .. })));
+    assert!(matches!(
+        plan(&gs, &PlanRequest::parts(&cursors, PartMask::one(3), 1), &c),
+        Err(SearchError::BadParts { .. })
+    ));
     // A cursor outside its graph matters only for a requested part.
     let mut planner = Planner::new(&gs);
     let mut out = TransitionPlan::default();
     let off = [(0, 0), (0, 40), (0, 0)];
-    assert!(planner.plan_parts_into(&gs, &off, PartMask::one(0), 1, &c, &mut out).is_ok());
+    assert!(planner.plan_into(&gs, &PlanRequest::parts(&off, PartMask::one(0), 1), &c, &mut out).is_ok());
     assert!(matches!(
-        planner.plan_parts_into(&gs, &off, PartMask::of([0, 1]), 1, &c, &mut out),
+        planner.plan_into(&gs, &PlanRequest::parts(&off, PartMask::of([0, 1]), 1), &c, &mut out),
         Err(SearchError::NotInGraph { .. })
     ));
 }
@@ -577,8 +608,10 @@ fn scratch_serving_two_graph_sets_in_turn_grows_once() {
     let mut out = TransitionPlan::default();
     let mut serve = |scratch: &mut Scratch, gs: &GraphSet, t: &tables::Tables| {
         let cursors = vec![(0, 0); gs.parts().len()];
-        scratch.plan_into(t, gs, &cursors, 1, &c, &mut out).unwrap();
-        assert_eq!(out, plan(gs, &cursors, 1, &c).unwrap());
+        scratch
+            .plan_into(t, gs, &PlanRequest::whole_body(&cursors, 1), &c, &mut out, PlanLayout::Moved)
+            .unwrap();
+        assert_eq!(out, plan(gs, &PlanRequest::whole_body(&cursors, 1), &c).unwrap());
     };
     serve(&mut scratch, &a, &ta);
     serve(&mut scratch, &b, &tb);

@@ -1,8 +1,8 @@
 //! The [`Driver`] of a `bpmg_core::runtime::MatchingCharacter`: motion matching, one whole-body
 //! cursor that jumps wherever the search says, blended by inertialization.
 
+use bpmg_core::pose::Pose;
 use bpmg_core::runtime::{BlendMode, MatchingCharacter};
-use glam::Affine3A;
 
 use super::{Driver, Method, PartActivity, PartView, RequestOutcome};
 
@@ -47,8 +47,8 @@ impl Driver for MatchingDriver {
         self.character.tick(dt_s);
     }
 
-    fn joint_transforms(&self) -> &[Affine3A] {
-        self.character.model_transforms()
+    fn pose(&self) -> &Pose {
+        self.character.pose()
     }
 
     fn behaviour(&self) -> usize {

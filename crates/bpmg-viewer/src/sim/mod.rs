@@ -12,7 +12,7 @@ pub mod runtime;
 
 use std::collections::VecDeque;
 
-use glam::{Affine3A, Vec3};
+use glam::Vec3;
 
 /// The fixed simulation step (60 Hz, the frame rate graphs are built at).
 pub const STEP_S: f32 = 1.0 / 60.0;
@@ -167,8 +167,8 @@ pub trait Driver: Send {
     }
     /// Advances by one fixed step.
     fn tick(&mut self, dt_s: f32);
-    /// Model transforms of every joint in world space (file units), after the last tick.
-    fn joint_transforms(&self) -> &[Affine3A];
+    /// The pose after the last tick (its model transforms are in world space, file units).
+    fn pose(&self) -> &bpmg_core::pose::Pose;
     /// The behaviour the whole body plays (or is heading for).
     fn behaviour(&self) -> usize;
     /// Per-part state for the panels.
@@ -348,7 +348,7 @@ impl Sim {
     fn record_trail(&mut self) {
         let root = self.root_joint;
         for actor in &mut self.actors {
-            let Some(m) = actor.driver.joint_transforms().get(root) else { continue };
+            let Some(m) = actor.driver.pose().model_transforms().get(root) else { continue };
             let p = Vec3::from(m.translation);
             actor.trail.push_back(p);
             if actor.trail.len() > TRAIL_LEN {
@@ -390,7 +390,7 @@ mod tests {
             while s.step_count() < 60 {
                 s.step_forward();
             }
-            poses.push(Vec3::from(s.actors()[0].driver.joint_transforms()[0].translation));
+            poses.push(Vec3::from(s.actors()[0].driver.pose().model_transforms()[0].translation));
         }
         for p in &poses {
             assert!((*p - poses[0]).length() < 1e-4, "{poses:?}");
@@ -403,11 +403,11 @@ mod tests {
         for _ in 0..10 {
             s.step_forward();
         }
-        let at10 = Vec3::from(s.actors()[1].driver.joint_transforms()[3].translation);
+        let at10 = Vec3::from(s.actors()[1].driver.pose().model_transforms()[3].translation);
         s.step_forward();
         assert!(s.step_back());
         assert_eq!(s.step_count(), 10);
-        let again = Vec3::from(s.actors()[1].driver.joint_transforms()[3].translation);
+        let again = Vec3::from(s.actors()[1].driver.pose().model_transforms()[3].translation);
         assert!((at10 - again).length() < 1e-6);
         s.request(1);
         assert!(s.actors().iter().all(|a| a.last_outcome.is_some()));
@@ -424,7 +424,7 @@ mod tests {
             for _ in 0..90 {
                 s.step_forward();
             }
-            s.actors().iter().map(|a| a.driver.joint_transforms().to_vec()).collect::<Vec<_>>()
+            s.actors().iter().map(|a| a.driver.pose().model_transforms().to_vec()).collect::<Vec<_>>()
         };
         let (mut on, mut off) = (sim(), sim());
         off.set_foot_lock(false);

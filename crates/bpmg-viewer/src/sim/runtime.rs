@@ -1,9 +1,9 @@
 //! The [`Driver`] of a `bpmg_core::runtime::Character`: SMG (one whole-body part) or BPMG (the
 //! paper's four parts), with the plan of the last request turned into timeline segments.
 
+use bpmg_core::pose::Pose;
 use bpmg_core::runtime::{Character, Stage};
 use bpmg_core::search::{PartPlan, TransitionPlan};
-use glam::Affine3A;
 
 use super::{Driver, Method, PartActivity, PartTimeline, PartView, RequestOutcome, Segment, SegmentKind};
 
@@ -165,8 +165,8 @@ impl Driver for RuntimeDriver {
         self.since_request = self.since_request.saturating_add(1);
     }
 
-    fn joint_transforms(&self) -> &[Affine3A] {
-        self.character.model_transforms()
+    fn pose(&self) -> &Pose {
+        self.character.pose()
     }
 
     fn behaviour(&self) -> usize {

@@ -27,10 +27,10 @@
 //! Groups live in a pool of one per part plus a spare (each with a plan buffer of one path per
 //! part), so requests, loops, returns and merges never allocate after warm-up.
 
-use super::{Character, CharacterError, PlanKind, PlanState, PlanSummary, RequestError, Stage};
+use super::{Character, CharacterError, GroupAsk, PlanKind, PlanState, PlanSummary, RequestError, Stage};
 use crate::graph::GraphSet;
 use crate::motion::MotionSet;
-use crate::search::{Join, PartMask, Scratch, TransitionPlan};
+use crate::search::{Join, PartMask, TransitionPlan};
 
 /// A group of parts playing one behaviour.
 #[derive(Clone, Debug)]
@@ -96,17 +96,7 @@ impl Character {
     /// changes: the parts may not be the character's, the behaviour may not drive them (the
     /// manifest's `parts`), or the search finds no way.
     pub fn request_parts(&mut self, behaviour: &str, parts: PartMask) -> Result<PlanSummary, RequestError> {
-        self.request_inner(behaviour, parts, None)
-    }
-
-    /// [`request_parts`](Self::request_parts), searching with `scratch` (a crowd's).
-    pub fn request_parts_with(
-        &mut self,
-        behaviour: &str,
-        parts: PartMask,
-        scratch: &mut Scratch,
-    ) -> Result<PlanSummary, RequestError> {
-        self.request_inner(behaviour, parts, Some(scratch))
+        self.request_inner(behaviour, parts)
     }
 
     /// The parts named (part names, or the aliases `arms` and `upper`), for
@@ -177,7 +167,6 @@ impl Character {
         &mut self,
         behaviour: &str,
         parts: PartMask,
-        mut lent: Option<&mut Scratch>,
     ) -> Result<PlanSummary, RequestError> {
         let graphs = std::sync::Arc::clone(&self.graphs);
         let target = graphs.behaviour_index(behaviour).ok_or_else(|| RequestError::UnknownBehaviour {
@@ -207,20 +196,11 @@ impl Character {
         let spare = self.live;
         let config = self.config.search;
         let join = self.join_for(parts, target);
-        let joined = join.is_some_and(|j| {
-            self.plan_from_cursors(
-                lent.as_deref_mut(),
-                spare,
-                parts,
-                PartMask::EMPTY,
-                Some(j),
-                target,
-                config,
-            )
-            .is_ok()
-        });
+        let ask = GroupAsk { parts, stand_in: PartMask::EMPTY, join: None, target, config };
+        let joined =
+            join.is_some_and(|j| self.plan_from_cursors(spare, GroupAsk { join: Some(j), ..ask }).is_ok());
         if !joined {
-            self.plan_from_cursors(lent, spare, parts, PartMask::EMPTY, None, target, config)
+            self.plan_from_cursors(spare, ask)
                 .map_err(|source| RequestError::Unreachable { behaviour: behaviour.to_owned(), source })?;
         }
         let g = self.adopt(parts, target);
@@ -287,15 +267,14 @@ impl Character {
     /// Group `g` (a layer in a one-shot behaviour, at its clip's end) plans its way back to
     /// the lower body's behaviour — in step with it where it can — as a request (its parts'
     /// starts and arrival are reported). Whether a plan was found.
-    pub(super) fn plan_return(&mut self, g: usize, mut lent: Option<&mut Scratch>) -> bool {
+    pub(super) fn plan_return(&mut self, g: usize) -> bool {
         let parts = self.groups[g].parts;
         let base = usize::from(self.part_behaviour[self.shared.root_part]);
         let config = self.config.search;
         let join = self.join_for(parts, base);
-        let ok = join.is_some_and(|j| {
-            self.plan_from_cursors(lent.as_deref_mut(), g, parts, PartMask::EMPTY, Some(j), base, config)
-                .is_ok()
-        }) || self.plan_from_cursors(lent, g, parts, PartMask::EMPTY, None, base, config).is_ok();
+        let ask = GroupAsk { parts, stand_in: PartMask::EMPTY, join: None, target: base, config };
+        let ok = join.is_some_and(|j| self.plan_from_cursors(g, GroupAsk { join: Some(j), ..ask }).is_ok())
+            || self.plan_from_cursors(g, ask).is_ok();
         if ok {
             self.start_plan(g, PlanKind::Request);
         }
@@ -305,12 +284,12 @@ impl Character {
     /// Group `g`, a layer playing the lower body's behaviour out of its step (it came back
     /// where no joining path existed), loops into the lower body's step where a joining path
     /// exists now, silently; it then merges with the lower body's group. Whether it did.
-    pub(super) fn plan_join_loop(&mut self, g: usize, lent: Option<&mut Scratch>) -> bool {
+    pub(super) fn plan_join_loop(&mut self, g: usize) -> bool {
         let (parts, behaviour) = (self.groups[g].parts, self.groups[g].behaviour);
         let Some(join) = self.join_for(parts, behaviour) else { return false };
         let config = crate::search::SearchConfig { allow_stay: false, ..self.config.search };
-        let ok =
-            self.plan_from_cursors(lent, g, parts, PartMask::EMPTY, Some(join), behaviour, config).is_ok();
+        let ask = GroupAsk { parts, stand_in: PartMask::EMPTY, join: Some(join), target: behaviour, config };
+        let ok = self.plan_from_cursors(g, ask).is_ok();
         if ok {
             self.start_plan(g, PlanKind::Loop);
         }

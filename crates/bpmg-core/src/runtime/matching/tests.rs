@@ -11,7 +11,7 @@ fn setup() -> (Arc<Database>, Arc<MotionSet>) {
 }
 
 fn root(ch: &MatchingCharacter) -> Vec3 {
-    Vec3::from(ch.root_transform().translation)
+    Vec3::from(ch.pose().root_transform().translation)
 }
 
 #[test]
@@ -52,7 +52,7 @@ fn a_request_jumps_at_once_and_the_next_tick_reports_it() {
         ch.tick(1.0 / 60.0);
         assert_eq!(ch.playing_behaviour(), run, "tick {k}");
         assert!(ch.frame() <= db.clip_candidates(ch.clip()) as f32 + 1e-3);
-        assert!(ch.model_transforms().iter().all(|m| m.is_finite()));
+        assert!(ch.pose().model_transforms().iter().all(|m| m.is_finite()));
     }
     assert!(ch.jumps() > 2, "{} jumps", ch.jumps());
     // The desired speed has reached the run's median.
@@ -92,7 +92,7 @@ fn any_tick_rate_works_and_large_steps_are_taken_in_searches() {
         ch.request("run").unwrap();
         for _ in 0..20 {
             ch.tick(dt);
-            assert!(ch.model_transforms().iter().all(|m| m.is_finite()), "dt {dt}");
+            assert!(ch.pose().model_transforms().iter().all(|m| m.is_finite()), "dt {dt}");
             assert!(ch.frame() < ch.database().clip_frames(ch.clip()) as f32);
         }
     }
@@ -137,7 +137,9 @@ fn foot_locking_switches_off_with_the_locks_letting_go() {
         b.tick(1.0 / 60.0);
     };
     let mut ticks = 0;
-    while !locked.locks.weights().contains(&1.0) || locked.model_transforms() == animated.model_transforms() {
+    while !locked.locks.weights().contains(&1.0)
+        || locked.pose().model_transforms() == animated.pose().model_transforms()
+    {
         both(&mut locked, &mut animated);
         ticks += 1;
         assert!(ticks < 600, "no lock engaged");
@@ -156,6 +158,6 @@ fn foot_locking_switches_off_with_the_locks_letting_go() {
     assert!(!locked.locks.working(locked.config.foot_lock));
     for _ in 0..60 {
         both(&mut locked, &mut animated);
-        assert_eq!(locked.model_transforms(), animated.model_transforms());
+        assert_eq!(locked.pose().model_transforms(), animated.pose().model_transforms());
     }
 }
