@@ -288,7 +288,11 @@ fn failed_binding(dir: &Path, file: &str) -> BindError {
     for _ in 0..10 {
         app.update();
     }
-    assert_eq!(character(&app, hero).character().pose().model_transforms(), before, "an unbound character ticked");
+    assert_eq!(
+        character(&app, hero).character().pose().model_transforms(),
+        before,
+        "an unbound character ticked"
+    );
     error
 }
 
