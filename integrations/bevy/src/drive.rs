@@ -21,13 +21,9 @@ pub(crate) fn apply_requests(
     for request in requests.read() {
         let failure = match characters.get_mut(request.entity) {
             Err(_) => RequestFailure::NoCharacter,
+            // Lent for the search and taken back (the first search makes it).
             Ok(mut c) => {
-                // Lent for the search and taken back (the first search makes it).
-                let character = c.character_mut();
-                character.swap_scratch(&mut scratch);
-                let r = character.request(&request.behaviour);
-                character.swap_scratch(&mut scratch);
-                match r {
+                match c.character_mut().with_scratch(&mut scratch, |c| c.request(&request.behaviour)) {
                     Ok(_) => continue,
                     Err(e) => RequestFailure::Rejected(e),
                 }
@@ -54,10 +50,9 @@ pub(crate) fn tick_characters(
         || scratch.borrow_local_mut(),
         |scratch, mut c| {
             if c.status == BindStatus::Bound {
-                let character = c.character_mut();
-                character.swap_scratch(scratch);
-                character.tick(dt_s);
-                character.swap_scratch(scratch);
+                c.character_mut().with_scratch(scratch, |c| {
+                    c.tick(dt_s);
+                });
             }
         },
     );

@@ -360,10 +360,7 @@ impl Measure<'_> {
         ch.clone_from(self.base);
         // The frame is in every part's graph, so the warp succeeds.
         ch.warp(clip, frame).ok()?;
-        ch.swap_scratch(search);
-        let plan = ch.request(&self.graphs.behaviours()[target]);
-        ch.swap_scratch(search);
-        let plan = plan.ok()?;
+        let plan = ch.with_scratch(search, |ch| ch.request(&self.graphs.behaviours()[target])).ok()?;
         let ticks = plan.time + self.blend + 1;
         window.clear();
         window.extend(ch.pose().model_transforms().iter().map(|m| Vec3::from(m.translation)));

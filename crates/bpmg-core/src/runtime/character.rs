@@ -764,6 +764,17 @@ impl Character {
         std::mem::swap(&mut self.scratch.0, slot);
     }
 
+    /// Runs `f` (a tick, a request) with the scratch in `slot` lent to the character, and puts
+    /// it back in `slot` after: [`swap_scratch`](Self::swap_scratch) before and after, so
+    /// that the lending cannot be left half done. An empty slot lends nothing; the character
+    /// then searches with a scratch it makes, which ends up in `slot`.
+    pub fn with_scratch<R>(&mut self, slot: &mut Option<Box<Scratch>>, f: impl FnOnce(&mut Self) -> R) -> R {
+        self.swap_scratch(slot);
+        let r = f(self);
+        self.swap_scratch(slot);
+        r
+    }
+
     fn tick_inner(&mut self, dt_s: f32) -> &[Event] {
         self.events.clear();
         let dt = if !(dt_s.is_finite() && dt_s >= 0.0) {

@@ -46,11 +46,9 @@ fn tick_run(characters: &mut [Character], dt: impl Fn(usize) -> f32, scratch: &m
             c.prefetch_paths();
             c.prefetch_frames();
         }
-        // Lent for the tick and taken back: the character's own slot is empty again after.
-        let c = &mut characters[k];
-        c.swap_scratch(scratch);
-        c.tick(dt(k));
-        c.swap_scratch(scratch);
+        characters[k].with_scratch(scratch, |c| {
+            c.tick(dt(k));
+        });
     }
 }
 
@@ -87,11 +85,7 @@ impl Crowd {
     /// If `k` is not below `characters.len()`.
     pub fn request(&mut self, k: usize, behaviour: &str) -> Result<PlanSummary, RequestError> {
         let scratch = &mut lend(&mut self.scratch, 1)[0];
-        let c = &mut self.characters[k];
-        c.swap_scratch(scratch);
-        let r = c.request(behaviour);
-        c.swap_scratch(scratch);
-        r
+        self.characters[k].with_scratch(scratch, |c| c.request(behaviour))
     }
 
     /// The scratch buffers the crowd holds: their count, and their heap bytes together. Both are
