@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use super::Segmentation;
 
 /// A set of parts (bit `p` = part `p`): the parts a request plans for
-/// ([`crate::search::plan_parts`]) and the parts a behaviour plays in
+/// ([`crate::search::PlanRequest::parts`]) and the parts a behaviour plays in
 /// ([`crate::GraphSet::plays_in`]). At most 64 parts; the search serves at most 64 anyway.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct PartMask(pub u64);

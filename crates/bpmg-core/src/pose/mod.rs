@@ -1,8 +1,8 @@
 //! The pose of a skeleton and the stateless steps that make it, as ozz-animation splits its
 //! runtime: one [`Pose`] buffer (local rotations, local translations, model transforms) that
 //! every player writes, and jobs over caller-owned buffers that read only the skeleton and the
-//! clips — sampling a clip at a continuous frame ([`sample`]), placing the body on the ground
-//! ([`Ground`]) and local-to-model ([`local_to_model`]).
+//! clips — sampling a clip at a continuous frame (`sample`), placing the body on the ground
+//! (`Ground`) and local-to-model (`local_to_model`); those are the crate's own.
 //!
 //! The players of [`crate::runtime`] run these steps each tick, with their own between them
 //! (inertial offsets, seams, foot locks); a [`crate::io::record::Recorder`] records a `Pose`

@@ -16,14 +16,12 @@
 // Loops index several per-part tables at once.
 #![allow(clippy::needless_range_loop)]
 
-use std::sync::Arc;
-
 use crate::graph::{GraphSet, PartGraph, Transition};
 
 use super::tables::{Levels, NO_LANDING, PartTables, Scale, Tables};
 use super::{
     Join, PartMask, PartPlan, PlanCost, PlanLayout, PlanRequest, SearchConfig, SearchError, TransitionPlan,
-    check_part_inputs, unreachable,
+    unreachable,
 };
 
 /// One way for a part into a target clip: wait `w`, then a shortest path of `l` edges ending with
@@ -157,26 +155,8 @@ impl EndIndex {
     }
 }
 
-/// The fast search: the immutable tables of one graph set (adjacency, run ends, reach bounds,
-/// arrival profiles; shared by clones through an `Arc`) and the scratch of one search. Create
-/// one per thread (or per character) and plan many requests with it.
-///
-/// Its memory is fixed when it is made for a graph set: buffers of one entry per node, and
-/// option lists of [`retained_options`](Self::retained_options) entries per part. A search that
-/// finds more options than that grows a list for its own duration and gives the excess back
-/// when it returns, so a planner's heap does not creep up with the rare large request, and the
-/// common request does not allocate. A clone shares the tables and gets fresh scratch of the
-/// same size (scratch holds nothing between searches).
-#[derive(Debug, Default)]
-pub struct Planner {
-    /// Immutable tables of the graph set, shared by clones.
-    tables: Arc<Tables>,
-    /// Everything one search writes.
-    scratch: Scratch,
-}
-
 /// The buffers a search writes: what each request needs beside a graph set's immutable tables.
-/// A [`Planner`] owns one; a crowd of characters shares one per worker thread (see
+/// A [`Planner`](super::Planner) owns one; a crowd of characters shares one per worker thread (see
 /// [`crate::runtime::Crowd`] and [`crate::runtime::Character::swap_scratch`]), so that a
 /// character holds none of its own. It grows to fit a graph set on its first search there
 /// (allocating then: buffers of one entry per node) and keeps room for every graph set it has
@@ -227,15 +207,15 @@ pub struct Scratch {
     /// The range of times in which every part can arrive at the sync frame being swept (the
     /// intersection of the parts' hulls; each box's common times lie in it).
     s_hull: (u32, u32),
-    cursors: Vec<(usize, u32)>,
+    pub(super) cursors: Vec<(usize, u32)>,
     choice: Vec<Choice>,
     best_choice: Vec<Choice>,
     /// The parts the current search plans for (the others are neither constrained nor moved).
-    mask: PartMask,
+    pub(super) mask: PartMask,
     /// The current search's join, if any.
     join: Option<Join>,
     /// Capacity `raw` and every `opts[p]` keep between searches.
-    retained: usize,
+    pub(super) retained: usize,
     /// The shape the buffers were made for: nodes per part graph, and the dwell.
     nodes: Vec<usize>,
     dwell: u32,
@@ -288,106 +268,12 @@ const LEVEL_ROOM: usize = 256;
 /// Candidates per part each sync frame's slate keeps room for between searches.
 const SLATE_ROOM: usize = 1024;
 
-/// Bounds of [`Planner::retained_options`]: at least this many options per part…
+/// Bounds of [`Planner::retained_options`](super::Planner::retained_options): at least this many options per part…
 const RETAINED_MIN: usize = 1024;
 /// …and at most this many (20 bytes each), however large the graphs.
 const RETAINED_MAX: usize = 16 * 1024;
 
-impl Clone for Planner {
-    fn clone(&self) -> Self {
-        Self { tables: Arc::clone(&self.tables), scratch: self.scratch.clone() }
-    }
-}
-
 const NO_EDGE: u32 = u32::MAX;
-
-impl Planner {
-    /// Scratch and tables for `graphs`. Building the tables costs about one search per part and
-    /// behaviour; clones share them.
-    #[must_use]
-    pub fn new(graphs: &GraphSet) -> Self {
-        Self { tables: Tables::new(graphs, SearchConfig::default().dwell()), scratch: Scratch::default() }
-    }
-
-    /// A planner that keeps no arrival profiles, so every departure runs its BFS (the path
-    /// large graphs take past the profile budget); for tests.
-    #[cfg(test)]
-    pub(crate) fn without_profiles(graphs: &GraphSet) -> Self {
-        let mut p = Self::new(graphs);
-        p.tables = Tables::with_budget(graphs, SearchConfig::default().dwell(), 0, 0);
-        p
-    }
-
-    /// Checks a request's inputs and makes the tables for `graphs` and the config's dwell (a
-    /// planner asked for another dwell than its tables were made for rebuilds them: keep one
-    /// planner per configuration).
-    fn prepare(
-        &mut self,
-        graphs: &GraphSet,
-        request: &PlanRequest<'_>,
-        config: &SearchConfig,
-    ) -> Result<(), SearchError> {
-        check_part_inputs(graphs, request, config)?;
-        let dwell = config.dwell();
-        if !(self.tables.matches(graphs) && self.tables.dwell == dwell) {
-            self.tables = Tables::new(graphs, dwell);
-        }
-        Ok(())
-    }
-
-    /// Plans `request` into `out` (its buffers are reused, so a warmed-up planner and plan do
-    /// not allocate): one [`PartPlan`] per part that moves, in part order. See
-    /// [`super::plan`].
-    pub fn plan_into(
-        &mut self,
-        graphs: &GraphSet,
-        request: &PlanRequest<'_>,
-        config: &SearchConfig,
-        out: &mut TransitionPlan,
-    ) -> Result<PlanCost, SearchError> {
-        self.prepare(graphs, request, config)?;
-        self.scratch.plan_into(&self.tables, graphs, request, config, out, PlanLayout::Moved)
-    }
-
-    /// The cost of a whole-body request (every part at `(clip, frame)`), without building the
-    /// plan: the cheap entry point for evaluations (TBF, response, LM).
-    pub fn evaluate_whole_body(
-        &mut self,
-        graphs: &GraphSet,
-        clip: usize,
-        frame: u32,
-        target_behaviour: usize,
-        config: &SearchConfig,
-    ) -> Result<PlanCost, SearchError> {
-        let mut cursors = std::mem::take(&mut self.scratch.cursors);
-        cursors.clear();
-        cursors.resize(graphs.parts().len(), (clip, frame));
-        let r = self.search(graphs, &cursors, target_behaviour, config);
-        self.scratch.cursors = cursors;
-        r
-    }
-
-    /// Options per part the planner keeps room for between searches: twice the nodes of its
-    /// largest part graph, within 1,024..=16,384.
-    #[must_use]
-    pub fn retained_options(&self) -> usize {
-        self.scratch.retained
-    }
-
-    fn search(
-        &mut self,
-        graphs: &GraphSet,
-        cursors: &[(usize, u32)],
-        target: usize,
-        config: &SearchConfig,
-    ) -> Result<PlanCost, SearchError> {
-        self.prepare(graphs, &PlanRequest::whole_body(cursors, target), config)?;
-        let all = PartMask::all(graphs.parts().len());
-        self.scratch.fit(&self.tables);
-        self.scratch.mask = all;
-        self.scratch.search(&self.tables, graphs, cursors, target, config)
-    }
-}
 
 impl Scratch {
     /// Plans `request` with `tables` (made for `graphs`, with the dwell of `config`) into `out`,
@@ -462,7 +348,7 @@ impl Scratch {
     ///
     /// Grown, not replaced: the new buffers fit both the old shape and the new one, so scratch
     /// that serves several graph sets in turn allocates once for each, not at every switch.
-    fn fit(&mut self, tables: &Tables) {
+    pub(super) fn fit(&mut self, tables: &Tables) {
         if !self.fits(tables) {
             let parts = self.nodes.len().max(tables.parts.len());
             let nodes = (0..parts)
@@ -525,7 +411,7 @@ impl Scratch {
         }
     }
 
-    fn search(
+    pub(super) fn search(
         &mut self,
         tables: &Tables,
         graphs: &GraphSet,

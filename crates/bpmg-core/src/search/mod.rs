@@ -64,6 +64,7 @@
 //! a brute-force product over the parts' options). Tests check that they agree.
 
 mod fast;
+mod planner;
 pub mod reference;
 pub(crate) mod tables;
 
@@ -72,7 +73,8 @@ use serde::{Deserialize, Serialize};
 use crate::graph::{GraphSet, PartGraph, Transition};
 
 pub use crate::parts::PartMask;
-pub use fast::{Planner, Scratch};
+pub use fast::Scratch;
+pub use planner::Planner;
 pub(crate) use tables::run_ends;
 
 /// A request of some parts that must land in step with parts it does not move (a layer
@@ -371,7 +373,7 @@ pub struct TransitionPlan {
     /// Frames from the request until the first part starts (`min(I) − f_req`).
     pub response: u32,
     /// One entry per planned part, in part order: every part for a whole-body request, the
-    /// requested ones for a request of some parts ([`plan_parts`]).
+    /// requested ones for a request of some parts ([`PlanRequest::parts`]).
     pub parts: Vec<PartPlan>,
 }
 
@@ -427,7 +429,7 @@ impl TransitionPlan {
     /// Checks every invariant of the model against `graphs`: paths follow real edges inside
     /// each part's component, the lengths and rates add up to `T` for every part, the windows
     /// hold, and the response is the earliest wait. Returns the first violation as a sentence.
-    /// A plan of some parts ([`plan_parts`]) is checked among its own parts.
+    /// A plan of some parts ([`PlanRequest::parts`]) is checked among its own parts.
     pub fn check(&self, graphs: &GraphSet, config: &SearchConfig) -> Result<(), String> {
         if self.parts.is_empty() {
             return Err("a plan without parts".into());

@@ -21,7 +21,7 @@ struct RefOpt {
 }
 
 /// The best plan's cost by exhaustive search over every combination of the moving parts'
-/// options (with a [`Join`](super::Join), only plans that keep it count). Same inputs and
+/// options (with a [`Join`], only plans that keep it count). Same inputs and
 /// errors as [`super::plan`].
 pub fn plan_reference(
     graphs: &GraphSet,
