@@ -24,14 +24,14 @@ use super::{
     unreachable,
 };
 
-/// One way for a part into a target clip: wait `w`, then a shortest path of `l` edges ending with
-/// a transition into `clip` at frame `j`.
+/// One way for a part into a target clip: wait `wait` frames (the paper's `w`), then a shortest
+/// path of `length` edges (`l`) ending with a transition into `clip` at frame `end_frame` (`j`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Opt {
     pub(crate) clip: u32,
-    pub(crate) j: u32,
-    pub(crate) w: u32,
-    pub(crate) l: u32,
+    pub(crate) end_frame: u32,
+    pub(crate) wait: u32,
+    pub(crate) length: u32,
     pub(crate) dist: f32,
 }
 
@@ -112,7 +112,7 @@ impl EndIndex {
     fn sort(&mut self, g: &PartGraph, raw: &[Opt], opts: &mut Vec<Opt>, scale: &Scale) {
         let nodes = &mut self.nodes;
         nodes.clear();
-        nodes.extend(raw.iter().map(|o| g.node(o.clip as usize, o.j) as u32));
+        nodes.extend(raw.iter().map(|o| g.node(o.clip as usize, o.end_frame) as u32));
         let (lo, hi) = nodes.iter().fold((u32::MAX, 0), |(a, z), &n| (a.min(n), z.max(n)));
         let span = if raw.is_empty() { 0 } else { (hi - lo) as usize + 1 };
         self.lo = if raw.is_empty() { 0 } else { lo as usize };
@@ -124,13 +124,13 @@ impl EndIndex {
         for (o, &n) in raw.iter().zip(nodes.iter()) {
             let k = (n - lo) as usize;
             start[k + 2] += 1;
-            key[k] = key[k].min(o.w + scale.min_scaled(o.l));
+            key[k] = key[k].min(o.wait + scale.min_scaled(o.length));
         }
         for k in 2..span + 2 {
             start[k] += start[k - 1];
         }
         opts.clear();
-        opts.resize(raw.len(), Opt { clip: 0, j: 0, w: 0, l: 0, dist: 0.0 });
+        opts.resize(raw.len(), Opt { clip: 0, end_frame: 0, wait: 0, length: 0, dist: 0.0 });
         for (o, &n) in raw.iter().zip(nodes.iter()) {
             let slot = &mut start[(n - lo) as usize + 1];
             opts[*slot as usize] = *o;
@@ -323,10 +323,10 @@ impl Scratch {
                 }
                 Choice::Move(o) => {
                     pp.stays = false;
-                    pp.wait = o.w;
-                    pp.origin_frame = frame + o.w;
-                    pp.length = o.l;
-                    pp.end_frame = o.j;
+                    pp.wait = o.wait;
+                    pp.origin_frame = frame + o.wait;
+                    pp.length = o.length;
+                    pp.end_frame = o.end_frame;
                     pp.distance = o.dist;
                     self.reconstruct(
                         tables,
@@ -623,7 +623,13 @@ impl Scratch {
                         break;
                     }
                     let t = &trans[a.edge as usize];
-                    opts.push(Opt { clip: t.to_clip, j: t.to_frame, w, l: a.l, dist: a.dist });
+                    opts.push(Opt {
+                        clip: t.to_clip,
+                        end_frame: t.to_frame,
+                        wait: w,
+                        length: a.l,
+                        dist: a.dist,
+                    });
                 }
                 continue;
             }
@@ -642,11 +648,11 @@ impl Scratch {
                         seen[n] = generation;
                         at[n] = opts.len() as u32;
                         let t = &trans[k];
-                        opts.push(Opt { clip: t.to_clip, j: t.to_frame, w, l, dist });
+                        opts.push(Opt { clip: t.to_clip, end_frame: t.to_frame, wait: w, length: l, dist });
                     } else {
                         let o = &mut opts[at[n] as usize];
-                        if l < o.l || (l == o.l && dist < o.dist) {
-                            o.l = l;
+                        if l < o.length || (l == o.length && dist < o.dist) {
+                            o.length = l;
                             o.dist = dist;
                         }
                     }
@@ -758,27 +764,30 @@ impl Scratch {
     ) {
         let tab = &tables.parts[p];
         let trans = g.transitions();
-        let start = g.node(clip, frame + o.w);
+        let start = g.node(clip, frame + o.wait);
         // The last transition and the node it leaves: the best (smallest distance) among those
         // at depth l − 1 (or the departure itself for l = 1).
         let mut last: Option<(Option<usize>, usize, f32)> = None;
         let mut consider = |from: Option<usize>, k: usize, dist: f32| {
             let t = &trans[k];
-            if t.to_clip == o.clip && t.to_frame == o.j && last.as_ref().is_none_or(|(_, _, d)| dist < *d) {
+            if t.to_clip == o.clip
+                && t.to_frame == o.end_frame
+                && last.as_ref().is_none_or(|(_, _, d)| dist < *d)
+            {
                 last = Some((from, k, dist));
             }
         };
-        if o.l == 1 {
+        if o.length == 1 {
             for k in tab.out(start) {
                 consider(None, k, trans[k].distance);
             }
         } else {
             // Only depths up to l matter: the nodes of every path of l edges into the behaviour
             // keep their depths and distances under the reach pruning at l.
-            self.bfs(tab, trans, target, start, o.l, |_, _, _| {});
+            self.bfs(tab, trans, target, start, o.length, |_, _, _| {});
             for &n in &self.queue {
                 let n = n as usize;
-                if self.depth[n] + 1 == o.l {
+                if self.depth[n] + 1 == o.length {
                     for k in tab.out(n) {
                         consider(Some(n), k, self.dsum[n] + trans[k].distance);
                     }
@@ -891,8 +900,8 @@ impl Scratch {
             let g = &graphs.parts()[p];
             let e = &self.ends[p];
             let (lo, hi) = (e.first(g.node(c as usize, 0)), e.first(g.node(c as usize, frames - 1) + 1));
-            let mut range: Option<(u32, u32)> =
-                (lo < hi).then(|| (self.opts[p][lo].j, self.opts[p][hi - 1].j.saturating_add(wt)));
+            let mut range: Option<(u32, u32)> = (lo < hi)
+                .then(|| (self.opts[p][lo].end_frame, self.opts[p][hi - 1].end_frame.saturating_add(wt)));
             if let Some((sc, f)) = self.stay[p]
                 && sc == c
             {
@@ -1004,12 +1013,12 @@ impl Scratch {
             let slate = &mut self.slate[p];
             slate.clear();
             for (k, x) in self.opts[p][range.clone()].iter().enumerate() {
-                waits[x.w as usize / 64] |= 1 << (x.w % 64);
-                if run_end[g.node(c as usize, x.j)] >= s {
-                    let tlo = x.w + self.scale.min_scaled(x.l) + s - x.j;
+                waits[x.wait as usize / 64] |= 1 << (x.wait % 64);
+                if run_end[g.node(c as usize, x.end_frame)] >= s {
+                    let tlo = x.wait + self.scale.min_scaled(x.length) + s - x.end_frame;
                     if tlo <= bound {
-                        let thi = (x.w + self.scale.max_scaled(x.l) + s - x.j).min(bound);
-                        slate.push(Cand { w: x.w, tlo, thi, opt: (range.start + k) as u32 });
+                        let thi = (x.wait + self.scale.max_scaled(x.length) + s - x.end_frame).min(bound);
+                        slate.push(Cand { w: x.wait, tlo, thi, opt: (range.start + k) as u32 });
                     }
                 }
             }

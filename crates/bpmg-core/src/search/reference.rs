@@ -13,9 +13,9 @@ use super::{Join, PlanCost, PlanRequest, SearchConfig, SearchError, check_part_i
 /// One way of a part into a target clip, or staying (`stay_from = Some(f)`).
 #[derive(Clone, Copy, Debug)]
 struct RefOpt {
-    w: u32,
-    j: u32,
-    l: u32,
+    wait: u32,
+    end_frame: u32,
+    length: u32,
     dist: f32,
     stay_from: Option<u32>,
 }
@@ -41,13 +41,19 @@ pub fn plan_reference(
         .map(|(g, cur)| {
             let mut by_clip: BTreeMap<usize, Vec<RefOpt>> = BTreeMap::new();
             for ((c, j, w), (l, dist)) in options(g, cur, &is_target, config) {
-                by_clip.entry(c).or_default().push(RefOpt { w, j, l, dist, stay_from: None });
+                by_clip.entry(c).or_default().push(RefOpt {
+                    wait: w,
+                    end_frame: j,
+                    length: l,
+                    dist,
+                    stay_from: None,
+                });
             }
             if config.allow_stay && is_target(cur.0) {
                 by_clip.entry(cur.0).or_default().push(RefOpt {
-                    w: 0,
-                    j: 0,
-                    l: 0,
+                    wait: 0,
+                    end_frame: 0,
+                    length: 0,
                     dist: 0.0,
                     stay_from: Some(cur.1),
                 });
@@ -171,12 +177,16 @@ fn combine(ctx: &Ctx<'_>, lists: &[&[RefOpt]], chosen: &mut Vec<RefOpt>, best: &
     for o in lists[p] {
         chosen.push(*o);
         let movers = || chosen.iter().filter(|x| x.stay_from.is_none());
-        let waits = chosen.iter().map(|x| x.w);
+        let waits = chosen.iter().map(|x| x.wait);
         let w_ok = waits.clone().max().unwrap_or(0) - waits.min().unwrap_or(0) <= wt;
-        let j_ok = movers().map(|x| x.j).max().unwrap_or(0) - movers().map(|x| x.j).min().unwrap_or(0) <= wt;
+        let j_ok = movers().map(|x| x.end_frame).max().unwrap_or(0)
+            - movers().map(|x| x.end_frame).min().unwrap_or(0)
+            <= wt;
         // Feasible T − s of the movers (the same for every s).
-        let lo = movers().map(|x| i64::from(x.w + config.min_scaled(x.l)) - i64::from(x.j)).max();
-        let hi = movers().map(|x| i64::from(x.w + config.max_scaled(x.l)) - i64::from(x.j)).min();
+        let lo =
+            movers().map(|x| i64::from(x.wait + config.min_scaled(x.length)) - i64::from(x.end_frame)).max();
+        let hi =
+            movers().map(|x| i64::from(x.wait + config.max_scaled(x.length)) - i64::from(x.end_frame)).min();
         let tau_ok = match (lo, hi) {
             (Some(lo), Some(hi)) => lo <= hi,
             _ => true,
@@ -191,7 +201,7 @@ fn combine(ctx: &Ctx<'_>, lists: &[&[RefOpt]], chosen: &mut Vec<RefOpt>, best: &
 fn leaf(ctx: &Ctx<'_>, chosen: &[RefOpt], best: &mut Option<PlanCost>) {
     let Ctx { graphs, graphs_of, c, config, join } = *ctx;
     let frames = graphs.clips()[c].frames;
-    let s_min = chosen.iter().map(|x| x.stay_from.unwrap_or(x.j)).max().unwrap_or(0);
+    let s_min = chosen.iter().map(|x| x.stay_from.unwrap_or(x.end_frame)).max().unwrap_or(0);
     for s in s_min..frames {
         let mut lo = 0u32;
         let mut hi = config.horizon;
@@ -205,10 +215,13 @@ fn leaf(ctx: &Ctx<'_>, chosen: &[RefOpt], best: &mut Option<PlanCost>) {
                     (config.min_scaled(s - f), config.max_scaled(s - f))
                 }
                 None => {
-                    ok &= run_ok(g, c, x.j, s);
-                    jmin = jmin.min(x.j);
-                    jmax = jmax.max(x.j);
-                    (x.w + config.min_scaled(x.l) + s - x.j, x.w + config.max_scaled(x.l) + s - x.j)
+                    ok &= run_ok(g, c, x.end_frame, s);
+                    jmin = jmin.min(x.end_frame);
+                    jmax = jmax.max(x.end_frame);
+                    (
+                        x.wait + config.min_scaled(x.length) + s - x.end_frame,
+                        x.wait + config.max_scaled(x.length) + s - x.end_frame,
+                    )
                 }
             };
             lo = lo.max(tlo);
@@ -229,8 +242,8 @@ fn leaf(ctx: &Ctx<'_>, chosen: &[RefOpt], best: &mut Option<PlanCost>) {
         if let Some(time) = time.filter(|_| ok && lo <= hi && j_span <= config.time_window) {
             let cost = PlanCost {
                 time,
-                response: chosen.iter().map(|x| x.w).min().unwrap_or(0),
-                total_wait: chosen.iter().map(|x| x.w).sum(),
+                response: chosen.iter().map(|x| x.wait).min().unwrap_or(0),
+                total_wait: chosen.iter().map(|x| x.wait).sum(),
                 distance: chosen.iter().map(|x| x.dist).sum(),
                 target_clip: c as u32,
                 sync_frame: s,
