@@ -16,6 +16,24 @@
 //! [`search`] plans a transition (the conditioned multi-part search, one [`search::PlanRequest`]
 //! per plan) and [`runtime`] plays it on a [`runtime::Character`]; [`metrics`] measures both.
 //!
+//! ## Layers
+//!
+//! The runtime — skeletons and clips, [`pose`], [`graph::GraphSet`] and its file, [`search`],
+//! [`matching::Database`], [`runtime`], BVH reading and recording — is always built, on glam,
+//! rayon, serde, postcard, thiserror and tracing. Three Cargo features, all on by default, add
+//! the rest:
+//!
+//! | feature | adds |
+//! | --- | --- |
+//! | `build` | the offline graph build: `GraphBuilder`, features, window distances, candidates, compaction, thresholds |
+//! | `import` | glTF reading and the glb export, ASF/AMC, data folders with their manifest (`MotionSet::load_dir`), segmentation config files |
+//! | `eval` | `metrics`, `generate`, the reference searches (needs `build`) |
+//!
+//! An engine that ships prebuilt graph files can take `default-features = false`: read the
+//! clips with [`io::bvh::read_file`], make a [`MotionSet::new`], load the graphs with
+//! [`GraphSet::load_for`] and play them as below. The layers depend downwards only: the runtime
+//! compiles alone (`scripts/test` checks it).
+//!
 //! ## Embedding
 //!
 //! The same steps as `examples/embed.rs`: load a folder, build the graphs, create a character,
@@ -54,14 +72,18 @@
 
 pub mod clip;
 pub mod contact;
+#[cfg(feature = "build")]
 pub(crate) mod distance;
 pub mod error;
+#[cfg(feature = "build")]
 pub(crate) mod features;
+#[cfg(feature = "eval")]
 pub mod generate;
 pub mod graph;
 pub mod io;
 pub mod limits;
 pub mod matching;
+#[cfg(feature = "eval")]
 pub mod metrics;
 pub mod motion;
 pub mod parts;
@@ -74,7 +96,10 @@ pub(crate) mod stats;
 
 pub use clip::Clip;
 pub use error::{ClipError, LoadError, SkeletonError};
-pub use graph::{BuildConfig, GraphBuilder, GraphSet, PartGraph, Transition};
+#[cfg(feature = "build")]
+pub use graph::GraphBuilder;
+pub use graph::{BuildConfig, GraphSet, PartGraph, Transition};
+#[cfg(feature = "import")]
 pub use io::Loaded;
 pub use motion::MotionSet;
 pub use parts::{Part, Segmentation};

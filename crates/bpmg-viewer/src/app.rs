@@ -295,7 +295,7 @@ impl ViewerApp {
             .sim
             .actors()
             .iter()
-            .filter_map(|a| Some((a.driver.method(), a.last_outcome.clone()?)))
+            .filter_map(|a| Some((a.player.method(), a.last_outcome.clone()?)))
             .collect();
         let outcomes: Vec<(Method, RequestOutcome)> = outcomes;
         for (method, o) in &outcomes {
@@ -349,7 +349,7 @@ impl ViewerApp {
         let mm = self
             .world
             .as_ref()
-            .and_then(|w| w.sim.actors().iter().position(|a| a.driver.method() == crate::sim::Method::Mm));
+            .and_then(|w| w.sim.actors().iter().position(|a| a.player.method() == crate::sim::Method::Mm));
         match (self.state.mode, mm) {
             (ViewMode::Smg, _) => vec![(0, Vec3::ZERO)],
             (ViewMode::Bpmg, _) | (ViewMode::Mm, None) => vec![(1, Vec3::ZERO)],
@@ -485,7 +485,7 @@ impl ViewerApp {
     fn root_world(&self, actor: usize, offset: Vec3) -> Option<Vec3> {
         let world = self.world.as_ref()?;
         let skeleton = world.data.set.skeleton();
-        let m = world.sim.actors().get(actor)?.driver.pose().model_transforms().get(skeleton.root())?;
+        let m = world.sim.actors().get(actor)?.player.pose().model_transforms().get(skeleton.root())?;
         let scale = crate::figure::DISPLAY_HEIGHT_M / skeleton.rest_height();
         Some(Vec3::from(m.translation) * scale + offset)
     }
@@ -592,7 +592,7 @@ impl ViewerApp {
         let scale = crate::figure::DISPLAY_HEIGHT_M / world.data.set.skeleton().rest_height();
         for (index, offset) in self.shown() {
             let Some(actor) = world.sim.actors().get(index) else { continue };
-            let transforms = actor.driver.pose().model_transforms();
+            let transforms = actor.player.pose().model_transforms();
             let Some(top) =
                 transforms.iter().map(|m| Vec3::from(m.translation)).max_by(|a, b| a.y.total_cmp(&b.y))
             else {
@@ -609,7 +609,7 @@ impl ViewerApp {
             ui.painter().text(
                 pos,
                 egui::Align2::CENTER_BOTTOM,
-                actor.driver.method().label(),
+                actor.player.method().label(),
                 egui::FontId::proportional(18.0),
                 egui::Color32::from_gray(230),
             );
@@ -632,7 +632,7 @@ impl ViewerApp {
             let figure = Figure::new(skeleton, &world.joint_parts, offset);
             figure.push_pose(
                 skeleton,
-                actor.driver.pose().model_transforms(),
+                actor.player.pose().model_transforms(),
                 &mut snap.bones,
                 &mut snap.balls,
             );

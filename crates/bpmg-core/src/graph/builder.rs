@@ -5,7 +5,7 @@ use std::borrow::Cow;
 
 use super::auto::{ThresholdRange, lowest_connecting};
 use super::build::{Backend, BuildError, BuildProgress, Job, Tuning, run};
-use super::{BuildConfig, GraphSet};
+use super::{BuildConfig, Connectivity, GraphSet};
 use crate::motion::MotionSet;
 use crate::parts::Segmentation;
 
@@ -16,32 +16,6 @@ enum ThresholdChoice {
     Fixed,
     /// The lowest multiple of the range's step at which every behaviour is connected.
     LowestConnecting(ThresholdRange),
-}
-
-/// What "every behaviour is connected" means for a threshold search
-/// ([`GraphBuilder::lowest_connecting`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Connectivity {
-    /// Every behaviour is *covered* ([`GraphSet::covered_behaviours`]): every part graph it
-    /// plays in keeps at least [`BuildConfig::coverage_floor`] of its frames (the default).
-    #[default]
-    Covered,
-    /// The paper's: every behaviour has at least one frame in the component of every part
-    /// graph it plays in ([`GraphSet::connected_behaviours`]). A sliver satisfies it (a run
-    /// kept by 0.4 % of its frames plays a few frames and loops).
-    AnyFrame,
-}
-
-impl Connectivity {
-    /// The name used in tables and on the command line: `covered`, `any_frame`.
-    #[must_use]
-    pub fn key(self) -> &'static str {
-        match self {
-            Connectivity::Covered => "covered",
-            Connectivity::AnyFrame => "any_frame",
-        }
-    }
 }
 
 /// Builds the graphs of a motion set: the one way to make a [`GraphSet`] from motion.

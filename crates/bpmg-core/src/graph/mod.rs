@@ -16,23 +16,58 @@ use serde::{Deserialize, Serialize};
 use crate::motion::MotionSet;
 use crate::parts::{PartMask, Segmentation};
 
+#[cfg(feature = "build")]
 mod auto;
+#[cfg(feature = "build")]
 mod build;
+#[cfg(feature = "build")]
 mod builder;
+#[cfg(feature = "build")]
 pub(crate) mod candidates;
+#[cfg(feature = "build")]
 pub mod compact;
 pub mod file;
 #[cfg(test)]
 pub(crate) mod fixtures;
 #[cfg(test)]
 mod internal_tests;
+#[cfg(feature = "build")]
 pub(crate) mod scc;
 pub mod stats;
 
+#[cfg(feature = "build")]
 pub use auto::{ThresholdRange, distance_bound};
+#[cfg(feature = "build")]
 pub use build::{Backend, BuildError, BuildProgress, BuildStage};
-pub use builder::{Connectivity, GraphBuilder};
+#[cfg(feature = "build")]
+pub use builder::GraphBuilder;
 pub use file::GraphFileError;
+
+/// What "every behaviour is connected" means for a threshold search
+/// (`GraphBuilder::lowest_connecting`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Connectivity {
+    /// Every behaviour is *covered* ([`GraphSet::covered_behaviours`]): every part graph it
+    /// plays in keeps at least [`BuildConfig::coverage_floor`] of its frames (the default).
+    #[default]
+    Covered,
+    /// The paper's: every behaviour has at least one frame in the component of every part
+    /// graph it plays in ([`GraphSet::connected_behaviours`]). A sliver satisfies it (a run
+    /// kept by 0.4 % of its frames plays a few frames and loops).
+    AnyFrame,
+}
+
+impl Connectivity {
+    /// The name used in tables and on the command line: `covered`, `any_frame`.
+    #[must_use]
+    pub fn key(self) -> &'static str {
+        match self {
+            Connectivity::Covered => "covered",
+            Connectivity::AnyFrame => "any_frame",
+        }
+    }
+}
 
 /// Where a transition candidate came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -469,6 +504,7 @@ impl Default for BuildConfig {
 
 impl BuildConfig {
     /// The weights of the features' velocity and yaw-rate pseudo-joints.
+    #[cfg(feature = "build")]
     pub(crate) fn feature_weights(&self) -> crate::features::Weights {
         crate::features::Weights { velocity_s: self.velocity_weight_s, yaw_rate_s: self.yaw_rate_weight_s }
     }

@@ -3,8 +3,11 @@
 
 use std::fmt::Write as _;
 
-use super::{ClipInfo, GraphSet, PartGraph, PartStats, Transition};
+#[cfg(feature = "build")]
+use super::{ClipInfo, PartStats, Transition};
+use super::{GraphSet, PartGraph};
 
+#[cfg(feature = "build")]
 /// Statistics of one part. `transitions` may include edges outside the component; only those
 /// with both ends in it count as kept. Candidate counts are directed transitions before pruning.
 pub(crate) fn part_stats(

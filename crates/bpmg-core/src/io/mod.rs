@@ -2,12 +2,16 @@
 //! ([`acclaim`]), folders of them
 //! with their manifest ([`folder`]), and recording a playing character for export ([`record`]).
 
+#[cfg(feature = "import")]
 pub mod acclaim;
 pub mod bvh;
+#[cfg(feature = "import")]
 pub mod folder;
+#[cfg(feature = "import")]
 pub mod gltf;
 pub mod record;
 
+#[cfg(feature = "import")]
 pub use folder::{
     LoadWarning, Loaded, MANIFEST_FILE, Manifest, is_motion_file, read_motion_file, read_motion_file_with,
     skeleton_for_amc,

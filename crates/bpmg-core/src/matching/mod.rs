@@ -36,6 +36,7 @@
 
 mod bounds;
 mod features;
+#[cfg(feature = "eval")]
 pub mod reference;
 
 use serde::{Deserialize, Serialize};
@@ -480,11 +481,13 @@ impl Database {
     }
 
     /// Per clip, its rows (for the reference search).
+    #[cfg(feature = "eval")]
     pub(crate) fn clip_rows(&self) -> &[ClipRows] {
         &self.clips
     }
 
     /// Per behaviour, its clips.
+    #[cfg(feature = "eval")]
     pub(crate) fn behaviour_clips(&self, behaviour: usize) -> Option<&[u32]> {
         self.behaviour_clips.get(behaviour).map(Vec::as_slice)
     }

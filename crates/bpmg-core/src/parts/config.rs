@@ -14,6 +14,7 @@
 //! exclude_from_features = ["Spine"] # optional
 //! ```
 
+#[cfg(feature = "import")]
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -57,6 +58,7 @@ const GROUND: &str = "ground";
 const ROOT: &str = "root";
 
 impl SegmentationConfig {
+    #[cfg(feature = "import")]
     /// Reads a config from a `.toml` or `.json` file (chosen by extension).
     ///
     /// # Errors
@@ -80,6 +82,7 @@ impl SegmentationConfig {
         if is_toml { Self::parse_toml(&text, &shown) } else { Self::parse_json(&text, &shown) }
     }
 
+    #[cfg(feature = "import")]
     /// Parses TOML text; `path` only names the source in errors.
     ///
     /// # Errors
@@ -96,6 +99,7 @@ impl SegmentationConfig {
         })
     }
 
+    #[cfg(feature = "import")]
     /// Parses JSON text; `path` only names the source in errors.
     ///
     /// # Errors
@@ -109,6 +113,7 @@ impl SegmentationConfig {
         })
     }
 
+    #[cfg(feature = "import")]
     /// The config as TOML text.
     ///
     /// # Errors
@@ -118,6 +123,7 @@ impl SegmentationConfig {
             .map_err(|e| SegmentationError::Config { path: "<toml>".into(), message: e.to_string() })
     }
 
+    #[cfg(feature = "import")]
     /// The config as pretty-printed JSON text.
     ///
     /// # Errors
@@ -204,6 +210,7 @@ impl Segmentation {
     }
 }
 
+#[cfg(feature = "import")]
 /// One-based line and column of byte offset `at` in `text`.
 fn line_column(text: &str, at: usize) -> (usize, usize) {
     let at = at.min(text.len());
@@ -213,6 +220,7 @@ fn line_column(text: &str, at: usize) -> (usize, usize) {
     (line, column)
 }
 
+#[cfg(feature = "import")]
 /// serde_json appends " at line L column C" to its messages; the error carries them as fields.
 fn strip_json_position(message: &str) -> String {
     match message.rfind(" at line ") {

@@ -24,6 +24,7 @@ mod layer;
 mod play;
 mod posing;
 
+#[cfg(feature = "eval")]
 pub(crate) use layer::parts_named;
 use layer::{BehaviourRule, Group};
 

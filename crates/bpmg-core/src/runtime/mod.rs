@@ -29,6 +29,7 @@ mod script;
 pub(crate) mod seam;
 mod steps;
 
+#[cfg(feature = "eval")]
 pub(crate) use character::parts_named;
 pub use character::{
     BlendMode, Character, CharacterConfig, CharacterError, MAX_TICK_S, PlanSummary, RequestError,

@@ -5,7 +5,7 @@
 //! a sweep over the synchronisation frame `s` and the earliest departure of the window, with the
 //! feasible transition times of each part kept in a bit set.
 //!
-//! What keeps the sweep's tail short (the search bench on the CMU clips, BPMG p99 214 → 49 µs):
+//! What keeps the sweep's tail short (docs/tuning.md, "Search sweep", has the bench figures):
 //! the lower bound of `T` at every `s` in one pass per part (`lower_bounds`); per
 //! `s`, the parts' candidates sorted by wait once, so that each box of departures is one slice,
 //! and a sync frame whose parts' time hulls do not meet is dropped before any box; boxes stop
@@ -71,9 +71,11 @@ fn first_set(bits: &Bits) -> Option<u32> {
 /// it arrives at `s` (clamped to the sweep's bound).
 #[derive(Clone, Copy, Debug, Default)]
 struct Cand {
-    w: u32,
-    tlo: u32,
-    thi: u32,
+    /// Its wait `w` (frames before the part leaves its clip).
+    wait: u32,
+    /// The earliest and latest transition times at which it arrives at the sync frame.
+    earliest: u32,
+    latest: u32,
     /// Its index in the part's options.
     opt: u32,
 }
@@ -993,8 +995,8 @@ impl Scratch {
     /// candidates (those left out of the slates too), as a bit set (0 for a part that can
     /// stay); `None`, as soon as the hulls leave no common time, when no box of `s` can have a
     /// plan. On the CMU clips this rules out most sync frames of a search that finds no plan
-    /// (a horizon too short), for a min and a max per candidate: p99 76 → 50 µs, where an
-    /// intersection of the parts' time bits instead of hulls reached 55 µs at a higher cost.
+    /// (a horizon too short), for a min and a max per candidate; the parts' time bits
+    /// intersected instead of hulls cost more and gained less (docs/tuning.md, "Search sweep").
     fn fill_slates(
         &mut self,
         tables: &Tables,
@@ -1018,13 +1020,18 @@ impl Scratch {
                     let tlo = x.wait + self.scale.min_scaled(x.length) + s - x.end_frame;
                     if tlo <= bound {
                         let thi = (x.wait + self.scale.max_scaled(x.length) + s - x.end_frame).min(bound);
-                        slate.push(Cand { w: x.wait, tlo, thi, opt: (range.start + k) as u32 });
+                        slate.push(Cand {
+                            wait: x.wait,
+                            earliest: tlo,
+                            latest: thi,
+                            opt: (range.start + k) as u32,
+                        });
                     }
                 }
             }
             // By wait, and within a wait in the options' order (the order the picks break ties
             // in), so that every box is one slice.
-            slate.sort_unstable_by_key(|x| (x.w, x.opt));
+            slate.sort_unstable_by_key(|x| (x.wait, x.opt));
             self.stay_now[p] = match self.stay[p] {
                 Some((sc, f)) if sc == c => {
                     waits[0] |= 1;
@@ -1036,7 +1043,7 @@ impl Scratch {
             // Staying counts although only the first box has it: the hull stays a superset.
             let (lo, hi) = slate
                 .iter()
-                .map(|x| (x.tlo, x.thi))
+                .map(|x| (x.earliest, x.latest))
                 .chain(self.stay_now[p].map(|(_, lo, hi)| (lo, hi.min(bound))))
                 .fold((u32::MAX, 0), |(a, z), (lo, hi)| (a.min(lo), z.max(hi)));
             hull = (hull.0.max(lo), hull.1.min(hi));
@@ -1075,12 +1082,12 @@ impl Scratch {
         let mut common = [u64::MAX; BITS];
         for p in self.mask.iter() {
             let slate = &self.slate[p];
-            let lo = slate.partition_point(|x| x.w < w0);
-            let hi = lo + slate[lo..].partition_point(|x| x.w <= w_hi);
+            let lo = slate.partition_point(|x| x.wait < w0);
+            let hi = lo + slate[lo..].partition_point(|x| x.wait <= w_hi);
             // Staying waits nothing: only the first box has it.
             let stay = self.stay_now[p].filter(|_| w0 == 0).map(|(_, tlo, thi)| (tlo, thi));
             let mut bits = [0u64; BITS];
-            for (tlo, thi) in slate[lo..hi].iter().map(|x| (x.tlo, x.thi)).chain(stay) {
+            for (tlo, thi) in slate[lo..hi].iter().map(|x| (x.earliest, x.latest)).chain(stay) {
                 let thi = thi.min(bound);
                 if tlo <= thi {
                     set_range(&mut bits, tlo, thi);
@@ -1133,8 +1140,11 @@ impl Scratch {
             let (lo, hi) = self.window[p];
             for x in &self.slate[p][lo as usize..hi as usize] {
                 let o = &self.opts[p][x.opt as usize];
-                if x.tlo <= t && t <= x.thi && pick.is_none_or(|(pw, pd, _)| (x.w, o.dist) < (pw, pd)) {
-                    pick = Some((x.w, o.dist, Choice::Move(*o)));
+                if x.earliest <= t
+                    && t <= x.latest
+                    && pick.is_none_or(|(pw, pd, _)| (x.wait, o.dist) < (pw, pd))
+                {
+                    pick = Some((x.wait, o.dist, Choice::Move(*o)));
                 }
             }
             let Some((pw, pd, ch)) = pick else {

@@ -65,6 +65,7 @@
 
 mod fast;
 mod planner;
+#[cfg(feature = "eval")]
 pub mod reference;
 pub(crate) mod tables;
 

@@ -9,7 +9,7 @@ use bpmg_core::{GraphSet, MotionSet, Segmentation};
 
 use super::matching::MatchingDriver;
 use super::runtime::RuntimeDriver;
-use super::{Driver, Method};
+use super::{Method, Player};
 use crate::data::Data;
 
 /// Characters at their start state, one per method; [`make`](Drivers::make) clones them.
@@ -128,17 +128,17 @@ impl Drivers {
     /// A fresh character driven by `method` (`None` for motion matching when its database
     /// could not be built).
     #[must_use]
-    pub fn make(&self, method: Method) -> Option<Box<dyn Driver>> {
+    pub fn make(&self, method: Method) -> Option<Player> {
         match method {
-            Method::Smg => Some(Box::new(RuntimeDriver::new(self.smg.clone(), method))),
-            Method::Bpmg => Some(Box::new(RuntimeDriver::new(self.bpmg.clone(), method))),
-            Method::Mm => self.mm.clone().map(|c| Box::new(MatchingDriver::new(c)) as Box<dyn Driver>),
+            Method::Smg => Some(Player::Graph(RuntimeDriver::new(self.smg.clone(), method))),
+            Method::Bpmg => Some(Player::Graph(RuntimeDriver::new(self.bpmg.clone(), method))),
+            Method::Mm => self.mm.clone().map(|c| Player::Matching(MatchingDriver::new(c))),
         }
     }
 
     /// A fresh character of every method that could be made, in the order SMG, BPMG, MM.
     #[must_use]
-    pub fn make_all(&self) -> Vec<Box<dyn Driver>> {
+    pub fn make_all(&self) -> Vec<Player> {
         [Method::Smg, Method::Bpmg, Method::Mm].into_iter().filter_map(|m| self.make(m)).collect()
     }
 

@@ -1,10 +1,10 @@
-//! The [`Driver`] of a `bpmg_core::runtime::MatchingCharacter`: motion matching, one whole-body
+//! The [`Player`](super::Player) of a `bpmg_core::runtime::MatchingCharacter`: motion matching, one whole-body
 //! cursor that jumps wherever the search says, blended by inertialization.
 
 use bpmg_core::pose::Pose;
 use bpmg_core::runtime::{BlendMode, MatchingCharacter};
 
-use super::{Driver, Method, PartActivity, PartView, RequestOutcome};
+use super::{Method, PartActivity, PartView, RequestOutcome};
 
 /// A motion-matching character and the frames since its last request.
 #[derive(Clone, Debug)]
@@ -20,12 +20,14 @@ impl MatchingDriver {
     }
 }
 
-impl Driver for MatchingDriver {
-    fn method(&self) -> Method {
+impl MatchingDriver {
+    /// [`Player::method`](super::Player::method).
+    pub fn method(&self) -> Method {
         Method::Mm
     }
 
-    fn request(&mut self, behaviour: usize) -> RequestOutcome {
+    /// [`Player::request`](super::Player::request).
+    pub fn request(&mut self, behaviour: usize) -> RequestOutcome {
         let Some(name) = self.character.database().behaviours().get(behaviour).cloned() else {
             return RequestOutcome::refused(behaviour, format!("no behaviour #{behaviour}"));
         };
@@ -43,19 +45,23 @@ impl Driver for MatchingDriver {
         }
     }
 
-    fn tick(&mut self, dt_s: f32) {
+    /// [`Player::tick`](super::Player::tick).
+    pub fn tick(&mut self, dt_s: f32) {
         self.character.tick(dt_s);
     }
 
-    fn pose(&self) -> &Pose {
+    /// [`Player::pose`](super::Player::pose).
+    pub fn pose(&self) -> &Pose {
         self.character.pose()
     }
 
-    fn behaviour(&self) -> usize {
+    /// [`Player::behaviour`](super::Player::behaviour).
+    pub fn behaviour(&self) -> usize {
         self.character.behaviour_index()
     }
 
-    fn parts(&self) -> Vec<PartView> {
+    /// [`Player::parts`](super::Player::parts).
+    pub fn parts(&self) -> Vec<PartView> {
         let db = self.character.database();
         let clip = self.character.clip();
         let activity = if self.character.blending() {
@@ -74,15 +80,12 @@ impl Driver for MatchingDriver {
         }]
     }
 
-    fn boxed_clone(&self) -> Box<dyn Driver> {
-        Box::new(self.clone())
-    }
-
     /// Motion matching always inertializes its jumps (the crossfade is the graphs' paper
     /// runtime): nothing to switch.
-    fn set_blend(&mut self, _blend: BlendMode) {}
+    pub fn set_blend(&mut self, _blend: BlendMode) {}
 
-    fn set_foot_lock(&mut self, on: bool) {
+    /// [`Player::set_foot_lock`](super::Player::set_foot_lock).
+    pub fn set_foot_lock(&mut self, on: bool) {
         // A skeleton without legs has nothing to switch.
         let _ = self.character.set_foot_lock(on);
     }

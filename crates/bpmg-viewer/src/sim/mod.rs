@@ -3,8 +3,8 @@
 //! [`Sim`] owns its characters (SMG, BPMG and motion matching; one, two or three are shown), advances them in fixed
 //! steps of [`STEP_S`] from an accumulator fed by real time × playback speed, keeps a short
 //! history so that `,` can step back, and records each character's root trail. What drives a
-//! character is behind the [`Driver`] trait ([`runtime`] wraps `bpmg_core::runtime::Character`), so
-//! what drives a character is a local choice in [`drivers`].
+//! character is a [`Player`]: a graph character ([`runtime`] wraps `bpmg_core::runtime::Character`)
+//! or a motion-matching one ([`matching`]); [`drivers`] makes them.
 
 pub mod drivers;
 pub mod matching;
@@ -153,58 +153,107 @@ impl RequestOutcome {
     }
 }
 
-/// What drives one character. Implementations own their pose buffers, so queries borrow.
-pub trait Driver: Send {
+/// What drives one character: a graph character (SMG or BPMG) or a motion-matching one. Both
+/// keep their pose in a [`bpmg_core::pose::Pose`], so queries borrow it.
+#[derive(Clone, Debug)]
+pub enum Player {
+    /// SMG (one whole-body part) or BPMG (the paper's four parts).
+    Graph(runtime::RuntimeDriver),
+    /// Motion matching.
+    Matching(matching::MatchingDriver),
+}
+
+impl Player {
     /// The method.
-    fn method(&self) -> Method;
-    /// Requests `behaviour` (index into the motion set's behaviours) now.
-    fn request(&mut self, behaviour: usize) -> RequestOutcome;
-    /// Requests `behaviour` for the parts named (part names, or `arms`, `upper`) only: a layer.
-    /// Drivers without parts to layer refuse.
-    fn request_parts(&mut self, behaviour: usize, parts: &[String]) -> RequestOutcome {
-        let _ = parts;
-        RequestOutcome::refused(behaviour, format!("{} has no body parts to layer", self.method().label()))
+    #[must_use]
+    pub fn method(&self) -> Method {
+        match self {
+            Self::Graph(d) => d.method(),
+            Self::Matching(_) => Method::Mm,
+        }
     }
+
+    /// Requests `behaviour` (index into the motion set's behaviours) now.
+    pub fn request(&mut self, behaviour: usize) -> RequestOutcome {
+        match self {
+            Self::Graph(d) => d.request(behaviour),
+            Self::Matching(d) => d.request(behaviour),
+        }
+    }
+
+    /// Requests `behaviour` for the parts named (part names, or `arms`, `upper`) only: a layer.
+    /// Motion matching has no parts to layer and refuses.
+    pub fn request_parts(&mut self, behaviour: usize, parts: &[String]) -> RequestOutcome {
+        match self {
+            Self::Graph(d) => d.request_parts(behaviour, parts),
+            Self::Matching(_) => RequestOutcome::refused(
+                behaviour,
+                format!("{} has no body parts to layer", Method::Mm.label()),
+            ),
+        }
+    }
+
     /// Advances by one fixed step.
-    fn tick(&mut self, dt_s: f32);
+    pub fn tick(&mut self, dt_s: f32) {
+        match self {
+            Self::Graph(d) => d.tick(dt_s),
+            Self::Matching(d) => d.tick(dt_s),
+        }
+    }
+
     /// The pose after the last tick (its model transforms are in world space, file units).
-    fn pose(&self) -> &bpmg_core::pose::Pose;
+    #[must_use]
+    pub fn pose(&self) -> &bpmg_core::pose::Pose {
+        match self {
+            Self::Graph(d) => d.pose(),
+            Self::Matching(d) => d.pose(),
+        }
+    }
+
     /// The behaviour the whole body plays (or is heading for).
-    fn behaviour(&self) -> usize;
+    #[must_use]
+    pub fn behaviour(&self) -> usize {
+        match self {
+            Self::Graph(d) => d.behaviour(),
+            Self::Matching(d) => d.behaviour(),
+        }
+    }
+
     /// Per-part state for the panels.
-    fn parts(&self) -> Vec<PartView>;
-    /// A copy, for the step-back history.
-    fn boxed_clone(&self) -> Box<dyn Driver>;
-    /// Switches how later jumps are blended (a blend under way ends at once).
-    fn set_blend(&mut self, blend: bpmg_core::runtime::BlendMode);
+    #[must_use]
+    pub fn parts(&self) -> Vec<PartView> {
+        match self {
+            Self::Graph(d) => d.parts(),
+            Self::Matching(d) => d.parts(),
+        }
+    }
+
+    /// Switches how later jumps are blended (a blend under way ends at once). Motion matching
+    /// always inertializes its jumps: nothing to switch.
+    pub fn set_blend(&mut self, blend: bpmg_core::runtime::BlendMode) {
+        if let Self::Graph(d) = self {
+            d.set_blend(blend);
+        }
+    }
+
     /// Switches foot locking on or off (locks let go, or engage at the next touch-down).
-    fn set_foot_lock(&mut self, on: bool);
+    pub fn set_foot_lock(&mut self, on: bool) {
+        match self {
+            Self::Graph(d) => d.set_foot_lock(on),
+            Self::Matching(d) => d.set_foot_lock(on),
+        }
+    }
 }
 
 /// One character in the scene.
+#[derive(Clone, Debug)]
 pub struct Actor {
     /// What drives it.
-    pub driver: Box<dyn Driver>,
+    pub player: Player,
     /// Root positions (file units), oldest first.
     pub trail: VecDeque<Vec3>,
     /// The last request's outcome.
     pub last_outcome: Option<RequestOutcome>,
-}
-
-impl std::fmt::Debug for Actor {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Actor").field("method", &self.driver.method()).finish_non_exhaustive()
-    }
-}
-
-impl Clone for Actor {
-    fn clone(&self) -> Self {
-        Self {
-            driver: self.driver.boxed_clone(),
-            trail: self.trail.clone(),
-            last_outcome: self.last_outcome.clone(),
-        }
-    }
 }
 
 /// The simulation: fixed-step characters plus playback control.
@@ -221,10 +270,10 @@ pub struct Sim {
 impl Sim {
     /// A simulation of `drivers` (one per character), all starting now.
     #[must_use]
-    pub fn new(drivers: Vec<Box<dyn Driver>>, root_joint: usize) -> Self {
-        let actors: Vec<Actor> = drivers
+    pub fn new(players: Vec<Player>, root_joint: usize) -> Self {
+        let actors: Vec<Actor> = players
             .into_iter()
-            .map(|driver| Actor { driver, trail: VecDeque::new(), last_outcome: None })
+            .map(|player| Actor { player, trail: VecDeque::new(), last_outcome: None })
             .collect();
         let mut sim = Self {
             initial: actors.clone(),
@@ -285,7 +334,7 @@ impl Sim {
             self.history.pop_front();
         }
         for actor in &mut self.actors {
-            actor.driver.tick(STEP_S);
+            actor.player.tick(STEP_S);
         }
         self.step += 1;
         if self.step.is_multiple_of(TRAIL_EVERY) {
@@ -312,28 +361,28 @@ impl Sim {
     /// Sends the same request to every character at the same instant.
     pub fn request(&mut self, behaviour: usize) {
         for actor in &mut self.actors {
-            actor.last_outcome = Some(actor.driver.request(behaviour));
+            actor.last_outcome = Some(actor.player.request(behaviour));
         }
     }
 
     /// Sends the same request for the parts named (a layer) to every character at once.
     pub fn request_parts(&mut self, behaviour: usize, parts: &[String]) {
         for actor in &mut self.actors {
-            actor.last_outcome = Some(actor.driver.request_parts(behaviour, parts));
+            actor.last_outcome = Some(actor.player.request_parts(behaviour, parts));
         }
     }
 
     /// Switches every character (and the state a reset returns to) to `blend`.
     pub fn set_blend(&mut self, blend: bpmg_core::runtime::BlendMode) {
         for actor in self.actors.iter_mut().chain(self.initial.iter_mut()) {
-            actor.driver.set_blend(blend);
+            actor.player.set_blend(blend);
         }
     }
 
     /// Switches foot locking on or off for every character, now and after a reset.
     pub fn set_foot_lock(&mut self, on: bool) {
         for actor in self.actors.iter_mut().chain(self.initial.iter_mut()) {
-            actor.driver.set_foot_lock(on);
+            actor.player.set_foot_lock(on);
         }
     }
 
@@ -348,7 +397,7 @@ impl Sim {
     fn record_trail(&mut self) {
         let root = self.root_joint;
         for actor in &mut self.actors {
-            let Some(m) = actor.driver.pose().model_transforms().get(root) else { continue };
+            let Some(m) = actor.player.pose().model_transforms().get(root) else { continue };
             let p = Vec3::from(m.translation);
             actor.trail.push_back(p);
             if actor.trail.len() > TRAIL_LEN {
@@ -390,7 +439,7 @@ mod tests {
             while s.step_count() < 60 {
                 s.step_forward();
             }
-            poses.push(Vec3::from(s.actors()[0].driver.pose().model_transforms()[0].translation));
+            poses.push(Vec3::from(s.actors()[0].player.pose().model_transforms()[0].translation));
         }
         for p in &poses {
             assert!((*p - poses[0]).length() < 1e-4, "{poses:?}");
@@ -403,11 +452,11 @@ mod tests {
         for _ in 0..10 {
             s.step_forward();
         }
-        let at10 = Vec3::from(s.actors()[1].driver.pose().model_transforms()[3].translation);
+        let at10 = Vec3::from(s.actors()[1].player.pose().model_transforms()[3].translation);
         s.step_forward();
         assert!(s.step_back());
         assert_eq!(s.step_count(), 10);
-        let again = Vec3::from(s.actors()[1].driver.pose().model_transforms()[3].translation);
+        let again = Vec3::from(s.actors()[1].player.pose().model_transforms()[3].translation);
         assert!((at10 - again).length() < 1e-6);
         s.request(1);
         assert!(s.actors().iter().all(|a| a.last_outcome.is_some()));
@@ -424,7 +473,7 @@ mod tests {
             for _ in 0..90 {
                 s.step_forward();
             }
-            s.actors().iter().map(|a| a.driver.pose().model_transforms().to_vec()).collect::<Vec<_>>()
+            s.actors().iter().map(|a| a.player.pose().model_transforms().to_vec()).collect::<Vec<_>>()
         };
         let (mut on, mut off) = (sim(), sim());
         off.set_foot_lock(false);

@@ -1,11 +1,11 @@
-//! The [`Driver`] of a `bpmg_core::runtime::Character`: SMG (one whole-body part) or BPMG (the
+//! The [`Player`](super::Player) of a `bpmg_core::runtime::Character`: SMG (one whole-body part) or BPMG (the
 //! paper's four parts), with the plan of the last request turned into timeline segments.
 
 use bpmg_core::pose::Pose;
 use bpmg_core::runtime::{Character, Stage};
 use bpmg_core::search::{PartPlan, TransitionPlan};
 
-use super::{Driver, Method, PartActivity, PartTimeline, PartView, RequestOutcome, Segment, SegmentKind};
+use super::{Method, PartActivity, PartTimeline, PartView, RequestOutcome, Segment, SegmentKind};
 
 /// Frames of the target clip the timeline shows after the synchronisation frame.
 const TARGET_TAIL: u32 = 30;
@@ -93,12 +93,14 @@ pub fn part_timeline(
     PartTimeline { segments, sync_frame: Some(plan.time) }
 }
 
-impl Driver for RuntimeDriver {
-    fn method(&self) -> Method {
+impl RuntimeDriver {
+    /// [`Player::method`](super::Player::method).
+    pub fn method(&self) -> Method {
         self.method
     }
 
-    fn request(&mut self, behaviour: usize) -> RequestOutcome {
+    /// [`Player::request`](super::Player::request).
+    pub fn request(&mut self, behaviour: usize) -> RequestOutcome {
         let Some(name) = self.character.graphs().behaviours().get(behaviour).cloned() else {
             return RequestOutcome::refused(behaviour, format!("no behaviour #{behaviour}"));
         };
@@ -119,7 +121,8 @@ impl Driver for RuntimeDriver {
         }
     }
 
-    fn request_parts(&mut self, behaviour: usize, parts: &[String]) -> RequestOutcome {
+    /// [`Player::request_parts`](super::Player::request_parts).
+    pub fn request_parts(&mut self, behaviour: usize, parts: &[String]) -> RequestOutcome {
         let Some(name) = self.character.graphs().behaviours().get(behaviour).cloned() else {
             return RequestOutcome::refused(behaviour, format!("no behaviour #{behaviour}"));
         };
@@ -151,29 +154,35 @@ impl Driver for RuntimeDriver {
         }
     }
 
-    fn set_blend(&mut self, blend: bpmg_core::runtime::BlendMode) {
+    /// [`Player::set_blend`](super::Player::set_blend).
+    pub fn set_blend(&mut self, blend: bpmg_core::runtime::BlendMode) {
         self.character.set_blend(blend);
     }
 
-    fn set_foot_lock(&mut self, on: bool) {
+    /// [`Player::set_foot_lock`](super::Player::set_foot_lock).
+    pub fn set_foot_lock(&mut self, on: bool) {
         // A skeleton without legs has nothing to switch.
         let _ = self.character.set_foot_lock(on);
     }
 
-    fn tick(&mut self, dt_s: f32) {
+    /// [`Player::tick`](super::Player::tick).
+    pub fn tick(&mut self, dt_s: f32) {
         self.character.tick(dt_s);
         self.since_request = self.since_request.saturating_add(1);
     }
 
-    fn pose(&self) -> &Pose {
+    /// [`Player::pose`](super::Player::pose).
+    pub fn pose(&self) -> &Pose {
         self.character.pose()
     }
 
-    fn behaviour(&self) -> usize {
+    /// [`Player::behaviour`](super::Player::behaviour).
+    pub fn behaviour(&self) -> usize {
         self.character.behaviour_index()
     }
 
-    fn parts(&self) -> Vec<PartView> {
+    /// [`Player::parts`](super::Player::parts).
+    pub fn parts(&self) -> Vec<PartView> {
         let graphs = self.character.graphs();
         let left = self.plan_time.saturating_sub(self.since_request);
         self.character
@@ -212,10 +221,6 @@ impl Driver for RuntimeDriver {
                 }
             })
             .collect()
-    }
-
-    fn boxed_clone(&self) -> Box<dyn Driver> {
-        Box::new(self.clone())
     }
 }
 

@@ -42,7 +42,7 @@ fn top_bar(app: &mut ViewerApp, ui: &mut egui::Ui) {
         ui.separator();
         ui.label(format!("mode [M]: {}", app.state.mode.label()));
         ui.separator();
-        let current = app.world.as_ref().and_then(|w| w.sim.actors().get(1)).map(|a| a.driver.behaviour());
+        let current = app.world.as_ref().and_then(|w| w.sim.actors().get(1)).map(|a| a.player.behaviour());
         for (k, name) in app.behaviours().to_vec().iter().enumerate().take(9) {
             let text = RichText::new(format!("[{}] {name}", k + 1));
             let text = if Some(k) == current { text.strong().color(Color32::WHITE) } else { text };
@@ -91,8 +91,8 @@ fn parts_section(app: &ViewerApp, ui: &mut egui::Ui) {
     if let Some(world) = &app.world {
         let behaviours = world.data.set.behaviours();
         for actor in world.sim.actors() {
-            ui.label(RichText::new(actor.driver.method().label()).strong());
-            for part in actor.driver.parts() {
+            ui.label(RichText::new(actor.player.method().label()).strong());
+            for part in actor.player.parts() {
                 let activity = match part.activity {
                     PartActivity::Playing => "playing".to_owned(),
                     PartActivity::Waiting { frames_left } => format!("waits {frames_left} f"),

@@ -27,7 +27,7 @@ pub fn show(app: &ViewerApp, ui: &mut egui::Ui) {
         .shown()
         .into_iter()
         .filter_map(|(i, _)| world.sim.actors().get(i))
-        .flat_map(|a| a.driver.parts().into_iter().map(move |p| (a.driver.method().label().to_owned(), p)))
+        .flat_map(|a| a.player.parts().into_iter().map(move |p| (a.player.method().label().to_owned(), p)))
         .collect();
     let span = rows
         .iter()
