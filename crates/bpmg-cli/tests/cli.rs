@@ -525,3 +525,45 @@ fn convert_writes_an_amc_as_bvh_and_glb_with_the_joints_where_the_reader_put_the
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn eval_steering_writes_a_row_per_method_with_the_turns_done() {
+    let dir = scratch("eval-steering");
+    let json = dir.path().join("steering.json");
+    let csv = dir.path().join("steering.csv");
+    let out = bpmg(&[
+        "eval",
+        "--steering",
+        "--steering-seconds",
+        "30",
+        "--json",
+        json.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let table = stdout(&out);
+    for method in ["bpmg", "smg", "mm", "source"] {
+        assert!(table.lines().any(|l| l.starts_with(method)), "no {method} row:\n{table}");
+    }
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.iter().map(|r| r["method"].as_str().unwrap()).collect::<Vec<_>>(), ["bpmg", "smg", "mm"]);
+    for r in rows {
+        let turns = r["turns"].as_u64().unwrap();
+        assert!(turns >= 3, "a 30 s scenario turns a few times: {r}");
+        // Every method turns the body to half the goals or more before the next one comes (a
+        // half turn at the correction's 60°/s takes 3 s; goals change every 1.5–4 s).
+        assert!(r["turns_done"].as_u64().unwrap() * 2 >= turns, "{r}");
+        if r["method"] != "mm" {
+            assert_eq!(r["quality"]["pops"], 0, "{r}");
+        }
+        // The trace holds desired and actual headings for plots.
+        assert!(r["trace"].as_array().unwrap().len() > 100);
+    }
+    // The default data has straight clips only: the graphs' correction does most turning.
+    assert!(rows[0]["warp_share"].as_f64().unwrap() > 0.5, "{}", rows[0]);
+    let csv = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(csv.lines().count(), 4, "{csv}");
+    assert!(csv.starts_with("method,heading_error_mean_deg,"));
+}

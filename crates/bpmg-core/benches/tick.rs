@@ -13,6 +13,9 @@
 //! work (the paper's crossfade, rates that step, no foot locking, no dwell) — its before/after
 //! on the same machine and build.
 //!
+//! `tick_steered` is the default with a steering goal held (`Character::set_steer`): the issue
+//! asks a tick with a goal to cost within 10 % of one without.
+//!
 //! After criterion's groups, the bench prints per size the floor and both configurations timed
 //! again, interleaved round by round, with each one's cost as a multiple of the floor's: the
 //! (b)/(a) ratio from one run.
@@ -48,8 +51,17 @@ fn bench(c: &mut Criterion) {
     let make = |config| Character::new(Arc::clone(&bpmg), Arc::clone(&set), config, "walk").unwrap();
     let mut lod = make(CharacterConfig::default());
     assert!(lod.set_foot_lock(false), "the CMU skeleton has legs");
-    let protos: Vec<(&str, Character)> =
-        vec![("tick", make(CharacterConfig::default())), ("tick_lod", lod), ("tick_paper", make(paper))];
+    // Steering: every character holds a goal (its start facing plus 30°, at the walk's speed),
+    // so the correction, the gait check and the heading searches run.
+    let mut steered = make(CharacterConfig::default());
+    let walk = steered.gaits().all().first().map_or(1.0, |g| g.1);
+    steered.set_steer(Some(bpmg_core::runtime::Steer::heading(steered.facing() + 30f32.to_radians(), walk)));
+    let protos: Vec<(&str, Character)> = vec![
+        ("tick", make(CharacterConfig::default())),
+        ("tick_lod", lod),
+        ("tick_paper", make(paper)),
+        ("tick_steered", steered),
+    ];
     for (name, proto) in &protos {
         run(c, name, proto);
     }

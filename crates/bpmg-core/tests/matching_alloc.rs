@@ -40,4 +40,25 @@ fn matching_tick_and_request_do_not_allocate_after_warm_up() {
     // The ticks did real work: searches jumped and the body walked.
     assert!(c.jumps() - jumps >= 20, "{} jumps", c.jumps() - jumps);
     assert!(moved > 100.0, "{moved}");
+
+    // Steering allocates nothing either: goal changes, gait changes, the steered query.
+    let f0 = c.facing();
+    let speeds: Vec<f32> = c.gaits().all().iter().map(|g| g.1).collect();
+    let round = |c: &mut MatchingCharacter, sign: f32| {
+        for k in 0..3000 {
+            if k % 90 == 0 {
+                let speed = speeds[(k / 90) % speeds.len()];
+                c.set_steer(Some(bpmg_core::runtime::Steer::heading(
+                    f0 + sign * (k as f32).to_radians(),
+                    speed,
+                )));
+            }
+            c.tick(if k % 3 == 0 { 1.0 / 30.0 } else { 1.0 / 144.0 });
+        }
+    };
+    round(&mut c, 1.0);
+    let before = alloc::allocations();
+    round(&mut c, -1.0);
+    let n = alloc::allocations() - before;
+    assert_eq!(n, 0, "{n} allocations in 3000 steered ticks");
 }

@@ -17,6 +17,33 @@ static GLOBAL: alloc::Counting = alloc::Counting;
 fn tick_does_not_allocate_after_warm_up() {
     plain_characters();
     layered_characters();
+    steered_characters();
+}
+
+/// Steering allocates nothing after warm-up: goal changes, gait changes, heading searches with
+/// their landing sets, the correction.
+fn steered_characters() {
+    use bpmg_core::runtime::Steer;
+    let (g, m) = support::toy(4);
+    let mut c = Character::new(g, m, CharacterConfig::default(), "walk").unwrap();
+    let f0 = c.facing();
+    let speeds: Vec<f32> = c.gaits().all().iter().map(|g| g.1).collect();
+    assert!(speeds.len() >= 2, "{speeds:?}");
+    let round = |c: &mut Character, sign: f32| {
+        for k in 0..3000 {
+            if k % 90 == 0 {
+                let speed = speeds[(k / 90) % speeds.len()];
+                c.set_steer(Some(Steer::heading(f0 + sign * (k as f32).to_radians(), speed)));
+            }
+            c.tick(if k % 3 == 0 { 1.0 / 30.0 } else { 1.0 / 144.0 });
+        }
+    };
+    round(&mut c, 1.0);
+    let before = alloc::allocations();
+    round(&mut c, -1.0);
+    let n = alloc::allocations() - before;
+    assert_eq!(n, 0, "{n} allocations in 3000 steered ticks");
+    assert!(c.steer_stats().unwrap().turned > 1.0, "the steered character turned");
 }
 
 fn plain_characters() {

@@ -7,6 +7,7 @@ mod measure;
 mod plot;
 mod report;
 mod schema;
+mod steering;
 
 use std::path::PathBuf;
 
@@ -111,6 +112,18 @@ pub struct EvalArgs {
     /// beside the base alone.
     #[arg(long)]
     pub layering: bool,
+    /// Measure steering instead of the tables: a seeded stick scenario (a new heading every
+    /// 1.5–4 s, changes uniform in ±180°, speeds over the gaits' range) per method (BPMG and
+    /// SMG at their covering thresholds, MM), with heading error, turn time, speed error, warp
+    /// share and motion quality; `--json` and `--csv` then write the steering rows.
+    #[arg(long)]
+    pub steering: bool,
+    /// Seconds of the steering scenario.
+    #[arg(long, default_value_t = 120.0)]
+    pub steering_seconds: f32,
+    /// Seed of the steering scenario.
+    #[arg(long, default_value_t = 1)]
+    pub steering_seed: u64,
     /// Write the results as JSON.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -160,6 +173,9 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     };
     config.build.validate().context("build configuration")?;
     config.search.validate().context("search configuration")?;
+    if args.steering {
+        return steering::run(args, set, &segmentation, &config);
+    }
 
     let started = std::time::Instant::now();
     let (thresholds, points) = if args.thresholds.is_empty() {

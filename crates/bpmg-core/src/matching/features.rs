@@ -5,7 +5,7 @@ use glam::{Quat, Vec3};
 
 use super::DatabaseConfig;
 use crate::motion::MotionSet;
-use crate::pose::Ground;
+use crate::pose::{Ground, smoothed};
 
 /// Values per row.
 pub const DIMS: usize = 27;
@@ -168,33 +168,6 @@ pub(crate) fn raw_features(motion: &MotionSet, feet: [usize; 2], config: &Databa
     let forward =
         if len > 1e-9 { [(fwd_sum[0] / len) as f32, (fwd_sum[1] / len) as f32] } else { [0.0, 1.0] };
     RawFeatures { rows, speeds, forward }
-}
-
-/// The ground frames of a clip smoothed over `half` frames each side (fewer near the clip's
-/// ends, as many on both sides):
-/// the mean position, and the heading of the mean facing vector. The motion root's own heading
-/// swings with every step; features in its raw frame would weigh the gait's phase, not where
-/// the body goes (Holden's demo uses a smoothed "simulation bone" for the same reason).
-pub(crate) fn smoothed(raw: &[Ground], half: usize) -> Vec<Ground> {
-    let n = raw.len();
-    // Prefix sums of position and facing vector.
-    let mut sum = Vec::with_capacity(n + 1);
-    sum.push((glam::DVec3::ZERO, 0.0f64, 0.0f64));
-    for g in raw {
-        let (s, x, z) = sum[sum.len() - 1];
-        sum.push((s + g.offset.as_dvec3(), x + f64::from(g.yaw.sin()), z + f64::from(g.yaw.cos())));
-    }
-    (0..n)
-        .map(|f| {
-            // Symmetric, so a steady motion keeps its speed near the clip's ends.
-            let k = half.min(f).min(n - 1 - f);
-            let (a, b) = (f - k, f + k + 1);
-            let k = (b - a) as f64;
-            let (s, x, z) = (sum[b].0 - sum[a].0, sum[b].1 - sum[a].1, sum[b].2 - sum[a].2);
-            let yaw = if x.abs() + z.abs() > 1e-9 { x.atan2(z) as f32 } else { raw[f].yaw };
-            Ground { yaw, offset: (s / k).as_vec3() }
-        })
-        .collect()
 }
 
 /// Per dimension, the offset (mean over rows) and scale (the group's standard deviation, the

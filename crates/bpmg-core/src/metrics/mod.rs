@@ -32,6 +32,7 @@ pub mod layering;
 pub mod motion_matching;
 pub mod quality;
 pub mod smoothness;
+pub mod steering;
 mod tables;
 
 use serde::{Deserialize, Serialize};
@@ -47,6 +48,7 @@ pub use quality::{
     Quality, QualityConfig, QualityError, SequenceConfig, SequenceQuality, SourceQuality, measure_sequence,
 };
 pub use smoothness::{Smoothness, SmoothnessConfig, measure_smoothness};
+pub use steering::{SteeringConfig, SteeringRow, measure_steering};
 pub use tables::{
     BehaviourMatrix, DatasetSummary, Request, Requests, Served, common_summaries, evaluate_requests,
     evaluate_requests_reference,

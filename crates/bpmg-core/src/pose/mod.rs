@@ -15,7 +15,7 @@ use crate::skeleton::Skeleton;
 mod ground;
 pub(crate) mod sample;
 
-pub(crate) use ground::Ground;
+pub(crate) use ground::{Ground, smoothed};
 
 /// A joint without a parent in a parent table: placed by the world transform.
 pub(crate) const NO_PARENT: u32 = u32::MAX;

@@ -23,6 +23,7 @@ use crate::search::{
 mod layer;
 mod play;
 mod posing;
+mod steering;
 
 #[cfg(feature = "eval")]
 pub(crate) use layer::parts_named;
@@ -195,6 +196,12 @@ pub enum CharacterError {
         /// The character's part names.
         known: Vec<String>,
     },
+    /// The steering configuration is out of range ([`Character::set_steer_config`]).
+    #[error("invalid steering configuration: {reason}")]
+    BadSteer {
+        /// What is wrong.
+        reason: String,
+    },
     /// [`Character::warp`] to a frame that is not in every part's graph.
     #[error("frame {frame} of clip {clip} is not in every part's graph")]
     NotInGraph {
@@ -289,6 +296,8 @@ struct Shared {
     seam_above: Vec<u32>,
     /// Per behaviour: the parts it may drive and whether it plays once (the motion set's specs).
     rules: Vec<BehaviourRule>,
+    /// Steering's tables (headings, coming turns, gaits), made on first use.
+    steering: std::sync::OnceLock<Arc<super::steer::SteerTables>>,
 }
 
 impl Shared {
@@ -324,6 +333,7 @@ impl Shared {
             seams,
             feet: config.foot_lock.then(|| Legs::find(motion, seg)).flatten(),
             rules: Vec::new(),
+            steering: std::sync::OnceLock::new(),
         };
         shared.loops = shared.loop_plans(graphs, config, scratch);
         shared
@@ -359,8 +369,8 @@ impl Shared {
                     let request = PlanRequest::whole_body(&cursors, info.behaviour_index as usize);
                     if loop_searches(config).any(|s| {
                         scratch
-                            .plan_into(&self.tables, graphs, &request, &s, &mut plan, PlanLayout::EveryPart)
-                            .is_ok()
+                            .plan_found(&self.tables, graphs, &request, &s, &mut plan, PlanLayout::EveryPart)
+                            .is_some()
                     }) {
                         loops[g0.node(c, f)] = Some(plan);
                     }
@@ -482,6 +492,9 @@ pub struct Character {
     inertia: Inertia,
     /// Per leg: where its foot is locked.
     locks: FootLocks,
+    /// The steering goal and its state, when steering ([`Character::set_steer`]).
+    steer: Option<Box<super::steer::Steering>>,
+    steer_config: super::SteerConfig,
 }
 
 const _: () = {
@@ -531,6 +544,25 @@ pub(crate) fn check_match(graphs: &GraphSet, motion: &MotionSet) -> Result<(), C
     Ok(())
 }
 
+/// Why [`Character::plan_from_cursors`] made no plan.
+#[derive(Debug)]
+enum PlanFail {
+    /// The request's inputs are wrong.
+    Inputs(SearchError),
+    /// No plan reaches the behaviour.
+    Unreachable,
+}
+
+impl PlanFail {
+    /// The search's error for it.
+    fn into_error(self, graphs: &GraphSet, target: usize, config: &SearchConfig) -> SearchError {
+        match self {
+            PlanFail::Inputs(e) => e,
+            PlanFail::Unreachable => crate::search::unreachable(graphs, target, config),
+        }
+    }
+}
+
 /// What a group plans for: its parts (with `stand_in`, those planned beside them from the
 /// root's frame instead of their own), perhaps joining the others' step, into `target` with
 /// `config`.
@@ -541,6 +573,8 @@ struct GroupAsk {
     join: Option<Join>,
     target: usize,
     config: SearchConfig,
+    /// Land on the steering goal's landing set.
+    landing: bool,
 }
 
 impl Character {
@@ -605,6 +639,8 @@ impl Character {
             samples: vec![PartSample::default(); parts],
             inertia: Inertia::new(n, parts, config.halflife_s),
             locks: FootLocks::new(legs),
+            steer: None,
+            steer_config: super::SteerConfig::default(),
         };
         ch.update_pose();
         Ok(ch)
@@ -628,27 +664,35 @@ impl Character {
 
     /// Plans a transition to `behaviour` from the parts' current cursors (replanning if a
     /// transition is under way). On an error nothing changes.
+    /// While steering, a request wins over the goal's gait until the next goal.
     pub fn request(&mut self, behaviour: &str) -> Result<PlanSummary, RequestError> {
-        self.request_inner(behaviour, PartMask::all(self.cursors.len()))
+        let r = self.request_inner(behaviour, PartMask::all(self.cursors.len()))?;
+        self.steer_pause_gait();
+        Ok(r)
     }
 
     /// Plans `ask` into group `g`'s plan buffer (one entry per part, those outside `ask.parts`
     /// left as they were), with the character's search scratch (made if it has none). On an
-    /// error the buffer is as it was.
-    fn plan_from_cursors(&mut self, g: usize, ask: GroupAsk) -> Result<(), SearchError> {
-        let GroupAsk { parts, stand_in, join, target, config } = ask;
+    /// error the buffer is as it was. Finding no plan makes no error value (loops and steering
+    /// try often, and a tick must not allocate): [`PlanFail::Unreachable`].
+    fn plan_from_cursors(&mut self, g: usize, ask: GroupAsk) -> Result<(), PlanFail> {
+        let GroupAsk { parts, stand_in, join, target, config, landing } = ask;
         let root = self.cursors[self.shared.root_part].node();
         self.search_cursors.clear();
         self.search_cursors.extend(
             self.cursors.iter().enumerate().map(|(p, c)| if stand_in.contains(p) { root } else { c.node() }),
         );
-        let request = PlanRequest { cursors: &self.search_cursors, parts, join, target };
-        crate::search::check_part_inputs(&self.graphs, &request, &config)?;
+        let landing = if landing { self.steer.as_deref().map(|s| &s.landing) } else { None };
+        let request = PlanRequest { cursors: &self.search_cursors, parts, join, target, landing };
+        crate::search::check_part_inputs(&self.graphs, &request, &config).map_err(PlanFail::Inputs)?;
         let scratch = self.scratch.0.get_or_insert_default();
         let plan = &mut self.groups[g].plan;
         normalise_path_room(plan);
         let tables = &self.shared.tables;
-        scratch.plan_into(tables, &self.graphs, &request, &config, plan, PlanLayout::EveryPart).map(|_| ())
+        match scratch.plan_found(tables, &self.graphs, &request, &config, plan, PlanLayout::EveryPart) {
+            Some(_) => Ok(()),
+            None => Err(PlanFail::Unreachable),
+        }
     }
 
     /// Puts the cursors of group `g`'s parts on their parts of its plan.
@@ -788,6 +832,9 @@ impl Character {
             dt_s
         };
         self.locks.advance(dt * self.fps);
+        if self.steer.is_some() {
+            self.steer_plan_step(dt);
+        }
         let mut frames = f64::from(dt) * f64::from(self.fps);
         // Sub-steps of at most half the loop margin, so loops are planned in time at any dt.
         let max_step = (f64::from(self.config.loop_margin_frames) * 0.5).max(1.0);
@@ -813,6 +860,9 @@ impl Character {
                 }
             }
             frames -= step;
+        }
+        if self.steer.is_some() {
+            self.steer_correct(dt);
         }
         self.update_pose();
         &self.events
@@ -900,6 +950,10 @@ impl Character {
         if self.plan_join_loop(g) {
             return;
         }
+        // Steering, the root's group loops into frames that keep to the goal's heading.
+        if self.steer.is_some() && self.steer_loop(g) {
+            return;
+        }
         // The root's group loops as the whole body would (its parts' share of the whole-body
         // loop), so a layer changes nothing of the lower body's motion; a layer plans its own.
         let base = parts.contains(self.shared.root_part);
@@ -950,7 +1004,7 @@ impl Character {
         let planned = parts.with(stand_in);
         self.plan_from_cursors(
             g,
-            GroupAsk { parts: planned, stand_in, join: None, target: behaviour, config },
+            GroupAsk { parts: planned, stand_in, join: None, target: behaviour, config, landing: false },
         )
         .is_ok()
     }

@@ -118,6 +118,8 @@ pub struct MatchSummary {
 struct Shared {
     parents: Vec<u32>,
     feet: Option<Legs>,
+    /// Steering's tables (headings, coming turns, gaits), made on first use.
+    steering: std::sync::OnceLock<Arc<super::steer::SteerTables>>,
 }
 
 /// The request being answered.
@@ -171,6 +173,9 @@ pub struct MatchingCharacter {
     locks: FootLocks,
     pose: Pose,
     events: Vec<Event>,
+    /// The steering goal and its state, when steering ([`MatchingCharacter::set_steer`]).
+    steer: Option<Box<super::steer::Steering>>,
+    steer_config: super::SteerConfig,
 }
 
 const _: () = {
@@ -278,7 +283,9 @@ impl MatchingCharacter {
             locks: FootLocks::new(legs),
             pose: Pose::rest(skeleton),
             events: Vec::with_capacity(8),
-            shared: Arc::new(Shared { parents, feet }),
+            shared: Arc::new(Shared { parents, feet, steering: std::sync::OnceLock::new() }),
+            steer: None,
+            steer_config: super::SteerConfig::default(),
             db,
             motion,
             config,
@@ -317,11 +324,21 @@ impl MatchingCharacter {
     ///
     /// # Errors
     /// [`RequestError::UnknownBehaviour`] for a name the database does not have.
+    ///
+    /// While steering, a request wins over the goal's gait until the next goal.
     pub fn request(&mut self, behaviour: &str) -> Result<MatchSummary, RequestError> {
         let target = self.db.behaviour_index(behaviour).ok_or_else(|| RequestError::UnknownBehaviour {
             name: behaviour.to_owned(),
             known: self.db.behaviours().to_vec(),
         })?;
+        if let Some(s) = self.steer.as_deref_mut() {
+            s.gait_paused = true;
+        }
+        Ok(self.request_index(target))
+    }
+
+    /// [`request`](Self::request) of behaviour `target` (an index of the database's).
+    fn request_index(&mut self, target: usize) -> MatchSummary {
         self.behaviour = target;
         self.pending = Some(Pending { elapsed: 0.0, response: None });
         self.arrival.size = 0.0;
@@ -335,7 +352,7 @@ impl MatchingCharacter {
             p.response = Some(0.0);
         }
         let c = self.cursor[0];
-        Ok(MatchSummary { behaviour: target, jumped, clip: c.clip as usize, frame: c.frame as u32 })
+        MatchSummary { behaviour: target, jumped, clip: c.clip as usize, frame: c.frame as u32 }
     }
 
     /// Advances the character by `dt_s` seconds and returns this tick's events: when a jump
@@ -359,6 +376,9 @@ impl MatchingCharacter {
         };
         if self.unreported {
             self.announce();
+        }
+        if self.steer.is_some() {
+            self.steer_gait(dt);
         }
         self.locks.advance(dt * self.fps);
         let mut left = dt * self.fps;
@@ -389,6 +409,9 @@ impl MatchingCharacter {
         if self.unreported {
             self.announce();
         }
+        if self.steer.is_some() {
+            self.steer_correct(dt);
+        }
         self.update_pose();
         &self.events
     }
@@ -407,7 +430,7 @@ impl MatchingCharacter {
             p.elapsed += frames;
         }
         // The desired-speed spring (exact step).
-        let goal = self.db.median_speed(self.behaviour);
+        let goal = self.goal_speed();
         let y = damping(self.config.velocity_halflife_s);
         let j0 = self.speed - goal;
         let j1 = self.speed_rate + j0 * y;
@@ -426,6 +449,9 @@ impl MatchingCharacter {
     /// The desired trajectory now, in the ground frame of the frame playing.
     #[must_use]
     pub fn desired_trajectory(&self) -> Trajectory {
+        if let Some(t) = self.steered_trajectory() {
+            return t;
+        }
         let goal = self.db.median_speed(self.behaviour);
         let y = damping(self.config.velocity_halflife_s);
         let j0 = self.speed - goal;
@@ -672,5 +698,6 @@ impl MatchingCharacter {
     }
 }
 
+mod steering;
 #[cfg(test)]
 mod tests;

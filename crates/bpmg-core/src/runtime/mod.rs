@@ -27,6 +27,7 @@ mod matching;
 mod prefetch;
 mod script;
 pub(crate) mod seam;
+pub mod steer;
 mod steps;
 
 #[cfg(feature = "eval")]
@@ -38,6 +39,7 @@ pub use crowd::Crowd;
 pub use cursor::{PartCursor, Stage};
 pub use matching::{MatchSummary, MatchingCharacter, MatchingCharacterError, MatchingConfig};
 pub use script::{ScriptEntry, ScriptError, parse_script};
+pub use steer::{Gaits, HeadingTracks, Steer, SteerConfig, SteerStats};
 
 /// Something that happened during one [`Character::tick`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

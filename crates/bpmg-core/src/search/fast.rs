@@ -24,6 +24,10 @@ use super::{
     unreachable,
 };
 
+/// The horizon the search's iterative deepening starts from, and its smallest step.
+const DEEPEN_FROM: u32 = 4;
+const DEEPEN_STEP: u32 = 4;
+
 /// One way for a part into a target clip: wait `wait` frames (the paper's `w`), then a shortest
 /// path of `length` edges (`l`) ending with a transition into `clip` at frame `end_frame` (`j`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -216,6 +220,10 @@ pub struct Scratch {
     pub(super) mask: PartMask,
     /// The current search's join, if any.
     join: Option<Join>,
+    /// The request's landing set, copied (`landing_on` when the request has one): sync frames
+    /// outside it are not swept.
+    landing: Vec<u64>,
+    landing_on: bool,
     /// Capacity `raw` and every `opts[p]` keep between searches.
     pub(super) retained: usize,
     /// The shape the buffers were made for: nodes per part graph, and the dwell.
@@ -289,14 +297,35 @@ impl Scratch {
         out: &mut TransitionPlan,
         layout: PlanLayout,
     ) -> Result<PlanCost, SearchError> {
-        let PlanRequest { cursors, parts, join, target: target_behaviour } = *request;
+        self.plan_found(tables, graphs, request, config, out, layout)
+            .ok_or_else(|| unreachable(graphs, request.target, config))
+    }
+
+    /// [`plan_into`](Self::plan_into) without making the error: `None` when no plan reaches
+    /// the behaviour (a runtime's loop and steering tries fail often and must not allocate).
+    pub(crate) fn plan_found(
+        &mut self,
+        tables: &Tables,
+        graphs: &GraphSet,
+        request: &PlanRequest<'_>,
+        config: &SearchConfig,
+        out: &mut TransitionPlan,
+        layout: PlanLayout,
+    ) -> Option<PlanCost> {
+        let PlanRequest { cursors, parts, join, target: target_behaviour, landing } = *request;
         let full = layout == PlanLayout::EveryPart;
         debug_assert!(tables.matches(graphs) && tables.dwell == config.dwell().max(1));
         self.fit(tables);
         self.mask = parts.and(PartMask::all(graphs.parts().len()));
         self.join = join;
-        let cost = self.search(tables, graphs, cursors, target_behaviour, config);
+        if let Some(l) = landing {
+            self.landing.clear();
+            self.landing.extend_from_slice(l.words());
+            self.landing_on = true;
+        }
+        let cost = self.search_found(tables, graphs, cursors, target_behaviour, config);
         self.join = None;
+        self.landing_on = false;
         let cost = cost?;
         out.target_behaviour = target_behaviour as u32;
         out.target_clip = cost.target_clip;
@@ -343,7 +372,7 @@ impl Scratch {
             }
             pp.scaled_length = cost.time - pp.wait - (cost.sync_frame - pp.end_frame);
         }
-        Ok(cost)
+        Some(cost)
     }
 
     /// Makes the buffers fit `tables` (allocating only when they are too small for them).
@@ -407,6 +436,8 @@ impl Scratch {
             best_choice: Vec::with_capacity(parts),
             mask: PartMask::all(parts),
             join: None,
+            landing: Vec::new(),
+            landing_on: false,
             retained,
             nodes,
             dwell,
@@ -421,6 +452,19 @@ impl Scratch {
         target: usize,
         config: &SearchConfig,
     ) -> Result<PlanCost, SearchError> {
+        self.search_found(tables, graphs, cursors, target, config)
+            .ok_or_else(|| unreachable(graphs, target, config))
+    }
+
+    /// [`search`](Self::search), `None` for no plan.
+    fn search_found(
+        &mut self,
+        tables: &Tables,
+        graphs: &GraphSet,
+        cursors: &[(usize, u32)],
+        target: usize,
+        config: &SearchConfig,
+    ) -> Option<PlanCost> {
         let r = self.search_untrimmed(tables, graphs, cursors, target, config);
         // Give back what a large search grew beyond the retained room (the lists' contents are
         // not needed once the search has returned).
@@ -456,7 +500,7 @@ impl Scratch {
         cursors: &[(usize, u32)],
         target: usize,
         config: &SearchConfig,
-    ) -> Result<PlanCost, SearchError> {
+    ) -> Option<PlanCost> {
         self.scale.prepare(config);
         // A lower bound of T from the reach tables: each part's earliest possible arrival. A part
         // with no way into the behaviour within the horizon makes the request unreachable at once.
@@ -464,25 +508,25 @@ impl Scratch {
         for p in self.mask.iter() {
             match self.departure_bounds(tables, graphs, p, cursors[p], target, config) {
                 Some(e) => lb = lb.max(e),
-                None => return Err(unreachable(graphs, target, config)),
+                None => return None,
             }
         }
         if lb > config.horizon {
-            return Err(unreachable(graphs, target, config));
+            return None;
         }
         // Iterative deepening on the horizon: a search bounded by h that finds a plan has found
         // the best plan for any larger horizon too (every option of a plan with T ≤ h is within
         // h), and a short horizon explores far less. No plan is faster than `lb`.
-        let mut h = lb.max(config.horizon.min(16));
+        let mut h = lb.max(config.horizon.min(DEEPEN_FROM));
         loop {
             let bounded = SearchConfig { horizon: h, ..*config };
             if let Some(best) = self.search_bounded(tables, graphs, cursors, target, &bounded) {
-                return Ok(best);
+                return Some(best);
             }
             if h >= config.horizon {
-                return Err(unreachable(graphs, target, config));
+                return None;
             }
-            h = (h + (h / 2).max(8)).min(config.horizon);
+            h = (h + (h / 2).max(DEEPEN_STEP)).min(config.horizon);
         }
     }
 
@@ -847,10 +891,17 @@ impl Scratch {
             return;
         }
         self.lower_bounds(tables, graphs, c, (s_lo, s_hi), wt);
+        let first_node = graphs.parts()[0].node(c as usize, 0);
         for s in s_lo..=s_hi {
             if self.join.is_some() && best.is_some() {
                 // Joining, T grows with s: the first sync frame with a plan has the best.
                 break;
+            }
+            if self.landing_on {
+                let n = first_node + s as usize;
+                if self.landing.get(n / 64).is_none_or(|w| w >> (n % 64) & 1 == 0) {
+                    continue;
+                }
             }
             let lb_all = self.lbs[(s - s_lo) as usize];
             if lb_all == u32::MAX {

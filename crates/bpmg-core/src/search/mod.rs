@@ -116,26 +116,102 @@ pub struct PlanRequest<'a> {
     pub join: Option<Join>,
     /// The target behaviour's index.
     pub target: usize,
+    /// The sync frames the plan may land on ([`LandingSet`]), when set: among the plans that
+    /// land there, the best by the usual order (time, response, waits, distance). A steering
+    /// request lands where the clip's coming turn suits the goal.
+    pub landing: Option<&'a LandingSet>,
 }
 
 impl<'a> PlanRequest<'a> {
     /// A whole-body request: every part moves from its cursor to `target`.
     #[must_use]
     pub fn whole_body(cursors: &'a [(usize, u32)], target: usize) -> Self {
-        Self { cursors, parts: PartMask::all(cursors.len()), join: None, target }
+        Self { cursors, parts: PartMask::all(cursors.len()), join: None, target, landing: None }
     }
 
     /// A request for the parts of `parts` only (a layer): the plan holds one [`PartPlan`] per
     /// part of the mask, and the other parts' cursors are not read.
     #[must_use]
     pub fn parts(cursors: &'a [(usize, u32)], parts: PartMask, target: usize) -> Self {
-        Self { cursors, parts, join: None, target }
+        Self { cursors, parts, join: None, target, landing: None }
     }
 
     /// The same request, landing in step with the parts it does not move.
     #[must_use]
     pub fn joining(self, join: Join) -> Self {
         Self { join: Some(join), ..self }
+    }
+
+    /// The same request, landing only on the sync frames of `landing`.
+    #[must_use]
+    pub fn landing_on(self, landing: &'a LandingSet) -> Self {
+        Self { landing: Some(landing), ..self }
+    }
+}
+
+/// A set of nodes `(clip, frame)` of a graph set (its node layout, [`PartGraph::node`], the
+/// same for every part): where a [`PlanRequest`] may land. Filled by the caller; reused
+/// without allocating once sized.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct LandingSet {
+    bits: Vec<u64>,
+    nodes: usize,
+}
+
+impl LandingSet {
+    /// An empty set over `nodes` nodes.
+    #[must_use]
+    pub fn new(nodes: usize) -> Self {
+        Self { bits: vec![0; nodes.div_ceil(64)], nodes }
+    }
+
+    /// An empty set over the nodes of `graphs`.
+    #[must_use]
+    pub fn for_graphs(graphs: &GraphSet) -> Self {
+        Self::new(graphs.parts().first().map_or(0, PartGraph::node_count))
+    }
+
+    /// Empties the set (its size stays).
+    pub fn clear(&mut self) {
+        self.bits.fill(0);
+    }
+
+    /// Adds node `node` (nodes past the set's size are ignored).
+    #[inline]
+    pub fn insert(&mut self, node: usize) {
+        if node < self.nodes {
+            self.bits[node / 64] |= 1 << (node % 64);
+        }
+    }
+
+    /// Whether node `node` is in the set.
+    #[inline]
+    #[must_use]
+    pub fn contains(&self, node: usize) -> bool {
+        node < self.nodes && self.bits[node / 64] >> (node % 64) & 1 == 1
+    }
+
+    /// The nodes the set is over.
+    #[must_use]
+    pub fn node_count(&self) -> usize {
+        self.nodes
+    }
+
+    /// Nodes in the set.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.bits.iter().map(|w| w.count_ones() as usize).sum()
+    }
+
+    /// Whether the set holds no node.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.bits.iter().all(|&w| w == 0)
+    }
+
+    /// Its words, for copying into a search's scratch.
+    pub(crate) fn words(&self) -> &[u64] {
+        &self.bits
     }
 }
 
@@ -279,6 +355,14 @@ pub enum SearchError {
         clip: usize,
         /// Frame.
         frame: u32,
+    },
+    /// A request's landing set is over another number of nodes than the graph set has.
+    #[error("the landing set is over {got} nodes, the graph set has {expected}")]
+    LandingSize {
+        /// Nodes of the graph set.
+        expected: usize,
+        /// Nodes of the landing set.
+        got: usize,
     },
     /// No plan reaches the behaviour within the horizon and the time window.
     #[error("behaviour `{behaviour}` cannot be reached within {horizon} frames")]
@@ -614,6 +698,12 @@ pub(crate) fn check_part_inputs(
             index: target_behaviour,
             count: graphs.behaviours().len(),
         });
+    }
+    if let Some(landing) = request.landing {
+        let expected = graphs.parts().first().map_or(0, PartGraph::node_count);
+        if landing.node_count() != expected {
+            return Err(SearchError::LandingSize { expected, got: landing.node_count() });
+        }
     }
     for (_, (g, &(clip, frame))) in
         graphs.parts().iter().zip(cursors).enumerate().filter(|(p, _)| parts.contains(*p))

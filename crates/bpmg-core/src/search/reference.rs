@@ -8,7 +8,9 @@ use std::collections::BTreeMap;
 
 use crate::graph::{GraphSet, PartGraph};
 
-use super::{Join, PlanCost, PlanRequest, SearchConfig, SearchError, check_part_inputs, unreachable};
+use super::{
+    Join, LandingSet, PlanCost, PlanRequest, SearchConfig, SearchError, check_part_inputs, unreachable,
+};
 
 /// One way of a part into a target clip, or staying (`stay_from = Some(f)`).
 #[derive(Clone, Copy, Debug)]
@@ -29,7 +31,7 @@ pub fn plan_reference(
     config: &SearchConfig,
 ) -> Result<PlanCost, SearchError> {
     check_part_inputs(graphs, request, config)?;
-    let PlanRequest { cursors, parts, join, target: target_behaviour } = *request;
+    let PlanRequest { cursors, parts, join, target: target_behaviour, landing } = *request;
     let is_target = |c: usize| graphs.clips()[c].behaviour_index as usize == target_behaviour;
     // The planned parts' indices and graphs; the others take no part.
     let planned: Vec<usize> = parts.iter().collect();
@@ -68,7 +70,7 @@ pub fn plan_reference(
             None => continue,
         };
         let mut chosen = Vec::with_capacity(lists.len());
-        let ctx = Ctx { graphs, graphs_of: &graphs_of, c, config, join };
+        let ctx = Ctx { graphs, graphs_of: &graphs_of, c, config, join, landing };
         combine(&ctx, &lists, &mut chosen, &mut best);
     }
     best.ok_or_else(|| unreachable(graphs, target_behaviour, config))
@@ -164,6 +166,8 @@ struct Ctx<'a> {
     c: usize,
     config: &'a SearchConfig,
     join: Option<Join>,
+    /// Sync frames allowed, when set.
+    landing: Option<&'a LandingSet>,
 }
 
 fn combine(ctx: &Ctx<'_>, lists: &[&[RefOpt]], chosen: &mut Vec<RefOpt>, best: &mut Option<PlanCost>) {
@@ -199,10 +203,13 @@ fn combine(ctx: &Ctx<'_>, lists: &[&[RefOpt]], chosen: &mut Vec<RefOpt>, best: &
 }
 
 fn leaf(ctx: &Ctx<'_>, chosen: &[RefOpt], best: &mut Option<PlanCost>) {
-    let Ctx { graphs, graphs_of, c, config, join } = *ctx;
+    let Ctx { graphs, graphs_of, c, config, join, landing } = *ctx;
     let frames = graphs.clips()[c].frames;
     let s_min = chosen.iter().map(|x| x.stay_from.unwrap_or(x.end_frame)).max().unwrap_or(0);
     for s in s_min..frames {
+        if landing.is_some_and(|l| !l.contains(graphs.parts()[0].node(c, s))) {
+            continue;
+        }
         let mut lo = 0u32;
         let mut hi = config.horizon;
         let mut ok = true;

@@ -496,7 +496,7 @@ fn agree_joining(
     let fast = planner.plan_into(gs, &PlanRequest::parts(cursors, mask, target).joining(join), c, &mut out);
     let slow = super::reference::plan_reference(
         gs,
-        &PlanRequest { cursors, parts: mask, join: Some(join), target },
+        &PlanRequest { cursors, parts: mask, join: Some(join), target, landing: None },
         c,
     );
     match (fast, slow) {
@@ -622,4 +622,116 @@ fn scratch_serving_two_graph_sets_in_turn_grows_once() {
         assert!(scratch.fits(&ta) && scratch.fits(&tb));
         assert_eq!(scratch.heap_bytes(), bytes, "the scratch was made again");
     }
+}
+
+/// Fast (one planner reused) and reference search on one request restricted to `landing`:
+/// the same cost, a sync frame in the set, and the planner's next request without a landing
+/// set unaffected by this one.
+fn agree_landing(
+    planner: &mut Planner,
+    gs: &GraphSet,
+    request: &PlanRequest<'_>,
+    c: &SearchConfig,
+) -> Result<(), String> {
+    let landing = request.landing.expect("a landing set");
+    let mut out = TransitionPlan::default();
+    let fast = planner.plan_into(gs, request, c, &mut out);
+    let slow = plan_reference(gs, request, c);
+    let what = format!("{:?} → {} landing on {} nodes", request.cursors, request.target, landing.len());
+    match (&fast, &slow) {
+        (Ok(f), Ok(s)) => {
+            out.check(gs, c).map_err(|e| format!("{what}: invalid plan: {e}"))?;
+            if !landing.contains(gs.parts()[0].node(f.target_clip as usize, f.sync_frame)) {
+                return Err(format!("{what}: lands outside the set: {f:?}"));
+            }
+            if (f.time, f.response, f.total_wait) != (s.time, s.response, s.total_wait)
+                || (f.distance - s.distance).abs() > 1e-4
+            {
+                return Err(format!("{what}: fast {f:?} reference {s:?}"));
+            }
+        }
+        (Err(_), Err(_)) => {}
+        (f, s) => return Err(format!("{what}: fast {f:?} reference {s:?}")),
+    }
+    let free = PlanRequest { landing: None, ..*request };
+    let after = planner.plan_into(gs, &free, c, &mut out).map(|p| (p.time, p.response, p.total_wait));
+    let fresh = plan_reference(gs, &free, c).map(|p| (p.time, p.response, p.total_wait));
+    if after.as_ref().ok() != fresh.as_ref().ok() {
+        return Err(format!("{what}: the next request without a landing set: {after:?} reference {fresh:?}"));
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 120, ..ProptestConfig::default() })]
+
+    /// A landing set restricts the sync frame and nothing else: fast and reference agree on
+    /// random sets, for whole-body and per-part requests.
+    #[test]
+    fn landing_sets_match_reference(
+        gs in arb_set(),
+        window in 0u32..8,
+        horizon in 4u32..40,
+        stay in any::<bool>(),
+        density in 1u64..4,
+        seed in any::<u64>(),
+    ) {
+        let c = SearchConfig { time_window: window, horizon, min_rate: 0.5, max_rate: 1.5, allow_stay: stay, min_dwell: 1 };
+        let parts = gs.parts().len();
+        let mut landing = LandingSet::for_graphs(&gs);
+        let mut x = seed;
+        let mut next = || {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            x >> 20
+        };
+        for n in 0..landing.node_count() {
+            if next() % 4 < density {
+                landing.insert(n);
+            }
+        }
+        let mut planner = Planner::new(&gs);
+        for (clip, info) in gs.clips().iter().enumerate() {
+            for f in 0..info.frames {
+                if !gs.parts().iter().all(|g| g.contains(clip, f)) {
+                    continue;
+                }
+                for target in 0..gs.behaviours().len() {
+                    let cursors = vec![(clip, f); parts];
+                    let request = PlanRequest::whole_body(&cursors, target).landing_on(&landing);
+                    let r = agree_landing(&mut planner, &gs, &request, &c);
+                    prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+                    let first = PartMask::one(0);
+                    let request = PlanRequest::parts(&cursors, first, target).landing_on(&landing);
+                    let r = agree_landing(&mut planner, &gs, &request, &c);
+                    prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_landing_set_of_another_size_is_an_error() {
+    let gs = graph_set(&[(0, 20), (1, 20)], 2, &[vec![(0, 5, 1, 8)]]);
+    let wrong = LandingSet::new(7);
+    let request = PlanRequest::whole_body(&[(0, 2)], 1).landing_on(&wrong);
+    let e = plan(&gs, &request, &SearchConfig::default()).unwrap_err();
+    assert!(matches!(e, SearchError::LandingSize { expected: 40, got: 7 }), "{e:?}");
+    assert!(matches!(
+        plan_reference(&gs, &request, &SearchConfig::default()),
+        Err(SearchError::LandingSize { .. })
+    ));
+    // An empty set of the right size lands nowhere.
+    let none = LandingSet::for_graphs(&gs);
+    assert!(
+        plan(&gs, &PlanRequest::whole_body(&[(0, 2)], 1).landing_on(&none), &SearchConfig::default())
+            .is_err()
+    );
+    // The set holding the unrestricted plan's sync frame gives that plan.
+    let free = plan(&gs, &PlanRequest::whole_body(&[(0, 2)], 1), &SearchConfig::default()).unwrap();
+    let mut one = LandingSet::for_graphs(&gs);
+    one.insert(gs.parts()[0].node(free.target_clip as usize, free.sync_frame));
+    let landed =
+        plan(&gs, &PlanRequest::whole_body(&[(0, 2)], 1).landing_on(&one), &SearchConfig::default()).unwrap();
+    assert_eq!(landed.cost(), free.cost());
 }

@@ -196,12 +196,14 @@ impl Character {
         let spare = self.live;
         let config = self.config.search;
         let join = self.join_for(parts, target);
-        let ask = GroupAsk { parts, stand_in: PartMask::EMPTY, join: None, target, config };
+        let ask = GroupAsk { parts, stand_in: PartMask::EMPTY, join: None, target, config, landing: false };
         let joined =
             join.is_some_and(|j| self.plan_from_cursors(spare, GroupAsk { join: Some(j), ..ask }).is_ok());
         if !joined {
-            self.plan_from_cursors(spare, ask)
-                .map_err(|source| RequestError::Unreachable { behaviour: behaviour.to_owned(), source })?;
+            self.plan_from_cursors(spare, ask).map_err(|fail| RequestError::Unreachable {
+                behaviour: behaviour.to_owned(),
+                source: fail.into_error(&graphs, target, &config),
+            })?;
         }
         let g = self.adopt(parts, target);
         self.start_plan(g, PlanKind::Request);
@@ -235,7 +237,7 @@ impl Character {
     /// Makes the spare group (whose plan was just made) the group of `parts`, taking them out
     /// of the groups they were in (a group left empty becomes a spare; one following a plan
     /// keeps following it with its other parts). Returns the new group's index.
-    fn adopt(&mut self, parts: PartMask, target: usize) -> usize {
+    pub(super) fn adopt(&mut self, parts: PartMask, target: usize) -> usize {
         let new = self.live;
         self.live += 1;
         for g in 0..new {
@@ -272,7 +274,8 @@ impl Character {
         let base = usize::from(self.part_behaviour[self.shared.root_part]);
         let config = self.config.search;
         let join = self.join_for(parts, base);
-        let ask = GroupAsk { parts, stand_in: PartMask::EMPTY, join: None, target: base, config };
+        let ask =
+            GroupAsk { parts, stand_in: PartMask::EMPTY, join: None, target: base, config, landing: false };
         let ok = join.is_some_and(|j| self.plan_from_cursors(g, GroupAsk { join: Some(j), ..ask }).is_ok())
             || self.plan_from_cursors(g, ask).is_ok();
         if ok {
@@ -288,7 +291,14 @@ impl Character {
         let (parts, behaviour) = (self.groups[g].parts, self.groups[g].behaviour);
         let Some(join) = self.join_for(parts, behaviour) else { return false };
         let config = crate::search::SearchConfig { allow_stay: false, ..self.config.search };
-        let ask = GroupAsk { parts, stand_in: PartMask::EMPTY, join: Some(join), target: behaviour, config };
+        let ask = GroupAsk {
+            parts,
+            stand_in: PartMask::EMPTY,
+            join: Some(join),
+            target: behaviour,
+            config,
+            landing: false,
+        };
         let ok = self.plan_from_cursors(g, ask).is_ok();
         if ok {
             self.start_plan(g, PlanKind::Loop);
