@@ -563,6 +563,16 @@ fn eval_steering_writes_a_row_per_method_with_the_turns_done() {
     }
     // The default data has straight clips only: the graphs' correction does most turning.
     assert!(rows[0]["warp_share"].as_f64().unwrap() > 0.5, "{}", rows[0]);
+    // Paths: a 4 m circle and a figure eight at two gaits, per method, each lap covered; the
+    // graph characters keep their root within a quarter metre of the circle on average.
+    let paths = v["paths"].as_array().unwrap();
+    assert_eq!(paths.len(), 12, "{paths:?}");
+    for p in paths {
+        assert!(p["covered"].as_f64().unwrap() > 0.95, "{p}");
+        if p["path"] == "circle:4" && p["method"] != "mm" {
+            assert!(p["mean_distance"].as_f64().unwrap() < 0.25, "{p}");
+        }
+    }
     let csv = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(csv.lines().count(), 4, "{csv}");
     assert!(csv.starts_with("method,heading_error_mean_deg,"));

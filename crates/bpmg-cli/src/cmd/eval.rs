@@ -115,7 +115,8 @@ pub struct EvalArgs {
     /// Measure steering instead of the tables: a seeded stick scenario (a new heading every
     /// 1.5–4 s, changes uniform in ±180°, speeds over the gaits' range) per method (BPMG and
     /// SMG at their covering thresholds, MM), with heading error, turn time, speed error, warp
-    /// share and motion quality; `--json` and `--csv` then write the steering rows.
+    /// share and motion quality, and a 4 m circle and figure eight followed at two gaits (the
+    /// root's distance from the path); `--json` writes both, `--csv` the scenario rows.
     #[arg(long)]
     pub steering: bool,
     /// Seconds of the steering scenario.

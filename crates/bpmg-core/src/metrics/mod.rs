@@ -48,7 +48,7 @@ pub use quality::{
     Quality, QualityConfig, QualityError, SequenceConfig, SequenceQuality, SourceQuality, measure_sequence,
 };
 pub use smoothness::{Smoothness, SmoothnessConfig, measure_smoothness};
-pub use steering::{SteeringConfig, SteeringRow, measure_steering};
+pub use steering::{PathRow, SteeringConfig, SteeringRow, measure_path, measure_steering};
 pub use tables::{
     BehaviourMatrix, DatasetSummary, Request, Requests, Served, common_summaries, evaluate_requests,
     evaluate_requests_reference,

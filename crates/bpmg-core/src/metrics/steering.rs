@@ -22,7 +22,7 @@ use crate::generate::rng::SplitMix64;
 use crate::motion::MotionSet;
 use crate::pose::Pose;
 use crate::runtime::steer::wrap;
-use crate::runtime::{Character, MatchingCharacter, Steer, SteerStats};
+use crate::runtime::{Character, MatchingCharacter, PathFollower, Steer, SteerPath, SteerStats};
 use crate::stats::percentile;
 
 /// The stick scenario.
@@ -239,6 +239,71 @@ pub fn measure_steering(
         warp_share: stats.warp_share(),
         quality: measure_positions(&positions, joints, fps, &source, &quality_config),
         trace,
+    }
+}
+
+/// How closely a steered character followed a path.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PathRow {
+    /// The method's name.
+    pub method: String,
+    /// The path's name.
+    pub path: String,
+    /// The goal's speed, file units per second.
+    pub speed: f32,
+    /// Mean and largest distance of the motion root from the path, in the path's units (the
+    /// caller's: metres in `bpmg eval`), after the first two seconds.
+    pub mean_distance: f32,
+    /// See [`mean_distance`](Self::mean_distance).
+    pub max_distance: f32,
+    /// The share of the path's length covered.
+    pub covered: f32,
+}
+
+/// Follows `path` (made about the origin; placed where the character stands, heading its way)
+/// at `speed` for one lap's time and a tenth (at most `max_seconds`), looking `lookahead` ahead,
+/// and measures the motion root's distance from it; distances are multiplied by `unit` (file
+/// units to the caller's).
+#[must_use]
+#[allow(clippy::too_many_arguments)]
+pub fn measure_path(
+    method: &str,
+    name: &str,
+    character: &mut impl Steered,
+    path: &SteerPath,
+    (speed, lookahead): (f32, f32),
+    fps: f32,
+    max_seconds: f32,
+    unit: f32,
+) -> PathRow {
+    let root = |c: &dyn Steered| {
+        let t = c.pose_now().root_transform().translation;
+        glam::Vec2::new(t.x, t.z)
+    };
+    let placed = path.placed(root(character), character.facing_now());
+    let length = placed.length();
+    let mut follower = PathFollower::new(placed, lookahead, speed);
+    let seconds = (1.1 * length / speed.max(1e-6)).min(max_seconds);
+    let ticks = (seconds * fps).floor() as usize;
+    let settle = (2.0 * fps) as usize;
+    let mut distances = Vec::with_capacity(ticks);
+    for k in 0..ticks {
+        let (goal, distance) = follower.goal(root(character));
+        character.steer_to(Some(goal));
+        character.advance(1.0 / fps);
+        if k >= settle {
+            distances.push(distance * unit);
+        }
+    }
+    let mean =
+        if distances.is_empty() { 0.0 } else { distances.iter().sum::<f32>() / distances.len() as f32 };
+    PathRow {
+        method: method.to_owned(),
+        path: name.to_owned(),
+        speed,
+        mean_distance: mean,
+        max_distance: distances.iter().copied().fold(0.0, f32::max),
+        covered: (follower.progress() / length).min(1.0),
     }
 }
 

@@ -39,7 +39,7 @@ pub use crowd::Crowd;
 pub use cursor::{PartCursor, Stage};
 pub use matching::{MatchSummary, MatchingCharacter, MatchingCharacterError, MatchingConfig};
 pub use script::{ScriptEntry, ScriptError, parse_script};
-pub use steer::{Gaits, HeadingTracks, Steer, SteerConfig, SteerStats};
+pub use steer::{Gaits, HeadingTracks, PathFollower, Steer, SteerConfig, SteerPath, SteerStats};
 
 /// Something that happened during one [`Character::tick`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

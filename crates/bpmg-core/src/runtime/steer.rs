@@ -448,6 +448,224 @@ pub(crate) fn turn_ground(ground: Ground, pivot: Vec3, delta: f32) -> Ground {
     Ground { yaw: ground.yaw + delta, offset: Quat::from_rotation_y(delta) * (ground.offset - pivot) + pivot }
 }
 
+/// A path on the ground to follow: a polyline of world points (x, z), open or closed.
+/// [`PathFollower`] turns it into a [`Steer`] goal each tick.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SteerPath {
+    points: Vec<Vec2>,
+    closed: bool,
+    /// Arc length at each point (and, closed, at the return to the first).
+    arc: Vec<f32>,
+}
+
+impl SteerPath {
+    /// A path through `points` (at least two, finite, not all the same), back to the first
+    /// when `closed`.
+    ///
+    /// # Errors
+    /// A message saying what is wrong with the points.
+    pub fn new(points: Vec<Vec2>, closed: bool) -> Result<Self, String> {
+        if points.len() < 2 {
+            return Err(format!("a path needs at least two points, got {}", points.len()));
+        }
+        if let Some(k) = points.iter().position(|p| !p.is_finite()) {
+            return Err(format!("path point {k} is not finite: {:?}", points[k]));
+        }
+        let n = points.len() + usize::from(closed);
+        let mut arc = Vec::with_capacity(n);
+        arc.push(0.0);
+        for k in 1..n {
+            let d = points[k % points.len()].distance(points[k - 1]);
+            arc.push(arc[k - 1] + d);
+        }
+        if arc[n - 1] <= 1e-6 {
+            return Err("a path's points must not all be the same".to_owned());
+        }
+        Ok(Self { points, closed, arc })
+    }
+
+    /// A circle of `radius` about `center`, counter-clockwise seen from above: it starts at
+    /// `center + (0, radius)` heading +X and turns left; `segments` (3 or more) chords.
+    ///
+    /// # Errors
+    /// A radius that is not positive, or fewer than three segments.
+    pub fn circle(center: Vec2, radius: f32, segments: usize) -> Result<Self, String> {
+        if !(radius.is_finite() && radius > 0.0) || segments < 3 {
+            return Err(format!(
+                "a circle needs a positive radius and 3 or more segments, got {radius} and {segments}"
+            ));
+        }
+        let points = (0..segments)
+            .map(|k| {
+                let a = std::f32::consts::TAU * k as f32 / segments as f32;
+                center + radius * Vec2::new(a.sin(), a.cos())
+            })
+            .collect();
+        Self::new(points, true)
+    }
+
+    /// A figure eight of two loops of `radius` touching at `center`, where the path heads +Z:
+    /// first the loop to the left (counter-clockwise seen from above, about `center + (radius,
+    /// 0)`), then the one to the right; `segments` chords per loop.
+    ///
+    /// # Errors
+    /// As [`circle`](Self::circle).
+    pub fn figure_eight(center: Vec2, radius: f32, segments: usize) -> Result<Self, String> {
+        if !(radius.is_finite() && radius > 0.0) || segments < 3 {
+            return Err(format!(
+                "a figure eight needs a positive radius and 3 or more segments, got {radius} and {segments}"
+            ));
+        }
+        let mut points = Vec::with_capacity(2 * segments);
+        for side in [1.0f32, -1.0] {
+            for k in 0..segments {
+                let a = std::f32::consts::TAU * k as f32 / segments as f32;
+                points.push(center + radius * Vec2::new(side * (1.0 - a.cos()), a.sin()));
+            }
+        }
+        Self::new(points, true)
+    }
+
+    /// The same path moved so that it starts at `position` heading `yaw` (radians, world): a
+    /// path made about the origin, placed where a character stands.
+    #[must_use]
+    pub fn placed(&self, position: Vec2, yaw: f32) -> Self {
+        let (p0, p1) = (self.points[0], self.points[1]);
+        let d = p1 - p0;
+        let delta = yaw - d.x.atan2(d.y);
+        let (sin, cos) = delta.sin_cos();
+        let points = self
+            .points
+            .iter()
+            .map(|&q| {
+                let r = q - p0;
+                position + Vec2::new(r.x * cos + r.y * sin, -r.x * sin + r.y * cos)
+            })
+            .collect();
+        Self { points, closed: self.closed, arc: self.arc.clone() }
+    }
+
+    /// Its length, file units.
+    #[must_use]
+    pub fn length(&self) -> f32 {
+        self.arc[self.arc.len() - 1]
+    }
+
+    /// Whether it closes on itself.
+    #[must_use]
+    pub fn is_closed(&self) -> bool {
+        self.closed
+    }
+
+    /// Segments: `(from, to, arc at from)`.
+    fn segment(&self, k: usize) -> (Vec2, Vec2, f32) {
+        let n = self.points.len();
+        (self.points[k % n], self.points[(k + 1) % n], self.arc[k])
+    }
+
+    fn segments(&self) -> usize {
+        self.arc.len() - 1
+    }
+
+    /// The point at arc length `s` (wrapped on a closed path, clamped on an open one).
+    #[must_use]
+    pub fn point_at(&self, s: f32) -> Vec2 {
+        let len = self.length();
+        let s = if self.closed { s.rem_euclid(len) } else { s.clamp(0.0, len) };
+        let k = self.arc.partition_point(|&a| a <= s).saturating_sub(1).min(self.segments() - 1);
+        let (a, b, at) = self.segment(k);
+        let seg = self.arc[k + 1] - at;
+        if seg <= 1e-9 { a } else { a.lerp(b, (s - at) / seg) }
+    }
+
+    /// The arc length of the point of the path nearest to `p` among the arcs `window` (a range
+    /// of arc lengths; wrapped on a closed path), and its distance.
+    #[must_use]
+    pub fn nearest_within(&self, p: Vec2, window: (f32, f32)) -> (f32, f32) {
+        let len = self.length();
+        let mut best = (window.0, f32::INFINITY);
+        for k in 0..self.segments() {
+            let (a, b, at) = self.segment(k);
+            let ab = b - a;
+            let t = if ab.length_squared() > 1e-12 {
+                ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let s = at + t * ab.length();
+            // The candidate's arc, moved by whole laps into the window on a closed path.
+            let s = if self.closed { s + len * ((window.0 - s) / len).ceil() } else { s };
+            if s < window.0 - 1e-4 || s > window.1 + 1e-4 {
+                continue;
+            }
+            let d = p.distance(a + t * ab);
+            if d < best.1 {
+                best = (s, d);
+            }
+        }
+        best
+    }
+}
+
+/// Follows a [`SteerPath`]: keeps its progress along the path (so a figure eight's crossing is
+/// passed straight, not cut), and steers toward the point `lookahead` ahead of it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PathFollower {
+    path: SteerPath,
+    /// Arc length of the progress (unwrapped: it grows past the length on a closed path).
+    progress: f32,
+    /// File units ahead of the progress the goal points at.
+    pub lookahead: f32,
+    /// The goal's speed, file units per second.
+    pub speed: f32,
+    started: bool,
+}
+
+impl PathFollower {
+    /// Follows `path` at `speed`, aiming `lookahead` ahead.
+    #[must_use]
+    pub fn new(path: SteerPath, lookahead: f32, speed: f32) -> Self {
+        Self { path, progress: 0.0, lookahead: lookahead.max(1e-3), speed, started: false }
+    }
+
+    /// The path.
+    #[must_use]
+    pub fn path(&self) -> &SteerPath {
+        &self.path
+    }
+
+    /// Progress along the path, file units (past the length after a lap of a closed path).
+    #[must_use]
+    pub fn progress(&self) -> f32 {
+        self.progress
+    }
+
+    /// The goal for a body at `position` (world x, z): moves the progress to the nearest point
+    /// of the path a little behind to two look-aheads ahead of it (the whole path at the first
+    /// call), and points at the look-ahead point. Also returns the distance to the path.
+    pub fn goal(&mut self, position: Vec2) -> (Steer, f32) {
+        let window = if self.started {
+            (self.progress - 0.5 * self.lookahead, self.progress + 2.0 * self.lookahead)
+        } else {
+            (0.0, self.path.length())
+        };
+        let first = !self.started;
+        self.started = true;
+        let (s, distance) = self.path.nearest_within(position, window);
+        if distance.is_finite() {
+            self.progress = if first { s } else { self.progress.max(s) };
+        }
+        let target = self.path.point_at(self.progress + self.lookahead);
+        let d = target - position;
+        let steer = if d.length_squared() > 1e-12 {
+            Steer { velocity: d.normalize() * self.speed }
+        } else {
+            Steer::default()
+        };
+        (steer, distance)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -523,5 +741,71 @@ mod tests {
         assert!(SteerConfig { lookahead_s: 0.0, ..SteerConfig::default() }.validate().is_err());
         assert!(SteerConfig { hysteresis: 1.0, ..SteerConfig::default() }.validate().is_err());
         assert!(SteerConfig { max_correction: f32::NAN, ..SteerConfig::default() }.validate().is_err());
+    }
+
+    #[test]
+    fn a_circle_path_is_followed_counter_clockwise() {
+        let path = SteerPath::circle(Vec2::ZERO, 4.0, 64).unwrap();
+        assert!(path.is_closed());
+        assert!((path.length() - std::f32::consts::TAU * 4.0).abs() < 0.05, "{}", path.length());
+        // Starts at (0, 4) heading +X, turning left (toward −Z).
+        assert!(path.point_at(0.0).distance(Vec2::new(0.0, 4.0)) < 1e-4);
+        let ahead = path.point_at(1.0);
+        assert!(ahead.x > 0.5 && ahead.y < 4.0, "{ahead:?}");
+        // A point a quarter turn on is at (4, 0).
+        assert!(path.point_at(path.length() / 4.0).distance(Vec2::new(4.0, 0.0)) < 0.05);
+        let mut f = PathFollower::new(path, 1.0, 2.0);
+        // On the path at its start: the goal points along it, at the speed asked.
+        let (goal, distance) = f.goal(Vec2::new(0.0, 4.0));
+        assert!(distance < 1e-3);
+        assert!((goal.speed() - 2.0).abs() < 1e-4);
+        let yaw = goal.yaw().unwrap();
+        // Heading +X (90°) and a little left of it, since the look-ahead point has turned.
+        assert!(wrap(yaw - std::f32::consts::FRAC_PI_2) > 0.0, "heading {:.1}°", yaw.to_degrees());
+        assert!(wrap(yaw - std::f32::consts::FRAC_PI_2) < 0.3, "heading {:.1}°", yaw.to_degrees());
+        // A metre outside the circle: the distance says so, and the goal turns in toward it.
+        let (goal, distance) = f.goal(Vec2::new(0.3, 5.0));
+        assert!((distance - 1.0).abs() < 0.1, "{distance}");
+        assert!(goal.velocity.y < 0.0, "points back in toward the circle: {goal:?}");
+    }
+
+    #[test]
+    fn a_figure_eight_is_passed_straight_at_its_crossing() {
+        let path = SteerPath::figure_eight(Vec2::ZERO, 4.0, 64).unwrap();
+        let mut f = PathFollower::new(path.clone(), 1.0, 1.0);
+        // Walk the path itself: progress grows steadily through the crossing.
+        let mut last = 0.0;
+        for k in 0..400 {
+            let s = k as f32 * path.length() / 300.0;
+            let (_, d) = f.goal(path.point_at(s));
+            assert!(d < 0.05, "step {k}: {d} off the path");
+            assert!(f.progress() + 1e-3 >= last, "progress went back at step {k}");
+            assert!((f.progress() - s).abs() < 0.6, "step {k}: progress {} at arc {s}", f.progress());
+            last = f.progress();
+        }
+        assert!(f.progress() > path.length(), "a closed path is followed past a lap");
+    }
+
+    #[test]
+    fn a_placed_path_starts_where_the_body_stands_and_heads_its_way() {
+        let path = SteerPath::circle(Vec2::ZERO, 4.0, 64).unwrap();
+        let placed = path.placed(Vec2::new(10.0, -3.0), 0.0);
+        assert!(placed.point_at(0.0).distance(Vec2::new(10.0, -3.0)) < 1e-4);
+        let d = placed.point_at(0.01) - placed.point_at(0.0);
+        assert!(d.x.atan2(d.y).abs() < 0.05, "heads +Z: {d:?}");
+        assert!((placed.length() - path.length()).abs() < 1e-3);
+        // Still a left turn: a quarter on, the body is at +X of where it started.
+        assert!(placed.point_at(placed.length() / 4.0).x > 13.0);
+    }
+
+    #[test]
+    fn bad_paths_are_errors() {
+        assert!(SteerPath::new(vec![Vec2::ZERO], false).is_err());
+        assert!(SteerPath::new(vec![Vec2::ZERO, Vec2::ZERO], false).is_err());
+        assert!(SteerPath::new(vec![Vec2::ZERO, Vec2::new(f32::NAN, 0.0)], false).is_err());
+        assert!(SteerPath::circle(Vec2::ZERO, 0.0, 8).is_err());
+        assert!(SteerPath::figure_eight(Vec2::ZERO, 1.0, 2).is_err());
+        let open = SteerPath::new(vec![Vec2::ZERO, Vec2::new(0.0, 10.0)], false).unwrap();
+        assert_eq!(open.point_at(20.0), Vec2::new(0.0, 10.0), "an open path clamps");
     }
 }

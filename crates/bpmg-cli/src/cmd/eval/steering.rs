@@ -8,8 +8,8 @@ use std::sync::Arc;
 use anyhow::Context;
 use bpmg_core::graph::ThresholdRange;
 use bpmg_core::matching::{Database, DatabaseConfig};
-use bpmg_core::metrics::{EvalConfig, SteeringConfig, SteeringRow, measure_steering};
-use bpmg_core::runtime::{Character, CharacterConfig, MatchingCharacter, MatchingConfig};
+use bpmg_core::metrics::{EvalConfig, PathRow, SteeringConfig, SteeringRow, measure_path, measure_steering};
+use bpmg_core::runtime::{Character, CharacterConfig, MatchingCharacter, MatchingConfig, SteerPath};
 use bpmg_core::{GraphBuilder, MotionSet, Segmentation};
 
 /// What `--json` writes.
@@ -24,6 +24,31 @@ struct Document<'a> {
     source_jerk_p99_max: f32,
     source_skate_mean: Option<f32>,
     rows: &'a [SteeringRow],
+    /// Metres per file unit assumed for the paths (a body of 1.75 m).
+    metres_per_unit: f32,
+    paths: &'a [PathRow],
+}
+
+/// Body height the paths assume, metres: the data's units are not known to the crate yet, so a
+/// path "of 4 m" is 4 / 1.75 rest heights.
+const BODY_M: f32 = 1.75;
+
+/// The paths followed: a circle of 4 m radius and a figure eight of two 4 m loops.
+const PATH_RADIUS_M: f32 = 4.0;
+
+/// The gaits the paths are followed at: `walk` and `jog` when the data has them, else its
+/// slowest gait and the one in the middle.
+fn path_gaits(motion: &MotionSet) -> Vec<(String, f32)> {
+    let gaits = bpmg_core::runtime::Gaits::measure(motion);
+    let named: Vec<(String, f32)> =
+        gaits.all().iter().map(|&(b, s)| (motion.behaviours()[b].clone(), s)).collect();
+    let pick = |want: &str, fallback: usize| {
+        named.iter().find(|g| g.0 == want).or_else(|| named.get(fallback)).cloned()
+    };
+    let mut out: Vec<(String, f32)> =
+        [pick("walk", 0), pick("jog", named.len() / 2)].into_iter().flatten().collect();
+    out.dedup_by(|a, b| a.0 == b.0);
+    out
 }
 
 /// The behaviour a steered character starts in: the slowest gait's.
@@ -55,6 +80,15 @@ pub fn run(
     let fps = args.fps;
     let character = CharacterConfig { search: config.search, ..CharacterConfig::default() };
     let mut rows = Vec::new();
+    let mut path_rows = Vec::new();
+    let unit = BODY_M / motion.skeleton().rest_height().max(1e-6);
+    let radius = PATH_RADIUS_M / unit;
+    let paths = [
+        ("circle:4", SteerPath::circle(glam::Vec2::ZERO, radius, 96).map_err(anyhow::Error::msg)?),
+        ("eight:4", SteerPath::figure_eight(glam::Vec2::ZERO, radius, 96).map_err(anyhow::Error::msg)?),
+    ];
+    let gaits = path_gaits(&motion);
+    // Each path run starts from a fresh copy of the character the stick scenario starts from.
     for (name, parts) in
         [("bpmg", segmentation.clone()), ("smg", Segmentation::whole_body(motion.skeleton()))]
     {
@@ -69,7 +103,23 @@ pub fn run(
         let mut c = Character::new(Arc::new(graphs), Arc::clone(&motion), character, &start)
             .with_context(|| format!("a {name} character"))?;
         let ready = started.elapsed();
+        let proto = c.clone();
         let row = measure_steering(name, &mut c, &motion, fps, &scenario);
+        for (path_name, path) in &paths {
+            for (_, speed) in &gaits {
+                let mut c = proto.clone();
+                path_rows.push(measure_path(
+                    name,
+                    path_name,
+                    &mut c,
+                    path,
+                    (*speed, 0.5 * radius),
+                    fps,
+                    120.0,
+                    unit,
+                ));
+            }
+        }
         eprintln!(
             "{name}: threshold {threshold:.3}, built in {:.1} s, {} s steered in {:.1} s",
             ready.as_secs_f64(),
@@ -85,7 +135,23 @@ pub fn run(
         let mut c =
             MatchingCharacter::new(Arc::new(db), Arc::clone(&motion), MatchingConfig::default(), &start)
                 .context("a motion-matching character")?;
+        let proto = c.clone();
         rows.push(measure_steering("mm", &mut c, &motion, fps, &scenario));
+        for (path_name, path) in &paths {
+            for (_, speed) in &gaits {
+                let mut c = proto.clone();
+                path_rows.push(measure_path(
+                    "mm",
+                    path_name,
+                    &mut c,
+                    path,
+                    (*speed, 0.5 * radius),
+                    fps,
+                    120.0,
+                    unit,
+                ));
+            }
+        }
         eprintln!("mm: {} s steered in {:.1} s", scenario.seconds, started.elapsed().as_secs_f64());
     }
     let source = bpmg_core::metrics::quality::SourceQuality::of(&motion, &Default::default());
@@ -142,6 +208,22 @@ pub fn run(
         opt(source.mean_skate()),
         ""
     );
+    println!(
+        "paths (a body of {BODY_M} m: 1 m = {:.2} file units); distance of the root from the path, metres, after 2 s",
+        1.0 / unit
+    );
+    println!("{:<6} {:<9} {:>8} {:>8} {:>8} {:>8}", "method", "path", "speed", "mean", "max", "covered");
+    for r in &path_rows {
+        println!(
+            "{:<6} {:<9} {:>8.2} {:>8.2} {:>8.2} {:>7.0}%",
+            r.method,
+            r.path,
+            r.speed * unit,
+            r.mean_distance,
+            r.max_distance,
+            100.0 * r.covered
+        );
+    }
     if let Some(path) = &args.json {
         let doc = Document {
             data: data.display().to_string(),
@@ -151,6 +233,8 @@ pub fn run(
             source_jerk_p99_max: jerk,
             source_skate_mean: source.mean_skate(),
             rows: &rows,
+            metres_per_unit: unit,
+            paths: &path_rows,
         };
         let text = serde_json::to_string_pretty(&doc).context("writing JSON")?;
         std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
