@@ -577,3 +577,97 @@ fn eval_steering_writes_a_row_per_method_with_the_turns_done() {
     assert_eq!(csv.lines().count(), 4, "{csv}");
     assert!(csv.starts_with("method,heading_error_mean_deg,"));
 }
+
+/// Direction of horizontal root travel (yaw, atan2(x, z)) over frames `range` of a clip.
+fn travel_yaw(clip: &bpmg_core::Clip, range: std::ops::Range<usize>) -> f32 {
+    let a = clip.root_translation(range.start);
+    let b = clip.root_translation(range.end);
+    (b.x - a.x).atan2(b.z - a.z)
+}
+
+fn wrap(a: f32) -> f32 {
+    (a + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI
+}
+
+#[test]
+fn synth_steer_turns_the_walk_left_by_the_scripted_heading_with_every_method() {
+    let dir = scratch("synth-steer");
+    for method in ["bpmg", "smg", "mm"] {
+        let out = dir.join(format!("{method}.bvh"));
+        let o = bpmg(&[
+            "synth",
+            "--method",
+            method,
+            "--steer",
+            "0@0,90@2",
+            "--duration",
+            "7",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{method}: {}", stderr(&o));
+        let (_, clip) = bpmg_core::io::bvh::read_file(&out).expect("our reader reads the output");
+        // Straight on before the turn (a step's sway aside), a quarter turn left well after it.
+        let before = travel_yaw(&clip, 30..110);
+        let after = travel_yaw(&clip, 330..420);
+        let turned = wrap(after - before).to_degrees();
+        assert!(
+            (65.0..115.0).contains(&turned),
+            "{method}: turned {turned}° (before {before}, after {after})"
+        );
+        let early = wrap(travel_yaw(&clip, 60..110) - travel_yaw(&clip, 10..60)).to_degrees();
+        assert!(early.abs() < 25.0, "{method}: no turn before it is asked for: {early}°");
+    }
+    // A bad entry is named, and nothing is written.
+    let out = dir.join("bad.bvh");
+    let o = bpmg(&["synth", "--steer", "0@0,left@2", "-o", out.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("entry 1 (`left@2`)"), "{}", stderr(&o));
+    assert!(!out.exists());
+    let o = bpmg(&["synth", "--steer", "0@0,speed=fly@2", "-o", out.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("`fly` is not a gait") && stderr(&o).contains("slow_walk"), "{}", stderr(&o));
+}
+
+#[test]
+fn synth_path_circle_keeps_the_body_near_the_circle_and_goes_round() {
+    let dir = scratch("synth-path");
+    let out = dir.join("circle.bvh");
+    // Started in the walk (without --script, the slowest gait).
+    let o = bpmg(&[
+        "synth",
+        "--path",
+        "circle:3",
+        "--script",
+        "walk@0",
+        "--duration",
+        "12",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (skeleton, clip) = bpmg_core::io::bvh::read_file(&out).expect("our reader reads the output");
+    let ground = |f: usize| {
+        let t = clip.root_translation(f);
+        glam::Vec2::new(t.x, t.z)
+    };
+    // The heading turns one way all along: summed over half-second steps it passes a half turn.
+    let mut turned = 0.0f32;
+    let mut last = travel_yaw(&clip, 0..30);
+    for f in (30..clip.frames() - 30).step_by(30) {
+        let y = travel_yaw(&clip, f..f + 30);
+        turned += wrap(y - last);
+        last = y;
+    }
+    assert!(turned.to_degrees() > 180.0, "turned {}° in 12 s", turned.to_degrees());
+    // The body keeps to a circle: distances from the centroid of the second half stay near
+    // their mean (a 3 m radius on a 1.75 m body).
+    let second: Vec<glam::Vec2> = (clip.frames() / 2..clip.frames()).map(ground).collect();
+    let metre = skeleton.rest_height() / 1.75;
+    let all: Vec<glam::Vec2> = (0..clip.frames()).map(ground).collect();
+    let centre = all.iter().copied().sum::<glam::Vec2>() / all.len() as f32;
+    let radii: Vec<f32> = second.iter().map(|p| (*p - centre).length() / metre).collect();
+    let mean = radii.iter().sum::<f32>() / radii.len() as f32;
+    assert!((2.0..4.0).contains(&mean), "mean radius {mean} m");
+    assert!(radii.iter().all(|r| (r - mean).abs() < 1.0), "radius {mean} m ± more than 1 m: {radii:?}");
+}

@@ -1,12 +1,15 @@
-//! `bpmg synth`: render a scripted sequence of behaviour requests at 60 fps into a BVH or GLB
-//! file on the input skeleton.
+//! `bpmg synth`: render a scripted sequence of behaviour requests, steering goals or a path
+//! to follow at 60 fps into a BVH or GLB file on the input skeleton.
 
 use std::path::PathBuf;
 use std::sync::Arc;
 
 use anyhow::{Context as _, bail};
 use bpmg_core::graph::{BuildConfig, BuildError, Connectivity, GraphBuilder, ThresholdRange};
-use bpmg_core::runtime::{BlendMode, Character, CharacterConfig, ScriptEntry, parse_script};
+use bpmg_core::runtime::{
+    BlendMode, Character, CharacterConfig, Gaits, PathFollower, ScriptEntry, Steer, SteerEntry, SteerPath,
+    SteerSpeed, parse_script, parse_steer_script,
+};
 use bpmg_core::{Clip, MotionSet, Segmentation};
 
 /// Frame rate of the synthesised motion (the graphs' rate).
@@ -55,8 +58,19 @@ pub struct SynthArgs {
     pub method: SynthMethod,
     /// Requests as `behaviour@seconds` or, for some parts only, `behaviour:part+part@seconds`
     /// (part names, or `arms`, `upper`), comma-separated; the first one is the start behaviour.
+    /// Default (with `--steer` or `--path`): start in the slowest gait.
     #[arg(long)]
-    pub script: String,
+    pub script: Option<String>,
+    /// Steer: comma-separated `DEGREES@SECONDS` (a heading from the facing at the start,
+    /// positive left) and `speed=VALUE@SECONDS` (file units per second, or a gait's name), e.g.
+    /// `0@0,90@2,speed=jog@4,-90@6`. The speed starts at the start behaviour's.
+    #[arg(long, conflicts_with = "path")]
+    pub steer: Option<String>,
+    /// Follow a path at the start behaviour's speed: `circle:R` (a circle of R metres' radius,
+    /// turning left) or `eight:R` (a figure eight of two R-metre loops), placed where the
+    /// character stands, metres on a body of 1.75 m.
+    #[arg(long)]
+    pub path: Option<String>,
     /// Length of the output in seconds.
     #[arg(long, default_value_t = 8.0)]
     pub duration: f32,
@@ -104,10 +118,15 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
     if !matches!(ext.as_deref(), Some("bvh" | "glb")) {
         bail!("{}: the output must end in .bvh or .glb", args.output.display());
     }
-    let script = parse_script(&args.script).context("--script")?;
     let data = args.data.clone().unwrap_or_else(super::default_data_dir);
     let loaded = MotionSet::load_dir(&data).with_context(|| format!("loading {}", data.display()))?;
     let set = loaded.set.resampled(FPS);
+    let mut steering = SynthSteer::from_args(args, &set)?;
+    let script = match (&args.script, &steering) {
+        (Some(s), _) => parse_script(s).context("--script")?,
+        (None, Some(st)) => vec![ScriptEntry { behaviour: st.start.clone(), time_s: 0.0, parts: Vec::new() }],
+        (None, None) => bail!("give --script, --steer or --path"),
+    };
     for (index, e) in script.iter().enumerate() {
         let name = &e.behaviour;
         if set.behaviour_index(name).is_none() {
@@ -129,7 +148,7 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
                 "--script: entry {index} requests some parts; motion matching has no parts (use --method bpmg)"
             );
         }
-        return synth_mm(args, set, &script, ext.as_deref());
+        return synth_mm(args, set, &script, steering.as_mut(), ext.as_deref());
     }
     let segmentation = match args.method {
         SynthMethod::Bpmg => {
@@ -184,8 +203,118 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
             .parts_named(&e.parts)
             .with_context(|| format!("--script: entry {index} (`{}`)", e.behaviour))?;
     }
-    let clip = render(&mut character, &script, args.duration)?;
+    let clip = render(&mut character, &script, steering.as_mut(), args.duration)?;
     write(args, &skeleton, &clip, ext.as_deref())
+}
+
+/// What steers a synth run: a steering script or a path.
+struct SynthSteer {
+    /// The behaviour to start in (the script's first, else the slowest gait).
+    start: String,
+    /// The start behaviour's speed, file units per second.
+    speed: f32,
+    entries: Vec<SteerEntry>,
+    next: usize,
+    heading_deg: f32,
+    gaits: Vec<(String, f32)>,
+    /// The path and its radius in file units, placed at the first goal.
+    path: Option<(SteerPath, f32)>,
+    follower: Option<PathFollower>,
+    /// The facing at the start.
+    facing0: Option<f32>,
+}
+
+impl SynthSteer {
+    fn from_args(args: &SynthArgs, set: &MotionSet) -> anyhow::Result<Option<Self>> {
+        if args.steer.is_none() && args.path.is_none() {
+            return Ok(None);
+        }
+        let measured = Gaits::measure(set);
+        let gaits: Vec<(String, f32)> =
+            measured.all().iter().map(|&(b, s)| (set.behaviours()[b].clone(), s)).collect();
+        let start = match &args.script {
+            Some(s) => parse_script(s).context("--script")?[0].behaviour.clone(),
+            None => gaits
+                .first()
+                .map(|g| g.0.clone())
+                .context("the data has no behaviour that loops to steer in")?,
+        };
+        let speed = gaits.iter().find(|g| g.0 == start).map_or(0.0, |g| g.1);
+        let entries = match &args.steer {
+            Some(s) => parse_steer_script(s).map_err(anyhow::Error::msg).context("--steer")?,
+            None => Vec::new(),
+        };
+        for (k, e) in entries.iter().enumerate() {
+            if let SteerEntry::Speed { speed: SteerSpeed::Gait(name), .. } = e
+                && !gaits.iter().any(|g| &g.0 == name)
+            {
+                bail!(
+                    "--steer: entry {k}: `{name}` is not a gait; gaits: {}",
+                    gaits.iter().map(|g| g.0.as_str()).collect::<Vec<_>>().join(", ")
+                );
+            }
+        }
+        let path = match &args.path {
+            None => None,
+            Some(spec) => {
+                let (kind, r) = spec.split_once(':').context("--path: expected `circle:R` or `eight:R`")?;
+                let r_m: f32 =
+                    r.trim().parse().ok().filter(|r: &f32| r.is_finite() && *r > 0.0).with_context(|| {
+                        format!("--path: the radius `{r}` is not a positive number of metres")
+                    })?;
+                let radius = r_m * set.skeleton().rest_height() / 1.75;
+                let path = match kind.trim() {
+                    "circle" => SteerPath::circle(glam::Vec2::ZERO, radius, 96),
+                    "eight" => SteerPath::figure_eight(glam::Vec2::ZERO, radius, 96),
+                    other => bail!("--path: `{other}` is not a path (circle, eight)"),
+                }
+                .map_err(anyhow::Error::msg)?;
+                Some((path, radius))
+            }
+        };
+        Ok(Some(Self {
+            start,
+            speed,
+            entries,
+            next: 0,
+            heading_deg: 0.0,
+            gaits,
+            path,
+            follower: None,
+            facing0: None,
+        }))
+    }
+
+    /// The goal at `t` seconds for a body at `position` facing `facing`; `None` when it has not
+    /// changed since the last call (a script between entries).
+    fn goal(&mut self, t: f32, position: glam::Vec2, facing: f32) -> Option<Steer> {
+        let facing0 = *self.facing0.get_or_insert(facing);
+        if let Some((path, radius)) = &self.path {
+            let follower = self.follower.get_or_insert_with(|| {
+                PathFollower::new(path.placed(position, facing0), 0.5 * radius, self.speed)
+            });
+            return Some(follower.goal(position).0);
+        }
+        let mut changed = self.next == 0;
+        while self.next < self.entries.len() && self.entries[self.next].at_s() <= t + 1e-6 {
+            match &self.entries[self.next] {
+                SteerEntry::Heading { degrees, .. } => self.heading_deg = *degrees,
+                SteerEntry::Speed { speed: SteerSpeed::Value(v), .. } => self.speed = *v,
+                SteerEntry::Speed { speed: SteerSpeed::Gait(name), .. } => {
+                    self.speed = self.gaits.iter().find(|g| &g.0 == name).map_or(self.speed, |g| g.1);
+                }
+            }
+            self.next += 1;
+            changed = true;
+        }
+        changed.then(|| Steer::heading(facing0 + self.heading_deg.to_radians(), self.speed))
+    }
+}
+
+/// The root's ground position (x, z).
+fn ground_of(pose: &bpmg_core::pose::Pose) -> glam::Vec2 {
+    let t = pose.root_transform().translation;
+    glam::Vec2::new(t.x, t.z)
 }
 
 /// Writes the synthesised clip as `.glb` or `.bvh`.
@@ -208,6 +337,7 @@ fn synth_mm(
     args: &SynthArgs,
     set: MotionSet,
     script: &[ScriptEntry],
+    mut steering: Option<&mut SynthSteer>,
     ext: Option<&str>,
 ) -> anyhow::Result<()> {
     use bpmg_core::matching::{Database, DatabaseConfig};
@@ -226,10 +356,17 @@ fn synth_mm(
         let t = k as f32 / FPS;
         while next < script.len() && script[next].time_s <= t + 1e-6 {
             let (name, at) = (&script[next].behaviour, script[next].time_s);
-            if let Err(e) = character.request(name) {
+            if (next > 0 || steering.is_none())
+                && let Err(e) = character.request(name)
+            {
                 eprintln!("warning: request `{name}` at {at} s: {e}");
             }
             next += 1;
+        }
+        if let Some(s) = steering.as_deref_mut()
+            && let Some(goal) = s.goal(t, ground_of(character.pose()), character.facing())
+        {
+            character.set_steer(Some(goal));
         }
         if k > 0 {
             character.tick(1.0 / FPS);
@@ -244,7 +381,12 @@ fn synth_mm(
 /// [`Recorder`](bpmg_core::io::record::Recorder): local rotations, and the motion root's world
 /// transform seen from its parent's fixed frame (the ground alignment folded in), so the
 /// exported world trajectory is the character's on every skeleton layout.
-pub fn render(character: &mut Character, script: &[ScriptEntry], duration_s: f32) -> anyhow::Result<Clip> {
+fn render(
+    character: &mut Character,
+    script: &[ScriptEntry],
+    mut steering: Option<&mut SynthSteer>,
+    duration_s: f32,
+) -> anyhow::Result<Clip> {
     let skeleton = character.motion().skeleton().clone();
     let frames = (duration_s * FPS).round() as usize + 1;
     let mut recorder = bpmg_core::io::record::Recorder::new(&skeleton, FPS);
@@ -254,7 +396,11 @@ pub fn render(character: &mut Character, script: &[ScriptEntry], duration_s: f32
         while next < script.len() && script[next].time_s <= t + 1e-6 {
             let e = &script[next];
             let (name, at) = (&e.behaviour, e.time_s);
-            let served = if e.parts.is_empty() {
+            let served = if next == 0 && steering.is_some() {
+                // Steering starts in the first behaviour; a request there would pause the gait
+                // choice.
+                Ok(())
+            } else if e.parts.is_empty() {
                 character.request(name).map(|_| ())
             } else {
                 character
@@ -269,6 +415,11 @@ pub fn render(character: &mut Character, script: &[ScriptEntry], duration_s: f32
                 eprintln!("warning: request `{name}{parts}` at {at} s (entry {next}): {err}");
             }
             next += 1;
+        }
+        if let Some(s) = steering.as_deref_mut()
+            && let Some(goal) = s.goal(t, ground_of(character.pose()), character.facing())
+        {
+            character.set_steer(Some(goal));
         }
         if k > 0 {
             character.tick(1.0 / FPS);

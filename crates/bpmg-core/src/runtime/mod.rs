@@ -39,7 +39,10 @@ pub use crowd::Crowd;
 pub use cursor::{PartCursor, Stage};
 pub use matching::{MatchSummary, MatchingCharacter, MatchingCharacterError, MatchingConfig};
 pub use script::{ScriptEntry, ScriptError, parse_script};
-pub use steer::{Gaits, HeadingTracks, PathFollower, Steer, SteerConfig, SteerPath, SteerStats};
+pub use steer::{
+    Gaits, HeadingTracks, PathFollower, Steer, SteerConfig, SteerEntry, SteerPath, SteerSpeed, SteerStats,
+    parse_steer_script,
+};
 
 /// Something that happened during one [`Character::tick`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -666,6 +666,88 @@ impl PathFollower {
     }
 }
 
+/// One entry of a steering script ([`parse_steer_script`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum SteerEntry {
+    /// From `at_s` on, head `degrees` from the facing at the start (positive left).
+    Heading {
+        /// Seconds.
+        at_s: f32,
+        /// Degrees.
+        degrees: f32,
+    },
+    /// From `at_s` on, go at this speed.
+    Speed {
+        /// Seconds.
+        at_s: f32,
+        /// The speed.
+        speed: SteerSpeed,
+    },
+}
+
+impl SteerEntry {
+    /// When it takes effect, seconds.
+    #[must_use]
+    pub fn at_s(&self) -> f32 {
+        match self {
+            SteerEntry::Heading { at_s, .. } | SteerEntry::Speed { at_s, .. } => *at_s,
+        }
+    }
+}
+
+/// A speed in a steering script: a number (file units per second) or a gait's name (its
+/// measured speed).
+#[derive(Clone, Debug, PartialEq)]
+pub enum SteerSpeed {
+    /// File units per second.
+    Value(f32),
+    /// A behaviour's name: its measured ground speed.
+    Gait(String),
+}
+
+/// Parses a steering script: comma-separated `DEGREES@SECONDS` (a heading from the facing at the
+/// start, positive left) and `speed=VALUE@SECONDS` (file units per second, or a gait's name),
+/// times not decreasing, e.g. `0@0,90@2,speed=jog@4,-90@6`.
+///
+/// # Errors
+/// A message naming the entry (from 0) and what is wrong with it.
+pub fn parse_steer_script(text: &str) -> Result<Vec<SteerEntry>, String> {
+    let mut out: Vec<SteerEntry> = Vec::new();
+    for (k, raw) in text.split(',').enumerate() {
+        let entry = raw.trim();
+        let bad = |what: &str| format!("entry {k} (`{entry}`): {what}");
+        let (what, at) = entry
+            .rsplit_once('@')
+            .ok_or_else(|| bad("expected `DEGREES@SECONDS` or `speed=VALUE@SECONDS`"))?;
+        let at_s: f32 = at.trim().parse().map_err(|_| bad("the time after `@` is not a number"))?;
+        if !(at_s.is_finite() && at_s >= 0.0) {
+            return Err(bad("the time must be a number of seconds ≥ 0"));
+        }
+        if out.last().is_some_and(|e| e.at_s() > at_s) {
+            return Err(bad("times must not decrease"));
+        }
+        let what = what.trim();
+        let e = if let Some(v) = what.strip_prefix("speed=") {
+            let v = v.trim();
+            let speed = match v.parse::<f32>() {
+                Ok(x) if x.is_finite() && x >= 0.0 => SteerSpeed::Value(x),
+                Ok(_) => return Err(bad("a speed must be a number ≥ 0 or a gait's name")),
+                Err(_) if !v.is_empty() => SteerSpeed::Gait(v.to_owned()),
+                Err(_) => return Err(bad("`speed=` needs a value")),
+            };
+            SteerEntry::Speed { at_s, speed }
+        } else {
+            let degrees: f32 = what.parse().map_err(|_| bad("the heading is not a number of degrees"))?;
+            if !degrees.is_finite() {
+                return Err(bad("the heading must be finite"));
+            }
+            SteerEntry::Heading { at_s, degrees }
+        };
+        out.push(e);
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -807,5 +889,26 @@ mod tests {
         assert!(SteerPath::figure_eight(Vec2::ZERO, 1.0, 2).is_err());
         let open = SteerPath::new(vec![Vec2::ZERO, Vec2::new(0.0, 10.0)], false).unwrap();
         assert_eq!(open.point_at(20.0), Vec2::new(0.0, 10.0), "an open path clamps");
+    }
+
+    #[test]
+    fn steering_scripts_parse_and_bad_ones_name_the_entry() {
+        let s = parse_steer_script("0@0, 90@2,speed=3.5@4,-90@6,speed=jog@6").unwrap();
+        assert_eq!(s.len(), 5);
+        assert_eq!(s[1], SteerEntry::Heading { at_s: 2.0, degrees: 90.0 });
+        assert_eq!(s[2], SteerEntry::Speed { at_s: 4.0, speed: SteerSpeed::Value(3.5) });
+        assert_eq!(s[4], SteerEntry::Speed { at_s: 6.0, speed: SteerSpeed::Gait("jog".into()) });
+        for (text, entry, what) in [
+            ("90", 0, "expected"),
+            ("90@x", 0, "time"),
+            ("0@0,90@-1", 1, "≥ 0"),
+            ("0@2,90@1", 1, "decrease"),
+            ("0@0,left@1", 1, "heading"),
+            ("speed=@1", 0, "needs a value"),
+            ("speed=-2@1", 0, "≥ 0"),
+        ] {
+            let e = parse_steer_script(text).unwrap_err();
+            assert!(e.starts_with(&format!("entry {entry} ")) && e.contains(what), "{text}: {e}");
+        }
     }
 }
