@@ -57,7 +57,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         n += 1;
     }
     // The writer's own output for a generated clip, a few frames long.
-    let set = generate_locomotion(&GenerateConfig { seed: 3, cycles: 1, fps: 30.0 })?;
+    let set = generate_locomotion(&GenerateConfig { seed: 3, cycles: 1, fps: 30.0, turns: false })?;
     let walk = set.clips()[0].slice(0..4);
     fs::write(bvh.join("writer_walk.bvh"), io::bvh::to_string(set.skeleton(), &walk))?;
     counts.push(("bvh", n + 1));

@@ -104,16 +104,17 @@ fn a_broken_file_exits_non_zero_with_one_line_naming_file_and_line() {
 
 #[test]
 fn generate_is_deterministic_and_matches_the_committed_assets() {
+    // The committed default data is the straight set, file for file.
     let a = scratch("gen-a");
-    let out = bpmg(&["generate", "--out", a.to_str().unwrap()]);
+    let out = bpmg(&["generate", "--straight", "--out", a.to_str().unwrap()]);
     assert!(out.status.success(), "{}", stderr(&out));
-    for b in ["walk", "run", "long_step_walk", "slow_walk"] {
-        let written = std::fs::read(a.join(format!("{b}.bvh"))).unwrap();
-        let committed = std::fs::read(workspace().join(format!("assets/locomotion/{b}.bvh")))
+    for f in ["walk.bvh", "run.bvh", "long_step_walk.bvh", "slow_walk.bvh", "behaviours.toml"] {
+        let written = std::fs::read(a.join(f)).unwrap();
+        let committed = std::fs::read(workspace().join(format!("assets/locomotion/{f}")))
             .expect("assets/locomotion is committed");
         assert!(
             written == committed,
-            "assets/locomotion/{b}.bvh is stale: rerun `bpmg generate --out assets/locomotion`"
+            "assets/locomotion/{f} is stale: rerun `bpmg generate --straight --out assets/locomotion`"
         );
     }
     let v = info_json(&a);
@@ -122,6 +123,26 @@ fn generate_is_deterministic_and_matches_the_committed_assets() {
         serde_json::json!(["walk", "run", "long_step_walk", "slow_walk"]),
         "manifest order"
     );
+    // By default each gait also gets its four turning clips, which the manifest gives to it.
+    let t = scratch("gen-turns");
+    let out = bpmg(&["generate", "--out", t.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    for f in ["walk.bvh", "run.bvh", "long_step_walk.bvh", "slow_walk.bvh"] {
+        assert_eq!(std::fs::read(t.join(f)).unwrap(), std::fs::read(a.join(f)).unwrap(), "{f}");
+    }
+    let v = info_json(&t);
+    assert_eq!(v["behaviours"], serde_json::json!(["walk", "run", "long_step_walk", "slow_walk"]));
+    let clips = v["clips"].as_array().expect("clips");
+    assert_eq!(clips.len(), 20);
+    let turning: Vec<(&str, &str)> = clips
+        .iter()
+        .map(|c| (c["name"].as_str().unwrap_or(""), c["behaviour"].as_str().unwrap_or("")))
+        .filter(|(n, _)| n.contains("_turn_") || n.contains("_veer_"))
+        .collect();
+    assert_eq!(turning.len(), 16, "{turning:?}");
+    for (name, behaviour) in turning {
+        assert!(name.starts_with(&format!("{behaviour}_")), "{name} belongs to {behaviour}");
+    }
 }
 
 fn ci() -> bool {

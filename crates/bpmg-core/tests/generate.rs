@@ -394,7 +394,8 @@ fn bad_configs_are_rejected() {
 #[test]
 fn other_frame_rates_and_lengths() {
     for (fps, cycles) in [(30.0, 1), (120.0, 3)] {
-        let set = generate_locomotion(&GenerateConfig { seed: 9, cycles, fps }).expect("generates");
+        let set =
+            generate_locomotion(&GenerateConfig { seed: 9, cycles, fps, turns: false }).expect("generates");
         for c in set.clips() {
             assert_eq!(c.fps(), fps);
             let want = 2.0 * cycles as f32 * 60.0 / TARGETS.iter().find(|t| t.0 == c.behaviour).expect("t").2;
@@ -403,11 +404,11 @@ fn other_frame_rates_and_lengths() {
     }
 }
 
-/// Prints per-frame foot heights (and knee flexion) when `BPMG_DEBUG_GAIT` is set; always checks
-/// that the summary it would print is sane.
+/// Prints per-frame foot heights (and knee flexion) of every clip, the turning ones too, when
+/// `BPMG_DEBUG_GAIT` is set; always checks that the summary it would print is sane.
 #[test]
 fn debug_print_gait() {
-    let set = set();
+    let set = generate_locomotion(&GenerateConfig { turns: true, ..GenerateConfig::default() }).expect("generates");
     let verbose = std::env::var_os("BPMG_DEBUG_GAIT").is_some();
     let skeleton = set.skeleton();
     for c in set.clips() {
@@ -472,4 +473,96 @@ fn debug_print_gait() {
             std::fs::write(std::path::Path::new(&dir).join(format!("{}.txt", c.name)), text).expect("dump");
         }
     }
+}
+
+/// Heading (radians, positive left: atan2(x, z)) of the hips' forward axis in frame `f`.
+fn facing(clip: &Clip, f: usize) -> f32 {
+    let fwd = clip.rotations(f)[0] * Vec3::Z;
+    fwd.x.atan2(fwd.z)
+}
+
+fn wrap(a: f32) -> f32 {
+    (a + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI
+}
+
+#[test]
+fn turning_clips_turn_by_their_angle_with_planted_feet_and_lean_in() {
+    let config = GenerateConfig { turns: true, ..GenerateConfig::default() };
+    let set = generate_locomotion(&config).expect("generates");
+    let straight = generate_locomotion(&GenerateConfig::default()).expect("straight");
+    // The straight clips come first, unchanged; the behaviours are the same four.
+    assert_eq!(set.behaviours(), straight.behaviours());
+    assert_eq!(&set.clips()[..4], straight.clips());
+    assert_eq!(set.clips().len(), 4 * 5);
+    let skeleton = set.skeleton();
+    let up = |clip: &Clip, f: usize, joint: &str| -> Vec3 {
+        let model = fk(skeleton, clip);
+        let neck = Vec3::from(model[f][skeleton.find(joint).expect("joint")].translation);
+        let hips = Vec3::from(model[f][0].translation);
+        neck - hips
+    };
+    for (behaviour, ..) in TARGETS {
+        for (suffix, turn) in bpmg_core::generate::turns() {
+            let name = format!("{behaviour}_{suffix}");
+            let c = set.clips().iter().find(|c| c.name == name).unwrap_or_else(|| panic!("no {name}"));
+            assert_eq!(c.behaviour, behaviour);
+            let g = measure(skeleton, c);
+            let fps = c.fps();
+            let n = c.frames();
+            // The path turns by the angle: travel direction over the first and the last gait
+            // cycle (whole cycles, so the sway cancels).
+            let cadence = TARGETS.iter().find(|t| t.0 == behaviour).expect("target").2;
+            let half = (120.0 / cadence * fps).round() as usize;
+            let roots = c.root_translations();
+            let dir = |a: usize, b: usize| {
+                let d = roots[b] - roots[a];
+                d.x.atan2(d.z)
+            };
+            let travelled = wrap(dir(n - 1 - half, n - 1) - dir(0, half)).to_degrees();
+            assert!(
+                (travelled - turn.degrees).abs() < 6.0,
+                "{name}: travels {travelled}° for {}°",
+                turn.degrees
+            );
+            let faced = wrap(facing(c, n - 1) - facing(c, 0)).to_degrees();
+            assert!((faced - turn.degrees).abs() < 8.0, "{name}: faces {faced}° for {}°", turn.degrees);
+            // Feet touch the ground each cycle, never go through it and do not slide.
+            let root_speed = g.speed_mps / METRES_PER_UNIT;
+            for s in 0..2 {
+                for w in g.touchdowns[s].windows(2) {
+                    let lowest = g.height[s][w[0]..w[1]].iter().copied().fold(f32::INFINITY, f32::min);
+                    assert!(
+                        lowest.abs() <= 0.02 * g.rest_height,
+                        "{name} foot {s}: lowest {lowest} in {w:?}"
+                    );
+                }
+                let below = g.height[s].iter().copied().fold(f32::INFINITY, f32::min);
+                assert!(below > -0.01 * g.rest_height, "{name}: foot {s} goes {below} below the floor");
+                let worst = g.contact_speed[s].iter().copied().fold(0.0f32, f32::max);
+                let limit = if behaviour == "run" { 0.2 } else { 0.1 };
+                assert!(worst < limit * root_speed, "{name}: foot {s} slides at {worst} units/s");
+            }
+            // Mid-turn the trunk leans into the turn (toward the left, +X in the path's frame,
+            // for a left turn), more at the run than at the slow walk; at the ends it is upright.
+            let mid = n / 2;
+            let lean = |f: usize| {
+                let v = up(c, f, "Neck");
+                let left = Quat::from_rotation_y(facing(c, f)) * Vec3::X;
+                v.dot(left).atan2(v.y).to_degrees()
+            };
+            let at_mid: f32 = (mid - 10..mid + 10).map(lean).sum::<f32>() / 20.0;
+            let at_start: f32 = (0..20).map(lean).sum::<f32>() / 20.0;
+            assert!(
+                at_mid * turn.degrees.signum() > at_start * turn.degrees.signum() + 1.0,
+                "{name}: lean {at_start}° → {at_mid}°"
+            );
+            assert!(at_mid.abs() < 25.0, "{name}: lean {at_mid}°");
+            assert!(c.all_rotations().iter().all(|q| q.is_finite()));
+        }
+    }
+    // A bad turn is refused, naming the behaviour.
+    let bad = bpmg_core::generate::Turn { degrees: 400.0, duration_s: 1.0 };
+    let e = bpmg_core::generate::generate_turn("x", "walk", &GaitParams::walk(), bad, &config)
+        .expect_err("refused");
+    assert!(e.to_string().contains("walk") && e.to_string().contains("400"), "{e}");
 }

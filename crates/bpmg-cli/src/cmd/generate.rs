@@ -20,28 +20,47 @@ pub struct GenerateArgs {
     /// Frame rate of the written clips.
     #[arg(long, default_value_t = GenerateConfig::default().fps)]
     pub fps: f32,
+    /// Only the four straight clips (the paper's data; `assets/locomotion`), without each
+    /// gait's veering (±40°) and right-angle (±90°) turning clips. The turning clips make the
+    /// data steerable but its graphs dense: `bpmg eval`'s Table 1 on them takes minutes per
+    /// threshold where the straight set takes seconds (`eval --steering` runs in seconds).
+    #[arg(long)]
+    pub straight: bool,
 }
 
 /// Runs `bpmg generate`.
 pub fn run(args: &GenerateArgs) -> anyhow::Result<()> {
-    let config = GenerateConfig { seed: args.seed, cycles: args.cycles, fps: args.fps };
+    let config =
+        GenerateConfig { seed: args.seed, cycles: args.cycles, fps: args.fps, turns: !args.straight };
     let set = generate_locomotion(&config).context("generating locomotion")?;
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
-    let mut order = Vec::new();
+    let mut clips = Vec::new();
     for clip in set.clips() {
-        let path = args.out.join(format!("{}.bvh", clip.name));
+        let file = format!("{}.bvh", clip.name);
+        let path = args.out.join(&file);
         bpmg_core::io::bvh::write_file(&path, set.skeleton(), clip)?;
         eprintln!("wrote {} ({} frames at {} fps)", path.display(), clip.frames(), clip.fps());
-        order.push(format!("{:?}", clip.behaviour));
+        if clip.name != clip.behaviour {
+            clips.push(format!("{file:?} = {:?}", clip.behaviour));
+        }
     }
-    let manifest = format!(
-        "# Written by `bpmg generate --seed {} --cycles {} --fps {}`.\n# Behaviour order: keys 1-{} in the viewer.\norder = [{}]\n",
+    let order: Vec<String> = set.behaviours().iter().map(|b| format!("{b:?}")).collect();
+    let mut manifest = format!(
+        "# Written by `bpmg generate --seed {} --cycles {} --fps {}{}`.\n# Behaviour order: keys 1-{} in the viewer.\norder = [{}]\n",
         args.seed,
         args.cycles,
         args.fps,
+        if args.straight { " --straight" } else { "" },
         order.len(),
         order.join(", ")
     );
+    if !clips.is_empty() {
+        manifest.push_str("# The turning clips belong to their gait.\n[clips]\n");
+        for line in clips {
+            manifest.push_str(&line);
+            manifest.push('\n');
+        }
+    }
     let manifest_path = args.out.join(bpmg_core::io::MANIFEST_FILE);
     std::fs::write(&manifest_path, manifest)
         .with_context(|| format!("writing {}", manifest_path.display()))?;

@@ -96,7 +96,7 @@ fn assert_matches_reference(motion: &MotionSet, feet: &Feet, config: &ContactCon
 }
 
 fn generated(behaviour: &str, fps: f32) -> (MotionSet, Vec<[bool; 2]>) {
-    let config = GenerateConfig { seed: 7, cycles: 4, fps };
+    let config = GenerateConfig { seed: 7, cycles: 4, fps, turns: false };
     let params = behaviour_params(behaviour).unwrap();
     let clip = generate_gait(behaviour, &params, &config).unwrap();
     let phases = stance_phases(behaviour, &params, &config).unwrap();

@@ -6,6 +6,7 @@ use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
 use super::METRES_PER_UNIT;
+use super::bend::Bend;
 use super::rng::SplitMix64;
 use super::skel::FootGeometry;
 
@@ -372,7 +373,7 @@ impl Timeline {
 }
 
 /// Cubic Hermite basis functions at `u`.
-fn hermite(u: f32) -> (f32, f32, f32, f32) {
+pub(crate) fn hermite(u: f32) -> (f32, f32, f32, f32) {
     let u2 = u * u;
     let u3 = u2 * u;
     (2.0 * u3 - 3.0 * u2 + 1.0, u3 - 2.0 * u2 + u, -2.0 * u3 + 3.0 * u2, u3 - u2)
@@ -427,6 +428,8 @@ pub(crate) struct FootPlanner<'a> {
     pub(crate) timeline: &'a Timeline,
     /// Forward offset of the hip joints from the root (CMU: 0.73 units).
     pub(crate) hip_z: f32,
+    /// The curve the straight plan is bent along (turning clips).
+    pub(crate) bend: Option<&'a Bend>,
 }
 
 impl FootPlanner<'_> {
@@ -489,7 +492,25 @@ impl FootPlanner<'_> {
             (a, r, t, Some(s))
         };
         let forward = self.foothold(foot, m).1 * Vec3::Z;
-        (FootPose { ankle, foot: foot_rot, toe, forward }, swing)
+        let Some(bend) = self.bend else {
+            return (FootPose { ankle, foot: foot_rot, toe, forward }, swing);
+        };
+        // A planted foot moves with its foothold's frame, so it stays put; a swinging one passes
+        // from its last foothold's frame to its next, starting and ending at rest.
+        let z0 = self.foothold(foot, m).0.z;
+        let (ankle, yaw) = match swing {
+            None => (bend.carry(z0, ankle), bend.heading(z0)),
+            Some(s) => {
+                let z1 = self.foothold(foot, m + 1).0.z;
+                let w = smoothstep(s);
+                (
+                    bend.carry(z0, ankle).lerp(bend.carry(z1, ankle), w),
+                    bend.heading(z0) * (1.0 - w) + bend.heading(z1) * w,
+                )
+            }
+        };
+        let turn = Quat::from_rotation_y(yaw);
+        (FootPose { ankle, foot: (turn * foot_rot).normalize(), toe, forward: turn * forward }, swing)
     }
 
     /// The swing from toe-off of contact `m` to heel strike of contact `m + 1`, at `s` ∈ [0, 1].

@@ -14,6 +14,11 @@
 //! differ slightly, drawn from the seed by a built-in SplitMix64, so a seed always gives the
 //! same data on every platform.
 //!
+//! With [`GenerateConfig::turns`] each gait also turns: veers of ±40° and right-angle turns of
+//! ±90° ([`turns`], [`generate_turn`]), the same plan bent along a curve — planted feet stay on
+//! the curve, inner steps shorten, the body leans into the turn by its centripetal acceleration
+//! and the head looks ahead — so the steering runtime finds captured turns in the default data.
+//!
 //! ```
 //! use bpmg_core::generate::{GenerateConfig, generate_locomotion};
 //! let set = generate_locomotion(&GenerateConfig { cycles: 2, ..GenerateConfig::default() })?;
@@ -22,6 +27,7 @@
 //! # Ok::<(), bpmg_core::generate::GenerateError>(())
 //! ```
 
+mod bend;
 mod gait;
 mod pose;
 pub(crate) mod rng;
@@ -30,6 +36,7 @@ mod skel;
 use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
+pub use bend::Turn;
 pub use gait::GaitParams;
 pub use skel::cmu_like_skeleton;
 
@@ -58,12 +65,32 @@ pub struct GenerateConfig {
     pub cycles: usize,
     /// Frame rate of the clips, positive (the paper works at 60).
     pub fps: f32,
+    /// Whether each behaviour also gets the turning clips of [`turns`] (each [`TURN_CYCLES`]
+    /// cycles long, named `{behaviour}_{turn}`), so the data can be steered through captured
+    /// turns. Off by default: the paper's evaluation uses the straight clips.
+    #[serde(default)]
+    pub turns: bool,
 }
 
 impl Default for GenerateConfig {
     fn default() -> Self {
-        Self { seed: 1, cycles: 6, fps: 60.0 }
+        Self { seed: 1, cycles: 6, fps: 60.0, turns: false }
     }
+}
+
+/// Gait cycles of each turning clip: a straight lead-in, the turn, a straight lead-out.
+pub const TURN_CYCLES: usize = 4;
+
+/// The turning clips [`GenerateConfig::turns`] adds per behaviour, by name suffix: veers of
+/// ±40° over 1.2 s and right-angle turns of ±90° over 1.8 s, left then right.
+#[must_use]
+pub fn turns() -> [(&'static str, Turn); 4] {
+    [
+        ("veer_left", Turn::veer(true)),
+        ("veer_right", Turn::veer(false)),
+        ("turn_left", Turn::right_angle(true)),
+        ("turn_right", Turn::right_angle(false)),
+    ]
 }
 
 /// A configuration the generator cannot honour.
@@ -129,6 +156,15 @@ pub fn generate_locomotion(config: &GenerateConfig) -> Result<MotionSet, Generat
         let params = behaviour_params(behaviour).unwrap_or_else(GaitParams::walk);
         clips.push(generate_gait(behaviour, &params, config)?);
     }
+    if config.turns {
+        for behaviour in BEHAVIOURS {
+            let params = behaviour_params(behaviour).unwrap_or_else(GaitParams::walk);
+            for (suffix, turn) in turns() {
+                let name = format!("{behaviour}_{suffix}");
+                clips.push(generate_turn(&name, behaviour, &params, turn, config)?);
+            }
+        }
+    }
     let mut set = MotionSet::new(skeleton, clips)?;
     set.set_behaviour_order(&BEHAVIOURS.map(String::from));
     Ok(set)
@@ -144,16 +180,52 @@ pub fn generate_gait(
     params: &GaitParams,
     config: &GenerateConfig,
 ) -> Result<Clip, GenerateError> {
-    let timeline = timeline_for(behaviour, params, config)?;
-    let planner = FootPlanner { params, timeline: &timeline, hip_z: skel::hip_offset().z };
-    let frames = frame_count(&timeline, config);
+    let timeline = timeline_for(behaviour, params, config.cycles, config)?;
+    render(behaviour, behaviour, params, &timeline, None, config)
+}
+
+/// One turning clip of gait `params`, named `name` and labelled `behaviour`, [`TURN_CYCLES`]
+/// cycles long: the gait's plan bent along a path whose heading eases through `turn` in the
+/// middle of the clip. Planted feet stay where they were put on the curve, the inner steps are
+/// shorter, the body leans into the turn (by its centripetal acceleration at the gait's speed)
+/// and the head looks ahead along the path. The variation depends on `config.seed` and `name`.
+///
+/// # Errors
+/// [`GenerateError`] for a bad config, parameters or turn.
+pub fn generate_turn(
+    name: &str,
+    behaviour: &str,
+    params: &GaitParams,
+    turn: Turn,
+    config: &GenerateConfig,
+) -> Result<Clip, GenerateError> {
+    turn.check().map_err(|reason| GenerateError::BadParams { behaviour: behaviour.to_owned(), reason })?;
+    let timeline = timeline_for(name, params, TURN_CYCLES, config)?;
+    let mid = timeline.root_z(timeline.sigma(0.5 * timeline.duration_s));
+    let len = params.speed_units() * turn.duration_s;
+    let bend = bend::Bend::new(mid - 0.5 * len, len, turn.degrees.to_radians());
+    render(name, behaviour, params, &timeline, Some(&bend), config)
+}
+
+/// The frames of a clip from its timeline, straight or bent.
+fn render(
+    name: &str,
+    behaviour: &str,
+    params: &GaitParams,
+    timeline: &Timeline,
+    bend: Option<&bend::Bend>,
+    config: &GenerateConfig,
+) -> Result<Clip, GenerateError> {
+    let planner = FootPlanner { params, timeline, hip_z: skel::hip_offset().z, bend };
+    let timeline = &timeline;
+    let frames = frame_count(timeline, config);
     // Frames are planned with half a second of margin on both sides, so that the hips can dip
     // ahead of a reach just outside the clip.
     let margin = (0.5 * config.fps).ceil() as usize;
     let plans: Vec<pose::FramePlan> = (0..frames + 2 * margin)
         .map(|i| {
             let t = (i as f32 - margin as f32) / config.fps;
-            pose::plan(params, &timeline, &planner, timeline.sigma(t))
+            pose::plan(params, timeline, &planner, timeline.sigma(t))
         })
         .collect();
     let heights = pose::hip_heights(params, &plans, config.fps);
@@ -161,11 +233,11 @@ pub fn generate_gait(
     let mut rotations = Vec::with_capacity(frames * skel::JOINTS);
     let mut frame = [Quat::IDENTITY; skel::JOINTS];
     for (plan, &y) in plans.iter().zip(&heights).skip(margin).take(frames) {
-        let root: Vec3 = pose::solve(params, &timeline, plan, y, &mut frame);
+        let root: Vec3 = pose::solve(params, timeline, plan, y, &mut frame);
         roots.push(root);
         rotations.extend_from_slice(&frame);
     }
-    Ok(Clip::new(behaviour, behaviour, config.fps, skel::JOINTS, roots, rotations, Vec::new())?)
+    Ok(Clip::new(name, behaviour, config.fps, skel::JOINTS, roots, rotations, Vec::new())?)
 }
 
 /// Number of frames of a clip with this timeline.
@@ -177,6 +249,7 @@ fn frame_count(timeline: &Timeline, config: &GenerateConfig) -> usize {
 fn timeline_for(
     behaviour: &str,
     params: &GaitParams,
+    cycles: usize,
     config: &GenerateConfig,
 ) -> Result<Timeline, GenerateError> {
     if config.cycles == 0 || config.cycles > MAX_CYCLES {
@@ -186,7 +259,7 @@ fn timeline_for(
         return Err(GenerateError::BadFps { fps: config.fps });
     }
     params.check().map_err(|reason| GenerateError::BadParams { behaviour: behaviour.to_owned(), reason })?;
-    let expected = 2.0 * config.cycles as f64 * f64::from(params.step_s()) * f64::from(config.fps) * 1.2;
+    let expected = 2.0 * cycles as f64 * f64::from(params.step_s()) * f64::from(config.fps) * 1.2;
     if expected > crate::limits::MAX_FRAMES as f64 {
         return Err(GenerateError::TooLong {
             behaviour: behaviour.to_owned(),
@@ -197,7 +270,7 @@ fn timeline_for(
     let mut rng = SplitMix64::new(config.seed ^ name_hash(behaviour));
     // Decorrelate nearby seeds before use.
     rng = SplitMix64::new(rng.next_u64());
-    Ok(Timeline::new(params, config.cycles, &mut rng))
+    Ok(Timeline::new(params, cycles, &mut rng))
 }
 
 /// The generator's own contact plan for the clip [`generate_gait`] makes with the same
@@ -209,8 +282,8 @@ pub(crate) fn stance_phases(
     params: &GaitParams,
     config: &GenerateConfig,
 ) -> Result<Vec<[bool; 2]>, GenerateError> {
-    let timeline = timeline_for(behaviour, params, config)?;
-    let planner = FootPlanner { params, timeline: &timeline, hip_z: skel::hip_offset().z };
+    let timeline = timeline_for(behaviour, params, config.cycles, config)?;
+    let planner = FootPlanner { params, timeline: &timeline, hip_z: skel::hip_offset().z, bend: None };
     Ok((0..frame_count(&timeline, config))
         .map(|i| {
             let sigma = timeline.sigma(i as f32 / config.fps);

@@ -17,6 +17,15 @@ const SLACK_FREE_HEIGHT: f32 = 0.25;
 const SLACK_PER_HEIGHT: f32 = 2.0;
 /// The most a swinging foot may pass above its planned path, in units.
 const MAX_SLACK: f32 = 2.0;
+/// Gravity in skeleton units per second squared.
+const GRAVITY_UNITS: f32 = 9.81 / super::METRES_PER_UNIT;
+/// How far ahead along the path the head looks in a turn, seconds.
+const LOOK_AHEAD_S: f32 = 0.4;
+/// The share of the lean into a turn that moves the hips toward the inside (the rest of the
+/// body's tilt is in the trunk).
+const BANK_SHIFT: f32 = 0.8;
+/// The share of the lean the pelvis takes; the trunk takes the rest.
+const PELVIS_BANK: f32 = 0.4;
 /// Sharpness of the soft minimum that keeps the hips low enough for both legs (units).
 const SOFTMIN_K: f32 = 0.1;
 
@@ -94,6 +103,11 @@ pub(crate) struct FramePlan {
     tilt: f32,
     pelvis: Quat,
     root_xz: Vec3,
+    /// Turning clips: the heading of the path at the root and a little ahead (where the head
+    /// looks), and the lean into the turn (radians, positive toward +X, the left).
+    heading: f32,
+    look: f32,
+    bank: f32,
     feet: [FootPose; 2],
     /// The hip height the gait asks for.
     pub(crate) wanted: f32,
@@ -121,7 +135,20 @@ pub(crate) fn plan(
 
     // The hips shift over the stance foot (mid-stance of the left foot at phase β/2).
     let x = params.sway * cycle(beta / 2.0);
-    let root_xz = Vec3::new(x, 0.0, timeline.root_z(sigma));
+    let mut root_xz = Vec3::new(x, 0.0, timeline.root_z(sigma));
+    let (mut pelvis, mut heading, mut look, mut bank) = (pelvis, 0.0, 0.0, 0.0);
+    if let Some(bend) = planner.bend {
+        // Leaning into the turn as a body balancing its centripetal acceleration does: the
+        // hips move toward the inside, the pelvis and (more) the trunk tilt with them.
+        let z = root_xz.z;
+        let v = params.speed_units();
+        bank = (v * v * bend.curvature(z) / GRAVITY_UNITS).atan();
+        heading = bend.heading(z);
+        look = bend.heading(z + LOOK_AHEAD_S * v);
+        root_xz.x += BANK_SHIFT * standing_height() * bank.tan();
+        pelvis = Quat::from_rotation_y(heading) * Quat::from_rotation_z(-PELVIS_BANK * bank) * pelvis;
+        root_xz = bend.map(root_xz);
+    }
     let planned = [Foot::Left, Foot::Right].map(|f| planner.pose(f, sigma));
     let feet = planned.map(|p| p.0);
     // Walking vaults over the stance leg (hips highest at mid-stance); running is lowest at
@@ -139,7 +166,22 @@ pub(crate) fn plan(
         max_root_height(root_xz, pelvis, foot, pose.ankle) + slack
     };
     let limit = limit_of(Foot::Left, planned[0]).min(limit_of(Foot::Right, planned[1]));
-    FramePlan { sigma, phase, lean, yaw, list, tilt, pelvis, root_xz, feet, wanted, limit }
+    FramePlan {
+        sigma,
+        phase,
+        lean,
+        yaw,
+        list,
+        tilt,
+        pelvis,
+        root_xz,
+        heading,
+        look,
+        bank,
+        feet,
+        wanted,
+        limit,
+    }
 }
 
 /// Largest vertical acceleration of the hips used to dip ahead of a long reach, units/s²:
@@ -196,7 +238,7 @@ pub(crate) fn solve(
     y: f32,
     rotations: &mut [Quat; JOINTS],
 ) -> Vec3 {
-    let FramePlan { sigma, phase, lean, yaw, list, tilt, pelvis, root_xz, .. } = *plan;
+    let FramePlan { sigma, phase, lean, yaw, list, tilt, pelvis, root_xz, heading, look, bank, .. } = *plan;
     let cycle = |shift: f32| (TAU * (phase - shift)).cos();
     let root = root_xz + Vec3::Y * y;
     let feet = [(Foot::Left, plan.feet[0]), (Foot::Right, plan.feet[1])];
@@ -221,7 +263,10 @@ pub(crate) fn solve(
     let thorax_yaw = 0.7 * params.pelvis_yaw_deg.to_radians() * cycle(0.0);
     let spine_yaw = (thorax_yaw - yaw) / 3.0;
     let spine_pitch = (lean - tilt) / 3.0;
-    let spine_roll = -0.8 * list / 3.0;
+    let mut spine_roll = -0.8 * list / 3.0;
+    if bank != 0.0 {
+        spine_roll -= (1.0 - PELVIS_BANK) * bank / 3.0;
+    }
     let spine = Quat::from_rotation_y(spine_yaw)
         * Quat::from_rotation_x(spine_pitch)
         * Quat::from_rotation_z(spine_roll);
@@ -230,7 +275,11 @@ pub(crate) fn solve(
     }
     // The head looks ahead, level: whatever the chest does, neck and head take out.
     let chest = pelvis * spine * spine * spine;
-    let head_target = Quat::from_rotation_x(0.25 * lean);
+    let mut head_target = Quat::from_rotation_x(0.25 * lean);
+    if heading != 0.0 || look != 0.0 || bank != 0.0 {
+        // Into the turn: the head looks where the path goes and tilts with half the lean.
+        head_target = Quat::from_rotation_y(look) * Quat::from_rotation_z(-0.5 * bank) * head_target;
+    }
     let half = Quat::IDENTITY.slerp((chest.inverse() * head_target).normalize(), 0.5);
     rotations[skel::NECK1] = half;
     rotations[skel::HEAD] = half;
