@@ -34,12 +34,12 @@ fn exercise(set: &GraphSet) {
     let mut planner = Planner::new(set);
     let mut plan = TransitionPlan::default();
     let mut searches = 0;
-    for (c, info) in set.clips.iter().enumerate() {
-        let Some(f) = (0..info.frames).find(|&f| set.graphs.iter().all(|g| g.contains(c, f))) else {
+    for (c, info) in set.clips().iter().enumerate() {
+        let Some(f) = (0..info.frames).find(|&f| set.parts().iter().all(|g| g.contains(c, f))) else {
             continue;
         };
-        let cursors = vec![(c, f); set.graphs.len()];
-        for b in 0..set.behaviours.len() {
+        let cursors = vec![(c, f); set.parts().len()];
+        for b in 0..set.behaviours().len() {
             if planner.plan_into(set, &PlanRequest::whole_body(&cursors, b), &config, &mut plan).is_ok() {
                 assert!(plan.response <= plan.time, "response {} after T {}", plan.response, plan.time);
             }

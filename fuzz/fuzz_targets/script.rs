@@ -14,13 +14,17 @@ fuzz_target!(|data: &[u8]| {
     match parse_script(text) {
         Ok(requests) => {
             let mut last = 0.0_f32;
-            for (name, time) in &requests {
+            for entry in &requests {
+                let (name, time) = (&entry.behaviour, entry.time_s);
                 assert!(
                     !name.is_empty() && name.trim() == name && !name.contains([',', '@']),
                     "name {name:?}"
                 );
-                assert!(time.is_finite() && *time >= last, "time {time} after {last}");
-                last = *time;
+                for part in &entry.parts {
+                    assert!(!part.is_empty() && part.trim() == part, "part {part:?}");
+                }
+                assert!(time.is_finite() && time >= last, "time {time} after {last}");
+                last = time;
             }
         }
         Err(
@@ -29,5 +33,6 @@ fuzz_target!(|data: &[u8]| {
             | ScriptError::OutOfOrder { position, .. },
         ) => assert!(position <= text.len(), "position {position} in {} bytes", text.len()),
         Err(ScriptError::Empty) => {}
+        Err(e) => panic!("an error this target does not know: {e}"),
     }
 });

@@ -162,6 +162,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     counts.push(("script", 3));
 
+    // Steering scripts, as `bpmg synth --steer` takes them.
+    let steer = dir("steer_script")?;
+    for (i, s) in
+        ["0@0,90@2,speed=run@4,-90@6", " 45 @ 0.5 , speed = 12.5 @ 1", "speed=walk@0"].iter().enumerate()
+    {
+        fs::write(steer.join(format!("steer_{i}")), s)?;
+    }
+    counts.push(("steer_script", 3));
+
     for (t, c) in counts {
         println!("{t}: {c} seeds in {}", out.join(t).display());
     }

@@ -408,7 +408,8 @@ fn other_frame_rates_and_lengths() {
 /// `BPMG_DEBUG_GAIT` is set; always checks that the summary it would print is sane.
 #[test]
 fn debug_print_gait() {
-    let set = generate_locomotion(&GenerateConfig { turns: true, ..GenerateConfig::default() }).expect("generates");
+    let set =
+        generate_locomotion(&GenerateConfig { turns: true, ..GenerateConfig::default() }).expect("generates");
     let verbose = std::env::var_os("BPMG_DEBUG_GAIT").is_some();
     let skeleton = set.skeleton();
     for c in set.clips() {
