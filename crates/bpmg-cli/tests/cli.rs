@@ -552,6 +552,7 @@ fn eval_steering_writes_a_row_per_method_with_the_turns_done() {
     let dir = scratch("eval-steering");
     let json = dir.path().join("steering.json");
     let csv = dir.path().join("steering.csv");
+    let plot = dir.path().join("steering.svg");
     let out = bpmg(&[
         "eval",
         "--steering",
@@ -561,8 +562,16 @@ fn eval_steering_writes_a_row_per_method_with_the_turns_done() {
         json.to_str().unwrap(),
         "--csv",
         csv.to_str().unwrap(),
+        "--plot",
+        plot.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
+    // The plot: a panel per method, goal and facing drawn as lines.
+    let svg = std::fs::read_to_string(&plot).unwrap();
+    for method in ["bpmg:", "smg:", "mm:"] {
+        assert!(svg.contains(method), "no {method} panel in the plot");
+    }
+    assert!(svg.matches("<polyline").count() >= 6, "two lines per panel");
     let table = stdout(&out);
     for method in ["bpmg", "smg", "mm", "source"] {
         assert!(table.lines().any(|l| l.starts_with(method)), "no {method} row:\n{table}");
@@ -597,6 +606,34 @@ fn eval_steering_writes_a_row_per_method_with_the_turns_done() {
     let csv = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(csv.lines().count(), 4, "{csv}");
     assert!(csv.starts_with("method,heading_error_mean_deg,"));
+}
+
+#[test]
+fn eval_steering_on_generated_turning_data_turns_through_the_captured_turns() {
+    let dir = scratch("eval-steering-turns");
+    let data = dir.join("turning");
+    let out = bpmg(&["generate", "--out", data.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let json = dir.join("steering.json");
+    let out = bpmg(&[
+        "eval",
+        "--steering",
+        "--data",
+        data.to_str().unwrap(),
+        "--steering-seconds",
+        "60",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    for r in v["rows"].as_array().unwrap() {
+        // On the straight default data the graphs' correction does nine tenths of the turning;
+        // with veers and right-angle turns in the data, the clips do most of it.
+        let warp = r["warp_share"].as_f64().unwrap();
+        assert!(warp < 0.65, "{}: the correction does {warp} of the turning", r["method"]);
+        assert!(r["turns_done"].as_u64().unwrap() * 2 >= r["turns"].as_u64().unwrap(), "{r}");
+    }
 }
 
 /// Direction of horizontal root travel (yaw, atan2(x, z)) over frames `range` of a clip.

@@ -21,9 +21,10 @@ pub struct MotionSet {
     pub(crate) specs: BTreeMap<String, BehaviourSpec>,
 }
 
-/// What a behaviour may do in a layered request (the manifest's `[behaviours]` table,
-/// `wave_both_hands = { parts = ["right_arm", "left_arm"], one_shot = false }`).
-#[derive(Clone, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+/// What a behaviour may do in a layered request, and its speed as a gait (the manifest's
+/// `[behaviours]` table, `wave_both_hands = { parts = ["right_arm", "left_arm"], one_shot =
+/// false }`, `jog = { speed = 42.0 }`).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BehaviourSpec {
     /// The parts the behaviour may drive when requested alone — part names of the
@@ -36,6 +37,11 @@ pub struct BehaviourSpec {
     /// (the lower body's) through the graphs when its clip ends, instead of looping.
     #[serde(default)]
     pub one_shot: bool,
+    /// The behaviour's ground speed as a gait, file units per second, instead of the median
+    /// measured from its clips ([`crate::runtime::Gaits::measure`]; steering requests the gait
+    /// nearest the goal's speed). A positive finite number.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<f32>,
 }
 
 impl MotionSet {

@@ -83,7 +83,11 @@ fn standing_start_set() -> Option<(MotionSet, f32)> {
 /// The set with the arm actions limited to the arms, as the manifest would say.
 fn arms_only(mut set: MotionSet) -> MotionSet {
     for b in ["wave_both_hands", "wave_right_hand", "raise_both_hands"] {
-        let spec = BehaviourSpec { parts: Some(vec!["arms".into()]), one_shot: b == "raise_both_hands" };
+        let spec = BehaviourSpec {
+            parts: Some(vec!["arms".into()]),
+            one_shot: b == "raise_both_hands",
+            ..Default::default()
+        };
         set.set_behaviour_spec(b, Some(spec));
     }
     set

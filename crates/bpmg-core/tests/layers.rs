@@ -168,7 +168,10 @@ fn a_later_request_replaces_the_layer_and_the_arms_walk_in_step_again() {
 fn a_one_shot_layer_returns_to_the_base_behaviour() {
     let (g, m) = generated();
     let mut m = (*m).clone();
-    m.set_behaviour_spec("run", Some(BehaviourSpec { parts: Some(vec!["arms".into()]), one_shot: true }));
+    m.set_behaviour_spec(
+        "run",
+        Some(BehaviourSpec { parts: Some(vec!["arms".into()]), one_shot: true, ..Default::default() }),
+    );
     let mut a = Character::new(Arc::clone(&g), Arc::new(m), CharacterConfig::default(), "walk").unwrap();
     let arms = a.parts_named(&["arms"]).unwrap();
     a.request_parts("run", arms).unwrap();
@@ -221,7 +224,10 @@ fn requests_that_cannot_be_served_change_nothing() {
 fn a_manifest_naming_a_part_the_character_lacks_is_an_error() {
     let (g, m) = generated();
     let mut m = (*m).clone();
-    m.set_behaviour_spec("run", Some(BehaviourSpec { parts: Some(vec!["wings".into()]), one_shot: false }));
+    m.set_behaviour_spec(
+        "run",
+        Some(BehaviourSpec { parts: Some(vec!["wings".into()]), one_shot: false, ..Default::default() }),
+    );
     let e = Character::new(g, Arc::new(m), CharacterConfig::default(), "walk").unwrap_err().to_string();
     assert!(e.contains("`run`") && e.contains("`wings` is not a part"), "{e}");
 }

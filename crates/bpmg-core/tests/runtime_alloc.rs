@@ -76,7 +76,7 @@ fn layered_characters() {
     use bpmg_core::motion::BehaviourSpec;
     let (g, m) = support::toy(4);
     let mut m = (*m).clone();
-    m.set_behaviour_spec("run", Some(BehaviourSpec { parts: None, one_shot: true }));
+    m.set_behaviour_spec("run", Some(BehaviourSpec { parts: None, one_shot: true, ..Default::default() }));
     let mut c = Character::new(g, std::sync::Arc::new(m), CharacterConfig::default(), "walk").unwrap();
     let arms = c.parts_named(&["arms"]).unwrap();
     let upper = c.parts_named(&["upper"]).unwrap();

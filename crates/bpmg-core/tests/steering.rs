@@ -207,3 +207,39 @@ fn cmu16_turns_are_measured_and_used() {
         assert!(off(c.facing(), goal) < 15.0, "holds the heading: {:.1}° off", off(c.facing(), goal));
     }
 }
+
+#[test]
+fn a_manifest_speed_overrides_the_measured_gait_speed_and_a_bad_one_names_the_line() {
+    let dir = bpmg_testing::ScratchDir::new("steering-manifest-speed");
+    let assets = bpmg_testing::workspace_root().join("assets/locomotion");
+    for f in ["walk.bvh", "run.bvh", "long_step_walk.bvh", "slow_walk.bvh"] {
+        std::fs::copy(assets.join(f), dir.join(f)).unwrap();
+    }
+    let measured = bpmg_core::runtime::Gaits::measure(&default_data());
+    let walk = default_data().behaviour_index("walk").unwrap();
+    let run = default_data().behaviour_index("run").unwrap();
+    let (walk_speed, run_speed) = (measured.speed_of(walk).unwrap(), measured.speed_of(run).unwrap());
+    assert!(run_speed > walk_speed);
+    // The manifest makes the walk the fastest gait.
+    let fast = 2.0 * run_speed;
+    std::fs::write(
+        dir.join("behaviours.toml"),
+        format!("order = [\"walk\", \"run\", \"long_step_walk\", \"slow_walk\"]\n[behaviours]\nwalk = {{ speed = {fast} }}\n"),
+    )
+    .unwrap();
+    let motion = MotionSet::load_dir(&dir).unwrap().set;
+    let gaits = bpmg_core::runtime::Gaits::measure(&motion);
+    assert_eq!(gaits.speed_of(walk), Some(fast));
+    assert_eq!(gaits.speed_of(run), Some(run_speed), "the others stay measured");
+    assert_eq!(gaits.all().last().map(|g| g.0), Some(walk), "the walk is now the fastest");
+    // A speed that is not a positive number is refused, naming the file and the line.
+    for bad in ["0", "-3", "nan", "inf"] {
+        std::fs::write(
+            dir.join("behaviours.toml"),
+            format!("order = [\"walk\"]\n[behaviours]\nwalk = {{ speed = {bad} }}\n"),
+        )
+        .unwrap();
+        let e = MotionSet::load_dir(&dir).err().unwrap_or_else(|| panic!("speed {bad} accepted")).to_string();
+        assert!(e.contains("behaviours.toml") && e.contains("speed") && e.contains('3'), "{bad}: {e}");
+    }
+}

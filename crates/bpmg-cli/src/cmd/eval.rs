@@ -131,7 +131,8 @@ pub struct EvalArgs {
     /// Write Table 1 as CSV.
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    /// Draw response and TBF against threshold (.svg or .png).
+    /// Draw response and TBF against threshold (.svg or .png); with `--steering`, the goal's
+    /// heading against the facing over the stick scenario, one panel per method.
     #[arg(long)]
     pub plot: Option<PathBuf>,
 }

@@ -50,6 +50,8 @@ pub struct Loaded {
 /// [behaviours]                       # optional: what a behaviour may do in a layered request
 /// wave_both_hands = { parts = ["right_arm", "left_arm"], one_shot = false }
 /// raise_both_hands = { parts = ["arms"], one_shot = true }
+/// jog = { speed = 42.0 }             # a gait's speed for steering, file units/s (default:
+///                                    # measured from its clips)
 /// ```
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -158,6 +160,25 @@ impl Manifest {
 
     fn line_of(text: &str, needle: &str) -> usize {
         text.lines().position(|l| l.contains(needle)).map_or(0, |i| i + 1)
+    }
+
+    /// The line of `key = …` in the `[behaviours]` table (bare or quoted key), else the first
+    /// line that mentions `key`.
+    fn behaviour_line(text: &str, key: &str) -> usize {
+        let quoted = format!("\"{key}\"");
+        let mut inside = false;
+        for (i, line) in text.lines().enumerate() {
+            let l = line.trim_start();
+            if l.starts_with('[') {
+                inside = l.trim_end() == "[behaviours]";
+                continue;
+            }
+            let rest = l.strip_prefix(key).or_else(|| l.strip_prefix(quoted.as_str()));
+            if inside && rest.is_some_and(|r| r.trim_start().starts_with('=')) {
+                return i + 1;
+            }
+        }
+        Self::line_of(text, key)
     }
 }
 
@@ -284,7 +305,7 @@ impl MotionSet {
             if !loaded.set.behaviours.contains(name) {
                 return Err(LoadError::Manifest {
                     path: manifest_path.clone(),
-                    line: Manifest::line_of(&manifest_text, name),
+                    line: Manifest::behaviour_line(&manifest_text, name),
                     message: format!(
                         "[behaviours] names `{name}`, which no clip plays; behaviours: {}",
                         loaded.set.behaviours.join(", ")
@@ -294,8 +315,19 @@ impl MotionSet {
             if spec.parts.as_ref().is_some_and(Vec::is_empty) {
                 return Err(LoadError::Manifest {
                     path: manifest_path.clone(),
-                    line: Manifest::line_of(&manifest_text, name),
+                    line: Manifest::behaviour_line(&manifest_text, name),
                     message: format!("behaviour `{name}`: `parts` is empty; leave it out to allow any parts"),
+                });
+            }
+            if let Some(speed) = spec.speed
+                && !(speed.is_finite() && speed > 0.0)
+            {
+                return Err(LoadError::Manifest {
+                    path: manifest_path.clone(),
+                    line: Manifest::behaviour_line(&manifest_text, name),
+                    message: format!(
+                        "behaviour `{name}`: `speed` {speed} is not a positive number of file units per second"
+                    ),
                 });
             }
         }

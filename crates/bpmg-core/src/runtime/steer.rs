@@ -146,7 +146,7 @@ pub struct Gaits {
 
 impl Gaits {
     /// The gaits of `motion`: every behaviour that is not a one-shot, with its median ground
-    /// speed.
+    /// speed, or the speed its manifest entry gives ([`crate::motion::BehaviourSpec::speed`]).
     #[must_use]
     pub fn measure(motion: &MotionSet) -> Self {
         let root = motion.skeleton().root();
@@ -166,7 +166,11 @@ impl Gaits {
             .iter()
             .enumerate()
             .filter(|(_, name)| !motion.behaviour_spec(name).is_some_and(|s| s.one_shot))
-            .filter_map(|(b, _)| Some((b, crate::stats::percentile(&mut speeds[b], 0.5)?)))
+            .filter_map(|(b, name)| {
+                let given =
+                    motion.behaviour_spec(name).and_then(|s| s.speed).filter(|v| v.is_finite() && *v > 0.0);
+                Some((b, given.or_else(|| crate::stats::percentile(&mut speeds[b], 0.5))?))
+            })
             .collect();
         gaits.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
         Self { gaits }

@@ -1,6 +1,6 @@
 //! `bpmg eval --steering`: the stick scenario of `bpmg_core::metrics::steering` on BPMG, SMG
 //! (each at the lowest threshold that covers every behaviour) and motion matching, as a table,
-//! JSON and CSV.
+//! JSON, CSV and a plot of the goal's heading against the facing over time.
 
 use std::io::Write as _;
 use std::sync::Arc;
@@ -266,6 +266,9 @@ pub fn run(
             )?;
         }
         std::fs::write(path, out).with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(path) = &args.plot {
+        super::plot::steering(path, &rows)?;
     }
     Ok(())
 }
