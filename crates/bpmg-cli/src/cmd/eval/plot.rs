@@ -66,8 +66,8 @@ pub fn write(path: &Path, sweep: &[ThresholdResult], methods: &[Method]) -> anyh
 }
 
 /// `bpmg eval --steering --plot`: per method, the goal's heading and the facing over the stick
-/// scenario (degrees from the facing at the start; the facing drawn on the turn nearest the
-/// goal's, so it follows the goal across ±180°).
+/// scenario (degrees from the facing at the start; the goal unwrapped, the facing drawn on the
+/// turn nearest the goal's, so it follows the goal across ±180°).
 pub fn steering(path: &Path, rows: &[SteeringRow]) -> anyhow::Result<()> {
     struct Headings<'a>(&'a [SteeringRow]);
     impl Chart for Headings<'_> {
@@ -104,15 +104,18 @@ where
         .map_err(err)?;
     let panels = root.split_evenly((rows.len(), 1));
     for (panel, row) in panels.iter().zip(rows) {
-        let goal: Vec<(f64, f64)> = row.trace.iter().map(|p| (f64::from(p[0]), f64::from(p[1]))).collect();
-        let facing: Vec<(f64, f64)> = row
-            .trace
-            .iter()
-            .map(|p| {
-                let d = (p[2] - p[1] + 180.0).rem_euclid(360.0) - 180.0;
-                (f64::from(p[0]), f64::from(p[1] + d))
-            })
-            .collect();
+        // The goal unwrapped (a change reads as the turn it asks for, not as a jump across
+        // ±180°), the facing on the turn nearest it.
+        let wrap = |d: f32| (d + 180.0).rem_euclid(360.0) - 180.0;
+        let mut goal: Vec<(f64, f64)> = Vec::with_capacity(row.trace.len());
+        let mut facing: Vec<(f64, f64)> = Vec::with_capacity(row.trace.len());
+        let mut last: Option<(f32, f32)> = None;
+        for p in &row.trace {
+            let g = last.map_or(p[1], |(raw, unwrapped)| unwrapped + wrap(p[1] - raw));
+            last = Some((p[1], g));
+            goal.push((f64::from(p[0]), f64::from(g)));
+            facing.push((f64::from(p[0]), f64::from(g + wrap(p[2] - g))));
+        }
         let t_max = goal.last().map_or(1.0, |p| p.0).max(1.0);
         let (lo, hi) = goal
             .iter()
