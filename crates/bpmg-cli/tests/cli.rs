@@ -704,7 +704,7 @@ fn synth_path_circle_keeps_the_body_near_the_circle_and_goes_round() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let (skeleton, clip) = bpmg_core::io::bvh::read_file(&out).expect("our reader reads the output");
+    let (_, clip) = bpmg_core::io::bvh::read_file(&out).expect("our reader reads the output");
     let ground = |f: usize| {
         let t = clip.root_translation(f);
         glam::Vec2::new(t.x, t.z)
@@ -719,9 +719,9 @@ fn synth_path_circle_keeps_the_body_near_the_circle_and_goes_round() {
     }
     assert!(turned.to_degrees() > 180.0, "turned {}° in 12 s", turned.to_degrees());
     // The body keeps to a circle: distances from the centroid of the second half stay near
-    // their mean (a 3 m radius on a 1.75 m body).
+    // their mean (a 3 m radius, in the data's unit).
     let second: Vec<glam::Vec2> = (clip.frames() / 2..clip.frames()).map(ground).collect();
-    let metre = skeleton.rest_height() / 1.75;
+    let metre = 1.0 / bpmg_core::generate::METRES_PER_UNIT;
     let all: Vec<glam::Vec2> = (0..clip.frames()).map(ground).collect();
     let centre = all.iter().copied().sum::<glam::Vec2>() / all.len() as f32;
     let radii: Vec<f32> = second.iter().map(|p| (*p - centre).length() / metre).collect();

@@ -19,6 +19,10 @@ pub struct MotionSet {
     /// whether it plays once.
     #[serde(default)]
     pub(crate) specs: BTreeMap<String, BehaviourSpec>,
+    /// Metres per file unit, where the files or the manifest say (ASF's `:units length`, the
+    /// manifest's `metres_per_unit`, the generator's skeleton).
+    #[serde(default)]
+    pub(crate) metres_per_unit: Option<f32>,
 }
 
 /// What a behaviour may do in a layered request, and its speed as a gait (the manifest's
@@ -58,7 +62,7 @@ impl MotionSet {
         let sources = clips.iter().map(|c| PathBuf::from(&c.name)).collect();
         let behaviours = behaviour_order(&clips, &[]);
         let skeleton = crate::stance::measure_rest(skeleton, &clips);
-        Ok(Self { skeleton, clips, sources, behaviours, specs: BTreeMap::new() })
+        Ok(Self { skeleton, clips, sources, behaviours, specs: BTreeMap::new(), metres_per_unit: None })
     }
 
     /// The reference skeleton.
@@ -101,6 +105,20 @@ impl MotionSet {
         self.clips.iter().map(Clip::frames).sum()
     }
 
+    /// Metres per file unit, where known: from an ASF skeleton's `:units length`, a manifest's
+    /// `metres_per_unit`, or [`Self::set_metres_per_unit`]; `None` for files that do not say
+    /// (BVH, whose lengths are in whatever unit the exporter chose).
+    #[must_use]
+    pub fn metres_per_unit(&self) -> Option<f32> {
+        self.metres_per_unit
+    }
+
+    /// Sets the metres per file unit (`None`: unknown). A value that is not a positive finite
+    /// number is taken as unknown.
+    pub fn set_metres_per_unit(&mut self, metres: Option<f32>) {
+        self.metres_per_unit = metres.filter(|m| m.is_finite() && *m > 0.0);
+    }
+
     /// The same set with every clip resampled to `fps` (the paper works at 60).
     #[must_use]
     pub fn resampled(&self, fps: f32) -> Self {
@@ -111,6 +129,7 @@ impl MotionSet {
             sources: self.sources.clone(),
             behaviours: self.behaviours.clone(),
             specs: self.specs.clone(),
+            metres_per_unit: self.metres_per_unit,
         }
     }
 

@@ -221,6 +221,12 @@ fn the_turning_set_loads_splits_finds_its_feet_and_round_trips_through_bvh() {
     assert!(set.behaviour_spec("jump").is_some_and(|s| s.one_shot));
     assert!(set.clips().iter().all(|c| c.fps() == DEFAULT_AMC_FPS));
     assert_eq!(set.clips().iter().map(Clip::frames).sum::<usize>(), 14_165);
+    // The ASF says its unit (`length 0.45`: 1/0.45 inch), so lengths have metres: the subject
+    // stands a plausible adult height.
+    let m = set.metres_per_unit().expect("the ASF's unit");
+    assert!((m - 0.0254 / 0.45).abs() < 1e-6, "{m}");
+    let height = m * set.skeleton().rest_height();
+    assert!((1.4..2.0).contains(&height), "{height} m");
     let seg = Segmentation::paper(set.skeleton()).unwrap();
     let part = |joint: &str| {
         let j = set.skeleton().joints().iter().position(|x| x.name == joint).unwrap();

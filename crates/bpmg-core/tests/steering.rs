@@ -232,6 +232,13 @@ fn a_manifest_speed_overrides_the_measured_gait_speed_and_a_bad_one_names_the_li
     assert_eq!(gaits.speed_of(walk), Some(fast));
     assert_eq!(gaits.speed_of(run), Some(run_speed), "the others stay measured");
     assert_eq!(gaits.all().last().map(|g| g.0), Some(walk), "the walk is now the fastest");
+    // The default data says its unit; a manifest without one leaves it unknown, a bad one is
+    // refused on its line.
+    assert_eq!(default_data().metres_per_unit(), Some(bpmg_core::generate::METRES_PER_UNIT));
+    assert_eq!(motion.metres_per_unit(), None);
+    std::fs::write(dir.join("behaviours.toml"), "order = [\"walk\"]\nmetres_per_unit = -1\n").unwrap();
+    let e = MotionSet::load_dir(&dir).expect_err("refused").to_string();
+    assert!(e.contains("behaviours.toml:2") && e.contains("metres_per_unit"), "{e}");
     // A speed that is not a positive number is refused, naming the file and the line.
     for bad in ["0", "-3", "nan", "inf"] {
         std::fs::write(

@@ -46,13 +46,14 @@ pub fn run(args: &GenerateArgs) -> anyhow::Result<()> {
     }
     let order: Vec<String> = set.behaviours().iter().map(|b| format!("{b:?}")).collect();
     let mut manifest = format!(
-        "# Written by `bpmg generate --seed {} --cycles {} --fps {}{}`.\n# Behaviour order: keys 1-{} in the viewer.\norder = [{}]\n",
+        "# Written by `bpmg generate --seed {} --cycles {} --fps {}{}`.\n# Behaviour order: keys 1-{} in the viewer.\norder = [{}]\n# The skeleton's unit (CMU's ASF unit, 1/0.45 inch).\nmetres_per_unit = {}\n",
         args.seed,
         args.cycles,
         args.fps,
         if args.straight { " --straight" } else { "" },
         order.len(),
-        order.join(", ")
+        order.join(", "),
+        bpmg_core::generate::METRES_PER_UNIT
     );
     if !clips.is_empty() {
         manifest.push_str("# The turning clips belong to their gait.\n[clips]\n");

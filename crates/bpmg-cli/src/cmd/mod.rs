@@ -62,6 +62,19 @@ pub fn warn_coverage_gaps(label: &str, graphs: &bpmg_core::GraphSet) {
     }
 }
 
+/// Body height assumed for metres where the data does not say its unit, metres.
+pub const ASSUMED_BODY_M: f32 = 1.75;
+
+/// Metres per file unit of `set`: what its files or manifest say
+/// ([`bpmg_core::MotionSet::metres_per_unit`]), else a body of [`ASSUMED_BODY_M`]; and whether
+/// it was assumed.
+pub fn metres_per_unit(set: &bpmg_core::MotionSet) -> (f32, bool) {
+    match set.metres_per_unit() {
+        Some(m) => (m, false),
+        None => (ASSUMED_BODY_M / set.skeleton().rest_height().max(1e-6), true),
+    }
+}
+
 /// The embedded default data set: `assets/locomotion` under the current folder if it exists
 /// there, else under the workspace this binary was built from.
 pub fn default_data_dir() -> PathBuf {

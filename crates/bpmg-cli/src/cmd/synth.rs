@@ -68,7 +68,8 @@ pub struct SynthArgs {
     pub steer: Option<String>,
     /// Follow a path at the start behaviour's speed: `circle:R` (a circle of R metres' radius,
     /// turning left) or `eight:R` (a figure eight of two R-metre loops), placed where the
-    /// character stands, metres on a body of 1.75 m.
+    /// character stands; metres in the data's unit where it says (ASF, the manifest's
+    /// `metres_per_unit`), else on a body of 1.75 m.
     #[arg(long)]
     pub path: Option<String>,
     /// Length of the output in seconds.
@@ -262,7 +263,7 @@ impl SynthSteer {
                     r.trim().parse().ok().filter(|r: &f32| r.is_finite() && *r > 0.0).with_context(|| {
                         format!("--path: the radius `{r}` is not a positive number of metres")
                     })?;
-                let radius = r_m * set.skeleton().rest_height() / 1.75;
+                let radius = r_m / super::metres_per_unit(set).0;
                 let path = match kind.trim() {
                     "circle" => SteerPath::circle(glam::Vec2::ZERO, radius, 96),
                     "eight" => SteerPath::figure_eight(glam::Vec2::ZERO, radius, 96),

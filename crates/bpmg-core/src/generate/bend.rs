@@ -113,7 +113,7 @@ impl Bend {
         let i = (x.floor() as usize).min(SAMPLES - 2);
         let u = x - i as f32;
         let (za, zb) = (self.z0 + h * i as f32, self.z0 + h * (i + 1) as f32);
-        let (h00, h10, h01, h11) = super::gait::hermite(u);
+        let (h00, h10, h01, h11) = hermite(u);
         self.table[i] * h00
             + dir(self.heading(za)) * (h * h10)
             + self.table[i + 1] * h01
@@ -142,6 +142,13 @@ impl Bend {
 fn heading_at(z: f32, z0: f32, len: f32, angle: f32) -> f32 {
     let u = ((z - z0) / len).clamp(0.0, 1.0);
     angle * u * u * u * (u * (6.0 * u - 15.0) + 10.0)
+}
+
+/// Cubic Hermite basis functions at `u`.
+pub(crate) fn hermite(u: f32) -> (f32, f32, f32, f32) {
+    let u2 = u * u;
+    let u3 = u2 * u;
+    (2.0 * u3 - 3.0 * u2 + 1.0, u3 - 2.0 * u2 + u, -2.0 * u3 + 3.0 * u2, u3 - u2)
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@ use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
 use super::METRES_PER_UNIT;
-use super::bend::Bend;
+use super::bend::{Bend, hermite};
 use super::rng::SplitMix64;
 use super::skel::FootGeometry;
 
@@ -370,13 +370,6 @@ impl Timeline {
     pub(crate) fn lean_offset_deg(&self, sigma: f32) -> f32 {
         self.style(sigma, |s| s.lean_deg)
     }
-}
-
-/// Cubic Hermite basis functions at `u`.
-pub(crate) fn hermite(u: f32) -> (f32, f32, f32, f32) {
-    let u2 = u * u;
-    let u3 = u2 * u;
-    (2.0 * u3 - 3.0 * u2 + 1.0, u3 - 2.0 * u2 + u, -2.0 * u3 + 3.0 * u2, u3 - u2)
 }
 
 /// 3u² − 2u³ on [0, 1], clamped.

@@ -167,6 +167,7 @@ pub fn generate_locomotion(config: &GenerateConfig) -> Result<MotionSet, Generat
     }
     let mut set = MotionSet::new(skeleton, clips)?;
     set.set_behaviour_order(&BEHAVIOURS.map(String::from));
+    set.set_metres_per_unit(Some(METRES_PER_UNIT));
     Ok(set)
 }
 

@@ -45,6 +45,7 @@ pub struct Loaded {
 ///                                    # -x, -y, -z); default: found from the poses
 /// skeleton = "16.asf"               # optional: the ASF skeleton of the folder's .amc files
 /// fps = 120                          # optional: the frame rate of the .amc files (default 120)
+/// metres_per_unit = 0.056444         # optional: the files' length unit (ASF files say theirs)
 /// [clips]                            # optional: file (or "file.glb#Animation") -> behaviour
 /// "16_15_walk.bvh" = "walk"
 /// [behaviours]                       # optional: what a behaviour may do in a layered request
@@ -80,6 +81,9 @@ pub struct Manifest {
     /// The frame rate of the folder's `.amc` files (they do not say; default
     /// [`crate::io::acclaim::DEFAULT_AMC_FPS`]).
     pub fps: Option<f32>,
+    /// Metres per file unit ([`MotionSet::metres_per_unit`]), over what ASF skeletons say
+    /// (BVH and glTF files do not say).
+    pub metres_per_unit: Option<f32>,
 }
 
 /// How the `.amc` files of a load are read: their skeleton (else found by the folder rule of
@@ -332,6 +336,16 @@ impl MotionSet {
             }
         }
         loaded.set.specs = manifest.behaviours;
+        if let Some(m) = manifest.metres_per_unit {
+            if !(m.is_finite() && m > 0.0) {
+                return Err(LoadError::Manifest {
+                    path: manifest_path.clone(),
+                    line: Manifest::line_of(&manifest_text, "metres_per_unit"),
+                    message: format!("metres_per_unit = {m} is not a positive number of metres"),
+                });
+            }
+            loaded.set.metres_per_unit = Some(m);
+        }
         Ok(loaded)
     }
 
@@ -431,10 +445,29 @@ impl MotionSet {
         // skeleton, so that thresholds mean the same for every clip.
         let ref_skel = crate::stance::measure_rest(ref_skel, &clips);
         Ok(Loaded {
-            set: MotionSet { skeleton: ref_skel, clips, sources, behaviours, specs: BTreeMap::new() },
+            set: MotionSet {
+                skeleton: ref_skel,
+                clips,
+                sources,
+                behaviours,
+                specs: BTreeMap::new(),
+                metres_per_unit: acclaim_metres(files, &asfs),
+            },
             warnings,
         })
     }
+}
+
+/// Metres per unit of a set read only from `.amc` files whose ASF skeletons share one
+/// `:units length` (1 unit = 1/length inch), else `None`.
+fn acclaim_metres(files: &[PathBuf], asfs: &BTreeMap<PathBuf, io::acclaim::Asf>) -> Option<f32> {
+    let all_amc = files
+        .iter()
+        .all(|p| p.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("amc")));
+    let mut units = asfs.values().map(io::acclaim::Asf::length_unit);
+    let first = units.next()?;
+    (all_amc && units.all(|u| u == first) && first.is_finite() && first > 0.0)
+        .then(|| (0.0254 / first) as f32)
 }
 
 /// The files read: path, skeleton, clips.

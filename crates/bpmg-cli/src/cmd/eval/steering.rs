@@ -24,14 +24,12 @@ struct Document<'a> {
     source_jerk_p99_max: f32,
     source_skate_mean: Option<f32>,
     rows: &'a [SteeringRow],
-    /// Metres per file unit assumed for the paths (a body of 1.75 m).
+    /// Metres per file unit of the paths: the data's, or a body of 1.75 m where it does not say.
     metres_per_unit: f32,
+    /// Whether `metres_per_unit` was assumed.
+    metres_assumed: bool,
     paths: &'a [PathRow],
 }
-
-/// Body height the paths assume, metres: the data's units are not known to the crate yet, so a
-/// path "of 4 m" is 4 / 1.75 rest heights.
-const BODY_M: f32 = 1.75;
 
 /// The paths followed: a circle of 4 m radius and a figure eight of two 4 m loops.
 const PATH_RADIUS_M: f32 = 4.0;
@@ -81,7 +79,7 @@ pub fn run(
     let character = CharacterConfig { search: config.search, ..CharacterConfig::default() };
     let mut rows = Vec::new();
     let mut path_rows = Vec::new();
-    let unit = BODY_M / motion.skeleton().rest_height().max(1e-6);
+    let (unit, assumed) = super::super::metres_per_unit(&motion);
     let radius = PATH_RADIUS_M / unit;
     let paths = [
         ("circle:4", SteerPath::circle(glam::Vec2::ZERO, radius, 96).map_err(anyhow::Error::msg)?),
@@ -208,10 +206,20 @@ pub fn run(
         opt(source.mean_skate()),
         ""
     );
-    println!(
-        "paths (a body of {BODY_M} m: 1 m = {:.2} file units); distance of the root from the path, metres, after 2 s",
-        1.0 / unit
-    );
+    let units = if assumed {
+        format!(
+            "the data does not say its unit: a body of {} m, 1 m = {:.2} file units",
+            super::super::ASSUMED_BODY_M,
+            1.0 / unit
+        )
+    } else {
+        format!(
+            "1 m = {:.2} file units, a body of {:.2} m",
+            1.0 / unit,
+            unit * motion.skeleton().rest_height()
+        )
+    };
+    println!("paths ({units}); distance of the root from the path, metres, after 2 s");
     println!("{:<6} {:<9} {:>8} {:>8} {:>8} {:>8}", "method", "path", "speed", "mean", "max", "covered");
     for r in &path_rows {
         println!(
@@ -234,6 +242,7 @@ pub fn run(
             source_skate_mean: source.mean_skate(),
             rows: &rows,
             metres_per_unit: unit,
+            metres_assumed: assumed,
             paths: &path_rows,
         };
         let text = serde_json::to_string_pretty(&doc).context("writing JSON")?;
