@@ -8,6 +8,7 @@ use std::sync::Arc;
 use anyhow::Context;
 use bpmg_core::graph::ThresholdRange;
 use bpmg_core::matching::{Database, DatabaseConfig};
+use bpmg_core::metrics::steering::Steered;
 use bpmg_core::metrics::{EvalConfig, PathRow, SteeringConfig, SteeringRow, measure_path, measure_steering};
 use bpmg_core::runtime::{Character, CharacterConfig, MatchingCharacter, MatchingConfig, SteerPath};
 use bpmg_core::{GraphBuilder, MotionSet, Segmentation};
@@ -57,6 +58,35 @@ fn start_behaviour(motion: &MotionSet) -> anyhow::Result<String> {
     Ok(motion.behaviours()[b].clone())
 }
 
+/// Each path at each gait, from a fresh copy of `proto`.
+fn follow_paths<C: Steered + Clone>(
+    method: &str,
+    proto: &C,
+    paths: &[(&str, SteerPath)],
+    gaits: &[(String, f32)],
+    radius: f32,
+    fps: f32,
+    unit: f32,
+) -> Vec<PathRow> {
+    let mut rows = Vec::new();
+    for (path_name, path) in paths {
+        for (_, speed) in gaits {
+            let mut c = proto.clone();
+            rows.push(measure_path(
+                method,
+                path_name,
+                &mut c,
+                path,
+                (*speed, 0.5 * radius),
+                fps,
+                120.0,
+                unit,
+            ));
+        }
+    }
+    rows
+}
+
 pub fn run(
     args: &super::EvalArgs,
     set: MotionSet,
@@ -103,21 +133,7 @@ pub fn run(
         let ready = started.elapsed();
         let proto = c.clone();
         let row = measure_steering(name, &mut c, &motion, fps, &scenario);
-        for (path_name, path) in &paths {
-            for (_, speed) in &gaits {
-                let mut c = proto.clone();
-                path_rows.push(measure_path(
-                    name,
-                    path_name,
-                    &mut c,
-                    path,
-                    (*speed, 0.5 * radius),
-                    fps,
-                    120.0,
-                    unit,
-                ));
-            }
-        }
+        path_rows.extend(follow_paths(name, &proto, &paths, &gaits, radius, fps, unit));
         eprintln!(
             "{name}: threshold {threshold:.3}, built in {:.1} s, {} s steered in {:.1} s",
             ready.as_secs_f64(),
@@ -135,21 +151,7 @@ pub fn run(
                 .context("a motion-matching character")?;
         let proto = c.clone();
         rows.push(measure_steering("mm", &mut c, &motion, fps, &scenario));
-        for (path_name, path) in &paths {
-            for (_, speed) in &gaits {
-                let mut c = proto.clone();
-                path_rows.push(measure_path(
-                    "mm",
-                    path_name,
-                    &mut c,
-                    path,
-                    (*speed, 0.5 * radius),
-                    fps,
-                    120.0,
-                    unit,
-                ));
-            }
-        }
+        path_rows.extend(follow_paths("mm", &proto, &paths, &gaits, radius, fps, unit));
         eprintln!("mm: {} s steered in {:.1} s", scenario.seconds, started.elapsed().as_secs_f64());
     }
     let source = bpmg_core::metrics::quality::SourceQuality::of(&motion, &Default::default());
