@@ -130,6 +130,25 @@ fn generate_is_deterministic_and_matches_the_committed_assets() {
     for f in ["walk.bvh", "run.bvh", "long_step_walk.bvh", "slow_walk.bvh"] {
         assert_eq!(std::fs::read(t.join(f)).unwrap(), std::fs::read(a.join(f)).unwrap(), "{f}");
     }
+    // The committed steerable data is that set, file for file, and holds nothing else.
+    let mut written: Vec<String> = std::fs::read_dir(&*t)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    written.sort();
+    let mut committed: Vec<String> = std::fs::read_dir(workspace().join("assets/turning"))
+        .expect("assets/turning is committed")
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    committed.sort();
+    assert_eq!(written, committed, "the files of assets/turning");
+    for f in &written {
+        assert!(
+            std::fs::read(t.join(f)).unwrap()
+                == std::fs::read(workspace().join("assets/turning").join(f)).unwrap(),
+            "assets/turning/{f} is stale: rerun `bpmg generate --out assets/turning`"
+        );
+    }
     let v = info_json(&t);
     assert_eq!(v["behaviours"], serde_json::json!(["walk", "run", "long_step_walk", "slow_walk"]));
     let clips = v["clips"].as_array().expect("clips");
@@ -553,9 +572,12 @@ fn eval_steering_writes_a_row_per_method_with_the_turns_done() {
     let json = dir.path().join("steering.json");
     let csv = dir.path().join("steering.csv");
     let plot = dir.path().join("steering.svg");
+    let straight = workspace().join("assets/locomotion");
     let out = bpmg(&[
         "eval",
         "--steering",
+        "--data",
+        straight.to_str().unwrap(),
         "--steering-seconds",
         "30",
         "--json",
@@ -591,7 +613,7 @@ fn eval_steering_writes_a_row_per_method_with_the_turns_done() {
         // The trace holds desired and actual headings for plots.
         assert!(r["trace"].as_array().unwrap().len() > 100);
     }
-    // The default data has straight clips only: the graphs' correction does most turning.
+    // The paper's straight clips only: the graphs' correction does most turning.
     assert!(rows[0]["warp_share"].as_f64().unwrap() > 0.5, "{}", rows[0]);
     // Paths: a 4 m circle and a figure eight at two gaits, per method, each lap covered; the
     // graph characters keep their root within a quarter metre of the circle on average.
@@ -609,22 +631,11 @@ fn eval_steering_writes_a_row_per_method_with_the_turns_done() {
 }
 
 #[test]
-fn eval_steering_on_generated_turning_data_turns_through_the_captured_turns() {
+fn eval_steering_on_the_default_turning_data_turns_through_the_captured_turns() {
+    // Without --data, steering commands use the steerable assets/turning.
     let dir = scratch("eval-steering-turns");
-    let data = dir.join("turning");
-    let out = bpmg(&["generate", "--out", data.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", stderr(&out));
     let json = dir.join("steering.json");
-    let out = bpmg(&[
-        "eval",
-        "--steering",
-        "--data",
-        data.to_str().unwrap(),
-        "--steering-seconds",
-        "60",
-        "--json",
-        json.to_str().unwrap(),
-    ]);
+    let out = bpmg(&["eval", "--steering", "--steering-seconds", "60", "--json", json.to_str().unwrap()]);
     assert!(out.status.success(), "{}", stderr(&out));
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
     for r in v["rows"].as_array().unwrap() {

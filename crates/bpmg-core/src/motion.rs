@@ -48,6 +48,9 @@ pub struct BehaviourSpec {
     pub speed: Option<f32>,
 }
 
+/// The standing height (metres) of a body whose data does not say its unit: an adult's.
+pub const ASSUMED_BODY_HEIGHT_M: f32 = 1.75;
+
 impl MotionSet {
     /// A set from parts already in memory. Every clip must have `skeleton.len()` joints.
     pub fn new(skeleton: Skeleton, clips: Vec<Clip>) -> Result<Self, crate::error::ClipError> {
@@ -111,6 +114,17 @@ impl MotionSet {
     #[must_use]
     pub fn metres_per_unit(&self) -> Option<f32> {
         self.metres_per_unit
+    }
+
+    /// Metres per file unit, where known ([`Self::metres_per_unit`]), else those of a body
+    /// [`ASSUMED_BODY_HEIGHT_M`] tall at rest; and whether it was assumed. What steering goals
+    /// in metres per second and paths in metres are turned into file units with.
+    #[must_use]
+    pub fn metres_per_unit_or_assumed(&self) -> (f32, bool) {
+        match self.metres_per_unit {
+            Some(m) => (m, false),
+            None => (ASSUMED_BODY_HEIGHT_M / self.skeleton.rest_height().max(1e-6), true),
+        }
     }
 
     /// Sets the metres per file unit (`None`: unknown). A value that is not a positive finite

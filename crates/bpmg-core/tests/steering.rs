@@ -10,7 +10,7 @@ use bpmg_core::graph::ThresholdRange;
 use bpmg_core::matching::{Database, DatabaseConfig};
 use bpmg_core::runtime::steer::wrap;
 use bpmg_core::runtime::{
-    Character, CharacterConfig, HeadingTracks, MatchingCharacter, MatchingConfig, Steer,
+    Character, CharacterConfig, Crowd, HeadingTracks, MatchingCharacter, MatchingConfig, Steer,
 };
 use bpmg_core::{BuildConfig, GraphBuilder, MotionSet, Segmentation};
 
@@ -74,6 +74,38 @@ fn a_graph_character_turns_to_the_goal_and_holds_it() {
         heading.to_degrees(),
         goal.to_degrees()
     );
+}
+
+#[test]
+fn a_crowd_steers_each_member_its_own_way_with_the_crowds_scratch() {
+    let motion = default_data();
+    let graphs = Arc::new(build(&motion));
+    let hero = Character::new(graphs, motion.clone(), CharacterConfig::default(), "walk").unwrap();
+    let walk = hero.gaits().speed_of(motion.behaviour_index("walk").unwrap()).unwrap();
+    let n = 20;
+    let mut crowd = Crowd::new(vec![hero; n]);
+    let start = crowd.characters[0].facing();
+    // Half turn left, half right; one is told apart and then stopped steering.
+    let goal = |k: usize| start + if k.is_multiple_of(2) { 90f32 } else { -90f32 }.to_radians();
+    crowd.steer_each(|k, _| Some(Steer::heading(goal(k), walk)));
+    crowd.set_steer(3, Some(Steer::heading(start + 180f32.to_radians(), walk)));
+    for _ in 0..360 {
+        crowd.tick(DT);
+    }
+    for (k, c) in crowd.characters.iter().enumerate() {
+        let want = if k == 3 { start + 180f32.to_radians() } else { goal(k) };
+        assert!(
+            off(c.facing(), want) < 15.0,
+            "character {k}: facing {:.0}° for {:.0}°",
+            c.facing().to_degrees(),
+            want.to_degrees()
+        );
+        assert!(c.steer().is_some());
+    }
+    crowd.set_steer(5, None);
+    assert!(crowd.characters[5].steer().is_none());
+    let (buffers, _) = crowd.scratch_usage();
+    assert!(buffers >= 1, "the crowd planned the turns with its own scratch");
 }
 
 #[test]

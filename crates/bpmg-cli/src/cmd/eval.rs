@@ -43,7 +43,8 @@ impl MethodChoice {
 /// Arguments of `bpmg eval`.
 #[derive(Debug, clap::Args)]
 pub struct EvalArgs {
-    /// Data folder (BVH/glTF files, optional behaviours.toml). Default: assets/locomotion.
+    /// Data folder (BVH/glTF files, optional behaviours.toml). Default: assets/locomotion, or
+    /// with `--steering` the steerable assets/turning.
     #[arg(long)]
     pub data: Option<PathBuf>,
     /// Thresholds to sweep, in fractions of rest height (comma-separated). Default: at least
@@ -143,7 +144,9 @@ const PAPER_ORDER: [&str; 4] = ["walk", "run", "long_step_walk", "slow_walk"];
 
 /// Runs `bpmg eval`.
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
-    let data = args.data.clone().unwrap_or_else(super::default_data_dir);
+    let data = args.data.clone().unwrap_or_else(|| {
+        if args.steering { super::default_steering_data_dir() } else { super::default_data_dir() }
+    });
     let loaded = MotionSet::load_dir(&data).with_context(|| format!("reading {}", data.display()))?;
     for w in &loaded.warnings {
         eprintln!("warning: {}: {}", w.path.display(), w.message);

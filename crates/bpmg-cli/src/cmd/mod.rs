@@ -63,25 +63,34 @@ pub fn warn_coverage_gaps(label: &str, graphs: &bpmg_core::GraphSet) {
 }
 
 /// Body height assumed for metres where the data does not say its unit, metres.
-pub const ASSUMED_BODY_M: f32 = 1.75;
+pub const ASSUMED_BODY_M: f32 = bpmg_core::motion::ASSUMED_BODY_HEIGHT_M;
 
-/// Metres per file unit of `set`: what its files or manifest say
-/// ([`bpmg_core::MotionSet::metres_per_unit`]), else a body of [`ASSUMED_BODY_M`]; and whether
-/// it was assumed.
+/// Metres per file unit of `set` and whether it was assumed
+/// ([`bpmg_core::MotionSet::metres_per_unit_or_assumed`]).
 pub fn metres_per_unit(set: &bpmg_core::MotionSet) -> (f32, bool) {
-    match set.metres_per_unit() {
-        Some(m) => (m, false),
-        None => (ASSUMED_BODY_M / set.skeleton().rest_height().max(1e-6), true),
-    }
+    set.metres_per_unit_or_assumed()
 }
 
-/// The embedded default data set: `assets/locomotion` under the current folder if it exists
-/// there, else under the workspace this binary was built from.
+/// The embedded default data set: `assets/locomotion` (the four straight clips the paper's
+/// tables are measured on) under the current folder if it exists there, else under the
+/// workspace this binary was built from.
 pub fn default_data_dir() -> PathBuf {
-    let local = PathBuf::from("assets/locomotion");
+    embedded_dir("assets/locomotion")
+}
+
+/// The embedded steerable data set, the default of every steering command (`eval --steering`,
+/// `synth --steer` / `--path`): `assets/turning`, the same gaits with their veering and
+/// right-angle turning clips (`bpmg generate`'s default), found as [`default_data_dir`] is.
+/// A separate folder because its graphs are dense: Table 1 on it takes minutes per threshold.
+pub fn default_steering_data_dir() -> PathBuf {
+    embedded_dir("assets/turning")
+}
+
+fn embedded_dir(relative: &str) -> PathBuf {
+    let local = PathBuf::from(relative);
     if local.is_dir() {
         return local;
     }
-    let built = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/locomotion");
+    let built = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").join(relative);
     if built.is_dir() { built } else { local }
 }

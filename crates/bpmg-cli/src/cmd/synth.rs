@@ -7,8 +7,8 @@ use std::sync::Arc;
 use anyhow::{Context as _, bail};
 use bpmg_core::graph::{BuildConfig, BuildError, Connectivity, GraphBuilder, ThresholdRange};
 use bpmg_core::runtime::{
-    BlendMode, Character, CharacterConfig, Gaits, PathFollower, ScriptEntry, Steer, SteerEntry, SteerPath,
-    SteerSpeed, parse_script, parse_steer_script,
+    BlendMode, Character, CharacterConfig, Gaits, ScriptEntry, Steer, SteerScript, parse_script,
+    parse_steer_script,
 };
 use bpmg_core::{Clip, MotionSet, Segmentation};
 
@@ -50,7 +50,7 @@ impl ConnectivityChoice {
 #[derive(Debug, clap::Args)]
 pub struct SynthArgs {
     /// Data folder of BVH/glTF clips (optionally with behaviours.toml). Default: the embedded
-    /// assets/locomotion.
+    /// assets/locomotion, or with `--steer` / `--path` the steerable assets/turning.
     #[arg(long)]
     pub data: Option<PathBuf>,
     /// Which graphs drive the character.
@@ -62,8 +62,9 @@ pub struct SynthArgs {
     #[arg(long)]
     pub script: Option<String>,
     /// Steer: comma-separated `DEGREES@SECONDS` (a heading from the facing at the start,
-    /// positive left) and `speed=VALUE@SECONDS` (file units per second, or a gait's name), e.g.
-    /// `0@0,90@2,speed=jog@4,-90@6`. The speed starts at the start behaviour's.
+    /// positive left) and `speed=VALUE@SECONDS` (metres per second — in the data's unit where it
+    /// says, else on a body of 1.75 m, as `--path` — or a gait's name), e.g.
+    /// `0@0,90@2,speed=3.5@4,-90@6`. The speed starts at the start behaviour's.
     #[arg(long, conflicts_with = "path")]
     pub steer: Option<String>,
     /// Follow a path at the start behaviour's speed: `circle:R` (a circle of R metres' radius,
@@ -119,7 +120,10 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
     if !matches!(ext.as_deref(), Some("bvh" | "glb")) {
         bail!("{}: the output must end in .bvh or .glb", args.output.display());
     }
-    let data = args.data.clone().unwrap_or_else(super::default_data_dir);
+    let steered = args.steer.is_some() || args.path.is_some();
+    let data = args.data.clone().unwrap_or_else(|| {
+        if steered { super::default_steering_data_dir() } else { super::default_data_dir() }
+    });
     let loaded = MotionSet::load_dir(&data).with_context(|| format!("loading {}", data.display()))?;
     let set = loaded.set.resampled(FPS);
     let mut steering = SynthSteer::from_args(args, &set)?;
@@ -208,21 +212,12 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
     write(args, &skeleton, &clip, ext.as_deref())
 }
 
-/// What steers a synth run: a steering script or a path.
+/// What steers a synth run: a steering script or a path ([`SteerScript`]), and the behaviour
+/// it starts in.
 struct SynthSteer {
     /// The behaviour to start in (the script's first, else the slowest gait).
     start: String,
-    /// The start behaviour's speed, file units per second.
-    speed: f32,
-    entries: Vec<SteerEntry>,
-    next: usize,
-    heading_deg: f32,
-    gaits: Vec<(String, f32)>,
-    /// The path and its radius in file units, placed at the first goal.
-    path: Option<(SteerPath, f32)>,
-    follower: Option<PathFollower>,
-    /// The facing at the start.
-    facing0: Option<f32>,
+    script: SteerScript,
 }
 
 impl SynthSteer {
@@ -230,85 +225,38 @@ impl SynthSteer {
         if args.steer.is_none() && args.path.is_none() {
             return Ok(None);
         }
-        let measured = Gaits::measure(set);
-        let gaits: Vec<(String, f32)> =
-            measured.all().iter().map(|&(b, s)| (set.behaviours()[b].clone(), s)).collect();
+        let gaits = Gaits::measure(set);
         let start = match &args.script {
             Some(s) => parse_script(s).context("--script")?[0].behaviour.clone(),
             None => gaits
+                .all()
                 .first()
-                .map(|g| g.0.clone())
+                .map(|g| set.behaviours()[g.0].clone())
                 .context("the data has no behaviour that loops to steer in")?,
         };
-        let speed = gaits.iter().find(|g| g.0 == start).map_or(0.0, |g| g.1);
-        let entries = match &args.steer {
-            Some(s) => parse_steer_script(s).map_err(anyhow::Error::msg).context("--steer")?,
-            None => Vec::new(),
-        };
-        for (k, e) in entries.iter().enumerate() {
-            if let SteerEntry::Speed { speed: SteerSpeed::Gait(name), .. } = e
-                && !gaits.iter().any(|g| &g.0 == name)
-            {
-                bail!(
-                    "--steer: entry {k}: `{name}` is not a gait; gaits: {}",
-                    gaits.iter().map(|g| g.0.as_str()).collect::<Vec<_>>().join(", ")
-                );
+        let speed = set.behaviour_index(&start).and_then(|b| gaits.speed_of(b)).unwrap_or(0.0);
+        let (metres_per_unit, _) = super::metres_per_unit(set);
+        let script = match &args.path {
+            None => {
+                let entries = match &args.steer {
+                    Some(s) => parse_steer_script(s).map_err(anyhow::Error::msg).context("--steer")?,
+                    None => Vec::new(),
+                };
+                SteerScript::from_entries(entries, &gaits, set.behaviours(), speed, metres_per_unit)
+                    .map_err(anyhow::Error::msg)
+                    .context("--steer")?
             }
-        }
-        let path = match &args.path {
-            None => None,
-            Some(spec) => {
-                let (kind, r) = spec.split_once(':').context("--path: expected `circle:R` or `eight:R`")?;
-                let r_m: f32 =
-                    r.trim().parse().ok().filter(|r: &f32| r.is_finite() && *r > 0.0).with_context(|| {
-                        format!("--path: the radius `{r}` is not a positive number of metres")
-                    })?;
-                let radius = r_m / super::metres_per_unit(set).0;
-                let path = match kind.trim() {
-                    "circle" => SteerPath::circle(glam::Vec2::ZERO, radius, 96),
-                    "eight" => SteerPath::figure_eight(glam::Vec2::ZERO, radius, 96),
-                    other => bail!("--path: `{other}` is not a path (circle, eight)"),
-                }
-                .map_err(anyhow::Error::msg)?;
-                Some((path, radius))
-            }
+            Some(spec) => SteerScript::parse_path(spec, metres_per_unit, speed)
+                .map_err(anyhow::Error::msg)
+                .context("--path")?,
         };
-        Ok(Some(Self {
-            start,
-            speed,
-            entries,
-            next: 0,
-            heading_deg: 0.0,
-            gaits,
-            path,
-            follower: None,
-            facing0: None,
-        }))
+        Ok(Some(Self { start, script }))
     }
 
     /// The goal at `t` seconds for a body at `position` facing `facing`; `None` when it has not
     /// changed since the last call (a script between entries).
     fn goal(&mut self, t: f32, position: glam::Vec2, facing: f32) -> Option<Steer> {
-        let facing0 = *self.facing0.get_or_insert(facing);
-        if let Some((path, radius)) = &self.path {
-            let follower = self.follower.get_or_insert_with(|| {
-                PathFollower::new(path.placed(position, facing0), 0.5 * radius, self.speed)
-            });
-            return Some(follower.goal(position).0);
-        }
-        let mut changed = self.next == 0;
-        while self.next < self.entries.len() && self.entries[self.next].at_s() <= t + 1e-6 {
-            match &self.entries[self.next] {
-                SteerEntry::Heading { degrees, .. } => self.heading_deg = *degrees,
-                SteerEntry::Speed { speed: SteerSpeed::Value(v), .. } => self.speed = *v,
-                SteerEntry::Speed { speed: SteerSpeed::Gait(name), .. } => {
-                    self.speed = self.gaits.iter().find(|g| &g.0 == name).map_or(self.speed, |g| g.1);
-                }
-            }
-            self.next += 1;
-            changed = true;
-        }
-        changed.then(|| Steer::heading(facing0 + self.heading_deg.to_radians(), self.speed))
+        self.script.goal(t, position, facing)
     }
 }
 

@@ -2,7 +2,7 @@
 
 use rayon::prelude::*;
 
-use super::{Character, PlanSummary, RequestError};
+use super::{Character, PlanSummary, RequestError, Steer};
 use crate::search::Scratch;
 
 /// Fewest characters ticked per rayon task: a tick takes about a microsecond, so smaller tasks
@@ -86,6 +86,24 @@ impl Crowd {
     pub fn request(&mut self, k: usize, behaviour: &str) -> Result<PlanSummary, RequestError> {
         let scratch = &mut lend(&mut self.scratch, 1)[0];
         self.characters[k].with_scratch(scratch, |c| c.request(behaviour))
+    }
+
+    /// Steers character `k` toward `goal` (see [`Character::set_steer`]; `None` stops steering).
+    /// The plans the goal needs are made in the crowd's ticks, with its scratch.
+    ///
+    /// # Panics
+    /// If `k` is not below `characters.len()`.
+    pub fn set_steer(&mut self, k: usize, goal: Option<Steer>) {
+        self.characters[k].set_steer(goal);
+    }
+
+    /// Steers every character at once: character `k` toward `goal(k, &character)` (a crowd
+    /// heading for one point, or each member its own way).
+    pub fn steer_each(&mut self, mut goal: impl FnMut(usize, &Character) -> Option<Steer>) {
+        for (k, c) in self.characters.iter_mut().enumerate() {
+            let g = goal(k, c);
+            c.set_steer(g);
+        }
     }
 
     /// The scratch buffers the crowd holds: their count, and their heap bytes together. Both are

@@ -28,6 +28,7 @@ mod prefetch;
 mod script;
 pub(crate) mod seam;
 pub mod steer;
+mod steer_script;
 mod steps;
 
 #[cfg(feature = "eval")]
@@ -43,6 +44,7 @@ pub use steer::{
     Gaits, HeadingTracks, PathFollower, Steer, SteerConfig, SteerEntry, SteerPath, SteerSpeed, SteerStats,
     parse_steer_script,
 };
+pub use steer_script::SteerScript;
 
 /// Something that happened during one [`Character::tick`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

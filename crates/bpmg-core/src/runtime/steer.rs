@@ -555,6 +555,12 @@ impl SteerPath {
         self.arc[self.arc.len() - 1]
     }
 
+    /// Its points (world x, z), in order.
+    #[must_use]
+    pub fn points(&self) -> &[Vec2] {
+        &self.points
+    }
+
     /// Whether it closes on itself.
     #[must_use]
     pub fn is_closed(&self) -> bool {
@@ -699,18 +705,19 @@ impl SteerEntry {
     }
 }
 
-/// A speed in a steering script: a number (file units per second) or a gait's name (its
-/// measured speed).
+/// A speed in a steering script: a number (metres per second, as the scripts and
+/// `bpmg synth --steer` give it; [`crate::runtime::SteerScript`] turns it into file units) or a
+/// gait's name (its measured speed).
 #[derive(Clone, Debug, PartialEq)]
 pub enum SteerSpeed {
-    /// File units per second.
+    /// Metres per second.
     Value(f32),
     /// A behaviour's name: its measured ground speed.
     Gait(String),
 }
 
 /// Parses a steering script: comma-separated `DEGREES@SECONDS` (a heading from the facing at the
-/// start, positive left) and `speed=VALUE@SECONDS` (file units per second, or a gait's name),
+/// start, positive left) and `speed=VALUE@SECONDS` (metres per second, or a gait's name),
 /// times not decreasing, e.g. `0@0,90@2,speed=jog@4,-90@6`.
 ///
 /// # Errors

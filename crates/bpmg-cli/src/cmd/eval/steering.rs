@@ -93,7 +93,7 @@ pub fn run(
     segmentation: &Segmentation,
     config: &EvalConfig,
 ) -> anyhow::Result<()> {
-    let data = args.data.clone().unwrap_or_else(super::super::default_data_dir);
+    let data = args.data.clone().unwrap_or_else(super::super::default_steering_data_dir);
     anyhow::ensure!(
         args.steering_seconds.is_finite() && args.steering_seconds >= 1.0,
         "--steering-seconds must be at least 1"
