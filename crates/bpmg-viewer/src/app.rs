@@ -13,10 +13,18 @@ use crate::jobs::{Built, Job, Source};
 use crate::render::gpu::SceneCallback;
 use crate::render::scene::{self, SceneSnapshot};
 use crate::sim::{Method, RequestOutcome, STEP_S, Sim};
-use crate::state::{ViewMode, ViewState};
+use crate::state::{CameraView, ViewMode, ViewState};
+use crate::steer::{SteerCommand, SteerControl, SteerInput, SteerKeys};
 
 /// Lateral distance between the two characters in side-by-side mode, metres.
 const SIDE_BY_SIDE_GAP_M: f32 = 1.6;
+/// How fast the follow camera catches up with the characters: the share of the distance left
+/// that remains after a simulated second is `exp(−FOLLOW_RATE)`.
+const FOLLOW_RATE: f32 = 5.0;
+/// Seconds of the coming trajectory drawn ahead of a steered character.
+const COMING_S: f32 = 1.0;
+/// The top view's pitch (radians; straight down is π/2, which the look-at cannot take).
+const TOP_PITCH: f32 = 1.5;
 
 /// How the app starts.
 #[derive(Clone, Debug)]
@@ -36,6 +44,14 @@ pub struct Config {
     pub blend: bpmg_core::runtime::BlendMode,
     /// Whether planted feet lock at start (`F` toggles).
     pub foot_lock: bool,
+    /// A steering script every character plays, in `bpmg synth --steer`'s syntax
+    /// (`0@0,90@2,speed=run@4`: headings in degrees from the facing at the start, speeds in
+    /// m/s or gait names).
+    pub steer: Option<String>,
+    /// A path every character follows, `circle:R` or `eight:R` (metres), drawn on the ground.
+    pub path: Option<String>,
+    /// How the camera looks at start.
+    pub view: CameraView,
 }
 
 impl Default for Config {
@@ -47,6 +63,9 @@ impl Default for Config {
             mode: ViewMode::Bpmg,
             blend: bpmg_core::runtime::BlendMode::default(),
             foot_lock: true,
+            steer: None,
+            path: None,
+            view: CameraView::Orbit,
         }
     }
 }
@@ -142,11 +161,19 @@ pub struct ViewerApp {
     camera_snapped: bool,
     /// Whether the camera yaw was set from the direction of travel (or by the user).
     camera_aimed: bool,
-    /// Side-by-side characters stand apart along this ground axis: across the direction of
-    /// travel, so they walk abreast.
-    side_axis: Vec3,
     /// Where the 3D view was drawn in the last frame (points), for tests that read the image.
     pub last_view_rect: Option<egui::Rect>,
+    /// Turns held steering keys (or a stick) into goals.
+    steer_control: SteerControl,
+    /// The last goal sent by hand, for the panel.
+    pub last_steer: Option<SteerCommand>,
+    steer_text: Option<String>,
+    path_text: Option<String>,
+    /// Simulated time the camera last followed at (its smoothing runs on simulated time, so
+    /// offscreen renders see what a person sees live).
+    camera_clock: Option<f64>,
+    /// A gamepad's stick, as the last [`ViewerApp::set_stick`] gave it.
+    stick: Option<crate::steer::Stick>,
 }
 
 impl ViewerApp {
@@ -166,6 +193,7 @@ impl ViewerApp {
             blend: config.blend,
             foot_lock: config.foot_lock,
             threshold: config.threshold.unwrap_or(crate::state::DEFAULT_THRESHOLD),
+            view: config.view,
             ..ViewState::default()
         };
         Self {
@@ -181,8 +209,13 @@ impl ViewerApp {
             external_clock: false,
             camera_snapped: false,
             camera_aimed: false,
-            side_axis: Vec3::X,
             last_view_rect: None,
+            steer_control: SteerControl::default(),
+            last_steer: None,
+            steer_text: config.steer,
+            path_text: config.path,
+            camera_clock: None,
+            stick: None,
         }
     }
 
@@ -236,6 +269,14 @@ impl ViewerApp {
                 let mut sim = Sim::new(drivers.make_all(), root);
                 sim.set_blend(self.state.blend);
                 sim.set_foot_lock(self.state.foot_lock);
+                match self.steer_script(&built.data, &sim) {
+                    Ok(Some(script)) => sim.set_script(&script),
+                    Ok(None) => {}
+                    Err(e) => {
+                        eprintln!("bpmg-viewer: {e}");
+                        self.errors.push(e);
+                    }
+                }
                 self.world = Some(World {
                     joint_parts: drivers.joint_parts(),
                     data: built.data,
@@ -251,6 +292,39 @@ impl ViewerApp {
                 eprintln!("bpmg-viewer: {e}");
                 self.errors.push(e);
             }
+        }
+    }
+
+    /// The `--steer` script or `--path` of the config for `data`, starting at the speed of the
+    /// behaviour the characters start in (or the slowest gait's).
+    fn steer_script(
+        &self,
+        data: &Data,
+        sim: &Sim,
+    ) -> Result<Option<bpmg_core::runtime::SteerScript>, String> {
+        use bpmg_core::runtime::{SteerScript, parse_steer_script};
+        let Some(actor) =
+            sim.actors().iter().find(|a| a.player.method() == Method::Bpmg).or(sim.actors().first())
+        else {
+            return Ok(None);
+        };
+        let gaits = actor.player.gaits();
+        let speed = gaits
+            .speed_of(actor.player.behaviour())
+            .or_else(|| gaits.all().first().map(|g| g.1))
+            .unwrap_or(0.0);
+        let (metres_per_unit, _) = data.set.metres_per_unit_or_assumed();
+        match (&self.steer_text, &self.path_text) {
+            (Some(text), _) => {
+                let entries = parse_steer_script(text).map_err(|e| format!("--steer: {e}"))?;
+                SteerScript::from_entries(entries, gaits, data.set.behaviours(), speed, metres_per_unit)
+                    .map(Some)
+                    .map_err(|e| format!("--steer: {e}"))
+            }
+            (None, Some(spec)) => SteerScript::parse_path(spec, metres_per_unit, speed)
+                .map(Some)
+                .map_err(|e| format!("--path: {e}")),
+            (None, None) => Ok(None),
         }
     }
 
@@ -344,7 +418,10 @@ impl ViewerApp {
     /// The indices of the shown characters (into the sim's actors) and their lateral offsets.
     #[must_use]
     pub fn shown(&self) -> Vec<(usize, Vec3)> {
-        let gap = self.side_axis * SIDE_BY_SIDE_GAP_M;
+        // Across the view (the camera's right), so that the characters stand abreast on the
+        // screen whichever way they are steered; the offsets are for drawing only.
+        let yaw = self.state.camera.yaw;
+        let gap = Vec3::new(yaw.cos(), 0.0, -yaw.sin()) * SIDE_BY_SIDE_GAP_M;
         // Motion matching is the third actor when its database could be built.
         let mm = self
             .world
@@ -404,9 +481,36 @@ impl ViewerApp {
                 Key::B => self.toggle_blend(),
                 Key::F => self.toggle_foot_lock(),
                 Key::R => self.reset(),
+                Key::C => self.state.follow = !self.state.follow,
                 _ => {}
             }
         }
+    }
+
+    /// Steering from the held keys (or the stick given by [`set_stick`](Self::set_stick)).
+    fn handle_steering(&mut self, ui: &egui::Ui) {
+        let input =
+            if ui.ctx().text_edit_focused() { None } else { ui.input(|i| SteerKeys::from_input(i).input()) };
+        self.steer_by(input.or_else(|| self.stick.and_then(|s| s.input())));
+    }
+
+    /// Gives the characters what `input` asks for this frame (`None`: no key held and the stick
+    /// at rest). A goal is sent only when the input changed (see [`crate::steer`]).
+    pub fn steer_by(&mut self, input: Option<SteerInput>) {
+        let Some(world) = &mut self.world else { return };
+        let speeds = world.sim.gait_speeds();
+        if let Some(command) = self.steer_control.update(input, self.state.camera.yaw, &speeds) {
+            world.sim.steer(command);
+            self.last_steer = Some(command);
+            if let SteerCommand::Go { yaw, speed } = command {
+                tracing::debug!(heading_deg = yaw.to_degrees(), speed, "steer");
+            }
+        }
+    }
+
+    /// The gamepad's left stick (`None`: no pad), read with the keys each frame.
+    pub fn set_stick(&mut self, stick: Option<crate::steer::Stick>) {
+        self.stick = stick;
     }
 
     /// Switches between inertialized blending and the paper's crossfade (`B`).
@@ -454,6 +558,8 @@ impl ViewerApp {
         self.next_script = 0;
         self.camera_snapped = false;
         self.camera_aimed = false;
+        self.steer_control = SteerControl::default();
+        self.last_steer = None;
     }
 
     /// Runs one UI frame: input, simulation, panels and the 3D view.
@@ -462,6 +568,7 @@ impl ViewerApp {
         self.fps.update(raw_dt);
         self.poll_job();
         self.handle_keys(ui);
+        self.handle_steering(ui);
         if !self.state.paused && !self.external_clock {
             let speed = self.state.speed();
             if let Some(world) = &mut self.world {
@@ -474,7 +581,7 @@ impl ViewerApp {
                 }
             }
         }
-        self.follow_camera(dt);
+        self.follow_camera();
         crate::ui::panels(self, ui);
         egui::CentralPanel::default().frame(egui::Frame::NONE).show(ui, |ui| self.view_3d(ui));
         if (!self.state.paused && !self.external_clock) || self.job.is_some() {
@@ -482,7 +589,9 @@ impl ViewerApp {
         }
     }
 
-    fn root_world(&self, actor: usize, offset: Vec3) -> Option<Vec3> {
+    /// Where the root of actor `actor` is drawn (world metres), placed by `offset`.
+    #[must_use]
+    pub fn root_world(&self, actor: usize, offset: Vec3) -> Option<Vec3> {
         let world = self.world.as_ref()?;
         let skeleton = world.data.set.skeleton();
         let m = world.sim.actors().get(actor)?.player.pose().model_transforms().get(skeleton.root())?;
@@ -501,12 +610,23 @@ impl ViewerApp {
         (d.x.hypot(d.z) > 0.2).then(|| d.x.atan2(d.z))
     }
 
-    fn follow_camera(&mut self, dt: f32) {
+    /// Moves the camera after the characters (every frame of [`show`](Self::show); offscreen
+    /// drivers call it between steps): smoothed on simulated time, or framing the path from
+    /// above in the top view.
+    pub fn follow_camera(&mut self) {
         let points: Vec<Vec3> = self.shown().into_iter().filter_map(|(a, o)| self.root_world(a, o)).collect();
         if points.is_empty() {
             return;
         }
+        let now = self.world.as_ref().map_or(0.0, |w| w.sim.time_s());
+        // Simulated seconds since the camera last followed (a step back or a reset snaps).
+        let elapsed = self.camera_clock.map_or(f64::INFINITY, |t| now - t);
+        self.camera_clock = Some(now);
         let centre = points.iter().copied().sum::<Vec3>() / points.len() as f32;
+        if self.state.view == CameraView::Top {
+            self.frame_from_above(centre);
+            return;
+        }
         let goal = Vec3::new(centre.x, 0.9, centre.z);
         if !self.camera_aimed
             && let Some(h) = self.travel_heading()
@@ -514,20 +634,44 @@ impl ViewerApp {
             // A three-quarter view from the front-left of the way the character travels,
             // whatever way the data faces; the user orbits from there.
             self.state.camera.yaw = h + 0.9;
-            self.side_axis = Vec3::new(h.cos(), 0.0, -h.sin());
             self.camera_aimed = true;
         }
         let cam = &mut self.state.camera;
-        if !self.camera_snapped {
+        if !self.camera_snapped || !elapsed.is_finite() || elapsed < 0.0 {
             cam.target = goal;
             self.camera_snapped = true;
-        } else if self.external_clock {
-            cam.target = goal;
-        } else {
-            // Exponential follow: smooth and frame-rate independent.
-            let k = 1.0 - (-dt * 5.0).exp();
+        } else if self.state.follow {
+            // Exponential follow on simulated time: smooth, and the same at any display rate.
+            let k = 1.0 - (-(elapsed as f32) * FOLLOW_RATE).exp();
             cam.target = cam.target.lerp(goal, k);
         }
+    }
+
+    /// The top view: straight down on the followed path of the first shown character (all of
+    /// it in the frame), or on the characters when none is followed.
+    fn frame_from_above(&mut self, centre: Vec3) {
+        let mut target = Vec3::new(centre.x, 0.0, centre.z);
+        let mut reach = 4.0f32;
+        if let Some(world) = &self.world
+            && let Some((index, offset)) = self.shown().first().copied()
+            && let Some(path) = world.sim.actors().get(index).and_then(|a| a.script.as_ref()?.placed_path())
+        {
+            let scale = crate::figure::DISPLAY_HEIGHT_M / world.data.set.skeleton().rest_height();
+            let points: Vec<Vec3> =
+                path.points().iter().map(|p| Vec3::new(p.x, 0.0, p.y) * scale + offset).collect();
+            let (lo, hi) = points
+                .iter()
+                .fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+            target = 0.5 * (lo + hi);
+            reach = points.iter().map(|p| p.distance(target)).fold(1.0, f32::max) + 1.0;
+        }
+        let cam = &mut self.state.camera;
+        cam.pitch = TOP_PITCH;
+        cam.yaw = 0.0;
+        cam.target = target;
+        // The whole reach within the frame's height (the narrower side).
+        cam.distance = (reach / (0.5 * cam.fov_y).tan()).clamp(0.5, 100.0);
+        self.camera_snapped = true;
     }
 
     fn view_3d(&mut self, ui: &mut egui::Ui) {
@@ -581,6 +725,18 @@ impl ViewerApp {
             ViewMode::SideBySide => camera.zoom(1.4),
             ViewMode::ThreeWay => camera.zoom(1.9),
             _ => {}
+        }
+        if self.state.view == CameraView::Orbit {
+            // Characters side by side play their own motion and drift apart (on data that
+            // veers, by metres): back off until every one of them is in the frame.
+            let points: Vec<Vec3> =
+                self.shown().into_iter().filter_map(|(a, o)| self.root_world(a, o)).collect();
+            let spread = points
+                .iter()
+                .map(|p| Vec3::new(p.x - camera.target.x, 0.0, p.z - camera.target.z).length())
+                .fold(0.0f32, f32::max);
+            let need = (spread + 1.2) / (0.5 * camera.fov_y).tan();
+            camera.distance = camera.distance.max(need.min(100.0));
         }
         camera
     }
@@ -637,6 +793,19 @@ impl ViewerApp {
                 &mut snap.balls,
             );
             figure.push_trail(&actor.trail, &mut snap.bones);
+            if let Some(path) = actor.script.as_ref().and_then(|s| s.placed_path()) {
+                figure.push_path(path.points(), path.is_closed(), &mut snap.bones);
+            }
+            if let Some(goal) = actor.player.steer() {
+                let root = actor.player.pose().root_transform().translation;
+                let root = Vec3::new(root.x, 0.0, root.z);
+                let top = actor.player.gaits().all().last().map_or(1.0, |g| g.1);
+                figure.push_goal(root, goal.velocity, top, &mut snap.bones);
+                let ground = actor.player.ground();
+                let coming = crate::steer::coming_path(ground, actor.player.facing(), goal, COMING_S, 16);
+                let coming: Vec<Vec3> = coming.iter().map(|p| Vec3::new(p.x, 0.0, p.y)).collect();
+                figure.push_coming(&coming, &mut snap.segments);
+            }
         }
         snap
     }

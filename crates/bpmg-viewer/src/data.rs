@@ -7,17 +7,17 @@ use bpmg_core::MotionSet;
 /// The frame rate everything is resampled to (the graphs' rate).
 pub const FPS: f32 = 60.0;
 
-/// The default data folder: `assets/locomotion` of the workspace this binary was built from,
-/// else `assets/locomotion` under the current directory.
+/// The default data folder: `assets/turning` (the steerable data: straight gaits with their captured turns) of the workspace this binary was built from,
+/// else `assets/turning` under the current directory.
 #[must_use]
 pub fn default_data_dir() -> PathBuf {
-    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/locomotion");
+    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/turning");
     if let Ok(built) = built.canonicalize()
         && built.is_dir()
     {
         return built;
     }
-    PathBuf::from("assets/locomotion")
+    PathBuf::from("assets/turning")
 }
 
 /// A motion set ready for the viewer, with the load's warnings.

@@ -116,6 +116,62 @@ impl Figure {
     }
 }
 
+/// Colour of a followed path on the ground (linear RGB): a pale blue-grey, apart from the
+/// grid's greys, the trail's magenta and the parts' hues.
+pub const PATH_COLOUR: [f32; 3] = [0.55, 0.60, 0.80];
+/// Colour of the steering goal's arrow: cyan.
+pub const GOAL_COLOUR: [f32; 3] = [0.10, 0.80, 0.90];
+/// Colour of the coming trajectory the goal asks for: near white.
+pub const COMING_COLOUR: [f32; 4] = [0.90, 0.90, 0.85, 1.0];
+
+impl Figure {
+    /// Pushes a path on the ground (file-unit points x, z) as thin tubes, closed if asked.
+    pub fn push_path(&self, points: &[glam::Vec2], closed: bool, bones: &mut Vec<Bone>) {
+        let lift = Vec3::Y * 0.008;
+        let at = |p: glam::Vec2| self.world(Vec3::new(p.x, 0.0, p.y)) * Vec3::new(1.0, 0.0, 1.0) + lift;
+        let n = points.len();
+        let edges = if closed { n } else { n.saturating_sub(1) };
+        for k in 0..edges {
+            bones.push(Bone {
+                a: at(points[k]),
+                b: at(points[(k + 1) % n]),
+                radius: 0.008,
+                colour: PATH_COLOUR,
+            });
+        }
+    }
+
+    /// Pushes the steering goal as an arrow on the ground from `from` (a file-unit root
+    /// position) along `velocity` (x, z): one metre at the fastest gait's `top_speed`, never
+    /// shorter than a quarter metre.
+    pub fn push_goal(&self, from: Vec3, velocity: glam::Vec2, top_speed: f32, bones: &mut Vec<Bone>) {
+        let Some(dir) = velocity.try_normalize() else { return };
+        let len = (velocity.length() / top_speed.max(1e-6)).clamp(0.25, 1.0);
+        let a = self.world(from) * Vec3::new(1.0, 0.0, 1.0) + Vec3::Y * 0.02;
+        let d = Vec3::new(dir.x, 0.0, dir.y);
+        let b = a + d * len;
+        let side = Vec3::new(-d.z, 0.0, d.x);
+        let r = 0.012;
+        bones.push(Bone { a, b, radius: r, colour: GOAL_COLOUR });
+        for s in [1.0, -1.0] {
+            bones.push(Bone { a: b, b: b - d * 0.15 + side * (0.08 * s), radius: r, colour: GOAL_COLOUR });
+        }
+    }
+
+    /// Pushes a coming trajectory (file-unit ground points, nearest first) as lines just above
+    /// the ground.
+    pub fn push_coming(&self, points: &[Vec3], segments: &mut Vec<crate::render::scene::Segment>) {
+        let lift = Vec3::Y * 0.03;
+        for w in points.windows(2) {
+            segments.push(crate::render::scene::Segment {
+                a: self.world(w[0]) * Vec3::new(1.0, 0.0, 1.0) + lift,
+                b: self.world(w[1]) * Vec3::new(1.0, 0.0, 1.0) + lift,
+                colour: COMING_COLOUR,
+            });
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -13,11 +13,13 @@ pub mod app;
 pub mod data;
 pub mod demo;
 pub mod figure;
+pub mod gamepad;
 pub mod headless;
 pub mod jobs;
 pub mod render;
 pub mod sim;
 pub mod state;
+pub mod steer;
 pub mod ui;
 
 pub use app::{Config, ViewerApp};

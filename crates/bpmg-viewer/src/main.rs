@@ -1,18 +1,20 @@
-//! `bpmg-viewer`: press number keys and watch body part motion graph transitions.
+//! `bpmg-viewer`: steer with WASD, press number keys and watch body part motion graph transitions.
 
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use bpmg_viewer::app::{Config, parse_script};
+use bpmg_viewer::gamepad::Gamepad;
 use bpmg_viewer::headless::{Shot, screenshot};
-use bpmg_viewer::state::ViewMode;
+use bpmg_viewer::state::{CameraView, ViewMode};
 use clap::Parser;
 
 /// Interactive viewer for body part motion graphs.
 #[derive(Debug, Parser)]
 #[command(version, about)]
 struct Args {
-    /// Folder of BVH / glTF clips (default: the workspace's assets/locomotion).
+    /// Folder of BVH / glTF clips (default: the workspace's assets/turning, the generated gaits
+    /// with their captured turns, ready to steer).
     #[arg(long)]
     data: Option<PathBuf>,
     /// Use the built-in procedural demo figure instead of a data folder.
@@ -44,6 +46,19 @@ struct Args {
     /// Start with foot locking off (`F` switches it in the window).
     #[arg(long)]
     no_foot_lock: bool,
+    /// Steer every character by a script, as `bpmg synth --steer`: comma-separated
+    /// `DEGREES@SECONDS` (a heading from the facing at the start, positive left) and
+    /// `speed=VALUE@SECONDS` (m/s, or a gait's name), e.g. "0@0,90@2,speed=run@4".
+    #[arg(long, conflicts_with = "path")]
+    steer: Option<String>,
+    /// Follow a path, drawn on the ground: `circle:R` (R metres' radius, turning left) or
+    /// `eight:R` (a figure eight of two R-metre loops).
+    #[arg(long)]
+    path: Option<String>,
+    /// Camera at start: orbit (third person, following) or top (straight down, framing the
+    /// path).
+    #[arg(long, default_value = "orbit")]
+    view: String,
 }
 
 fn parse_size(text: &str) -> Result<[u32; 2]> {
@@ -90,6 +105,13 @@ fn main() -> Result<()> {
         blend: bpmg_core::runtime::BlendMode::from_key(&args.blend)
             .with_context(|| format!("--blend `{}`: expected inertialize or crossfade", args.blend))?,
         foot_lock: !args.no_foot_lock,
+        steer: args.steer,
+        path: args.path,
+        view: match args.view.as_str() {
+            "orbit" => CameraView::Orbit,
+            "top" => CameraView::Top,
+            other => bail!("--view `{other}`: expected orbit or top"),
+        },
     };
     if let Some(out) = args.screenshot {
         let shot = Shot { size: parse_size(&args.size)?, at_s: args.at.max(0.0) };
@@ -103,7 +125,26 @@ fn main() -> Result<()> {
     eframe::run_native(
         "bpmg viewer",
         options,
-        Box::new(move |cc| Ok(Box::new(bpmg_viewer::ViewerApp::from_eframe(cc, config)))),
+        Box::new(move |cc| {
+            Ok(Box::new(Window {
+                app: bpmg_viewer::ViewerApp::from_eframe(cc, config),
+                pad: Gamepad::open(),
+            }))
+        }),
     )
     .map_err(|e| anyhow::anyhow!("{e}"))
+}
+
+/// The windowed viewer: the app, and the gamepad whose left stick it reads each frame.
+struct Window {
+    app: bpmg_viewer::ViewerApp,
+    pad: Option<Gamepad>,
+}
+
+impl eframe::App for Window {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let stick = self.pad.as_mut().and_then(Gamepad::stick);
+        self.app.set_stick(stick);
+        self.app.show(ui);
+    }
 }

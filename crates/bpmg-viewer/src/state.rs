@@ -43,6 +43,16 @@ impl ViewMode {
     }
 }
 
+/// How the camera looks at the characters.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum CameraView {
+    /// A third-person orbit camera behind and above (the mouse orbits and zooms).
+    #[default]
+    Orbit,
+    /// Straight down from above, framing a followed path (`--view top`).
+    Top,
+}
+
 /// The slider's threshold (fraction of rest height) until the first build reports the one it
 /// chose from the data, and the fallback when no threshold up to 1.0 connects every behaviour.
 pub const DEFAULT_THRESHOLD: f32 = 0.25;
@@ -67,6 +77,10 @@ pub struct ViewState {
     pub foot_lock: bool,
     /// The camera.
     pub camera: OrbitCamera,
+    /// Whether the camera follows the characters (`C` toggles; on by default).
+    pub follow: bool,
+    /// How the camera looks.
+    pub view: CameraView,
 }
 
 impl Default for ViewState {
@@ -79,6 +93,8 @@ impl Default for ViewState {
             blend: bpmg_core::runtime::BlendMode::default(),
             foot_lock: true,
             camera: OrbitCamera::default(),
+            follow: true,
+            view: CameraView::Orbit,
         }
     }
 }

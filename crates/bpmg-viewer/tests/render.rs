@@ -50,8 +50,11 @@ fn part_mask(view: &RgbaImage) -> Vec<bool> {
     view.pixels().map(|p| class(p).is_some()).collect()
 }
 
+/// The paper's straight clips (`assets/locomotion`): behaviour switching is what these tests
+/// look at, and its graphs build fastest. Steering, on the default turning data, is tested in
+/// `tests/steering.rs`.
 fn assets_config() -> Config {
-    Config { data_dir: Some(bpmg_viewer::data::default_data_dir()), ..Config::default() }
+    Config { data_dir: Some(bpmg_testing::workspace_root().join("assets/locomotion")), ..Config::default() }
 }
 
 /// An offscreen app, built and ready.

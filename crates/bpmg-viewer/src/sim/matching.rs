@@ -2,7 +2,7 @@
 //! cursor that jumps wherever the search says, blended by inertialization.
 
 use bpmg_core::pose::Pose;
-use bpmg_core::runtime::{BlendMode, MatchingCharacter};
+use bpmg_core::runtime::{BlendMode, Gaits, MatchingCharacter, Steer};
 
 use super::{Method, PartActivity, PartView, RequestOutcome};
 
@@ -43,6 +43,26 @@ impl MatchingDriver {
             },
             Err(e) => RequestOutcome::refused(behaviour, e.to_string()),
         }
+    }
+
+    /// [`Player::set_steer`](super::Player::set_steer).
+    pub fn set_steer(&mut self, goal: Option<Steer>) {
+        self.character.set_steer(goal);
+    }
+
+    /// [`Player::steer`](super::Player::steer).
+    pub fn steer(&self) -> Option<Steer> {
+        self.character.steer()
+    }
+
+    /// [`Player::facing`](super::Player::facing).
+    pub fn facing(&self) -> f32 {
+        self.character.facing()
+    }
+
+    /// [`Player::gaits`](super::Player::gaits).
+    pub fn gaits(&self) -> &Gaits {
+        self.character.gaits()
     }
 
     /// [`Player::tick`](super::Player::tick).

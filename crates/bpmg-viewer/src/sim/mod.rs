@@ -12,7 +12,10 @@ pub mod runtime;
 
 use std::collections::VecDeque;
 
-use glam::Vec3;
+use bpmg_core::runtime::{Gaits, Steer, SteerScript};
+use glam::{Vec2, Vec3};
+
+use crate::steer::SteerCommand;
 
 /// The fixed simulation step (60 Hz, the frame rate graphs are built at).
 pub const STEP_S: f32 = 1.0 / 60.0;
@@ -21,9 +24,10 @@ const HISTORY: usize = 600;
 /// Longest catch-up after a stall: more real time than this is dropped, so a slow frame does
 /// not make the next one slower still.
 const MAX_STEPS_PER_ADVANCE: u32 = 20;
-/// Trail: one point every this many steps, at most this many points.
+/// Trail: one point every this many steps, at most this many points (45 s: a figure eight of
+/// 4 m loops at a walk).
 const TRAIL_EVERY: u64 = 3;
-const TRAIL_LEN: usize = 400;
+const TRAIL_LEN: usize = 900;
 
 /// Which motion graph method drives a character.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -193,6 +197,49 @@ impl Player {
         }
     }
 
+    /// Steers toward `goal` (world ground velocity, file units per second), held until
+    /// changed; `None` stops steering.
+    pub fn set_steer(&mut self, goal: Option<Steer>) {
+        match self {
+            Self::Graph(d) => d.set_steer(goal),
+            Self::Matching(d) => d.set_steer(goal),
+        }
+    }
+
+    /// The steering goal, if the character steers.
+    #[must_use]
+    pub fn steer(&self) -> Option<Steer> {
+        match self {
+            Self::Graph(d) => d.steer(),
+            Self::Matching(d) => d.steer(),
+        }
+    }
+
+    /// The root's facing on the ground (radians, [`Steer::heading`]'s convention).
+    #[must_use]
+    pub fn facing(&self) -> f32 {
+        match self {
+            Self::Graph(d) => d.facing(),
+            Self::Matching(d) => d.facing(),
+        }
+    }
+
+    /// The gaits a steering goal picks from, with their speeds (file units per second).
+    #[must_use]
+    pub fn gaits(&self) -> &Gaits {
+        match self {
+            Self::Graph(d) => d.gaits(),
+            Self::Matching(d) => d.gaits(),
+        }
+    }
+
+    /// The root's ground position (world x, z; file units).
+    #[must_use]
+    pub fn ground(&self) -> Vec2 {
+        let t = self.pose().root_transform().translation;
+        Vec2::new(t.x, t.z)
+    }
+
     /// Advances by one fixed step.
     pub fn tick(&mut self, dt_s: f32) {
         match self {
@@ -254,6 +301,8 @@ pub struct Actor {
     pub trail: VecDeque<Vec3>,
     /// The last request's outcome.
     pub last_outcome: Option<RequestOutcome>,
+    /// A steering script or path it plays (`--steer`, `--path`), if any.
+    pub script: Option<SteerScript>,
 }
 
 /// The simulation: fixed-step characters plus playback control.
@@ -273,7 +322,7 @@ impl Sim {
     pub fn new(players: Vec<Player>, root_joint: usize) -> Self {
         let actors: Vec<Actor> = players
             .into_iter()
-            .map(|player| Actor { player, trail: VecDeque::new(), last_outcome: None })
+            .map(|player| Actor { player, trail: VecDeque::new(), last_outcome: None, script: None })
             .collect();
         let mut sim = Self {
             initial: actors.clone(),
@@ -333,7 +382,13 @@ impl Sim {
         if self.history.len() > HISTORY {
             self.history.pop_front();
         }
+        let t = self.time_s() as f32;
         for actor in &mut self.actors {
+            if let Some(script) = &mut actor.script
+                && let Some(goal) = script.goal(t, actor.player.ground(), actor.player.facing())
+            {
+                actor.player.set_steer(Some(goal));
+            }
             actor.player.tick(STEP_S);
         }
         self.step += 1;
@@ -370,6 +425,32 @@ impl Sim {
         for actor in &mut self.actors {
             actor.last_outcome = Some(actor.player.request_parts(behaviour, parts));
         }
+    }
+
+    /// Gives every character the goal of `command` (each its own, for a goal relative to its
+    /// facing).
+    pub fn steer(&mut self, command: SteerCommand) {
+        for actor in &mut self.actors {
+            let goal = command.goal(actor.player.facing());
+            actor.player.set_steer(Some(goal));
+        }
+    }
+
+    /// Makes every character play `script` from the start (its own copy, laid down where it
+    /// stands; kept through a reset).
+    pub fn set_script(&mut self, script: &SteerScript) {
+        for actor in self.actors.iter_mut().chain(self.initial.iter_mut()) {
+            actor.script = Some(script.clone());
+        }
+    }
+
+    /// The gaits' speeds (file units per second), slowest first: the BPMG character's (all
+    /// characters play the same data), else the first's.
+    #[must_use]
+    pub fn gait_speeds(&self) -> Vec<f32> {
+        let actor =
+            self.actors.iter().find(|a| a.player.method() == Method::Bpmg).or_else(|| self.actors.first());
+        actor.map(|a| a.player.gaits().all().iter().map(|g| g.1).collect()).unwrap_or_default()
     }
 
     /// Switches every character (and the state a reset returns to) to `blend`.

@@ -2,7 +2,7 @@
 //! paper's four parts), with the plan of the last request turned into timeline segments.
 
 use bpmg_core::pose::Pose;
-use bpmg_core::runtime::{Character, Stage};
+use bpmg_core::runtime::{Character, Gaits, Stage, Steer};
 use bpmg_core::search::{PartPlan, TransitionPlan};
 
 use super::{Method, PartActivity, PartTimeline, PartView, RequestOutcome, Segment, SegmentKind};
@@ -163,6 +163,26 @@ impl RuntimeDriver {
     pub fn set_foot_lock(&mut self, on: bool) {
         // A skeleton without legs has nothing to switch.
         let _ = self.character.set_foot_lock(on);
+    }
+
+    /// [`Player::set_steer`](super::Player::set_steer).
+    pub fn set_steer(&mut self, goal: Option<Steer>) {
+        self.character.set_steer(goal);
+    }
+
+    /// [`Player::steer`](super::Player::steer).
+    pub fn steer(&self) -> Option<Steer> {
+        self.character.steer()
+    }
+
+    /// [`Player::facing`](super::Player::facing).
+    pub fn facing(&self) -> f32 {
+        self.character.facing()
+    }
+
+    /// [`Player::gaits`](super::Player::gaits).
+    pub fn gaits(&self) -> &Gaits {
+        self.character.gaits()
     }
 
     /// [`Player::tick`](super::Player::tick).

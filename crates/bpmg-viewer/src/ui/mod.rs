@@ -74,6 +74,8 @@ fn side_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
             .wrap(),
         );
     }
+    steering_section(app, ui);
+    ui.separator();
     parts_section(app, ui);
     ui.separator();
     last_request_section(app, ui);
@@ -82,6 +84,49 @@ fn side_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     errors_section(app, ui);
     ui.separator();
     ui.label(RichText::new("drag: orbit · scroll: zoom").weak());
+}
+
+/// The steering goal of every character, the gait it plays and how far its facing is from the
+/// goal's heading.
+fn steering_section(app: &ViewerApp, ui: &mut egui::Ui) {
+    ui.heading("Steering");
+    ui.label(
+        RichText::new(format!(
+            "WASD / arrows steer · Shift fastest · Ctrl slowest · C follow ({})",
+            if app.state.follow { "on" } else { "off" }
+        ))
+        .weak(),
+    );
+    let Some(world) = &app.world else { return };
+    let (metres, _) = world.data.set.metres_per_unit_or_assumed();
+    let behaviours = world.data.set.behaviours();
+    egui::Grid::new("steering").striped(true).show(ui, |ui| {
+        for h in ["method", "goal", "gait", "error"] {
+            ui.label(RichText::new(h).strong());
+        }
+        ui.end_row();
+        for actor in world.sim.actors() {
+            let p = &actor.player;
+            ui.label(p.method().label());
+            match p.steer() {
+                Some(goal) => {
+                    let heading = goal.yaw().map_or("—".to_owned(), |y| format!("{:+.0}°", y.to_degrees()));
+                    ui.label(format!("{heading} {:.1} m/s", goal.speed() * metres));
+                    ui.label(behaviours.get(p.behaviour()).map_or("?", String::as_str));
+                    let error = goal
+                        .yaw()
+                        .map(|y| bpmg_core::runtime::steer::wrap(y - p.facing()).to_degrees().abs());
+                    ui.label(error.map_or("—".to_owned(), |e| format!("{e:.0}°")));
+                }
+                None => {
+                    ui.label(RichText::new("not steering").weak());
+                    ui.label(behaviours.get(p.behaviour()).map_or("?", String::as_str));
+                    ui.label("");
+                }
+            }
+            ui.end_row();
+        }
+    });
 }
 
 /// What every part of every character plays: behaviour, clip and frame, and whether it waits
