@@ -1,16 +1,23 @@
-//! A skinned character on a ground plane: keys 1–9 request the behaviours, M switches between
-//! BPMG and SMG graphs, the camera follows.
+//! A skinned character on a ground plane, steered: WASD or the arrow keys walk it relative to
+//! the camera (W away from it), Shift at the fastest gait, Ctrl at the slowest, no key at the
+//! slowest keeping its heading; keys 1–9 request the behaviours (a request holds until the
+//! steering goal changes), M switches between BPMG and SMG graphs; the camera follows.
 //!
 //! ```text
 //! cd integrations/bevy && cargo run --release --example keys --features example
 //! ```
 //!
-//! Without a display, `--screenshot out.png [--script "run@1"] [--at 1.6]` renders offscreen
-//! (no window; Mesa's software Vulkan does) with the script's requests sent at their times
-//! after the character is bound, saves the frame at `--at` seconds and exits.
+//! Without a display, `--screenshot out.png [--script "run@1"] [--steer "0@0,90@1" | --path
+//! circle:3] [--at 1.6]` renders offscreen (no window; Mesa's software Vulkan does) with the
+//! script's requests sent at their times after the character is bound, steered by the steering
+//! script (headings in degrees from the facing at binding, positive left; `speed=` in metres per
+//! second or a gait's name) or along the path (radius in metres) if one is given, saves the
+//! frame at `--at` seconds and exits.
 //!
-//! The character is `assets/character.glb`, written by `bpmg synth` from the repository's
-//! generated clips (`assets/locomotion`), whose joint names the motion data shares.
+//! The motion is the repository's generated turning data (`assets/turning`: the straight gaits
+//! and their captured veers and turns); the character is `assets/character.glb`, written by
+//! `bpmg synth` from the same generator's clips, whose joint names the motion data shares. It is
+//! scaled by the data's metres per unit, so the world is in metres.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -25,16 +32,14 @@ use bevy::time::TimeUpdateStrategy;
 use bevy::window::ExitCondition;
 use bevy::winit::WinitPlugin;
 use bevy::world_serialization::WorldAssetRoot;
-use bpmg_bevy::bpmg_core::runtime::{CharacterConfig, Event, parse_script};
+use bpmg_bevy::bpmg_core::runtime::{CharacterConfig, Event, SteerScript, parse_script, parse_steer_script};
 use bpmg_bevy::{
-    BindStatus, BpmgCharacter, BpmgData, BpmgEvent, BpmgPlugin, BpmgRequest, BpmgRequestFailed, Method,
-    convert,
+    BindStatus, BpmgCharacter, BpmgData, BpmgEvent, BpmgPlugin, BpmgRequest, BpmgRequestFailed, BpmgSteer,
+    Method, convert,
 };
 
-/// The data's units per metre (the generated clips stand about 17 units tall).
-const UNITS_PER_M: f32 = 10.0;
 /// Where the camera sits relative to the character, in metres.
-const CAMERA_OFFSET: Vec3 = Vec3::new(4.0, 1.2, 3.5);
+const CAMERA_OFFSET: Vec3 = Vec3::new(3.0, 1.4, 2.6);
 /// How fast the camera catches up (1/s).
 const CAMERA_GAIN: f32 = 8.0;
 /// The offscreen image's size.
@@ -57,12 +62,13 @@ impl Methods {
 #[derive(Component)]
 struct Hero;
 
-/// The offscreen mode: where to save, what to request when (seconds after binding), when to
-/// take the picture; the clock runs from binding.
+/// The offscreen mode: where to save, what to request when (seconds after binding), how to
+/// steer, when to take the picture; the clock runs from binding.
 #[derive(Resource)]
 struct Offscreen {
     path: PathBuf,
     script: Vec<(String, f32)>,
+    steer: Option<SteerScript>,
     sent: usize,
     at_s: f32,
     clock_s: f32,
@@ -77,25 +83,62 @@ const LOAD_TIMEOUT: Duration = Duration::from_secs(60);
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (mut screenshot, mut script, mut at_s) = (None::<PathBuf>, Vec::new(), 1.0f32);
+    let (mut steer_entries, mut path_text) = (None, None::<String>);
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut value = || args.next().ok_or_else(|| format!("{a} needs a value"));
         match a.as_str() {
             "--screenshot" => screenshot = Some(PathBuf::from(value()?)),
-            "--script" => script = parse_script(&value()?)?,
+            "--script" => {
+                // Whole-body requests: `BpmgRequest` names no parts.
+                script = parse_script(&value()?)?
+                    .into_iter()
+                    .map(|e| {
+                        if e.parts.is_empty() {
+                            Ok((e.behaviour, e.time_s))
+                        } else {
+                            Err(format!("`{}`: the keys example requests the whole body", e.behaviour))
+                        }
+                    })
+                    .collect::<Result<_, _>>()?;
+            }
+            "--steer" => steer_entries = Some(parse_steer_script(&value()?)?),
+            "--path" => path_text = Some(value()?),
             "--at" => at_s = value()?.parse()?,
             other => {
                 return Err(format!(
-                    "unknown argument {other}; use --screenshot PNG --script TEXT --at SECONDS"
+                    "unknown argument {other}; use --screenshot PNG --script TEXT --steer TEXT --path SPEC \
+                     --at SECONDS"
                 )
                 .into());
             }
         }
     }
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/locomotion");
+    if (steer_entries.is_some() || path_text.is_some()) && screenshot.is_none() {
+        return Err("--steer and --path steer the offscreen mode; give --screenshot too".into());
+    }
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/turning");
     let bpmg = BpmgData::build_dir(&dir, Method::Bpmg, CharacterConfig::default())?;
     let smg = BpmgData::build_dir(&dir, Method::Smg, CharacterConfig::default())?;
-    println!("behaviours (keys 1-9): {}; M switches BPMG / SMG", bpmg.behaviours().join(", "));
+    println!(
+        "behaviours (keys 1-9): {}; WASD / arrows steer (Shift fastest, Ctrl slowest); M switches BPMG / SMG",
+        bpmg.behaviours().join(", ")
+    );
+    // An offscreen steering script or path, in the data's units (the character is scaled by
+    // its metres per unit, so the script's metres are the world's).
+    let steer = {
+        let prototype = bpmg.character(&bpmg.behaviours()[0])?;
+        let (gaits, metres) = (prototype.gaits(), bpmg.metres_per_unit());
+        let start = Gait::Plain.speed(gaits);
+        match (steer_entries, path_text) {
+            (Some(_), Some(_)) => return Err("give --steer or --path, not both".into()),
+            (Some(entries), None) => {
+                Some(SteerScript::from_entries(entries, gaits, bpmg.behaviours(), start, metres)?)
+            }
+            (None, Some(spec)) => Some(SteerScript::parse_path(&spec, metres, start)?),
+            (None, None) => None,
+        }
+    };
     // The crate's `assets/`, wherever the binary runs from.
     let assets =
         AssetPlugin { file_path: concat!(env!("CARGO_MANIFEST_DIR"), "/assets").into(), ..default() };
@@ -123,6 +166,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .insert_resource(Offscreen {
                 path,
                 script,
+                steer,
                 sent: 0,
                 at_s,
                 clock_s: 0.0,
@@ -137,7 +181,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .insert_resource(Methods { bpmg, smg, smg_on: false })
         .insert_resource(GlobalAmbientLight { brightness: 300.0, ..default() })
         .add_systems(Startup, setup)
-        .add_systems(Update, (keys, report, title, follow))
+        .add_systems(
+            Update,
+            (keys, steer_keys.run_if(not(resource_exists::<Offscreen>)), report, title, follow),
+        )
         .run();
     Ok(())
 }
@@ -152,12 +199,20 @@ fn setup(
     offscreen: Option<ResMut<Offscreen>>,
 ) -> Result {
     let first = methods.bpmg.behaviours()[0].clone();
-    commands.spawn((
-        Hero,
-        WorldAssetRoot(assets.load(GltfAssetLabel::Scene(0).from_asset("character.glb"))),
-        BpmgCharacter::from_data(&methods.bpmg, &first)?,
-        Transform::from_scale(Vec3::splat(1.0 / UNITS_PER_M)),
-    ));
+    let hero = commands
+        .spawn((
+            Hero,
+            WorldAssetRoot(assets.load(GltfAssetLabel::Scene(0).from_asset("character.glb"))),
+            BpmgCharacter::from_data(&methods.bpmg, &first)?,
+            // File units to metres: the world is in metres, and so are the steering speeds.
+            Transform::from_scale(Vec3::splat(methods.bpmg.metres_per_unit())),
+        ))
+        .id();
+    // Steered from the start by the keys (or the offscreen script); offscreen without one, the
+    // character only plays what the requests ask.
+    if offscreen.as_ref().is_none_or(|o| o.steer.is_some()) {
+        commands.entity(hero).insert(BpmgSteer::SLOWEST);
+    }
     commands.spawn((
         Mesh3d(meshes.add(Plane3d::default().mesh().size(400.0, 400.0))),
         MeshMaterial3d(materials.add(Color::srgb(0.35, 0.45, 0.35))),
@@ -230,17 +285,68 @@ fn keys(
     }
 }
 
-/// Offscreen: sends the script's requests on time, takes the picture at `--at` and exits once
-/// it is saved.
+/// The gaits the keys pick: Ctrl the slowest, none the middle one (the walk of the generated
+/// data), Shift the fastest.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Gait {
+    Slowest,
+    Plain,
+    Fastest,
+}
+
+impl Gait {
+    /// The gait's measured speed, file units per second (0 without gaits).
+    fn speed(self, gaits: &bpmg_bevy::bpmg_core::runtime::Gaits) -> f32 {
+        let all = gaits.all();
+        let k = match self {
+            Gait::Slowest => 0,
+            Gait::Plain => all.len().saturating_sub(1) / 2,
+            Gait::Fastest => all.len().saturating_sub(1),
+        };
+        all.get(k).map_or(0.0, |g| g.1)
+    }
+}
+
+/// WASD / arrows: a steering goal on the ground relative to the camera (W away from it), at the
+/// gait Shift or Ctrl picks; no direction key: the slowest gait, keeping the heading. The
+/// component is written only when the goal changes, so a request (1–9) holds until then.
+fn steer_keys(
+    input: Res<ButtonInput<KeyCode>>,
+    cameras: Query<&GlobalTransform, With<Camera3d>>,
+    mut heroes: Query<(&BpmgCharacter, &GlobalTransform, &mut BpmgSteer), With<Hero>>,
+) {
+    let Some(camera) = cameras.iter().next() else { return };
+    let pressed = |keys: [KeyCode; 2]| if input.any_pressed(keys) { 1.0 } else { 0.0 };
+    let ahead = pressed([KeyCode::KeyW, KeyCode::ArrowUp]) - pressed([KeyCode::KeyS, KeyCode::ArrowDown]);
+    let right = pressed([KeyCode::KeyD, KeyCode::ArrowRight]) - pressed([KeyCode::KeyA, KeyCode::ArrowLeft]);
+    let forward = (camera.forward().as_vec3() * Vec3::new(1.0, 0.0, 1.0)).normalize_or_zero();
+    let direction = (forward * ahead + forward.cross(Vec3::Y) * right).normalize_or_zero();
+    let gait = if input.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight]) {
+        Gait::Fastest
+    } else if input.any_pressed([KeyCode::ControlLeft, KeyCode::ControlRight]) {
+        Gait::Slowest
+    } else {
+        Gait::Plain
+    };
+    for (hero, place, mut steer) in &mut heroes {
+        // The gait's speed in the world: file units per second times the entity's scale.
+        let speed = gait.speed(hero.character().gaits()) * place.scale().x;
+        let goal = BpmgSteer::new(direction * speed);
+        steer.set_if_neq(goal);
+    }
+}
+
+/// Offscreen: sends the script's requests on time, steers by the steering script, takes the
+/// picture at `--at` and exits once it is saved.
 fn offscreen(
     mut commands: Commands,
     time: Res<Time>,
     mut offscreen: ResMut<Offscreen>,
-    heroes: Query<(Entity, &BpmgCharacter), With<Hero>>,
+    mut heroes: Query<(Entity, &BpmgCharacter, &GlobalTransform, Option<&mut BpmgSteer>), With<Hero>>,
     mut requests: MessageWriter<BpmgRequest>,
     mut exit: MessageWriter<AppExit>,
 ) {
-    let Some((entity, hero)) = heroes.iter().next() else { return };
+    let Some((entity, hero, place, steer)) = heroes.iter_mut().next() else { return };
     match hero.status() {
         BindStatus::Waiting if offscreen.started.elapsed() > LOAD_TIMEOUT => {
             error!("the character's scene did not load within {LOAD_TIMEOUT:?}");
@@ -261,6 +367,15 @@ fn offscreen(
     {
         requests.write(BpmgRequest { entity, behaviour });
         offscreen.sent += 1;
+    }
+    // The script steers in the character's frame (file units); the component is the world's.
+    let clock_s = offscreen.clock_s;
+    if let (Some(script), Some(mut steer)) = (offscreen.steer.as_mut(), steer) {
+        let c = hero.character();
+        let root = c.pose().root_transform().translation;
+        if let Some(goal) = script.goal(clock_s, glam::Vec2::new(root.x, root.z), c.facing()) {
+            steer.set_if_neq(BpmgSteer::from_character(goal, place));
+        }
     }
     if !offscreen.taken && offscreen.clock_s >= offscreen.at_s {
         offscreen.taken = true;
@@ -302,6 +417,9 @@ fn report(
                 info!("{} is in", graphs.segmentation().parts()[part as usize].name)
             }
             Event::Arrived { behaviour } => info!("now {}", graphs.behaviours()[behaviour as usize]),
+            Event::PartsArrived { behaviour, .. } => {
+                info!("some parts now {}", graphs.behaviours()[behaviour as usize])
+            }
         }
     }
     for f in failed.read() {
@@ -322,7 +440,7 @@ fn title(methods: Res<Methods>, heroes: Query<&BpmgCharacter, With<Hero>>, mut w
         .map(|(k, b)| format!("{} {b}", k + 1))
         .collect();
     let text = format!(
-        "bpmg: {} ({}) | {} | M method",
+        "bpmg: {} ({}) | WASD / arrows steer, Shift fastest, Ctrl slowest | {} | M method",
         hero.character().behaviour(),
         methods.name(),
         keys.join(", ")

@@ -1,8 +1,12 @@
 //! The plugin's cost per frame against the same characters in a bare `Crowd`, in one run:
 //! `N` characters (default 1,000) spawned from `assets/character.glb` in a headless Bevy app,
 //! and `N` clones of them ticked by a `Crowd`, frame after frame in turn, by the same fixed
-//! step. Prints the mean time per frame of the plugin's systems (requests, ticks, joint
+//! step. Prints the mean time per frame of the plugin's systems (goals, requests, ticks, joint
 //! writes, events: start to end of [`BpmgSystems`]) and of `Crowd::tick`, and their ratio.
+//!
+//! `--lod-distance D` switches foot locking off for the characters farther than `D` world
+//! units from the grid's first corner (where a camera might stand): a [`BpmgLod`] on the
+//! entity, `set_foot_lock(false)` on its clone in the crowd.
 //!
 //! ```text
 //! cd integrations/bevy && cargo run --release --example overhead -- --characters 1000 --frames 600
@@ -22,9 +26,11 @@ use bevy::time::TimeUpdateStrategy;
 use bevy::transform::TransformSystems;
 use bevy::world_serialization::{WorldAssetRoot, WorldSerializationPlugin};
 use bpmg_bevy::bpmg_core::runtime::{CharacterConfig, Crowd};
-use bpmg_bevy::{BindStatus, BpmgCharacter, BpmgData, BpmgPlugin, BpmgSystems, Method};
+use bpmg_bevy::{BindStatus, BpmgCharacter, BpmgData, BpmgLod, BpmgPlugin, BpmgSystems, Method};
 
 const DT_S: f32 = 1.0 / 60.0;
+/// World units between two characters of the grid.
+const SPACING: f32 = 40.0;
 
 /// Time spent in the plugin's systems: the frame's start stamp, and each frame's span.
 #[derive(Resource, Default)]
@@ -46,16 +52,19 @@ fn stop(mut watch: ResMut<Stopwatch>) {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let (mut characters, mut frames, mut warmup) = (1000usize, 600usize, 60usize);
+    let mut lod_distance = f32::INFINITY;
     while let Some(a) = args.next() {
         let mut value = || args.next().ok_or_else(|| format!("{a} needs a value"));
         match a.as_str() {
             "--characters" => characters = value()?.parse()?,
             "--frames" => frames = value()?.parse()?,
             "--warmup" => warmup = value()?.parse()?,
+            "--lod-distance" => lod_distance = value()?.parse()?,
             other => {
-                return Err(
-                    format!("unknown argument {other}; use --characters N --frames N --warmup N").into()
-                );
+                return Err(format!(
+                    "unknown argument {other}; use --characters N --frames N --warmup N --lod-distance D"
+                )
+                .into());
             }
         }
     }
@@ -63,8 +72,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let data =
         BpmgData::build_dir(&here.join("../../assets/locomotion"), Method::Bpmg, CharacterConfig::default())?;
 
-    // The same characters for both: clones of one, spread over the clips' frames.
+    // The same characters for both: clones of one, spread over the clips' frames, on a grid.
     let clips = data.graphs().clips().to_vec();
+    let side = (characters as f32).sqrt().ceil() as usize;
+    let place = |k: usize| Vec3::new((k % side) as f32 * SPACING, 0.0, (k / side) as f32 * SPACING);
+    let lod = |k: usize| if place(k).length() > lod_distance { BpmgLod::LOW } else { BpmgLod::FULL };
     let mut made = Vec::with_capacity(characters);
     for k in 0..characters {
         let mut c = data.character(&data.behaviours()[0])?;
@@ -74,7 +86,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let _ = c.warp(clip, frame);
         made.push(c);
     }
-    let mut crowd = Crowd::new(made.clone());
+    // The crowd's far clones without foot locking, as the plugin's far entities get.
+    let mut far = made.clone();
+    for (k, c) in far.iter_mut().enumerate() {
+        c.set_foot_lock(lod(k).foot_lock);
+    }
+    let low = (0..characters).filter(|&k| !lod(k).foot_lock).count();
+    let mut crowd = Crowd::new(far);
 
     let mut app = App::new();
     app.add_plugins((
@@ -92,7 +110,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     .add_systems(
         PostUpdate,
         (
-            start.after(AnimationSystems).before(BpmgSystems::Requests),
+            start.after(AnimationSystems).before(BpmgSystems::Steer),
             stop.after(BpmgSystems::Events).before(TransformSystems::Propagate),
         ),
     );
@@ -100,10 +118,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     app.cleanup();
     let scene =
         app.world().resource::<AssetServer>().load(GltfAssetLabel::Scene(0).from_asset("character.glb"));
-    let side = (characters as f32).sqrt().ceil() as usize;
     for (k, c) in made.into_iter().enumerate() {
-        let place = Transform::from_xyz((k % side) as f32 * 40.0, 0.0, (k / side) as f32 * 40.0);
-        app.world_mut().spawn((WorldAssetRoot(scene.clone()), BpmgCharacter::new(c), place));
+        let at = Transform::from_translation(place(k));
+        app.world_mut().spawn((WorldAssetRoot(scene.clone()), BpmgCharacter::new(c), at, lod(k)));
     }
     let loading = Instant::now();
     loop {
@@ -137,7 +154,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (plugin_ms, crowd_ms) = (mean_ms(plugin_times), mean_ms(&crowd_times));
     let joints = characters * data.motion().skeleton().len();
     println!(
-        "{{\"characters\": {characters}, \"joints\": {joints}, \"frames\": {frames}, \"plugin_ms_per_frame\": {plugin_ms:.3}, \
+        "{{\"characters\": {characters}, \"foot_lock_off\": {low}, \"joints\": {joints}, \"frames\": {frames}, \"plugin_ms_per_frame\": {plugin_ms:.3}, \
          \"crowd_ms_per_frame\": {crowd_ms:.3}, \"ratio\": {:.3}, \"bevy_compute_threads\": {}, \"rayon_threads\": {}}}",
         plugin_ms / crowd_ms,
         ComputeTaskPool::get().thread_num(),

@@ -50,6 +50,9 @@ pub struct BpmgCharacter {
     pub(crate) binding: Option<Binding>,
     /// Per joint: how its `Transform` is found (see [`JointSource`]).
     sources: Vec<JointSource>,
+    /// Set by [`replace`](Self::replace): the new character has not been given the entity's
+    /// [`BpmgSteer`](crate::BpmgSteer) and [`BpmgLod`](crate::BpmgLod) yet.
+    pub(crate) goals_stale: bool,
 }
 
 /// How a joint's local `Transform` is found from the character's pose.
@@ -71,7 +74,7 @@ impl BpmgCharacter {
     #[must_use]
     pub fn new(character: Character) -> Self {
         let sources = sources(&character);
-        Self { character, status: BindStatus::Waiting, binding: None, sources }
+        Self { character, status: BindStatus::Waiting, binding: None, sources, goals_stale: false }
     }
 
     /// A new character of `data` playing `behaviour` (see [`BpmgData::character`]).
@@ -97,7 +100,9 @@ impl BpmgCharacter {
     }
 
     /// Puts `character` in place of the current one (e.g. the same clips on other graphs) and
-    /// returns the old one. The joints stay bound.
+    /// returns the old one. The joints stay bound; the entity's [`BpmgSteer`](crate::BpmgSteer)
+    /// and [`BpmgLod`](crate::BpmgLod), if any, are given to the new character before its
+    /// next tick.
     ///
     /// # Errors
     /// [`ReplaceError`] (and nothing changes) when the new character plays on another
@@ -108,6 +113,7 @@ impl BpmgCharacter {
             return Err(ReplaceError { old_joints: old.len(), new_joints: new.len() });
         }
         self.sources = sources(&character);
+        self.goals_stale = true;
         Ok(std::mem::replace(&mut self.character, character))
     }
 

@@ -12,6 +12,10 @@ use bpmg_core::{GraphBuilder, GraphSet, LoadError, MotionSet, Segmentation};
 /// Frame rate the graphs are built at (the core's default).
 const BUILD_FPS: f32 = 60.0;
 
+/// The body height assumed where the motion data does not say its unit, metres (the
+/// `bpmg` command line's assumption).
+pub const ASSUMED_BODY_M: f32 = 1.75;
+
 /// Why motion data could not be made.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -132,6 +136,21 @@ impl BpmgData {
     #[must_use]
     pub fn motion(&self) -> &Arc<MotionSet> {
         self.prototype.motion()
+    }
+
+    /// Metres per file unit of the motion: what its files or manifest say
+    /// ([`MotionSet::metres_per_unit`]), else the unit that makes the skeleton's rest height
+    /// [`ASSUMED_BODY_M`] (1.75 m; check `self.motion().metres_per_unit().is_none()` to know
+    /// it was assumed).
+    ///
+    /// Scale a character's entity by it (`Transform::from_scale(Vec3::splat(m))`) for a body of
+    /// its real size in a Bevy world in metres: then the world speed of a gait is its
+    /// [`Gaits`](bpmg_core::runtime::Gaits) speed (file units per second) times it, which is
+    /// what a [`BpmgSteer`](crate::BpmgSteer) asks in.
+    #[must_use]
+    pub fn metres_per_unit(&self) -> f32 {
+        let motion = self.motion();
+        motion.metres_per_unit().unwrap_or_else(|| ASSUMED_BODY_M / motion.skeleton().rest_height().max(1e-6))
     }
 
     /// The behaviours, in the graph set's order (keys 1–9 in the `keys` example).

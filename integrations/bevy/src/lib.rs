@@ -7,13 +7,16 @@
 //! use bevy::prelude::*;
 //! use bevy::gltf::GltfAssetLabel;
 //! use bevy::world_serialization::WorldAssetRoot;
-//! use bpmg_bevy::{BpmgCharacter, BpmgData, BpmgPlugin, BpmgRequest, Method};
+//! use bpmg_bevy::{BpmgCharacter, BpmgData, BpmgPlugin, BpmgRequest, BpmgSteer, Method};
 //! use bpmg_bevy::bpmg_core::runtime::CharacterConfig;
 //!
 //! fn setup(mut commands: Commands, assets: Res<AssetServer>, data: Res<BpmgData>) -> Result {
 //!     commands.spawn((
 //!         WorldAssetRoot(assets.load(GltfAssetLabel::Scene(0).from_asset("character.glb"))),
 //!         BpmgCharacter::from_data(&data, "walk")?,
+//!         // File units to metres, and a walk toward world +X at 1.3 m/s.
+//!         Transform::from_scale(Vec3::splat(data.metres_per_unit())),
+//!         BpmgSteer::new(Vec3::new(1.3, 0.0, 0.0)),
 //!     ));
 //!     Ok(())
 //! }
@@ -50,13 +53,26 @@
 //! - **Bevy's animation off.** Each bound joint loses its `AnimationTargetId` and `AnimatedBy`,
 //!   so Bevy's `animate_targets` never writes it (the glTF's `AnimationPlayer` and any other
 //!   animated node stay as they were), and gains a [`BpmgJoint`].
+//! - **Steering.** A [`BpmgSteer`] on the character's entity is the ground velocity it should
+//!   walk at, in world units (metres) per second (`x` world +X, `z` world +Z, `y` ignored).
+//!   The plugin turns it into the character's own frame through the entity's
+//!   `GlobalTransform` (rotation and scale: the root motion is written in that frame, in the
+//!   data's file units) and hands it to `Character::set_steer` when it differs from the goal
+//!   the character holds (so writing it every frame costs no new goal, and a
+//!   [`BpmgRequest`] wins over its gait until it changes); also to a character not bound yet
+//!   and to one put in with [`BpmgCharacter::replace`]. The speed picks the gait, zero the
+//!   slowest (keeping the heading); removing the component stops steering. Scaling the entity
+//!   by [`BpmgData::metres_per_unit`] makes world units the data's metres.
+//! - **Level of detail.** A [`BpmgLod`] switches the character's foot locking
+//!   (`Character::set_foot_lock`) when it changes, e.g. off for characters far from the camera.
 //! - **Per frame**, in `PostUpdate`, after [`AnimationSystems`] and before
-//!   [`TransformSystems::Propagate`] ([`BpmgSystems`], chained): requests sent as
-//!   [`BpmgRequest`] are planned ([`BpmgRequestFailed`] when one cannot be); every bound
-//!   character ticks by `Time::delta_secs` (in parallel across characters, each task
-//!   lending one search scratch of the plugin's); every bound joint's `Transform` is written
-//!   (in parallel across joints), the motion root's holding the root motion; the ticks'
-//!   events are sent as [`BpmgEvent`].
+//!   [`TransformSystems::Propagate`] ([`BpmgSystems`], chained): the changed [`BpmgSteer`]s and
+//!   [`BpmgLod`]s are given to their characters; then requests sent as [`BpmgRequest`] are
+//!   planned ([`BpmgRequestFailed`] when one cannot be; after the goals, so a request sent with
+//!   a new goal wins over its gait); every bound character ticks by `Time::delta_secs` (in
+//!   parallel across characters, each task lending one search scratch of the plugin's); every
+//!   bound joint's `Transform` is written (in parallel across joints), the motion root's
+//!   holding the root motion; the ticks' events are sent as [`BpmgEvent`].
 //!
 //! The core uses glam 0.34 and Bevy 0.19 glam 0.32: [`convert`] copies between them at the
 //! boundary.
@@ -68,12 +84,14 @@ mod character;
 pub mod convert;
 mod data;
 mod drive;
+mod steer;
 
 pub use bevy;
 pub use bind::BindError;
 pub use bpmg_core;
 pub use character::{BindStatus, BpmgCharacter, BpmgJoint, ReplaceError};
-pub use data::{BpmgData, DataError, Method};
+pub use data::{ASSUMED_BODY_M, BpmgData, DataError, Method};
+pub use steer::{BpmgLod, BpmgSteer};
 
 use bevy::app::{AnimationSystems, App, Plugin, PostUpdate};
 use bevy::ecs::entity::Entity;
@@ -82,8 +100,8 @@ use bevy::ecs::schedule::{IntoScheduleConfigs, SystemSet};
 use bevy::transform::TransformSystems;
 use bpmg_core::runtime::{Event, RequestError};
 
-/// Drives every [`BpmgCharacter`]: binds joints when scenes are ready, applies
-/// [`BpmgRequest`]s, ticks, writes joint transforms and sends [`BpmgEvent`]s. Needs Bevy's
+/// Drives every [`BpmgCharacter`]: binds joints when scenes are ready, gives it its
+/// [`BpmgSteer`] and [`BpmgLod`], applies [`BpmgRequest`]s, ticks, writes joint transforms and sends [`BpmgEvent`]s. Needs Bevy's
 /// time, transform and world-serialization (scene) plugins, which `DefaultPlugins` has, or
 /// `MinimalPlugins` with `TransformPlugin` and `WorldSerializationPlugin` headless.
 #[derive(Clone, Copy, Debug, Default)]
@@ -96,9 +114,16 @@ impl Plugin for BpmgPlugin {
             .add_message::<BpmgEvent>()
             .add_message::<BpmgBindFailed>()
             .add_observer(bind::on_scene_ready)
+            .add_observer(steer::on_steer_removed)
             .configure_sets(
                 PostUpdate,
-                (BpmgSystems::Requests, BpmgSystems::Tick, BpmgSystems::WriteJoints, BpmgSystems::Events)
+                (
+                    BpmgSystems::Steer,
+                    BpmgSystems::Requests,
+                    BpmgSystems::Tick,
+                    BpmgSystems::WriteJoints,
+                    BpmgSystems::Events,
+                )
                     .chain()
                     .after(AnimationSystems)
                     .before(TransformSystems::Propagate),
@@ -106,6 +131,7 @@ impl Plugin for BpmgPlugin {
             .add_systems(
                 PostUpdate,
                 (
+                    steer::apply_goals.in_set(BpmgSystems::Steer),
                     drive::apply_requests.in_set(BpmgSystems::Requests),
                     drive::tick_characters.in_set(BpmgSystems::Tick),
                     drive::write_joints.in_set(BpmgSystems::WriteJoints),
@@ -119,6 +145,10 @@ impl Plugin for BpmgPlugin {
 /// transform propagation.
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum BpmgSystems {
+    /// Gives the characters their changed [`BpmgSteer`] goals and [`BpmgLod`] levels of
+    /// detail (before the requests, so that a request sent in the same frame as a new goal
+    /// wins over its gait, as a later one does).
+    Steer,
     /// Plans the frame's [`BpmgRequest`]s.
     Requests,
     /// Ticks every bound character by the frame's time.

@@ -1,7 +1,8 @@
 //! The plugin in a headless Bevy app (no window, no GPU): a glb of the project's own making
 //! (recorded from a character and written by `bpmg_core::io::gltf`) is loaded and spawned
 //! with a `BpmgCharacter`, ticked at fixed steps, and compared with a character driven the
-//! same way outside Bevy.
+//! same way outside Bevy. Steering (`BpmgSteer`) and the level of detail (`BpmgLod`) are
+//! checked on the shipped character.
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -19,11 +20,12 @@ use bevy::time::TimeUpdateStrategy;
 use bevy::world_serialization::{WorldAsset, WorldAssetRoot, WorldSerializationPlugin};
 use bpmg_bevy::bpmg_core::io::gltf::write_glb_file;
 use bpmg_bevy::bpmg_core::io::record::Recorder;
+use bpmg_bevy::bpmg_core::runtime::steer::wrap;
 use bpmg_bevy::bpmg_core::runtime::{Character, Event};
 use bpmg_bevy::bpmg_core::{Joint, Skeleton};
 use bpmg_bevy::{
-    BindError, BindStatus, BpmgBindFailed, BpmgCharacter, BpmgData, BpmgEvent, BpmgJoint, BpmgPlugin,
-    BpmgRequest, BpmgRequestFailed, Method, RequestFailure, convert,
+    BindError, BindStatus, BpmgBindFailed, BpmgCharacter, BpmgData, BpmgEvent, BpmgJoint, BpmgLod,
+    BpmgPlugin, BpmgRequest, BpmgRequestFailed, BpmgSteer, Method, RequestFailure, convert,
 };
 use bpmg_testing::ScratchDir;
 
@@ -36,13 +38,25 @@ const LOAD_TIMEOUT: Duration = Duration::from_secs(30);
 /// The repository's generated data set.
 fn data() -> &'static BpmgData {
     static DATA: OnceLock<BpmgData> = OnceLock::new();
-    DATA.get_or_init(|| {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/locomotion");
-        match BpmgData::build_dir(&dir, Method::Bpmg, Default::default()) {
-            Ok(data) => data,
-            Err(e) => panic!("cannot build the graphs of {}: {e}", dir.display()),
+    DATA.get_or_init(|| build("locomotion"))
+}
+
+/// The generated data with turning clips (the same gaits and skeleton, veering and turning).
+fn turning() -> &'static BpmgData {
+    static DATA: OnceLock<BpmgData> = OnceLock::new();
+    DATA.get_or_init(|| build("turning"))
+}
+
+fn build(folder: &str) -> BpmgData {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets").join(folder);
+    let start = Instant::now();
+    match BpmgData::build_dir(&dir, Method::Bpmg, Default::default()) {
+        Ok(data) => {
+            eprintln!("built the graphs of {folder} in {:.1} s", start.elapsed().as_secs_f32());
+            data
         }
-    })
+        Err(e) => panic!("cannot build the graphs of {}: {e}", dir.display()),
+    }
 }
 
 /// Writes `name.glb` into `dir`: one second of `walk` recorded from a character of `data`,
@@ -104,6 +118,20 @@ fn spawn_turned(app: &mut App, file: &str, place: Transform) -> Entity {
 fn spawn_scene(app: &mut App, scene: Handle<WorldAsset>, place: Transform) -> Entity {
     let character = BpmgCharacter::from_data(data(), "walk").expect("walk starts");
     app.world_mut().spawn((WorldAssetRoot(scene), character, place)).id()
+}
+
+/// Spawns the shipped `character.glb` with a character of `data` playing `walk` and `extra`
+/// components, placed at `place`.
+fn spawn_shipped(app: &mut App, data: &BpmgData, place: Transform, extra: impl Bundle) -> Entity {
+    let scene =
+        app.world().resource::<AssetServer>().load(GltfAssetLabel::Scene(0).from_asset("character.glb"));
+    let character = BpmgCharacter::from_data(data, "walk").expect("walk starts");
+    app.world_mut().spawn((WorldAssetRoot(scene), character, place, extra)).id()
+}
+
+/// The crate's `assets/`, where the shipped character is.
+fn shipped_assets() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets")
 }
 
 /// Updates until every character of `entities` has left `BindStatus::Waiting`.
@@ -335,8 +363,7 @@ fn a_scene_with_another_hierarchy_is_an_error_naming_the_joint() {
 /// The glb the `keys` example shows binds to the repository's data.
 #[test]
 fn the_shipped_character_binds() {
-    let assets = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets");
-    let mut app = app(&assets);
+    let mut app = app(&shipped_assets());
     let hero = spawn(&mut app, "character.glb", Transform::IDENTITY);
     update_until_bound(&mut app, &[hero]);
     assert_eq!(character(&app, hero).status(), &BindStatus::Bound);
@@ -350,4 +377,278 @@ fn the_shipped_character_binds() {
     let joints = data().motion().skeleton().len();
     assert!(character(&app, hero).joint_transform(joints - 1).is_some());
     assert_eq!(character(&app, hero).joint_transform(joints), None, "a joint past the skeleton");
+}
+
+/// Degrees between two headings (radians).
+fn off(a: f32, b: f32) -> f32 {
+    wrap(a - b).abs().to_degrees()
+}
+
+/// The heading (radians from +Z toward +X) that `rotation` turns +Z to.
+fn yaw_of(rotation: Quat) -> f32 {
+    let forward = rotation * Vec3::Z;
+    forward.x.atan2(forward.z)
+}
+
+/// The world heading the character of `hero` travels in: its facing in its entity's frame,
+/// turned by the entity's rotation.
+fn world_facing(app: &App, hero: Entity) -> f32 {
+    let place = app.world().get::<GlobalTransform>(hero).expect("a GlobalTransform");
+    wrap(character(app, hero).character().facing() + yaw_of(place.rotation()))
+}
+
+/// The world position of `hero`'s motion root joint.
+fn root_position(app: &App, hero: Entity) -> Vec3 {
+    let c = character(app, hero);
+    let root = c.joints()[c.character().motion().skeleton().root()];
+    app.world().get::<GlobalTransform>(root).expect("a GlobalTransform").translation()
+}
+
+/// The measured speed of gait `name` of `data`, file units per second.
+fn gait_speed(data: &BpmgData, name: &str) -> f32 {
+    let c = data.character(name).expect("the gait starts");
+    let b = data.graphs().behaviour_index(name).expect("the data has the gait");
+    c.gaits().speed_of(b).expect("it is a gait")
+}
+
+/// Steers `hero` toward world heading `goal` at world `speed` and returns when its world
+/// facing first came within [`TURN_TOLERANCE`] of the goal (seconds; at most `seconds`); then
+/// checks that a second later it is still there, and over the second after that it stays
+/// there, its root travelling along the goal at about `speed`.
+fn turn_to(app: &mut App, hero: Entity, goal: f32, speed: f32, seconds: f32) -> f32 {
+    app.world_mut().entity_mut(hero).insert(BpmgSteer::heading(goal, speed));
+    let mut reached = None;
+    for frame in 0..(seconds / DT_S) as usize {
+        app.update();
+        if off(world_facing(app, hero), goal) < TURN_TOLERANCE {
+            reached = Some(frame as f32 * DT_S);
+            break;
+        }
+    }
+    let Some(reached) = reached else {
+        panic!(
+            "the character faces {:.1}° after {seconds} s, not within {TURN_TOLERANCE}° of the goal {:.1}°",
+            world_facing(app, hero).to_degrees(),
+            goal.to_degrees()
+        )
+    };
+    let mut trace = Vec::new();
+    for _ in 0..60 {
+        app.update();
+        trace.push(off(world_facing(app, hero), goal));
+    }
+    let from = root_position(app, hero);
+    let mut worst = 0.0f32;
+    for _ in 0..60 {
+        app.update();
+        worst = worst.max(off(world_facing(app, hero), goal));
+    }
+    let moved = root_position(app, hero) - from;
+    let heading = moved.x.atan2(moved.z);
+    let travelled = moved.with_y(0.0).length();
+    eprintln!(
+        "reached in {reached:.2} s; the second after: {:.1}° → {:.1}°; the next: worst {worst:.1}°, \
+         travelled at {:.1}° off the goal, {travelled:.3} of {speed:.3}",
+        trace[0],
+        trace[59],
+        off(heading, goal)
+    );
+    assert!(worst < TURN_TOLERANCE, "the facing left the goal again, by {worst:.1}°");
+    assert!(
+        off(heading, goal) < 30.0,
+        "over the last second the root travelled at {:.1}°, the goal is {:.1}°",
+        heading.to_degrees(),
+        goal.to_degrees()
+    );
+    assert!(
+        (0.6 * speed..1.6 * speed).contains(&travelled),
+        "the root travelled {travelled:.2} world units in a second, the goal asks {speed:.2}"
+    );
+    reached
+}
+
+/// How close the facing must come to a steering goal, degrees.
+const TURN_TOLERANCE: f32 = 25.0;
+
+/// A character spawned steering (before its scene is bound) walks straight on, then turns 90°
+/// left to a new goal within a few seconds and walks that way; the goal is in world metres
+/// per second, so the entity's scale (the data's metres per unit) picks the walk.
+#[test]
+fn a_steered_character_turns_left_to_the_goal() {
+    let data = turning();
+    let mut app = app(&shipped_assets());
+    let scale = data.metres_per_unit();
+    let place = Transform::from_xyz(2.0, 0.0, -1.0).with_scale(Vec3::splat(scale));
+    let walk = gait_speed(data, "walk") * scale;
+    let start = data.character("walk").expect("walk starts").facing();
+    let hero = spawn_shipped(&mut app, data, place, BpmgSteer::heading(start, walk));
+    update_until_bound(&mut app, &[hero]);
+    // The goal reached the character in its own frame: file units per second.
+    let held = character(&app, hero).character().steer().expect("the character steers");
+    assert!((held.speed() - walk / scale).abs() < 1e-3 * walk / scale, "{held:?}");
+    assert!(held.yaw().is_some_and(|y| off(y, start) < 1e-3), "{held:?}");
+    for _ in 0..60 {
+        app.update();
+    }
+    assert!(off(world_facing(&app, hero), start) < 10.0, "a straight goal turned the character");
+    let goal = wrap(start + 90f32.to_radians());
+    let reached = turn_to(&mut app, hero, goal, walk, 4.0);
+    let stats = character(&app, hero).character().steer_stats();
+    eprintln!("turned 90° left in {reached:.2} s: {stats:?}");
+    assert_eq!(character(&app, hero).character().behaviour(), "walk", "a walking speed walks");
+}
+
+/// A character whose entity is turned 90° about Y (and scaled) goes the world way the goal
+/// says: the goal is turned into the character's frame.
+#[test]
+fn a_turned_character_goes_the_world_way() {
+    let data = turning();
+    let mut app = app(&shipped_assets());
+    let scale = data.metres_per_unit();
+    let place = Transform::from_rotation(Quat::from_rotation_y(90f32.to_radians()))
+        .with_translation(Vec3::new(-1.0, 0.0, 3.0))
+        .with_scale(Vec3::splat(scale));
+    let walk = gait_speed(data, "walk") * scale;
+    let hero = spawn_shipped(&mut app, data, place, ());
+    update_until_bound(&mut app, &[hero]);
+    let start = world_facing(&app, hero);
+    let own = character(&app, hero).character().facing();
+    assert!(off(start, own + 90f32.to_radians()) < 1e-3, "the entity turns the character");
+    // A right turn in the world; in the character's frame the goal is 90° right of the world's.
+    let goal = wrap(start - 90f32.to_radians());
+    let reached = turn_to(&mut app, hero, goal, walk, 4.0);
+    eprintln!("the turned character turned 90° right in {reached:.2} s");
+    let held = character(&app, hero).character().steer().expect("the character steers");
+    assert!(held.yaw().is_some_and(|y| off(y, goal - 90f32.to_radians()) < 1e-3), "{held:?}");
+}
+
+/// A held goal is not given again every frame (a request keeps winning over its gait, and
+/// writing the same value is no new goal); a new value is; a replaced character gets it; removing
+/// the component stops steering.
+#[test]
+fn a_held_goal_lets_a_request_win_until_it_changes() {
+    let data = data();
+    let mut app = app(&shipped_assets());
+    let walk = gait_speed(data, "walk");
+    let start = data.character("walk").expect("walk starts").facing();
+    let steer = BpmgSteer::heading(start, walk);
+    let hero = spawn_shipped(&mut app, data, Transform::IDENTITY, steer);
+    update_until_bound(&mut app, &[hero]);
+    let run_for = |app: &mut App, frames: usize| {
+        for _ in 0..frames {
+            app.update();
+        }
+    };
+    run_for(&mut app, 30);
+    app.world_mut()
+        .write_message(BpmgRequest { entity: hero, behaviour: "run".into() })
+        .expect("requests are registered");
+    run_for(&mut app, 240);
+    assert_eq!(character(&app, hero).character().behaviour(), "run", "the request won");
+    // The same value again: the request still wins.
+    app.world_mut().entity_mut(hero).insert(steer);
+    run_for(&mut app, 120);
+    assert_eq!(character(&app, hero).character().behaviour(), "run", "the same goal is no new goal");
+    // A new goal: its gait.
+    let other = BpmgSteer::heading(start, walk * 1.01);
+    app.world_mut().entity_mut(hero).insert(other);
+    run_for(&mut app, 240);
+    assert_eq!(character(&app, hero).character().behaviour(), "walk", "the new goal walks");
+    // A character put in its place gets the goal before its first tick.
+    let fresh = data.character("walk").expect("walk starts");
+    app.world_mut()
+        .get_mut::<BpmgCharacter>(hero)
+        .expect("the character")
+        .replace(fresh)
+        .expect("same skeleton");
+    assert!(character(&app, hero).character().steer().is_none());
+    app.update();
+    let held = character(&app, hero).character().steer().expect("the replaced character steers");
+    assert!((held.speed() - walk * 1.01).abs() < 1e-3, "{held:?}");
+    app.world_mut().entity_mut(hero).remove::<BpmgSteer>();
+    assert!(character(&app, hero).character().steer().is_none(), "removing the goal stops steering");
+}
+
+/// `BpmgLod` switches foot locking: two characters spawned alike, one with it off, play as
+/// references with foot locking on and off; switching the component switches the character.
+#[test]
+fn the_lod_switches_foot_locking() {
+    let mut app = app(&shipped_assets());
+    let locked = spawn_shipped(&mut app, data(), Transform::IDENTITY, BpmgLod::FULL);
+    let loose = spawn_shipped(&mut app, data(), Transform::from_xyz(3.0, 0.0, 0.0), BpmgLod::LOW);
+    update_until_bound(&mut app, &[locked, loose]);
+    assert!(character(&app, locked).character().config().foot_lock);
+    assert!(!character(&app, loose).character().config().foot_lock, "the LOD reached the character");
+    let mut references = [locked, loose].map(|h| character(&app, h).character().clone());
+    let mut differed = [false; 2];
+    for frame in 0..240 {
+        if frame == 120 {
+            // Both switch: each reference the same way.
+            app.world_mut().entity_mut(locked).insert(BpmgLod::LOW);
+            app.world_mut().entity_mut(loose).insert(BpmgLod { foot_lock: true });
+            assert!(references[0].set_foot_lock(false) && references[1].set_foot_lock(true));
+        }
+        app.update();
+        let dt_s = app.world().resource::<Time>().delta_secs();
+        for (k, &hero) in [locked, loose].iter().enumerate() {
+            references[k].tick(dt_s);
+            let d = largest_difference(&app, hero, &references[k]);
+            assert!(d <= TOLERANCE, "character {k}, frame {frame}: a joint is {d} off the reference");
+        }
+        if references[0].pose().model_transforms() != references[1].pose().model_transforms() {
+            differed[usize::from(frame >= 120)] = true;
+        }
+    }
+    assert!(!character(&app, locked).character().config().foot_lock);
+    assert!(character(&app, loose).character().config().foot_lock);
+    assert_eq!(
+        differed,
+        [true, true],
+        "foot locking on and off gave the same poses (before, after the switch)"
+    );
+}
+
+/// A character whose scene is not bound (none here) holds its goal in its own frame, once the
+/// entity's place is known (its `GlobalTransform` is propagated after the plugin's systems), and
+/// its level of detail; a character put in its place gets both.
+#[test]
+fn goals_reach_waiting_and_replaced_characters() {
+    let mut app = app(&shipped_assets());
+    // Past start-up, whose transform propagation would place a character spawned before it
+    // ahead of the plugin's first frame: this one's `GlobalTransform` is known a frame late.
+    app.update();
+    let turn = Quat::from_rotation_y(-60f32.to_radians());
+    let steer = BpmgSteer::new(Vec3::new(3.0, 7.0, 4.0));
+    let made = BpmgCharacter::from_data(data(), "walk").expect("walk starts");
+    let hero = app
+        .world_mut()
+        .spawn((made, Transform::from_rotation(turn).with_scale(Vec3::splat(0.5)), steer, BpmgLod::LOW))
+        .id();
+    for _ in 0..3 {
+        app.update();
+    }
+    let check = |app: &App, what: &str| {
+        let c = character(app, hero);
+        assert_eq!(c.status(), &BindStatus::Waiting);
+        let held = c.character().steer().unwrap_or_else(|| panic!("{what}: no goal"));
+        // 5 world units per second, 10 in the half-size character's frame, turned back by 60°.
+        assert!((held.speed() - 10.0).abs() < 1e-4, "{what}: {held:?}");
+        let want = wrap(3f32.atan2(4.0) + 60f32.to_radians());
+        assert!(held.yaw().is_some_and(|y| off(y, want) < 1e-3), "{what}: {held:?}");
+        let place = app.world().get::<GlobalTransform>(hero).expect("a GlobalTransform");
+        assert_eq!(steer.to_character(place), Some(held), "{what}");
+        let back = BpmgSteer::from_character(held, place);
+        assert!(back.velocity.abs_diff_eq(steer.velocity.with_y(0.0), 1e-4), "{what}: {back:?}");
+        assert!(!c.character().config().foot_lock, "{what}: the LOD did not reach the character");
+    };
+    check(&app, "spawned");
+    let fresh = data().character("walk").expect("walk starts");
+    assert!(fresh.config().foot_lock && fresh.steer().is_none());
+    app.world_mut()
+        .get_mut::<BpmgCharacter>(hero)
+        .expect("the character")
+        .replace(fresh)
+        .expect("same skeleton");
+    app.update();
+    check(&app, "replaced");
 }
