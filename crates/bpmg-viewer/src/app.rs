@@ -499,11 +499,19 @@ impl ViewerApp {
     pub fn steer_by(&mut self, input: Option<SteerInput>) {
         let Some(world) = &mut self.world else { return };
         let speeds = world.sim.gait_speeds();
-        if let Some(command) = self.steer_control.update(input, self.state.camera.yaw, &speeds) {
-            world.sim.steer(command);
-            self.last_steer = Some(command);
-            if let SteerCommand::Go { yaw, speed } = command {
+        let Some(command) = self.steer_control.update(input, self.state.camera.yaw, &speeds) else { return };
+        world.sim.steer(command);
+        self.last_steer = Some(command);
+        match command {
+            SteerCommand::Go { yaw, speed } => {
                 tracing::debug!(heading_deg = yaw.to_degrees(), speed, "steer");
+            }
+            // Let go on data with a standing behaviour: stand (a request wins over the slowest
+            // gait's goal until the keys steer again).
+            SteerCommand::Ease { .. } => {
+                if let Some(rest) = crate::steer::rest_behaviour(world.data.set.behaviours()) {
+                    self.request(rest);
+                }
             }
         }
     }

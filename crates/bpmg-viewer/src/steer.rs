@@ -222,6 +222,17 @@ impl SteerControl {
     }
 }
 
+/// The behaviour a character stands in when the player lets go of the keys, where the data has
+/// one: the first named `stop`, `stand`, `standing` or `idle` (any case, or starting with
+/// `idle`/`stand`, as `idle_breathe`); `None` leaves it on the slowest gait.
+#[must_use]
+pub fn rest_behaviour(behaviours: &[String]) -> Option<usize> {
+    behaviours.iter().position(|b| {
+        let b = b.to_ascii_lowercase();
+        b == "stop" || b.starts_with("stand") || b.starts_with("idle")
+    })
+}
+
 /// Half-life (seconds) of the heading in [`coming_path`]: the turn a goal asks for, as motion
 /// matching's query trajectory simulates it.
 pub const COMING_HALFLIFE_S: f32 = 0.3;
@@ -309,6 +320,15 @@ mod tests {
         assert!((t - 0.5).abs() < 1e-6, "{t}");
         // Over-tilted diagonals are clamped to full speed.
         assert_eq!(Stick { x: 1.0, y: 1.0 }.input().unwrap().pace, Pace::Tilt(1.0));
+    }
+
+    #[test]
+    fn letting_go_stands_where_the_data_can() {
+        let names = |v: &[&str]| v.iter().map(|s| (*s).to_owned()).collect::<Vec<_>>();
+        assert_eq!(rest_behaviour(&names(&["walk", "jog", "stop", "jump"])), Some(2));
+        assert_eq!(rest_behaviour(&names(&["walk", "Idle_Breathe"])), Some(1));
+        assert_eq!(rest_behaviour(&names(&["walk", "run", "slow_walk"])), None);
+        assert_eq!(rest_behaviour(&names(&["walk", "stopwatch_check"])), None, "whole words only");
     }
 
     #[test]
