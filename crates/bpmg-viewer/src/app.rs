@@ -303,11 +303,7 @@ impl ViewerApp {
         sim: &Sim,
     ) -> Result<Option<bpmg_core::runtime::SteerScript>, String> {
         use bpmg_core::runtime::{SteerScript, parse_steer_script};
-        let Some(actor) =
-            sim.actors().iter().find(|a| a.player.method() == Method::Bpmg).or(sim.actors().first())
-        else {
-            return Ok(None);
-        };
+        let Some(actor) = sim.reference() else { return Ok(None) };
         let gaits = actor.player.gaits();
         let speed = gaits
             .speed_of(actor.player.behaviour())

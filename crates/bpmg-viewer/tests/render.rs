@@ -2,9 +2,12 @@
 //! makes, and how they answer the keyboard. Images are checked by colour classes, not against
 //! stored snapshots, so they do not depend on the adapter's rasterisation details.
 
+mod common;
+
 use bpmg_viewer::app::{Config, ViewerApp};
 use bpmg_viewer::headless::Offscreen;
 use bpmg_viewer::state::ViewMode;
+use common::offscreen_app;
 use egui_kittest::Harness;
 use image::RgbaImage;
 
@@ -55,16 +58,6 @@ fn part_mask(view: &RgbaImage) -> Vec<bool> {
 /// `tests/steering.rs`.
 fn assets_config() -> Config {
     Config { data_dir: Some(bpmg_testing::workspace_root().join("assets/locomotion")), ..Config::default() }
-}
-
-/// An offscreen app, built and ready.
-fn offscreen_app(config: Config) -> (Offscreen, ViewerApp) {
-    let offscreen = Offscreen::new().expect("an adapter (lavapipe: apt-get install mesa-vulkan-drivers)");
-    let mut app = ViewerApp::new(config, Some(offscreen.render_state()));
-    app.use_external_clock();
-    app.wait_for_build();
-    assert!(app.world.is_some(), "build failed: {:?}", app.errors);
-    (offscreen, app)
 }
 
 fn view(offscreen: &mut Offscreen, app: &mut ViewerApp) -> RgbaImage {
@@ -147,14 +140,7 @@ fn harness() -> Harness<'static, ViewerApp> {
         .wgpu()
         .build_eframe(|cc| ViewerApp::from_eframe(cc, assets_config()));
     // The build runs in the background while the UI stays live; wait for it.
-    for _ in 0..3000 {
-        harness.step();
-        if harness.state().job.is_none() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
-    assert!(harness.state().world.is_some(), "build failed: {:?}", harness.state().errors);
+    common::wait_for_build(&mut harness);
     harness
 }
 

@@ -4,6 +4,8 @@
 
 #![allow(clippy::unwrap_used)]
 
+mod common;
+
 use bpmg_core::runtime::steer::wrap;
 use bpmg_viewer::app::{Config, ViewerApp};
 use bpmg_viewer::headless::Offscreen;
@@ -21,14 +23,7 @@ fn demo_harness() -> Harness<'static, ViewerApp> {
     let mut harness = Harness::builder()
         .with_size(egui::vec2(SIZE[0] as f32, SIZE[1] as f32))
         .build_eframe(|cc| ViewerApp::from_eframe(cc, Config { data_dir: None, ..Config::default() }));
-    for _ in 0..3000 {
-        harness.step();
-        if harness.state().job.is_none() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
-    assert!(harness.state().world.is_some(), "build failed: {:?}", harness.state().errors);
+    common::wait_for_build(&mut harness);
     // Paused: goals are set all the same, and the camera (which turns once to face the way the
     // character travels) stays where the expected headings are computed from.
     harness.key_press(egui::Key::Space);
@@ -127,11 +122,7 @@ fn the_stick_steers_with_its_tilt_as_speed_and_c_toggles_follow() {
 
 /// An offscreen app on the default (turning) data, built and ready.
 fn offscreen_app(config: Config) -> (Offscreen, ViewerApp) {
-    let offscreen = Offscreen::new().expect("an adapter (lavapipe: apt-get install mesa-vulkan-drivers)");
-    let mut app = ViewerApp::new(config, Some(offscreen.render_state()));
-    app.use_external_clock();
-    app.wait_for_build();
-    assert!(app.world.is_some(), "build failed: {:?}", app.errors);
+    let (offscreen, app) = common::offscreen_app(config);
     assert!(app.errors.is_empty(), "{:?}", app.errors);
     (offscreen, app)
 }

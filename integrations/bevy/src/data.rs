@@ -12,9 +12,9 @@ use bpmg_core::{GraphBuilder, GraphSet, LoadError, MotionSet, Segmentation};
 /// Frame rate the graphs are built at (the core's default).
 const BUILD_FPS: f32 = 60.0;
 
-/// The body height assumed where the motion data does not say its unit, metres (the
-/// `bpmg` command line's assumption).
-pub const ASSUMED_BODY_M: f32 = 1.75;
+/// The body height assumed where the motion data does not say its unit, metres (the core's,
+/// as the `bpmg` command line assumes it).
+pub const ASSUMED_BODY_M: f32 = bpmg_core::motion::ASSUMED_BODY_HEIGHT_M;
 
 /// Why motion data could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -149,8 +149,7 @@ impl BpmgData {
     /// what a [`BpmgSteer`](crate::BpmgSteer) asks in.
     #[must_use]
     pub fn metres_per_unit(&self) -> f32 {
-        let motion = self.motion();
-        motion.metres_per_unit().unwrap_or_else(|| ASSUMED_BODY_M / motion.skeleton().rest_height().max(1e-6))
+        self.motion().metres_per_unit_or_assumed().0
     }
 
     /// The behaviours, in the graph set's order (keys 1–9 in the `keys` example).

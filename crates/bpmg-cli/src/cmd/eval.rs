@@ -179,7 +179,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     config.build.validate().context("build configuration")?;
     config.search.validate().context("search configuration")?;
     if args.steering {
-        return steering::run(args, set, &segmentation, &config);
+        return steering::run(args, &data, set, &segmentation, &config);
     }
 
     let started = std::time::Instant::now();

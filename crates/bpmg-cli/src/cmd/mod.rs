@@ -62,15 +62,6 @@ pub fn warn_coverage_gaps(label: &str, graphs: &bpmg_core::GraphSet) {
     }
 }
 
-/// Body height assumed for metres where the data does not say its unit, metres.
-pub const ASSUMED_BODY_M: f32 = bpmg_core::motion::ASSUMED_BODY_HEIGHT_M;
-
-/// Metres per file unit of `set` and whether it was assumed
-/// ([`bpmg_core::MotionSet::metres_per_unit_or_assumed`]).
-pub fn metres_per_unit(set: &bpmg_core::MotionSet) -> (f32, bool) {
-    set.metres_per_unit_or_assumed()
-}
-
 /// The embedded default data set: `assets/locomotion` (the four straight clips the paper's
 /// tables are measured on) under the current folder if it exists there, else under the
 /// workspace this binary was built from.

@@ -235,7 +235,7 @@ impl SynthSteer {
                 .context("the data has no behaviour that loops to steer in")?,
         };
         let speed = set.behaviour_index(&start).and_then(|b| gaits.speed_of(b)).unwrap_or(0.0);
-        let (metres_per_unit, _) = super::metres_per_unit(set);
+        let (metres_per_unit, _) = set.metres_per_unit_or_assumed();
         let script = match &args.path {
             None => {
                 let entries = match &args.steer {

@@ -444,13 +444,18 @@ impl Sim {
         }
     }
 
-    /// The gaits' speeds (file units per second), slowest first: the BPMG character's (all
-    /// characters play the same data), else the first's.
+    /// The character whose gaits stand for all (they play the same data): the BPMG one, else
+    /// the first.
+    #[must_use]
+    pub fn reference(&self) -> Option<&Actor> {
+        self.actors.iter().find(|a| a.player.method() == Method::Bpmg).or_else(|| self.actors.first())
+    }
+
+    /// The gaits' speeds (file units per second), slowest first, of the
+    /// [`reference`](Self::reference) character.
     #[must_use]
     pub fn gait_speeds(&self) -> Vec<f32> {
-        let actor =
-            self.actors.iter().find(|a| a.player.method() == Method::Bpmg).or_else(|| self.actors.first());
-        actor.map(|a| a.player.gaits().all().iter().map(|g| g.1).collect()).unwrap_or_default()
+        self.reference().map(|a| a.player.gaits().all().iter().map(|g| g.1).collect()).unwrap_or_default()
     }
 
     /// Switches every character (and the state a reset returns to) to `blend`.

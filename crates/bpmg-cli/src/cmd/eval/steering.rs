@@ -87,13 +87,14 @@ fn follow_paths<C: Steered + Clone>(
     rows
 }
 
+/// Runs `bpmg eval --steering` on `set`, read from `data`.
 pub fn run(
     args: &super::EvalArgs,
+    data: &std::path::Path,
     set: MotionSet,
     segmentation: &Segmentation,
     config: &EvalConfig,
 ) -> anyhow::Result<()> {
-    let data = args.data.clone().unwrap_or_else(super::super::default_steering_data_dir);
     anyhow::ensure!(
         args.steering_seconds.is_finite() && args.steering_seconds >= 1.0,
         "--steering-seconds must be at least 1"
@@ -109,7 +110,7 @@ pub fn run(
     let character = CharacterConfig { search: config.search, ..CharacterConfig::default() };
     let mut rows = Vec::new();
     let mut path_rows = Vec::new();
-    let (unit, assumed) = super::super::metres_per_unit(&motion);
+    let (unit, assumed) = motion.metres_per_unit_or_assumed();
     let radius = PATH_RADIUS_M / unit;
     let paths = [
         ("circle:4", SteerPath::circle(glam::Vec2::ZERO, radius, 96).map_err(anyhow::Error::msg)?),
@@ -211,7 +212,7 @@ pub fn run(
     let units = if assumed {
         format!(
             "the data does not say its unit: a body of {} m, 1 m = {:.2} file units",
-            super::super::ASSUMED_BODY_M,
+            bpmg_core::motion::ASSUMED_BODY_HEIGHT_M,
             1.0 / unit
         )
     } else {
