@@ -88,6 +88,7 @@ pub mod metrics;
 pub mod motion;
 pub mod parts;
 pub mod pose;
+pub mod retarget;
 pub mod runtime;
 pub mod search;
 pub mod skeleton;

@@ -18,6 +18,39 @@ fn tick_does_not_allocate_after_warm_up() {
     plain_characters();
     layered_characters();
     steered_characters();
+    retargeted_characters();
+}
+
+/// Retargeting each tick's pose onto another skeleton allocates nothing after warm-up (on the
+/// generated data, whose skeleton has legs; the toy's has none).
+fn retargeted_characters() {
+    use bpmg_core::retarget::{RetargetConfig, RetargetMap, Retargeter, RoleTable, TargetSkeleton};
+    use std::sync::Arc;
+    let dir = bpmg_testing::workspace_root().join("assets").join("turning");
+    let m = bpmg_core::MotionSet::load_dir(&dir).unwrap().set;
+    let target = TargetSkeleton::from_skeleton(m.skeleton()).unwrap();
+    let map = Arc::new(RetargetMap::new(&m, target, &RoleTable::default(), &RoleTable::default()).unwrap());
+    let mut onto = Retargeter::new(map, RetargetConfig::default());
+    let mut skin = vec![glam::Mat4::IDENTITY; onto.map().target().skin_joints().len()];
+    let sk = m.skeleton();
+    let n = sk.len();
+    let (mut r, mut t, mut model) =
+        (vec![glam::Quat::IDENTITY; n], vec![glam::Vec3::ZERO; n], vec![glam::Affine3A::IDENTITY; n]);
+    let mut round = || {
+        for clip in m.clips() {
+            for f in 0..clip.frames() {
+                clip.sample(sk, f as f32, &mut r, &mut t);
+                sk.local_to_model(&r, &t, &mut model);
+                onto.apply(&model, 1.0 / clip.fps());
+                onto.skin_matrices(&mut skin);
+            }
+        }
+    };
+    round();
+    let before = alloc::allocations();
+    round();
+    let n = alloc::allocations() - before;
+    assert_eq!(n, 0, "{n} allocations retargeting every frame of the generated set");
 }
 
 /// Steering allocates nothing after warm-up: goal changes, gait changes, heading searches with

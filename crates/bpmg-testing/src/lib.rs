@@ -82,6 +82,32 @@ pub fn bandai_layers_dir() -> Option<PathBuf> {
     present(mocap_dir()?.join("bandai-layers"), "Bandai layering clips", "")
 }
 
+/// The skinned characters folder (`../shared/characters`, beside the mocap folder: `xbot/`
+/// glTF, `ybot/` FBX), or `None` as for [`mocap_dir`].
+///
+/// # Panics
+/// When the folder is absent and `CI=true`.
+#[must_use]
+pub fn characters_dir() -> Option<PathBuf> {
+    present(mocap_dir()?.parent()?.join("characters"), "skinned characters", "")
+}
+
+/// `../shared/characters/xbot/Xbot.glb`, or `None` as for [`characters_dir`].
+///
+/// # Panics
+/// When the file is absent and `CI=true`.
+#[must_use]
+pub fn xbot() -> Option<PathBuf> {
+    let file = characters_dir()?.join("xbot").join("Xbot.glb");
+    let ci = std::env::var("CI").is_ok_and(|v| v == "true" || v == "1");
+    if file.is_file() {
+        return Some(file);
+    }
+    assert!(!ci, "{} not found; CI must run the data tests", file.display());
+    eprintln!("notice: {} not found; skipping", file.display());
+    None
+}
+
 /// `../shared/assets-src` (glTF samples), or `None` as for [`mocap_dir`].
 #[must_use]
 pub fn assets_src_dir() -> Option<PathBuf> {

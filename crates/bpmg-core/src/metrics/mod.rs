@@ -31,6 +31,7 @@ mod feet;
 pub mod layering;
 pub mod motion_matching;
 pub mod quality;
+pub mod retarget;
 pub mod smoothness;
 pub mod steering;
 mod tables;

@@ -10,6 +10,7 @@
 //! malformed file gives [`LoadError::Gltf`] and never a panic.
 
 mod accessor;
+mod character;
 mod read;
 mod tips;
 mod write;
@@ -20,6 +21,10 @@ use crate::clip::Clip;
 use crate::error::LoadError;
 use crate::skeleton::Skeleton;
 
+pub use character::{
+    SkinnedCharacter, SkinnedMesh, TargetAnimation, character_glb, parse_character, read_character,
+    write_character_glb,
+};
 pub use write::{write_glb, write_glb_file};
 
 /// The rate at which the reader samples glTF animations (their keys may lie at any times).

@@ -72,7 +72,7 @@ pub(super) fn parse(
 
 /// Rejects what would make the `gltf` crate's own validation panic: it indexes the accessor of
 /// a primitive's POSITION before checking that the accessor exists.
-fn guard_validation(root: &json::Root, path: &Path) -> Result<(), LoadError> {
+pub(super) fn guard_validation(root: &json::Root, path: &Path) -> Result<(), LoadError> {
     for (m, mesh) in root.meshes.iter().enumerate() {
         for (p, primitive) in mesh.primitives.iter().enumerate() {
             for accessor in primitive.attributes.values() {
@@ -98,7 +98,7 @@ struct Nodes {
     joint_of_node: Vec<Option<usize>>,
 }
 
-fn node_label(root: &json::Root, index: usize) -> String {
+pub(super) fn node_label(root: &json::Root, index: usize) -> String {
     match root.nodes.get(index).and_then(|n| n.name.as_deref()) {
         Some(name) => format!("node {index} (`{name}`)"),
         None => format!("node {index}"),
@@ -141,7 +141,7 @@ fn skeleton_nodes(root: &json::Root, path: &Path) -> Result<Nodes, LoadError> {
 }
 
 /// The parent of every node, checking that children exist and have one parent each.
-fn node_parents(root: &json::Root, path: &Path) -> Result<Vec<Option<usize>>, LoadError> {
+pub(super) fn node_parents(root: &json::Root, path: &Path) -> Result<Vec<Option<usize>>, LoadError> {
     let n = root.nodes.len();
     let mut parent: Vec<Option<usize>> = vec![None; n];
     for (i, node) in root.nodes.iter().enumerate() {
@@ -162,7 +162,7 @@ fn node_parents(root: &json::Root, path: &Path) -> Result<Vec<Option<usize>>, Lo
 
 /// Each joint's ancestors from the top down, ending with the joint itself; checks that the
 /// joints exist, are listed once, and are nested at most [`MAX_DEPTH`] deep.
-fn ancestor_chains(
+pub(super) fn ancestor_chains(
     root: &json::Root,
     skin: &json::Skin,
     parent: &[Option<usize>],
@@ -200,7 +200,7 @@ fn ancestor_chains(
 
 /// The skeleton's nodes: the lowest common ancestor of the joints (`top`, returned first) and
 /// every node on a chain below it, depth-first (parents first). `chains` is not empty.
-fn skeleton_order(
+pub(super) fn skeleton_order(
     root: &json::Root,
     chains: &[Vec<usize>],
     path: &Path,

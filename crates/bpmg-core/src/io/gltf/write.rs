@@ -74,7 +74,12 @@ pub fn write_glb(skeleton: &Skeleton, clip: &Clip, out: &mut impl Write) -> io::
         "bufferViews": views,
         "accessors": accessors,
     });
-    let mut text = serde_json::to_vec(&document).map_err(io::Error::other)?;
+    out.write_all(&assemble_glb(&document, data)?)
+}
+
+/// A GLB file of `document` (its JSON chunk) and `data` (its binary chunk).
+pub(super) fn assemble_glb(document: &Value, data: Vec<u8>) -> io::Result<Vec<u8>> {
+    let mut text = serde_json::to_vec(document).map_err(io::Error::other)?;
     // Chunks are 4-byte aligned: JSON is padded with spaces, the binary chunk with zeros.
     text.resize(text.len().div_ceil(4) * 4, b' ');
     let mut data = data;
@@ -93,7 +98,7 @@ pub fn write_glb(skeleton: &Skeleton, clip: &Clip, out: &mut impl Write) -> io::
     glb.extend_from_slice(&(data.len() as u32).to_le_bytes());
     glb.extend_from_slice(b"BIN\0");
     glb.extend_from_slice(&data);
-    out.write_all(&glb)
+    Ok(glb)
 }
 
 /// [`write_glb`] to a file.
@@ -106,10 +111,10 @@ pub fn write_glb_file(path: &Path, skeleton: &Skeleton, clip: &Clip) -> Result<(
 
 /// The binary chunk under construction, with its buffer views and accessors.
 #[derive(Default)]
-struct Bin {
-    data: Vec<u8>,
-    views: Vec<Value>,
-    accessors: Vec<Value>,
+pub(super) struct Bin {
+    pub(super) data: Vec<u8>,
+    pub(super) views: Vec<Value>,
+    pub(super) accessors: Vec<Value>,
 }
 
 fn components(ty: &str) -> usize {
@@ -141,7 +146,7 @@ impl Bin {
     }
 
     /// A float accessor in its own view; `bounds` adds the per-component min and max.
-    fn floats(&mut self, values: &[f32], ty: &str, target: Option<u32>, bounds: bool) -> usize {
+    pub(super) fn floats(&mut self, values: &[f32], ty: &str, target: Option<u32>, bounds: bool) -> usize {
         let n = components(ty);
         let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
         let view = self.view(&bytes, target);
