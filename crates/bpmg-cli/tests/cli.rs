@@ -740,3 +740,107 @@ fn synth_path_circle_keeps_the_body_near_the_circle_and_goes_round() {
     assert!((2.0..4.0).contains(&mean), "mean radius {mean} m");
     assert!(radii.iter().all(|r| (r - mean).abs() < 1.0), "radius {mean} m ± more than 1 m: {radii:?}");
 }
+
+#[test]
+fn synth_onto_xbot_writes_the_character_walking_and_it_validates() {
+    let Some(xbot) = bpmg_testing::xbot() else { return };
+    let dir = scratch("synth-onto");
+    let out = dir.join("xbot.glb");
+    let o = bpmg(&[
+        "synth",
+        "--method",
+        "smg",
+        "--script",
+        "walk@0",
+        "--duration",
+        "3",
+        "--onto",
+        xbot.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The character's meshes, materials and skin come back unchanged, with one animation.
+    let back = bpmg_core::io::gltf::read_character(&out).unwrap();
+    let original = bpmg_core::io::gltf::read_character(&xbot).unwrap();
+    assert_eq!(back.meshes, original.meshes);
+    let (skeleton, clips) = bpmg_core::io::gltf::read_file(&out).unwrap();
+    assert_eq!(clips.len(), 1);
+    assert!(clips[0].duration_s() > 2.5, "{}", clips[0].duration_s());
+    // It walks: the hips travel at a walker's pace in metres (Xbot's scene unit). The motion
+    // reader leaves out the armature above the joints, so the hips' translations (in the
+    // armature's centimetres, turned 90°) go through its transform here.
+    assert_eq!(skeleton.joint(skeleton.root()).name, "mixamorig:Hips");
+    let base = back.skeleton.base();
+    let path = clips[0].root_translations();
+    let (a, b) = (base.transform_point3(path[0]), base.transform_point3(path[path.len() - 1]));
+    let speed = glam::Vec2::new(b.x - a.x, b.z - a.z).length() / clips[0].duration_s();
+    assert!((0.8..2.0).contains(&speed), "Xbot walks at {speed} m/s");
+    let validator = workspace().join("tools/gltf-validate");
+    if validator.join("node_modules").is_dir() {
+        let v = Command::new("node").arg(validator.join("validate.js")).arg(&out).output().expect("run node");
+        assert!(v.status.success(), "validator: {}{}", stdout(&v), stderr(&v));
+    } else {
+        assert!(!ci(), "the glTF validator must be installed in CI (scripts/setup)");
+    }
+}
+
+#[test]
+fn info_onto_prints_the_map_and_what_stays_unmapped() {
+    let Some(xbot) = bpmg_testing::xbot() else { return };
+    let data = workspace().join("assets/turning");
+    let o = bpmg(&["info", data.to_str().unwrap(), "--onto", xbot.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let roles = v["onto"]["roles"].as_array().unwrap();
+    let row =
+        |role: &str| roles.iter().find(|r| r["role"] == role).unwrap_or_else(|| panic!("{role}: {roles:?}"));
+    assert_eq!(row("left_upper_leg")["target"], "mixamorig:LeftUpLeg");
+    assert_eq!(row("left_upper_leg")["source"], "LeftUpLeg");
+    assert_eq!(row("right_hand")["target"], "mixamorig:RightHand");
+    let unmapped = v["onto"]["unmapped"].as_array().unwrap();
+    assert!(unmapped.iter().any(|u| u == "mixamorig:LeftHandIndex1"), "{unmapped:?}");
+    assert_eq!(v["onto"]["joints"], 65);
+}
+
+#[test]
+fn onto_errors_name_the_file_and_what_is_wrong() {
+    let Some(xbot) = bpmg_testing::xbot() else { return };
+    let dir = scratch("onto-errors");
+    let data = workspace().join("assets/turning");
+    // A glTF without a skin.
+    let plain = dir.join("box.gltf");
+    std::fs::write(
+        &plain,
+        r#"{"asset":{"version":"2.0"},"nodes":[{"name":"box"}],"scenes":[{"nodes":[0]}]}"#,
+    )
+    .unwrap();
+    let o = bpmg(&["info", data.to_str().unwrap(), "--onto", plain.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("box.gltf") && stderr(&o).contains("no skin"), "{}", stderr(&o));
+    // A role table naming a joint the character does not have.
+    let roles = dir.join("roles.toml");
+    std::fs::write(&roles, "left_hand = \"mixamorig:LeftPaw\"\n").unwrap();
+    let o = bpmg(&[
+        "info",
+        data.to_str().unwrap(),
+        "--onto",
+        xbot.to_str().unwrap(),
+        "--roles",
+        roles.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("mixamorig:LeftPaw") && stderr(&o).contains("left_hand"), "{}", stderr(&o));
+    // The character's own file is a .glb.
+    let o = bpmg(&[
+        "synth",
+        "--script",
+        "walk@0",
+        "--onto",
+        xbot.to_str().unwrap(),
+        "-o",
+        dir.join("x.bvh").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--onto"), "{}", stderr(&o));
+}

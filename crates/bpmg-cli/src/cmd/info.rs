@@ -15,6 +15,9 @@ pub struct InfoArgs {
     /// Print JSON instead of tables.
     #[arg(long)]
     pub json: bool,
+    /// Also show how the motion maps onto a skinned character.
+    #[command(flatten)]
+    pub onto: super::onto::OntoArgs,
 }
 
 #[derive(Debug, Serialize)]
@@ -80,10 +83,25 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
     let sets = load_sets(&motion)?;
     let mut info = describe(&sets, motion[0]);
     info.skeleton.units = acclaim_units(motion[0])?;
+    let onto = match &args.onto.onto {
+        Some(character) => {
+            let (c, map) = super::onto::map(&sets[0], character, args.onto.roles.as_deref())?;
+            Some(super::onto::describe(&c, &map))
+        }
+        None => None,
+    };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&info)?);
+        let mut value = serde_json::to_value(&info)?;
+        if let Some(onto) = &onto {
+            value["onto"] = serde_json::to_value(onto)?;
+        }
+        println!("{}", serde_json::to_string_pretty(&value)?);
     } else {
         print_tables(&info);
+        if let Some(onto) = &onto {
+            println!();
+            super::onto::print(onto);
+        }
     }
     Ok(())
 }

@@ -88,9 +88,12 @@ pub struct SynthArgs {
     /// Coverage floor.
     #[command(flatten)]
     pub coverage: super::CoverageArgs,
-    /// Output file: `.bvh` or `.glb`.
+    /// Output file: `.bvh` or `.glb` (with `--onto`, `.glb`: the character with the motion).
     #[arg(short = 'o', long)]
     pub output: PathBuf,
+    /// The user's own character to retarget the motion onto.
+    #[command(flatten)]
+    pub onto: super::onto::OntoArgs,
     /// How jumps are blended: `inertialize` (default) or `crossfade` (the paper's).
     #[arg(long, default_value = "inertialize", value_parser = parse_blend)]
     pub blend: BlendMode,
@@ -119,6 +122,9 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
     let ext = args.output.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     if !matches!(ext.as_deref(), Some("bvh" | "glb")) {
         bail!("{}: the output must end in .bvh or .glb", args.output.display());
+    }
+    if args.onto.onto.is_some() && ext.as_deref() != Some("glb") {
+        bail!("{}: with --onto the output is the character's .glb", args.output.display());
     }
     let steered = args.steer.is_some() || args.path.is_some();
     let data = args.data.clone().unwrap_or_else(|| {
@@ -273,6 +279,9 @@ fn write(
     clip: &Clip,
     ext: Option<&str>,
 ) -> anyhow::Result<()> {
+    if args.onto.onto.is_some() {
+        return super::onto::write(&args.onto, skeleton, clip, &args.output);
+    }
     match ext {
         Some("glb") => bpmg_core::io::gltf::write_glb_file(&args.output, skeleton, clip)?,
         _ => bpmg_core::io::bvh::write_file(&args.output, skeleton, clip)?,
