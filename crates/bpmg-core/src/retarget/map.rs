@@ -77,6 +77,10 @@ pub struct RetargetMap {
     source_level: f32,
     target_level: f32,
     legs: [LegMap; 2],
+    /// Per target joint: whether it is the hips or below them.
+    moves_with_hips: Vec<bool>,
+    /// Per leg: the upper leg's joint and every joint below it, ascending.
+    leg_joints: [Vec<usize>; 2],
     source_rest_height: f32,
     base_rotation: Quat,
 }
@@ -328,7 +332,15 @@ impl RetargetMap {
             };
         }
         let base_rotation = target.base().to_scale_rotation_translation().1.normalize();
+        let proxy = target.proxy();
+        let below =
+            |top: usize| (0..n).filter(|&j| j == top || proxy.is_ancestor(top, j)).collect::<Vec<_>>();
+        let moves_with_hips =
+            (0..n).map(|j| j == target_roles.hips || proxy.is_ancestor(target_roles.hips, j)).collect();
+        let leg_joints = [below(tl[0].upper), below(tl[1].upper)];
         Self {
+            moves_with_hips,
+            leg_joints,
             source_joints: skeleton.len(),
             source_names: skeleton.joints().iter().map(|j| j.name.clone()).collect(),
             source_roles,
@@ -682,8 +694,17 @@ impl Retargeter {
         let (sl, tl) = (&map.source_roles.legs, &map.target_roles.legs);
         let source_mid = 0.5 * (at(source, sl[0].upper) + at(source, sl[1].upper));
         let target_mid = 0.5 * (at(&self.world, tl[0].upper) + at(&self.world, tl[1].upper));
-        let hips = hips + map.map_point(source_mid) - floor + Vec3::Y * map.pelvis_offset - target_mid;
-        self.forward(hips);
+        let shift = map.map_point(source_mid) - floor + Vec3::Y * map.pelvis_offset - target_mid;
+        let hips = hips + shift;
+        // Moving the hips moves everything below them alike: no second pass.
+        let hips_joint = map.target_roles.hips;
+        let parent = map.target.joints()[hips_joint].parent.map_or(map.target.base(), |p| self.world[p]);
+        self.translations[hips_joint] = parent.inverse().transform_point3(hips);
+        for (w, &moves) in self.world.iter_mut().zip(&map.moves_with_hips) {
+            if moves {
+                w.translation += glam::Vec3A::from(shift);
+            }
+        }
         if self.weight.iter().any(|&w| w > 0.0) {
             for side in 0..2 {
                 let w = smooth(self.weight[side]);
@@ -734,8 +755,9 @@ impl Retargeter {
                 self.want[t.upper] = (s.hip * self.world_rot[t.upper]).normalize();
                 self.want[t.lower] = (s.knee * s.hip * self.world_rot[t.lower]).normalize();
                 self.want[t.foot] = self.world_rot[t.foot];
+                // Only the leg moved.
+                self.forward_joints(hips, map.leg_joints[side].iter().copied());
             }
-            self.forward(hips);
         }
         &self.world
     }
@@ -743,10 +765,17 @@ impl Retargeter {
     /// Forward kinematics from `want` (driven joints) and the bind (the rest), the hips at
     /// `hips` in world space.
     fn forward(&mut self, hips: Vec3) {
+        let shared = std::sync::Arc::clone(&self.map);
+        self.forward_joints(hips, 0..shared.target.len());
+    }
+
+    /// [`Retargeter::forward`] for `joints` only (ascending; their parents already posed).
+    fn forward_joints(&mut self, hips: Vec3, joints: impl Iterator<Item = usize>) {
         let map = &*self.map;
-        let joints = map.target.joints();
+        let all = map.target.joints();
         let base = map.target.base();
-        for (i, joint) in joints.iter().enumerate() {
+        for i in joints {
+            let joint = &all[i];
             let (parent, parent_rot) = match joint.parent {
                 Some(p) => (self.world[p], self.world_rot[p]),
                 None => (base, map.base_rotation),
