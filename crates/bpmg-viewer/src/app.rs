@@ -7,6 +7,7 @@ use std::sync::Arc;
 use bpmg_core::runtime::ScriptError;
 use glam::Vec3;
 
+use crate::character::CharacterModel;
 use crate::data::Data;
 use crate::figure::Figure;
 use crate::jobs::{Built, Job, Source};
@@ -52,6 +53,11 @@ pub struct Config {
     pub path: Option<String>,
     /// How the camera looks at start.
     pub view: CameraView,
+    /// A skinned glTF character (`--character X.glb`) every method's character is retargeted
+    /// onto and drawn as, in place of the capsule figure (`K` shows the figure over it).
+    pub character: Option<PathBuf>,
+    /// Whether the capsule figure is drawn over the character at start (`K` toggles).
+    pub skeleton_overlay: bool,
 }
 
 impl Default for Config {
@@ -66,6 +72,8 @@ impl Default for Config {
             steer: None,
             path: None,
             view: CameraView::Orbit,
+            character: None,
+            skeleton_overlay: false,
         }
     }
 }
@@ -174,6 +182,12 @@ pub struct ViewerApp {
     camera_clock: Option<f64>,
     /// A gamepad's stick, as the last [`ViewerApp::set_stick`] gave it.
     stick: Option<crate::steer::Stick>,
+    /// The character file asked for (`--character`), loaded with the first build.
+    character_path: Option<PathBuf>,
+    /// The loaded character, drawn in place of the capsule figures.
+    pub character: Option<CharacterModel>,
+    /// Why the character could not be loaded (the figures are drawn instead).
+    pub character_error: Option<String>,
 }
 
 impl ViewerApp {
@@ -194,6 +208,7 @@ impl ViewerApp {
             foot_lock: config.foot_lock,
             threshold: config.threshold.unwrap_or(crate::state::DEFAULT_THRESHOLD),
             view: config.view,
+            skeleton_overlay: config.skeleton_overlay,
             ..ViewState::default()
         };
         Self {
@@ -216,6 +231,9 @@ impl ViewerApp {
             path_text: config.path,
             camera_clock: None,
             stick: None,
+            character_path: config.character,
+            character: None,
+            character_error: None,
         }
     }
 
@@ -269,6 +287,7 @@ impl ViewerApp {
                 let mut sim = Sim::new(drivers.make_all(), root);
                 sim.set_blend(self.state.blend);
                 sim.set_foot_lock(self.state.foot_lock);
+                self.retarget(&built.data, &mut sim);
                 match self.steer_script(&built.data, &sim) {
                     Ok(Some(script)) => sim.set_script(&script),
                     Ok(None) => {}
@@ -293,6 +312,29 @@ impl ViewerApp {
                 self.errors.push(e);
             }
         }
+    }
+
+    /// Loads the `--character` file the first time data arrives, and retargets every character
+    /// of `sim` onto it. A character that cannot be loaded is reported once (errors panel and
+    /// stderr) and the figures are drawn.
+    fn retarget(&mut self, data: &Data, sim: &mut Sim) {
+        if self.character.as_ref().is_some_and(|c| !c.map.fits_source(data.set.skeleton())) {
+            self.character = None;
+        }
+        if self.character.is_none()
+            && self.character_error.is_none()
+            && let Some(path) = &self.character_path
+        {
+            match CharacterModel::load(path, &data.set) {
+                Ok(c) => self.character = Some(c),
+                Err(e) => {
+                    eprintln!("bpmg-viewer: {e}");
+                    self.errors.push(e.clone());
+                    self.character_error = Some(e);
+                }
+            }
+        }
+        sim.set_retarget(self.character.as_ref().map(|c| &c.map));
     }
 
     /// The `--steer` script or `--path` of the config for `data`, starting at the speed of the
@@ -478,6 +520,7 @@ impl ViewerApp {
                 Key::F => self.toggle_foot_lock(),
                 Key::R => self.reset(),
                 Key::C => self.state.follow = !self.state.follow,
+                Key::K => self.state.skeleton_overlay = !self.state.skeleton_overlay,
                 _ => {}
             }
         }
@@ -631,7 +674,15 @@ impl ViewerApp {
             self.frame_from_above(centre);
             return;
         }
-        let goal = Vec3::new(centre.x, 0.9, centre.z);
+        // Half way up what is drawn: a skinned character may stand taller than the figure.
+        let height = match (&self.character, &self.world) {
+            (Some(c), Some(w)) => {
+                let scale = crate::figure::DISPLAY_HEIGHT_M / w.data.set.skeleton().rest_height();
+                c.view_height(scale).max(crate::figure::DISPLAY_HEIGHT_M)
+            }
+            _ => crate::figure::DISPLAY_HEIGHT_M,
+        };
+        let goal = Vec3::new(centre.x, 0.9 * height / crate::figure::DISPLAY_HEIGHT_M, centre.z);
         if !self.camera_aimed
             && let Some(h) = self.travel_heading()
         {
@@ -752,13 +803,29 @@ impl ViewerApp {
         let scale = crate::figure::DISPLAY_HEIGHT_M / world.data.set.skeleton().rest_height();
         for (index, offset) in self.shown() {
             let Some(actor) = world.sim.actors().get(index) else { continue };
-            let transforms = actor.player.pose().model_transforms();
-            let Some(top) =
-                transforms.iter().map(|m| Vec3::from(m.translation)).max_by(|a, b| a.y.total_cmp(&b.y))
-            else {
-                continue;
+            // Above the head of what is drawn: the skinned character's when there is one (its
+            // proportions are its own; its top joint is usually the skull's top, where the
+            // figure's is the head's centre), else the figure's.
+            let (joints, lift) = match (&self.character, &actor.retarget) {
+                (Some(character), Some(retargeter)) => {
+                    let place = character.placement(scale, offset);
+                    let joints =
+                        retargeter.world().iter().map(|m| place.transform_point3(Vec3::from(m.translation)));
+                    (joints.collect(), 0.12)
+                }
+                _ => (
+                    actor
+                        .player
+                        .pose()
+                        .model_transforms()
+                        .iter()
+                        .map(|m| Vec3::from(m.translation) * scale + offset)
+                        .collect::<Vec<_>>(),
+                    0.25,
+                ),
             };
-            let p = camera.view_proj.project_point3(top * scale + offset + Vec3::Y * 0.25);
+            let Some(top) = joints.into_iter().max_by(|a, b| a.y.total_cmp(&b.y)) else { continue };
+            let p = camera.view_proj.project_point3(top + Vec3::Y * lift);
             if !(p.is_finite() && p.z > 0.0 && p.z < 1.0) {
                 continue;
             }
@@ -790,12 +857,21 @@ impl ViewerApp {
         for (index, offset) in self.shown() {
             let Some(actor) = world.sim.actors().get(index) else { continue };
             let figure = Figure::new(skeleton, &world.joint_parts, offset);
-            figure.push_pose(
-                skeleton,
-                actor.player.pose().model_transforms(),
-                &mut snap.bones,
-                &mut snap.balls,
-            );
+            let transforms = actor.player.pose().model_transforms();
+            match (&self.character, &actor.retarget) {
+                (Some(character), Some(retargeter)) => {
+                    snap.skinned.push(character.draw(retargeter, figure.scale, offset));
+                    if self.state.skeleton_overlay {
+                        figure.push_pose(
+                            skeleton,
+                            transforms,
+                            &mut snap.overlay_bones,
+                            &mut snap.overlay_balls,
+                        );
+                    }
+                }
+                _ => figure.push_pose(skeleton, transforms, &mut snap.bones, &mut snap.balls),
+            }
             figure.push_trail(&actor.trail, &mut snap.bones);
             if let Some(path) = actor.script.as_ref().and_then(|s| s.placed_path()) {
                 figure.push_path(path.points(), path.is_closed(), &mut snap.bones);

@@ -171,6 +171,9 @@ pub fn render_app(config: Config, shot: &Shot) -> Result<image::RgbaImage> {
     let mut app = ViewerApp::new(config, Some(offscreen.render_state()));
     app.use_external_clock();
     app.wait_for_build();
+    if let Some(e) = &app.character_error {
+        return Err(anyhow!("{e}"));
+    }
     app.run_until(shot.at_s);
     // Two frames: the first lays out panels whose sizes the second uses.
     offscreen.render(&mut app, shot.size, 2)

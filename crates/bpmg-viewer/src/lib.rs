@@ -4,12 +4,14 @@
 //! 3D view shows how the character (or an SMG and a BPMG character side by side) reacts. The
 //! modules follow the data: [`state`] holds what the user chose, [`sim`] ticks the characters
 //! at a fixed step, [`render`] draws them with wgpu inside an egui paint callback, [`ui`] lays
-//! out the panels, and [`app`] ties them together. [`headless`] renders the app to a PNG with
-//! no window.
+//! out the panels, and [`app`] ties them together. [`character`] draws the user's own skinned
+//! character (`--character`), retargeted from the data's skeleton. [`headless`] renders the app
+//! to a PNG with no window.
 
 #![warn(missing_docs)]
 
 pub mod app;
+pub mod character;
 pub mod data;
 pub mod demo;
 pub mod figure;

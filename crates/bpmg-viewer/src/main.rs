@@ -59,6 +59,13 @@ struct Args {
     /// path).
     #[arg(long, default_value = "orbit")]
     view: String,
+    /// Draw every character as this skinned glTF character (`.glb`/`.gltf`, e.g. a Mixamo
+    /// export), the data's motion retargeted onto it; `K` shows the capsule skeleton over it.
+    #[arg(long)]
+    character: Option<PathBuf>,
+    /// With --character: start with the capsule skeleton drawn over the mesh (`K` toggles).
+    #[arg(long, requires = "character")]
+    skeleton: bool,
 }
 
 fn parse_size(text: &str) -> Result<[u32; 2]> {
@@ -112,6 +119,8 @@ fn main() -> Result<()> {
             "top" => CameraView::Top,
             other => bail!("--view `{other}`: expected orbit or top"),
         },
+        character: args.character,
+        skeleton_overlay: args.skeleton,
     };
     if let Some(out) = args.screenshot {
         let shot = Shot { size: parse_size(&args.size)?, at_s: args.at.max(0.0) };

@@ -81,6 +81,8 @@ pub struct ViewState {
     pub follow: bool,
     /// How the camera looks.
     pub view: CameraView,
+    /// Whether the capsule figure is drawn over a skinned character (`K`; off by default).
+    pub skeleton_overlay: bool,
 }
 
 impl Default for ViewState {
@@ -95,6 +97,7 @@ impl Default for ViewState {
             camera: OrbitCamera::default(),
             follow: true,
             view: CameraView::Orbit,
+            skeleton_overlay: false,
         }
     }
 }

@@ -4,20 +4,23 @@
 //! The scene is drawn into an offscreen multisampled colour + depth target in `prepare` and
 //! copied into egui's pass in `paint`. egui's own pass has no depth buffer (neither under
 //! eframe's defaults nor in egui_kittest), so drawing there directly would get occlusion wrong.
+//! A skeleton overlay (over skinned characters) is drawn in a second pass on a cleared depth
+//! buffer, so that it shows through the meshes yet occludes itself.
 
 use bytemuck::{Pod, Zeroable};
 use egui_wgpu::wgpu;
 use glam::{Mat4, Vec3};
 use wgpu::util::DeviceExt;
 
+use super::gpu_skin::SkinRenderer;
 use super::mesh::{self, MeshVertex};
 use super::scene::SceneSnapshot;
 
 /// Colour format of the offscreen scene target.
-const SCENE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
-const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+pub(super) const SCENE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+pub(super) const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// 4× is guaranteed by WebGPU for these formats, so it works on every adapter (lavapipe too).
-const SAMPLES: u32 = 4;
+pub(super) const SAMPLES: u32 = 4;
 /// Background (linear RGB).
 pub const BACKGROUND: [f64; 3] = [0.030, 0.034, 0.045];
 /// The largest offscreen target; bigger views are rendered at this size and stretched.
@@ -118,12 +121,15 @@ pub struct SceneRenderer {
     sphere_instances: GrowBuffer,
     cylinder_instances: GrowBuffer,
     lines: GrowBuffer,
+    skin: SkinRenderer,
     target: Option<Target>,
     // Scratch reused every frame so that a steady scene does not allocate.
     scratch_spheres: Vec<Instance>,
     scratch_cylinders: Vec<Instance>,
     scratch_lines: Vec<LineVertex>,
-    counts: [u32; 3],
+    /// Spheres, cylinders and line vertices of the scene pass, then the overlay's spheres and
+    /// cylinders (after the scene's in the same instance buffers).
+    counts: [u32; 5],
 }
 
 impl std::fmt::Debug for SceneRenderer {
@@ -137,7 +143,12 @@ impl SceneRenderer {
     #[must_use]
     pub fn new(device: &wgpu::Device, target_format: wgpu::TextureFormat) -> Self {
         let (globals_layout, globals, globals_group) = create_globals(device);
-        let (mesh_pipeline, line_pipeline) = create_scene_pipelines(device, &globals_layout);
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("bpmg scene shader"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("scene.wgsl").into()),
+        });
+        let (mesh_pipeline, line_pipeline) = create_scene_pipelines(device, &globals_layout, &shader);
+        let skin = SkinRenderer::new(device, &globals_layout, &shader);
         let (blit_layout, blit_pipeline) = create_blit(device, target_format);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("bpmg blit sampler"),
@@ -158,11 +169,12 @@ impl SceneRenderer {
             sphere_instances: GrowBuffer::new(device, "bpmg sphere instances", 1 << 14),
             cylinder_instances: GrowBuffer::new(device, "bpmg cylinder instances", 1 << 14),
             lines: GrowBuffer::new(device, "bpmg lines", 1 << 16),
+            skin,
             target: None,
             scratch_spheres: Vec::new(),
             scratch_cylinders: Vec::new(),
             scratch_lines: Vec::new(),
-            counts: [0; 3],
+            counts: [0; 5],
         }
     }
 
@@ -226,16 +238,21 @@ impl SceneRenderer {
         self.sphere_instances.write(device, queue, bytemuck::cast_slice(&self.scratch_spheres));
         self.cylinder_instances.write(device, queue, bytemuck::cast_slice(&self.scratch_cylinders));
         self.lines.write(device, queue, bytemuck::cast_slice(&self.scratch_lines));
+        self.skin.prepare(device, queue, &scene.skinned);
         let Some(target) = &self.target else { return };
         let [r, g, b] = BACKGROUND;
+        let overlay = self.counts[3] + self.counts[4] > 0 && scene.camera.is_some();
+        // With an overlay the scene pass keeps its samples for the overlay pass, which resolves.
+        let resolve = |last: bool| if last { Some(&target.resolve_view) } else { None };
+        let store = |last: bool| if last { wgpu::StoreOp::Discard } else { wgpu::StoreOp::Store };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("bpmg scene pass"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
                 view: &target.msaa_view,
-                resolve_target: Some(&target.resolve_view),
+                resolve_target: resolve(!overlay),
                 ops: wgpu::Operations {
                     load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a: 1.0 }),
-                    store: wgpu::StoreOp::Discard,
+                    store: store(!overlay),
                 },
                 depth_slice: None,
             })],
@@ -254,23 +271,59 @@ impl SceneRenderer {
         if scene.camera.is_none() {
             return;
         }
-        let [spheres, cylinders, lines] = self.counts;
+        let [spheres, cylinders, lines, overlay_spheres, overlay_cylinders] = self.counts;
         pass.set_bind_group(0, &self.globals_group, &[]);
         if lines > 0 {
             pass.set_pipeline(&self.line_pipeline);
             pass.set_vertex_buffer(0, self.lines.buffer.slice(..));
             pass.draw(0..lines, 0..1);
         }
+        self.draw_instances(&mut pass, [cylinders, spheres], [0, 0]);
+        self.skin.draw(&mut pass, &self.globals_group);
+        drop(pass);
+        if !overlay {
+            return;
+        }
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("bpmg overlay pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &target.msaa_view,
+                resolve_target: resolve(true),
+                ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: store(true) },
+                depth_slice: None,
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &target.depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &self.globals_group, &[]);
+        self.draw_instances(&mut pass, [overlay_cylinders, overlay_spheres], [cylinders, spheres]);
+    }
+
+    /// Draws `counts` cylinders and spheres from `first` on in their instance buffers.
+    fn draw_instances(&self, pass: &mut wgpu::RenderPass<'_>, counts: [u32; 2], first: [u32; 2]) {
         pass.set_pipeline(&self.mesh_pipeline);
-        for (mesh, instances, count) in [
-            (&self.cylinder, &self.cylinder_instances, cylinders),
-            (&self.sphere, &self.sphere_instances, spheres),
-        ] {
+        for ((mesh, instances), (count, first)) in
+            [(&self.cylinder, &self.cylinder_instances), (&self.sphere, &self.sphere_instances)]
+                .into_iter()
+                .zip(counts.into_iter().zip(first))
+        {
             if count == 0 {
                 continue;
             }
+            // The range starts at an offset in the buffer rather than at a first instance, which
+            // not every backend supports.
+            let start = u64::from(first) * std::mem::size_of::<Instance>() as u64;
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-            pass.set_vertex_buffer(1, instances.buffer.slice(..));
+            pass.set_vertex_buffer(1, instances.buffer.slice(start..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..mesh.index_count, 0, 0..count);
         }
@@ -280,28 +333,41 @@ impl SceneRenderer {
         self.scratch_spheres.clear();
         self.scratch_cylinders.clear();
         self.scratch_lines.clear();
-        for ball in &scene.balls {
-            let model = Mat4::from_scale_rotation_translation(
-                Vec3::splat(ball.radius),
-                glam::Quat::IDENTITY,
-                ball.centre,
-            );
-            self.scratch_spheres
-                .push(Instance { model: model.to_cols_array_2d(), colour: rgba(ball.colour) });
-        }
-        for bone in &scene.bones {
-            let Some(model) = cylinder_model(bone.a, bone.b, bone.radius) else { continue };
-            self.scratch_cylinders
-                .push(Instance { model: model.to_cols_array_2d(), colour: rgba(bone.colour) });
+        // The scene's spheres and cylinders first, then the overlay's.
+        let mut split = [0u32; 2];
+        for (k, (balls, bones)) in
+            [(&scene.balls, &scene.bones), (&scene.overlay_balls, &scene.overlay_bones)]
+                .into_iter()
+                .enumerate()
+        {
+            if k == 1 {
+                split = [self.scratch_spheres.len() as u32, self.scratch_cylinders.len() as u32];
+            }
+            for ball in balls {
+                let model = Mat4::from_scale_rotation_translation(
+                    Vec3::splat(ball.radius),
+                    glam::Quat::IDENTITY,
+                    ball.centre,
+                );
+                self.scratch_spheres
+                    .push(Instance { model: model.to_cols_array_2d(), colour: rgba(ball.colour) });
+            }
+            for bone in bones {
+                let Some(model) = cylinder_model(bone.a, bone.b, bone.radius) else { continue };
+                self.scratch_cylinders
+                    .push(Instance { model: model.to_cols_array_2d(), colour: rgba(bone.colour) });
+            }
         }
         for s in &scene.segments {
             self.scratch_lines.push(LineVertex { position: s.a.to_array(), colour: s.colour });
             self.scratch_lines.push(LineVertex { position: s.b.to_array(), colour: s.colour });
         }
         self.counts = [
-            self.scratch_spheres.len() as u32,
-            self.scratch_cylinders.len() as u32,
+            split[0],
+            split[1],
             self.scratch_lines.len() as u32,
+            self.scratch_spheres.len() as u32 - split[0],
+            self.scratch_cylinders.len() as u32 - split[1],
         ];
     }
 
@@ -407,11 +473,8 @@ fn create_globals(device: &wgpu::Device) -> (wgpu::BindGroupLayout, wgpu::Buffer
 fn create_scene_pipelines(
     device: &wgpu::Device,
     globals_layout: &wgpu::BindGroupLayout,
+    shader: &wgpu::ShaderModule,
 ) -> (wgpu::RenderPipeline, wgpu::RenderPipeline) {
-    let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("bpmg scene shader"),
-        source: wgpu::ShaderSource::Wgsl(include_str!("scene.wgsl").into()),
-    });
     let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some("bpmg scene pipeline layout"),
         bind_group_layouts: &[Some(globals_layout)],
@@ -450,7 +513,7 @@ fn create_scene_pipelines(
             label: Some(label),
             layout: Some(&layout),
             vertex: wgpu::VertexState {
-                module: &shader,
+                module: shader,
                 entry_point: Some(vs),
                 compilation_options: wgpu::PipelineCompilationOptions::default(),
                 buffers,
@@ -469,7 +532,7 @@ fn create_scene_pipelines(
                 alpha_to_coverage_enabled: false,
             },
             fragment: Some(wgpu::FragmentState {
-                module: &shader,
+                module: shader,
                 entry_point: Some(fs),
                 compilation_options: wgpu::PipelineCompilationOptions::default(),
                 targets: &[Some(wgpu::ColorTargetState {

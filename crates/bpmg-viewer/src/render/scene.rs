@@ -62,6 +62,13 @@ pub struct SceneSnapshot {
     pub balls: Vec<Ball>,
     /// Grid, trails and other lines.
     pub segments: Vec<Segment>,
+    /// Skinned characters (drawn lit and depth-tested with the rest).
+    pub skinned: Vec<super::skin::SkinnedDraw>,
+    /// Bones drawn over everything else (the skeleton overlay on skinned characters): they
+    /// occlude one another but nothing else occludes them.
+    pub overlay_bones: Vec<Bone>,
+    /// Joints drawn over everything else, as [`overlay_bones`](Self::overlay_bones).
+    pub overlay_balls: Vec<Ball>,
 }
 
 /// An orbit camera around a target point that follows the character.

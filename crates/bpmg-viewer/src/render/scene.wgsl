@@ -56,6 +56,45 @@ fn fs_mesh(in: MeshOut) -> @location(0) vec4<f32> {
     return vec4<f32>(rgb, 1.0);
 }
 
+// Skinned characters: linear blend skinning of a static mesh by one character's joint
+// matrices (joint world × inverse bind), then the character's placement in the view. The
+// matrices sit in a uniform block (one per character, at a dynamic offset) so that the
+// pipeline also runs where vertex shaders cannot read storage buffers (WebGL2 limits).
+
+const MAX_SKIN_JOINTS: u32 = 252u;
+
+struct Skin {
+    model: mat4x4<f32>,
+    joints: array<mat4x4<f32>, 252>,
+};
+
+@group(1) @binding(0) var<uniform> skin: Skin;
+
+@vertex
+fn vs_skin(
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) joints: vec4<u32>,
+    @location(3) weights: vec4<f32>,
+    @location(4) colour: vec4<f32>,
+) -> MeshOut {
+    var blend = mat4x4<f32>(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+    for (var k = 0u; k < 4u; k = k + 1u) {
+        if (weights[k] != 0.0 && joints[k] < MAX_SKIN_JOINTS) {
+            blend = blend + skin.joints[joints[k]] * weights[k];
+        }
+    }
+    let world = skin.model * (blend * vec4<f32>(position, 1.0));
+    var out: MeshOut;
+    out.clip = globals.view_proj * world;
+    out.world = world.xyz;
+    // The model matrix scales uniformly and the joints' matrices (nearly) so: the normal keeps
+    // its direction through them; the fragment shader normalises it.
+    out.normal = (skin.model * (blend * vec4<f32>(normal, 0.0))).xyz;
+    out.colour = colour.rgb;
+    return out;
+}
+
 struct LineOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) colour: vec4<f32>,

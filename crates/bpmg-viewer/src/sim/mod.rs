@@ -11,7 +11,9 @@ pub mod matching;
 pub mod runtime;
 
 use std::collections::VecDeque;
+use std::sync::Arc;
 
+use bpmg_core::retarget::{RetargetConfig, RetargetMap, Retargeter};
 use bpmg_core::runtime::{Gaits, Steer, SteerScript};
 use glam::{Vec2, Vec3};
 
@@ -303,6 +305,9 @@ pub struct Actor {
     pub last_outcome: Option<RequestOutcome>,
     /// A steering script or path it plays (`--steer`, `--path`), if any.
     pub script: Option<SteerScript>,
+    /// Its pose on the user's character (`--character`), retargeted after every step; part of
+    /// the actor so that stepping back and resetting restore the feet's history with the pose.
+    pub retarget: Option<Retargeter>,
 }
 
 /// The simulation: fixed-step characters plus playback control.
@@ -322,7 +327,13 @@ impl Sim {
     pub fn new(players: Vec<Player>, root_joint: usize) -> Self {
         let actors: Vec<Actor> = players
             .into_iter()
-            .map(|player| Actor { player, trail: VecDeque::new(), last_outcome: None, script: None })
+            .map(|player| Actor {
+                player,
+                trail: VecDeque::new(),
+                last_outcome: None,
+                script: None,
+                retarget: None,
+            })
             .collect();
         let mut sim = Self {
             initial: actors.clone(),
@@ -390,6 +401,9 @@ impl Sim {
                 actor.player.set_steer(Some(goal));
             }
             actor.player.tick(STEP_S);
+            if let Some(r) = &mut actor.retarget {
+                r.apply(actor.player.pose().model_transforms(), STEP_S);
+            }
         }
         self.step += 1;
         if self.step.is_multiple_of(TRAIL_EVERY) {
@@ -444,6 +458,20 @@ impl Sim {
         }
     }
 
+    /// Retargets every character onto `map`'s target from now on (and after a reset), each
+    /// with a retargeter of its own, posed at once; `None` stops retargeting.
+    pub fn set_retarget(&mut self, map: Option<&Arc<RetargetMap>>) {
+        for actor in self.actors.iter_mut().chain(self.initial.iter_mut()) {
+            actor.retarget = map.map(|m| {
+                let mut r = Retargeter::new(Arc::clone(m), RetargetConfig::default());
+                r.apply(actor.player.pose().model_transforms(), 0.0);
+                r
+            });
+        }
+        // Earlier states have no retargeted pose to go back to.
+        self.history.clear();
+    }
+
     /// The character whose gaits stand for all (they play the same data): the BPMG one, else
     /// the first.
     #[must_use]
@@ -495,8 +523,6 @@ impl Sim {
 
 #[cfg(test)]
 mod tests {
-    use std::sync::Arc;
-
     use super::*;
 
     fn sim() -> Sim {

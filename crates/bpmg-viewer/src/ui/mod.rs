@@ -74,6 +74,26 @@ fn side_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
             .wrap(),
         );
     }
+    if let Some(character) = &app.character {
+        let map = &character.map;
+        ui.add(
+            egui::Label::new(format!(
+                "character: {} ({} joints, {} follow the data; ×{:.3} its units)",
+                character.name(),
+                map.target().len(),
+                map.target().len() - map.unmapped().len(),
+                map.scale()
+            ))
+            .wrap(),
+        );
+        ui.label(
+            RichText::new(format!(
+                "skeleton over it [K]: {}",
+                if app.state.skeleton_overlay { "on" } else { "off" }
+            ))
+            .weak(),
+        );
+    }
     steering_section(app, ui);
     ui.separator();
     parts_section(app, ui);
