@@ -20,6 +20,20 @@ pub fn vec3(v: glam::Vec3) -> bevy_math::Vec3 {
     bevy_math::Vec3::from_array(v.to_array())
 }
 
+/// A Bevy quaternion as the core's.
+#[inline]
+#[must_use]
+pub fn quat_to_core(q: bevy_math::Quat) -> glam::Quat {
+    glam::Quat::from_array(q.to_array())
+}
+
+/// A Bevy vector as the core's.
+#[inline]
+#[must_use]
+pub fn vec3_to_core(v: bevy_math::Vec3) -> glam::Vec3 {
+    glam::Vec3::from_array(v.to_array())
+}
+
 /// A core affine transform as Bevy's.
 #[inline]
 #[must_use]
@@ -52,6 +66,8 @@ mod tests {
         let t = glam::Vec3::new(1.5, -2.0, 0.25);
         assert_eq!(quat(q).to_array(), q.to_array());
         assert_eq!(vec3(t).to_array(), t.to_array());
+        assert_eq!(quat_to_core(quat(q)), q);
+        assert_eq!(vec3_to_core(vec3(t)), t);
         let a = glam::Affine3A::from_rotation_translation(q, t);
         assert_eq!(affine(a).to_cols_array(), a.to_cols_array());
         assert_eq!(affine_to_core(affine(a)), a);

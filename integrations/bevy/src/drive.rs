@@ -39,7 +39,8 @@ pub(crate) fn apply_requests(
 }
 
 /// Ticks every bound character by the frame's time, in parallel, each task lending one
-/// scratch of the plugin's (one per thread, kept between frames).
+/// scratch of the plugin's (one per thread, kept between frames); a retargeted character's
+/// retargeter follows its tick.
 pub(crate) fn tick_characters(
     time: Res<Time>,
     mut characters: Query<&mut BpmgCharacter>,
@@ -50,9 +51,8 @@ pub(crate) fn tick_characters(
         || scratch.borrow_local_mut(),
         |scratch, mut c| {
             if c.status == BindStatus::Bound {
-                c.character_mut().with_scratch(scratch, |c| {
-                    c.tick(dt_s);
-                });
+                // Retargeted characters also pose their scene's skeleton (no allocation).
+                c.tick(dt_s, scratch);
             }
         },
     );

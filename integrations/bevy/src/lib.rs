@@ -47,9 +47,23 @@
 //! - **Binding.** When a scene under a [`BpmgCharacter`] is ready (`WorldInstanceReady`), every
 //!   joint of the motion data's skeleton is looked up by `Name` among the scene's entities
 //!   (a name found twice is resolved to the one a `SkinnedMesh` uses) and the scene's hierarchy
-//!   is checked against the skeleton's. A mismatch is a [`BindError`] naming the joints: kept
-//!   in [`BpmgCharacter::status`], sent as [`BpmgBindFailed`] and logged; nothing panics and
-//!   the character does not tick.
+//!   is checked against the skeleton's.
+//! - **Retargeting.** When the scene's joints are not the motion data's skeleton (binding by
+//!   name finds joints missing or hanging elsewhere: a Mixamo character's `mixamorig:Hips`
+//!   under a turned, centimetre `Armature`), the scene is bound through a
+//!   [`RetargetMap`](bpmg_core::retarget::RetargetMap) instead: the scene's skeleton (its
+//!   `SkinnedMesh`es' joints and the nodes between them, else every named entity) with its
+//!   rest `Transform`s is the target, its body roles found automatically or named by
+//!   [`BpmgCharacter::with_roles`], the map shared by the characters of one scene; after each
+//!   tick the character's [`Retargeter`](bpmg_core::retarget::Retargeter) poses it, and the
+//!   joints it drives get their local rotations (the hips also their translation), the others
+//!   stay at rest. Its world is the entity's frame in the scene's units, the character's
+//!   scaled by the map ([`BpmgCharacter::character_frame`]).
+//!   [`BpmgCharacter::without_retargeting`] binds by name only.
+//! - **Bind errors.** A scene that fits neither way is a [`BindError`] naming the joints (or
+//!   why no retarget map fits: no recognisable legs, a role table naming a joint the scene
+//!   lacks): kept in [`BpmgCharacter::status`], sent as [`BpmgBindFailed`] and logged; nothing
+//!   panics and the character does not tick.
 //! - **Bevy's animation off.** Each bound joint loses its `AnimationTargetId` and `AnimatedBy`,
 //!   so Bevy's `animate_targets` never writes it (the glTF's `AnimationPlayer` and any other
 //!   animated node stay as they were), and gains a [`BpmgJoint`].
@@ -70,9 +84,10 @@
 //!   [`BpmgLod`]s are given to their characters; then requests sent as [`BpmgRequest`] are
 //!   planned ([`BpmgRequestFailed`] when one cannot be; after the goals, so a request sent with
 //!   a new goal wins over its gait); every bound character ticks by `Time::delta_secs` (in
-//!   parallel across characters, each task lending one search scratch of the plugin's); every
-//!   bound joint's `Transform` is written (in parallel across joints), the motion root's
-//!   holding the root motion; the ticks' events are sent as [`BpmgEvent`].
+//!   parallel across characters, each task lending one search scratch of the plugin's; a
+//!   retargeted character's retargeter follows its tick, allocating nothing); every bound
+//!   joint's `Transform` is written (in parallel across joints), the motion root's holding the
+//!   root motion; the ticks' events are sent as [`BpmgEvent`].
 //!
 //! The core uses glam 0.34 and Bevy 0.19 glam 0.32: [`convert`] copies between them at the
 //! boundary.

@@ -78,7 +78,9 @@ impl BpmgSteer {
 
     /// The goal in the frame of a character whose entity is at `place`: file units per second,
     /// x and z of the entity's frame (what [`Character::set_steer`] takes). `None` when the
-    /// place cannot be inverted (a zero scale) or the velocity is not finite.
+    /// place cannot be inverted (a zero scale) or the velocity is not finite. For a character
+    /// retargeted onto its scene pass its
+    /// [`character_frame`](BpmgCharacter::character_frame) (the plugin does).
     ///
     /// [`Character::set_steer`]: bpmg_core::runtime::Character::set_steer
     #[must_use]
@@ -116,7 +118,10 @@ pub struct BpmgLod {
     /// engaged locks let go over a few frames and the legs play as animated; on, each foot
     /// locks at its next touch-down. A character made without foot locking
     /// (`CharacterConfig::foot_lock` false) or on a skeleton without recognisable legs cannot
-    /// switch it on. Default on.
+    /// switch it on. A character retargeted onto its scene switches its
+    /// [`Retargeter`](bpmg_core::retarget::Retargeter)'s foot locks with it (those of a
+    /// [`with_retarget_config`](BpmgCharacter::with_retarget_config) without them stay off).
+    /// Default on.
     pub foot_lock: bool,
 }
 
@@ -152,7 +157,7 @@ pub(crate) fn apply_goals(mut characters: Query<Goals<'_>, WithGoals>) {
         if let Some(steer) = steer
             && (fresh || steer.is_changed() || place.as_ref().is_some_and(Ref::is_changed))
         {
-            let place = place.as_deref().copied().unwrap_or_default();
+            let place = c.character_frame(&place.as_deref().copied().unwrap_or_default());
             if let Some(goal) = steer.to_character(&place)
                 && c.character().steer() != Some(goal)
             {
@@ -161,9 +166,16 @@ pub(crate) fn apply_goals(mut characters: Query<Goals<'_>, WithGoals>) {
         }
         if let Some(lod) = lod
             && (fresh || lod.is_changed())
-            && c.character().config().foot_lock != lod.foot_lock
         {
-            c.character_mut().set_foot_lock(lod.foot_lock);
+            if c.character().config().foot_lock != lod.foot_lock {
+                c.character_mut().set_foot_lock(lod.foot_lock);
+            }
+            if c.is_retargeted() {
+                let on = lod.foot_lock && c.retarget.config.foot_lock;
+                if let Some(r) = c.retargeter_mut() {
+                    r.set_foot_lock(on);
+                }
+            }
         }
         if c.goals_stale {
             c.goals_stale = false;

@@ -2,10 +2,13 @@
 //! (recorded from a character and written by `bpmg_core::io::gltf`) is loaded and spawned
 //! with a `BpmgCharacter`, ticked at fixed steps, and compared with a character driven the
 //! same way outside Bevy. Steering (`BpmgSteer`) and the level of detail (`BpmgLod`) are
-//! checked on the shipped character.
+//! checked on the shipped character. Scenes of another skeleton (the data's renamed Mixamo-style
+//! under a turned, centimetre armature, built as in-memory worlds) are bound through a retarget
+//! map.
 
+use std::f32::consts::FRAC_PI_2;
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
 use bevy::animation::{AnimatedBy, AnimationPlugin, AnimationTargetId};
@@ -15,11 +18,13 @@ use bevy::gltf::convert_coordinates::GltfConvertCoordinates;
 use bevy::gltf::{GltfAssetLabel, GltfLoaderSettings, GltfPlugin};
 use bevy::math::Quat;
 use bevy::mesh::MeshPlugin;
+use bevy::mesh::skinning::SkinnedMesh;
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use bevy::world_serialization::{WorldAsset, WorldAssetRoot, WorldSerializationPlugin};
 use bpmg_bevy::bpmg_core::io::gltf::write_glb_file;
 use bpmg_bevy::bpmg_core::io::record::Recorder;
+use bpmg_bevy::bpmg_core::retarget::{RetargetError, RoleNames, RoleTable};
 use bpmg_bevy::bpmg_core::runtime::steer::wrap;
 use bpmg_bevy::bpmg_core::runtime::{Character, Event};
 use bpmg_bevy::bpmg_core::{Joint, Skeleton};
@@ -299,29 +304,53 @@ fn altered_skeleton(renamed: &[(usize, &str)], moved: &[(usize, usize)]) -> Skel
     Skeleton::new(joints, skeleton.root()).expect("a valid skeleton")
 }
 
-/// Spawns `file`, updates until the binding fails, and returns the error; checks that the
-/// message was sent, nothing was bound, and the app keeps running.
+/// Spawns `file` with a character binding by name only, updates until the binding fails, and
+/// returns the error; checks that the message was sent, nothing was bound, and the app keeps
+/// running.
 fn failed_binding(dir: &Path, file: &str) -> BindError {
     let mut app = app(dir);
-    let hero = spawn(&mut app, file, Transform::IDENTITY);
+    let scene =
+        app.world().resource::<AssetServer>().load(GltfAssetLabel::Scene(0).from_asset(file.to_owned()));
+    let strict = BpmgCharacter::from_data(data(), "walk").expect("walk starts").without_retargeting();
+    let hero = app.world_mut().spawn((WorldAssetRoot(scene), strict, Transform::IDENTITY)).id();
+    failed_bindings(&mut app, &[hero]).remove(0)
+}
+
+/// Updates until every one of `heroes` is out of `Waiting` and returns their bind errors;
+/// checks that each failed, its message was sent, nothing was bound, and the app keeps running.
+fn failed_bindings(app: &mut App, heroes: &[Entity]) -> Vec<BindError> {
     let mut failed = app.world().resource::<Messages<BpmgBindFailed>>().get_cursor();
-    update_until_bound(&mut app, &[hero]);
-    let BindStatus::Failed(error) = character(&app, hero).status().clone() else {
-        panic!("a mismatched scene was bound: {:?}", character(&app, hero).status())
-    };
-    assert_eq!(read(&app, &mut failed), vec![BpmgBindFailed { entity: hero, error: error.clone() }]);
+    update_until_bound(app, heroes);
+    let errors: Vec<BindError> = heroes
+        .iter()
+        .map(|&hero| match character(app, hero).status().clone() {
+            BindStatus::Failed(error) => error,
+            other => panic!("a mismatched scene was bound: {other:?}"),
+        })
+        .collect();
+    let mut sent = read(app, &mut failed);
+    sent.sort_by_key(|m| heroes.iter().position(|&h| h == m.entity));
+    let expected: Vec<BpmgBindFailed> = heroes
+        .iter()
+        .zip(&errors)
+        .map(|(&entity, error)| BpmgBindFailed { entity, error: error.clone() })
+        .collect();
+    assert_eq!(sent, expected);
     let mut joints = app.world_mut().query::<&BpmgJoint>();
     assert_eq!(joints.iter(app.world()).count(), 0, "joints were bound");
-    let before = character(&app, hero).character().pose().model_transforms().to_vec();
+    let before: Vec<_> =
+        heroes.iter().map(|&h| character(app, h).character().pose().model_transforms().to_vec()).collect();
     for _ in 0..10 {
         app.update();
     }
-    assert_eq!(
-        character(&app, hero).character().pose().model_transforms(),
-        before,
-        "an unbound character ticked"
-    );
-    error
+    for (&hero, before) in heroes.iter().zip(&before) {
+        assert_eq!(
+            character(app, hero).character().pose().model_transforms(),
+            before.as_slice(),
+            "an unbound character ticked"
+        );
+    }
+    errors
 }
 
 #[test]
@@ -340,6 +369,15 @@ fn a_scene_without_the_joints_is_an_error_naming_them() {
         text.contains("`LeftHand`") && text.contains("`RightFoot`") && text.contains("lacks 2"),
         "{text}"
     );
+    // Allowed to, the plugin binds the same scene through a retarget map instead.
+    let mut app = app(&dir);
+    let hero = spawn(&mut app, &file, Transform::IDENTITY);
+    update_until_bound(&mut app, &[hero]);
+    assert_eq!(character(&app, hero).status(), &BindStatus::Bound);
+    let map = character(&app, hero).retargeter().expect("retargeted").map();
+    let name = |j: usize| map.target().joints()[j].name.as_str();
+    assert_eq!(name(map.target_roles().legs[1].foot), "right_foot");
+    assert_eq!(map.target_roles().arms[0].map(|a| name(a.hand)), Some("left_hand"));
 }
 
 #[test]
@@ -651,4 +689,302 @@ fn goals_reach_waiting_and_replaced_characters() {
         .expect("same skeleton");
     app.update();
     check(&app, "replaced");
+}
+
+/// A joint name of the data's (CMU-like) skeleton in Mixamo's convention.
+fn mixamo_name(name: &str) -> String {
+    let base = match name {
+        "LHipJoint" => "LeftHipJoint",
+        "RHipJoint" => "RightHipJoint",
+        "LowerBack" => "Spine",
+        "Spine" => "Spine1",
+        "Spine1" => "Spine2",
+        "LeftFingerBase" => "LeftHandMiddle1",
+        "RightFingerBase" => "RightHandMiddle1",
+        "LThumb" => "LeftHandThumb1",
+        "RThumb" => "RightHandThumb1",
+        other => other,
+    };
+    format!("mixamorig:{base}")
+}
+
+/// What a Mixamo character's scene is like: the data's skeleton under Mixamo names, in
+/// centimetres, under an `Armature` node turned 90° about X and scaled by 0.01 (its turn undone
+/// in the hips' rest rotation, so the body stands upright, its lowest joint on the ground), an
+/// unskinned end joint above the head, and when `skinned` a `SkinnedMesh` over the 31 joints.
+/// An in-memory world, spawned as a glTF scene is.
+fn mixamo_scene(app: &mut App, skinned: bool) -> Handle<WorldAsset> {
+    let skeleton = data().motion().skeleton();
+    let cm = data().metres_per_unit() * 100.0;
+    let lowest = skeleton.rest_model_positions().iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+    let mut world = World::new();
+    let armature_turn = Quat::from_rotation_x(FRAC_PI_2);
+    let armature = world
+        .spawn((
+            Name::new("Armature"),
+            Transform { rotation: armature_turn, scale: Vec3::splat(0.01), ..default() },
+        ))
+        .id();
+    let mut joints: Vec<Entity> = Vec::new();
+    for joint in skeleton.joints() {
+        let rest = convert::quat(joint.rest_rotation);
+        let (parent, local) = match joint.parent {
+            Some(p) => {
+                (joints[p], Transform::from_translation(convert::vec3(joint.offset) * cm).with_rotation(rest))
+            }
+            None => {
+                // Metres above the ground in the scene, in the armature's turned centimetres.
+                let at =
+                    convert::vec3(joint.offset).with_y(joint.offset.y - lowest) * data().metres_per_unit();
+                let undo = armature_turn.inverse();
+                (armature, Transform::from_translation(undo * at / 0.01).with_rotation(undo * rest))
+            }
+        };
+        joints.push(world.spawn((Name::new(mixamo_name(&joint.name)), local, ChildOf(parent))).id());
+    }
+    let head = joints[skeleton.find("Head").expect("a head")];
+    world.spawn((Name::new("mixamorig:HeadTop_End"), Transform::from_xyz(0.0, 18.0, 0.0), ChildOf(head)));
+    if skinned {
+        world.spawn((
+            Name::new("Beta_Surface"),
+            Transform::IDENTITY,
+            ChildOf(armature),
+            SkinnedMesh { inverse_bindposes: Handle::default(), joints },
+        ));
+    }
+    app.world_mut().resource_mut::<Assets<WorldAsset>>().add(WorldAsset::new(world))
+}
+
+/// The world position of joint `j` (an entity) after the last update.
+fn world_at(app: &App, joint: Entity) -> Vec3 {
+    app.world().get::<GlobalTransform>(joint).expect("a GlobalTransform").translation()
+}
+
+/// A Mixamo-style scene (another skeleton: no joint name of the data's, an armature turned 90°
+/// about X and scaled to centimetres) binds through a retarget map, skinned or not: the roles
+/// are found, two skinned characters share one map, the map's scale is the data's metres per
+/// unit (the proportions are the data's), and while walking (one steered in world metres per
+/// second) the scene's feet and hands (their `GlobalTransform`s) stay where the character's
+/// go, scaled by the map, its thighs and upper arms point the character's way, the joints the
+/// map does not drive stay at rest, and the hips travel as the character's root does, scaled.
+#[test]
+fn a_scene_of_another_skeleton_binds_through_a_retarget_map() {
+    let data = data();
+    let mut app = app(&shipped_assets());
+    let skinned = mixamo_scene(&mut app, true);
+    let bare = mixamo_scene(&mut app, false);
+    let scale = data.metres_per_unit();
+    let walk = gait_speed(data, "walk") * scale;
+    let start = data.character("walk").expect("walk starts").facing();
+    let turn = Quat::from_rotation_y(-0.6);
+    let places = [
+        Transform::IDENTITY,
+        Transform::from_xyz(2.0, 0.0, -1.0).with_rotation(turn),
+        Transform::from_xyz(-2.0, 0.0, 1.0),
+    ];
+    let mut heroes = Vec::new();
+    for (k, (scene, place)) in
+        [(&skinned, places[0]), (&skinned, places[1]), (&bare, places[2])].into_iter().enumerate()
+    {
+        let c = BpmgCharacter::from_data(data, "walk").expect("walk starts");
+        let mut e = app.world_mut().spawn((WorldAssetRoot(scene.clone()), c, place));
+        if k == 1 {
+            // In world metres per second along the facing (in the world: turned by the entity).
+            e.insert(BpmgSteer::heading(start - 0.6, walk));
+        }
+        heroes.push(e.id());
+    }
+    let started = Instant::now();
+    update_until_bound(&mut app, &heroes);
+    eprintln!("bound through retarget maps in {:.2} s", started.elapsed().as_secs_f32());
+    let skeleton = data.motion().skeleton();
+    for (k, &hero) in heroes.iter().enumerate() {
+        let c = character(&app, hero);
+        assert_eq!(c.status(), &BindStatus::Bound, "character {k}");
+        let r = c.retargeter().unwrap_or_else(|| panic!("character {k} is not retargeted"));
+        let map = r.map();
+        // Skinned: the skin's 31 joints; bare: every named entity (the armature on top, the end
+        // joint too).
+        assert_eq!(
+            c.joints().len(),
+            if k == 2 { skeleton.len() + 2 } else { skeleton.len() },
+            "character {k}"
+        );
+        let name = |j: usize| map.target().joints()[j].name.as_str();
+        let roles = map.target_roles();
+        assert_eq!(name(roles.hips), "mixamorig:Hips");
+        assert_eq!(
+            [roles.legs[0].upper, roles.legs[0].lower, roles.legs[0].foot].map(name),
+            ["mixamorig:LeftUpLeg", "mixamorig:LeftLeg", "mixamorig:LeftFoot"]
+        );
+        assert_eq!(roles.arms[1].map(|a| name(a.hand)), Some("mixamorig:RightHand"));
+        assert!((map.scale() / scale - 1.0).abs() < 0.01, "character {k}: scale {} for {scale}", map.scale());
+        for (j, &joint) in c.joints().iter().enumerate() {
+            let e = app.world().entity(joint);
+            assert_eq!(e.get::<Name>().map(Name::as_str), Some(name(j)));
+            let written = e.get::<BpmgJoint>();
+            assert_eq!(written.is_some(), map.is_driven(j), "character {k}, joint {}", name(j));
+            assert!(written.is_none_or(|w| *w == BpmgJoint { character: hero, joint: j as u32 }));
+        }
+    }
+    let map_of =
+        |app: &App, k: usize| Arc::clone(character(app, heroes[k]).retargeter().expect("retargeted").map());
+    assert!(Arc::ptr_eq(&map_of(&app, 0), &map_of(&app, 1)), "two spawns of one scene made two maps");
+    assert!(!Arc::ptr_eq(&map_of(&app, 0), &map_of(&app, 2)), "the bare scene has another skeleton");
+    // The goal reached the steered character in its own frame: file units per second.
+    app.update();
+    let held = character(&app, heroes[1]).character().steer().expect("the character steers");
+    let file_walk = walk / scale;
+    let expected_speed = walk / map_of(&app, 1).scale();
+    assert!((held.speed() - expected_speed).abs() < 1e-3 * file_walk, "{held:?}, walk {file_walk}");
+
+    let fingers: Vec<(Entity, Transform)> = heroes
+        .iter()
+        .map(|&h| {
+            let e = scene_joint(&app, h, "mixamorig:LeftHandIndex1");
+            (e, *app.world().get::<Transform>(e).expect("a Transform"))
+        })
+        .collect();
+    let hips_from: Vec<(Vec3, Vec3)> = heroes
+        .iter()
+        .map(|&h| (world_at(&app, scene_joint(&app, h, "mixamorig:Hips")), source_root(&app, h)))
+        .collect();
+    let mut worst = vec![[0.0f32; 3]; heroes.len()];
+    for _ in 0..150 {
+        app.update();
+        for (k, &hero) in heroes.iter().enumerate() {
+            let now = retarget_offsets(&app, hero);
+            worst[k] = std::array::from_fn(|i| worst[k][i].max(now[i]));
+        }
+    }
+    eprintln!(
+        "retargeted: feet and hands at most (across m, up or down m), thighs and upper arms (°) off: {worst:?}"
+    );
+    let height = skeleton.rest_height() * scale;
+    for (k, &[across, up, angle]) in worst.iter().enumerate() {
+        // Across exactly; in height within the retargeter's floor (where the character's planted
+        // feet stand, smoothed) and standing heights.
+        assert!(
+            across < 0.002 * height,
+            "character {k}: a foot or hand is {across} m off across ({height} m tall)"
+        );
+        assert!(
+            up < 0.03 * height,
+            "character {k}: a foot or hand is {up} m off in height ({height} m tall)"
+        );
+        assert!(angle < 3.0, "character {k}: a thigh or upper arm points {angle}° off");
+        let (e, rest) = fingers[k];
+        assert_eq!(app.world().get::<Transform>(e), Some(&rest), "character {k}: an undriven joint moved");
+        // The hips travelled as the character's root did, scaled by the map.
+        let moved = world_at(&app, scene_joint(&app, heroes[k], "mixamorig:Hips")) - hips_from[k].0;
+        let wanted = source_root(&app, heroes[k]) - hips_from[k].1;
+        assert!(wanted.with_y(0.0).length() > 0.25 * walk * 2.5, "character {k} hardly walked: {wanted}");
+        assert!(
+            (moved - wanted).length() < 0.02 * wanted.length(),
+            "character {k}: the hips moved {moved}, the root {wanted}"
+        );
+    }
+    // A character put in the place of one (elsewhere) is followed from its first frame on.
+    let fresh = data.character("run").expect("run starts");
+    app.world_mut()
+        .get_mut::<BpmgCharacter>(heroes[0])
+        .expect("the character")
+        .replace(fresh)
+        .expect("same skeleton");
+    for frame in 0..30 {
+        app.update();
+        let [across, _, angle] = retarget_offsets(&app, heroes[0]);
+        assert!(across < 0.002 * height && angle < 3.0, "frame {frame} after replace: {across} m, {angle}°");
+    }
+}
+
+/// The scene entity of the joint called `name` of `hero`'s retarget map's target.
+fn scene_joint(app: &App, hero: Entity, name: &str) -> Entity {
+    let c = character(app, hero);
+    let j = c.retargeter().expect("retargeted").map().target().find(name).expect("a scene joint");
+    c.joints()[j]
+}
+
+/// Where `hero`'s character's motion root is in the world (its frame: through the map).
+fn source_root(app: &App, hero: Entity) -> Vec3 {
+    let c = character(app, hero);
+    let place = app.world().get::<GlobalTransform>(hero).expect("a GlobalTransform");
+    let root = c.character().motion().skeleton().root();
+    c.character_frame(place)
+        .transform_point(convert::vec3(c.character().pose().model_transforms()[root].translation.into()))
+}
+
+/// How far the Mixamo-style scene of `hero` is from its character's pose, in the world: the
+/// largest horizontal and vertical distances of a foot or hand from the character's (its frame
+/// scaled by the map), and the largest angle of a thigh or upper arm from the character's.
+fn retarget_offsets(app: &App, hero: Entity) -> [f32; 3] {
+    let c = character(app, hero);
+    let skeleton = c.character().motion().skeleton();
+    let place = app.world().get::<GlobalTransform>(hero).expect("a GlobalTransform");
+    let frame = c.character_frame(place);
+    let model = c.character().pose().model_transforms();
+    let source = |name: &str| {
+        let j = skeleton.find(name).expect("a joint of the data");
+        frame.transform_point(convert::vec3(model[j].translation.into()))
+    };
+    let scene = |name: &str| world_at(app, scene_joint(app, hero, &mixamo_name(name)));
+    let mut worst = [0.0f32; 3];
+    for end in ["LeftFoot", "RightFoot", "LeftHand", "RightHand"] {
+        let d = scene(end) - source(end);
+        worst[0] = worst[0].max(d.with_y(0.0).length());
+        worst[1] = worst[1].max(d.y.abs());
+    }
+    for (a, b) in [
+        ("LeftUpLeg", "LeftLeg"),
+        ("RightUpLeg", "RightLeg"),
+        ("LeftArm", "LeftForeArm"),
+        ("RightArm", "RightForeArm"),
+    ] {
+        worst[2] = worst[2].max((scene(b) - scene(a)).angle_between(source(b) - source(a)).to_degrees());
+    }
+    worst
+}
+
+/// A scene that no retarget map fits (no legs) is a bind error saying so after why binding by
+/// name failed, as is a role table naming a joint the scene lacks.
+#[test]
+fn a_scene_without_legs_is_a_bind_error_saying_so() {
+    let mut app = app(&shipped_assets());
+    let mut world = World::new();
+    let mut parent = world.spawn((Name::new("Armature"), Transform::from_scale(Vec3::splat(0.01)))).id();
+    for name in ["mixamorig:Hips", "mixamorig:Spine", "mixamorig:Neck", "mixamorig:Head"] {
+        parent = world.spawn((Name::new(name), Transform::from_xyz(0.0, 20.0, 0.0), ChildOf(parent))).id();
+    }
+    let legless = app.world_mut().resource_mut::<Assets<WorldAsset>>().add(WorldAsset::new(world));
+    let mixamo = mixamo_scene(&mut app, true);
+    let table = RoleTable([("left_hand".to_owned(), RoleNames::One("mixamorig:LeftPalm".into()))].into());
+    let hero = |app: &mut App, scene: &Handle<WorldAsset>, c: BpmgCharacter| {
+        app.world_mut().spawn((WorldAssetRoot(scene.clone()), c, Transform::IDENTITY)).id()
+    };
+    let walker = || BpmgCharacter::from_data(data(), "walk").expect("walk starts");
+    let heroes = [hero(&mut app, &legless, walker()), hero(&mut app, &mixamo, walker().with_roles(table))];
+    let errors = failed_bindings(&mut app, &heroes);
+    let skeleton = data().motion().skeleton();
+    for (k, error) in errors.iter().enumerate() {
+        let BindError::Retarget { names, joints, retarget } = error else {
+            panic!("not a retarget error: {error:?}")
+        };
+        let BindError::MissingJoints { missing, skeleton_joints } = names.as_ref() else {
+            panic!("{names:?}")
+        };
+        assert_eq!((missing.len(), *skeleton_joints), (skeleton.len(), skeleton.len()), "character {k}");
+        assert_eq!(*joints, if k == 0 { 5 } else { skeleton.len() }, "character {k}");
+        let RetargetError::Roles { skeleton: which, .. } = retarget else { panic!("{retarget:?}") };
+        assert_eq!(which, "the target skeleton");
+    }
+    let text = errors.iter().map(ToString::to_string).collect::<Vec<_>>();
+    eprintln!("{text:#?}");
+    assert!(
+        text[0].contains("lacks 31 of the motion data's 31 joints")
+            && text[0].contains("retargeted onto the scene's skeleton (5 joints)")
+            && text[0].contains("no recognisable left and right legs"),
+        "{}",
+        text[0]
+    );
+    assert!(text[1].contains("`mixamorig:LeftPalm`") && text[1].contains("left_hand"), "{}", text[1]);
 }

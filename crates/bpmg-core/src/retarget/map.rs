@@ -658,6 +658,19 @@ impl Retargeter {
         self.config.foot_lock = on;
     }
 
+    /// Whether foot locking is on.
+    #[must_use]
+    pub fn foot_lock(&self) -> bool {
+        self.config.foot_lock
+    }
+
+    /// How far the target is lowered this tick to flatten the source's floor, target units
+    /// (the target's world height is [`RetargetMap::map_point`]'s minus this).
+    #[must_use]
+    pub fn floor_offset(&self) -> f32 {
+        self.floor * self.map.scale
+    }
+
     /// Forgets the feet's history: call after the source teleports.
     pub fn reset(&mut self) {
         self.started = false;
@@ -920,6 +933,7 @@ impl RetargetMap {
     }
 
     /// The foot map of a side (0 left, 1 right).
+    #[cfg_attr(not(feature = "eval"), allow(dead_code))]
     pub(crate) fn leg(&self, side: usize) -> &LegMap {
         &self.legs[side]
     }
