@@ -138,10 +138,16 @@ fn the_character_file_comes_back_with_the_motion_on_its_joints() {
     let (skeleton, clips) = bpmg_core::io::gltf::parse(&glb, Path::new("out.glb"), None).unwrap();
     assert_eq!(clips.len(), 1);
     assert_eq!(clips[0].frames(), clip.frames());
-    let hips = skeleton.find("mixamorig:Hips").unwrap();
+    // The reader leaves out the armature above the joints: its hips' translations come back
+    // in the armature's space, which the base turns into the scene's.
+    assert_eq!(skeleton.joint(skeleton.root()).name, "mixamorig:Hips");
+    let base = back.skeleton.base();
+    for (f, want) in hips_world.iter().enumerate() {
+        let got = base.transform_point3(clips[0].root_translations()[f]);
+        assert!((got - *want).length() < 1e-3, "frame {f}: hips at {got}, retargeted {want}");
+    }
     let travelled = (hips_world[hips_world.len() - 1] - hips_world[0]).length();
     assert!(travelled > 1.0, "the retargeted walk travels {travelled} m");
-    let _ = hips;
 }
 
 #[test]

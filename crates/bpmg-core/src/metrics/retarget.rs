@@ -96,7 +96,7 @@ pub fn measure_retarget(
     let (mut skate_t, mut skate_s, mut contacts) = (0.0f64, 0.0f64, 0usize);
     let rest_height = skeleton.rest_height();
     let (mut root_error, mut pops, mut frames) = (0.0f32, 0usize, 0usize);
-    let (src_level, tgt_level) = map.levels();
+    let (_, tgt_level) = map.levels();
     let hips_h_target = map.target().bind_world()[tr.hips].translation.y - tgt_level;
     let hips_h_source = hips_h_target / map.scale();
     let mut rotations = vec![Quat::IDENTITY; n];
@@ -104,7 +104,6 @@ pub fn measure_retarget(
     let mut model = vec![Affine3A::IDENTITY; n];
     let mut last_source: Vec<Vec3> = Vec::new();
     let mut last_target: Vec<Vec3> = Vec::new();
-    let _ = src_level;
     // The farthest each source joint moves in one frame, over every clip.
     let mut largest_step = vec![0.0f32; n];
     for clip in motion.clips() {

@@ -95,24 +95,10 @@ fn document(
     Ok((root, buffers))
 }
 
+/// A node's local transform with its scale, refused when not finite or degenerate.
 fn local_transform(root: &json::Root, index: usize, path: &Path) -> Result<(Vec3, Quat, Vec3), LoadError> {
-    let node = &root.nodes[index];
     let label = read::node_label(root, index);
-    let (t, r, s) = match node.matrix {
-        Some(m) => {
-            let m = Mat4::from_cols_array(&m);
-            if !m.is_finite() || m.determinant().abs() < 1e-12 {
-                return Err(gltf_error(path, format!("{label} has a singular or non-finite matrix")));
-            }
-            let (s, r, t) = m.to_scale_rotation_translation();
-            (t, r, s)
-        }
-        None => (
-            node.translation.map_or(Vec3::ZERO, Vec3::from),
-            node.rotation.map_or(Quat::IDENTITY, |q| Quat::from_array(q.0)),
-            node.scale.map_or(Vec3::ONE, Vec3::from),
-        ),
-    };
+    let (t, r, s) = read::node_trs(root, index, path)?;
     let len = r.length();
     if !(t.is_finite() && s.is_finite() && len.is_finite() && len > 1e-6) || s.min_element().abs() < 1e-12 {
         return Err(gltf_error(path, format!("{label} has a non-finite or degenerate transform")));

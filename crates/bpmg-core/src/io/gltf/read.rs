@@ -259,15 +259,19 @@ fn joint_name(root: &json::Root, node: usize, names: &mut HashSet<String>, path:
     name
 }
 
-/// A node's rest translation and rotation. Scale is not part of the skeleton model, so a
-/// non-unit scale is dropped with a warning.
-fn rest_transform(root: &json::Root, index: usize, path: &Path) -> Result<(Vec3, Quat), LoadError> {
+/// A node's local translation, rotation and scale as the file states them (its `matrix`
+/// decomposed, else its TRS), unchecked but for a usable matrix.
+pub(super) fn node_trs(
+    root: &json::Root,
+    index: usize,
+    path: &Path,
+) -> Result<(Vec3, Quat, Vec3), LoadError> {
     let node = &root.nodes[index];
-    let label = node_label(root, index);
-    let (translation, rotation, scale) = match node.matrix {
+    Ok(match node.matrix {
         Some(m) => {
             let m = Mat4::from_cols_array(&m);
             if !m.is_finite() || m.determinant().abs() < 1e-12 {
+                let label = node_label(root, index);
                 return Err(gltf_error(path, format!("{label} has a singular or non-finite matrix")));
             }
             let (s, r, t) = m.to_scale_rotation_translation();
@@ -278,7 +282,14 @@ fn rest_transform(root: &json::Root, index: usize, path: &Path) -> Result<(Vec3,
             node.rotation.map_or(Quat::IDENTITY, |q| Quat::from_array(q.0)),
             node.scale.map_or(Vec3::ONE, Vec3::from),
         ),
-    };
+    })
+}
+
+/// A node's rest translation and rotation. Scale is not part of the skeleton model, so a
+/// non-unit scale is dropped with a warning.
+fn rest_transform(root: &json::Root, index: usize, path: &Path) -> Result<(Vec3, Quat), LoadError> {
+    let label = node_label(root, index);
+    let (translation, rotation, scale) = node_trs(root, index, path)?;
     let len = rotation.length();
     if !(translation.is_finite() && len.is_finite() && len > 1e-6) {
         return Err(gltf_error(path, format!("{label} has a non-finite translation or a zero rotation")));
