@@ -125,6 +125,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     counts.push(("gltf", n));
 
+    // FBX: Mixamo's binary files (a clip in place, a skinned character).
+    let fbx = dir("fbx")?;
+    let mut n = 0;
+    let shared = [testing::mixamo_dir().map(|d| d.join("Walking.fbx")), testing::ybot()];
+    for src in shared.into_iter().flatten() {
+        fs::write(fbx.join(file_name(&src)), fs::read(&src)?)?;
+        n += 1;
+    }
+    counts.push(("fbx", n));
+
     // Graph files: graphs of the generated locomotion (one cycle per behaviour at 30 fps), as
     // a whole file (mode byte 0) and as a bare payload to be wrapped (mode byte 1).
     let graph = dir("graph_file")?;

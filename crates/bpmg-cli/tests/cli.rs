@@ -786,6 +786,69 @@ fn synth_onto_xbot_writes_the_character_walking_and_it_validates() {
 }
 
 #[test]
+fn synth_onto_ybot_fbx_writes_a_new_glb_that_validates() {
+    let Some(ybot) = bpmg_testing::ybot() else { return };
+    let dir = scratch("synth-onto-fbx");
+    let out = dir.join("ybot.glb");
+    let o = bpmg(&[
+        "synth",
+        "--method",
+        "bpmg",
+        "--script",
+        "walk@0,run@1.5",
+        "--duration",
+        "3",
+        "--onto",
+        ybot.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The new file holds Y Bot's two meshes, every vertex skinned as in the FBX file.
+    let back = bpmg_core::io::gltf::read_character(&out).unwrap();
+    let original = bpmg_core::io::read_character(&ybot).unwrap();
+    assert_eq!(back.meshes.len(), 2);
+    for (a, b) in back.meshes.iter().zip(&original.meshes) {
+        assert_eq!((a.positions.len(), &a.indices, &a.joints), (b.positions.len(), &b.indices, &b.joints));
+        assert!(a.positions.iter().zip(&b.positions).all(|(p, q)| (*p - *q).length() < 1e-5));
+    }
+    assert!(back.skeleton.bind_mismatch() < 1e-3);
+    // It travels as the motion does, in metres.
+    let (skeleton, clips) = bpmg_core::io::gltf::read_file(&out).unwrap();
+    assert_eq!(skeleton.joint(skeleton.root()).name, "mixamorig:Hips");
+    let base = back.skeleton.base();
+    let path = clips[0].root_translations();
+    let (a, b) = (base.transform_point3(path[0]), base.transform_point3(path[path.len() - 1]));
+    let speed = glam::Vec2::new(b.x - a.x, b.z - a.z).length() / clips[0].duration_s();
+    assert!((0.8..4.0).contains(&speed), "Y Bot moves at {speed} m/s");
+    let validator = workspace().join("tools/gltf-validate");
+    if validator.join("node_modules").is_dir() {
+        let v = Command::new("node").arg(validator.join("validate.js")).arg(&out).output().expect("run node");
+        assert!(v.status.success(), "validator: {}{}", stdout(&v), stderr(&v));
+    } else {
+        assert!(!ci(), "the glTF validator must be installed in CI (scripts/setup)");
+    }
+}
+
+#[test]
+fn info_prints_an_fbx_files_takes_units_and_axes() {
+    let Some(dir) = bpmg_testing::mixamo_dir() else { return };
+    let file = dir.join("Walking.fbx");
+    let o = bpmg(&["info", file.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let fbx = &v["fbx"][0];
+    assert_eq!(fbx["format"], "binary FBX 7700");
+    assert!((fbx["file_unit_m"].as_f64().unwrap() - 0.01).abs() < 1e-9, "centimetres: {fbx}");
+    assert_eq!(fbx["fps"], 30.0);
+    assert_eq!(fbx["takes"][0]["name"], "mixamo.com");
+    assert_eq!(fbx["takes"][0]["frames"], 32);
+    assert_eq!(v["skeleton"]["joints"].as_array().unwrap().len(), 65);
+    let o = bpmg(&["info", file.to_str().unwrap()]);
+    assert!(stdout(&o).contains("take `mixamo.com`: 0.000–1.033 s, 32 frames"), "{}", stdout(&o));
+}
+
+#[test]
 fn info_onto_prints_the_map_and_what_stays_unmapped() {
     let Some(xbot) = bpmg_testing::xbot() else { return };
     let data = workspace().join("assets/turning");

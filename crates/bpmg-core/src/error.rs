@@ -147,6 +147,14 @@ pub enum LoadError {
         /// What is wrong.
         message: String,
     },
+    /// An FBX file is malformed or holds no skeleton, take or skin the reader can use.
+    #[error("{}: {message}", path.display())]
+    Fbx {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// The skeleton described by a file is invalid.
     #[error("{}: {source}", path.display())]
     Skeleton {
@@ -213,6 +221,7 @@ impl LoadError {
             | Self::Acclaim { path, .. }
             | Self::NoSkeleton { path, .. }
             | Self::Gltf { path, .. }
+            | Self::Fbx { path, .. }
             | Self::Skeleton { path, .. }
             | Self::Clip { path, .. }
             | Self::Manifest { path, .. }

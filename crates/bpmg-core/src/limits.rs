@@ -22,3 +22,7 @@ pub const MAX_GLTF_FRAMES_PER_KEY: usize = 600;
 /// ... or this many frames (one minute at 60 fps), whichever is more. A few keys spread over
 /// hours would otherwise make a tiny file expand into gigabytes of samples.
 pub const MIN_GLTF_FRAME_BUDGET: usize = 3600;
+/// An FBX take is sampled at the file's frame rate; it may yield at most this many frames per
+/// key on the skeleton's curves, or [`MIN_GLTF_FRAME_BUDGET`] frames, whichever is more (the
+/// glTF rule: a take of a few keys over hours is refused, not sampled into gigabytes).
+pub const MAX_FBX_FRAMES_PER_KEY: usize = MAX_GLTF_FRAMES_PER_KEY;

@@ -98,7 +98,31 @@ pub fn characters_dir() -> Option<PathBuf> {
 /// When the file is absent and `CI=true`.
 #[must_use]
 pub fn xbot() -> Option<PathBuf> {
-    let file = characters_dir()?.join("xbot").join("Xbot.glb");
+    file_in(characters_dir()?.join("xbot").join("Xbot.glb"))
+}
+
+/// `../shared/characters/ybot/YBot.fbx` (Mixamo's Y Bot, skinned FBX), or `None` as for
+/// [`characters_dir`].
+///
+/// # Panics
+/// When the file is absent and `CI=true`.
+#[must_use]
+pub fn ybot() -> Option<PathBuf> {
+    file_in(characters_dir()?.join("ybot").join("YBot.fbx"))
+}
+
+/// `../shared/mocap/mixamo` (Mixamo's "Walking", binary FBX, in place), or `None` as for
+/// [`mocap_dir`].
+///
+/// # Panics
+/// When the folder is absent and `CI=true`.
+#[must_use]
+pub fn mixamo_dir() -> Option<PathBuf> {
+    present(mocap_dir()?.join("mixamo"), "Mixamo FBX clips", "")
+}
+
+/// `file` when it exists; else a notice and `None`, or a panic when `CI=true`.
+fn file_in(file: PathBuf) -> Option<PathBuf> {
     let ci = std::env::var("CI").is_ok_and(|v| v == "true" || v == "1");
     if file.is_file() {
         return Some(file);

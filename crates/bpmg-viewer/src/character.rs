@@ -31,14 +31,14 @@ pub struct CharacterModel {
 }
 
 impl CharacterModel {
-    /// Reads `path` (a skinned `.glb`/`.gltf`) and maps `motion`'s skeleton onto it.
+    /// Reads `path` (a skinned `.glb`/`.gltf`/`.fbx`) and maps `motion`'s skeleton onto it.
     ///
     /// # Errors
     /// A sentence naming the file and what is wrong: unreadable, no skin, no skinned mesh, no
     /// legs found on either skeleton, more skin joints than the viewer draws.
     pub fn load(path: &Path, motion: &MotionSet) -> Result<Self, String> {
         let name = path.display();
-        let character = bpmg_core::io::gltf::read_character(path).map_err(|e| {
+        let character = bpmg_core::io::read_character(path).map_err(|e| {
             // The reader's errors name the file already.
             let text = e.to_string();
             if text.contains(&name.to_string()) {

@@ -59,8 +59,8 @@ struct Args {
     /// path).
     #[arg(long, default_value = "orbit")]
     view: String,
-    /// Draw every character as this skinned glTF character (`.glb`/`.gltf`, e.g. a Mixamo
-    /// export), the data's motion retargeted onto it; `K` shows the capsule skeleton over it.
+    /// Draw every character as this skinned character (`.glb`/`.gltf`/`.fbx`, e.g. Mixamo's
+    /// Y Bot), the data's motion retargeted onto it; `K` shows the capsule skeleton over it.
     #[arg(long)]
     character: Option<PathBuf>,
     /// With --character: start with the capsule skeleton drawn over the mesh (`K` toggles).

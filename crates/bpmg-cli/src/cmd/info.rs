@@ -9,7 +9,7 @@ use serde::Serialize;
 /// Arguments of `bpmg info`.
 #[derive(Debug, clap::Args)]
 pub struct InfoArgs {
-    /// BVH/glTF/AMC files, data folders, or saved graph files (.bpmg).
+    /// BVH/glTF/AMC/FBX files, data folders, or saved graph files (.bpmg).
     #[arg(required = true)]
     pub paths: Vec<PathBuf>,
     /// Print JSON instead of tables.
@@ -59,9 +59,20 @@ struct ClipJson {
     duration_s: f32,
 }
 
+/// What an FBX file among the inputs holds.
+#[derive(Debug, Serialize)]
+struct FbxJson {
+    path: String,
+    #[serde(flatten)]
+    summary: bpmg_core::io::fbx::FbxSummary,
+}
+
 #[derive(Debug, Serialize)]
 struct InfoJson {
     skeleton: SkeletonJson,
+    /// The FBX files read: takes, units and axes.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    fbx: Vec<FbxJson>,
     /// Behaviours in display order (the manifest's `order`, then first appearance).
     behaviours: Vec<String>,
     clips: Vec<ClipJson>,
@@ -83,6 +94,7 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
     let sets = load_sets(&motion)?;
     let mut info = describe(&sets, motion[0]);
     info.skeleton.units = acclaim_units(motion[0])?;
+    info.fbx = fbx_files(&motion)?;
     let onto = match &args.onto.onto {
         Some(character) => {
             let (c, map) = super::onto::map(&sets[0], character, args.onto.roles.as_deref())?;
@@ -128,6 +140,34 @@ fn acclaim_units(path: &Path) -> anyhow::Result<Option<String>> {
     let asf_path = bpmg_core::io::skeleton_for_amc(&amc, given.as_deref())?;
     let asf = bpmg_core::io::acclaim::Asf::read_file(&asf_path)?;
     Ok(Some(format!("{} ({})", asf.describe_units(), asf_path.display())))
+}
+
+/// What each FBX file among `paths` (files, or files in folders) holds.
+fn fbx_files(paths: &[&PathBuf]) -> anyhow::Result<Vec<FbxJson>> {
+    let is_fbx =
+        |p: &Path| p.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("fbx"));
+    let mut files = Vec::new();
+    for path in paths {
+        if path.is_dir() {
+            let mut inside: Vec<PathBuf> = std::fs::read_dir(path)
+                .with_context(|| format!("reading {}", path.display()))?
+                .filter_map(Result::ok)
+                .map(|e| e.path())
+                .filter(|p| p.is_file() && is_fbx(p))
+                .collect();
+            inside.sort();
+            files.extend(inside);
+        } else if is_fbx(path) {
+            files.push(path.to_path_buf());
+        }
+    }
+    files
+        .into_iter()
+        .map(|p| {
+            let summary = bpmg_core::io::fbx::summary(&p)?;
+            Ok(FbxJson { path: p.display().to_string(), summary })
+        })
+        .collect()
 }
 
 /// The motion set of every path (a folder or a file), checked to share one skeleton: the
@@ -207,7 +247,7 @@ fn describe(sets: &[MotionSet], first: &Path) -> InfoJson {
         above_root: (0..skeleton.len()).filter(|&j| skeleton.is_above_root(j)).collect(),
         units: None,
     };
-    InfoJson { behaviours, skeleton, clips }
+    InfoJson { behaviours, skeleton, fbx: Vec::new(), clips }
 }
 
 fn print_tables(info: &InfoJson) {
@@ -237,6 +277,23 @@ fn print_tables(info: &InfoJson) {
     if !s.above_root.is_empty() {
         let names: Vec<&str> = s.above_root.iter().map(|&j| s.joints[j].name.as_str()).collect();
         println!("  above the motion root (static, not body; kept in files): {}", names.join(", "));
+    }
+    for f in &info.fbx {
+        let fbx = &f.summary;
+        println!(
+            "  {}: {} by {}; file unit {} m, up {}, {} fps; read in metres, Y up",
+            f.path, fbx.format, fbx.creator, fbx.file_unit_m, fbx.file_up, fbx.fps
+        );
+        for t in &fbx.takes {
+            println!(
+                "    take `{}`: {:.3}–{:.3} s, {} frames{}",
+                t.name,
+                t.start_s,
+                t.end_s,
+                t.frames,
+                if t.animates_skeleton { "" } else { " (no curves on the skeleton: skipped)" }
+            );
+        }
     }
     let width = s.joints.iter().map(|j| j.name.len()).max().unwrap_or(4).max(5);
     println!("  {:>3}  {:<width$}  {:<width$}  part", "#", "joint", "parent");

@@ -1,10 +1,11 @@
-//! `--onto X.glb`: the user's own character, for `bpmg info` and `bpmg synth`.
+//! `--onto X.glb` (or `X.fbx`): the user's own character, for `bpmg info` and `bpmg synth`.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::Context;
-use bpmg_core::io::gltf::{SkinnedCharacter, TargetAnimation, read_character, write_character_glb};
+use bpmg_core::io::gltf::{SkinnedCharacter, TargetAnimation, skinned_glb, write_character_glb};
+use bpmg_core::io::read_character;
 use bpmg_core::retarget::{RetargetConfig, RetargetMap, Retargeter, RoleTable};
 use bpmg_core::{Clip, MotionSet};
 use serde::Serialize;
@@ -12,7 +13,7 @@ use serde::Serialize;
 /// The options that name a character to retarget onto.
 #[derive(Debug, Clone, clap::Args)]
 pub struct OntoArgs {
-    /// A skinned glTF (`.glb`/`.gltf`) character to retarget the motion onto (its joints found
+    /// A skinned glTF (`.glb`/`.gltf`) or FBX (`.fbx`) character to retarget the motion onto (its joints found
     /// by their roles: hips, spine, arms, legs …).
     #[arg(long, value_name = "FILE")]
     pub onto: Option<PathBuf>,
@@ -120,7 +121,8 @@ pub fn print(info: &MapJson) {
 
 /// Writes `clip` (on `motion`'s skeleton, root motion in the world) retargeted onto the
 /// character of `onto` as its own `.glb`: its meshes, materials and skin, the motion on its
-/// joints.
+/// joints. A `.glb` character is written back with everything it holds; an `.fbx` (or `.gltf`)
+/// one as a new `.glb` of its skinned meshes (base colours, no textures).
 pub fn write(
     args: &OntoArgs,
     motion_skeleton: &bpmg_core::Skeleton,
@@ -130,7 +132,7 @@ pub fn write(
     let Some(onto) = &args.onto else { anyhow::bail!("no --onto character") };
     // The map reads standing heights from the motion it retargets: the synthesised clip.
     let set = MotionSet::new(motion_skeleton.clone(), vec![clip.clone()]).context("the synthesised clip")?;
-    let (_, map) = map(&set, onto, args.roles.as_deref())?;
+    let (character, map) = map(&set, onto, args.roles.as_deref())?;
     let map = Arc::new(map);
     let target = map.target().clone();
     let mut animation = TargetAnimation {
@@ -158,7 +160,15 @@ pub fn write(
         animation.rotations.extend_from_slice(onto_pose.local_rotations());
         animation.translations.push(onto_pose.local_translations()[animation.translated]);
     }
-    write_character_glb(onto, &target, &animation, output)?;
+    let is_glb = onto.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    if is_glb {
+        // The character's own file, its materials and textures kept.
+        write_character_glb(onto, &target, &animation, output)?;
+    } else {
+        // An FBX (or .gltf) character: a new .glb of its meshes, skin and the motion.
+        let glb = skinned_glb(&character, &animation, output)?;
+        std::fs::write(output, glb).with_context(|| format!("writing {}", output.display()))?;
+    }
     let travel = path.1 - path.0;
     eprintln!(
         "wrote {} ({} on {} joints of {}, {} frames; the hips travel {:.2} units at {:.2} units/s)",

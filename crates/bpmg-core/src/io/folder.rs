@@ -45,8 +45,10 @@ pub struct Loaded {
 ///                                    # -x, -y, -z); default: found from the poses
 /// skeleton = "16.asf"               # optional: the ASF skeleton of the folder's .amc files
 /// fps = 120                          # optional: the frame rate of the .amc files (default 120)
-/// metres_per_unit = 0.056444         # optional: the files' length unit (ASF files say theirs)
-/// [clips]                            # optional: file (or "file.glb#Animation") -> behaviour
+/// metres_per_unit = 0.056444         # optional: the files' length unit (ASF and FBX files say
+///                                    # theirs)
+/// [clips]                            # optional: file (or "file.glb#Animation", "file.fbx#take")
+///                                    # -> behaviour
 /// "16_15_walk.bvh" = "walk"
 /// [behaviours]                       # optional: what a behaviour may do in a layered request
 /// wave_both_hands = { parts = ["right_arm", "left_arm"], one_shot = false }
@@ -65,7 +67,8 @@ pub struct Manifest {
     /// Files in the folder to leave out.
     #[serde(default)]
     pub exclude: Vec<String>,
-    /// Behaviour of each file (or `file#animation` for glTF files with several animations).
+    /// Behaviour of each file (or `file#animation` for glTF files with several animations, and
+    /// `file#take` for FBX takes, also as Blender names them: `Walking.fbx#Armature|mixamo.com|Layer0`).
     #[serde(default)]
     pub clips: BTreeMap<String, String>,
     /// The axis the bodies of the files stand along; they are turned to Y-up at load. Without
@@ -187,12 +190,12 @@ impl Manifest {
 }
 
 /// Whether `path` names a motion file the loader reads (by extension: `.bvh`, `.gltf`, `.glb`,
-/// `.amc`).
+/// `.amc`, and `.fbx` with the `fbx` feature).
 pub fn is_motion_file(path: &Path) -> bool {
     matches!(
         path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
         Some("bvh" | "gltf" | "glb" | "amc")
-    )
+    ) || (cfg!(feature = "fbx") && has_extension(path, "fbx"))
 }
 
 /// Reads one motion file into its skeleton and clips (one for BVH and AMC, one per animation
@@ -224,6 +227,8 @@ fn read_with(
     match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
         Some("bvh") => io::bvh::read_file(path).map(|(s, c)| (s, vec![c])),
         Some("gltf" | "glb") => io::gltf::read_file(path),
+        #[cfg(feature = "fbx")]
+        Some("fbx") => io::fbx::read_file(path),
         Some("amc") => {
             let asf = match asfs.entry(skeleton_for_amc(path, amc.skeleton.as_deref())?) {
                 std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
@@ -239,14 +244,18 @@ fn read_with(
             path: path.to_owned(),
             source: std::io::Error::new(
                 std::io::ErrorKind::InvalidInput,
-                "not a .bvh, .gltf, .glb or .amc file",
+                if cfg!(feature = "fbx") {
+                    "not a .bvh, .gltf, .glb, .amc or .fbx file"
+                } else {
+                    "not a .bvh, .gltf, .glb or .amc file (FBX needs the `fbx` feature)"
+                },
             ),
         }),
     }
 }
 
 impl MotionSet {
-    /// Loads every `.bvh`, `.gltf`, `.glb` and `.amc` file directly inside `dir` (not
+    /// Loads every `.bvh`, `.gltf`, `.glb`, `.amc` and `.fbx` file directly inside `dir` (not
     /// recursively), in file-name order, labelled by `behaviours.toml` if present, else by file
     /// stem. An `.amc` file plays on the manifest's `skeleton`, else on the only `.asf` of the
     /// folder, else on `NN.asf` for `NN_MM.amc`, at the manifest's `fps` (default 120).
@@ -297,10 +306,14 @@ impl MotionSet {
         let mut loaded = Self::load_files_inner(&files, reference, manifest.up, &amc)?;
         for (clip, source) in loaded.set.clips.iter_mut().zip(&loaded.set.sources) {
             let file = file_name(source);
-            let anim_key = clip.name.split_once('#').map(|(_, a)| format!("{file}#{a}"));
-            if let Some(b) =
-                anim_key.and_then(|k| manifest.clips.get(&k)).or_else(|| manifest.clips.get(&file))
-            {
+            let animation = clip.name.split_once('#').map(|(_, a)| a);
+            let by_animation = animation.and_then(|a| {
+                manifest.clips.iter().find_map(|(key, b)| {
+                    let (f, named) = key.split_once('#')?;
+                    (f == file && names_take(named, a)).then_some(b)
+                })
+            });
+            if let Some(b) = by_animation.or_else(|| manifest.clips.get(&file)) {
                 clip.behaviour = b.clone();
             }
         }
@@ -451,22 +464,31 @@ impl MotionSet {
                 sources,
                 behaviours,
                 specs: BTreeMap::new(),
-                metres_per_unit: acclaim_metres(files, &asfs),
+                metres_per_unit: files_metres(files, &asfs),
             },
             warnings,
         })
     }
 }
 
-/// Metres per unit of a set read only from `.amc` files whose ASF skeletons share one
-/// `:units length` (1 unit = 1/length inch), else `None`.
-fn acclaim_metres(files: &[PathBuf], asfs: &BTreeMap<PathBuf, io::acclaim::Asf>) -> Option<f32> {
-    let all_amc = files
-        .iter()
-        .all(|p| p.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("amc")));
+/// Whether a manifest's `file#name` names animation `animation` of the file: the same name, or
+/// for FBX takes Blender's name of the action, `Armature|take|layer`.
+fn names_take(named: &str, animation: &str) -> bool {
+    named == animation
+        || named.split('|').nth(1).is_some_and(|take| take == animation && named.split('|').count() == 3)
+}
+
+/// Metres per unit of a set whose files all say their unit, alike: `.amc` files whose ASF
+/// skeletons share one `:units length` (1 unit = 1/length inch), `.fbx` files (read in
+/// metres); else `None`.
+fn files_metres(files: &[PathBuf], asfs: &BTreeMap<PathBuf, io::acclaim::Asf>) -> Option<f32> {
+    let is = |ext: &str| files.iter().all(|p| has_extension(p, ext));
+    if cfg!(feature = "fbx") && is("fbx") {
+        return Some(1.0);
+    }
     let mut units = asfs.values().map(io::acclaim::Asf::length_unit);
     let first = units.next()?;
-    (all_amc && units.all(|u| u == first) && first.is_finite() && first > 0.0)
+    (is("amc") && units.all(|u| u == first) && first.is_finite() && first > 0.0)
         .then(|| (0.0254 / first) as f32)
 }
 

@@ -384,6 +384,34 @@ pub fn character_glb(
     if buffers != 1 || document["buffers"][0].get("uri").is_some() {
         return Err(err("writing a character needs exactly one buffer, in the binary chunk".into()));
     }
+    let mut bin = Bin { data: blob.unwrap_or_default().to_vec(), views: Vec::new(), accessors: Vec::new() };
+    let view_base = document["bufferViews"].as_array().map_or(0, Vec::len);
+    let accessor_base = document["accessors"].as_array().map_or(0, Vec::len);
+    let anim = animation_json(skeleton, animation, &mut bin, accessor_base, |j| skeleton.joints()[j].node)
+        .map_err(err)?;
+    let Bin { data, views, mut accessors } = bin;
+    for a in &mut accessors {
+        if let Some(v) = a["bufferView"].as_u64() {
+            a["bufferView"] = json!(v as usize + view_base);
+        }
+    }
+    extend(&mut document, "bufferViews", views);
+    extend(&mut document, "accessors", accessors);
+    document["animations"] = json!([anim]);
+    document["buffers"][0]["byteLength"] = json!(data.len().div_ceil(4) * 4);
+    assemble_glb(&document, data).map_err(|e| err(e.to_string()))
+}
+
+/// The glTF animation of `animation` on `skeleton`: a LINEAR rotation channel per animated
+/// joint and the translation of the translated one, keys at `frame / fps`, accessors numbered
+/// from `accessor_base`, joint `j` animating node `node_of(j)`.
+fn animation_json(
+    skeleton: &TargetSkeleton,
+    animation: &TargetAnimation,
+    bin: &mut Bin,
+    accessor_base: usize,
+    node_of: impl Fn(usize) -> usize,
+) -> Result<Value, String> {
     let n = skeleton.len();
     let frames = animation.rotations.len().checked_div(n).unwrap_or(0);
     if frames == 0
@@ -393,16 +421,13 @@ pub fn character_glb(
         || animation.translated >= n
         || !(animation.fps.is_finite() && animation.fps > 0.0)
     {
-        return Err(err("the animation does not fit the character's skeleton".into()));
+        return Err("the animation does not fit the character's skeleton".into());
     }
-    let mut bin = Bin { data: blob.unwrap_or_default().to_vec(), views: Vec::new(), accessors: Vec::new() };
-    let view_base = document["bufferViews"].as_array().map_or(0, Vec::len);
-    let accessor_base = document["accessors"].as_array().map_or(0, Vec::len);
     let times: Vec<f32> = (0..frames).map(|f| f as f32 / animation.fps).collect();
     let time = bin.floats(&times, "SCALAR", None, true) + accessor_base;
     let mut samplers = Vec::new();
     let mut channels = Vec::new();
-    for (j, joint) in skeleton.joints().iter().enumerate() {
+    for j in 0..n {
         if !animation.animated[j] {
             continue;
         }
@@ -420,7 +445,7 @@ pub fn character_glb(
         let output = bin.floats(&values, "VEC4", None, false) + accessor_base;
         samplers.push(json!({ "input": time, "output": output, "interpolation": "LINEAR" }));
         channels.push(
-            json!({ "sampler": samplers.len() - 1, "target": { "node": joint.node, "path": "rotation" } }),
+            json!({ "sampler": samplers.len() - 1, "target": { "node": node_of(j), "path": "rotation" } }),
         );
     }
     let values: Vec<f32> = animation.translations.iter().flat_map(|t| t.to_array()).collect();
@@ -428,18 +453,100 @@ pub fn character_glb(
     samplers.push(json!({ "input": time, "output": output, "interpolation": "LINEAR" }));
     channels.push(json!({
         "sampler": samplers.len() - 1,
-        "target": { "node": skeleton.joints()[animation.translated].node, "path": "translation" }
+        "target": { "node": node_of(animation.translated), "path": "translation" }
     }));
-    let Bin { data, views, mut accessors } = bin;
-    for a in &mut accessors {
-        if let Some(v) = a["bufferView"].as_u64() {
-            a["bufferView"] = json!(v as usize + view_base);
+    Ok(json!({ "name": animation.name, "samplers": samplers, "channels": channels }))
+}
+
+/// A new `.glb` of `character` (read from any format, an FBX file among them) playing
+/// `animation`: a root node holding [`TargetSkeleton::base`], a node per joint with its bind
+/// transform, one skin over the skin joints with their inverse bind matrices, one mesh node per
+/// [`SkinnedMesh`] (its base colour as the material) and the animation.
+///
+/// # Errors
+/// [`LoadError::Gltf`] naming `out` when the animation does not fit the skeleton or the file
+/// would exceed 4 GiB.
+pub fn skinned_glb(
+    character: &SkinnedCharacter,
+    animation: &TargetAnimation,
+    out: &Path,
+) -> Result<Vec<u8>, LoadError> {
+    use super::write::{ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, UNSIGNED_INT, UNSIGNED_SHORT};
+    let err = |m: String| gltf_error(out, m);
+    let skeleton = &character.skeleton;
+    let mut bin = Bin::default();
+    let anim = animation_json(skeleton, animation, &mut bin, 0, |j| j + 1).map_err(err)?;
+    let joints = skeleton.joints();
+    let mut nodes = vec![json!({
+        "name": "root",
+        "matrix": Mat4::from(skeleton.base()).to_cols_array(),
+        "children": [1],
+    })];
+    for (j, joint) in joints.iter().enumerate() {
+        let mut node = json!({
+            "name": joint.name,
+            "translation": joint.translation.to_array(),
+            "rotation": joint.rotation.normalize().to_array(),
+            "scale": joint.scale.to_array(),
+        });
+        let children: Vec<usize> =
+            (0..joints.len()).filter(|&c| joints[c].parent == Some(j)).map(|c| c + 1).collect();
+        if !children.is_empty() {
+            node["children"] = json!(children);
         }
+        nodes.push(node);
     }
-    extend(&mut document, "bufferViews", views);
-    extend(&mut document, "accessors", accessors);
-    document["animations"] = json!([{ "name": animation.name, "samplers": samplers, "channels": channels }]);
-    document["buffers"][0]["byteLength"] = json!(data.len().div_ceil(4) * 4);
+    let ibm: Vec<f32> = skeleton.inverse_binds().iter().flat_map(Mat4::to_cols_array).collect();
+    let ibm = bin.floats(&ibm, "MAT4", None, false);
+    let mut meshes = Vec::new();
+    let mut materials = Vec::new();
+    let mut scene = vec![0];
+    for mesh in &character.meshes {
+        let flat = |v: &[Vec3]| v.iter().flat_map(|p| p.to_array()).collect::<Vec<f32>>();
+        let position = bin.floats(&flat(&mesh.positions), "VEC3", Some(ARRAY_BUFFER), true);
+        let normal = bin.floats(&flat(&mesh.normals), "VEC3", Some(ARRAY_BUFFER), false);
+        let bytes: Vec<u8> = mesh.joints.iter().flatten().flat_map(|j| j.to_le_bytes()).collect();
+        let view = bin.view(&bytes, Some(ARRAY_BUFFER));
+        let skin_joints = bin.accessor(view, UNSIGNED_SHORT, mesh.joints.len(), "VEC4");
+        let weights: Vec<f32> = mesh.weights.iter().flatten().copied().collect();
+        let weights = bin.floats(&weights, "VEC4", Some(ARRAY_BUFFER), false);
+        let bytes: Vec<u8> = mesh.indices.iter().flat_map(|i| i.to_le_bytes()).collect();
+        let view = bin.view(&bytes, Some(ELEMENT_ARRAY_BUFFER));
+        let indices = bin.accessor(view, UNSIGNED_INT, mesh.indices.len(), "SCALAR");
+        materials.push(json!({
+            "name": mesh.name,
+            "pbrMetallicRoughness": { "baseColorFactor": mesh.color, "metallicFactor": 0.0, "roughnessFactor": 0.7 },
+        }));
+        meshes.push(json!({
+            "name": mesh.name,
+            "primitives": [{
+                "attributes": { "POSITION": position, "NORMAL": normal, "JOINTS_0": skin_joints, "WEIGHTS_0": weights },
+                "indices": indices,
+                "material": materials.len() - 1,
+                "mode": 4,
+            }],
+        }));
+        scene.push(nodes.len());
+        nodes.push(json!({ "name": mesh.name, "mesh": meshes.len() - 1, "skin": 0 }));
+    }
+    let Bin { data, views, accessors } = bin;
+    let document = json!({
+        "asset": { "version": "2.0", "generator": concat!("bpmg-core ", env!("CARGO_PKG_VERSION")) },
+        "scene": 0,
+        "scenes": [{ "nodes": scene }],
+        "nodes": nodes,
+        "meshes": meshes,
+        "materials": materials,
+        "skins": [{
+            "joints": skeleton.skin_joints().iter().map(|&j| j + 1).collect::<Vec<_>>(),
+            "skeleton": 1,
+            "inverseBindMatrices": ibm,
+        }],
+        "animations": [anim],
+        "buffers": [{ "byteLength": data.len().div_ceil(4) * 4 }],
+        "bufferViews": views,
+        "accessors": accessors,
+    });
     assemble_glb(&document, data).map_err(|e| err(e.to_string()))
 }
 

@@ -23,7 +23,7 @@ use crate::skeleton::Skeleton;
 
 pub use character::{
     SkinnedCharacter, SkinnedMesh, TargetAnimation, character_glb, parse_character, read_character,
-    write_character_glb,
+    skinned_glb, write_character_glb,
 };
 pub use write::{write_glb, write_glb_file};
 

@@ -12,11 +12,11 @@ use crate::clip::Clip;
 use crate::error::LoadError;
 use crate::skeleton::Skeleton;
 
-const FLOAT: u32 = 5126;
-const UNSIGNED_SHORT: u32 = 5123;
-const UNSIGNED_INT: u32 = 5125;
-const ARRAY_BUFFER: u32 = 34962;
-const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+pub(super) const FLOAT: u32 = 5126;
+pub(super) const UNSIGNED_SHORT: u32 = 5123;
+pub(super) const UNSIGNED_INT: u32 = 5125;
+pub(super) const ARRAY_BUFFER: u32 = 34962;
+pub(super) const ELEMENT_ARRAY_BUFFER: u32 = 34963;
 
 /// Capsule radius as a fraction of the skeleton's rest height (0.34 units on a 17-unit CMU
 /// skeleton), so bones are visible whatever the file's units.
@@ -128,7 +128,7 @@ fn components(ty: &str) -> usize {
 
 impl Bin {
     /// Appends `bytes` as a new buffer view, 4-byte aligned, and returns its index.
-    fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
+    pub(super) fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
         self.data.resize(self.data.len().div_ceil(4) * 4, 0);
         let mut view = json!({ "buffer": 0, "byteOffset": self.data.len(), "byteLength": bytes.len() });
         if let Some(target) = target {
@@ -139,7 +139,7 @@ impl Bin {
         self.views.len() - 1
     }
 
-    fn accessor(&mut self, view: usize, component: u32, count: usize, ty: &str) -> usize {
+    pub(super) fn accessor(&mut self, view: usize, component: u32, count: usize, ty: &str) -> usize {
         self.accessors
             .push(json!({ "bufferView": view, "componentType": component, "count": count, "type": ty }));
         self.accessors.len() - 1
