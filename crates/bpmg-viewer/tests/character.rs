@@ -1,4 +1,4 @@
-//! The user's own skinned character in the viewer (`--character`, issue 31): Mixamo's Xbot
+//! The user's own skinned character in the viewer (`--character`, issues 31 and 32): Mixamo's Xbot
 //! (`../shared/characters/xbot/Xbot.glb`: 65 joints, two skinned meshes, a T-pose bind, a
 //! centimetre armature) retargeted from the default data and drawn skinned offscreen (Mesa
 //! lavapipe on a machine without a GPU). The CPU skinning in `bpmg_viewer::render::skin` is
@@ -370,4 +370,72 @@ fn a_character_without_a_skin_or_legs_is_a_clear_error() {
     let shot = bpmg_viewer::headless::Shot { size: [320, 200], at_s: 0.5 };
     let e = bpmg_viewer::headless::render_app(config, &shot).unwrap_err().to_string();
     assert!(e.contains("rigid.gltf") && e.contains("no skin"), "{e}");
+}
+
+/// Y Bot's surface colour (`Alpha_Surface`, a light blue-green) after shading: green and blue
+/// well above red and close to each other. The capsule figure's green trunk and blue arm, the
+/// grid and the trails are not.
+fn is_ybot(p: &image::Rgba<u8>) -> bool {
+    let [r, g, b] = [p[0], p[1], p[2]].map(i32::from);
+    b > r + 50 && g > r + 40 && b - g < 45 && g - b < 30
+}
+
+/// Mixamo's own format: Y Bot read from its FBX file is drawn skinned where each method
+/// walks, as Xbot is from glTF — the bind pose skins to the file's positions, the mesh stays
+/// on its retargeted joints through a walk and a turn, and its pixels lie where the CPU
+/// reference projects it.
+#[test]
+fn ybot_fbx_is_drawn_skinned_where_each_method_walks() {
+    let Some(path) = bpmg_testing::ybot() else { return };
+    let config = Config {
+        character: Some(path),
+        mode: ViewMode::ThreeWay,
+        steer: Some("0@0,90@1".into()),
+        ..Config::default()
+    };
+    let (mut offscreen, mut app) = common::offscreen_app(config);
+    assert!(app.character.is_some(), "the character loaded: {:?}", app.character_error);
+    let map = app.character.as_ref().unwrap().map.clone();
+    let bind = bpmg_core::retarget::Retargeter::new(map.clone(), Default::default());
+    let mut matrices = vec![Mat4::ZERO; map.target().skin_joints().len()];
+    bind.skin_matrices(&mut matrices);
+    assert!(matrices.iter().all(|m| m.abs_diff_eq(Mat4::IDENTITY, 1e-4)), "the bind pose skins to itself");
+    let height = {
+        let (lo, hi) = bounds(map.target().bind_world().iter().map(|m| Vec3::from(m.translation)));
+        hi.y - lo.y
+    };
+    for k in 0..=10 {
+        app.run_until(0.25 * f64::from(k));
+        let world = app.world.as_ref().unwrap();
+        for actor in world.sim.actors() {
+            let retargeter = actor.retarget.as_ref().expect("every character is retargeted");
+            let (jlo, jhi) = bounds(retargeter.world().iter().map(|m| Vec3::from(m.translation)));
+            retargeter.skin_matrices(&mut matrices);
+            let mesh = &app.character.as_ref().unwrap().mesh;
+            let (vlo, vhi) = bounds(skin::skin_positions(mesh, &matrices, Mat4::IDENTITY));
+            let out = (jlo - vlo).max(vhi - jhi).max_element();
+            assert!(out < 0.12 * height, "the mesh leaves its joints' box by {out:.3}");
+            assert!((vhi - vlo).y > 0.8 * (jhi - jlo).y, "the mesh is {:.3} tall", (vhi - vlo).y);
+        }
+    }
+    let (image, rect) = view(&mut offscreen, &mut app);
+    save(&image, "ybot_three_way");
+    let snap = scene(&app, rect);
+    assert_eq!(snap.skinned.len(), 3, "one skinned draw per method");
+    let camera = snap.camera.unwrap();
+    let size = [image.width(), image.height()];
+    for (k, draw) in snap.skinned.iter().enumerate() {
+        let b = screen_box(draw, camera.view_proj, size);
+        let area = (b[2] - b[0]).max(0.0) * (b[3] - b[1]).max(0.0);
+        assert!(area > 2000.0, "character {k} is projected into a box of {area} pixels: {b:?}");
+        let n = image
+            .enumerate_pixels()
+            .filter(|(x, y, p)| {
+                let (x, y) = (*x as f32 + 0.5, *y as f32 + 0.5);
+                is_ybot(p) && x >= b[0] && x <= b[2] && y >= b[1] && y <= b[3]
+            })
+            .count();
+        eprintln!("character {k}: box {b:?}, {n} Y Bot pixels in it ({:.0}%)", 100.0 * n as f32 / area);
+        assert!(n as f32 > 0.1 * area, "character {k}: only {n} Y Bot pixels in its box of {area}");
+    }
 }
