@@ -20,13 +20,14 @@
 //!
 //! The runtime — skeletons and clips, [`pose`], [`graph::GraphSet`] and its file, [`search`],
 //! [`matching::Database`], [`runtime`], BVH reading and recording — is always built, on glam,
-//! rayon, serde, postcard, thiserror and tracing. Three Cargo features, all on by default, add
+//! rayon, serde, postcard, thiserror and tracing. Four Cargo features, all on by default, add
 //! the rest:
 //!
 //! | feature | adds |
 //! | --- | --- |
 //! | `build` | the offline graph build: `GraphBuilder`, features, window distances, candidates, compaction, thresholds |
 //! | `import` | glTF reading and the glb export, ASF/AMC, data folders with their manifest (`MotionSet::load_dir`), segmentation config files |
+//! | `fbx` | FBX reading, motion and skinned characters, through the ufbx C loader (needs `import`) |
 //! | `eval` | `metrics`, `generate`, the reference searches (needs `build`) |
 //!
 //! An engine that ships prebuilt graph files can take `default-features = false`: read the
