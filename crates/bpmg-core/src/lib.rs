@@ -10,7 +10,8 @@
 //! the sources and fails on a cycle): [`skeleton`] and [`clip`] hold the motion, [`pose`] the
 //! pose every player writes and the jobs that make it, [`io`] reads and writes motion (and
 //! records poses), [`motion`] gathers a folder into a [`MotionSet`], [`parts`] splits the
-//! skeleton into body parts, and a [`GraphBuilder`] turns them into the immutable [`GraphSet`]
+//! skeleton into body parts, [`root_motion`] gives clips exported "in place" their ground motion
+//! back from the planted feet, and a [`GraphBuilder`] turns them into the immutable [`GraphSet`]
 //! of [`graph`] (the offline step).
 //!
 //! [`search`] plans a transition (the conditioned multi-part search, one [`search::PlanRequest`]
@@ -89,6 +90,7 @@ pub mod motion;
 pub mod parts;
 pub mod pose;
 pub mod retarget;
+pub mod root_motion;
 pub mod runtime;
 pub mod search;
 pub mod skeleton;
