@@ -26,7 +26,7 @@ enum Command {
     Build(cmd::build::BuildArgs),
     /// Render a scripted sequence of behaviour requests at 60 fps into a .bvh or .glb file.
     Synth(cmd::synth::SynthArgs),
-    /// Convert motion files (.bvh, .gltf/.glb, .amc with its .asf) to .bvh or .glb.
+    /// Convert motion files (.bvh, .gltf/.glb, .amc with its .asf, .fbx) to .bvh or .glb.
     Convert(cmd::convert::ConvertArgs),
     /// Reproduce the paper's Table 1 and Table 2 (TBF, response, LM) and measure smoothness.
     Eval(cmd::eval::EvalArgs),

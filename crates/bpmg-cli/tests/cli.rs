@@ -831,6 +831,31 @@ fn synth_onto_ybot_fbx_writes_a_new_glb_that_validates() {
 }
 
 #[test]
+fn convert_gives_an_in_place_fbx_take_its_ground_motion_from_the_feet() {
+    let Some(dir) = bpmg_testing::mixamo_dir() else { return };
+    let out = scratch("convert-fbx");
+    let file = dir.join("Walking.fbx");
+    let speed = |args: &[&str]| {
+        let bvh = out.join("walking.bvh");
+        let mut all = vec!["convert", file.to_str().unwrap(), "-o", bvh.to_str().unwrap()];
+        all.extend_from_slice(args);
+        let o = bpmg(&all);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let (skeleton, clip) = bpmg_core::io::bvh::read_file(&bvh).unwrap();
+        let path = clip.root_translations();
+        assert_eq!(skeleton.root(), 0);
+        let d = path[path.len() - 1] - path[0];
+        (glam::Vec2::new(d.x, d.z).length() / clip.duration_s(), stderr(&o))
+    };
+    // Metres per second: the FBX reader works in metres and BVH keeps them.
+    let (feet, said) = speed(&[]);
+    assert!((0.9..1.7).contains(&feet), "{feet} m/s");
+    assert!(said.contains("in place"), "{said}");
+    let (file_speed, _) = speed(&["--root-motion", "file"]);
+    assert!(file_speed < 0.1, "{file_speed} m/s");
+}
+
+#[test]
 fn info_prints_an_fbx_files_takes_units_and_axes() {
     let Some(dir) = bpmg_testing::mixamo_dir() else { return };
     let file = dir.join("Walking.fbx");

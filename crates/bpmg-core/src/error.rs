@@ -155,6 +155,15 @@ pub enum LoadError {
         /// What is wrong.
         message: String,
     },
+    /// A file's ground motion could not be taken from its feet as the manifest's
+    /// `root_motion = "feet"` asks.
+    #[error("{}: root motion from the feet: {message}", path.display())]
+    RootMotion {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// The skeleton described by a file is invalid.
     #[error("{}: {source}", path.display())]
     Skeleton {
@@ -222,6 +231,7 @@ impl LoadError {
             | Self::NoSkeleton { path, .. }
             | Self::Gltf { path, .. }
             | Self::Fbx { path, .. }
+            | Self::RootMotion { path, .. }
             | Self::Skeleton { path, .. }
             | Self::Clip { path, .. }
             | Self::Manifest { path, .. }

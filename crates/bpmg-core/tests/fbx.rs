@@ -200,3 +200,131 @@ fn the_manifest_names_an_fbx_take_as_the_file_or_blender_does() {
         assert_eq!(set.behaviours(), ["walk"], "{key}");
     }
 }
+
+/// Straight-line ground speed of the motion root over a clip, m/s (the set is in metres).
+fn clip_speed(skeleton: &Skeleton, clip: &Clip) -> f32 {
+    let a = world_positions(skeleton, clip, 0)[skeleton.root()];
+    let b = world_positions(skeleton, clip, clip.frames() - 1)[skeleton.root()];
+    glam::Vec2::new(b.x - a.x, b.z - a.z).length() / ((clip.frames() - 1) as f32 / clip.fps())
+}
+
+#[test]
+fn walking_in_place_travels_by_its_feet_unless_the_manifest_says_file() {
+    let Some(dir) = bpmg_testing::mixamo_dir() else { return };
+    let loaded = MotionSet::load_dir(&dir).unwrap();
+    assert_eq!(loaded.root_motion_from_feet, [true]);
+    assert!(loaded.warnings.iter().any(|w| w.message.contains("in place")), "{:?}", loaded.warnings);
+    let set = &loaded.set;
+    let speed = clip_speed(set.skeleton(), &set.clips()[0]);
+    eprintln!("Walking.fbx travels at {speed:.2} m/s from its feet");
+    assert!((0.9..1.7).contains(&speed), "{speed} m/s");
+    let scratch = bpmg_testing::ScratchDir::new("fbx-file-root");
+    std::fs::write(scratch.path().join("Walking.fbx"), std::fs::read(dir.join("Walking.fbx")).unwrap())
+        .unwrap();
+    std::fs::write(scratch.path().join("behaviours.toml"), "root_motion = \"file\"\n").unwrap();
+    let kept = MotionSet::load_dir(scratch.path()).unwrap();
+    assert_eq!(kept.root_motion_from_feet, [false]);
+    let speed = clip_speed(kept.set.skeleton(), &kept.set.clips()[0]);
+    assert!(speed < 0.1, "as the file has it, in place: {speed} m/s");
+}
+
+/// `clip` mirrored left to right on a rig whose left and right bones mirror each other across
+/// the X = 0 plane (Mixamo's): each joint takes its partner's rotation, reflected.
+fn mirrored(skeleton: &Skeleton, clip: &Clip) -> Clip {
+    let n = skeleton.len();
+    let partner: Vec<usize> = skeleton
+        .joints()
+        .iter()
+        .enumerate()
+        .map(|(j, joint)| {
+            let other = if joint.name.contains("Left") {
+                joint.name.replace("Left", "Right")
+            } else {
+                joint.name.replace("Right", "Left")
+            };
+            skeleton.find(&other).unwrap_or(j)
+        })
+        .collect();
+    let reflect = |q: glam::Quat| glam::Quat::from_xyzw(q.x, -q.y, -q.z, q.w);
+    let mut rotations = Vec::with_capacity(clip.frames() * n);
+    for f in 0..clip.frames() {
+        let r = clip.rotations(f);
+        rotations.extend(partner.iter().map(|&p| reflect(r[p])));
+    }
+    let root = clip.root_translations().iter().map(|t| Vec3::new(-t.x, t.y, t.z)).collect();
+    Clip::new("mirrored", "mirrored_walk", clip.fps(), n, root, rotations, Vec::new()).unwrap()
+}
+
+#[test]
+fn walking_with_retimed_and_mirrored_takes_builds_graphs_that_travel() {
+    use bpmg_core::graph::{BuildConfig, ThresholdRange};
+    use bpmg_core::runtime::{Character, CharacterConfig};
+    let Some(dir) = bpmg_testing::mixamo_dir() else { return };
+    // The folder: Walking.fbx, and two more in-place takes on its rig made from it — slowed to
+    // 1.3× its length and mirrored — written as glTF.
+    let (skeleton, clips) = bpmg_core::io::fbx::read_file(&dir.join("Walking.fbx")).unwrap();
+    let walk = &clips[0];
+    let slow = walk.resampled(&skeleton, 1.3 * walk.fps());
+    let slow = Clip::new(
+        "slow",
+        "slow_walk",
+        walk.fps(),
+        slow.joint_count(),
+        slow.root_translations().to_vec(),
+        slow.all_rotations().to_vec(),
+        Vec::new(),
+    )
+    .unwrap();
+    let scratch = bpmg_testing::ScratchDir::new("fbx-mixamo-set");
+    std::fs::write(scratch.path().join("Walking.fbx"), std::fs::read(dir.join("Walking.fbx")).unwrap())
+        .unwrap();
+    bpmg_core::io::gltf::write_glb_file(&scratch.path().join("slow_walk.glb"), &skeleton, &slow).unwrap();
+    let mirror = mirrored(&skeleton, walk);
+    bpmg_core::io::gltf::write_glb_file(&scratch.path().join("mirrored_walk.glb"), &skeleton, &mirror)
+        .unwrap();
+    std::fs::write(
+        scratch.path().join("behaviours.toml"),
+        "[clips]\n\"Walking.fbx\" = \"walk\"\n\"slow_walk.glb\" = \"slow_walk\"\n\"mirrored_walk.glb\" = \"mirrored_walk\"\n",
+    )
+    .unwrap();
+    let loaded = MotionSet::load_dir(scratch.path()).unwrap();
+    assert_eq!(loaded.root_motion_from_feet, [true, true, true], "every take steps in place");
+    let set = loaded.set.resampled(60.0);
+    for clip in set.clips() {
+        let speed = clip_speed(set.skeleton(), clip);
+        eprintln!("{} travels at {speed:.2} m/s", clip.behaviour);
+        let range = if clip.behaviour == "slow_walk" { 0.6..1.4 } else { 0.9..1.7 };
+        assert!(range.contains(&speed), "{}: {speed} m/s", clip.behaviour);
+    }
+    let parts = bpmg_core::Segmentation::paper(set.skeleton()).unwrap();
+    let range = ThresholdRange::for_data(&set, &parts, &BuildConfig::default());
+    let graphs = bpmg_core::GraphBuilder::new(&set, &parts).lowest_connecting(range).build().unwrap();
+    let mut hero =
+        Character::new(Arc::new(graphs), Arc::new(set), CharacterConfig::default(), "walk").unwrap();
+    let dt = 1.0 / 60.0;
+    let at = |c: &Character| {
+        let t = Vec3::from(c.pose().root_transform().translation);
+        glam::Vec2::new(t.x, t.z)
+    };
+    let start = at(&hero);
+    let mut path = 0.0;
+    let mut last = start;
+    let mut played = std::collections::BTreeSet::new();
+    for step in 0..(6.0 / dt) as usize {
+        if step == 120 {
+            hero.request("mirrored_walk").unwrap();
+        }
+        if step == 240 {
+            hero.request("walk").unwrap();
+        }
+        hero.tick(dt);
+        played.insert(hero.behaviour().to_owned());
+        let now = at(&hero);
+        path += (now - last).length();
+        last = now;
+    }
+    assert!(played.contains("mirrored_walk") && played.contains("walk"), "{played:?}");
+    let speed = path / 6.0;
+    eprintln!("the character travels {path:.2} m in 6 s: {speed:.2} m/s");
+    assert!((0.9..1.7).contains(&speed), "{speed} m/s");
+}

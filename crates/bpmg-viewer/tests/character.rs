@@ -439,3 +439,58 @@ fn ybot_fbx_is_drawn_skinned_where_each_method_walks() {
         assert!(n as f32 > 0.1 * area, "character {k}: only {n} Y Bot pixels in its box of {area}");
     }
 }
+
+/// Mixamo's own clip on Mixamo's own character: `Walking.fbx` (in place) and a copy slowed to
+/// 1.3× its length (glTF on the same rig) as the data, Y Bot's FBX as the character. The
+/// viewer builds the graphs, every method walks the clip's ground motion rebuilt from its feet
+/// (a walker's pace in metres), and each is drawn skinned.
+#[test]
+fn walking_fbx_plays_on_ybot_and_travels() {
+    let (Some(ybot), Some(mixamo)) = (bpmg_testing::ybot(), bpmg_testing::mixamo_dir()) else { return };
+    let scratch = bpmg_testing::ScratchDir::new("viewer-mixamo");
+    let walking = std::fs::read(mixamo.join("Walking.fbx")).unwrap();
+    std::fs::write(scratch.path().join("Walking.fbx"), walking).unwrap();
+    let (skeleton, clips) = bpmg_core::io::fbx::read_file(&mixamo.join("Walking.fbx")).unwrap();
+    let slow = clips[0].resampled(&skeleton, 1.3 * clips[0].fps());
+    let slow = bpmg_core::Clip::new(
+        "slow",
+        "slow_walk",
+        clips[0].fps(),
+        slow.joint_count(),
+        slow.root_translations().to_vec(),
+        slow.all_rotations().to_vec(),
+        Vec::new(),
+    )
+    .unwrap();
+    bpmg_core::io::gltf::write_glb_file(&scratch.path().join("slow_walk.glb"), &skeleton, &slow).unwrap();
+    std::fs::write(
+        scratch.path().join("behaviours.toml"),
+        "order = [\"walk\", \"slow_walk\"]\n[clips]\n\"Walking.fbx\" = \"walk\"\n\"slow_walk.glb\" = \"slow_walk\"\n",
+    )
+    .unwrap();
+    let config = Config {
+        data_dir: Some(scratch.path().to_path_buf()),
+        character: Some(ybot),
+        mode: ViewMode::ThreeWay,
+        script: vec![("slow_walk".into(), 2.0)],
+        ..Config::default()
+    };
+    let (mut offscreen, mut app) = common::offscreen_app(config);
+    assert!(app.character.is_some(), "the character loaded: {:?}", app.character_error);
+    let starts: Vec<Vec3> = {
+        let world = app.world.as_ref().unwrap();
+        world.sim.actors().iter().map(|a| a.trail.back().copied().unwrap_or(Vec3::ZERO)).collect()
+    };
+    app.run_until(4.0);
+    let world = app.world.as_ref().unwrap();
+    for (actor, start) in world.sim.actors().iter().zip(&starts) {
+        let end = actor.trail.back().copied().unwrap();
+        let speed = Vec3::new(end.x - start.x, 0.0, end.z - start.z).length() / 4.0;
+        eprintln!("{}: {speed:.2} m/s over 4 s", actor.player.method().label());
+        assert!((0.7..1.7).contains(&speed), "{}: {speed} m/s", actor.player.method().label());
+    }
+    let (image, rect) = view(&mut offscreen, &mut app);
+    save(&image, "walking_fbx_on_ybot");
+    assert_eq!(scene(&app, rect).skinned.len(), 3, "one skinned draw per method");
+    assert!(image.pixels().filter(|p| is_ybot(p)).count() > 5000, "Y Bot is drawn");
+}

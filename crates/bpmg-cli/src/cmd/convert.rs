@@ -1,14 +1,18 @@
-//! `bpmg convert`: any readable motion (`.bvh`, `.gltf`/`.glb` animations, `.amc` on its `.asf`)
-//! to `.bvh` or `.glb`. One file in, one file out; folders in, a folder out (one file per clip,
+//! `bpmg convert`: any readable motion (`.bvh`, `.gltf`/`.glb` animations, `.amc` on its `.asf`,
+//! `.fbx` takes) to `.bvh` or `.glb`. One file in, one file out; folders in, a folder out (one file per clip,
 //! and a `behaviours.toml` that keeps the input manifests' behaviour of each clip, their
 //! `order` and their `[behaviours]` table).
 //! The joints land where the reader put them: the writers export the skeleton and the clip as
-//! read, resampled only when `--fps` asks.
+//! read, resampled only when `--fps` asks; a clip that steps in place (Mixamo's "In Place")
+//! gets its ground motion from its planted feet first, as the data folders load it
+//! (`--root-motion`, or the folder manifest's `root_motion`).
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, bail};
-use bpmg_core::io::{MANIFEST_FILE, Manifest, is_motion_file, read_motion_file_with};
+use bpmg_core::io::{
+    MANIFEST_FILE, Manifest, RootMotion, apply_root_motion, is_motion_file, read_motion_file_with,
+};
 use bpmg_core::{Clip, Skeleton};
 
 /// The output format of a folder conversion.
@@ -32,7 +36,7 @@ impl Format {
 /// Arguments of `bpmg convert`.
 #[derive(Debug, clap::Args)]
 pub struct ConvertArgs {
-    /// Motion files (.bvh, .gltf, .glb, .amc) or folders of them.
+    /// Motion files (.bvh, .gltf, .glb, .amc, .fbx) or folders of them.
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Output: a `.bvh` or `.glb` file for one input file of one clip, else a folder (created
@@ -53,6 +57,53 @@ pub struct ConvertArgs {
     /// The format of a folder output.
     #[arg(long, value_enum, default_value_t = Format::Bvh)]
     pub format: Format,
+    /// Where the ground motion comes from: `detect` (from the planted feet for clips that step
+    /// in place, else the file's), `feet`, or `file`. Default: a folder manifest's
+    /// `root_motion`, else `detect`.
+    #[arg(long, value_enum)]
+    pub root_motion: Option<RootMotionArg>,
+}
+
+/// `--root-motion`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum RootMotionArg {
+    /// From the feet where a clip steps in place.
+    Detect,
+    /// From the feet for every clip.
+    Feet,
+    /// As the file has it.
+    File,
+}
+
+impl From<RootMotionArg> for RootMotion {
+    fn from(arg: RootMotionArg) -> Self {
+        match arg {
+            RootMotionArg::Detect => RootMotion::Detect,
+            RootMotionArg::Feet => RootMotion::Feet,
+            RootMotionArg::File => RootMotion::File,
+        }
+    }
+}
+
+/// One file's clips with their ground motion as `policy` says, when the file stands Y up (a
+/// file standing along another axis is converted as read: the detection reads heights along Y).
+fn with_root_motion(
+    path: &Path,
+    skeleton: &Skeleton,
+    mut clips: Vec<Clip>,
+    policy: RootMotion,
+) -> anyhow::Result<Vec<Clip>> {
+    let mut evidence = bpmg_core::stance::UpEvidence::default();
+    evidence.add(skeleton, &clips);
+    if evidence.up().is_some_and(|up| up != bpmg_core::stance::UpAxis::Y) {
+        return Ok(clips);
+    }
+    let measured = bpmg_core::stance::measure_rest(skeleton.clone(), &clips);
+    let (_, warning) = apply_root_motion(path, &measured, &mut clips, policy)?;
+    if let Some(w) = warning {
+        eprintln!("{}: {}", w.path.display(), w.message);
+    }
+    Ok(clips)
 }
 
 /// The output file kind `path` names, if it names one.
@@ -74,7 +125,8 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
         }
     }
     // Every input file with the manifest settings of its folder, and the manifests.
-    let mut files: Vec<(PathBuf, Option<PathBuf>, Option<f32>)> = Vec::new();
+    let mut files: Vec<(PathBuf, Option<PathBuf>, Option<f32>, RootMotion)> = Vec::new();
+    let given = args.root_motion.map(RootMotion::from);
     let mut manifests: Vec<Manifest> = Vec::new();
     for input in &args.inputs {
         if input.is_dir() {
@@ -87,7 +139,7 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
                 .collect();
             found.sort();
             if found.is_empty() {
-                bail!("{}: no .bvh, .gltf, .glb or .amc files found", input.display());
+                bail!("{}: no .bvh, .gltf, .glb, .amc or .fbx files found", input.display());
             }
             let skeleton =
                 args.skeleton.clone().or_else(|| manifest.skeleton.as_ref().map(|s| input.join(s)));
@@ -96,11 +148,16 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
                 {
                     continue;
                 }
-                files.push((f, skeleton.clone(), args.amc_fps.or(manifest.fps)));
+                files.push((
+                    f,
+                    skeleton.clone(),
+                    args.amc_fps.or(manifest.fps),
+                    given.unwrap_or(manifest.root_motion),
+                ));
             }
             manifests.push(manifest);
         } else {
-            files.push((input.clone(), args.skeleton.clone(), args.amc_fps));
+            files.push((input.clone(), args.skeleton.clone(), args.amc_fps, given.unwrap_or_default()));
         }
     }
     let single = args.inputs.len() == 1 && !args.inputs[0].is_dir();
@@ -113,8 +170,9 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
                     format.ext()
                 );
             }
-            let (path, skeleton, fps) = &files[0];
+            let (path, skeleton, fps, root_motion) = &files[0];
             let (skel, clips) = read_motion_file_with(path, skeleton.as_deref(), *fps)?;
+            let clips = with_root_motion(path, &skel, clips, *root_motion)?;
             let [clip] = clips.as_slice() else {
                 let names: Vec<&str> = clips.iter().map(|c| c.name.as_str()).collect();
                 bail!(
@@ -132,8 +190,9 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
             let mut written = std::collections::BTreeSet::new();
             // Output file name → behaviour, as the input manifests label the clips.
             let mut labels = toml::Table::new();
-            for (path, skeleton, fps) in &files {
+            for (path, skeleton, fps, root_motion) in &files {
                 let (skel, clips) = read_motion_file_with(path, skeleton.as_deref(), *fps)?;
+                let clips = with_root_motion(path, &skel, clips, *root_motion)?;
                 let file = path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
                 for clip in &clips {
                     let anim = clip.name.split_once('#').map(|(_, a)| format!("{file}#{a}"));

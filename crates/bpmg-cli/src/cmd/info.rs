@@ -57,6 +57,9 @@ struct ClipJson {
     frames: usize,
     fps: f32,
     duration_s: f32,
+    /// Where its ground motion comes from: `file`, or `feet` (rebuilt from the planted feet:
+    /// the clip steps in place, or the manifest says `root_motion = "feet"`).
+    root_motion: &'static str,
 }
 
 /// What an FBX file among the inputs holds.
@@ -97,7 +100,7 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
     info.fbx = fbx_files(&motion)?;
     let onto = match &args.onto.onto {
         Some(character) => {
-            let (c, map) = super::onto::map(&sets[0], character, args.onto.roles.as_deref())?;
+            let (c, map) = super::onto::map(&sets[0].0, character, args.onto.roles.as_deref())?;
             Some(super::onto::describe(&c, &map))
         }
         None => None,
@@ -172,7 +175,7 @@ fn fbx_files(paths: &[&PathBuf]) -> anyhow::Result<Vec<FbxJson>> {
 
 /// The motion set of every path (a folder or a file), checked to share one skeleton: the
 /// first set's.
-fn load_sets(motion: &[&PathBuf]) -> anyhow::Result<Vec<MotionSet>> {
+fn load_sets(motion: &[&PathBuf]) -> anyhow::Result<Vec<(MotionSet, Vec<bool>)>> {
     let mut sets = Vec::new();
     for path in motion {
         let loaded = if path.is_dir() {
@@ -181,10 +184,10 @@ fn load_sets(motion: &[&PathBuf]) -> anyhow::Result<Vec<MotionSet>> {
             MotionSet::load_files(&[path.to_path_buf()])
         }
         .with_context(|| format!("reading {}", path.display()))?;
-        sets.push(loaded.set);
+        sets.push((loaded.set, loaded.root_motion_from_feet));
     }
-    let skeleton = sets[0].skeleton();
-    for (set, path) in sets.iter().zip(motion).skip(1) {
+    let skeleton = sets[0].0.skeleton();
+    for ((set, _), path) in sets.iter().zip(motion).skip(1) {
         if let Some(detail) = skeleton.topology_difference(set.skeleton()) {
             anyhow::bail!(
                 "{} and {} have different skeletons: {detail}",
@@ -198,8 +201,8 @@ fn load_sets(motion: &[&PathBuf]) -> anyhow::Result<Vec<MotionSet>> {
 
 /// What `bpmg info` shows of `sets` (at least one, on one skeleton; `first` is where the
 /// first came from): the skeleton with each joint's body part, the clips and the behaviours.
-fn describe(sets: &[MotionSet], first: &Path) -> InfoJson {
-    let skeleton = sets[0].skeleton();
+fn describe(sets: &[(MotionSet, Vec<bool>)], first: &Path) -> InfoJson {
+    let skeleton = sets[0].0.skeleton();
     let segmentation = match Segmentation::paper(skeleton) {
         Ok(s) => Some(s),
         Err(e) => {
@@ -219,18 +222,19 @@ fn describe(sets: &[MotionSet], first: &Path) -> InfoJson {
         .collect();
     let clips = sets
         .iter()
-        .flat_map(|set| set.clips().iter().zip(set.sources()))
-        .map(|(c, src)| ClipJson {
+        .flat_map(|(set, feet)| set.clips().iter().zip(set.sources()).zip(feet))
+        .map(|((c, src), &feet)| ClipJson {
             path: src.display().to_string(),
             name: c.name.clone(),
             behaviour: c.behaviour.clone(),
             frames: c.frames(),
             fps: c.fps(),
             duration_s: c.duration_s(),
+            root_motion: if feet { "feet" } else { "file" },
         })
         .collect();
     let mut behaviours: Vec<String> = Vec::new();
-    for b in sets.iter().flat_map(|s| s.behaviours()) {
+    for b in sets.iter().flat_map(|(s, _)| s.behaviours()) {
         if !behaviours.contains(b) {
             behaviours.push(b.clone());
         }
@@ -305,11 +309,20 @@ fn print_tables(info: &InfoJson) {
     let bw = info.clips.iter().map(|c| c.behaviour.len()).max().unwrap_or(9).max(9);
     println!("behaviours: {}", info.behaviours.join(", "));
     println!("clips: {}", info.clips.len());
-    println!("  {:<bw$}  {:>7}  {:>7}  {:>9}  path", "behaviour", "frames", "fps", "duration");
+    println!(
+        "  {:<bw$}  {:>7}  {:>7}  {:>9}  {:<11}  path",
+        "behaviour", "frames", "fps", "duration", "root motion"
+    );
     for c in &info.clips {
+        let root = if c.root_motion == "feet" { "from feet" } else { "file" };
         println!(
-            "  {:<bw$}  {:>7}  {:>7.2}  {:>8.3}s  {}",
+            "  {:<bw$}  {:>7}  {:>7.2}  {:>8.3}s  {root:<11}  {}",
             c.behaviour, c.frames, c.fps, c.duration_s, c.path
+        );
+    }
+    if info.clips.iter().any(|c| c.root_motion == "feet") {
+        println!(
+            "  (from feet: ground motion rebuilt from the planted feet, as the clip steps in place in its file or the manifest asks)"
         );
     }
 }

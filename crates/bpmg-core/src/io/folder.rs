@@ -33,6 +33,9 @@ pub struct Loaded {
     pub set: MotionSet,
     /// Retargeted clips and similar notices (also logged with `tracing::warn!`).
     pub warnings: Vec<LoadWarning>,
+    /// Per clip of the set: whether its ground motion was rebuilt from its planted feet
+    /// ([`RootMotion`]).
+    pub root_motion_from_feet: Vec<bool>,
 }
 
 /// The contents of `behaviours.toml`.
@@ -45,6 +48,9 @@ pub struct Loaded {
 ///                                    # -x, -y, -z); default: found from the poses
 /// skeleton = "16.asf"               # optional: the ASF skeleton of the folder's .amc files
 /// fps = 120                          # optional: the frame rate of the .amc files (default 120)
+/// root_motion = "feet"              # optional: ground motion from the planted feet ("feet") or
+///                                    # the files ("file"); default: from the feet for clips
+///                                    # that step in place (Mixamo's "In Place"), else the files
 /// metres_per_unit = 0.056444         # optional: the files' length unit (ASF and FBX files say
 ///                                    # theirs)
 /// [clips]                            # optional: file (or "file.glb#Animation", "file.fbx#take")
@@ -87,6 +93,93 @@ pub struct Manifest {
     /// Metres per file unit ([`MotionSet::metres_per_unit`]), over what ASF skeletons say
     /// (BVH and glTF files do not say).
     pub metres_per_unit: Option<f32>,
+    /// Where the clips' ground motion comes from ([`RootMotion`]): `"feet"` or `"file"`;
+    /// without it, from the feet for clips found in place, else from the file.
+    #[serde(default)]
+    pub root_motion: RootMotion,
+}
+
+/// Where the ground motion (horizontal travel) of a folder's clips comes from: the manifest's
+/// `root_motion`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RootMotion {
+    /// From the planted feet for the clips whose root does not travel while their feet step
+    /// ([`crate::root_motion::detect_in_place`]: Mixamo's "in place" exports), from the file
+    /// for the others.
+    #[default]
+    Detect,
+    /// From the planted feet for every clip ([`crate::root_motion::root_motion_from_feet`]).
+    Feet,
+    /// As the files have it.
+    File,
+}
+
+/// How the loader rebuilds ground motion from the feet: translation only, the clip's own
+/// heading kept (in-place exports keep the turn in the hips; the planted feet of captures twist
+/// on the ground by several degrees a stance, which turning by them would add to every cycle).
+fn root_motion_config() -> crate::root_motion::RootMotionConfig {
+    crate::root_motion::RootMotionConfig { turning: false, ..Default::default() }
+}
+
+/// One file's clips with their ground motion taken as `policy` says, on the file's own
+/// skeleton (Y up, its rest measured: what [`MotionSet::load_files`] has before putting files
+/// on one skeleton). Returns per clip whether its ground motion now comes from its feet, and
+/// one warning naming the clips that were found in place.
+///
+/// # Errors
+/// [`LoadError::RootMotion`] naming the file when `policy` is [`RootMotion::Feet`] and the
+/// skeleton has no legs or a clip never plants a foot.
+pub fn apply_root_motion(
+    path: &Path,
+    skeleton: &Skeleton,
+    clips: &mut [Clip],
+    policy: RootMotion,
+) -> Result<(Vec<bool>, Option<LoadWarning>), LoadError> {
+    use crate::root_motion::{detect_in_place, root_motion_from_feet};
+    let mut from_feet = vec![false; clips.len()];
+    if policy == RootMotion::File || clips.is_empty() {
+        return Ok((from_feet, None));
+    }
+    let error = |message: String| LoadError::RootMotion { path: path.to_owned(), message };
+    let feet = crate::parts::Segmentation::paper(skeleton)
+        .map_err(|e| e.to_string())
+        .and_then(|s| crate::contact::Feet::find(skeleton, &s).map_err(|e| e.to_string()));
+    let feet = match (feet, policy) {
+        (Ok(feet), _) => feet,
+        (Err(e), RootMotion::Feet) => return Err(error(format!("no feet to take root motion from: {e}"))),
+        (Err(_), _) => return Ok((from_feet, None)),
+    };
+    let mut found = Vec::new();
+    for (k, clip) in clips.iter_mut().enumerate() {
+        let detected = detect_in_place(skeleton, clip, &feet);
+        if policy == RootMotion::Detect && !detected.in_place {
+            continue;
+        }
+        match root_motion_from_feet(skeleton, clip, &feet, &root_motion_config()) {
+            Ok(rebuilt) => {
+                *clip = rebuilt;
+                from_feet[k] = true;
+                if detected.in_place {
+                    found.push(format!(
+                        "`{}` (its root travels {:.2} body heights/s while its low feet slide {:.2})",
+                        clip.name, detected.root_speed, detected.planted_speed
+                    ));
+                }
+            }
+            Err(e) if policy == RootMotion::Feet => return Err(error(e.to_string())),
+            Err(e) => tracing::warn!(file = %path.display(), "{e}: keeping the file's root motion"),
+        }
+    }
+    if found.is_empty() {
+        return Ok((from_feet, None));
+    }
+    let message = format!(
+        "in place: {}; ground motion rebuilt from the planted feet (`root_motion = \"file\"` in {MANIFEST_FILE} keeps the file's)",
+        found.join(", ")
+    );
+    tracing::warn!(path = %path.display(), "{message}");
+    Ok((from_feet, Some(LoadWarning { path: path.to_owned(), message })))
 }
 
 /// How the `.amc` files of a load are read: their skeleton (else found by the folder rule of
@@ -303,7 +396,7 @@ impl MotionSet {
         let reference =
             manifest.reference.as_ref().and_then(|r| files.iter().position(|p| &file_name(p) == r));
         let amc = AmcOptions { skeleton: manifest.skeleton.as_ref().map(|s| dir.join(s)), fps: manifest.fps };
-        let mut loaded = Self::load_files_inner(&files, reference, manifest.up, &amc)?;
+        let mut loaded = Self::load_files_inner(&files, reference, manifest.up, &amc, manifest.root_motion)?;
         for (clip, source) in loaded.set.clips.iter_mut().zip(&loaded.set.sources) {
             let file = file_name(source);
             let animation = clip.name.split_once('#').map(|(_, a)| a);
@@ -388,15 +481,17 @@ impl MotionSet {
         reference: Option<usize>,
         up: Option<UpAxis>,
     ) -> Result<Loaded, LoadError> {
-        Self::load_files_inner(files, reference, up, &AmcOptions::default())
+        Self::load_files_inner(files, reference, up, &AmcOptions::default(), RootMotion::Detect)
     }
 
-    /// [`load_files_with`](Self::load_files_with) with the options of `.amc` files.
+    /// [`load_files_with`](Self::load_files_with) with the options of `.amc` files and where
+    /// ground motion comes from.
     fn load_files_inner(
         files: &[PathBuf],
         reference: Option<usize>,
         up: Option<UpAxis>,
         amc: &AmcOptions,
+        root_motion: RootMotion,
     ) -> Result<Loaded, LoadError> {
         let mut read: Read<'_> = Vec::with_capacity(files.len());
         let mut asfs = BTreeMap::new();
@@ -409,9 +504,15 @@ impl MotionSet {
         }
         let mut warnings = Vec::new();
         warnings.extend(turn_to_y_up(&mut read, up)?);
-        for (_, skeleton, clips) in &mut read {
+        let mut from_feet = Vec::new();
+        for (path, skeleton, clips) in &mut read {
             // Each file's own standing height and leg length (for the retarget ratio below).
             *skeleton = crate::stance::measure_rest(skeleton.clone(), clips);
+            // Ground motion from the feet where the clips step in place, on the file's own
+            // skeleton (before another file's bone lengths could put its feet off the ground).
+            let (flags, warning) = apply_root_motion(path, skeleton, clips, root_motion)?;
+            from_feet.extend(flags);
+            warnings.extend(warning);
         }
         for (path, skeleton, _) in &read[1..] {
             if let Some(detail) = read[0].1.topology_difference(skeleton) {
@@ -467,6 +568,7 @@ impl MotionSet {
                 metres_per_unit: files_metres(files, &asfs),
             },
             warnings,
+            root_motion_from_feet: from_feet,
         })
     }
 }

@@ -15,8 +15,8 @@ pub mod record;
 
 #[cfg(feature = "import")]
 pub use folder::{
-    LoadWarning, Loaded, MANIFEST_FILE, Manifest, is_motion_file, read_motion_file, read_motion_file_with,
-    skeleton_for_amc,
+    LoadWarning, Loaded, MANIFEST_FILE, Manifest, RootMotion, apply_root_motion, is_motion_file,
+    read_motion_file, read_motion_file_with, skeleton_for_amc,
 };
 
 use std::path::Path;
