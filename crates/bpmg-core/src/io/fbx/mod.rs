@@ -279,6 +279,11 @@ fn transform_affine(t: &ufbx::Transform) -> DAffine3 {
     )
 }
 
+/// The bones at or below `node` (0 for a node out of the scene's list).
+fn below(bones_below: &[usize], node: &ufbx::Node) -> usize {
+    bones_below.get(node.element.typed_id as usize).copied().unwrap_or(0)
+}
+
 /// The skeleton's nodes in the scene.
 struct Bones<'s> {
     /// Joint order: parents first.
@@ -328,7 +333,7 @@ impl<'s> Bones<'s> {
             .nodes
             .iter()
             .filter(|n| is_bone(n) && !n.parent.as_ref().is_some_and(|p| is_bone(p)))
-            .max_by_key(|n| (bones_below[n.element.typed_id as usize], std::cmp::Reverse(n.element.typed_id)))
+            .max_by_key(|n| (below(&bones_below, n), std::cmp::Reverse(n.element.typed_id)))
             .ok_or_else(|| fbx_error(path, "the file has no skeleton: no node is a bone (FBX `LimbNode`)"))?;
         let mut nodes: Vec<&ufbx::Node> = Vec::new();
         let mut parents = Vec::new();
@@ -345,7 +350,7 @@ impl<'s> Bones<'s> {
             parents.push(p);
             // Children in reverse so that the first child comes out first (file order).
             for child in node.children.iter().rev() {
-                if bones_below[child.element.typed_id as usize] > 0 {
+                if below(&bones_below, child) > 0 {
                     stack.push((child, Some(index)));
                 }
             }
