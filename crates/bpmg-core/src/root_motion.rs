@@ -24,14 +24,19 @@
 //! **Rebuilding.** The ground transform `M_t` of frame `t` (yaw about +Y, then a horizontal
 //! translation; a [`GroundTransform`]) is chosen so that the planted feet stay put: `M_t = M_{t-1} · Δ_t`
 //! with `Δ_t` solving `R(δθ) f_t + d = f_{t-1}` for the feet planted in both frames, in the
-//! in-place pose. Each planted foot holds by its stiller joint: the toe while the heel rises
-//! ([`Contacts::toe_pivot`] above ½), else the ankle; `d` is the mean of `f_{t-1} − R(δθ) f_t`
+//! in-place pose. Each planted foot holds the point it rolls on, its lowest
+//! ([`Pivot::Lowest`]): of the ankle, points of the sole from the heel (below the ankle) to
+//! the toe joint, and the toe's end site, all carried by the foot's joints (the ankle's world
+//! rotation), so the heel holds at heel strike, the sole while flat and the ball or tip of the
+//! toe as the heel rises; `d` is the mean of `f_{t-1} − R(δθ) f_t`
 //! over the planted feet (equal weights when both are down). `δθ` is the planted feet's change
 //! of yaw (the ankle-to-toe direction), taken only while a foot stands flat (ankle and toe both
 //! near the ground: a foot rolling onto its toe swings its heel) and averaged over
 //! [`RootMotionConfig::turn_window_s`] (about a gait cycle), because the body turns on through
 //! swing and flight. Frames with no planted foot (a run's flight) take the translation step
-//! interpolated linearly between the neighbouring supported frames. Optional median and moving
+//! interpolated linearly between the neighbouring supported frames, each side's step averaged
+//! over as many supported frames as the gap is long (touch-down and lift-off steps are off
+//! the stance's). Optional median and moving
 //! average filters smooth the steps (off by default: on the captures either one let planted
 //! feet slide more). The result is `M_t` applied to the in-place world pose, so the hips' own
 //! sway is kept.
@@ -45,8 +50,11 @@
 //! times in all).
 //!
 //! **Limits.** The rebuild assumes planted feet neither slide nor turn on the ground. Captured
-//! feet do a little: CMU's walks slide forwards by about a tenth of their speed and twist about
-//! +5° per stance, and in CMU's 90° turns the planted feet pivot with the body by 10–60°; the
+//! feet do a little: in CMU's walk the whole planted foot (ankle, heel, ball and tip alike)
+//! creeps forwards by 3–5 % of the walking speed through mid-stance and faster as the heel
+//! rises, so with [`RootMotionConfig::turning`] off the rebuilt walk is 7 % slower per gait
+//! cycle than the capture (CMU's long-step walk, run and Bandai's gaits within 4 %); the
+//! feet twist about +5° per stance, and in CMU's 90° turns the planted feet pivot with the body by 10–60°; the
 //! rebuilt path is then that much slower, or turns that much less, than the capture's
 //! (`tests/root_motion.rs` measures both). [`RootMotionConfig::turning`] off keeps the clip's
 //! own heading, for in-place exports that keep the turn in the hips.
@@ -119,6 +127,20 @@ pub struct RootMotionConfig {
     /// the clip's heading and rebuilds the translation only (an export that keeps the turn in
     /// the hips, or captured feet that twist on the ground, see the module's limits).
     pub turning: bool,
+    /// Which point of a planted foot holds the ground. Default [`Pivot::Lowest`].
+    pub pivot: Pivot,
+}
+
+/// The point of a planted foot that [`root_motion_from_feet`] holds still.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Pivot {
+    /// The lowest of the ankle, points along the sole from the heel (below the ankle) to the
+    /// toe joint, and the toe's end site: the point the foot rolls on.
+    #[default]
+    Lowest,
+    /// The toe joint while the heel rises ([`Contacts::toe_pivot`] above ½), else the ankle.
+    Joints,
 }
 
 impl Default for RootMotionConfig {
@@ -130,6 +152,7 @@ impl Default for RootMotionConfig {
             turn_window_s: 1.0,
             rebuilds: 4,
             turning: true,
+            pivot: Pivot::Lowest,
         }
     }
 }
@@ -244,6 +267,14 @@ struct Tracks {
     ankles: Vec<Vec3>,
     /// NaN where the leg has no toe.
     toes: Vec<Vec3>,
+    /// The ankle joint's world rotation, frame-major like `ankles`.
+    ankle_rotations: Vec<Quat>,
+    /// The toe's end site (the tip of the foot) in the world, NaN where the leg has no toe or
+    /// its toe no end site.
+    tips: Vec<Vec3>,
+    /// Per leg, points of the sole in the ankle joint's frame, heel to toe (see
+    /// [`Tracks::sole`]).
+    soles: Vec<Vec<Vec3>>,
     root: Vec<Vec3>,
     /// GroundTransform levels of the ankles and of the toes: the 5 % quantile of every leg's heights
     /// over the clip.
@@ -261,20 +292,40 @@ impl Tracks {
             legs: legs.len(),
             ankles: Vec::with_capacity(frames * legs.len()),
             toes: Vec::with_capacity(frames * legs.len()),
+            ankle_rotations: Vec::with_capacity(frames * legs.len()),
+            tips: Vec::with_capacity(frames * legs.len()),
+            soles: Vec::with_capacity(legs.len()),
             root: Vec::with_capacity(frames),
             ground: [0.0; 2],
             rest_height: skeleton.rest_height(),
         };
         let mut translations = vec![Vec3::ZERO; n];
-        let mut positions = vec![Vec3::ZERO; n];
+        let mut model = vec![Affine3A::IDENTITY; n];
+        // The tip of each toe: its end site farthest from it, if it has one of some length.
+        let tips: Vec<Option<(usize, Vec3)>> = legs
+            .iter()
+            .map(|leg| {
+                let toe = leg.toe?;
+                let tip = skeleton
+                    .joint(toe)
+                    .end_sites
+                    .iter()
+                    .copied()
+                    .max_by(|a, b| a.length_squared().total_cmp(&b.length_squared()))?;
+                (tip.length() > 0.0).then_some((toe, tip))
+            })
+            .collect();
         for f in 0..frames {
             clip.local_translations(skeleton, f, &mut translations);
-            skeleton.local_to_model_positions(clip.rotations(f), &translations, &mut positions);
-            for leg in legs {
-                tracks.ankles.push(positions[leg.ankle]);
-                tracks.toes.push(leg.toe.map_or(Vec3::NAN, |t| positions[t]));
+            skeleton.local_to_model(clip.rotations(f), &translations, &mut model);
+            for (leg, tip) in legs.iter().zip(&tips) {
+                let (_, rotation, ankle) = model[leg.ankle].to_scale_rotation_translation();
+                tracks.ankles.push(ankle);
+                tracks.ankle_rotations.push(rotation.normalize());
+                tracks.toes.push(leg.toe.map_or(Vec3::NAN, |t| model[t].translation.into()));
+                tracks.tips.push(tip.map_or(Vec3::NAN, |(toe, tip)| model[toe].transform_point3(tip)));
             }
-            tracks.root.push(positions[skeleton.root()]);
+            tracks.root.push(model[skeleton.root()].translation.into());
         }
         let level = |joints: &[Vec3]| {
             let mut heights: Vec<f32> = joints.iter().map(|p| p.y).filter(|y| y.is_finite()).collect();
@@ -285,7 +336,45 @@ impl Tracks {
             *heights.select_nth_unstable_by(k, f32::total_cmp).1
         };
         tracks.ground = [level(&tracks.ankles), level(&tracks.toes)];
+        tracks.soles = (0..tracks.legs).map(|l| tracks.sole_of(l)).collect();
         Ok(tracks)
+    }
+
+    /// Points of leg `l`'s sole in its ankle joint's frame: the heel, three points between it
+    /// and the toe joint, and the toe joint (none without a toe). The heel is the point
+    /// straight below the ankle at the ground level of the toes (the tips' where the toes
+    /// have them) in the frame where the foot lies flattest (the lowest ankle and toe together),
+    /// carried into the ankle's frame.
+    fn sole_of(&self, l: usize) -> Vec<Vec3> {
+        let flat = (0..self.frames)
+            .filter_map(|f| Some((f, self.ankle(f, l).y + self.toe(f, l)?.y)))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        let Some((f, _)) = flat else { return Vec::new() };
+        let (ankle, toe) = (self.ankle(f, l), self.toe(f, l).unwrap_or(Vec3::NAN));
+        let rotation = self.ankle_rotations[f * self.legs + l].inverse();
+        let ground = if self.tips.iter().any(|t| t.is_finite()) {
+            let mut heights: Vec<f32> = self.tips.iter().map(|p| p.y).filter(|y| y.is_finite()).collect();
+            let k = (heights.len() - 1) / 20;
+            *heights.select_nth_unstable_by(k, f32::total_cmp).1
+        } else {
+            self.ground[1]
+        };
+        let heel = rotation * Vec3::new(0.0, (ground - ankle.y).min(0.0), 0.0);
+        let toe = rotation * (toe - ankle);
+        if !(heel.is_finite() && toe.is_finite()) {
+            return Vec::new();
+        }
+        (0..=4).map(|k| heel.lerp(toe, k as f32 / 4.0)).collect()
+    }
+
+    /// World positions at frame `f` of the points foot `l` may roll on: its ankle, its sole
+    /// heel to toe (see [`Tracks::sole_of`]) and the tip of its toe.
+    fn contact_points(&self, f: usize, l: usize, out: &mut Vec<Vec3>) {
+        out.clear();
+        let (ankle, rotation) = (self.ankle(f, l), self.ankle_rotations[f * self.legs + l]);
+        out.push(ankle);
+        out.extend(self.soles[l].iter().map(|p| ankle + rotation * *p));
+        out.extend(Some(self.tips[f * self.legs + l]).filter(|t| t.is_finite()));
     }
 
     /// Whether foot `l` stands flat at frame `f`: ankle and toe both within `height` of their
@@ -580,35 +669,59 @@ fn windowed_mean(yaws: &[Option<GroundTransform>], half: usize) -> Vec<GroundTra
 }
 
 /// Fills the frames without a solve: linear interpolation of yaw and translation between the
-/// nearest solved frames either side, the nearest one's copy before the first and after the
-/// last. `None` when no frame is solved.
+/// solved frames either side, each side's step the mean over as many of its solved frames next
+/// to the gap as the gap is long (one frame's for a one-frame gap; about a stance's mean
+/// across a run's flight, not its first or last step: touch-down and lift-off steps are off
+/// the stance's, and on Bandai's run the edge steps carried across the flights made the
+/// rebuild 7 % slower); the nearest solved frame's copy before the first and after the last.
+/// Solved frames keep their own step. `None` when no frame is solved.
 #[must_use]
 fn fill_gaps(deltas: &[Option<GroundTransform>]) -> Option<Vec<GroundTransform>> {
-    let solved: Vec<usize> = (0..deltas.len()).filter(|&i| deltas[i].is_some()).collect();
-    let (&first, &last) = (solved.first()?, solved.last()?);
-    let at = |i: usize| deltas[i].unwrap_or_default();
-    let mut out = Vec::with_capacity(deltas.len());
-    let mut next = 0; // index into `solved` of the first solved frame at or after i
-    for i in 0..deltas.len() {
-        while solved[next] < i && next + 1 < solved.len() {
-            next += 1;
+    // Runs of solved frames: (first, last).
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    let mut i = 0;
+    while i < deltas.len() {
+        if deltas[i].is_none() {
+            i += 1;
+            continue;
         }
-        let value = if i <= first {
-            at(first)
-        } else if i >= last {
-            at(last)
-        } else if solved[next] == i {
-            at(i)
-        } else {
-            let (a, b) = (solved[next - 1], solved[next]);
+        let first = i;
+        while deltas.get(i).is_some_and(Option::is_some) {
+            i += 1;
+        }
+        runs.push((first, i - 1));
+    }
+    let (&(first, _), &(_, last)) = (runs.first()?, runs.last()?);
+    let at = |i: usize| deltas[i].unwrap_or_default();
+    let mean = |range: std::ops::RangeInclusive<usize>| {
+        let k = range.clone().count() as f32;
+        let (yaw, translation) =
+            range.map(at).fold((0.0, Vec2::ZERO), |(y, t), g| (y + g.yaw, t + g.translation));
+        GroundTransform { yaw: yaw / k, translation: translation / k }
+    };
+    let mut out: Vec<GroundTransform> = (0..deltas.len())
+        .map(|i| {
+            if i <= first {
+                at(first)
+            } else if i >= last {
+                at(last)
+            } else {
+                at(i)
+            }
+        })
+        .collect();
+    for pair in runs.windows(2) {
+        let ((a0, a), (b, b1)) = (pair[0], pair[1]);
+        let gap = b - a - 1;
+        let ga = mean(a0.max((a + 1).saturating_sub(gap))..=a);
+        let gb = mean(b..=b1.min(b + gap - 1));
+        for (i, value) in out.iter_mut().enumerate().take(b).skip(a + 1) {
             let t = (i - a) as f32 / (b - a) as f32;
-            let (ga, gb) = (at(a), at(b));
-            GroundTransform {
+            *value = GroundTransform {
                 yaw: ga.yaw + (gb.yaw - ga.yaw) * t,
                 translation: ga.translation.lerp(gb.translation, t),
-            }
-        };
-        out.push(value);
+            };
+        }
     }
     Some(out)
 }
@@ -658,6 +771,7 @@ fn rebuild(
     // Per step t (frame t onto frame t - 1, stored at t - 1): the planted points and the flat
     // feet's yaw changes `(change, weight)`.
     let mut steps: Vec<(Pairs, Vec<(f32, f32)>)> = Vec::with_capacity(tracks.frames);
+    let (mut before, mut after) = (Vec::new(), Vec::new());
     for t in 1..tracks.frames {
         let (mut points, mut yaws) = (Vec::new(), Vec::new());
         for l in 0..tracks.legs {
@@ -667,10 +781,22 @@ fn rebuild(
             let (a0, a1) = (tracks.ankle(t - 1, l), tracks.ankle(t, l));
             match (tracks.toe(t - 1, l), tracks.toe(t, l)) {
                 (Some(t0), Some(t1)) => {
-                    // The stiller joint holds the ground: the toe while the heel rises (its pivot
-                    // share above ½), else the ankle. A soft mix by the share let both slide.
-                    let toe = contacts.toe_pivot(0, t, l) > 0.5;
-                    let (p0, p1) = if toe { (t0, t1) } else { (a0, a1) };
+                    // The foot rolls on its lowest point: the heel as it strikes, the sole,
+                    // the ball and the tip of the toe as the heel rises. That point holds.
+                    tracks.contact_points(t - 1, l, &mut before);
+                    tracks.contact_points(t, l, &mut after);
+                    let lowest = before
+                        .iter()
+                        .zip(&after)
+                        .min_by(|a, b| (a.0.y + a.1.y).total_cmp(&(b.0.y + b.1.y)))
+                        .map_or((a0, a1), |(p0, p1)| (*p0, *p1));
+                    let (p0, p1) = match config.pivot {
+                        Pivot::Lowest => lowest,
+                        // The stiller joint holds the ground: the toe while the heel rises (its
+                        // pivot share above ½), else the ankle.
+                        Pivot::Joints if contacts.toe_pivot(0, t, l) > 0.5 => (t0, t1),
+                        Pivot::Joints => (a0, a1),
+                    };
                     points.push((xz(p0), xz(p1), 1.0));
                     // The foot's own yaw only while it stands flat, ankle and toe both down: as
                     // the heel rises the foot pivots about its toe and swings its heel.

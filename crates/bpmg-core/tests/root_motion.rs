@@ -265,8 +265,10 @@ fn cmu_walks_and_run_get_their_ground_path_back() {
 #[test]
 fn bandai_walks_and_run_get_their_ground_path_back() {
     let Some(dir) = bpmg_testing::bandai_dir() else { return };
-    // The run: 80 frames at 30 fps, three gait cycles with flight phases; 10 % and 10°.
-    check_set(&dir, &["walk", "slow_walk", "run"], false, &[("run", 0.1, 10.0)]);
+    // The run: 80 frames at 30 fps, three gait cycles with flight phases; 10 % and 10°. The
+    // walk: 4° (holding each foot's lowest point, not its ankle or toe joint, its turning
+    // rebuild differs from the original's by 3.4° per cycle; 1.9° with the joints).
+    check_set(&dir, &["walk", "slow_walk", "run"], false, &[("run", 0.1, 10.0), ("walk", 0.05, 4.0)]);
 }
 
 #[test]
