@@ -188,20 +188,19 @@ struct Figures {
 }
 
 /// Strips one clip, checks detection, rebuilds, and measures the rebuild against the original.
-fn check(skeleton: &Skeleton, feet: &Feet, clip: &Clip) -> Figures {
+fn check(skeleton: &Skeleton, feet: &Feet, clip: &Clip, config: &RootMotionConfig) -> Figures {
     let cycle = cycle_frames(skeleton, clip, feet).unwrap();
     let stripped = strip(skeleton, feet, clip, cycle, false);
     let original = detect_in_place(skeleton, clip, feet);
     let flat = detect_in_place(skeleton, &stripped, feet);
     assert!(!original.in_place, "{}: the original is called in place: {original:?}", clip.name);
     assert!(flat.in_place, "{}: the stripped clip is not called in place: {flat:?}", clip.name);
-    let config = RootMotionConfig::default();
-    let rebuilt = root_motion_from_feet(skeleton, &stripped, feet, &config).unwrap();
+    let rebuilt = root_motion_from_feet(skeleton, &stripped, feet, config).unwrap();
     assert_eq!(
         (rebuilt.name.as_str(), rebuilt.behaviour.as_str(), rebuilt.frames(), rebuilt.fps()),
         (clip.name.as_str(), clip.behaviour.as_str(), clip.frames(), clip.fps())
     );
-    let own = root_motion_from_feet(skeleton, clip, feet, &config).unwrap();
+    let own = root_motion_from_feet(skeleton, clip, feet, config).unwrap();
     let (a, b) = (root_path(skeleton, clip), root_path(skeleton, &rebuilt));
     let (speed_error, heading_error, cycles) = path_errors(&a, &b, cycle);
     let (feet_speed_error, feet_heading_error, _) = path_errors(&root_path(skeleton, &own), &b, cycle);
@@ -230,19 +229,35 @@ fn check(skeleton: &Skeleton, feet: &Feet, clip: &Clip) -> Figures {
 /// slide and twist) within `feet` (speed share, degrees) per cycle — the rebuild must not
 /// depend on whether the clip had its root motion.
 fn check_set(dir: &Path, names: &[&str], exact: bool, feet_tolerance: &[(&str, f32, f32)]) {
+    check_set_with(dir, names, &RootMotionConfig::default(), exact.then_some(&[][..]), feet_tolerance);
+}
+
+/// [`check_set`] with `config`; with `capture`, every clip's path must match the capture's
+/// within 3° and 5 % per gait cycle, or the speed share `capture` names for it.
+fn check_set_with(
+    dir: &Path,
+    names: &[&str],
+    config: &RootMotionConfig,
+    capture: Option<&[(&str, f32)]>,
+    feet_tolerance: &[(&str, f32, f32)],
+) {
     let set = MotionSet::load_dir(dir).unwrap().set;
     let skeleton = set.skeleton();
     let feet = Feet::find(skeleton, &Segmentation::paper(skeleton).unwrap()).unwrap();
     let mut failures = Vec::new();
     let mut checked = 0;
     for clip in set.clips().iter().filter(|c| names.contains(&c.name.as_str())) {
-        let f = check(skeleton, &feet, clip);
+        let f = check(skeleton, &feet, clip, config);
         eprintln!("{f:?}");
         checked += 1;
         let (speed, degrees) =
             feet_tolerance.iter().find(|t| t.0 == f.name).map_or((0.05, 3.0), |t| (t.1, t.2));
+        let off_capture = capture.is_some_and(|c| {
+            let tolerance = c.iter().find(|t| t.0 == f.name).map_or(0.05, |t| t.1);
+            f.speed_error > tolerance || f.heading_error > 3.0
+        });
         if f.cycles == 0
-            || (exact && (f.speed_error > 0.05 || f.heading_error > 3.0))
+            || off_capture
             || f.feet_speed_error > speed
             || f.feet_heading_error > degrees
             || f.skate.1 > 1.1 * f.skate.0
@@ -279,6 +294,26 @@ fn generated_gaits_get_their_ground_path_back() {
         true,
         &[],
     );
+}
+
+/// The loader's rebuild (translation only, the clip's heading kept: in-place exports keep the
+/// turn in the hips) gives back the captured path: heading within 3° per gait cycle on every
+/// clip, speed within 5 % but on CMU's walk, whose planted feet creep forward through
+/// mid-stance at 3–5 % of the walking speed (heel, ankle and toe alike: no point of the foot
+/// stands still), and which comes back 7.2 % slow (8 % allowed).
+#[test]
+fn the_loaders_rebuild_gives_back_the_captured_path() {
+    let config = RootMotionConfig { turning: false, ..RootMotionConfig::default() };
+    let generated = bpmg_testing::workspace_root().join("assets/locomotion");
+    check_set_with(&generated, &["walk", "run", "long_step_walk", "slow_walk"], &config, Some(&[]), &[]);
+    if let Some(dir) = bpmg_testing::cmu_dir() {
+        let names = ["walk", "run", "long_step_walk"];
+        check_set_with(&dir, &names, &config, Some(&[("walk", 0.08)]), &[("run", 0.1, 5.0)]);
+    }
+    if let Some(dir) = bpmg_testing::bandai_dir() {
+        let names = ["walk", "slow_walk", "run"];
+        check_set_with(&dir, &names, &config, Some(&[]), &[("run", 0.1, 10.0), ("walk", 0.05, 4.0)]);
+    }
 }
 
 #[test]
