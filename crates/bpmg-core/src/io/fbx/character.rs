@@ -7,6 +7,7 @@ use glam::{Affine3A, DAffine3, DMat4, DQuat, DVec3, Vec3};
 
 use super::{Bones, affine, fbx_error, load};
 use crate::error::LoadError;
+use crate::io::gltf::character::face_normals;
 use crate::io::gltf::{SkinnedCharacter, SkinnedMesh};
 use crate::limits::MAX_VALUES;
 use crate::retarget::{TargetJoint, TargetSkeleton};
@@ -230,17 +231,4 @@ fn vertex_weights(
     }
     let total: f32 = best.iter().map(|b| b.1).sum();
     if total > 0.0 { (best.map(|b| b.0), best.map(|b| b.1 / total)) } else { ([0; 4], [1.0, 0.0, 0.0, 0.0]) }
-}
-
-/// Per-vertex normals from the triangles (area weighted).
-fn face_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
-    let mut n = vec![Vec3::ZERO; positions.len()];
-    for t in indices.chunks_exact(3) {
-        let [a, b, c] = [t[0], t[1], t[2]].map(|i| i as usize);
-        let face = (positions[b] - positions[a]).cross(positions[c] - positions[a]);
-        for i in [a, b, c] {
-            n[i] += face;
-        }
-    }
-    n.into_iter().map(Vec3::normalize_or_zero).collect()
 }

@@ -316,7 +316,8 @@ fn meshes(
     Ok(out)
 }
 
-fn face_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
+/// Per-vertex normals from the triangles (area weighted); the FBX reader's too.
+pub(crate) fn face_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
     let mut n = vec![Vec3::ZERO; positions.len()];
     for t in indices.chunks_exact(3) {
         let [a, b, c] = [t[0], t[1], t[2]].map(|i| i as usize);

@@ -10,7 +10,7 @@
 //! malformed file gives [`LoadError::Gltf`] and never a panic.
 
 mod accessor;
-mod character;
+pub(crate) mod character;
 mod read;
 mod tips;
 mod write;
