@@ -174,6 +174,10 @@ fn walking_fbx_onto_ybot() {
     let q = measure_retarget(&motion, &map, RetargetConfig::default());
     eprintln!("Walking.fbx onto YBot: {q:?}");
     assert!(q.direction_median <= 2.0 && q.direction_p99 <= 8.0, "{q:?}");
+    // Its ground motion rebuilt from its feet: they are planted, on the floor, and stay put.
+    assert!(q.planted > 20, "{q:?}");
+    assert!(q.toe_mean.abs() <= 0.015 && q.toe_min >= -0.03, "{q:?}");
+    assert!(q.skate <= 1.1 * q.source_skate, "{q:?}");
     assert_eq!(q.pops, 0);
 }
 
