@@ -57,7 +57,8 @@
 //! feet twist about +5° per stance, and in CMU's 90° turns the planted feet pivot with the body by 10–60°; the
 //! rebuilt path is then that much slower, or turns that much less, than the capture's
 //! (`tests/root_motion.rs` measures both). [`RootMotionConfig::turning`] off keeps the clip's
-//! own heading, for in-place exports that keep the turn in the hips.
+//! own heading, for in-place exports that keep the turn in the hips; the data-folder loaders
+//! (`io::folder::apply_root_motion`, the manifest's `root_motion`) rebuild that way.
 //!
 //! The motion root may sit below a static file root (Bandai's BVH): the ground motion is done
 //! in world space and converted back through the parent's transform.
