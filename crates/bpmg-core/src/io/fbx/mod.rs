@@ -427,7 +427,8 @@ impl<'s> Bones<'s> {
     ) -> Result<Take, LoadError> {
         let frames = frame_count(stack.time_begin, stack.time_end, fps);
         let n = self.nodes.len();
-        let budget = self.keys(stack).saturating_mul(MAX_FBX_FRAMES_PER_KEY).max(MIN_GLTF_FRAME_BUDGET);
+        let keys = self.keys(stack);
+        let budget = keys.saturating_mul(MAX_FBX_FRAMES_PER_KEY).max(MIN_GLTF_FRAME_BUDGET);
         if frames > budget {
             return Err(fbx_error(
                 path,
@@ -435,7 +436,7 @@ impl<'s> Bones<'s> {
                     "take `{}` spans {frames} frames ({:.0} s) for {} keys on the skeleton: more than {MAX_FBX_FRAMES_PER_KEY} frames per key",
                     stack.element.name,
                     stack.time_end - stack.time_begin,
-                    self.keys(stack)
+                    keys
                 ),
             ));
         }
