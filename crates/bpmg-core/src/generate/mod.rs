@@ -119,6 +119,14 @@ pub enum GenerateError {
         /// The limit.
         limit: usize,
     },
+    /// [`generate_database`] was asked for more than [`MAX_DATABASE_FRAMES`] frames.
+    #[error("a database of {frames} frames is more than the limit of {limit}")]
+    DatabaseTooLarge {
+        /// Frames asked for.
+        frames: usize,
+        /// The limit.
+        limit: usize,
+    },
     /// Gait parameters outside what the model can produce.
     #[error("behaviour `{behaviour}`: {reason}")]
     BadParams {
@@ -166,6 +174,58 @@ pub fn generate_locomotion(config: &GenerateConfig) -> Result<MotionSet, Generat
         }
     }
     let mut set = MotionSet::new(skeleton, clips)?;
+    set.set_behaviour_order(&BEHAVIOURS.map(String::from));
+    set.set_metres_per_unit(Some(METRES_PER_UNIT));
+    Ok(set)
+}
+
+/// Most frames [`generate_database`] makes: 10 million (46 hours at 60 fps, about 8 GB of
+/// rotations).
+pub const MAX_DATABASE_FRAMES: usize = 10_000_000;
+
+/// A large locomotion database of at least `frames` frames (and at most one copy more), for
+/// scale work: copies `k = 0, 1, …` of [`generate_locomotion`]'s clips (with
+/// [`GenerateConfig::turns`], the turning clips too), copy `k` drawn from seed `config.seed + k`
+/// and at its own speed — every gait's speed scaled by a factor in `[0.85, 1.15]` (a golden-ratio
+/// sequence over the copies), its cadence by the factor's square root, so that its stride
+/// grows with it — and named `{clip}_{k}` (clip `{clip}` of copy 0 is named as
+/// [`generate_locomotion`] names it). Every clip keeps its gait's behaviour.
+///
+/// # Errors
+/// [`GenerateError`] for a bad config, or [`GenerateError::DatabaseTooLarge`] for more than
+/// [`MAX_DATABASE_FRAMES`] frames.
+pub fn generate_database(config: &GenerateConfig, frames: usize) -> Result<MotionSet, GenerateError> {
+    if frames > MAX_DATABASE_FRAMES {
+        return Err(GenerateError::DatabaseTooLarge { frames, limit: MAX_DATABASE_FRAMES });
+    }
+    let mut clips = Vec::new();
+    let mut total = 0usize;
+    for k in 0usize.. {
+        if total >= frames && k > 0 {
+            break;
+        }
+        let factor = if k == 0 { 1.0 } else { 0.85 + 0.3 * (k as f32 * 0.618_034).fract() };
+        let copy = GenerateConfig { seed: config.seed.wrapping_add(k as u64), ..config.clone() };
+        let suffix = if k == 0 { String::new() } else { format!("_{k}") };
+        for behaviour in BEHAVIOURS {
+            let mut params = behaviour_params(behaviour).unwrap_or_else(GaitParams::walk);
+            params.speed_mps *= factor;
+            params.cadence_spm *= factor.sqrt();
+            let mut copy_clips = vec![generate_gait(behaviour, &params, &copy)?];
+            if config.turns {
+                for (turn_name, turn) in turns() {
+                    let name = format!("{behaviour}_{turn_name}");
+                    copy_clips.push(generate_turn(&name, behaviour, &params, turn, &copy)?);
+                }
+            }
+            for mut clip in copy_clips {
+                clip.name.push_str(&suffix);
+                total += clip.frames();
+                clips.push(clip);
+            }
+        }
+    }
+    let mut set = MotionSet::new(cmu_like_skeleton(), clips)?;
     set.set_behaviour_order(&BEHAVIOURS.map(String::from));
     set.set_metres_per_unit(Some(METRES_PER_UNIT));
     Ok(set)
