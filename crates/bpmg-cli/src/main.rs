@@ -24,6 +24,9 @@ enum Command {
     Generate(cmd::generate::GenerateArgs),
     /// Build body part motion graphs (and/or the standard motion graph) and save them.
     Build(cmd::build::BuildArgs),
+    /// Join the partial files of a sharded build (`bpmg build --shard K/N`) into the graph
+    /// file(s) a single build writes, byte for byte.
+    Merge(cmd::build::MergeArgs),
     /// Render a scripted sequence of behaviour requests at 60 fps into a .bvh or .glb file.
     Synth(cmd::synth::SynthArgs),
     /// Convert motion files (.bvh, .gltf/.glb, .amc with its .asf, .fbx) to .bvh or .glb.
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
         Command::Info(args) => cmd::info::run(args),
         Command::Generate(args) => cmd::generate::run(args),
         Command::Build(args) => cmd::build::run(args),
+        Command::Merge(args) => cmd::build::run_merge(args),
         Command::Synth(args) => cmd::synth::run(args),
         Command::Eval(args) => cmd::eval::run(args),
         Command::Convert(args) => cmd::convert::run(args),

@@ -932,3 +932,70 @@ fn onto_errors_name_the_file_and_what_is_wrong() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("--onto"), "{}", stderr(&o));
 }
+
+/// A sharded build as a cluster runs it: `bpmg generate --frames` writes a database, four
+/// `bpmg build --shard K/4` processes scan it side by side, `bpmg merge` joins their partial
+/// files, and the graph files are the single build's, byte for byte (`--no-prune`'s too).
+/// Bad merges fail naming what is wrong.
+#[test]
+fn four_shards_in_separate_processes_merge_into_the_single_build() {
+    let dir = scratch("shards");
+    let data = dir.path().join("data");
+    let s = |p: &Path| p.to_str().expect("UTF-8 path").to_owned();
+    let out = bpmg(&["generate", "--frames", "3000", "--cycles", "2", "-o", &s(&data)]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stderr(&out).contains("clips ("), "{}", stderr(&out));
+    let common = ["--data", &s(&data), "--threshold", "0.2"];
+    let single = dir.path().join("single.bpmg");
+    let out = bpmg(&[&["build"][..], &common, &["-o", &s(&single)]].concat());
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stderr(&out).contains("tiles pruned"), "the build says what pruning skipped: {}", stderr(&out));
+    let full = dir.path().join("full.bpmg");
+    let out = bpmg(&[&["build"][..], &common, &["--no-prune", "-o", &s(&full)]].concat());
+    assert!(out.status.success(), "{}", stderr(&out));
+    let parts: Vec<PathBuf> = (0..4).map(|k| dir.path().join(format!("part-{k}.bpmgpart"))).collect();
+    let children: Vec<std::process::Child> = parts
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            Command::new(env!("CARGO_BIN_EXE_bpmg"))
+                .args([&["build"][..], &common, &["--shard", &format!("{k}/4"), "-o", &s(p)]].concat())
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .expect("start a shard")
+        })
+        .collect();
+    for child in children {
+        let out = child.wait_with_output().expect("shard runs");
+        assert!(out.status.success(), "{}", stderr(&out));
+        assert!(stdout(&out).contains("transitions; wrote"), "{}", stdout(&out));
+    }
+    let merged = dir.path().join("merged.bpmg");
+    let mut args: Vec<String> = ["merge"].iter().chain(&common).map(|a| (*a).to_owned()).collect();
+    args.extend(["-o".to_owned(), s(&merged)]);
+    args.extend(parts.iter().rev().map(|p| s(p)));
+    let out = bpmg(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(out.status.success(), "{}", stderr(&out));
+    let read = |p: &Path| std::fs::read(p).expect("graph file");
+    let smg = |p: &Path| p.with_file_name(format!("{}.smg.bpmg", p.file_stem().unwrap().to_str().unwrap()));
+    assert!(read(&merged) == read(&single), "merged BPMG file is the single build's");
+    assert!(read(&smg(&merged)) == read(&smg(&single)), "merged SMG file is the single build's");
+    assert!(read(&full) == read(&single), "the full grid's BPMG file is the pruned build's");
+    assert!(read(&smg(&full)) == read(&smg(&single)), "the full grid's SMG file is the pruned build's");
+    // A shard missing, another threshold, a file that is no partial scan.
+    let merge = |extra: &[&str], partials: &[&Path]| {
+        let mut a: Vec<String> = ["merge", "--data", &s(&data)].iter().map(|x| (*x).to_owned()).collect();
+        a.extend(extra.iter().map(|x| (*x).to_owned()));
+        a.extend(partials.iter().map(|p| s(p)));
+        let out = bpmg(&a.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(!out.status.success());
+        stderr(&out)
+    };
+    let three: Vec<&Path> = parts[..3].iter().map(PathBuf::as_path).collect();
+    assert!(merge(&["--threshold", "0.2"], &three).contains("missing shard(s) 3/4"));
+    let all: Vec<&Path> = parts.iter().map(PathBuf::as_path).collect();
+    assert!(merge(&["--threshold", "0.25"], &all).contains("other data, parameters or method"));
+    let e = merge(&["--threshold", "0.2"], &[&single]);
+    assert!(e.contains("single.bpmg") && e.contains("not a bpmg partial scan"), "{e}");
+}

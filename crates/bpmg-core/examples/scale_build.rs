@@ -2,12 +2,16 @@
 //! many perturbed copies of them, and prints the time and statistics. Used to measure the scale
 //! target (`/usr/bin/time -v cargo run --release --example scale_build -- --frames 100000`).
 //!
-//! Arguments: `--frames N` (total frames, default: the CMU clips once), `--threshold T`,
+//! Arguments: `--frames N` (total frames, default: the CMU clips once), `--generated` (the
+//! generated database of `bpmg generate --frames N`, turning clips and several speeds, instead
+//! of copies of the CMU clips), `--threshold T`,
 //! `--threads N` (rayon pool size), `--sweep` (connectivity over thresholds 0.02..0.40),
-//! `--reference` (also time the reference path).
+//! `--no-prune` (scan the full grid), `--compare` (also build the full grid and check that the
+//! graphs are the same, byte for byte), `--reference` (also time the reference path).
 
 use std::time::Instant;
 
+use bpmg_core::generate::{GenerateConfig, generate_database};
 use bpmg_core::graph::{Backend, BuildConfig, BuildProgress, GraphBuilder};
 use bpmg_core::{Clip, MotionSet, Segmentation};
 use glam::Quat;
@@ -54,11 +58,16 @@ fn enlarge(set: &MotionSet, frames: usize) -> MotionSet {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let Some(dir) = bpmg_testing::cmu_dir() else { return };
-    let set = MotionSet::load_dir(&dir).expect("CMU clips load").set.resampled(60.0);
-    let set = match arg::<usize>(&args, "--frames") {
-        Some(n) => enlarge(&set, n),
-        None => set,
+    let set = if args.iter().any(|a| a == "--generated") {
+        let config = GenerateConfig { turns: true, ..GenerateConfig::default() };
+        generate_database(&config, arg(&args, "--frames").unwrap_or(0)).expect("generated database")
+    } else {
+        let Some(dir) = bpmg_testing::cmu_dir() else { return };
+        let set = MotionSet::load_dir(&dir).expect("CMU clips load").set.resampled(60.0);
+        match arg::<usize>(&args, "--frames") {
+            Some(n) => enlarge(&set, n),
+            None => set,
+        }
     };
     if let Some(n) = arg::<usize>(&args, "--threads") {
         rayon::ThreadPoolBuilder::new().num_threads(n).build_global().expect("first pool");
@@ -93,16 +102,40 @@ fn main() {
     let t = Instant::now();
     // Prints when each stage starts, so a slow stage shows in the output.
     let last = std::sync::Mutex::new(None);
+    let (skipped, tiles) = (std::sync::atomic::AtomicUsize::new(0), std::sync::atomic::AtomicUsize::new(0));
     let stages = |p: BuildProgress| {
+        if p.stage == bpmg_core::graph::BuildStage::Distances {
+            skipped.fetch_max(p.skipped, std::sync::atomic::Ordering::Relaxed);
+            tiles.store(p.total, std::sync::atomic::Ordering::Relaxed);
+        }
         let mut last = last.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         if *last != Some(p.stage) {
             println!("  {:?} from {:.3} s", p.stage, t.elapsed().as_secs_f64());
             *last = Some(p.stage);
         }
     };
-    let builder = GraphBuilder::new(&set, &segmentation).config(config);
+    let backend = if args.iter().any(|a| a == "--no-prune") { Backend::FullGrid } else { Backend::Tiled };
+    let builder = GraphBuilder::new(&set, &segmentation).config(config).backend(backend);
     let (bpmg, smg) = builder.clone().progress(&stages).build_with_smg().expect("build");
-    println!("tiled build (BPMG + SMG): {:.3} s", t.elapsed().as_secs_f64());
+    println!(
+        "tiled build (BPMG + SMG, {}): {:.3} s; tiles skipped: {} of {}",
+        if backend == Backend::Tiled { "pruned" } else { "full grid" },
+        t.elapsed().as_secs_f64(),
+        skipped.load(std::sync::atomic::Ordering::Relaxed),
+        tiles.load(std::sync::atomic::Ordering::Relaxed),
+    );
+    if args.iter().any(|a| a == "--compare") {
+        let t = Instant::now();
+        let (fb, fs) = builder.clone().backend(Backend::FullGrid).build_with_smg().expect("build");
+        let bytes = |g: &bpmg_core::GraphSet| {
+            let mut out = Vec::new();
+            g.save(&mut out).expect("serialise");
+            out
+        };
+        let same = bytes(&fb) == bytes(&bpmg) && bytes(&fs) == bytes(&smg);
+        println!("full grid build: {:.3} s (same bytes: {same})", t.elapsed().as_secs_f64());
+        assert!(same, "pruning changed the graphs");
+    }
     if args.iter().any(|a| a == "--reference") {
         let t = Instant::now();
         let (rb, rs) = builder.backend(Backend::Reference).build_with_smg().expect("build");

@@ -77,6 +77,20 @@ impl Prepared {
     pub fn clip_frames(&self, clip: usize) -> usize {
         self.clip_offsets[clip + 1] - self.clip_offsets[clip]
     }
+
+    /// Values per frame.
+    #[inline]
+    #[must_use]
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// The largest squared centred norm of frames `frames` of clip `clip` (0 for none).
+    #[must_use]
+    pub fn largest_norm(&self, clip: usize, frames: Range<usize>) -> f32 {
+        let o = self.clip_offsets[clip];
+        self.norms[o + frames.start..o + frames.end].iter().fold(0.0f32, |m, &x| m.max(x))
+    }
 }
 
 /// Reusable buffers of [`window_sums_tile`]; one per worker thread.

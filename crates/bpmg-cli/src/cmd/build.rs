@@ -4,10 +4,12 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use anyhow::Context as _;
-use bpmg_core::graph::{BuildConfig, BuildProgress, BuildStage, GraphBuilder, GraphSet};
+use bpmg_core::graph::shard::{PartialScan, Shard};
+use bpmg_core::graph::{Backend, BuildConfig, BuildProgress, BuildStage, GraphBuilder, GraphSet};
 use bpmg_core::{MotionSet, Segmentation};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
@@ -48,16 +50,37 @@ pub struct BuildArgs {
     /// Coverage floor.
     #[command(flatten)]
     pub coverage: super::CoverageArgs,
+    /// Scan the full grid of window distances: no tile is skipped by the lower bound that
+    /// proves it holds no transition (the graphs are the same, byte for byte; for comparison).
+    #[arg(long)]
+    pub no_prune: bool,
+    /// Scan only share K of N of the grid (`0/4` … `3/4`) and write it to `--output` as a
+    /// partial file, for `bpmg merge` to join with the other shares into the graph file. Every
+    /// share needs the same data and parameters.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<bpmg_core::graph::shard::Shard>,
     /// Output graph file. With `--method both`, the SMG graphs go to the same name with
-    /// `.smg` before the extension (`graphs.bpmg` → `graphs.smg.bpmg`).
+    /// `.smg` before the extension (`graphs.bpmg` → `graphs.smg.bpmg`). With `--shard`, the
+    /// partial file.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+}
+
+/// Arguments of `bpmg merge`.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The build's data folder and parameters, as every shard was given them.
+    #[command(flatten)]
+    pub build: BuildArgs,
+    /// The partial files of every shard (`bpmg build --shard K/N -o FILE`), in any order.
+    #[arg(required = true, value_name = "PARTIAL")]
+    pub partials: Vec<PathBuf>,
 }
 
 /// A progress bar on stderr fed by the builder's reports (hidden when stderr is not a terminal).
 fn progress_bar() -> ProgressBar {
     let bar = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
-    let style = ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} ({elapsed})")
+    let style = ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} ({elapsed}, {eta} left)")
         .unwrap_or_else(|_| ProgressStyle::default_bar())
         .progress_chars("=> ");
     bar.set_style(style);
@@ -71,8 +94,8 @@ fn smg_path(path: &Path) -> PathBuf {
     path.with_file_name(format!("{stem}.smg.{ext}"))
 }
 
-/// Runs `bpmg build`.
-pub fn run(args: &BuildArgs) -> anyhow::Result<()> {
+/// The configuration, motion set and segmentation `args` ask for.
+fn prepare(args: &BuildArgs) -> anyhow::Result<(BuildConfig, MotionSet, Segmentation)> {
     let config = args.coverage.apply(args.compaction.apply(BuildConfig {
         threshold: args.threshold,
         window: args.window,
@@ -89,9 +112,32 @@ pub fn run(args: &BuildArgs) -> anyhow::Result<()> {
     let set = loaded.set.resampled(config.fps);
     let segmentation = Segmentation::paper(set.skeleton())
         .with_context(|| format!("splitting the skeleton of {} into body parts", data.display()))?;
+    Ok((config, set, segmentation))
+}
 
+/// The builder of `method` on `set`.
+fn builder<'a>(
+    set: &'a MotionSet,
+    segmentation: &'a Segmentation,
+    config: &BuildConfig,
+    method: Method,
+    no_prune: bool,
+) -> GraphBuilder<'a> {
+    let builder = match method {
+        Method::Smg => GraphBuilder::whole_body(set),
+        Method::Bpmg | Method::Both => GraphBuilder::new(set, segmentation),
+    };
+    builder.config(config.clone()).backend(if no_prune { Backend::FullGrid } else { Backend::Tiled })
+}
+
+/// Runs `bpmg build`.
+pub fn run(args: &BuildArgs) -> anyhow::Result<()> {
+    let (config, set, segmentation) = prepare(args)?;
+    if let Some(shard) = args.shard {
+        return scan_shard(args, shard, &set, &segmentation, &config);
+    }
     let started = Instant::now();
-    let (bpmg, smg) = build_graphs(&set, &segmentation, &config, args.method)?;
+    let (bpmg, smg) = build_graphs(&set, &segmentation, &config, args.method, args.no_prune)?;
     eprintln!(
         "built in {:.2} s ({} clips, {} frames at {} fps)",
         started.elapsed().as_secs_f64(),
@@ -112,47 +158,140 @@ pub fn run(args: &BuildArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The `(bpmg, smg)` graphs `method` asks for, with a progress bar while they build.
-fn build_graphs(
+/// Scans one shard of the build `args` describes into its partial file.
+fn scan_shard(
+    args: &BuildArgs,
+    shard: Shard,
     set: &MotionSet,
     segmentation: &Segmentation,
     config: &BuildConfig,
-    method: Method,
-) -> anyhow::Result<(Option<GraphSet>, Option<GraphSet>)> {
+) -> anyhow::Result<()> {
+    let out = args.output.as_ref().context("--shard needs --output, the partial file to write")?;
+    let started = Instant::now();
+    let (bar, report, skipped) = progress();
+    let scan = builder(set, segmentation, config, args.method, args.no_prune)
+        .progress(&report)
+        .scan_shard(shard, args.method == Method::Both)
+        .with_context(|| format!("scanning shard {shard}"))?;
+    bar.finish_and_clear();
+    scan.save_file(out).with_context(|| format!("writing {}", out.display()))?;
+    let size = std::fs::metadata(out).with_context(|| format!("reading {}", out.display()))?.len();
+    println!(
+        "shard {shard}: scanned in {:.2} s ({}), {} transitions; wrote {}: {}",
+        started.elapsed().as_secs_f64(),
+        skipped.summary(),
+        scan.transitions(),
+        out.display(),
+        file_size(size)
+    );
+    Ok(())
+}
+
+/// Runs `bpmg merge`: joins the partial files of every shard into the graph file(s) the single
+/// build writes.
+pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
+    if let Some(shard) = args.build.shard {
+        anyhow::bail!("`bpmg merge` joins every shard; --shard {shard} belongs to `bpmg build`");
+    }
+    let (config, set, segmentation) = prepare(&args.build)?;
+    let mut scans = Vec::with_capacity(args.partials.len());
+    for path in &args.partials {
+        scans.push(PartialScan::load_file(path).with_context(|| format!("reading {}", path.display()))?);
+    }
+    let started = Instant::now();
+    let b = &args.build;
+    let builder = builder(&set, &segmentation, &config, b.method, b.no_prune);
+    let (bpmg, smg) = match b.method {
+        Method::Both => {
+            let (x, y) = builder.merge_shards_with_smg(&scans)?;
+            (Some(x), Some(y))
+        }
+        Method::Bpmg => (Some(builder.merge_shards(&scans)?), None),
+        Method::Smg => (None, Some(builder.merge_shards(&scans)?)),
+    };
+    eprintln!("merged {} shards in {:.2} s", scans.len(), started.elapsed().as_secs_f64());
+    for (name, graphs) in [("BPMG", &bpmg), ("SMG", &smg)] {
+        if let Some(g) = graphs {
+            println!("== {name} ==");
+            print!("{}", g.stats_table());
+            super::warn_coverage_gaps(name, g);
+        }
+    }
+    if let Some(out) = &b.output {
+        save(out, bpmg.as_ref(), smg.as_ref())?;
+    }
+    Ok(())
+}
+
+/// The tiles pruning skipped, of all, as the distance stage last reported them.
+#[derive(Debug, Default)]
+struct Skipped {
+    skipped: AtomicUsize,
+    total: AtomicUsize,
+}
+
+impl Skipped {
+    fn summary(&self) -> String {
+        let (s, t) = (self.skipped.load(Ordering::Relaxed), self.total.load(Ordering::Relaxed));
+        format!("{s} of {t} tiles pruned, {:.1} %", 100.0 * s as f64 / t.max(1) as f64)
+    }
+}
+
+/// A progress bar on stderr and the reporter that feeds it: the stage, units done of all, and
+/// in the distance stage the share of tiles pruning skipped.
+fn progress() -> (ProgressBar, impl Fn(BuildProgress) + Sync, std::sync::Arc<Skipped>) {
     let bar = progress_bar();
+    let skipped = std::sync::Arc::new(Skipped::default());
     let stage = Mutex::new(None::<BuildStage>);
-    let report = |p: BuildProgress| {
+    let (b, k) = (bar.clone(), skipped.clone());
+    let report = move |p: BuildProgress| {
         // The builder reports from worker threads; the bar is thread-safe, the stage label
         // needs the lock.
         if let Ok(mut s) = stage.lock()
             && *s != Some(p.stage)
         {
             *s = Some(p.stage);
-            bar.set_message(match p.stage {
-                BuildStage::Features => "features",
-                BuildStage::Distances => "distances",
-                BuildStage::Graphs => "graphs",
-            });
-            bar.set_length(p.total as u64);
+            b.set_length(p.total as u64);
+            if p.stage != BuildStage::Distances {
+                b.set_message(match p.stage {
+                    BuildStage::Features => "features",
+                    _ => "graphs",
+                });
+            }
         }
-        bar.set_position(p.done as u64);
+        if p.stage == BuildStage::Distances {
+            k.skipped.fetch_max(p.skipped, Ordering::Relaxed);
+            k.total.store(p.total, Ordering::Relaxed);
+            b.set_message(format!(
+                "distances, {:.0} % pruned",
+                100.0 * p.skipped as f64 / p.done.max(1) as f64
+            ));
+        }
+        b.set_position(p.done as u64);
     };
+    (bar, report, skipped)
+}
+
+/// The `(bpmg, smg)` graphs `method` asks for, with a progress bar while they build.
+fn build_graphs(
+    set: &MotionSet,
+    segmentation: &Segmentation,
+    config: &BuildConfig,
+    method: Method,
+    no_prune: bool,
+) -> anyhow::Result<(Option<GraphSet>, Option<GraphSet>)> {
+    let (bar, report, skipped) = progress();
+    let builder = builder(set, segmentation, config, method, no_prune).progress(&report);
     let graphs = match method {
         Method::Both => {
-            let builder = GraphBuilder::new(set, segmentation);
-            let (b, s) = builder.config(config.clone()).progress(&report).build_with_smg()?;
+            let (b, s) = builder.build_with_smg()?;
             (Some(b), Some(s))
         }
-        Method::Bpmg => {
-            let builder = GraphBuilder::new(set, segmentation);
-            (Some(builder.config(config.clone()).progress(&report).build()?), None)
-        }
-        Method::Smg => {
-            let builder = GraphBuilder::whole_body(set);
-            (None, Some(builder.config(config.clone()).progress(&report).build()?))
-        }
+        Method::Bpmg => (Some(builder.build()?), None),
+        Method::Smg => (None, Some(builder.build()?)),
     };
     bar.finish_and_clear();
+    eprintln!("distances: {}", skipped.summary());
     Ok(graphs)
 }
 

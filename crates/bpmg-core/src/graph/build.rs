@@ -11,9 +11,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
-use super::candidates::{self, Candidate, CandidateParams, RowScanner};
+use super::candidates::{self, Candidate, CandidateParams, Pruning, RowScanner};
 use super::compact::{Compacted, Compaction, Dropped, Edge, compact_edges, compact_reference};
 use super::scc::{Csr, largest_component_counting};
+use super::shard::{PartialScan, Shard, SharePart};
 use super::stats::part_stats;
 use super::{BuildConfig, CandidateSource, ClipInfo, GraphSet, PartGraph, Transition};
 use crate::features::{self, PartFeatures};
@@ -75,6 +76,9 @@ pub enum BuildError {
         /// The top of the range searched.
         max: f32,
     },
+    /// The partial scans of a sharded build do not make up one build.
+    #[error("cannot merge the shards: {0}")]
+    Shards(String),
     /// The segmentation names a joint the skeleton does not have.
     #[error("part `{part}` names joint {joint}, but the skeleton has {joints} joints")]
     Segmentation {
@@ -160,14 +164,33 @@ impl BuildConfig {
     }
 }
 
-/// Which window-distance implementation a build uses.
+/// Which window-distance implementation a build uses. All three give the same graphs, byte for
+/// byte.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Backend {
-    /// Tiled GEMM with diagonal running sums, parallel over tiles and parts (the default).
+    /// Tiled GEMM with diagonal running sums, parallel over tiles and parts, skipping the tiles
+    /// a lower bound proves hold no candidate ([`super::prune`]; the default).
     #[default]
     Tiled,
+    /// The tiled fast path over the full grid, every tile scanned (`--no-prune`): what pruning
+    /// is compared against.
+    FullGrid,
     /// Plain O(N² · W) loops over whole grids: for tests and benches.
     Reference,
+}
+
+/// What the probes of a threshold search learn of each part's tiles
+/// ([`candidates::TileFloors`]), by part name (every probe computes the same features).
+#[derive(Debug, Default)]
+pub(super) struct FloorMap {
+    parts: std::sync::Mutex<std::collections::HashMap<String, std::sync::Arc<candidates::TileFloors>>>,
+}
+
+impl FloorMap {
+    fn of(&self, part: &str) -> std::sync::Arc<candidates::TileFloors> {
+        let mut parts = self.parts.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        parts.entry(part.to_owned()).or_default().clone()
+    }
 }
 
 /// The stage a build is in, for progress reports.
@@ -190,6 +213,9 @@ pub struct BuildProgress {
     pub done: usize,
     /// Units in this stage.
     pub total: usize,
+    /// Of `done`, the units skipped without work: in the distance stage, the tiles pruning
+    /// proved hold no candidate.
+    pub skipped: usize,
 }
 
 /// How the fast path batches its work; the results do not depend on it (tested with tiny
@@ -224,6 +250,10 @@ pub(super) struct Job<'a> {
     pub(super) want_smg: bool,
     pub(super) tuning: Tuning,
     pub(super) progress: &'a (dyn Fn(BuildProgress) + Sync),
+    /// Shared by the probes of a threshold search.
+    pub(super) floors: Option<&'a FloorMap>,
+    /// Assemble from these shards' scans instead of scanning ([`merge`]).
+    pub(super) shards: Option<&'a [PartialScan]>,
 }
 
 /// The pipeline: features, then the whole-body scan (when SMG or the union needs it), then
@@ -286,8 +316,117 @@ pub(super) fn run(job: &Job) -> Result<(GraphSet, Option<GraphSet>), BuildError>
         })
         .collect();
     let graph_count = segmentation.len() + usize::from(want_smg);
-    progress(BuildProgress { stage: BuildStage::Graphs, done: graph_count, total: graph_count });
+    progress(BuildProgress { stage: BuildStage::Graphs, done: graph_count, total: graph_count, skipped: 0 });
     Ok((make(segmentation, &part_plays_in, graphs), smg))
+}
+
+/// What identifies a build for its shards: the parameters that decide the candidates and the
+/// graphs, the method, the clips and every feature value.
+fn fingerprint(job: &Job, clips: &[ClipInfo], order: &[&PartFeatures]) -> u64 {
+    let mut h = crate::skeleton::Fnv::new();
+    let c = job.config;
+    // The configuration's own serialised form covers every parameter (threshold, window,
+    // weights, compaction, coverage floor).
+    if let Ok(bytes) = postcard::to_allocvec(c) {
+        h.write(&bytes);
+    }
+    h.write(&[u8::from(job.union), u8::from(job.want_smg)]);
+    h.write(&job.set.skeleton().structure_hash().to_le_bytes());
+    for clip in clips {
+        h.write(clip.name.as_bytes());
+        h.write(clip.behaviour.as_bytes());
+        h.write(&clip.frames.to_le_bytes());
+    }
+    for f in order {
+        h.write(f.part.as_bytes());
+        for v in f.values() {
+            h.write(&v.to_bits().to_le_bytes());
+        }
+    }
+    h.finish()
+}
+
+/// One shard's scan: the features as [`run`] computes them, then every feature set's share of
+/// rows ([`Shard::share`] of its first clips' tiles), the whole-body set compacted (no forced
+/// transitions join it), the parts raw when the union forces whole-body transitions into them.
+pub(super) fn run_shard(job: &Job, shard: Shard) -> Result<PartialScan, BuildError> {
+    job.config.validate_for(job.set, job.segmentation)?;
+    let whole = Segmentation::whole_body(job.set.skeleton());
+    let (part_features, whole_features) = compute_features(job, &whole);
+    let clips = clip_infos(job.set);
+    let order: Vec<&PartFeatures> = whole_features.iter().chain(&part_features).collect();
+    let fingerprint = fingerprint(job, &clips, &order);
+    let scanner = Scanner::new(job, &clips, order.clone());
+    let parts = order
+        .iter()
+        .enumerate()
+        .map(|(k, f)| {
+            let rows = candidates::row_tile_counts(f, &scanner.params);
+            let compacted = (k == 0 && whole_features.is_some()) || !job.union;
+            scanner.scan_share(f, shard.share(&rows), compacted)
+        })
+        .collect();
+    Ok(PartialScan { fingerprint, shard, parts })
+}
+
+/// Checks that `shards` are every shard of the build `job` describes, once each.
+pub(super) fn check_shards(job: &Job, shards: &[PartialScan]) -> Result<(), BuildError> {
+    let whole = Segmentation::whole_body(job.set.skeleton());
+    let (part_features, whole_features) = compute_features(job, &whole);
+    let clips = clip_infos(job.set);
+    let order: Vec<&PartFeatures> = whole_features.iter().chain(&part_features).collect();
+    let expected = fingerprint(job, &clips, &order);
+    let count = shards.first().map_or(0, |s| s.shard.count);
+    if count == 0 {
+        return Err(BuildError::Shards("no partial scans to merge".into()));
+    }
+    let mut seen = vec![false; count];
+    for s in shards {
+        if s.fingerprint != expected {
+            return Err(BuildError::Shards(format!(
+                "shard {} was scanned from other data, parameters or method than this merge's",
+                s.shard
+            )));
+        }
+        if s.shard.count != count {
+            return Err(BuildError::Shards(format!(
+                "shard {} and shard {} split the grid differently",
+                s.shard, shards[0].shard
+            )));
+        }
+        if std::mem::replace(&mut seen[s.shard.index], true) {
+            return Err(BuildError::Shards(format!("shard {} is given twice", s.shard)));
+        }
+        if let Some(f) = order.iter().find(|f| s.part(&f.part).is_none_or(|p| p.edges.len() != clips.len())) {
+            return Err(BuildError::Shards(format!("shard {} holds no share of `{}`", s.shard, f.part)));
+        }
+    }
+    let missing: Vec<String> =
+        seen.iter().enumerate().filter(|(_, s)| !**s).map(|(k, _)| format!("{k}/{count}")).collect();
+    if !missing.is_empty() {
+        return Err(BuildError::Shards(format!("missing shard(s) {}", missing.join(", "))));
+    }
+    // Every transition's nodes must lie inside the layout, or a crafted file could make the
+    // assembly index out of range.
+    let layout = Layout::new(&clips);
+    let nodes = layout.clip_of.len() as u64;
+    for s in shards {
+        for p in &s.parts {
+            let outside = p.edges.iter().enumerate().any(|(c, list)| {
+                let (lo, hi) = (layout.offsets[c], layout.offsets[c + 1]);
+                list.iter().any(|e| {
+                    !(lo..hi).contains(&e.from) || u64::from(e.to) >= nodes || !e.distance.is_finite()
+                })
+            });
+            if outside {
+                return Err(BuildError::Shards(format!(
+                    "shard {} holds a transition outside the clips",
+                    s.shard
+                )));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The features of every part of the job's segmentation and, when SMG or the union needs
@@ -295,11 +434,11 @@ pub(super) fn run(job: &Job) -> Result<(GraphSet, Option<GraphSet>), BuildError>
 fn compute_features(job: &Job, whole: &Segmentation) -> (Vec<PartFeatures>, Option<PartFeatures>) {
     let need_whole = job.union || job.want_smg;
     let total = job.segmentation.len() + usize::from(need_whole);
-    (job.progress)(BuildProgress { stage: BuildStage::Features, done: 0, total });
+    (job.progress)(BuildProgress { stage: BuildStage::Features, done: 0, total, skipped: 0 });
     let part_features = features::compute(job.set, job.segmentation, job.config.feature_weights());
     let whole_features =
         need_whole.then(|| features::compute(job.set, whole, job.config.feature_weights()).remove(0));
-    (job.progress)(BuildProgress { stage: BuildStage::Features, done: total, total });
+    (job.progress)(BuildProgress { stage: BuildStage::Features, done: total, total, skipped: 0 });
     (part_features, whole_features)
 }
 
@@ -316,8 +455,12 @@ struct Scanner<'a> {
     window: usize,
     tuning: Tuning,
     progress: &'a (dyn Fn(BuildProgress) + Sync),
-    /// Units (tiles, or feature sets for the reference) scanned so far, of `total`.
+    floors: Option<&'a FloorMap>,
+    shards: Option<&'a [PartialScan]>,
+    /// Units (tiles, or feature sets for the reference) scanned or skipped so far, of `total`.
     done: AtomicUsize,
+    /// Tiles skipped by pruning so far.
+    skipped: AtomicUsize,
     total: usize,
 }
 
@@ -331,10 +474,12 @@ impl<'a> Scanner<'a> {
             radius: config.effective_radius(),
         };
         let total = match job.backend {
-            Backend::Tiled => order.iter().map(|f| candidates::tile_count(&[f], &params)).sum(),
+            Backend::Tiled | Backend::FullGrid => {
+                order.iter().map(|f| candidates::tile_count(&[f], &params)).sum()
+            }
             Backend::Reference => order.len(),
         };
-        (job.progress)(BuildProgress { stage: BuildStage::Distances, done: 0, total });
+        (job.progress)(BuildProgress { stage: BuildStage::Distances, done: 0, total, skipped: 0 });
         Self {
             order,
             params,
@@ -345,33 +490,52 @@ impl<'a> Scanner<'a> {
             window: config.window,
             tuning: job.tuning,
             progress: job.progress,
+            floors: job.floors,
+            shards: job.shards,
             done: AtomicUsize::new(0),
+            skipped: AtomicUsize::new(0),
             total,
         }
     }
 
-    fn unit_done(&self) {
-        let d = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+    /// Counts `units` done, `skipped` of them without work, and reports.
+    fn units_done(&self, units: usize, skipped: usize) {
+        let d = self.done.fetch_add(units, Ordering::Relaxed) + units;
+        let s = self.skipped.fetch_add(skipped, Ordering::Relaxed) + skipped;
         (self.progress)(BuildProgress {
             stage: BuildStage::Distances,
             done: d.min(self.total),
             total: self.total,
+            skipped: s.min(d),
         });
+    }
+
+    fn unit_done(&self) {
+        self.units_done(1, 0);
     }
 
     /// The compacted transitions of feature set `k` of the order, with `forced` (whole-body
     /// transitions at this part's distance) added.
     fn scan(&self, k: usize, forced: &[Transition]) -> Assembled {
+        if let Some(shards) = self.shards {
+            return self.assemble_shards(self.order[k], shards, forced);
+        }
         match self.backend {
-            Backend::Tiled => self.scan_tiled(self.order[k], forced),
+            Backend::Tiled => self.scan_tiled(self.order[k], forced, true),
+            Backend::FullGrid => self.scan_tiled(self.order[k], forced, false),
             Backend::Reference => self.scan_reference(self.order[k], forced),
         }
     }
 
     /// The fast path: the rows of first clips in batches of about `tuning.batch_tiles` tiles,
     /// streamed into compaction.
-    fn scan_tiled(&self, f: &PartFeatures, forced: &[Transition]) -> Assembled {
-        let scanner = RowScanner::new(f, &self.params);
+    fn scan_tiled(&self, f: &PartFeatures, forced: &[Transition], prune: bool) -> Assembled {
+        // The full grid scans every tile, so it neither uses nor keeps floors.
+        let floors = self.floors.filter(|_| prune).map(|m| m.of(&f.part));
+        let pruning = Pruning { bounds: prune, floors: floors.as_deref() };
+        let scanner = RowScanner::new(f, &self.params, pruning);
+        let skipped: usize = (0..f.clip_count()).map(|a| scanner.skipped_tiles(a)).sum();
+        self.units_done(skipped, skipped);
         let mut forced: Vec<Edge> = forced.iter().map(|t| self.layout.edge(t)).collect();
         forced.sort_unstable_by_key(|e| (e.from, e.to));
         let mut batches = Vec::new();
@@ -387,6 +551,120 @@ impl<'a> Scanner<'a> {
         let unit_done = || self.unit_done();
         let rows = |clips| scanner.rows(clips, &unit_done);
         stream(&rows, &batches, &forced, &self.layout, &self.rule, self.window as u16, self.tuning.slack)
+    }
+
+    /// One shard's share of feature set `f`: the rows of the first clips `clips`, scanned in
+    /// batches as [`scan_tiled`](Self::scan_tiled) scans them, each source clip's transitions
+    /// compacted (own rules only, as the build compacts a waiting list) whenever they have
+    /// grown and once more at the end.
+    fn scan_share(&self, f: &PartFeatures, clips: std::ops::Range<usize>, compacted: bool) -> SharePart {
+        let scanner = RowScanner::new(f, &self.params, Pruning { bounds: true, floors: None });
+        let skipped: usize = clips.clone().map(|a| scanner.skipped_tiles(a)).sum();
+        self.units_done(skipped, skipped);
+        let layout = &self.layout;
+        let compact = |own: Vec<Edge>, _: usize, _: bool| {
+            let mut dropped = Dropped::default();
+            let kept = compact_edges(
+                own,
+                &[],
+                &layout.clip_of,
+                &layout.behaviour_of,
+                &self.rule,
+                false,
+                &mut dropped,
+            );
+            (kept, dropped)
+        };
+        let mut pending: Vec<Vec<Edge>> = vec![Vec::new(); layout.clip_frames.len()];
+        let mut floor = vec![0usize; pending.len()];
+        let mut part =
+            SharePart { part: f.part.clone(), own_found: 0, dropped: Dropped::default(), edges: Vec::new() };
+        let unit_done = || self.unit_done();
+        let (mut start, mut tiles) = (clips.start, 0);
+        for a in clips.clone() {
+            tiles += scanner.row_tiles(a);
+            if tiles < self.tuning.batch_tiles && a + 1 < clips.end {
+                continue;
+            }
+            let found = scanner.rows(start..a + 1, &unit_done);
+            (start, tiles) = (a + 1, 0);
+            part.own_found += 2 * found.len();
+            push_both_directions(&mut pending, &found, layout);
+            drop(found);
+            if compacted && !self.rule.is_off() {
+                part.dropped.add(shrink_waiting(&mut pending, &mut floor, 0, self.tuning.slack, &compact));
+            }
+        }
+        if compacted && !self.rule.is_off() {
+            // Every list that grew since its last compaction, once more (the file holds what
+            // compaction keeps). Every (source clip, target clip) group of a shard is complete
+            // (all of it comes from the row of the lower clip), as the build's waiting lists
+            // are, so compacting them here drops what the build drops.
+            let dropped = pending
+                .par_iter_mut()
+                .zip(&floor)
+                .enumerate()
+                .filter(|(_, (list, floor))| list.len() > **floor)
+                .map(|(c, (list, _))| {
+                    let (kept, dropped) = compact(std::mem::take(list), c, false);
+                    *list = kept.own;
+                    dropped
+                })
+                .reduce(Dropped::default, |mut x, y| {
+                    x.add(y);
+                    x
+                });
+            part.dropped.add(dropped);
+        }
+        part.edges = pending;
+        part
+    }
+
+    /// What [`scan_tiled`](Self::scan_tiled) returns for feature set `f`, from the shards'
+    /// scans of it: each clip's edges of every shard, compacted with the forced ones.
+    fn assemble_shards(&self, f: &PartFeatures, shards: &[PartialScan], forced: &[Transition]) -> Assembled {
+        let layout = &self.layout;
+        let mut forced: Vec<Edge> = forced.iter().map(|t| layout.edge(t)).collect();
+        forced.sort_unstable_by_key(|e| (e.from, e.to));
+        let parts: Vec<&SharePart> = shards.iter().filter_map(|s| s.part(&f.part)).collect();
+        let clips = layout.clip_frames.len();
+        let forced_of = |c: usize| {
+            let (lo, hi) = (layout.offsets[c], layout.offsets[c + 1]);
+            &forced[forced.partition_point(|e| e.from < lo)..forced.partition_point(|e| e.from < hi)]
+        };
+        let kept: Vec<(Compacted, Dropped)> = (0..clips)
+            .into_par_iter()
+            .map(|c| {
+                let own: Vec<Edge> =
+                    parts.iter().flat_map(|p| p.edges.get(c).into_iter().flatten().copied()).collect();
+                let mut dropped = Dropped::default();
+                let kept = compact_edges(
+                    own,
+                    forced_of(c),
+                    &layout.clip_of,
+                    &layout.behaviour_of,
+                    &self.rule,
+                    true,
+                    &mut dropped,
+                );
+                (kept, dropped)
+            })
+            .collect();
+        let mut out = Assembled {
+            transitions: Vec::new(),
+            own_found: parts.iter().map(|p| p.own_found).sum(),
+            forced_added: 0,
+            dropped: Dropped::default(),
+        };
+        for p in &parts {
+            out.dropped.add(p.dropped);
+        }
+        for (kept, dropped) in kept {
+            out.dropped.add(dropped);
+            out.forced_added += kept.forced.len();
+            merge_into(&mut out.transitions, &kept, layout, self.window as u16);
+        }
+        out
     }
 
     /// The reference: every candidate of the whole grid, then the brute-force compaction.
@@ -726,6 +1004,8 @@ mod tests {
                         want_smg: true,
                         tuning,
                         progress: &|_| {},
+                        floors: None,
+                        shards: None,
                     };
                     run(&job).unwrap()
                 };

@@ -4,7 +4,8 @@
 use std::borrow::Cow;
 
 use super::auto::{ThresholdRange, lowest_connecting};
-use super::build::{Backend, BuildError, BuildProgress, Job, Tuning, run};
+use super::build::{Backend, BuildError, BuildProgress, FloorMap, Job, Tuning, check_shards, run, run_shard};
+use super::shard::{PartialScan, Shard};
 use super::{BuildConfig, Connectivity, GraphSet};
 use crate::motion::MotionSet;
 use crate::parts::Segmentation;
@@ -167,11 +168,17 @@ impl<'a> GraphBuilder<'a> {
     /// [`BuildError::NotConnected`] from a [`lowest_connecting`](Self::lowest_connecting)
     /// search that finds no threshold.
     pub fn build(&self) -> Result<GraphSet, BuildError> {
+        self.build_reusing(&FloorMap::default())
+    }
+
+    /// [`build`](Self::build), the probes of a threshold search sharing what they learn of
+    /// the tiles (`floors`).
+    fn build_reusing(&self, floors: &FloorMap) -> Result<GraphSet, BuildError> {
         match self.threshold {
-            ThresholdChoice::Fixed => self.build_at(&self.config),
+            ThresholdChoice::Fixed => self.build_at(&self.config, None),
             ThresholdChoice::LowestConnecting(range) => lowest_connecting(
                 range,
-                |threshold| self.build_at(&self.at(threshold)),
+                |threshold| self.build_at(&self.at(threshold), Some(floors)),
                 |graphs| graphs.meets(self.connectivity),
             ),
         }
@@ -183,31 +190,32 @@ impl<'a> GraphBuilder<'a> {
     /// # Errors
     /// As [`build`](Self::build).
     pub fn build_with_smg(&self) -> Result<(GraphSet, GraphSet), BuildError> {
+        let floors = FloorMap::default();
         match self.threshold {
-            ThresholdChoice::Fixed => self.pair_at(&self.config),
+            ThresholdChoice::Fixed => self.pair_at(&self.config, None),
             // Every part graph holds every SMG transition, so it keeps at least what SMG keeps
             // of a behaviour (where its largest component holds SMG's), and SMG's own
             // threshold is the answer: the search needs only SMG's builds. Checked, and the
             // full search run where it does not hold.
             ThresholdChoice::LowestConnecting(_) if self.config.include_whole_body => {
-                let smg = self.smg().build()?;
-                let pair = self.pair_at(smg.config())?;
+                let smg = self.smg().build_reusing(&floors)?;
+                let pair = self.pair_at(smg.config(), Some(&floors))?;
                 if pair.0.meets(self.connectivity) {
                     return Ok(pair);
                 }
-                self.pair_search()
+                self.pair_search(&floors)
             }
-            ThresholdChoice::LowestConnecting(_) => self.pair_search(),
+            ThresholdChoice::LowestConnecting(_) => self.pair_search(&floors),
         }
     }
 
     /// The lowest threshold of the range at which both BPMG and SMG meet the connectivity.
-    fn pair_search(&self) -> Result<(GraphSet, GraphSet), BuildError> {
+    fn pair_search(&self, floors: &FloorMap) -> Result<(GraphSet, GraphSet), BuildError> {
         match self.threshold {
-            ThresholdChoice::Fixed => self.pair_at(&self.config),
+            ThresholdChoice::Fixed => self.pair_at(&self.config, Some(floors)),
             ThresholdChoice::LowestConnecting(range) => lowest_connecting(
                 range,
-                |threshold| self.pair_at(&self.at(threshold)),
+                |threshold| self.pair_at(&self.at(threshold), Some(floors)),
                 |(bpmg, smg)| bpmg.meets(self.connectivity) && smg.meets(self.connectivity),
             ),
         }
@@ -219,8 +227,16 @@ impl<'a> GraphBuilder<'a> {
     }
 
     /// What `run` does for this builder at `config`.
-    fn job<'j>(&'j self, config: &'j BuildConfig, union: bool, want_smg: bool) -> Job<'j> {
+    fn job<'j>(
+        &'j self,
+        config: &'j BuildConfig,
+        union: bool,
+        want_smg: bool,
+        floors: Option<&'j FloorMap>,
+    ) -> Job<'j> {
         Job {
+            floors,
+            shards: None,
             set: self.motion,
             segmentation: &self.segmentation,
             config,
@@ -232,17 +248,87 @@ impl<'a> GraphBuilder<'a> {
         }
     }
 
-    fn build_at(&self, config: &BuildConfig) -> Result<GraphSet, BuildError> {
-        let union = config.include_whole_body && !self.segmentation.is_whole_body();
-        Ok(run(&self.job(config, union, false))?.0)
+    fn build_at(&self, config: &BuildConfig, floors: Option<&FloorMap>) -> Result<GraphSet, BuildError> {
+        let (union, want_smg) = self.method(config, false);
+        Ok(run(&self.job(config, union, want_smg, floors))?.0)
     }
 
-    fn pair_at(&self, config: &BuildConfig) -> Result<(GraphSet, GraphSet), BuildError> {
-        match run(&self.job(config, config.include_whole_body, true))? {
+    fn pair_at(
+        &self,
+        config: &BuildConfig,
+        floors: Option<&FloorMap>,
+    ) -> Result<(GraphSet, GraphSet), BuildError> {
+        let (union, want_smg) = self.method(config, true);
+        match run(&self.job(config, union, want_smg, floors))? {
             (bpmg, Some(smg)) => Ok((bpmg, smg)),
             // `run` always returns the whole-body set when asked for it; the fallback is
             // unreachable but keeps this path free of panics.
-            (bpmg, None) => Ok((bpmg, self.smg().build_at(config)?)),
+            (bpmg, None) => Ok((bpmg, self.smg().build_at(config, floors)?)),
+        }
+    }
+
+    /// Scans shard `shard` of the grid ([`super::shard`]): the share of every feature set that
+    /// [`build`](Self::build) (or, `with_smg`, [`build_with_smg`](Self::build_with_smg)) scans,
+    /// for [`merge_shards`](Self::merge_shards) (or
+    /// [`merge_shards_with_smg`](Self::merge_shards_with_smg)) on the same data and
+    /// configuration to join. The shards of one build may run anywhere, in any order.
+    ///
+    /// # Errors
+    /// As [`build`](Self::build); a threshold search is not sharded ([`BuildError::Shards`]).
+    pub fn scan_shard(&self, shard: Shard, with_smg: bool) -> Result<PartialScan, BuildError> {
+        if !matches!(self.threshold, ThresholdChoice::Fixed) {
+            return Err(BuildError::Shards("a threshold search cannot be sharded: give a threshold".into()));
+        }
+        let (union, want_smg) = self.method(&self.config, with_smg);
+        run_shard(&self.job(&self.config, union, want_smg, None), shard)
+    }
+
+    /// The graphs [`build`](Self::build) makes, from the partial scans of all its shards
+    /// ([`scan_shard`](Self::scan_shard) with `with_smg` false), byte for byte.
+    ///
+    /// # Errors
+    /// [`BuildError::Shards`] when the scans are not every shard of this build once (another
+    /// data set, configuration or method, a shard missing or given twice); else as
+    /// [`build`](Self::build).
+    pub fn merge_shards(&self, shards: &[PartialScan]) -> Result<GraphSet, BuildError> {
+        Ok(self.merge(shards, false)?.0)
+    }
+
+    /// The graphs [`build_with_smg`](Self::build_with_smg) makes, from the partial scans of all
+    /// its shards ([`scan_shard`](Self::scan_shard) with `with_smg` true). Returns
+    /// `(bpmg, smg)`.
+    ///
+    /// # Errors
+    /// As [`merge_shards`](Self::merge_shards).
+    pub fn merge_shards_with_smg(&self, shards: &[PartialScan]) -> Result<(GraphSet, GraphSet), BuildError> {
+        match self.merge(shards, true)? {
+            (bpmg, Some(smg)) => Ok((bpmg, smg)),
+            (_, None) => Err(BuildError::Shards("the merge made no whole-body graph".into())),
+        }
+    }
+
+    fn merge(
+        &self,
+        shards: &[PartialScan],
+        with_smg: bool,
+    ) -> Result<(GraphSet, Option<GraphSet>), BuildError> {
+        if !matches!(self.threshold, ThresholdChoice::Fixed) {
+            return Err(BuildError::Shards("a threshold search cannot be sharded: give a threshold".into()));
+        }
+        let (union, want_smg) = self.method(&self.config, with_smg);
+        let mut job = self.job(&self.config, union, want_smg, None);
+        check_shards(&job, shards)?;
+        job.shards = Some(shards);
+        run(&job)
+    }
+
+    /// `(union, want_smg)` of a build at `config` ([`build_at`](Self::build_at) or, `with_smg`,
+    /// [`pair_at`](Self::pair_at)).
+    fn method(&self, config: &BuildConfig, with_smg: bool) -> (bool, bool) {
+        if with_smg {
+            (config.include_whole_body, true)
+        } else {
+            (config.include_whole_body && !self.segmentation.is_whole_body(), false)
         }
     }
 

@@ -111,6 +111,8 @@ fn is_local_min<T: PartialOrd + Copy>(
 /// One unit of work of the fast path: a tile of one clip pair of one part.
 #[derive(Clone, Copy, Debug)]
 struct Task {
+    /// Position in [`plan`]'s order for its part (the key of a [`TileFloors`] entry).
+    index: u32,
     part: usize,
     a: usize,
     b: usize,
@@ -125,6 +127,7 @@ fn plan(features: &[&PartFeatures], params: &CandidateParams) -> Vec<Task> {
     let mut tasks = Vec::new();
     for (part, f) in features.iter().enumerate() {
         let clips = f.clip_count();
+        let mut index = 0u32;
         for a in 0..clips {
             let ma = window_count(f.clip_frames(a), w);
             for b in a..clips {
@@ -137,13 +140,24 @@ fn plan(features: &[&PartFeatures], params: &CandidateParams) -> Vec<Task> {
                         if a == b && j1 <= i0 + w {
                             continue;
                         }
-                        tasks.push(Task { part, a, b, i0, i1, j0, j1 });
+                        tasks.push(Task { index, part, a, b, i0, i1, j0, j1 });
+                        index += 1;
                     }
                 }
             }
         }
     }
     tasks
+}
+
+/// Tiles of each first clip's rows of one part, before pruning (what a shard's share splits).
+#[must_use]
+pub fn row_tile_counts(features: &PartFeatures, params: &CandidateParams) -> Vec<usize> {
+    let mut rows = vec![0; features.clip_count()];
+    for t in plan(&[features], params) {
+        rows[t.a] += 1;
+    }
+    rows
 }
 
 /// Number of tiles [`find`] scans for these parts (the `total` of its progress reports).
@@ -212,11 +226,12 @@ pub(crate) fn find_with(
     let tasks = plan(features, params);
     let done = AtomicUsize::new(0);
     let report = |_: usize| progress(done.fetch_add(1, Ordering::Relaxed) + 1, tasks.len());
-    gather(features, &prepared, &tasks, params, isa, &report)
+    gather(features, &prepared, &tasks, params, isa, &report, None)
 }
 
 /// Scans the tiles of `tasks` in parallel and returns one sorted list per part.
-/// `tile_done(part)` is called after each tile.
+/// `tile_done(part)` is called after each tile. With `floors`, each scanned tile's least core
+/// window sum is recorded there (the task's index).
 fn gather(
     features: &[&PartFeatures],
     prepared: &[Prepared],
@@ -224,18 +239,22 @@ fn gather(
     params: &CandidateParams,
     isa: Isa,
     tile_done: &(dyn Fn(usize) + Sync),
+    floors: Option<&TileFloors>,
 ) -> Vec<Vec<Candidate>> {
     // Each rayon split gathers its tiles' candidates per part; the splits are then joined into
     // one exactly sized list per part. Dense data (long periodic clips) has millions of
     // candidates, so the build holds them once plus the splits' lists, never a list per tile.
     let parts = features.len();
-    let gathered: Vec<Vec<Vec<Candidate>>> = tasks
+    let record = floors.is_some();
+    // Per split: candidates per part, and each scanned tile's least sum (when recording).
+    type Split = (Vec<Vec<Candidate>>, Vec<(u32, f64)>);
+    let gathered: Vec<Split> = tasks
         .par_iter()
         .fold(
-            || (Scratch::default(), vec![Vec::new(); parts]),
-            |(mut scratch, mut lists), task| {
+            || (Scratch::default(), vec![Vec::new(); parts], Vec::new()),
+            |(mut scratch, mut lists, mut least), task| {
                 let list = &mut lists[task.part];
-                tile_candidates(
+                let m = tile_candidates(
                     features[task.part],
                     &prepared[task.part],
                     task,
@@ -243,18 +262,27 @@ fn gather(
                     &mut scratch,
                     list,
                     isa,
+                    record,
                 );
+                if record {
+                    least.push((task.index, m));
+                }
                 tile_done(task.part);
-                (scratch, lists)
+                (scratch, lists, least)
             },
         )
-        .map(|(_, lists)| lists)
+        .map(|(_, lists, least)| (lists, least))
         .collect();
+    if let Some(floors) = floors {
+        for (_, least) in &gathered {
+            floors.record(least);
+        }
+    }
     (0..parts)
         .map(|part| {
-            let len = gathered.iter().map(|lists| lists[part].len()).sum();
+            let len = gathered.iter().map(|(lists, _)| lists[part].len()).sum();
             let mut list = Vec::with_capacity(len);
-            for lists in &gathered {
+            for (lists, _) in &gathered {
                 list.extend_from_slice(&lists[part]);
             }
             // Keys are unique (every cell lies in one tile), so an unstable sort gives the one
@@ -263,6 +291,47 @@ fn gather(
             list
         })
         .collect()
+}
+
+/// What a scan knows of each tile of one part across builds at several thresholds (the probes
+/// of [`GraphBuilder::lowest_connecting`](crate::graph::GraphBuilder::lowest_connecting)): a
+/// value at or below every window sum the fast path computes in the tile's core, by tile
+/// (in [`plan`] order), `NaN` while unknown. A tile whose floor is at or above a threshold's
+/// limit holds no candidate at that threshold, so a later probe skips it. The floors do not
+/// depend on the threshold: they are the least sum of a scanned tile, or the bound of a pruned
+/// one less the fast path's error.
+#[derive(Debug, Default)]
+pub struct TileFloors {
+    floors: std::sync::Mutex<Vec<f64>>,
+}
+
+impl TileFloors {
+    fn get(&self, tiles: usize) -> Vec<f64> {
+        let mut f = self.floors.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if f.len() != tiles {
+            *f = vec![f64::NAN; tiles];
+        }
+        f.clone()
+    }
+
+    fn record(&self, values: &[(u32, f64)]) {
+        let mut f = self.floors.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        for &(k, v) in values {
+            if let Some(x) = f.get_mut(k as usize) {
+                *x = v;
+            }
+        }
+    }
+}
+
+/// How a [`RowScanner`] decides which tiles to scan.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Pruning<'m> {
+    /// Skip the tiles that a lower bound ([`super::prune`]) proves hold no candidate. Off,
+    /// every tile is scanned (the full grid).
+    pub bounds: bool,
+    /// Floors of earlier scans of the same features to reuse, and to add to.
+    pub floors: Option<&'m TileFloors>,
 }
 
 /// One part's candidates, a few first clips at a time: [`rows`](Self::rows)`(a0..a1)` scans
@@ -275,26 +344,44 @@ pub struct RowScanner<'f> {
     features: &'f PartFeatures,
     prepared: Prepared,
     params: CandidateParams,
-    /// The tiles of each first clip.
+    /// The tiles of each first clip that are scanned.
     rows: Vec<Vec<Task>>,
+    /// The tiles of each first clip that pruning skips.
+    skipped: Vec<usize>,
+    floors: Option<&'f TileFloors>,
     isa: Isa,
 }
 
 impl<'f> RowScanner<'f> {
-    /// Prepares `features` (centred values and norms) and plans its tiles.
+    /// Prepares `features` (centred values and norms), plans its tiles and leaves out those
+    /// `pruning` proves hold no candidate.
     #[must_use]
-    pub fn new(features: &'f PartFeatures, params: &CandidateParams) -> Self {
+    pub fn new(features: &'f PartFeatures, params: &CandidateParams, pruning: Pruning<'f>) -> Self {
+        let prepared = Prepared::new(features);
+        let tasks = plan(&[features], params);
+        let keep = keep_tiles(features, &prepared, &tasks, params, pruning);
         let mut rows = vec![Vec::new(); features.clip_count()];
-        for task in plan(&[features], params) {
-            rows[task.a].push(task);
+        let mut skipped = vec![0; features.clip_count()];
+        for (task, keep) in tasks.into_iter().zip(keep) {
+            if keep {
+                rows[task.a].push(task);
+            } else {
+                skipped[task.a] += 1;
+            }
         }
-        Self { features, prepared: Prepared::new(features), params: *params, rows, isa: Isa::best() }
+        Self { features, prepared, params: *params, rows, skipped, floors: pruning.floors, isa: Isa::best() }
     }
 
-    /// Tiles of the rows of first clip `a` (`a < clip count`).
+    /// Tiles of the rows of first clip `a` (`a < clip count`) that are scanned.
     #[must_use]
     pub fn row_tiles(&self, a: usize) -> usize {
         self.rows[a].len()
+    }
+
+    /// Tiles of the rows of first clip `a` that pruning skips.
+    #[must_use]
+    pub fn skipped_tiles(&self, a: usize) -> usize {
+        self.skipped[a]
     }
 
     /// The candidates whose first clip lies in `clips` (within the clip count), sorted by
@@ -310,10 +397,58 @@ impl<'f> RowScanner<'f> {
             &self.params,
             self.isa,
             &report,
+            self.floors,
         )
         .pop()
         .unwrap_or_default()
     }
+}
+
+/// Whether each tile of `tasks` (one part's, in [`plan`] order) may hold a candidate: its floor
+/// from an earlier scan, else its bound less the fast path's error, is below the limit. The
+/// floors of newly bounded tiles are recorded. Every tile is kept when pruning is off and no
+/// floor is known.
+fn keep_tiles(
+    f: &PartFeatures,
+    p: &Prepared,
+    tasks: &[Task],
+    params: &CandidateParams,
+    pruning: Pruning,
+) -> Vec<bool> {
+    let limit = f64::from(params.threshold).powi(2) * params.window as f64;
+    let known = pruning.floors.map(|fl| fl.get(tasks.len()));
+    let bounds = pruning.bounds.then(|| super::prune::Bounds::new(f, params.window));
+    let decided: Vec<(bool, Option<f64>)> = tasks
+        .par_iter()
+        .map(|t| {
+            if let Some(floor) = known.as_ref().map(|k| k[t.index as usize]).filter(|v| !v.is_nan()) {
+                return (floor < limit, None);
+            }
+            let Some(bounds) = &bounds else { return (true, None) };
+            let w = params.window;
+            let err = super::prune::fast_path_error(
+                p.largest_norm(
+                    t.a,
+                    t.i0.saturating_sub(params.radius)..(t.i1 + params.radius + w).min(p.clip_frames(t.a)),
+                ),
+                p.largest_norm(
+                    t.b,
+                    t.j0.saturating_sub(params.radius)..(t.j1 + params.radius + w).min(p.clip_frames(t.b)),
+                ),
+                p.dim(),
+                w,
+            );
+            let floor = bounds.tile(t.a, t.i0..t.i1, t.b, t.j0..t.j1, limit + err) - err;
+            // A bound that stopped early is no floor worth keeping (it is below the limit).
+            (floor < limit, (floor >= limit).then_some(floor))
+        })
+        .collect();
+    if let Some(fl) = pruning.floors {
+        let found: Vec<(u32, f64)> =
+            tasks.iter().zip(&decided).filter_map(|(t, (_, v))| v.map(|v| (t.index, v))).collect();
+        fl.record(&found);
+    }
+    decided.into_iter().map(|(keep, _)| keep).collect()
 }
 
 /// Appends one tile's candidates to `out`, through the loops compiled for `isa`, which the
@@ -328,14 +463,15 @@ fn tile_candidates(
     scratch: &mut Scratch,
     out: &mut Vec<Candidate>,
     isa: Isa,
-) {
+    record: bool,
+) -> f64 {
     match isa {
         #[cfg(target_arch = "x86_64")]
         Isa::Avx512 => {
             #[allow(unsafe_code)]
             // SAFETY: `find_with` runs this set only when the CPU has AVX-512F.
             unsafe {
-                tile_candidates_avx512(f, p, t, params, scratch, out);
+                tile_candidates_avx512(f, p, t, params, scratch, out, record)
             }
         }
         #[cfg(target_arch = "x86_64")]
@@ -343,10 +479,10 @@ fn tile_candidates(
             #[allow(unsafe_code)]
             // SAFETY: `find_with` runs this set only when the CPU has AVX2.
             unsafe {
-                tile_candidates_avx2(f, p, t, params, scratch, out);
+                tile_candidates_avx2(f, p, t, params, scratch, out, record)
             }
         }
-        _ => tile_candidates_inline(f, p, t, params, scratch, out),
+        _ => tile_candidates_inline(f, p, t, params, scratch, out, record),
     }
 }
 
@@ -363,8 +499,9 @@ macro_rules! compiled_for {
             params: &CandidateParams,
             scratch: &mut Scratch,
             out: &mut Vec<Candidate>,
-        ) {
-            tile_candidates_inline(f, p, t, params, scratch, out);
+            record: bool,
+        ) -> f64 {
+            tile_candidates_inline(f, p, t, params, scratch, out, record)
         }
     };
 }
@@ -372,6 +509,8 @@ macro_rules! compiled_for {
 compiled_for!(tile_candidates_avx512, "avx512f");
 compiled_for!(tile_candidates_avx2, "avx2");
 
+/// Returns, when `record`, the least window sum of the tile's core cells that may be
+/// candidates (`j ≥ i + W` within one clip), else infinity.
 #[inline(always)]
 fn tile_candidates_inline(
     f: &PartFeatures,
@@ -380,7 +519,8 @@ fn tile_candidates_inline(
     params: &CandidateParams,
     scratch: &mut Scratch,
     out: &mut Vec<Candidate>,
-) {
+    record: bool,
+) -> f64 {
     let (w, r) = (params.window, params.radius);
     let ma = window_count(p.clip_frames(t.a), w);
     let mb = window_count(p.clip_frames(t.b), w);
@@ -390,6 +530,7 @@ fn tile_candidates_inline(
     let sums = window_sums_tile(p, t.a, ie0..ie1, t.b, je0..je1, w, scratch);
     let limit = f64::from(params.threshold).powi(2) * w as f64;
     let mut mask: Vec<u8> = Vec::with_capacity(cols);
+    let mut least = f64::INFINITY;
     for i in t.i0..t.i1 {
         let u = i - ie0;
         let j_start = if t.a == t.b { t.j0.max(i + w) } else { t.j0 };
@@ -397,6 +538,9 @@ fn tile_candidates_inline(
             continue;
         }
         let (vs, ve) = (j_start - je0, t.j1 - je0);
+        if record {
+            least = sums[u * cols + vs..u * cols + ve].iter().fold(least, |m, &x| m.min(x));
+        }
         // Cheap necessary condition first, vectorised over the row: below the threshold and no
         // smaller cross neighbour. Most cells fail it; the survivors get the full test. Border
         // cells of the grid (a side without neighbours) always get the full test.
@@ -439,6 +583,7 @@ fn tile_candidates_inline(
             }
         }
     }
+    least
 }
 
 /// Candidates of every part through the reference path: the whole grid of every clip pair by

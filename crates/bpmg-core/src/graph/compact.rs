@@ -64,7 +64,7 @@ impl Compaction {
 }
 
 /// Own transitions a compaction dropped, by rule.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Dropped {
     /// By the per-target rule (the limit or a near copy).
     pub per_target: usize,
@@ -82,7 +82,7 @@ impl Dropped {
 }
 
 /// A directed transition while a graph is built: node indices, the part's window distance.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Edge {
     pub(crate) from: u32,
     pub(crate) to: u32,

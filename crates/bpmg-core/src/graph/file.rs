@@ -126,11 +126,11 @@ pub enum GraphFileError {
 /// Where [`GraphSet::save`] sends the payload: counts it, and with a writer also hashes it and
 /// passes it on in blocks. `Extend` cannot fail, so the first write error is kept for
 /// [`finish`](Sink::finish).
-struct Sink<'w, W: Write> {
+pub(crate) struct Sink<'w, W: Write> {
     writer: Option<&'w mut W>,
     buffer: Vec<u8>,
-    len: u64,
-    hash: Fnv,
+    pub(crate) len: u64,
+    pub(crate) hash: Fnv,
     error: Option<std::io::Error>,
 }
 
@@ -138,13 +138,13 @@ struct Sink<'w, W: Write> {
 const SINK_BLOCK: usize = 1 << 16;
 
 impl Sink<'static, std::io::Sink> {
-    fn counting() -> Self {
+    pub(crate) fn counting() -> Self {
         Self { writer: None, buffer: Vec::new(), len: 0, hash: Fnv::new(), error: None }
     }
 }
 
 impl<'w, W: Write> Sink<'w, W> {
-    fn writing(writer: &'w mut W) -> Self {
+    pub(crate) fn writing(writer: &'w mut W) -> Self {
         Self {
             writer: Some(writer),
             buffer: Vec::with_capacity(SINK_BLOCK),
@@ -166,7 +166,7 @@ impl<'w, W: Write> Sink<'w, W> {
         self.buffer.clear();
     }
 
-    fn finish(mut self) -> Result<Self, GraphFileError> {
+    pub(crate) fn finish(mut self) -> Result<Self, GraphFileError> {
         self.flush_block();
         match self.error.take() {
             Some(e) => Err(GraphFileError::Write(e)),

@@ -24,6 +24,8 @@ mod build;
 mod builder;
 #[cfg(feature = "build")]
 pub(crate) mod candidates;
+#[cfg(test)]
+mod census;
 #[cfg(feature = "build")]
 pub mod compact;
 pub mod file;
@@ -32,7 +34,11 @@ pub(crate) mod fixtures;
 #[cfg(test)]
 mod internal_tests;
 #[cfg(feature = "build")]
+pub mod prune;
+#[cfg(feature = "build")]
 pub(crate) mod scc;
+#[cfg(feature = "build")]
+pub mod shard;
 pub mod stats;
 
 #[cfg(feature = "build")]
