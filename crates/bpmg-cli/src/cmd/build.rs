@@ -169,18 +169,20 @@ fn scan_shard(
     let out = args.output.as_ref().context("--shard needs --output, the partial file to write")?;
     let started = Instant::now();
     let (bar, report, skipped) = progress();
-    let scan = builder(set, segmentation, config, args.method, args.no_prune)
+    let file = std::fs::File::create(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut w = std::io::BufWriter::new(file);
+    let transitions = builder(set, segmentation, config, args.method, args.no_prune)
         .progress(&report)
-        .scan_shard(shard, args.method == Method::Both)
-        .with_context(|| format!("scanning shard {shard}"))?;
+        .scan_shard_into(shard, args.method == Method::Both, &mut w)
+        .with_context(|| format!("scanning shard {shard} into {}", out.display()))?;
+    std::io::Write::flush(&mut w).with_context(|| format!("writing {}", out.display()))?;
     bar.finish_and_clear();
-    scan.save_file(out).with_context(|| format!("writing {}", out.display()))?;
     let size = std::fs::metadata(out).with_context(|| format!("reading {}", out.display()))?.len();
     println!(
         "shard {shard}: scanned in {:.2} s ({}), {} transitions; wrote {}: {}",
         started.elapsed().as_secs_f64(),
         skipped.summary(),
-        scan.transitions(),
+        transitions,
         out.display(),
         file_size(size)
     );
@@ -251,7 +253,6 @@ fn progress() -> (ProgressBar, impl Fn(BuildProgress) + Sync, std::sync::Arc<Ski
             && *s != Some(p.stage)
         {
             *s = Some(p.stage);
-            b.set_length(p.total as u64);
             if p.stage != BuildStage::Distances {
                 b.set_message(match p.stage {
                     BuildStage::Features => "features",
@@ -267,6 +268,7 @@ fn progress() -> (ProgressBar, impl Fn(BuildProgress) + Sync, std::sync::Arc<Ski
                 100.0 * p.skipped as f64 / p.done.max(1) as f64
             ));
         }
+        b.set_length(p.total as u64);
         b.set_position(p.done as u64);
     };
     (bar, report, skipped)

@@ -269,7 +269,7 @@ pub(super) fn run(job: &Job) -> Result<(GraphSet, Option<GraphSet>), BuildError>
     // time, and every clip's transitions are compacted as soon as they are complete, so a
     // build holds one part's compacted transitions (and a few clips' raw ones) besides the
     // whole-body ones.
-    let scanner = Scanner::new(job, &clips, whole_features.iter().chain(&part_features).collect());
+    let scanner = Scanner::new(job, &clips, whole_features.iter().chain(&part_features).collect(), None);
     // The whole-body graph's compacted transitions (before its component is taken): SMG's
     // edges, and the ones every part graph takes when `union` is on.
     let whole_scan = whole_features.as_ref().map(|_| scanner.scan(0, &[]));
@@ -349,24 +349,41 @@ fn fingerprint(job: &Job, clips: &[ClipInfo], order: &[&PartFeatures]) -> u64 {
 /// One shard's scan: the features as [`run`] computes them, then every feature set's share of
 /// rows ([`Shard::share`] of its first clips' tiles), the whole-body set compacted (no forced
 /// transitions join it), the parts raw when the union forces whole-body transitions into them.
-pub(super) fn run_shard(job: &Job, shard: Shard) -> Result<PartialScan, BuildError> {
+/// `head(fingerprint, sets)` is called first, then `emit` with each set's share as soon as it
+/// is scanned (so a shard that writes them out holds one set's transitions at a time).
+pub(super) fn run_shard<E: From<BuildError>>(
+    job: &Job,
+    shard: Shard,
+    head: &mut dyn FnMut(u64, usize) -> Result<(), E>,
+    emit: &mut dyn FnMut(SharePart) -> Result<(), E>,
+) -> Result<(), E> {
     job.config.validate_for(job.set, job.segmentation)?;
     let whole = Segmentation::whole_body(job.set.skeleton());
     let (part_features, whole_features) = compute_features(job, &whole);
     let clips = clip_infos(job.set);
     let order: Vec<&PartFeatures> = whole_features.iter().chain(&part_features).collect();
-    let fingerprint = fingerprint(job, &clips, &order);
-    let scanner = Scanner::new(job, &clips, order.clone());
-    let parts = order
+    head(fingerprint(job, &clips, &order), order.len())?;
+    let params = CandidateParams {
+        window: job.config.window,
+        threshold: job.config.threshold,
+        radius: job.config.effective_radius(),
+    };
+    // The share of each feature set, and its tiles (the progress reports' total).
+    let shares: Vec<(std::ops::Range<usize>, usize)> = order
         .iter()
-        .enumerate()
-        .map(|(k, f)| {
-            let rows = candidates::row_tile_counts(f, &scanner.params);
-            let compacted = (k == 0 && whole_features.is_some()) || !job.union;
-            scanner.scan_share(f, shard.share(&rows), compacted)
+        .map(|f| {
+            let rows = candidates::row_tile_counts(f, &params);
+            let share = shard.share(&rows);
+            let tiles = rows[share.clone()].iter().sum();
+            (share, tiles)
         })
         .collect();
-    Ok(PartialScan { fingerprint, shard, parts })
+    let scanner = Scanner::new(job, &clips, order.clone(), Some(shares.iter().map(|s| s.1).sum()));
+    for (k, (f, (share, _))) in order.iter().zip(shares).enumerate() {
+        let compacted = (k == 0 && whole_features.is_some()) || !job.union;
+        emit(scanner.scan_share(f, share, compacted))?;
+    }
+    Ok(())
 }
 
 /// Checks that `shards` are every shard of the build `job` describes, once each.
@@ -466,18 +483,20 @@ struct Scanner<'a> {
 
 impl<'a> Scanner<'a> {
     /// A scanner for `order`; reports the start of the distance stage.
-    fn new(job: &Job<'a>, clips: &'a [ClipInfo], order: Vec<&'a PartFeatures>) -> Self {
+    /// A scanner for `order`, `tiles` of work in all (default: every tile of every set).
+    fn new(job: &Job<'a>, clips: &'a [ClipInfo], order: Vec<&'a PartFeatures>, tiles: Option<usize>) -> Self {
         let config = job.config;
         let params = CandidateParams {
             window: config.window,
             threshold: config.threshold,
             radius: config.effective_radius(),
         };
-        let total = match job.backend {
-            Backend::Tiled | Backend::FullGrid => {
+        let total = match (tiles, job.backend) {
+            (Some(t), _) => t,
+            (None, Backend::Tiled | Backend::FullGrid) => {
                 order.iter().map(|f| candidates::tile_count(&[f], &params)).sum()
             }
-            Backend::Reference => order.len(),
+            (None, Backend::Reference) => order.len(),
         };
         (job.progress)(BuildProgress { stage: BuildStage::Distances, done: 0, total, skipped: 0 });
         Self {
@@ -558,23 +577,14 @@ impl<'a> Scanner<'a> {
     /// compacted (own rules only, as the build compacts a waiting list) whenever they have
     /// grown and once more at the end.
     fn scan_share(&self, f: &PartFeatures, clips: std::ops::Range<usize>, compacted: bool) -> SharePart {
-        let scanner = RowScanner::new(f, &self.params, Pruning { bounds: true, floors: None });
+        let pruning = Pruning { bounds: self.backend == Backend::Tiled, floors: None };
+        let scanner = RowScanner::new(f, &self.params, pruning);
         let skipped: usize = clips.clone().map(|a| scanner.skipped_tiles(a)).sum();
         self.units_done(skipped, skipped);
         let layout = &self.layout;
-        let compact = |own: Vec<Edge>, _: usize, _: bool| {
-            let mut dropped = Dropped::default();
-            let kept = compact_edges(
-                own,
-                &[],
-                &layout.clip_of,
-                &layout.behaviour_of,
-                &self.rule,
-                false,
-                &mut dropped,
-            );
-            (kept, dropped)
-        };
+        // The whole-body set has no forced edges (only it is compacted here).
+        let compact =
+            |own: Vec<Edge>, c: usize, _: bool| compact_clip(own, &[], c, layout, &self.rule, false);
         let mut pending: Vec<Vec<Edge>> = vec![Vec::new(); layout.clip_frames.len()];
         let mut floor = vec![0usize; pending.len()];
         let mut part =
@@ -627,27 +637,12 @@ impl<'a> Scanner<'a> {
         let mut forced: Vec<Edge> = forced.iter().map(|t| layout.edge(t)).collect();
         forced.sort_unstable_by_key(|e| (e.from, e.to));
         let parts: Vec<&SharePart> = shards.iter().filter_map(|s| s.part(&f.part)).collect();
-        let clips = layout.clip_frames.len();
-        let forced_of = |c: usize| {
-            let (lo, hi) = (layout.offsets[c], layout.offsets[c + 1]);
-            &forced[forced.partition_point(|e| e.from < lo)..forced.partition_point(|e| e.from < hi)]
-        };
-        let kept: Vec<(Compacted, Dropped)> = (0..clips)
+        let kept: Vec<(Compacted, Dropped)> = (0..layout.clip_frames.len())
             .into_par_iter()
             .map(|c| {
                 let own: Vec<Edge> =
                     parts.iter().flat_map(|p| p.edges.get(c).into_iter().flatten().copied()).collect();
-                let mut dropped = Dropped::default();
-                let kept = compact_edges(
-                    own,
-                    forced_of(c),
-                    &layout.clip_of,
-                    &layout.behaviour_of,
-                    &self.rule,
-                    true,
-                    &mut dropped,
-                );
-                (kept, dropped)
+                compact_clip(own, &forced, c, layout, &self.rule, true)
             })
             .collect();
         let mut out = Assembled {
@@ -775,23 +770,8 @@ fn stream(
     slack: usize,
 ) -> Assembled {
     let clips = layout.clip_frames.len();
-    let forced_of = |c: usize| {
-        let (lo, hi) = (layout.offsets[c], layout.offsets[c + 1]);
-        &forced[forced.partition_point(|e| e.from < lo)..forced.partition_point(|e| e.from < hi)]
-    };
-    let compact = |own: Vec<Edge>, c: usize, add_forced: bool| {
-        let mut dropped = Dropped::default();
-        let kept = compact_edges(
-            own,
-            forced_of(c),
-            &layout.clip_of,
-            &layout.behaviour_of,
-            rule,
-            add_forced,
-            &mut dropped,
-        );
-        (kept, dropped)
-    };
+    let compact =
+        |own: Vec<Edge>, c: usize, add_forced: bool| compact_clip(own, forced, c, layout, rule, add_forced);
     let mut pending: Vec<Vec<Edge>> = vec![Vec::new(); clips];
     let mut floor = vec![0usize; clips];
     let mut out =
@@ -822,6 +802,24 @@ fn stream(
         }
     }
     out
+}
+
+/// Compacts clip `c`'s own edges `own` with its forced ones (of `forced`, sorted by source
+/// node), returning them and what was dropped; with `add_forced`, the forced edges come back too.
+fn compact_clip(
+    own: Vec<Edge>,
+    forced: &[Edge],
+    c: usize,
+    layout: &Layout,
+    rule: &Compaction,
+    add_forced: bool,
+) -> (Compacted, Dropped) {
+    let (lo, hi) = (layout.offsets[c], layout.offsets[c + 1]);
+    let forced = &forced[forced.partition_point(|e| e.from < lo)..forced.partition_point(|e| e.from < hi)];
+    let mut dropped = Dropped::default();
+    let kept =
+        compact_edges(own, forced, &layout.clip_of, &layout.behaviour_of, rule, add_forced, &mut dropped);
+    (kept, dropped)
 }
 
 /// Compacts (own edges only) every waiting list of the clips from `first` on that has grown

@@ -5,7 +5,7 @@ use std::borrow::Cow;
 
 use super::auto::{ThresholdRange, lowest_connecting};
 use super::build::{Backend, BuildError, BuildProgress, FloorMap, Job, Tuning, check_shards, run, run_shard};
-use super::shard::{PartialScan, Shard};
+use super::shard::{PartialFileError, PartialScan, Shard};
 use super::{BuildConfig, Connectivity, GraphSet};
 use crate::motion::MotionSet;
 use crate::parts::Segmentation;
@@ -280,7 +280,50 @@ impl<'a> GraphBuilder<'a> {
             return Err(BuildError::Shards("a threshold search cannot be sharded: give a threshold".into()));
         }
         let (union, want_smg) = self.method(&self.config, with_smg);
-        run_shard(&self.job(&self.config, union, want_smg, None), shard)
+        let mut scan = PartialScan { fingerprint: 0, shard, parts: Vec::new() };
+        let mut head = |fingerprint, sets| {
+            scan.fingerprint = fingerprint;
+            scan.parts.reserve(sets);
+            Ok::<(), BuildError>(())
+        };
+        let mut parts = Vec::new();
+        run_shard(&self.job(&self.config, union, want_smg, None), shard, &mut head, &mut |p| {
+            parts.push(p);
+            Ok(())
+        })?;
+        scan.parts = parts;
+        Ok(scan)
+    }
+
+    /// [`scan_shard`](Self::scan_shard) straight into `w` in the partial file format, each
+    /// feature set written as soon as it is scanned, so the shard holds one set's transitions
+    /// at a time. Returns the transitions written.
+    ///
+    /// # Errors
+    /// As [`scan_shard`](Self::scan_shard) ([`PartialFileError::Build`]), or a write error.
+    pub fn scan_shard_into(
+        &self,
+        shard: Shard,
+        with_smg: bool,
+        w: &mut impl std::io::Write,
+    ) -> Result<usize, PartialFileError> {
+        if !matches!(self.threshold, ThresholdChoice::Fixed) {
+            return Err(
+                BuildError::Shards("a threshold search cannot be sharded: give a threshold".into()).into()
+            );
+        }
+        let (union, want_smg) = self.method(&self.config, with_smg);
+        let writer = std::cell::RefCell::new(w);
+        let mut head = |fingerprint, sets| {
+            super::shard::write_head(&mut **writer.borrow_mut(), fingerprint, shard, sets)
+        };
+        let mut transitions = 0;
+        let mut emit = |p: super::shard::SharePart| {
+            transitions += p.edges.iter().map(Vec::len).sum::<usize>();
+            super::shard::write_block(&mut **writer.borrow_mut(), &p)
+        };
+        run_shard(&self.job(&self.config, union, want_smg, None), shard, &mut head, &mut emit)?;
+        Ok(transitions)
     }
 
     /// The graphs [`build`](Self::build) makes, from the partial scans of all its shards

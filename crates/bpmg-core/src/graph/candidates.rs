@@ -636,19 +636,9 @@ mod tests {
     fn every_instruction_set_gives_the_same_candidates() {
         use crate::generate::{GenerateConfig, generate_locomotion};
         use crate::graph::BuildConfig;
-        use crate::parts::Segmentation;
         let set = generate_locomotion(&GenerateConfig { cycles: 2, ..GenerateConfig::default() }).unwrap();
         let config = BuildConfig { threshold: 0.3, ..BuildConfig::default() };
-        let mut features = crate::features::compute(
-            &set,
-            &Segmentation::paper(set.skeleton()).unwrap(),
-            config.feature_weights(),
-        );
-        features.extend(crate::features::compute(
-            &set,
-            &Segmentation::whole_body(set.skeleton()),
-            config.feature_weights(),
-        ));
+        let features = crate::graph::fixtures::paper_and_whole_features(&set, &config);
         let refs: Vec<&PartFeatures> = features.iter().collect();
         for radius in [1, 5] {
             let params = CandidateParams { window: config.window, threshold: config.threshold, radius };

@@ -7,7 +7,6 @@ use super::prune::{BLOCK, Bounds};
 use crate::distance::{Prepared, Scratch, window_count, window_sums_tile};
 use crate::generate::{GenerateConfig, generate_database};
 use crate::graph::BuildConfig;
-use crate::parts::Segmentation;
 
 #[test]
 #[ignore = "a measurement; prints a table"]
@@ -18,16 +17,7 @@ fn grid_census() {
     let config = BuildConfig::default();
     let w = config.window;
     let thresholds = [0.05f64, 0.1, 0.13, 0.16, 0.2];
-    let mut features = crate::features::compute(
-        &set,
-        &Segmentation::paper(set.skeleton()).unwrap(),
-        config.feature_weights(),
-    );
-    features.extend(crate::features::compute(
-        &set,
-        &Segmentation::whole_body(set.skeleton()),
-        config.feature_weights(),
-    ));
+    let features = super::fixtures::paper_and_whole_features(&set, &config);
     println!(
         "{} frames; shares of cells below threshold {thresholds:?}, and at 0.13 of blocks",
         set.total_frames()

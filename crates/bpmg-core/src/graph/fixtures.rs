@@ -2,6 +2,9 @@
 
 use glam::Vec3;
 
+use crate::features::PartFeatures;
+use crate::motion::MotionSet;
+
 use super::{BuildConfig, CandidateSource, ClipInfo, GraphSet, PartGraph, PartStats, Transition};
 use crate::parts::{Anchor, Part, Segmentation};
 use crate::skeleton::{Joint, Skeleton};
@@ -77,4 +80,18 @@ pub(crate) fn graph_set(
         vec![crate::parts::PartMask::all(graphs.len()); behaviours],
         graphs,
     )
+}
+
+/// The features of every part of the paper segmentation of `set`, then of the whole body, at
+/// `config`'s weights (what a build with SMG scans).
+#[cfg(feature = "build")]
+pub(crate) fn paper_and_whole_features(set: &MotionSet, config: &BuildConfig) -> Vec<PartFeatures> {
+    let paper = Segmentation::paper(set.skeleton()).expect("a skeleton with the paper's joints");
+    let mut features = crate::features::compute(set, &paper, config.feature_weights());
+    features.extend(crate::features::compute(
+        set,
+        &Segmentation::whole_body(set.skeleton()),
+        config.feature_weights(),
+    ));
+    features
 }

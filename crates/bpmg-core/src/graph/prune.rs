@@ -264,16 +264,7 @@ mod tests {
                 .unwrap();
         let config = BuildConfig::default();
         let w = config.window;
-        let mut features = crate::features::compute(
-            &set,
-            &Segmentation::paper(set.skeleton()).unwrap(),
-            config.feature_weights(),
-        );
-        features.extend(crate::features::compute(
-            &set,
-            &Segmentation::whole_body(set.skeleton()),
-            config.feature_weights(),
-        ));
+        let features = crate::graph::fixtures::paper_and_whole_features(&set, &config);
         for f in &features {
             let bounds = Bounds::new(f, w);
             let mut useful = 0;

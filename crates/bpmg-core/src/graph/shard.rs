@@ -13,7 +13,9 @@
 //! with the forced ones, as the build does when a clip's rows are done.
 //!
 //! The partial file (`.bpmgpart`), little-endian: magic `BPMG\0PRT`, format version (4 bytes),
-//! payload length (8), the [`PartialScan`] as postcard, FNV-1a of the payload (8).
+//! then blocks — the head (fingerprint, shard, number of feature sets), then one per feature
+//! set — each as its length (8 bytes), postcard, and FNV-1a of those bytes (8). A shard writes
+//! each set's block as soon as it is scanned.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -127,27 +129,13 @@ impl PartialScan {
         self.parts.iter().flat_map(|p| &p.edges).map(Vec::len).sum()
     }
 
-    /// Writes the partial file format. The payload is streamed (serialised once to measure
-    /// it, then again into `w`), so saving needs no copy of it in memory.
+    /// Writes the partial file format.
     pub fn save(&self, w: &mut impl Write) -> Result<(), PartialFileError> {
-        let encode = |e: postcard::Error| PartialFileError::Decode(e.to_string());
-        let write = |e: super::GraphFileError| match e {
-            super::GraphFileError::Write(e) => PartialFileError::Write(e),
-            other => PartialFileError::Decode(other.to_string()),
-        };
-        let measured = postcard::to_extend(self, Sink::counting()).map_err(encode)?;
-        w.write_all(&PARTIAL_MAGIC).map_err(PartialFileError::Write)?;
-        w.write_all(&PARTIAL_VERSION.to_le_bytes()).map_err(PartialFileError::Write)?;
-        w.write_all(&measured.len.to_le_bytes()).map_err(PartialFileError::Write)?;
-        let written =
-            postcard::to_extend(self, Sink::writing(&mut *w)).map_err(encode)?.finish().map_err(write)?;
-        let (len, sum) = (written.len, written.hash.finish());
-        if len != measured.len {
-            return Err(PartialFileError::Write(std::io::Error::other(
-                "the scan changed while it was written",
-            )));
+        write_head(w, self.fingerprint, self.shard, self.parts.len())?;
+        for p in &self.parts {
+            write_block(w, p)?;
         }
-        w.write_all(&sum.to_le_bytes()).map_err(PartialFileError::Write)
+        Ok(())
     }
 
     /// Writes the partial file `path` (created or replaced).
@@ -161,37 +149,31 @@ impl PartialScan {
     /// Reads a partial file's bytes: wrong magic, another version, a truncated or corrupted
     /// file and a payload that does not hold together are errors.
     pub fn load(bytes: &[u8]) -> Result<Self, PartialFileError> {
-        const HEAD: usize = 8 + 4 + 8;
-        if bytes.len() < HEAD || bytes[..8] != PARTIAL_MAGIC {
+        if bytes.len() < 12 || bytes[..8] != PARTIAL_MAGIC {
             return Err(PartialFileError::BadMagic);
         }
-        let word =
-            |o: usize, n: usize| bytes[o..o + n].iter().rev().fold(0u64, |x, &b| (x << 8) | u64::from(b));
-        let version = word(8, 4) as u32;
+        let version = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
         if version != PARTIAL_VERSION {
             return Err(PartialFileError::Version { found: version, expected: PARTIAL_VERSION });
         }
-        let len = word(12, 8);
-        let needed = (HEAD as u64).saturating_add(len).saturating_add(8);
-        if (bytes.len() as u64) != needed {
-            return Err(PartialFileError::Length { needed, found: bytes.len() as u64 });
-        }
-        let end = HEAD + len as usize;
-        let payload = &bytes[HEAD..end];
-        let mut h = Fnv::new();
-        h.write(payload);
-        if h.finish() != word(end, 8) {
-            return Err(PartialFileError::Checksum);
-        }
-        let scan: PartialScan =
-            postcard::from_bytes(payload).map_err(|e| PartialFileError::Decode(e.to_string()))?;
-        if scan.shard.index >= scan.shard.count {
+        let mut at = 12;
+        let head: Head = read_block(bytes, &mut at)?;
+        if head.shard.index >= head.shard.count {
             return Err(PartialFileError::Decode(format!(
                 "shard {} of {}",
-                scan.shard.index, scan.shard.count
+                head.shard.index, head.shard.count
             )));
         }
-        Ok(scan)
+        // Each block is at least its 16 bytes of length and checksum, which bounds the count
+        // a crafted head can make the reader reserve.
+        let mut parts = Vec::with_capacity(head.sets.min((bytes.len() - at) / 16));
+        for _ in 0..head.sets {
+            parts.push(read_block(bytes, &mut at)?);
+        }
+        if at != bytes.len() {
+            return Err(PartialFileError::Length { needed: at as u64, found: bytes.len() as u64 });
+        }
+        Ok(Self { fingerprint: head.fingerprint, shard: head.shard, parts })
     }
 
     /// Reads the partial file `path`.
@@ -203,6 +185,69 @@ impl PartialScan {
         }
         Self::load(&std::fs::read(path).map_err(io)?)
     }
+}
+
+/// The first block of a partial file.
+#[derive(Serialize, Deserialize)]
+struct Head {
+    fingerprint: u64,
+    shard: Shard,
+    /// Blocks (feature sets) that follow.
+    sets: usize,
+}
+
+/// Writes the magic, the version and the head block.
+pub(crate) fn write_head(
+    w: &mut dyn Write,
+    fingerprint: u64,
+    shard: Shard,
+    sets: usize,
+) -> Result<(), PartialFileError> {
+    w.write_all(&PARTIAL_MAGIC).map_err(PartialFileError::Write)?;
+    w.write_all(&PARTIAL_VERSION.to_le_bytes()).map_err(PartialFileError::Write)?;
+    write_block(w, &Head { fingerprint, shard, sets })
+}
+
+/// Writes one block: its length, the value as postcard, FNV-1a of those bytes. Streamed
+/// (serialised once to measure it, then again into `w`): no copy of the block in memory.
+pub(crate) fn write_block<T: Serialize>(mut w: &mut dyn Write, value: &T) -> Result<(), PartialFileError> {
+    let encode = |e: postcard::Error| PartialFileError::Decode(e.to_string());
+    let write = |e: super::GraphFileError| match e {
+        super::GraphFileError::Write(e) => PartialFileError::Write(e),
+        other => PartialFileError::Decode(other.to_string()),
+    };
+    let measured = postcard::to_extend(value, Sink::counting()).map_err(encode)?;
+    w.write_all(&measured.len.to_le_bytes()).map_err(PartialFileError::Write)?;
+    let written =
+        postcard::to_extend(value, Sink::writing(&mut w)).map_err(encode)?.finish().map_err(write)?;
+    let (len, sum) = (written.len, written.hash.finish());
+    if len != measured.len {
+        return Err(PartialFileError::Write(std::io::Error::other("the scan changed while it was written")));
+    }
+    w.write_all(&sum.to_le_bytes()).map_err(PartialFileError::Write)
+}
+
+/// Reads the block at `*at` and moves past it.
+fn read_block<T: serde::de::DeserializeOwned>(bytes: &[u8], at: &mut usize) -> Result<T, PartialFileError> {
+    let word = |o: usize| {
+        bytes.get(o..o + 8).map(|b| u64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]))
+    };
+    let truncated = |needed: u64| PartialFileError::Length { needed, found: bytes.len() as u64 };
+    let len = word(*at).ok_or_else(|| truncated(*at as u64 + 8))?;
+    let start = *at + 8;
+    let end = (start as u64).saturating_add(len);
+    if end.saturating_add(8) > bytes.len() as u64 {
+        return Err(truncated(end.saturating_add(8)));
+    }
+    let end = end as usize;
+    let payload = &bytes[start..end];
+    let mut h = Fnv::new();
+    h.write(payload);
+    if Some(h.finish()) != word(end) {
+        return Err(PartialFileError::Checksum);
+    }
+    *at = end + 8;
+    postcard::from_bytes(payload).map_err(|e| PartialFileError::Decode(e.to_string()))
 }
 
 /// Why a partial file could not be written or read.
@@ -248,6 +293,9 @@ pub enum PartialFileError {
     /// The payload does not decode.
     #[error("partial scan payload does not decode: {0}")]
     Decode(String),
+    /// The scan itself failed.
+    #[error(transparent)]
+    Build(#[from] super::BuildError),
     /// The file is larger than [`MAX_PARTIAL_BYTES`].
     #[error("partial scan is {size} bytes, more than the limit of {limit} bytes")]
     TooLarge {
@@ -305,9 +353,13 @@ mod tests {
         scan.save(&mut bytes).unwrap();
         assert_eq!(PartialScan::load(&bytes).unwrap(), scan);
         assert!(matches!(PartialScan::load(&bytes[..bytes.len() - 1]), Err(PartialFileError::Length { .. })));
+        let mut longer = bytes.clone();
+        longer.push(0);
+        assert!(matches!(PartialScan::load(&longer), Err(PartialFileError::Length { .. })));
         assert!(matches!(PartialScan::load(b"BPMG\0GRF"), Err(PartialFileError::BadMagic)));
         let mut flipped = bytes.clone();
-        flipped[24] ^= 1;
+        let n = flipped.len() - 9;
+        flipped[n] ^= 1;
         assert!(matches!(PartialScan::load(&flipped), Err(PartialFileError::Checksum)));
         let mut version = bytes;
         version[8] = 9;
