@@ -56,7 +56,11 @@ impl Shard {
     #[must_use]
     pub fn share(&self, rows: &[usize]) -> std::ops::Range<usize> {
         let total: usize = rows.iter().sum();
-        let owner = |before: usize| (before * self.count).checked_div(total).unwrap_or(0).min(self.count - 1);
+        // In u128: `before × count` must not overflow for any count a command line can give.
+        let owner = |before: usize| {
+            ((before as u128 * self.count as u128).checked_div(total as u128).unwrap_or(0) as usize)
+                .min(self.count - 1)
+        };
         let mut before = 0;
         let (mut start, mut end) = (None, 0);
         for (a, &t) in rows.iter().enumerate() {
@@ -326,6 +330,9 @@ mod tests {
         }
         assert_eq!(Shard::new(0, 1).unwrap().share(&rows), 0..rows.len());
         assert_eq!(Shard::new(0, 3).unwrap().share(&[]), 0..0);
+        // A huge count: no overflow; shard 0 takes the first clip, the last shard nothing.
+        assert_eq!(Shard::new(0, usize::MAX).unwrap().share(&rows), 0..1);
+        assert_eq!(Shard::new(usize::MAX - 1, usize::MAX).unwrap().share(&rows), 0..0);
     }
 
     #[test]
