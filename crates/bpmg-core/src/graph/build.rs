@@ -320,6 +320,19 @@ pub(super) fn run(job: &Job) -> Result<(GraphSet, Option<GraphSet>), BuildError>
     Ok((make(segmentation, &part_plays_in, graphs), smg))
 }
 
+/// Why [`GraphBuilder::scan_shard_into`](super::GraphBuilder::scan_shard_into) failed: the
+/// scan, or writing its partial file.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ShardScanError {
+    /// The scan failed (as a build would).
+    #[error(transparent)]
+    Build(#[from] BuildError),
+    /// The partial file could not be written.
+    #[error(transparent)]
+    File(#[from] super::shard::PartialFileError),
+}
+
 /// What identifies a build for its shards: the parameters that decide the candidates and the
 /// graphs, the method, the clips and every feature value.
 fn fingerprint(job: &Job, clips: &[ClipInfo], order: &[&PartFeatures]) -> u64 {

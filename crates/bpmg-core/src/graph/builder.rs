@@ -4,8 +4,10 @@
 use std::borrow::Cow;
 
 use super::auto::{ThresholdRange, lowest_connecting};
-use super::build::{Backend, BuildError, BuildProgress, FloorMap, Job, Tuning, check_shards, run, run_shard};
-use super::shard::{PartialFileError, PartialScan, Shard};
+use super::build::{
+    Backend, BuildError, BuildProgress, FloorMap, Job, ShardScanError, Tuning, check_shards, run, run_shard,
+};
+use super::shard::{PartialScan, Shard};
 use super::{BuildConfig, Connectivity, GraphSet};
 use crate::motion::MotionSet;
 use crate::parts::Segmentation;
@@ -300,13 +302,14 @@ impl<'a> GraphBuilder<'a> {
     /// at a time. Returns the transitions written.
     ///
     /// # Errors
-    /// As [`scan_shard`](Self::scan_shard) ([`PartialFileError::Build`]), or a write error.
+    /// As [`scan_shard`](Self::scan_shard) ([`ShardScanError::Build`]), or a write error
+    /// ([`ShardScanError::File`]).
     pub fn scan_shard_into(
         &self,
         shard: Shard,
         with_smg: bool,
         w: &mut impl std::io::Write,
-    ) -> Result<usize, PartialFileError> {
+    ) -> Result<usize, ShardScanError> {
         if !matches!(self.threshold, ThresholdChoice::Fixed) {
             return Err(
                 BuildError::Shards("a threshold search cannot be sharded: give a threshold".into()).into()
@@ -316,11 +319,12 @@ impl<'a> GraphBuilder<'a> {
         let writer = std::cell::RefCell::new(w);
         let mut head = |fingerprint, sets| {
             super::shard::write_head(&mut **writer.borrow_mut(), fingerprint, shard, sets)
+                .map_err(ShardScanError::from)
         };
         let mut transitions = 0;
         let mut emit = |p: super::shard::SharePart| {
             transitions += p.edges.iter().map(Vec::len).sum::<usize>();
-            super::shard::write_block(&mut **writer.borrow_mut(), &p)
+            super::shard::write_block(&mut **writer.borrow_mut(), &p).map_err(ShardScanError::from)
         };
         run_shard(&self.job(&self.config, union, want_smg, None), shard, &mut head, &mut emit)?;
         Ok(transitions)

@@ -44,7 +44,7 @@ pub mod stats;
 #[cfg(feature = "build")]
 pub use auto::{ThresholdRange, distance_bound};
 #[cfg(feature = "build")]
-pub use build::{Backend, BuildError, BuildProgress, BuildStage};
+pub use build::{Backend, BuildError, BuildProgress, BuildStage, ShardScanError};
 #[cfg(feature = "build")]
 pub use builder::GraphBuilder;
 pub use file::GraphFileError;

@@ -297,9 +297,6 @@ pub enum PartialFileError {
     /// The payload does not decode.
     #[error("partial scan payload does not decode: {0}")]
     Decode(String),
-    /// The scan itself failed.
-    #[error(transparent)]
-    Build(#[from] super::BuildError),
     /// The file is larger than [`MAX_PARTIAL_BYTES`].
     #[error("partial scan is {size} bytes, more than the limit of {limit} bytes")]
     TooLarge {
