@@ -145,17 +145,7 @@ pub fn run(args: &BuildArgs) -> anyhow::Result<()> {
         set.total_frames(),
         config.fps
     );
-    for (name, graphs) in [("BPMG", &bpmg), ("SMG", &smg)] {
-        if let Some(g) = graphs {
-            println!("== {name} ==");
-            print!("{}", g.stats_table());
-            super::warn_coverage_gaps(name, g);
-        }
-    }
-    if let Some(out) = &args.output {
-        save(out, bpmg.as_ref(), smg.as_ref())?;
-    }
-    Ok(())
+    report_and_save(bpmg.as_ref(), smg.as_ref(), args.output.as_deref())
 }
 
 /// Scans one shard of the build `args` describes into its partial file.
@@ -212,15 +202,24 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
         Method::Smg => (None, Some(builder.merge_shards(&scans)?)),
     };
     eprintln!("merged {} shards in {:.2} s", scans.len(), started.elapsed().as_secs_f64());
-    for (name, graphs) in [("BPMG", &bpmg), ("SMG", &smg)] {
+    report_and_save(bpmg.as_ref(), smg.as_ref(), b.output.as_deref())
+}
+
+/// Prints each built graph set's statistics and coverage warnings, then saves them to `out`.
+fn report_and_save(
+    bpmg: Option<&GraphSet>,
+    smg: Option<&GraphSet>,
+    out: Option<&Path>,
+) -> anyhow::Result<()> {
+    for (name, graphs) in [("BPMG", bpmg), ("SMG", smg)] {
         if let Some(g) = graphs {
             println!("== {name} ==");
             print!("{}", g.stats_table());
             super::warn_coverage_gaps(name, g);
         }
     }
-    if let Some(out) = &b.output {
-        save(out, bpmg.as_ref(), smg.as_ref())?;
+    if let Some(out) = out {
+        save(out, bpmg, smg)?;
     }
     Ok(())
 }
